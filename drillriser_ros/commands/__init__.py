@@ -1,0 +1,1 @@
+"""Sub-commands of the ``drillriser`` command line (one module each, discovered by name)."""

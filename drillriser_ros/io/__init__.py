@@ -1,0 +1,1 @@
+"""Readers and writers around the engine: case files, tables, figures, MCAP, Rerun."""

@@ -1,0 +1,410 @@
+"""Case configuration: frozen dataclasses with units, ranges and one validating loader.
+
+Every field carries its unit and its allowed range in ``metadata``; :func:`case_from_dict`
+is the one place where a plain mapping (read from YAML by :mod:`drillriser_ros.io.case_file`
+or from ROS parameters) becomes a :class:`Case`. It rejects unknown keys and out-of-range
+values with a :class:`ConfigError` that names the dotted key, the value and the allowed range.
+
+Conventions: SI units inside; directions are the direction of travel in degrees
+counter-clockwise from +x (east) in the ``well`` frame (origin at the wellhead, z up).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, TypeVar, get_type_hints
+
+INF = math.inf
+
+
+class ConfigError(ValueError):
+    """A configuration key or value is not acceptable."""
+
+
+def _f(default: Any, unit: str, lo: float = -INF, hi: float = INF, doc: str = "",
+       lo_open: bool = False) -> Any:
+    """A dataclass field with unit, range and a one-line description."""
+    return field(default=default, metadata={"unit": unit, "lo": lo, "hi": hi,
+                                            "lo_open": lo_open, "doc": doc})
+
+
+@dataclass(frozen=True)
+class Pipe:
+    """Cross-section and material of a pipe string (riser or drillstring)."""
+
+    #: Outer diameter of the pipe [m].
+    outer_diameter: float = _f(0.5334, "m", 0.0, 5.0, "outer diameter", lo_open=True)
+    #: Wall thickness [m]; must be less than half the outer diameter.
+    wall_thickness: float = _f(0.0191, "m", 0.0, 1.0, "wall thickness", lo_open=True)
+    #: Steel density [kg/m^3].
+    density: float = _f(7850.0, "kg/m^3", 100.0, 30000.0, "material density")
+    #: Young's modulus [Pa].
+    youngs_modulus: float = _f(210e9, "Pa", 1e6, 1e13, "elastic modulus", lo_open=True)
+    #: Specified minimum yield strength [Pa] (used for utilisation; X80 riser default).
+    yield_strength: float = _f(552e6, "Pa", 1e6, 5e9, "yield strength", lo_open=True)
+    #: Top tension as a multiple of the string's total submerged weight [-].
+    top_tension_ratio: float = _f(1.2, "-", 0.0, 10.0, "top tension ratio")
+
+
+@dataclass(frozen=True)
+class Riser(Pipe):
+    """The marine drilling riser: pipe plus flex joints and buoyancy modules."""
+
+    #: Buoyancy-module uplift as a fraction of the bare joint's weight in seawater [-].
+    buoyancy_factor: float = _f(0.9, "-", 0.0, 2.0, "buoyancy factor B_f")
+    #: Lowest height above the mudline covered by buoyancy modules [m].
+    buoyancy_bottom: float = _f(0.0, "m", 0.0, INF, "buoyed length starts at this height")
+    #: Highest height above the mudline covered by buoyancy modules [m]; inf = to the top.
+    buoyancy_top: float = _f(INF, "m", 0.0, INF, "buoyed length ends at this height")
+    #: Hydrodynamic (drag/inertia) diameter [m]; 0 means "use the outer diameter".
+    hydrodynamic_diameter: float = _f(0.0, "m", 0.0, 10.0, "diameter seen by Morison loads")
+    #: Rotational stiffness of the upper flex joint [N m/rad].
+    upper_joint_stiffness: float = _f(5.0e6, "N m/rad", 0.0, 1e12, "upper flex joint k_t")
+    #: Rotational stiffness of the lower flex joint [N m/rad].
+    lower_joint_stiffness: float = _f(7.3e6, "N m/rad", 0.0, 1e12, "lower flex joint k_b")
+
+
+@dataclass(frozen=True)
+class Drillstring(Pipe):
+    """The drillstring inside the riser (drill pipe over the riser span)."""
+
+    #: Whether the drillstring is modelled (False gives the riser-alone model).
+    enabled: bool = True
+    outer_diameter: float = _f(0.1492, "m", 0.0, 5.0, "outer diameter", lo_open=True)
+    wall_thickness: float = _f(0.00917, "m", 0.0, 1.0, "wall thickness", lo_open=True)
+    yield_strength: float = _f(517e6, "Pa", 1e6, 5e9, "yield strength (S-135: 931 MPa)",
+                               lo_open=True)
+    top_tension_ratio: float = _f(1.0, "-", 0.0, 10.0, "hook load / submerged weight")
+    #: Weight on bit [N]: compression taken at the lower end of the modelled string.
+    weight_on_bit: float = _f(0.0, "N", 0.0, 5e6, "weight on bit")
+    #: Rotary speed [rev/min]; sets the surface speed seen by wall friction.
+    rpm: float = _f(60.0, "rev/min", -1000.0, 1000.0, "rotary speed")
+    #: Amplitude of the lateral drill-bit excitation at the lower end [m] (Eq. 12).
+    bit_amplitude: float = _f(0.02, "m", 0.0, 1.0, "drill-bit lateral amplitude A")
+    #: Frequency of the drill-bit excitation [Hz]; 0 means "the rotary frequency rpm/60".
+    bit_frequency: float = _f(0.0, "Hz", 0.0, 100.0, "drill-bit frequency Omega/2pi")
+    #: Direction of the drill-bit excitation [deg counter-clockwise from +x].
+    bit_direction: float = _f(0.0, "deg", -360.0, 360.0, "drill-bit motion direction")
+    #: Added-mass coefficient of the drillstring moving in annulus mud [-].
+    added_mass_coefficient: float = _f(1.0, "-", 0.0, 10.0, "annulus added mass C_a")
+
+
+@dataclass(frozen=True)
+class Contact:
+    """Spring-friction units across the annulus gap (Eqs. 6-7)."""
+
+    #: Distributed contact stiffness [N/m per m of pipe] (the paper's K(z)).
+    stiffness: float = _f(1.8e7, "N/m/m", 0.0, 1e12, "contact stiffness per unit length",
+                          lo_open=True)
+    #: Coulomb friction coefficient [-].
+    friction: float = _f(0.05, "-", 0.0, 2.0, "friction coefficient mu")
+    #: Regularisation velocity of Coulomb friction [m/s].
+    slip_velocity: float = _f(0.01, "m/s", 0.0, 10.0, "friction regularisation velocity",
+                              lo_open=True)
+
+
+@dataclass(frozen=True)
+class Fluids:
+    """Seawater, drilling fluid and Morison coefficients."""
+
+    seawater_density: float = _f(1050.0, "kg/m^3", 0.0, 2000.0, "seawater density")
+    mud_density: float = _f(1200.0, "kg/m^3", 0.0, 3000.0, "drilling fluid density")
+    drag_coefficient: float = _f(0.7, "-", 0.0, 5.0, "Morison drag coefficient C_d")
+    inertia_coefficient: float = _f(2.0, "-", 1.0, 5.0, "Morison inertia coefficient C_m")
+
+
+@dataclass(frozen=True)
+class Current:
+    """Current profile: Eq. 1 (wind-driven Ekman layer + 1/7 power-law tidal part) or a table."""
+
+    #: Surface speed of the tidal/background part v_t [m/s] (the wind part adds to it).
+    surface_speed: float = _f(1.2, "m/s", 0.0, 5.0, "tidal current speed at the surface v_t")
+    #: Direction of travel [deg counter-clockwise from +x].
+    direction: float = _f(0.0, "deg", -360.0, 360.0, "current direction of travel")
+    #: Wind factor K_w: wind-driven surface current per unit wind speed [-].
+    wind_factor: float = _f(0.03, "-", 0.0, 0.2, "wind factor K_w")
+    #: Geographic latitude [deg] (Ekman friction depth, Eq. 2).
+    latitude: float = _f(20.0, "deg", 0.1, 90.0, "latitude phi", lo_open=True)
+    #: Optional measured profile rows (depth below surface [m], east [m/s], north [m/s]).
+    profile: tuple[tuple[float, float, float], ...] = ()
+
+
+@dataclass(frozen=True)
+class Wave:
+    """Regular Airy wave (Eqs. 3-4 with finite-depth dispersion)."""
+
+    #: Wave height H, crest to trough [m] (see docs/model.md on "amplitude").
+    height: float = _f(3.0, "m", 0.0, 30.0, "wave height H")
+    #: Wave period [s].
+    period: float = _f(9.0, "s", 0.0, 40.0, "wave period T_w", lo_open=True)
+    #: Direction of travel [deg counter-clockwise from +x].
+    direction: float = _f(0.0, "deg", -360.0, 360.0, "wave direction of travel")
+    #: Duration of the cosine ramp that switches the wave on in time-domain runs [s].
+    ramp_time: float = _f(27.0, "s", 0.0, 1e5, "wave ramp-up duration")
+
+
+@dataclass(frozen=True)
+class Wind:
+    """Wind at 10 m; drives the surface current (Eq. 1)."""
+
+    speed: float = _f(5.0, "m/s", 0.0, 80.0, "wind speed U_w at 10 m")
+    direction: float = _f(0.0, "deg", -360.0, 360.0, "wind direction of travel")
+
+
+@dataclass(frozen=True)
+class Environment:
+    """Sea state and current."""
+
+    current: Current = field(default_factory=Current)
+    wave: Wave = field(default_factory=Wave)
+    wind: Wind = field(default_factory=Wind)
+
+
+@dataclass(frozen=True)
+class Vessel:
+    """Mean horizontal offset of the riser top from the well centre [m]."""
+
+    offset_x: float = _f(0.0, "m", -1e4, 1e4, "mean vessel offset east")
+    offset_y: float = _f(0.0, "m", -1e4, 1e4, "mean vessel offset north")
+    #: Amplitude of the wave-frequency surge of the vessel along the wave direction [m].
+    wave_motion_amplitude: float = _f(0.0, "m", 0.0, 50.0, "vessel first-order motion")
+    #: Time constant of the critically damped filter from offset input to riser top [s].
+    filter_time: float = _f(2.0, "s", 0.0, 1e4, "offset input filter time constant",
+                            lo_open=True)
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """Finite-element mesh of the riser span (both pipes share node levels)."""
+
+    #: Target element length [m]; the span is split into ceil(L / element_length) elements.
+    element_length: float = _f(10.0, "m", 0.01, 1e4, "target element length", lo_open=True)
+    #: Element count; 0 means "from element_length".
+    elements: int = _f(0, "-", 0, 100000, "number of elements (0: use element_length)")
+
+
+@dataclass(frozen=True)
+class Time:
+    """Time integration and analysis window."""
+
+    #: Time step [s].
+    step: float = _f(0.1, "s", 0.0, 100.0, "time step", lo_open=True)
+    #: Simulated duration in wave periods [-] (paper: 100).
+    duration_periods: float = _f(100.0, "-", 0.0, 1e6, "duration in wave periods",
+                                 lo_open=True)
+    #: Analysis window at the end of the run in wave periods [-] (paper: 20).
+    window_periods: float = _f(20.0, "-", 0.0, 1e6, "analysis window in wave periods",
+                               lo_open=True)
+    #: HHT-alpha parameter (0 = Newmark average acceleration) [-].
+    hht_alpha: float = _f(-0.05, "-", -1.0 / 3.0, 0.0, "HHT-alpha numerical damping")
+    #: Newton convergence tolerance on the residual, relative to the load scale [-].
+    tolerance: float = _f(1e-8, "-", 0.0, 1.0, "Newton tolerance", lo_open=True)
+    #: Maximum Newton iterations per step [-].
+    max_iterations: int = _f(30, "-", 1, 1000, "maximum Newton iterations")
+    #: Start the time-domain run from the static equilibrium (else from rest, Eq. 10).
+    start_from_static: bool = True
+
+
+@dataclass(frozen=True)
+class Damping:
+    """Rayleigh structural damping C = a0 M + a1 K, from a ratio at two frequencies."""
+
+    ratio: float = _f(0.005, "-", 0.0, 1.0, "structural damping ratio")
+    frequency_low: float = _f(0.02, "Hz", 0.0, 100.0, "lower frequency of the ratio",
+                              lo_open=True)
+    frequency_high: float = _f(1.0, "Hz", 0.0, 100.0, "upper frequency of the ratio",
+                               lo_open=True)
+
+
+@dataclass(frozen=True)
+class Case:
+    """A complete drillstring-riser load case."""
+
+    #: Sea depth: length of the riser from the wellhead to the sea surface [m].
+    water_depth: float = _f(2000.0, "m", 1.0, 12000.0, "water depth L")
+    #: Gravitational acceleration [m/s^2].
+    gravity: float = _f(9.81, "m/s^2", 0.0, 100.0, "gravitational acceleration")
+    #: A short name for outputs.
+    name: str = "case"
+    riser: Riser = field(default_factory=Riser)
+    drillstring: Drillstring = field(default_factory=Drillstring)
+    contact: Contact = field(default_factory=Contact)
+    fluids: Fluids = field(default_factory=Fluids)
+    environment: Environment = field(default_factory=Environment)
+    vessel: Vessel = field(default_factory=Vessel)
+    mesh: Mesh = field(default_factory=Mesh)
+    time: Time = field(default_factory=Time)
+    damping: Damping = field(default_factory=Damping)
+
+
+T = TypeVar("T")
+
+
+def _range_text(meta: Mapping[str, Any]) -> str:
+    lo, hi = meta["lo"], meta["hi"]
+    left = "(" if meta.get("lo_open") else "["
+    return f"{left}{lo:g}, {hi:g}] {meta['unit']}"
+
+
+def _convert(key: str, hint: Any, value: Any) -> Any:
+    """Convert a plain value to the field's type, or raise ConfigError naming the key."""
+    if hint is bool:
+        if isinstance(value, bool):
+            return value
+        if isinstance(value, str) and value.lower() in ("true", "false"):
+            return value.lower() == "true"
+        raise ConfigError(f"{key}: expected true or false, got {value!r}")
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+            raise ConfigError(f"{key}: expected an integer, got {value!r}")
+        try:
+            fv = float(value)
+        except ValueError:
+            raise ConfigError(f"{key}: expected an integer, got {value!r}") from None
+        if not math.isfinite(fv) or fv != int(fv):
+            raise ConfigError(f"{key}: expected an integer, got {value!r}")
+        return int(fv)
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+            raise ConfigError(f"{key}: expected a number, got {value!r}")
+        try:
+            fv = float(value)
+        except ValueError:
+            raise ConfigError(f"{key}: expected a number, got {value!r}") from None
+        if math.isnan(fv):
+            raise ConfigError(f"{key}: NaN is not allowed")
+        return fv
+    if hint is str:
+        return str(value)
+    # the current profile table
+    try:
+        rows = tuple(tuple(float(c) for c in row) for row in value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{key}: expected rows of numbers, got {value!r}") from None
+    for row in rows:
+        if len(row) != 3 or not all(math.isfinite(c) for c in row):
+            raise ConfigError(
+                f"{key}: each row must be 3 finite numbers (depth_m, east_m_s, north_m_s), "
+                f"got {row!r}")
+    return rows
+
+
+def from_dict(cls: type[T], data: Mapping[str, Any] | None, prefix: str = "") -> T:
+    """Build dataclass ``cls`` from a nested mapping, validating every value.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown key, a value of the wrong type, or a value out of range; the message
+        names the dotted key, the value and the allowed range.
+    """
+    data = {} if data is None else data
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{prefix.rstrip('.') or 'case'}: expected a mapping, got {data!r}")
+    hints = get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        allowed = ", ".join(sorted(fields))
+        raise ConfigError(f"unknown key {prefix}{unknown[0]!s} (allowed here: {allowed})")
+    kwargs: dict[str, Any] = {}
+    for name, value in data.items():
+        key = prefix + name
+        hint = hints[name]
+        if dataclasses.is_dataclass(hint):
+            kwargs[name] = from_dict(hint, value, key + ".")
+            continue
+        v = _convert(key, hint, value)
+        meta = fields[name].metadata
+        if meta and isinstance(v, (int, float)) and not isinstance(v, bool):
+            lo, hi = meta["lo"], meta["hi"]
+            bad_lo = v <= lo if meta.get("lo_open") else v < lo
+            if bad_lo or v > hi:
+                raise ConfigError(f"{key} = {value!r} is out of range {_range_text(meta)}")
+        kwargs[name] = v
+    obj = cls(**kwargs)
+    return obj
+
+
+def check_case(case: Case) -> Case:
+    """Cross-field checks that single ranges cannot express; returns the case."""
+    for name, pipe in (("riser", case.riser), ("drillstring", case.drillstring)):
+        if pipe.wall_thickness >= pipe.outer_diameter / 2:
+            raise ConfigError(
+                f"{name}.wall_thickness = {pipe.wall_thickness:g} m must be less than half "
+                f"of {name}.outer_diameter = {pipe.outer_diameter:g} m")
+    if case.drillstring.enabled:
+        riser_id = case.riser.outer_diameter - 2 * case.riser.wall_thickness
+        gap = (riser_id - case.drillstring.outer_diameter) / 2
+        if gap <= 0:
+            raise ConfigError(
+                f"annulus gap (riser ID {riser_id:g} m - drillstring OD "
+                f"{case.drillstring.outer_diameter:g} m)/2 = {gap:g} m must be > 0")
+    if case.time.window_periods > case.time.duration_periods:
+        raise ConfigError(
+            f"time.window_periods = {case.time.window_periods:g} must not exceed "
+            f"time.duration_periods = {case.time.duration_periods:g}")
+    if case.damping.frequency_low >= case.damping.frequency_high:
+        raise ConfigError("damping.frequency_low must be below damping.frequency_high")
+    if case.riser.buoyancy_bottom > case.riser.buoyancy_top:
+        raise ConfigError("riser.buoyancy_bottom must not exceed riser.buoyancy_top")
+    if case.environment.current.surface_speed + case.environment.current.wind_factor * \
+            case.environment.wind.speed > 10.0:
+        raise ConfigError("surface current (tidal + wind part) exceeds 10 m/s")
+    return case
+
+
+def case_from_dict(data: Mapping[str, Any] | None) -> Case:
+    """Validated :class:`Case` from a nested mapping (e.g. a parsed YAML case file)."""
+    return check_case(from_dict(Case, data))
+
+
+def case_to_dict(case: Any) -> dict[str, Any]:
+    """Plain nested dict of a case (inverse of :func:`case_from_dict`)."""
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(case):
+        v = getattr(case, f.name)
+        if dataclasses.is_dataclass(v):
+            out[f.name] = case_to_dict(v)
+        elif isinstance(v, tuple):
+            out[f.name] = [list(r) for r in v]
+        else:
+            out[f.name] = v
+    return out
+
+
+def set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
+    """Set ``data['a']['b'] = value`` for ``key = 'a.b'``, creating levels as needed."""
+    parts = key.split(".")
+    node = data
+    for p in parts[:-1]:
+        nxt = node.setdefault(p, {})
+        if not isinstance(nxt, dict):
+            raise ConfigError(f"{key}: {p} is a value, not a section")
+        node = nxt
+    node[parts[-1]] = value
+
+
+def with_overrides(case: Case, overrides: Mapping[str, Any]) -> Case:
+    """A new validated case with dotted-key overrides applied (e.g. ``riser.top_tension_ratio``)."""
+    data = case_to_dict(case)
+    for key, value in overrides.items():
+        set_dotted(data, key, value)
+    return case_from_dict(data)
+
+
+def field_info(cls: type = Case, prefix: str = "") -> list[tuple[str, str, str, str]]:
+    """Rows (dotted key, unit, range, description) of every numeric field, for docs and ROS."""
+    rows = []
+    hints = get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        hint = hints[f.name]
+        if dataclasses.is_dataclass(hint):
+            rows += field_info(hint, prefix + f.name + ".")
+        elif f.metadata:
+            rows.append((prefix + f.name, f.metadata["unit"], _range_text(f.metadata),
+                         f.metadata["doc"]))
+    return rows

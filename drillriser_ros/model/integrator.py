@@ -1,0 +1,209 @@
+"""Implicit time integration: HHT-alpha (Newmark average acceleration at alpha = 0) with Newton.
+
+Equation of motion with Rayleigh damping C = a0 M + a1 K and state-dependent loads f(u, v, t):
+    M a_{n+1} + (1 + alpha) g_{n+1} - alpha g_n = 0,   g = C v + K u - f(u, v, t),
+with beta = (1 - alpha)^2 / 4 and gamma = 1/2 - alpha. Newton iterates on u_{n+1} with the
+consistent tangent (drag and contact blocks included); prescribed dofs are eliminated by
+zeroing their rows and columns. The constant part of the iteration matrix is kept in LAPACK
+band storage so each Newton iteration costs one banded LU (half bandwidth dofs_per_node + 1).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+from numpy.typing import NDArray
+
+from .assembly import Structure, block_band_index, constrain_band, to_band
+from .forces import ForceModel, Forces, evaluate
+
+
+@dataclass(frozen=True)
+class State:
+    """Time-step state of the discretised structure (small and copyable)."""
+
+    #: Time [s].
+    t: float
+    #: Displacements and slopes [m, -].
+    u: NDArray
+    #: Velocities [m/s, 1/s].
+    v: NDArray
+    #: Accelerations [m/s^2, 1/s^2].
+    a: NDArray
+    #: History vector g_n = C v + K u - f at time t [N] (HHT-alpha needs it).
+    g: NDArray
+
+    def copy(self) -> State:
+        """A deep copy (arrays copied)."""
+        return State(self.t, self.u.copy(), self.v.copy(), self.a.copy(), self.g.copy())
+
+
+@dataclass(frozen=True)
+class StepInfo:
+    """What one step did."""
+
+    converged: bool
+    iterations: int
+    residual: float
+    forces: Forces
+
+
+class StepFailed(RuntimeError):
+    """Newton did not converge or produced non-finite values."""
+
+
+def rayleigh_coefficients(ratio: float, f_low: float, f_high: float) -> tuple[float, float]:
+    """(a0 [1/s], a1 [s]) giving damping ``ratio`` at the two frequencies [Hz]."""
+    w1, w2 = 2 * math.pi * f_low, 2 * math.pi * f_high
+    return 2 * ratio * w1 * w2 / (w1 + w2), 2 * ratio / (w1 + w2)
+
+
+FlowFn = Callable[[float], tuple[NDArray, NDArray]]
+
+
+class HHTIntegrator:
+    """HHT-alpha / Newmark stepping of one structure with one force model."""
+
+    def __init__(self, structure: Structure, model: ForceModel, rayleigh: tuple[float, float],
+                 alpha: float = 0.0, tolerance: float = 1e-8, max_iterations: int = 30) -> None:
+        if not -1.0 / 3.0 - 1e-12 <= alpha <= 0.0:
+            raise ValueError(f"HHT alpha must lie in [-1/3, 0], got {alpha}")
+        self.s = structure
+        self.model = model
+        self.a0, self.a1 = rayleigh
+        self.alpha = alpha
+        self.beta = (1 - alpha) ** 2 / 4
+        self.gamma = 0.5 - alpha
+        self.tolerance = tolerance
+        self.max_iterations = max_iterations
+        self.K = structure.stiffness
+        self.M = structure.mass
+        bw = structure.bandwidth
+        self._bw = bw
+        self._k_band = to_band(self.K, bw)
+        self._m_band = to_band(self.M, bw)
+        br, bc = block_band_index(structure)
+        self._br = br.ravel()
+        self._bc = bc.ravel()
+        tr = structure.translational()
+        fr = structure.free[tr]
+        self._block_mask = (fr[:, :, None] & fr[:, None, :]).astype(float)
+        self._cache: dict[float, NDArray] = {}
+        scale = np.abs(self.K.diagonal()).max()
+        self._ref = float(scale)
+
+    def _constant_band(self, dt: float) -> NDArray:
+        ab = self._cache.get(dt)
+        if ab is None:
+            cv = self.gamma / (self.beta * dt)
+            cm = 1.0 / (self.beta * dt * dt)
+            op = 1.0 + self.alpha
+            ab = op * (1 + cv * self.a1) * self._k_band + (cm + op * cv * self.a0) * self._m_band
+            constrain_band(ab, self.s.prescribed, self._bw)
+            if len(self._cache) > 8:
+                self._cache.clear()
+            self._cache[dt] = ab
+        return ab
+
+    def history(self, u: NDArray, v: NDArray, f: NDArray) -> NDArray:
+        """g = C v + K u - f."""
+        return self.a0 * (self.M @ v) + self.K @ (u + self.a1 * v) - f
+
+    def initial_state(self, t: float, u: NDArray, flow: FlowFn) -> State:
+        """A state at rest in shape u (velocity 0, acceleration from equilibrium not needed)."""
+        v = np.zeros_like(u)
+        fv, fa = flow(t)
+        f = evaluate(self.model, u, v, fv, fa, self.s.ndof)
+        return State(t, u.copy(), v, np.zeros_like(u), self.history(u, v, f.vector))
+
+    def step(self, state: State, dt: float, prescribed: NDArray, flow: FlowFn) -> tuple[
+            State, StepInfo]:
+        """Advance ``state`` by ``dt`` [s] with prescribed dof values at the new time.
+
+        Raises
+        ------
+        StepFailed
+            If Newton does not converge within ``max_iterations`` or values become non-finite.
+        """
+        s = self.s
+        beta, gamma, alpha = self.beta, self.gamma, self.alpha
+        t1 = state.t + dt
+        u_star = state.u + dt * state.v + dt * dt * (0.5 - beta) * state.a
+        v_star = state.v + dt * (1 - gamma) * state.a
+        u = u_star.copy()
+        u[s.prescribed] = prescribed
+        fv, fa = flow(t1)
+        ab0 = self._constant_band(dt)
+        cv = gamma / (beta * dt)
+        op = 1.0 + alpha
+        free = s.free
+        tol = self.tolerance
+        res_norm = math.inf
+        for it in range(self.max_iterations + 1):
+            a = (u - u_star) / (beta * dt * dt)
+            v = v_star + gamma * dt * a
+            forces = evaluate(self.model, u, v, fv, fa, s.ndof)
+            g = self.a0 * (self.M @ v) + self.K @ (u + self.a1 * v) - forces.vector
+            r = self.M @ a + op * g - alpha * state.g
+            r[~free] = 0.0
+            res_norm = float(np.max(np.abs(r)))
+            scale = float(np.max(np.abs(forces.vector))) + 1.0
+            if not math.isfinite(res_norm):
+                raise StepFailed(f"non-finite residual at t = {t1:.3f} s")
+            if it > 0 and (res_norm <= tol * scale or float(np.max(np.abs(du))) <= 1e-12):
+                new = State(t1, u, v, a, g)
+                return new, StepInfo(True, it, res_norm / scale, forces)
+            if it == self.max_iterations:
+                break
+            blocks = -op * (forces.d_disp + cv * forces.d_vel) * self._block_mask
+            ab = ab0.copy()
+            ab[self._br, self._bc] += blocks.ravel()
+            du = sla.solve_banded((self._bw, self._bw), ab, -r, overwrite_ab=True,
+                                  overwrite_b=True, check_finite=False)
+            u = u + du
+        raise StepFailed(f"Newton did not converge at t = {t1:.3f} s "
+                         f"(residual {res_norm:.3e} N after {self.max_iterations} iterations)")
+
+    def static(self, u0: NDArray, prescribed: NDArray, flow_vel: NDArray,
+               max_iterations: int = 100) -> tuple[NDArray, Forces, int]:
+        """Static equilibrium K u = f(u, 0) (Newton with backtracking) from ``u0``."""
+        s = self.s
+        u = u0.copy()
+        u[s.prescribed] = prescribed
+        zero_v = np.zeros_like(u)
+        acc = np.zeros_like(flow_vel)
+        kb = self._k_band.copy()
+        constrain_band(kb, s.prescribed, self._bw)
+
+        def residual(uu: NDArray) -> tuple[NDArray, Forces]:
+            f = evaluate(self.model, uu, zero_v, flow_vel, acc, s.ndof)
+            rr = self.K @ uu - f.vector
+            rr[~s.free] = 0.0
+            return rr, f
+
+        r, forces = residual(u)
+        scale = float(np.max(np.abs(forces.vector))) + 1.0
+        for it in range(1, max_iterations + 1):
+            blocks = -forces.d_disp * self._block_mask
+            ab = kb.copy()
+            ab[self._br, self._bc] += blocks.ravel()
+            du = sla.solve_banded((self._bw, self._bw), ab, -r, overwrite_ab=True,
+                                  check_finite=False)
+            norm0 = float(np.linalg.norm(r))
+            lam = 1.0
+            for _ in range(30):
+                u_try = u + lam * du
+                r_try, f_try = residual(u_try)
+                if np.linalg.norm(r_try) <= (1 - 1e-4 * lam) * norm0 or lam < 1e-3:
+                    break
+                lam *= 0.5
+            u, r, forces = u_try, r_try, f_try
+            if not np.all(np.isfinite(u)):
+                raise StepFailed("static solve produced non-finite values")
+            if float(np.max(np.abs(r))) <= self.tolerance * scale and lam == 1.0:
+                return u, forces, it
+        raise StepFailed(f"static solve did not converge (residual {np.max(np.abs(r)):.3e} N)")

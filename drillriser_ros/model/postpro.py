@@ -1,0 +1,193 @@
+"""Post-processing: bending moments, shear, tensions, von Mises stress and flex-joint angles."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import beam
+from .assembly import DISP, DRILLSTRING, RISER, SLOPE, X, Y, Structure
+from .config import Case
+from .forces import Forces
+from .sections import Section
+from .tension import TensionProfile, hydrostatic_pressure, true_wall_tension
+
+
+@dataclass(frozen=True)
+class PipeResponse:
+    """Response of one pipe at every node level (arrays of length n, or [n, 2] for vectors)."""
+
+    #: Lateral position (east, north) of the centre line [m] [n, 2].
+    position: NDArray
+    #: Slope dw/dz (x, y) [-] [n, 2].
+    slope: NDArray
+    #: Bending moment components (about the curvature in xz and yz planes) [N m] [n, 2].
+    moment: NDArray
+    #: Shear force components [N] [n, 2].
+    shear: NDArray
+    #: Effective tension [N] [n].
+    effective_tension: NDArray
+    #: True wall tension [N] [n].
+    wall_tension: NDArray
+    #: Maximum von Mises stress over the outer fibre [Pa] [n].
+    von_mises: NDArray
+
+    @property
+    def deflection(self) -> NDArray:
+        """Magnitude of the lateral displacement [m] [n]."""
+        return np.hypot(self.position[:, 0], self.position[:, 1])
+
+    @property
+    def moment_magnitude(self) -> NDArray:
+        """Magnitude of the bending moment [N m] [n]."""
+        return np.hypot(self.moment[:, 0], self.moment[:, 1])
+
+    @property
+    def rotation(self) -> NDArray:
+        """Inclination of the axis from vertical [rad] [n]."""
+        return np.arctan(np.hypot(self.slope[:, 0], self.slope[:, 1]))
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """The twin's state at one instant, in engineering quantities."""
+
+    #: Time [s].
+    t: float
+    #: Node heights above the mudline [m].
+    z: NDArray
+    riser: PipeResponse
+    #: None for the riser-alone model.
+    drillstring: PipeResponse | None
+    #: Contact normal force per node [N] [n].
+    contact_force: NDArray
+    #: Hydrodynamic load on the riser per length (east, north) [N/m] [n, 2].
+    riser_load: NDArray
+    #: Upper / lower flex joint inclination components (x, y) [rad].
+    upper_joint: NDArray
+    lower_joint: NDArray
+    #: Upper / lower flex joint stiffness [N m/rad].
+    upper_joint_stiffness: float
+    lower_joint_stiffness: float
+    #: Vessel offset applied at the riser top (east, north) [m].
+    vessel_offset: NDArray
+
+    @property
+    def upper_joint_angle(self) -> float:
+        """Upper flex joint angle: inclination of the riser axis from vertical at the top [rad]."""
+        return float(math.atan(math.hypot(*self.upper_joint)))
+
+    @property
+    def lower_joint_angle(self) -> float:
+        """Lower flex joint angle: inclination from vertical at the lower flex joint [rad]."""
+        return float(math.atan(math.hypot(*self.lower_joint)))
+
+    @property
+    def upper_joint_moment(self) -> float:
+        """Moment carried by the upper flex joint [N m]."""
+        return self.upper_joint_stiffness * self.upper_joint_angle
+
+    @property
+    def lower_joint_moment(self) -> float:
+        """Moment carried by the lower flex joint [N m]."""
+        return self.lower_joint_stiffness * self.lower_joint_angle
+
+
+def nodal_derivatives(w: NDArray, th: NDArray, z: NDArray) -> tuple[NDArray, NDArray]:
+    """Second and third derivative of the Hermite interpolant at the nodes.
+
+    Interior values are the average of the two adjacent elements' end values.
+    """
+    h = np.diff(z)
+    loc = np.stack([w[:-1], th[:-1], w[1:], th[1:]], axis=1)
+    k0 = np.einsum("ej,ej->e", beam.shape_dz2(np.zeros_like(h), h), loc)
+    k1 = np.einsum("ej,ej->e", beam.shape_dz2(np.ones_like(h), h), loc)
+    d3 = np.einsum("ej,ej->e", beam.shape_dz3(h), loc)
+    curv = np.zeros_like(z)
+    third = np.zeros_like(z)
+    curv[:-1] += k0
+    curv[1:] += k1
+    curv[1:-1] *= 0.5
+    third[:-1] += d3
+    third[1:] += d3
+    third[1:-1] *= 0.5
+    return curv, third
+
+
+def von_mises_outer(axial: NDArray, bending: NDArray, p_in: NDArray, p_out: NDArray,
+                    r_in: float, r_out: float) -> NDArray:
+    """Largest von Mises stress [Pa] on the outer fibre (both sides of the bending axis).
+
+    Axial stress = axial +/- bending; hoop stress from Lame's thick-wall solution at r_out;
+    radial stress -p_out; shear from torsion neglected.
+    """
+    ri2, ro2 = r_in**2, r_out**2
+    hoop = (2 * p_in * ri2 - p_out * (ro2 + ri2)) / (ro2 - ri2)
+    radial = -p_out
+    out = np.zeros_like(axial)
+    for sign in (1.0, -1.0):
+        sz = axial + sign * bending
+        vm = np.sqrt(0.5 * ((sz - hoop) ** 2 + (hoop - radial) ** 2 + (radial - sz) ** 2))
+        out = np.maximum(out, vm)
+    return out
+
+
+def pipe_response(case: Case, structure: Structure, u: NDArray, pipe: int, section: Section,
+                  tension: TensionProfile, p_in_density: float, p_out_density: float
+                  ) -> PipeResponse:
+    """Engineering response of one pipe from the global displacement vector."""
+    z = structure.z
+    pos = np.zeros((z.size, 2))
+    slope = np.zeros((z.size, 2))
+    moment = np.zeros((z.size, 2))
+    shear = np.zeros((z.size, 2))
+    for comp in (X, Y):
+        w = u[structure.dof(pipe, comp, DISP)]
+        th = u[structure.dof(pipe, comp, SLOPE)]
+        curv, third = nodal_derivatives(w, th, z)
+        pos[:, comp] = w
+        slope[:, comp] = th
+        moment[:, comp] = section.bending_stiffness * curv
+        shear[:, comp] = -section.bending_stiffness * third
+    te = tension(z)
+    depth = case.water_depth - z
+    p_in = hydrostatic_pressure(p_in_density, case.gravity, depth)
+    p_out = hydrostatic_pressure(p_out_density, case.gravity, depth)
+    tw = true_wall_tension(te, p_in, section.inner_area, p_out, section.outer_area)
+    m_abs = np.hypot(moment[:, 0], moment[:, 1])
+    bending = m_abs * (section.outer_diameter / 2) / section.second_moment
+    vm = von_mises_outer(tw / section.area, bending, p_in, p_out, section.inner_diameter / 2,
+                         section.outer_diameter / 2)
+    return PipeResponse(pos, slope, moment, shear, te, tw, vm)
+
+
+def snapshot(case: Case, structure: Structure, t: float, u: NDArray,
+             forces: Forces | None) -> Snapshot:
+    """A :class:`Snapshot` of displacement vector u with the forces evaluated there."""
+    fl = case.fluids
+    riser = pipe_response(case, structure, u, RISER, structure.riser, structure.riser_tension,
+                          fl.mud_density, fl.seawater_density)
+    ds = None
+    if structure.pipes == 2 and structure.drillstring is not None and \
+            structure.drillstring_tension is not None:
+        ds = pipe_response(case, structure, u, DRILLSTRING, structure.drillstring,
+                           structure.drillstring_tension, fl.mud_density, fl.mud_density)
+    n = structure.nodes
+    cf = np.zeros(n)
+    load = np.zeros((n, 2))
+    if forces is not None:
+        load = forces.riser_load
+        if forces.contact is not None:
+            cf = forces.contact.normal.copy()
+    return Snapshot(t, structure.z, riser, ds, cf, load, riser.slope[-1].copy(),
+                    riser.slope[0].copy(), case.riser.upper_joint_stiffness,
+                    case.riser.lower_joint_stiffness, riser.position[-1].copy())
+
+
+def envelope(values: NDArray) -> dict[str, NDArray]:
+    """min / max / mean / std over the first axis (time) of a [steps, n] array."""
+    return {"min": values.min(axis=0), "max": values.max(axis=0), "mean": values.mean(axis=0),
+            "std": values.std(axis=0)}

@@ -1,0 +1,291 @@
+"""The twin: composes structure, loads and integrator behind a small live API.
+
+    twin = Twin(case)
+    twin.set_inputs(vessel_offset=(12.0, -3.0), wave=(4.0, 10.0, 30.0))
+    info = twin.step()          # one time step of case.time.step seconds
+    snap = twin.snapshot()      # engineering results at the current time
+
+No file, plot or ROS code lives here: callers render the results.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .assembly import DISP, DRILLSTRING, RISER, SLOPE, X, Y, Structure, assemble
+from .config import Case
+from .environment import SeaField, SeaInputs, direction_vector
+from .forces import ForceModel, Forces, evaluate, force_model
+from .integrator import HHTIntegrator, State, StepFailed, StepInfo, rayleigh_coefficients
+from .postpro import Snapshot, snapshot
+from .waves import ramp
+
+#: How many times a failing step is retried with its step halved (1/2, 1/4, ... 1/2^n).
+MAX_STEP_HALVINGS = 4
+
+
+@dataclass(frozen=True)
+class TwinState:
+    """Everything needed to resume the twin exactly (see :meth:`Twin.save_state`)."""
+
+    integrator: State
+    #: Wave phase omega t accumulated over input changes [rad].
+    phase: float
+    #: Filtered vessel offset and its rate (east, north) [m], [m/s].
+    offset: NDArray
+    offset_rate: NDArray
+    #: Time since the start of the run, for the wave ramp [s].
+    elapsed: float
+
+
+def critically_damped(y0: NDArray, yd0: NDArray, omega: float, dt: float
+                      ) -> tuple[NDArray, NDArray]:
+    """Exact step of y'' + 2 omega y' + omega^2 y = 0 over dt: (y, y')."""
+    e = math.exp(-omega * dt)
+    c = yd0 + omega * y0
+    return (y0 + c * dt) * e, (yd0 - omega * c * dt) * e
+
+
+class Twin:
+    """Live pipe-in-pipe model of ``case``: set inputs, step, read snapshots."""
+
+    def __init__(self, case: Case, start_static: bool | None = None) -> None:
+        self.case = case
+        self._ttr_riser: float | None = None
+        self._ttr_ds: float | None = None
+        self._wob: float | None = None
+        self.inputs = SeaInputs.from_case(case)
+        self.offset_target = np.array([case.vessel.offset_x, case.vessel.offset_y], float)
+        self._build()
+        self.sea = SeaField(case, self.structure.z, self.inputs)
+        start_static = case.time.start_from_static if start_static is None else start_static
+        self.reset(start_static)
+
+    # ------------------------------------------------------------------ set-up
+    def _build(self) -> None:
+        c = self.case
+        self.structure: Structure = assemble(c, self._ttr_riser, self._ttr_ds, self._wob)
+        self.forces_model: ForceModel = force_model(c, self.structure)
+        self.integrator = HHTIntegrator(
+            self.structure, self.forces_model,
+            rayleigh_coefficients(c.damping.ratio, c.damping.frequency_low,
+                                  c.damping.frequency_high),
+            alpha=c.time.hht_alpha, tolerance=c.time.tolerance,
+            max_iterations=c.time.max_iterations)
+
+    def reset(self, start_static: bool = True) -> None:
+        """Restart at t = 0: from the static equilibrium, or straight and at rest (Eq. 10)."""
+        s = self.structure
+        offset = self.offset_target.copy()
+        self._offset = offset
+        self._offset_rate = np.zeros(2)
+        self._phase = 0.0
+        self._elapsed = 0.0
+        u = np.zeros(s.ndof)
+        if start_static:
+            u, _, _ = self.integrator.static(u, self._prescribed(0.0, offset, 0.0, 0.0),
+                                             self.sea.current)
+        else:
+            u[s.prescribed] = self._prescribed(0.0, offset, 0.0, 0.0)
+        flow = self._flow_fn(0.0, 0.0, 0.0)
+        self.state = self.integrator.initial_state(0.0, u, flow)
+        self.last_forces: Forces | None = evaluate(self.forces_model, self.state.u,
+                                                   self.state.v, *flow(0.0), s.ndof)
+        self.last_info: StepInfo | None = None
+
+    # ------------------------------------------------------------------ inputs
+    def set_inputs(self, *, vessel_offset: tuple[float, float] | NDArray | None = None,
+                   current_velocity: tuple[float, float] | None = None,
+                   current_profile: NDArray | tuple | None = None,
+                   wave: tuple[float, float, float] | None = None,
+                   wind_velocity: tuple[float, float] | None = None) -> None:
+        """Change live inputs; nothing is rebuilt except the sea field when the sea changes.
+
+        Parameters
+        ----------
+        vessel_offset
+            Target horizontal offset of the riser top (east, north) [m]; the applied offset
+            follows it through a critically damped filter of ``case.vessel.filter_time``.
+        current_velocity
+            Surface velocity of the tidal/background current (east, north) [m/s].
+        current_profile
+            Rows (depth below surface [m], east, north [m/s]); an empty table returns to the law.
+        wave
+            (height [m], period [s], direction of travel [deg]).
+        wind_velocity
+            Wind at 10 m (east, north) [m/s].
+        """
+        if vessel_offset is not None:
+            off = np.asarray(vessel_offset, float)
+            if off.shape != (2,) or not np.all(np.isfinite(off)):
+                raise ValueError(f"vessel_offset must be 2 finite numbers, got {vessel_offset!r}")
+            self.offset_target = off.copy()
+        new = self.inputs
+        if current_velocity is not None:
+            new = replace(new, current_velocity=_pair(current_velocity, "current_velocity"))
+        if wind_velocity is not None:
+            new = replace(new, wind_velocity=_pair(wind_velocity, "wind_velocity"))
+        if current_profile is not None:
+            rows = tuple(tuple(float(c) for c in r) for r in np.asarray(current_profile, float)
+                         .reshape(-1, 3)) if len(current_profile) else ()
+            new = replace(new, current_profile=rows)
+        if wave is not None:
+            h, p, d = (float(x) for x in wave)
+            if not (math.isfinite(h) and math.isfinite(p) and math.isfinite(d)) or h < 0 or p <= 0:
+                raise ValueError(f"wave must be (height >= 0 m, period > 0 s, direction deg), "
+                                 f"got {wave!r}")
+            new = replace(new, wave_height=h, wave_period=p, wave_direction=d)
+        if new != self.inputs:
+            self.inputs = new
+            self.sea.set(new)
+
+    def set_operating(self, *, riser_top_tension_ratio: float | None = None,
+                      drillstring_top_tension_ratio: float | None = None,
+                      weight_on_bit: float | None = None) -> None:
+        """Change top tensions or weight on bit [N]: rebuilds the stiffness, keeps the state."""
+        for name, v in (("riser_top_tension_ratio", riser_top_tension_ratio),
+                        ("drillstring_top_tension_ratio", drillstring_top_tension_ratio),
+                        ("weight_on_bit", weight_on_bit)):
+            if v is not None and (not math.isfinite(v) or v < 0):
+                raise ValueError(f"{name} must be finite and >= 0, got {v!r}")
+        if riser_top_tension_ratio is not None:
+            self._ttr_riser = riser_top_tension_ratio
+        if drillstring_top_tension_ratio is not None:
+            self._ttr_ds = drillstring_top_tension_ratio
+        if weight_on_bit is not None:
+            self._wob = weight_on_bit
+        old = self.state
+        self._build()
+        # the history vector depends on K: recompute it for the current state
+        fv, fa = self._flow_fn(old.t, self._phase, self._elapsed)(old.t)
+        f = evaluate(self.forces_model, old.u, old.v, fv, fa, self.structure.ndof)
+        self.state = State(old.t, old.u, old.v, old.a,
+                           self.integrator.history(old.u, old.v, f.vector))
+
+    @property
+    def riser_top_tension(self) -> float:
+        """Riser top effective tension in use [N]."""
+        return self.structure.riser_tension.top_tension
+
+    @property
+    def drillstring_top_tension(self) -> float:
+        """Drillstring top effective tension in use [N] (0 without drillstring)."""
+        t = self.structure.drillstring_tension
+        return t.top_tension if t is not None else 0.0
+
+    # ------------------------------------------------------------------ stepping
+    def _bit(self, t: float) -> NDArray:
+        ds = self.case.drillstring
+        f = ds.bit_frequency or abs(ds.rpm) / 60.0
+        return ds.bit_amplitude * math.sin(2 * math.pi * f * t) * direction_vector(
+            ds.bit_direction)
+
+    def _prescribed(self, t: float, offset: NDArray, phase: float, elapsed: float) -> NDArray:
+        s = self.structure
+        vals = np.zeros(s.ndof)
+        top = offset + self._vessel_wave(phase, elapsed)
+        n = s.nodes - 1
+        bit = self._bit(t)
+        for comp in (X, Y):
+            vals[s.dof(RISER, comp, DISP)[n]] = top[comp]
+            if s.pipes == 2:
+                vals[s.dof(DRILLSTRING, comp, DISP)[n]] = top[comp]
+                vals[s.dof(DRILLSTRING, comp, DISP)[0]] = bit[comp]
+                vals[s.dof(DRILLSTRING, comp, SLOPE)[0]] = 0.0
+        return vals[s.prescribed]
+
+    def _vessel_wave(self, phase: float, elapsed: float) -> NDArray:
+        amp = self.case.vessel.wave_motion_amplitude
+        if amp == 0.0:
+            return np.zeros(2)
+        scale = ramp(elapsed, self.case.environment.wave.ramp_time)
+        return amp * scale * math.sin(phase) * self.sea.wave_dir
+
+    def _flow_fn(self, t_ref: float, phase_ref: float, elapsed_ref: float):
+        """Flow at time t for a wave phase and ramp clock known at t_ref."""
+        omega = self.sea.omega
+        ramp_time = self.case.environment.wave.ramp_time
+
+        def flow(t: float) -> tuple[NDArray, NDArray]:
+            scale = ramp(elapsed_ref + t - t_ref, ramp_time)
+            return self.sea.flow(phase_ref + omega * (t - t_ref), scale)
+        return flow
+
+    def _advance(self, dt: float) -> StepInfo:
+        st = self.state
+        omega = max(1.0 / max(self.case.vessel.filter_time, 1e-9), 0.0)
+        y, yd = critically_damped(self._offset - self.offset_target, self._offset_rate,
+                                  omega, dt)
+        offset = self.offset_target + y
+        phase1 = self._phase + self.sea.omega * dt
+        presc = self._prescribed(st.t + dt, offset, phase1, self._elapsed + dt)
+        new, info = self.integrator.step(st, dt, presc,
+                                         self._flow_fn(st.t, self._phase, self._elapsed))
+        if not np.all(np.isfinite(new.u)):
+            raise StepFailed(f"non-finite displacement at t = {new.t:.3f} s")
+        self.state = new
+        self._offset, self._offset_rate = offset, yd
+        self._phase = phase1
+        self._elapsed += dt
+        self.last_forces = info.forces
+        self.last_info = info
+        return info
+
+    def step(self, dt: float | None = None) -> StepInfo:
+        """Advance one step of ``dt`` [s] (default ``case.time.step``).
+
+        A step that fails is rolled back and retried as 2, 4, ... substeps (up to
+        ``MAX_STEP_HALVINGS`` halvings); if it still fails the state is restored and
+        :class:`StepFailed` is raised.
+        """
+        dt = self.case.time.step if dt is None else float(dt)
+        if not (dt > 0 and math.isfinite(dt)):
+            raise ValueError(f"time step must be a positive number of seconds, got {dt!r}")
+        saved = self.save_state()
+        for level in range(MAX_STEP_HALVINGS + 1):
+            parts = 2**level
+            try:
+                info = None
+                for _ in range(parts):
+                    info = self._advance(dt / parts)
+                assert info is not None
+                return info
+            except (StepFailed, np.linalg.LinAlgError, FloatingPointError, ValueError):
+                self.restore_state(saved)
+        raise StepFailed(f"step of {dt} s failed even in {2**MAX_STEP_HALVINGS} substeps "
+                         f"at t = {self.state.t:.3f} s")
+
+    @property
+    def time(self) -> float:
+        """Model time [s]."""
+        return self.state.t
+
+    def save_state(self) -> TwinState:
+        """A copy of the full dynamic state."""
+        return TwinState(self.state.copy(), self._phase, self._offset.copy(),
+                         self._offset_rate.copy(), self._elapsed)
+
+    def restore_state(self, saved: TwinState) -> None:
+        """Return to a state from :meth:`save_state` (same structure assumed)."""
+        self.state = saved.integrator.copy()
+        self._phase = saved.phase
+        self._offset = saved.offset.copy()
+        self._offset_rate = saved.offset_rate.copy()
+        self._elapsed = saved.elapsed
+
+    # ------------------------------------------------------------------ results
+    def snapshot(self) -> Snapshot:
+        """Engineering results at the current time."""
+        return snapshot(self.case, self.structure, self.state.t, self.state.u,
+                        self.last_forces)
+
+
+def _pair(value: tuple[float, float] | NDArray, name: str) -> tuple[float, float]:
+    arr = np.asarray(value, float)
+    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be 2 finite numbers, got {value!r}")
+    return float(arr[0]), float(arr[1])
