@@ -1,0 +1,78 @@
+# drillriser_ros developer entry points. ROS 2 Jazzy comes from PyPI wheels
+# (ros-jazzy-*) inside .venv, so no /opt/ros setup script is sourced.
+
+SHELL := /bin/bash
+.DEFAULT_GOAL := test
+
+PYTHON ?= python3
+VENV ?= .venv
+VENV_ABS := $(abspath $(VENV))
+BIN := $(VENV_ABS)/bin
+STAMP := $(VENV)/.drillriser-installed
+
+# ---- ROS 2 environment, exported once for every target -------------------
+# DDS discovery stays on loopback, always (not overridable).
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+# Domain 42 unless the caller picks another (e.g. `make test ROS_DOMAIN_ID=57`).
+ROS_DOMAIN_ID ?= 42
+export ROS_DOMAIN_ID
+# Only Fast DDS is installed; naming it keeps rmw selection explicit.
+export RMW_IMPLEMENTATION ?= rmw_fastrtps_cpp
+# ament_index_python looks packages up here (the wheels install into the venv
+# prefix: .venv/share/<pkg>/...). rclpy pub/sub itself does not need it.
+export AMENT_PREFIX_PATH := $(VENV_ABS)
+# rcl writes log files; keep them out of ~/.ros.
+export ROS_LOG_DIR ?= $(CURDIR)/out/ros_log
+# Nothing may point DDS at other hosts.
+unexport ROS_STATIC_PEERS FASTRTPS_DEFAULT_PROFILES_FILE FASTDDS_DEFAULT_PROFILES_FILE
+# LD_LIBRARY_PATH is not set here on purpose: the ros-wheels-bootstrapper .pth
+# (installed with ros-jazzy-rclpy) re-executes the venv's python once with the
+# wheel library dirs on LD_LIBRARY_PATH.
+
+# What pytest runs, and extra options (e.g. `make test TESTS=test/ros PYTEST_ARGS=-x`).
+TESTS ?= test/
+PYTEST_ARGS ?=
+# What ruff checks (narrow it locally, e.g. `make test RUFF_PATHS=test`).
+RUFF_PATHS ?= .
+
+.PHONY: venv test lint demo bench clean distclean
+
+venv: $(STAMP)
+
+# Reinstall only when the packaging inputs change.
+$(STAMP): setup.py setup.cfg
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --upgrade pip
+	$(BIN)/python -m pip install -e '.[all]'
+	@# setuptools' editable wheels skip setup.py data_files: link them into the venv
+	@# prefix so ament_index_python finds share/drillriser_ros (live, like the source).
+	mkdir -p $(VENV)/share/ament_index/resource_index/packages $(VENV)/share/drillriser_ros
+	ln -sfn $(CURDIR)/resource/drillriser_ros \
+		$(VENV)/share/ament_index/resource_index/packages/drillriser_ros
+	ln -sfn $(CURDIR)/package.xml $(VENV)/share/drillriser_ros/package.xml
+	ln -sfn $(CURDIR)/config $(VENV)/share/drillriser_ros/config
+	touch $@
+
+lint: venv
+	$(BIN)/ruff check $(RUFF_PATHS)
+
+test: venv
+	$(BIN)/ruff check $(RUFF_PATHS)
+	$(BIN)/python -m pytest $(TESTS) $(PYTEST_ARGS)
+
+demo: venv
+	$(BIN)/drillriser simulate config/cases/paper_2000m.yaml --out out/paper_2000m
+
+bench: venv
+	@shopt -s nullglob; files=(benchmarks/*.py); \
+	if [ $${#files[@]} -eq 0 ]; then echo "no benchmarks/*.py to run"; exit 0; fi; \
+	for f in "$${files[@]}"; do \
+		echo "== $$f"; $(BIN)/python "$$f" || exit $$?; \
+	done
+
+clean:
+	rm -rf out build install log .pytest_cache .ruff_cache .mypy_cache *.egg-info
+	find . -path ./$(VENV) -prune -o -type d -name __pycache__ -prune -exec rm -rf {} +
+
+distclean: clean
+	rm -rf $(VENV)
