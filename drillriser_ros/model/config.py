@@ -101,6 +101,8 @@ class Contact:
                           lo_open=True)
     #: Coulomb friction coefficient [-].
     friction: float = _f(0.05, "-", 0.0, 2.0, "friction coefficient mu")
+    #: Half-width of the rounding of the contact switch about the gap [m] (0: sharp).
+    smoothing: float = _f(0.002, "m", 0.0, 0.1, "contact switch rounding half-width")
     #: Regularisation velocity of Coulomb friction [m/s].
     slip_velocity: float = _f(0.01, "m/s", 0.0, 10.0, "friction regularisation velocity",
                               lo_open=True)

@@ -30,6 +30,8 @@ class ContactUnits:
     slip_velocity: float
     #: Drillstring surface speed omega R from rotation [m/s] (positive counter-clockwise).
     surface_speed: float
+    #: Half-width s of the rounding of the contact switch [m] (0: a sharp switch).
+    smoothing: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -62,32 +64,49 @@ def contact_forces(units: ContactUnits, d: NDArray, d_dot: NDArray) -> ContactRe
     jd = np.zeros((n_units, 2, 2))
     jv = np.zeros((n_units, 2, 2))
     delta = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2)
-    active = delta >= units.gap
+    sm = units.smoothing
+    active = delta > units.gap - sm if sm > 0 else delta >= units.gap
     if not np.any(active):
         return ContactResult(force, normal, active, jd, jv)
     idx = np.nonzero(active)[0]
-    k = units.stiffness[idx]
+    kk = units.stiffness[idx]
     dl = delta[idx]
-    nv = d[idx] / dl[:, None]
-    tv = np.column_stack([-nv[:, 1], nv[:, 0]])
-    nf = k * (dl - units.gap)
-    dd = d_dot[idx]
-    vs = -(tv[:, 0] * dd[:, 0] + tv[:, 1] * dd[:, 1]) - units.surface_speed
+    nx = d[idx, 0] / dl
+    ny = d[idx, 1] / dl
+    pen = dl - units.gap
+    nf = kk * pen
+    k = kk  # dN/d delta
+    if sm > 0:
+        ramp = pen < sm
+        if np.any(ramp):
+            q = np.where(ramp, pen + sm, 0.0)
+            nf = np.where(ramp, kk * q * q / (4 * sm), nf)
+            k = np.where(ramp, kk * q / (2 * sm), kk)
+    ddx = d_dot[idx, 0]
+    ddy = d_dot[idx, 1]
+    # t = (-ny, nx); v_s = -t . d_dot - omega R
+    vs = ny * ddx - nx * ddy - units.surface_speed
     phi, dphi = friction_shape(vs, units.slip_velocity)
     mu = units.friction
-    f = nf[:, None] * nv - (mu * nf * phi)[:, None] * tv
-    nn = nv[:, :, None] * nv[:, None, :]
-    tt = tv[:, :, None] * tv[:, None, :]
-    tn = tv[:, :, None] * nv[:, None, :]
-    nt = nv[:, :, None] * tv[:, None, :]
-    d_dot_n = dd[:, 0] * nv[:, 0] + dd[:, 1] * nv[:, 1]
-    a = (k[:, None, None] * nn + (nf / dl)[:, None, None] * tt
-         - mu * ((phi * k)[:, None, None] * tn
-                 + (nf * dphi * d_dot_n / dl)[:, None, None] * tt
-                 - (nf * phi / dl)[:, None, None] * nt))
-    b = (mu * nf * dphi)[:, None, None] * tt
-    force[idx] = f
+    fr = mu * nf * phi
+    force[idx, 0] = nf * nx + fr * ny
+    force[idx, 1] = nf * ny - fr * nx
     normal[idx] = nf
-    jd[idx] = a
-    jv[idx] = b
+    # A = c1 nn + c2 tt - mu c3 tn + mu c5 nt  (see module docstring for the symbols)
+    c1 = k
+    c2 = nf / dl - mu * nf * dphi * (ddx * nx + ddy * ny) / dl
+    c3 = mu * phi * k
+    c5 = mu * nf * phi / dl
+    nxx, nyy, nxy = nx * nx, ny * ny, nx * ny
+    # nn = [[nxx, nxy], [nxy, nyy]]; tt = [[nyy, -nxy], [-nxy, nxx]]
+    # tn = t n^T = [[-nxy, -nyy], [nxx, nxy]]; nt = tn^T
+    jd[idx, 0, 0] = c1 * nxx + c2 * nyy + (c3 - c5) * nxy
+    jd[idx, 0, 1] = (c1 - c2) * nxy + c3 * nyy + c5 * nxx
+    jd[idx, 1, 0] = (c1 - c2) * nxy - c3 * nxx - c5 * nyy
+    jd[idx, 1, 1] = c1 * nyy + c2 * nxx - (c3 - c5) * nxy
+    b = mu * nf * dphi
+    jv[idx, 0, 0] = b * nyy
+    jv[idx, 0, 1] = -b * nxy
+    jv[idx, 1, 0] = -b * nxy
+    jv[idx, 1, 1] = b * nxx
     return ContactResult(force, normal, active, jd, jv)

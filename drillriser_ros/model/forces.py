@@ -56,7 +56,8 @@ def force_model(case: Case, structure: Structure) -> ForceModel:
         units = ContactUnits(stiffness=case.contact.stiffness * trib, gap=annulus_gap(case),
                              friction=case.contact.friction,
                              slip_velocity=case.contact.slip_velocity,
-                             surface_speed=2 * math.pi * ds.rpm / 60 * ds.outer_diameter / 2)
+                             surface_speed=2 * math.pi * ds.rpm / 60 * ds.outer_diameter / 2,
+                             smoothing=case.contact.smoothing)
     return ForceModel(drag, inertia, units, structure.translational(), trib)
 
 
@@ -64,38 +65,39 @@ def evaluate(model: ForceModel, u: NDArray, v: NDArray, flow_vel: NDArray, flow_
              ndof: int) -> Forces:
     """Forces at displacement u and velocity v for flow velocity/acceleration [n, 2] at nodes."""
     tr = model.translational
-    m = tr.shape[1]
-    n = tr.shape[0]
-    ut = u[tr]
-    vt = v[tr]
+    n, m = tr.shape
     f = np.zeros(ndof)
     jd = np.zeros((n, m, m))
     jv = np.zeros((n, m, m))
-    w = flow_vel - vt[:, 0:2]
+    rx, ry = tr[:, 0], tr[:, 1]
+    w = flow_vel.copy()
+    w[:, 0] -= v[rx]
+    w[:, 1] -= v[ry]
     fd, dfdw = drag_force(model.drag_coef, w)
-    fi = inertia_force(model.inertia_coef, flow_acc)
-    f_r = fd + fi
-    jv[:, 0:2, 0:2] -= dfdw
+    load = fd + inertia_force(model.inertia_coef, flow_acc)
+    jv[:, 0:2, 0:2] = -dfdw
+    f[rx] = load[:, 0]
+    f[ry] = load[:, 1]
     res = None
     if model.contact is not None:
-        d = ut[:, 0:2] - ut[:, 2:4]
-        dd = vt[:, 0:2] - vt[:, 2:4]
+        dx, dy = tr[:, 2], tr[:, 3]
+        d = np.column_stack([u[rx] - u[dx], u[ry] - u[dy]])
+        dd = np.column_stack([v[rx] - v[dx], v[ry] - v[dy]])
         res = contact_forces(model.contact, d, dd)
-        f_r = f_r - res.force
-        f_ds = res.force
-        f[tr[:, 2]] = f_ds[:, 0]
-        f[tr[:, 3]] = f_ds[:, 1]
+        fc = res.force
+        f[rx] -= fc[:, 0]
+        f[ry] -= fc[:, 1]
+        f[dx] = fc[:, 0]
+        f[dy] = fc[:, 1]
         a, b = res.d_disp, res.d_vel
-        # f_ds = F(d), f_r = -F(d), d = u_r - u_ds
-        jd[:, 0:2, 0:2] -= a
-        jd[:, 0:2, 2:4] += a
-        jd[:, 2:4, 0:2] += a
-        jd[:, 2:4, 2:4] -= a
+        # f_ds = F(d), f_riser = -F(d), d = u_riser - u_ds
+        jd[:, 0:2, 0:2] = -a
+        jd[:, 0:2, 2:4] = a
+        jd[:, 2:4, 0:2] = a
+        jd[:, 2:4, 2:4] = -a
         jv[:, 0:2, 0:2] -= b
-        jv[:, 0:2, 2:4] += b
-        jv[:, 2:4, 0:2] += b
-        jv[:, 2:4, 2:4] -= b
-    f[tr[:, 0]] = f_r[:, 0]
-    f[tr[:, 1]] = f_r[:, 1]
-    load = (fd + fi) / model.tributary[:, None]
+        jv[:, 0:2, 2:4] = b
+        jv[:, 2:4, 0:2] = b
+        jv[:, 2:4, 2:4] = -b
+    load /= model.tributary[:, None]
     return Forces(f, jd, jv, res, load)

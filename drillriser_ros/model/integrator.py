@@ -15,8 +15,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 from numpy.typing import NDArray
+from scipy.linalg.lapack import dgbtrf, dgbtrs
 
 from .assembly import Structure, block_band_index, constrain_band, to_band
 from .forces import ForceModel, Forces, evaluate
@@ -93,6 +93,14 @@ class HHTIntegrator:
         fr = structure.free[tr]
         self._block_mask = (fr[:, :, None] & fr[:, None, :]).astype(float)
         self._cache: dict[float, NDArray] = {}
+        self._lu: NDArray | None = None
+        self._piv: NDArray | None = None
+        self._lu_dt = 0.0
+        self._lu_active: NDArray | None = None
+        #: Refactor when an iteration reduces the residual by less than this factor.
+        self.refactor_ratio = 0.1
+        #: Number of LU factorisations so far (for benchmarks).
+        self.factorizations = 0
         scale = np.abs(self.K.diagonal()).max()
         self._ref = float(scale)
 
@@ -134,15 +142,16 @@ class HHTIntegrator:
         t1 = state.t + dt
         u_star = state.u + dt * state.v + dt * dt * (0.5 - beta) * state.a
         v_star = state.v + dt * (1 - gamma) * state.a
-        u = u_star.copy()
+        u = state.u.copy()  # initial guess
         u[s.prescribed] = prescribed
         fv, fa = flow(t1)
-        ab0 = self._constant_band(dt)
         cv = gamma / (beta * dt)
         op = 1.0 + alpha
         free = s.free
         tol = self.tolerance
         res_norm = math.inf
+        prev = math.inf
+        du = np.zeros_like(u)
         for it in range(self.max_iterations + 1):
             a = (u - u_star) / (beta * dt * dt)
             v = v_star + gamma * dt * a
@@ -154,23 +163,63 @@ class HHTIntegrator:
             scale = float(np.max(np.abs(forces.vector))) + 1.0
             if not math.isfinite(res_norm):
                 raise StepFailed(f"non-finite residual at t = {t1:.3f} s")
-            if it > 0 and (res_norm <= tol * scale or float(np.max(np.abs(du))) <= 1e-12):
+            if it > 0 and (res_norm <= tol * scale or float(np.max(np.abs(du))) <= 1e-13):
                 new = State(t1, u, v, a, g)
                 return new, StepInfo(True, it, res_norm / scale, forces)
             if it == self.max_iterations:
                 break
-            blocks = -op * (forces.d_disp + cv * forces.d_vel) * self._block_mask
-            ab = ab0.copy()
-            ab[self._br, self._bc] += blocks.ravel()
-            du = sla.solve_banded((self._bw, self._bw), ab, -r, overwrite_ab=True,
-                                  overwrite_b=True, check_finite=False)
+            active = forces.contact.active if forces.contact is not None else None
+            if self._needs_factor(dt, active, res_norm, prev, it):
+                blocks = -op * (forces.d_disp + cv * forces.d_vel) * self._block_mask
+                self._factor(self._constant_band(dt), blocks, dt, active)
+            prev = res_norm
+            du, info = dgbtrs(self._lu, self._bw, self._bw, -r, self._piv)
             u = u + du
         raise StepFailed(f"Newton did not converge at t = {t1:.3f} s "
                          f"(residual {res_norm:.3e} N after {self.max_iterations} iterations)")
 
+    def _needs_factor(self, dt: float, active: NDArray | None, res: float, prev: float,
+                      it: int) -> bool:
+        """Modified Newton: refactor only when the cached tangent is stale or converges slowly."""
+        if self._lu is None or self._lu_dt != dt:
+            return True
+        if it == 0:
+            same = (active is None and self._lu_active is None) or (
+                active is not None and self._lu_active is not None and
+                np.array_equal(active, self._lu_active))
+            return not same
+        return res > self.refactor_ratio * prev
+
+    def _factor(self, ab0: NDArray, blocks: NDArray, dt: float, active: NDArray | None) -> None:
+        bw = self._bw
+        abf = np.empty((3 * bw + 1, ab0.shape[1]))
+        abf[:bw] = 0.0
+        abf[bw:] = ab0
+        abf[bw + self._br, self._bc] += blocks.ravel()
+        lu, piv, info = dgbtrf(abf, bw, bw, overwrite_ab=1)
+        if info != 0:
+            self._lu = None
+            raise StepFailed(f"singular iteration matrix (LAPACK dgbtrf info {info})")
+        self._lu, self._piv, self._lu_dt = lu, piv, dt
+        self._lu_active = None if active is None else active.copy()
+        self.factorizations += 1
+
     def static(self, u0: NDArray, prescribed: NDArray, flow_vel: NDArray,
-               max_iterations: int = 100) -> tuple[NDArray, Forces, int]:
-        """Static equilibrium K u = f(u, 0) (Newton with backtracking) from ``u0``."""
+               max_iterations: int = 60) -> tuple[NDArray, Forces, int]:
+        """Static equilibrium K u = f(u, 0) from ``u0``: (u, forces, iterations).
+
+        Newton with backtracking first; if that stalls (a drillstring in compression makes the
+        tangent indefinite until contact holds it), pseudo-transient continuation: Newton on
+        (K_t + sigma M_diag) with sigma shrinking as the residual falls (switched evolution
+        relaxation), which follows a heavily damped path to the same equilibrium.
+        """
+        try:
+            return self._static_solve(u0, prescribed, flow_vel, max_iterations, ptc=False)
+        except StepFailed:
+            return self._static_solve(u0, prescribed, flow_vel, 40 * max_iterations, ptc=True)
+
+    def _static_solve(self, u0: NDArray, prescribed: NDArray, flow_vel: NDArray,
+                      max_iterations: int, ptc: bool) -> tuple[NDArray, Forces, int]:
         s = self.s
         u = u0.copy()
         u[s.prescribed] = prescribed
@@ -178,6 +227,7 @@ class HHTIntegrator:
         acc = np.zeros_like(flow_vel)
         kb = self._k_band.copy()
         constrain_band(kb, s.prescribed, self._bw)
+        mdiag = np.where(s.free, self.M.diagonal(), 0.0)
 
         def residual(uu: NDArray) -> tuple[NDArray, Forces]:
             f = evaluate(self.model, uu, zero_v, flow_vel, acc, s.ndof)
@@ -186,24 +236,49 @@ class HHTIntegrator:
             return rr, f
 
         r, forces = residual(u)
-        scale = float(np.max(np.abs(forces.vector))) + 1.0
+        sigma = 1.0 if ptc else 0.0  # [1/s^2]: pseudo time step of about 1 s to start
         for it in range(1, max_iterations + 1):
             blocks = -forces.d_disp * self._block_mask
             ab = kb.copy()
             ab[self._br, self._bc] += blocks.ravel()
-            du = sla.solve_banded((self._bw, self._bw), ab, -r, overwrite_ab=True,
-                                  check_finite=False)
+            if sigma > 0:
+                ab[self._bw] += sigma * mdiag
+            du = _banded_solve(ab, self._bw, -r)
             norm0 = float(np.linalg.norm(r))
             lam = 1.0
-            for _ in range(30):
-                u_try = u + lam * du
+            if ptc:
+                u_try = u + du
                 r_try, f_try = residual(u_try)
-                if np.linalg.norm(r_try) <= (1 - 1e-4 * lam) * norm0 or lam < 1e-3:
-                    break
-                lam *= 0.5
-            u, r, forces = u_try, r_try, f_try
-            if not np.all(np.isfinite(u)):
+            else:
+                for _ in range(30):
+                    u_try = u + lam * du
+                    r_try, f_try = residual(u_try)
+                    if np.linalg.norm(r_try) <= (1 - 1e-4 * lam) * norm0 or lam < 1e-3:
+                        break
+                    lam *= 0.5
+                if lam < 1e-3:
+                    raise StepFailed("static Newton stalled in its line search")
+            if not np.all(np.isfinite(u_try)):
                 raise StepFailed("static solve produced non-finite values")
-            if float(np.max(np.abs(r))) <= self.tolerance * scale and lam == 1.0:
+            norm1 = float(np.linalg.norm(r_try))
+            if ptc:
+                # switched evolution relaxation: the pseudo step grows as the residual falls
+                sigma = sigma * min(norm1 / max(norm0, 1e-300), 2.0)
+                if sigma < 1e-10:
+                    sigma = 0.0
+            u, r, forces = u_try, r_try, f_try
+            scale = float(np.max(np.abs(forces.vector))) + 1.0
+            if float(np.max(np.abs(r))) <= self.tolerance * scale and lam == 1.0 and sigma == 0:
                 return u, forces, it
         raise StepFailed(f"static solve did not converge (residual {np.max(np.abs(r)):.3e} N)")
+
+
+def _banded_solve(ab: NDArray, bw: int, rhs: NDArray) -> NDArray:
+    """Solve a banded system given in band storage ab[bw + i - j, j] (LAPACK gbtrf/gbtrs)."""
+    abf = np.zeros((3 * bw + 1, ab.shape[1]))
+    abf[bw:] = ab
+    lu, piv, info = dgbtrf(abf, bw, bw, overwrite_ab=1)
+    if info != 0:
+        raise StepFailed(f"singular stiffness matrix (LAPACK dgbtrf info {info})")
+    x, _ = dgbtrs(lu, bw, bw, rhs, piv)
+    return x

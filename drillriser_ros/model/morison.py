@@ -17,11 +17,17 @@ def drag_force(coef: NDArray, w: NDArray) -> tuple[NDArray, NDArray]:
     ``coef`` [n] is 1/2 rho C_d D times the tributary length [kg/m]; f = coef |w| w and
     d f / d w = coef (|w| I + w w^T / |w|) (zero where w = 0).
     """
-    speed = np.sqrt(w[:, 0] ** 2 + w[:, 1] ** 2)
-    f = (coef * speed)[:, None] * w
-    safe = np.where(speed > 0, speed, 1.0)
-    jac = (coef * speed)[:, None, None] * np.eye(2)[None] + \
-        (coef / safe)[:, None, None] * w[:, :, None] * w[:, None, :]
+    wx, wy = w[:, 0], w[:, 1]
+    speed = np.sqrt(wx * wx + wy * wy)
+    cs = coef * speed
+    f = np.empty_like(w)
+    f[:, 0] = cs * wx
+    f[:, 1] = cs * wy
+    c = coef / np.where(speed > 0, speed, 1.0)
+    jac = np.empty((w.shape[0], 2, 2))
+    jac[:, 0, 0] = cs + c * wx * wx
+    jac[:, 1, 1] = cs + c * wy * wy
+    jac[:, 0, 1] = jac[:, 1, 0] = c * wx * wy
     return f, jac
 
 

@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import beam
-from .assembly import DISP, DRILLSTRING, RISER, SLOPE, X, Y, Structure
+from .assembly import DISP, DRILLSTRING, RISER, SLOPE, Structure, X, Y
 from .config import Case
 from .forces import Forces
 from .sections import Section

@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from .assembly import DISP, DRILLSTRING, RISER, SLOPE, X, Y, Structure, assemble
+from .assembly import DISP, DRILLSTRING, RISER, SLOPE, Structure, X, Y, assemble
 from .config import Case
 from .environment import SeaField, SeaInputs, direction_vector
 from .forces import ForceModel, Forces, evaluate, force_model

@@ -1,0 +1,484 @@
+"""Operating limits of a drilling riser and the alarm logic of the live twin (pure numpy).
+
+Every check reduces to a *utilisation* u (1.0 = at the limit) so one hysteresis rule serves
+them all: WARN when u >= ``warn_fraction``, ERROR when u > 1; a level only drops once u has
+fallen ``hysteresis_fraction`` below the threshold that raised it (so a value sitting on a
+threshold does not flap).
+
+Limits and their sources (see docs/ros_interface.md for the full table):
+
+* flex-joint angles, von Mises fractions and the minimum top tension: API RP 16Q (1993),
+  "Design, Selection, Operation and Maintenance of Marine Drilling Riser Systems";
+* drillstring buckling: Lubinski (1950), "A study of the buckling of rotary drilling strings";
+* effective tension > 0 along the riser: common practice;
+* contact force per length and the wear-energy limit: project defaults (no standard; set them
+  from a casing/riser wear model of the operation).
+
+No ROS, file or plotting code here: the node (:mod:`drillriser_ros.ros.node`) feeds snapshots
+in and turns the results into diagnostics.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .config import Case
+from .postpro import Snapshot
+from .sections import pipe_areas
+
+# ---------------------------------------------------------------- named limits and sources
+#: Mean flex-joint angle while drilling [rad]. API RP 16Q (1993) §3.2, Table 3.1: 2 deg.
+DRILLING_MEAN_FLEX_JOINT_ANGLE = math.radians(2.0)
+#: Maximum flex-joint angle while drilling [rad]. API RP 16Q (1993) Table 3.1: 4 deg.
+DRILLING_MAX_FLEX_JOINT_ANGLE = math.radians(4.0)
+#: Available flex-joint rotation [rad] (equipment rating; 10 deg is a typical value,
+#: unconfirmed: set it from the flex joint's data sheet).
+AVAILABLE_ROTATION = math.radians(10.0)
+#: Connected non-drilling: allowed fraction of the available rotation [-].
+#: API RP 16Q (1993) Table 3.1: 90 % of available (unconfirmed).
+NON_DRILLING_ROTATION_FRACTION = 0.9
+#: Allowed von Mises stress while drilling as a fraction of yield [-]. API RP 16Q (1993):
+#: 0.4 sigma_y (unconfirmed).
+DRILLING_VON_MISES_FRACTION = 0.4
+#: Allowed von Mises stress in extreme / connected non-drilling conditions [-].
+#: API RP 16Q (1993): 0.67 sigma_y (unconfirmed).
+NON_DRILLING_VON_MISES_FRACTION = 0.67
+#: Weight tolerance factor f_wt [-]. API RP 16Q §3.3 (minimum slip-ring tension).
+WEIGHT_TOLERANCE_FACTOR = 1.05
+#: Buoyancy loss and tolerance factor f_bt [-]. API RP 16Q §3.3.
+BUOYANCY_TOLERANCE_FACTOR = 0.96
+#: Number of tensioners N [-] (assumed; API RP 16Q §3.3 leaves it to the rig).
+TENSIONERS = 6
+#: Tensioners that may be out of service n [-] (API RP 16Q §3.3: sudden loss of n units).
+TENSIONERS_OUT = 1
+#: Tension reduction factor R_f at the slip ring [-] (API RP 16Q §3.3: typically 0.9).
+TENSION_REDUCTION_FACTOR = 0.9
+#: Lubinski (1950) first-order buckling of a vertical string: WOB_cr = 1.94 (EI w^2)^(1/3).
+LUBINSKI_FIRST_ORDER = 1.94
+#: Lowest allowed riser effective tension [N] (common practice: stay in tension).
+MIN_EFFECTIVE_TENSION = 0.0
+#: Contact force per length [N/m] (project default, no standard: a wear/heat proxy).
+CONTACT_FORCE_PER_LENGTH = 5.0e3
+#: Cumulative friction energy per metre of riser [J/m] (project default, no standard).
+WEAR_ENERGY_PER_LENGTH = 1.0e7
+#: WARN at this fraction of a limit (utilisation) [-].
+WARN_FRACTION = 0.8
+#: Hysteresis as a fraction of the limit (utilisation units) [-].
+HYSTERESIS_FRACTION = 0.05
+#: Window of the mean flex-joint angle [s] (several wave periods).
+MEAN_WINDOW = 60.0
+
+#: Diagnostic levels (the same numbers as diagnostic_msgs/DiagnosticStatus).
+OK, WARN, ERROR, STALE = 0, 1, 2, 3
+#: Operating modes with their own limits.
+MODES = ("drilling", "connected_non_drilling")
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Alarm limits of the live twin (SI units; angles in radians)."""
+
+    #: Operating mode: ``"drilling"`` or ``"connected_non_drilling"``.
+    mode: str = "drilling"
+    #: Mean flex-joint angle limit while drilling [rad].
+    drilling_mean_flex_joint_angle: float = DRILLING_MEAN_FLEX_JOINT_ANGLE
+    #: Instantaneous flex-joint angle limit while drilling [rad].
+    drilling_max_flex_joint_angle: float = DRILLING_MAX_FLEX_JOINT_ANGLE
+    #: Available flex-joint rotation [rad].
+    available_rotation: float = AVAILABLE_ROTATION
+    #: Allowed fraction of the available rotation when connected, not drilling [-].
+    non_drilling_rotation_fraction: float = NON_DRILLING_ROTATION_FRACTION
+    #: Allowed von Mises stress / yield while drilling [-].
+    drilling_von_mises_fraction: float = DRILLING_VON_MISES_FRACTION
+    #: Allowed von Mises stress / yield when connected, not drilling (extreme) [-].
+    non_drilling_von_mises_fraction: float = NON_DRILLING_VON_MISES_FRACTION
+    #: f_wt, f_bt of the API minimum slip-ring tension [-].
+    weight_tolerance_factor: float = WEIGHT_TOLERANCE_FACTOR
+    buoyancy_tolerance_factor: float = BUOYANCY_TOLERANCE_FACTOR
+    #: Tensioners N, out of service n [-], reduction factor R_f [-].
+    tensioners: int = TENSIONERS
+    tensioners_out: int = TENSIONERS_OUT
+    tension_reduction_factor: float = TENSION_REDUCTION_FACTOR
+    #: Lowest allowed riser effective tension [N].
+    min_effective_tension: float = MIN_EFFECTIVE_TENSION
+    #: Contact force per length limit [N/m].
+    contact_force_per_length: float = CONTACT_FORCE_PER_LENGTH
+    #: Cumulative friction energy per metre limit [J/m].
+    wear_energy_per_length: float = WEAR_ENERGY_PER_LENGTH
+    #: WARN at this utilisation [-]; hysteresis in utilisation units [-].
+    warn_fraction: float = WARN_FRACTION
+    hysteresis_fraction: float = HYSTERESIS_FRACTION
+    #: Window of the mean flex-joint angle [s].
+    mean_window: float = MEAN_WINDOW
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise ValueError(f"mode must be one of {', '.join(MODES)}, got {self.mode!r}")
+        if not 0.0 < self.warn_fraction < 1.0:
+            raise ValueError(f"warn_fraction must be in (0, 1), got {self.warn_fraction!r}")
+        if not 0.0 <= self.hysteresis_fraction < self.warn_fraction:
+            raise ValueError("hysteresis_fraction must be in [0, warn_fraction), got "
+                             f"{self.hysteresis_fraction!r}")
+        if not 0 <= self.tensioners_out < self.tensioners:
+            raise ValueError(f"need 0 <= tensioners_out ({self.tensioners_out}) < tensioners "
+                             f"({self.tensioners})")
+        for name in ("drilling_mean_flex_joint_angle", "drilling_max_flex_joint_angle",
+                     "available_rotation", "non_drilling_rotation_fraction",
+                     "drilling_von_mises_fraction", "non_drilling_von_mises_fraction",
+                     "tension_reduction_factor", "contact_force_per_length",
+                     "wear_energy_per_length", "mean_window"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a positive finite number, got {v!r}")
+
+    @property
+    def mean_flex_joint_angle(self) -> float:
+        """Mean flex-joint angle limit of the current mode [rad].
+
+        Connected non-drilling has no separate mean limit in API RP 16Q: the instantaneous
+        limit (90 % of available rotation) is used for the mean too.
+        """
+        if self.mode == "drilling":
+            return self.drilling_mean_flex_joint_angle
+        return self.max_flex_joint_angle
+
+    @property
+    def max_flex_joint_angle(self) -> float:
+        """Instantaneous flex-joint angle limit of the current mode [rad]."""
+        if self.mode == "drilling":
+            return self.drilling_max_flex_joint_angle
+        return self.non_drilling_rotation_fraction * self.available_rotation
+
+    @property
+    def von_mises_fraction(self) -> float:
+        """Allowed von Mises stress / yield of the current mode [-]."""
+        if self.mode == "drilling":
+            return self.drilling_von_mises_fraction
+        return self.non_drilling_von_mises_fraction
+
+
+# ---------------------------------------------------------------- closed-form limits
+def minimum_slip_ring_tension(steel_weight: float, buoyancy_lift: float, inner_area: float,
+                              mud_density: float, mud_height: float, seawater_density: float,
+                              water_height: float, gravity: float,
+                              weight_factor: float = WEIGHT_TOLERANCE_FACTOR,
+                              buoyancy_factor: float = BUOYANCY_TOLERANCE_FACTOR) -> float:
+    """API RP 16Q minimum slip-ring tension T_SRmin [N].
+
+    T_SRmin = W_s f_wt - B_n f_bt + A_i (rho_m H_m - rho_w H_w) g
+
+    Parameters
+    ----------
+    steel_weight
+        W_s: submerged weight of the riser above the point considered [N].
+    buoyancy_lift
+        B_n: net lift of the buoyancy material [N].
+    inner_area
+        A_i: internal cross-section area of the riser [m^2].
+    mud_density, seawater_density
+        rho_m, rho_w [kg/m^3].
+    mud_height, water_height
+        H_m: drilling-fluid column to the point considered; H_w: seawater column [m].
+    gravity
+        g [m/s^2].
+    """
+    return (steel_weight * weight_factor - buoyancy_lift * buoyancy_factor
+            + inner_area * (mud_density * mud_height - seawater_density * water_height) * gravity)
+
+
+def minimum_top_tension(slip_ring_tension: float, tensioners: int = TENSIONERS,
+                        tensioners_out: int = TENSIONERS_OUT,
+                        reduction_factor: float = TENSION_REDUCTION_FACTOR) -> float:
+    """API RP 16Q minimum tensioner setting T_min = T_SRmin N / (R_f (N - n)) [N]."""
+    if not 0 <= tensioners_out < tensioners:
+        raise ValueError(f"need 0 <= n ({tensioners_out}) < N ({tensioners})")
+    return slip_ring_tension * tensioners / (reduction_factor * (tensioners - tensioners_out))
+
+
+def case_minimum_top_tension(case: Case, limits: Limits) -> tuple[float, float]:
+    """(T_SRmin, T_min) [N] of ``case``'s riser, measured at the wellhead (whole riser).
+
+    W_s is the bare riser's weight in seawater over the water depth, B_n the buoyancy
+    modules' uplift (``buoyancy_factor`` of the bare weight over the buoyed length), H_m = H_w
+    = water depth (no air gap in the model).
+    """
+    r, fl, g = case.riser, case.fluids, case.gravity
+    _, a_s, _, a_i, _ = pipe_areas(r)
+    length = case.water_depth
+    bare = (r.density - fl.seawater_density) * a_s * g
+    buoyed = max(0.0, min(r.buoyancy_top, length) - min(r.buoyancy_bottom, length))
+    t_sr = minimum_slip_ring_tension(
+        bare * length, r.buoyancy_factor * bare * buoyed, a_i, fl.mud_density, length,
+        fl.seawater_density, length, g, limits.weight_tolerance_factor,
+        limits.buoyancy_tolerance_factor)
+    return t_sr, minimum_top_tension(t_sr, limits.tensioners, limits.tensioners_out,
+                                     limits.tension_reduction_factor)
+
+
+def lubinski_buckling_load(bending_stiffness: float, weight_per_length: float) -> float:
+    """Compression [N] at the bottom of a vertical string at first-order buckling.
+
+    Lubinski (1950): WOB_cr = 1.94 (EI w^2)^(1/3) for EI [N m^2] and submerged weight per
+    length w [N/m].
+    """
+    return LUBINSKI_FIRST_ORDER * (bending_stiffness * weight_per_length**2) ** (1.0 / 3.0)
+
+
+def slip_speed(relative_disp: NDArray, relative_vel: NDArray, surface_speed: float) -> NDArray:
+    """Sliding speed |v_s| [m/s] of the drillstring surface on the riser wall per node.
+
+    ``relative_disp`` d = u_riser - u_ds [n, 2] [m], ``relative_vel`` its rate [n, 2] [m/s],
+    ``surface_speed`` omega R of the rotating drillstring [m/s]. v_s = -t . d_dot - omega R
+    with t = e_z x d/|d| (as in :mod:`drillriser_ros.model.contact`).
+    """
+    d = np.asarray(relative_disp, float)
+    dd = np.asarray(relative_vel, float)
+    delta = np.hypot(d[:, 0], d[:, 1])
+    safe = np.where(delta > 0, delta, 1.0)
+    tx, ty = -d[:, 1] / safe, d[:, 0] / safe
+    vs = -(tx * dd[:, 0] + ty * dd[:, 1]) - surface_speed
+    return np.abs(vs)
+
+
+def wear_energy_increment(normal_force: NDArray, speed: NDArray, friction: float, dt: float,
+                          tributary: NDArray) -> NDArray:
+    """Friction energy per metre dissipated over ``dt`` [J/m]: mu N |v_s| dt / tributary.
+
+    ``normal_force`` [N] and ``speed`` [m/s] per node, ``tributary`` length per node [m].
+    """
+    return friction * np.asarray(normal_force) * np.asarray(speed) * dt / np.asarray(tributary)
+
+
+# ---------------------------------------------------------------- hysteresis
+def level_from_utilisation(u: float, previous: int, warn_fraction: float = WARN_FRACTION,
+                           hysteresis: float = HYSTERESIS_FRACTION) -> int:
+    """OK / WARN / ERROR for utilisation ``u`` given the previous level (hysteresis).
+
+    Rising: WARN at u >= warn_fraction, ERROR at u > 1. Falling: ERROR holds until
+    u < 1 - hysteresis; WARN holds until u < warn_fraction - hysteresis. NaN gives ERROR.
+    """
+    if math.isnan(u):
+        return ERROR
+    if u > 1.0:
+        return ERROR
+    if previous >= ERROR and u >= 1.0 - hysteresis:
+        return ERROR
+    if u >= warn_fraction:
+        return WARN
+    if previous >= WARN and u >= warn_fraction - hysteresis:
+        return WARN
+    return OK
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """One evaluated alarm check."""
+
+    #: Check name, e.g. ``"lower_flex_joint_angle"``.
+    name: str
+    #: Level after hysteresis: OK, WARN or ERROR.
+    level: int
+    #: Value, limit and margin (limit - value for "max" checks, value - limit for "min").
+    value: float
+    limit: float
+    margin: float
+    #: Utilisation (1.0 = at the limit) [-].
+    utilisation: float
+    #: Unit of value / limit / margin, e.g. ``"rad"``, ``"Pa"``, ``"N"``.
+    unit: str
+    #: Node height of the governing value above the mudline [m] (NaN if not a node).
+    z: float
+    #: Depth of that node below the sea surface [m].
+    depth: float
+    #: One line for an operator.
+    message: str
+    #: Further (key, value) pairs, SI units in the key names.
+    extra: tuple[tuple[str, float], ...] = ()
+
+
+@dataclass
+class _JointWindow:
+    """Running time-mean of a flex joint's slope components over a window (bounded memory)."""
+
+    window: float
+    samples: deque = field(default_factory=deque)
+    sum_x: float = 0.0
+    sum_y: float = 0.0
+    span: float = 0.0
+
+    def add(self, t: float, dt: float, slope: NDArray) -> None:
+        self.samples.append((t, dt, float(slope[0]), float(slope[1])))
+        self.sum_x += dt * float(slope[0])
+        self.sum_y += dt * float(slope[1])
+        self.span += dt
+        while self.samples and self.samples[0][0] <= t - self.window:
+            _, d0, x0, y0 = self.samples.popleft()
+            self.sum_x -= d0 * x0
+            self.sum_y -= d0 * y0
+            self.span -= d0
+
+    def mean_angle(self) -> float:
+        """Inclination of the time-mean slope vector [rad] (NaN when empty)."""
+        if self.span <= 0:
+            return math.nan
+        return math.atan(math.hypot(self.sum_x / self.span, self.sum_y / self.span))
+
+
+class SafetyMonitor:
+    """Evaluates every alarm check of the twin from successive snapshots.
+
+    Call :meth:`observe` after each model step (it accumulates the mean-angle windows and the
+    wear energy) and :meth:`evaluate` whenever levels are wanted; the hysteresis state lives
+    here so levels only change as :func:`level_from_utilisation` allows.
+    """
+
+    CHECKS = ("upper_flex_joint_angle", "upper_flex_joint_mean_angle",
+              "lower_flex_joint_angle", "lower_flex_joint_mean_angle", "riser_von_mises",
+              "riser_effective_tension", "top_tension", "drillstring_compression", "contact",
+              "contact_wear")
+
+    def __init__(self, case: Case, limits: Limits, tributary: NDArray) -> None:
+        self.case = case
+        self.tributary = np.asarray(tributary, float)
+        self.levels: dict[str, int] = dict.fromkeys(self.CHECKS, OK)
+        self.wear = np.zeros(self.tributary.size)
+        self._windows = {"upper": _JointWindow(limits.mean_window),
+                         "lower": _JointWindow(limits.mean_window)}
+        self.set_limits(limits)
+
+    def set_limits(self, limits: Limits) -> None:
+        """Adopt new limits (hysteresis state and windows are kept; window length updated)."""
+        self.limits = limits
+        for w in self._windows.values():
+            w.window = limits.mean_window
+        self.t_slip_ring_min, self.top_tension_min = case_minimum_top_tension(self.case, limits)
+
+    def reset_wear(self) -> None:
+        """Zero the cumulative wear energy (e.g. after a riser inspection)."""
+        self.wear[:] = 0.0
+
+    def observe(self, snap: Snapshot, dt: float, slip: NDArray | None = None) -> None:
+        """Accumulate one step of ``dt`` [s] ending at ``snap``; ``slip`` speed per node [m/s]."""
+        self._windows["upper"].add(snap.t, dt, snap.upper_joint)
+        self._windows["lower"].add(snap.t, dt, snap.lower_joint)
+        if slip is not None and np.any(snap.contact_force > 0):
+            self.wear += wear_energy_increment(snap.contact_force, slip,
+                                               self.case.contact.friction, dt, self.tributary)
+
+    def mean_joint_angles(self) -> tuple[float, float]:
+        """(upper, lower) mean flex-joint angle over the window [rad]."""
+        return self._windows["upper"].mean_angle(), self._windows["lower"].mean_angle()
+
+    def evaluate(self, snap: Snapshot, riser_top_tension: float,
+                 drillstring_weight: float | None = None,
+                 drillstring_bending_stiffness: float | None = None) -> list[CheckResult]:
+        """All checks for ``snap`` (levels updated with hysteresis).
+
+        Parameters
+        ----------
+        riser_top_tension
+            Riser top effective tension in use [N].
+        drillstring_weight, drillstring_bending_stiffness
+            Submerged weight per length [N/m] and EI [N m^2] of the drillstring (buckling).
+        """
+        lim = self.limits
+        L = self.case.water_depth
+        z = snap.z
+        out: list[CheckResult] = []
+        mean_upper, mean_lower = self.mean_joint_angles()
+
+        def add(name: str, value: float, limit: float, unit: str, zz: float, message: str,
+                kind: str = "max", utilisation: float | None = None,
+                extra: tuple[tuple[str, float], ...] = ()) -> None:
+            if utilisation is None:
+                utilisation = value / limit if kind == "max" else (
+                    limit / value if value > 0 else math.inf)
+            margin = limit - value if kind == "max" else value - limit
+            level = level_from_utilisation(utilisation, self.levels[name], lim.warn_fraction,
+                                           lim.hysteresis_fraction)
+            self.levels[name] = level
+            out.append(CheckResult(name, level, float(value), float(limit), float(margin),
+                                   float(utilisation), unit, float(zz), float(L - zz),
+                                   message, extra))
+
+        deg = math.degrees
+        for joint, angle, mean, zz in (("upper", snap.upper_joint_angle, mean_upper, L),
+                                       ("lower", snap.lower_joint_angle, mean_lower, 0.0)):
+            add(f"{joint}_flex_joint_angle", angle, lim.max_flex_joint_angle, "rad", zz,
+                f"{joint} flex joint {deg(angle):.2f} deg (max {deg(lim.max_flex_joint_angle):.2f}"
+                f" deg, {lim.mode})")
+            m = 0.0 if math.isnan(mean) else mean
+            add(f"{joint}_flex_joint_mean_angle", m, lim.mean_flex_joint_angle, "rad", zz,
+                f"{joint} flex joint mean {deg(m):.2f} deg over {lim.mean_window:g} s (limit "
+                f"{deg(lim.mean_flex_joint_angle):.2f} deg, {lim.mode})",
+                extra=(("window_s", lim.mean_window),))
+
+        vm = snap.riser.von_mises
+        i = int(np.argmax(vm))
+        allowable = lim.von_mises_fraction * self.case.riser.yield_strength
+        add("riser_von_mises", vm[i], allowable, "Pa", z[i],
+            f"riser von Mises {vm[i] / 1e6:.0f} MPa at z = {z[i]:.0f} m (allowable "
+            f"{lim.von_mises_fraction:g} x yield = {allowable / 1e6:.0f} MPa)",
+            extra=(("yield_strength_Pa", self.case.riser.yield_strength),
+                   ("yield_fraction", lim.von_mises_fraction)))
+
+        te = snap.riser.effective_tension
+        i = int(np.argmin(te))
+        # utilisation 1 - (Te_min - limit) / (T_top - limit): 0 for uniform tension, 1 at limit
+        span = max(riser_top_tension - lim.min_effective_tension, 1e-9)
+        u = 1.0 - (te[i] - lim.min_effective_tension) / span
+        add("riser_effective_tension", te[i], lim.min_effective_tension, "N", z[i],
+            f"riser minimum effective tension {te[i] / 1e3:.0f} kN at z = {z[i]:.0f} m "
+            f"(must stay > {lim.min_effective_tension / 1e3:g} kN)", kind="min", utilisation=u,
+            extra=(("top_tension_N", riser_top_tension),))
+
+        add("top_tension", riser_top_tension, self.top_tension_min, "N", L,
+            f"top tension {riser_top_tension / 1e3:.0f} kN vs API RP 16Q minimum "
+            f"{self.top_tension_min / 1e3:.0f} kN (N = {lim.tensioners}, n = "
+            f"{lim.tensioners_out}, R_f = {lim.tension_reduction_factor:g})", kind="min",
+            extra=(("slip_ring_tension_min_N", self.t_slip_ring_min),
+                   ("tensioners", float(lim.tensioners)),
+                   ("tensioners_out", float(lim.tensioners_out)),
+                   ("reduction_factor", lim.tension_reduction_factor)))
+
+        ds = snap.drillstring
+        if ds is not None and drillstring_weight and drillstring_bending_stiffness:
+            te_ds = ds.effective_tension
+            i = int(np.argmin(te_ds))
+            compression = max(0.0, -float(te_ds[i]))
+            critical = lubinski_buckling_load(drillstring_bending_stiffness, drillstring_weight)
+            comp_len = float(np.sum(self.tributary[te_ds < 0]))
+            add("drillstring_compression", compression, critical, "N", z[i],
+                f"drillstring compression {compression / 1e3:.1f} kN at z = {z[i]:.0f} m vs "
+                f"Lubinski buckling load {critical / 1e3:.1f} kN",
+                extra=(("min_effective_tension_N", float(te_ds[i])),
+                       ("compressed_length_m", comp_len)))
+        else:
+            add("drillstring_compression", 0.0, 1.0, "N", math.nan, "no drillstring modelled")
+
+        cf = snap.contact_force
+        per_len = cf / self.tributary
+        i = int(np.argmax(per_len))
+        touching = cf > 0
+        add("contact", per_len[i], lim.contact_force_per_length, "N/m",
+            z[i] if touching.any() else math.nan,
+            f"contact {per_len[i] / 1e3:.2f} kN/m at z = {z[i]:.0f} m, "
+            f"{float(np.sum(self.tributary[touching])):.0f} m in contact"
+            if touching.any() else "no riser-drillstring contact",
+            extra=(("length_in_contact_m", float(np.sum(self.tributary[touching]))),
+                   ("contact_nodes", float(np.count_nonzero(touching))),
+                   ("max_contact_force_N", float(cf.max(initial=0.0))),
+                   ("total_contact_force_N", float(cf.sum()))))
+
+        j = int(np.argmax(self.wear))
+        add("contact_wear", self.wear[j], lim.wear_energy_per_length, "J/m",
+            z[j] if self.wear[j] > 0 else math.nan,
+            f"wear indicator {self.wear[j] / 1e3:.1f} kJ/m (cumulative mu N slip per metre) at "
+            f"z = {z[j]:.0f} m", extra=(("total_wear_energy_J",
+                                         float(np.sum(self.wear * self.tributary))),))
+        return out
