@@ -1,0 +1,209 @@
+"""``drillriser simulate CASE.yaml --out DIR``: the paper's time-domain analysis.
+
+Runs :func:`drillriser_ros.model.analysis.simulate` for ``time.duration_periods`` wave periods
+and takes envelopes over the last ``time.window_periods`` (paper: 100 and 20; override with
+``--duration-periods`` / ``--window-periods``). Writes ``DIR/envelope.csv``,
+``DIR/timeseries.csv``, ``DIR/summary.json`` and figures in ``DIR/figures/``; with
+``--compare-riser-alone`` the case is run again with ``drillstring.enabled = false`` for the
+Fig. 2(c) comparison (``DIR/envelope_riser_alone.csv``, ``figures/compare_riser_alone.png``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..cli import UserError
+from ..io.progress import ProgressBar
+from ..io.tables import write_csv, write_json
+from ..model.analysis import SERIES, SimulationResult, simulate
+from ..model.config import Case, with_overrides
+from ..model.twin import Twin
+from . import _common
+
+NAME = "simulate"
+HELP = "time-domain run (waves, current, drill-bit excitation): envelopes, series, figures"
+ORDER = 20
+
+#: Called after every time step as ``hook(done_steps, total_steps)``; a hook may read the
+#: twin it was made for (``twin.snapshot()``) and may have a ``close()`` method, called once
+#: after the run (also when it fails).
+StepHook = Callable[[int, int], None]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``drillriser simulate``."""
+    _common.add_case_arguments(parser)
+    parser.add_argument("--duration-periods", type=float, metavar="N",
+                        help="simulated duration in wave periods (overrides "
+                             "time.duration_periods; paper and default: 100)")
+    parser.add_argument("--window-periods", type=float, metavar="N",
+                        help="analysis window at the end of the run in wave periods "
+                             "(overrides time.window_periods; paper and default: 20)")
+    parser.add_argument("--compare-riser-alone", action="store_true",
+                        help="run the case again without the drillstring and draw the "
+                             "Fig. 2(c) comparison of riser deflection")
+
+
+def step_hooks(args: argparse.Namespace, twin: Twin) -> list[StepHook]:
+    """Extra per-step consumers of a run of ``twin`` chosen by the arguments.
+
+    None yet. This is where an option such as ``--rerun FILE.rrd`` adds its logger: a
+    callable ``hook(done, total)`` reading ``twin.snapshot()``, with an optional ``close()``.
+    """
+    return []
+
+
+def run_case(case: Case, label: str, hooks_for: Callable[[Twin], list[StepHook]]
+             ) -> tuple[SimulationResult, float, Twin]:
+    """Simulate ``case`` with a progress bar and hooks: (result, wall time [s], twin).
+
+    The wall time covers the time stepping, not the initial static solve.
+    """
+    twin = Twin(case)
+    hooks = hooks_for(twin)
+    bar = ProgressBar(case.time.step, label=label)
+
+    def progress(done: int, total: int) -> None:
+        bar(done, total)
+        for hook in hooks:
+            hook(done, total)
+
+    start = time.perf_counter()
+    try:
+        result = simulate(case, progress=progress, twin=twin)
+    finally:
+        bar.close()
+        for hook in hooks:
+            close = getattr(hook, "close", None)
+            if callable(close):
+                close()
+    return result, time.perf_counter() - start, twin
+
+
+def envelope_columns(result: SimulationResult) -> dict[str, NDArray]:
+    """Columns of ``envelope.csv``: z_m, depth_m, then ``<quantity>_{min,max,mean,std}``."""
+    cols: dict[str, NDArray] = {"z_m": result.z, "depth_m": result.case.water_depth - result.z}
+    for q, env in result.envelopes.items():
+        for stat in ("min", "max", "mean", "std"):
+            cols[f"{q}_{stat}"] = env[stat]
+    return cols
+
+
+def series_columns(result: SimulationResult) -> dict[str, NDArray]:
+    """Columns of ``timeseries.csv``: time_s, every SERIES channel, newton_iterations."""
+    cols: dict[str, NDArray] = {"time_s": result.time}
+    for k in SERIES:
+        cols[k] = result.series[k]
+    cols["newton_iterations"] = result.iterations
+    return cols
+
+
+def window_start_index(result: SimulationResult) -> int:
+    """Index of the first recorded step of the analysis window."""
+    return int(np.searchsorted(result.time, result.window_start))
+
+
+def simulation_summary(result: SimulationResult, wall_time: float) -> dict[str, Any]:
+    """Time-domain entries of summary.json: timing, joints, envelope extremes, Newton stats."""
+    case = result.case
+    L = case.water_depth
+    i0 = window_start_index(result)
+    dt = case.time.step
+    steps = int(result.time.size)
+    duration = steps * dt
+    joints: dict[str, Any] = {}
+    for which in ("upper", "lower"):
+        a = result.series[f"{which}_flex_joint_deg"][i0:]
+        joints[which] = {"mean_deg": float(a.mean()), "max_deg": float(a.max()),
+                         "std_deg": float(a.std()), "min_deg": float(a.min())}
+    maxima = {q: _common.where(env["max"], result.z, L) for q, env in result.envelopes.items()}
+    minima = {q: _common.where(env["min"], result.z, L, lowest=True)
+              for q, env in result.envelopes.items()}
+    it = result.iterations
+    return {
+        "time": {
+            "step_s": dt,
+            "steps": steps,
+            "duration_s": duration,
+            "window_s": float(steps - i0) * dt,
+            "window_start_s": result.window_start,
+            "wave_period_s": case.environment.wave.period,
+            "duration_periods": case.time.duration_periods,
+            "window_periods": case.time.window_periods,
+        },
+        "flex_joints": joints,
+        "maxima": maxima,
+        "minima": minima,
+        "performance": {
+            "wall_time_s": wall_time,
+            "real_time_factor": duration / wall_time if wall_time > 0 else None,
+            "newton_iterations_mean": float(it.mean()) if it.size else None,
+            "newton_iterations_max": int(it.max()) if it.size else None,
+        },
+    }
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the time-domain analysis and write tables, summary and figures."""
+    extra: dict[str, Any] = {}
+    if args.duration_periods is not None:
+        extra["time.duration_periods"] = args.duration_periods
+    if args.window_periods is not None:
+        extra["time.window_periods"] = args.window_periods
+    case = _common.load(args, extra)
+    if args.compare_riser_alone and not case.drillstring.enabled:
+        raise UserError("--compare-riser-alone needs a case with drillstring.enabled = true")
+    out = _common.prepare_out(args.out)
+    if not args.no_figures:
+        from ..io import figures
+
+        try:
+            figures.require()
+        except figures.FiguresUnavailable as exc:
+            raise UserError(str(exc)) from None
+
+    def hooks_for(twin: Twin) -> list[StepHook]:
+        return step_hooks(args, twin)
+
+    alone_case = with_overrides(case, {"drillstring.enabled": False}) \
+        if args.compare_riser_alone else None
+    try:
+        result, wall, twin = run_case(case, NAME, hooks_for)
+        alone = None
+        if alone_case is not None:
+            alone, alone_wall, _ = run_case(alone_case, f"{NAME} (riser alone)", lambda _t: [])
+    except _common.ENGINE_FAILURES as exc:
+        return _common.engine_failure(NAME, exc)
+
+    written: list[Path] = [write_csv(out / "envelope.csv", envelope_columns(result)),
+                           write_csv(out / "timeseries.csv", series_columns(result))]
+    summary = _common.summary_base(NAME, case, twin)
+    summary.update(simulation_summary(result, wall))
+    if alone is not None:
+        written.append(write_csv(out / "envelope_riser_alone.csv", envelope_columns(alone)))
+        a = simulation_summary(alone, alone_wall)
+        summary["riser_alone"] = {
+            "maxima": {k: v for k, v in a["maxima"].items() if k.startswith("riser_")},
+            "flex_joints": a["flex_joints"],
+            "performance": a["performance"],
+        }
+    written.append(write_json(out / "summary.json", summary))
+    if not args.no_figures:
+        from ..io import figures
+
+        written += figures.simulation_figures(_common.figures_dir(out), result, alone)
+    m = summary["maxima"]["riser_deflection_m"]
+    j = summary["flex_joints"]
+    perf = summary["performance"]
+    print(f"simulate: max riser deflection {m['value']:.4g} m at {m['depth_m']:.1f} m depth; "
+          f"flex joints max upper {j['upper']['max_deg']:.3f} / lower "
+          f"{j['lower']['max_deg']:.3f} deg; {perf['real_time_factor']:.1f}x real time; "
+          f"wrote {len(written)} files to {out}")
+    return 0
