@@ -203,7 +203,7 @@ class Time:
     #: HHT-alpha parameter (0 = Newmark average acceleration) [-].
     hht_alpha: float = _f(-0.05, "-", -1.0 / 3.0, 0.0, "HHT-alpha numerical damping")
     #: Newton convergence tolerance on the residual, relative to the load scale [-].
-    tolerance: float = _f(1e-8, "-", 0.0, 1.0, "Newton tolerance", lo_open=True)
+    tolerance: float = _f(1e-6, "-", 0.0, 1.0, "Newton tolerance", lo_open=True)
     #: Maximum Newton iterations per step [-].
     max_iterations: int = _f(30, "-", 1, 1000, "maximum Newton iterations")
     #: Start the time-domain run from the static equilibrium (else from rest, Eq. 10).

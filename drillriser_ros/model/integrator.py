@@ -99,6 +99,9 @@ class HHTIntegrator:
         self._lu_active: NDArray | None = None
         #: Refactor when an iteration reduces the residual by less than this factor.
         self.refactor_ratio = 0.1
+        #: Refactor at the start of a step whenever the set of closed contact units changed.
+        self.refactor_on_contact_change = structure.pipes == 2 and model.contact is not None \
+            and model.contact.smoothing == 0.0
         #: Number of LU factorisations so far (for benchmarks).
         self.factorizations = 0
         scale = np.abs(self.K.diagonal()).max()
@@ -152,6 +155,7 @@ class HHTIntegrator:
         res_norm = math.inf
         prev = math.inf
         du = np.zeros_like(u)
+        backtracks = 0
         for it in range(self.max_iterations + 1):
             a = (u - u_star) / (beta * dt * dt)
             v = v_star + gamma * dt * a
@@ -168,6 +172,12 @@ class HHTIntegrator:
                 return new, StepInfo(True, it, res_norm / scale, forces)
             if it == self.max_iterations:
                 break
+            if res_norm > 4.0 * prev and backtracks < 6:
+                # the last correction overshot (a contact unit closed hard): go half the way
+                backtracks += 1
+                du = 0.5 * du
+                u = u - du
+                continue
             active = forces.contact.active if forces.contact is not None else None
             if self._needs_factor(dt, active, res_norm, prev, it):
                 blocks = -op * (forces.d_disp + cv * forces.d_vel) * self._block_mask
@@ -180,10 +190,17 @@ class HHTIntegrator:
 
     def _needs_factor(self, dt: float, active: NDArray | None, res: float, prev: float,
                       it: int) -> bool:
-        """Modified Newton: refactor only when the cached tangent is stale or converges slowly."""
+        """Modified Newton: refactor only when the cached tangent is stale or converges slowly.
+
+        With the rounded contact switch a unit that opens or closes changes the tangent
+        continuously, so a change of the active set alone does not force a refactorisation
+        unless ``refactor_on_contact_change`` is set (for a sharp switch).
+        """
         if self._lu is None or self._lu_dt != dt:
             return True
         if it == 0:
+            if not self.refactor_on_contact_change:
+                return False
             same = (active is None and self._lu_active is None) or (
                 active is not None and self._lu_active is not None and
                 np.array_equal(active, self._lu_active))

@@ -1,0 +1,72 @@
+"""Speed of the engine on the paper's coupled 2000 m case (prints figures; asserts nothing).
+
+Real-time factor = simulated seconds per wall second of ``Twin.step`` at the default mesh and
+time step, with waves, current, vessel offset and contact active; plus the time of one static
+solve and one 20-mode modal analysis. Run: ``.venv/bin/python benchmarks/step_rate.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+from drillriser_ros.io.case_file import load_case
+from drillriser_ros.model import Twin
+from drillriser_ros.model.modal import modal_analysis
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--seconds", type=float, default=180.0, help="simulated time [s]")
+    ap.add_argument("--offset", type=float, default=20.0, help="vessel offset east [m]")
+    args = ap.parse_args()
+    case = load_case(None, {"vessel.offset_x": args.offset})
+    n_el = int(case.water_depth / case.mesh.element_length)
+
+    t0 = time.perf_counter()
+    twin = Twin(case)
+    t_static = time.perf_counter() - t0
+    statics = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        Twin(case)
+        statics.append(time.perf_counter() - t0)
+
+    dt = case.time.step
+    ramp_steps = int(case.environment.wave.ramp_time / dt)
+    for _ in range(ramp_steps):  # get the waves fully on before timing
+        twin.step()
+    steps = int(args.seconds / dt)
+    iters = 0
+    lat = []
+    t_start = time.perf_counter()
+    for _ in range(steps):
+        t0 = time.perf_counter()
+        iters += twin.step().iterations
+        lat.append(time.perf_counter() - t0)
+    wall = time.perf_counter() - t_start
+    snap = twin.snapshot()
+
+    modal = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        modal_analysis(case, 20)
+        modal.append(time.perf_counter() - t0)
+
+    lat.sort()
+    print(f"case: {case.name}, {n_el} elements per pipe, {twin.structure.ndof} dofs, "
+          f"dt = {dt} s, offset {args.offset} m, contact units closed: "
+          f"{int((snap.contact_force > 0).sum())}")
+    print(f"real-time factor: {steps * dt / wall:.1f} "
+          f"({steps} steps in {wall:.2f} s; {iters / steps:.2f} Newton iterations/step, "
+          f"{twin.integrator.factorizations} LU factorisations)")
+    print(f"step latency: p50 {1e3 * lat[len(lat) // 2]:.2f} ms, "
+          f"p99 {1e3 * lat[int(0.99 * len(lat))]:.2f} ms")
+    print(f"static solve (Twin construction incl. assembly): median "
+          f"{statistics.median(statics):.3f} s (first {t_static:.3f} s)")
+    print(f"modal analysis, 20 modes (incl. static solve): median {statistics.median(modal):.3f} s")
+
+
+if __name__ == "__main__":
+    main()
