@@ -76,10 +76,12 @@ def run_case(case: Case, label: str, hooks_for: Callable[[Twin], list[StepHook]]
             hook(done, total)
 
     start = time.perf_counter()
+    ok = False
     try:
         result = simulate(case, progress=progress, twin=twin)
+        ok = True
     finally:
-        bar.close()
+        bar.close(summary=ok)
         for hook in hooks:
             close = getattr(hook, "close", None)
             if callable(close):

@@ -131,11 +131,20 @@ class ProgressBar:
         return (f"{head}{self.done} steps, {self.simulated:.1f} s simulated in "
                 f"{el:.1f} s wall clock ({rtf_text})")
 
-    def close(self) -> None:
-        """Replace the bar by (or, off a terminal, just print) the one-line summary."""
+    def close(self, summary: bool = True) -> None:
+        """Replace the bar by (or, off a terminal, just print) the one-line summary.
+
+        With ``summary=False`` (a failed run) no summary is printed; on a terminal the bar's
+        line is ended so that a following message starts on a fresh line.
+        """
         if self.closed:
             return
         self.closed = True
+        if not summary:
+            if self.tty and self._drawn:
+                self.stream.write("\n")
+                self.stream.flush()
+            return
         text = self.summary()
         if self.tty and self._drawn:
             pad = " " * max(0, self._width - len(text))
