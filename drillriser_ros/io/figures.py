@@ -34,6 +34,8 @@ DS_COLOUR = "tab:orange"
 ALONE_COLOUR = "tab:red"
 #: Resolution of the PNG files [dots per inch].
 DPI = 120
+#: Smallest vertical span of a flex-joint angle history [deg].
+MIN_ANGLE_SPAN = 0.02
 #: Number of mode shapes in the modes figure.
 MODE_SHAPES_SHOWN = 6
 
@@ -161,6 +163,10 @@ def _joint_drawer(result: SimulationResult, which: str) -> Drawer:
         ax.set_xlabel("time [s]")
         ax.set_ylabel("angle from vertical [deg]")
         ax.ticklabel_format(axis="y", useOffset=False)
+        lo, hi = float(a.min()), float(a.max())
+        if hi - lo < MIN_ANGLE_SPAN:  # a steady angle: readable ticks, not 1e-9 deg ones
+            mid = 0.5 * (lo + hi)
+            ax.set_ylim(mid - MIN_ANGLE_SPAN / 2, mid + MIN_ANGLE_SPAN / 2)
         ax.grid(True, lw=0.4, alpha=0.5)
         ax.legend(fontsize=7, loc="upper right")
     return draw

@@ -8,7 +8,7 @@ import json
 
 import numpy as np
 import pytest
-from cli_helpers import CASE, SHORT, assert_png
+from cli_helpers import CASE, SHORT, assert_png, run_cli
 
 from drillriser_ros.cli import main
 from drillriser_ros.io.case_file import load_case
@@ -102,3 +102,20 @@ def test_summary_numbers(run, engine):
 def test_figures_are_pngs(run):
     for stem in FIGURES:
         assert_png(run[0] / "figures" / f"{stem}.png")
+
+
+def test_riser_alone_run(tmp_path, capsys):
+    out = tmp_path / "alone"
+    code, _, stderr = run_cli(capsys, "simulate", CASE, "--set", "drillstring.enabled=false",
+                              "--duration-periods", "1", "--window-periods", "0.5",
+                              "--out", out)
+    assert code == 0, stderr
+    table = read_csv(out / "envelope.csv")
+    assert "riser_deflection_m_max" in table
+    assert not [k for k in table if k.startswith("ds_")]
+    s = json.loads((out / "summary.json").read_text())
+    assert s["time"]["steps"] == 90 and s["time"]["window_s"] == pytest.approx(4.5)
+    assert "ds_deflection_m" not in s["maxima"]
+    for stem in ("riser_deflection", "riser_rotation", "flex_joints", "responses"):
+        assert_png(out / "figures" / f"{stem}.png")
+    assert not (out / "figures" / "ds_deflection.png").exists()
