@@ -1,0 +1,806 @@
+"""MCAP logging of everything the twin sees and says (``ros2`` profile), crash-tolerant.
+
+    log = McapLogger("log/twin.mcap", case_yaml=dump_case(case))
+    log.add_topic("vessel/offset", "geometry_msgs/msg/PointStamped", qos_profile_sensor_data)
+    log.on_inputs("vessel/offset", msg, stamp_ns)     # the node's output-sink hook
+    log.on_outputs("riser/joint_states", js, stamp_ns)
+    log.stats()   # {"queued", "written", "dropped", "files", "current_file", ...}
+    log.close()   # finish(): summary, footer; also on SIGINT/SIGTERM and at exit
+
+What a file holds
+    Schemas ``pkg/msg/Type`` / ``ros2msg`` with the full definition text
+    (:mod:`drillriser_ros.io.mcap_schemas`); channels ``cdr`` with ``offered_qos_profiles``
+    metadata in the YAML rosbag2 writes; messages with ``log_time`` = receive/publish time [ns]
+    and ``publish_time`` = the header stamp when the message has one; metadata ``drillriser``
+    (software version, file index, ...) and ``case`` (the case YAML), and the case YAML as
+    attachment ``case.yaml``, so a file explains itself.
+
+Crash safety
+    Chunks are compressed (zstd by default) and closed at least every ``chunk_interval``
+    seconds of log time (and of wall-clock time when the feed is quiet) or when they reach
+    ``chunk_size`` bytes, then flushed to the OS. After ``kill -9`` every closed chunk can be
+    read by a linear reader (:mod:`drillriser_ros.io.mcap_read`); only the open chunk (at most
+    about a second) and the summary are lost.
+
+Never blocking
+    :meth:`McapLogger.log` only serialises the message and appends it to a bounded queue; a
+    writer thread compresses and writes. When the queue is full the message is dropped and
+    counted (``stats()["dropped"]``). The queue is a :class:`collections.deque` polled by the
+    writer, so no lock is shared with the caller (safe to finish from a signal handler).
+
+Rotation
+    With ``max_file_size`` [bytes] or ``max_file_duration`` [s] the log continues in
+    ``<stem>_0000.mcap``, ``<stem>_0001.mcap``, ...; each file is complete in itself
+    (schemas, channels, metadata, attachment repeated). Without rotation the file is ``path``.
+"""
+
+from __future__ import annotations
+
+import atexit
+import collections
+import functools
+import os
+import signal
+import sys
+import threading
+import time
+import weakref
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from . import mcap_schemas
+
+#: Compression names accepted by :class:`McapLogger`.
+COMPRESSIONS = ("zstd", "lz4", "none")
+#: Default largest uncompressed chunk [bytes] (mcap's own default is 1 MiB).
+DEFAULT_CHUNK_SIZE = 512 * 1024
+#: Default longest chunk [s] of log time: a crash loses at most about this much.
+DEFAULT_CHUNK_INTERVAL = 1.0
+#: Default queue bound [messages] between the caller and the writer thread.
+DEFAULT_QUEUE_SIZE = 10_000
+#: How often the writer thread looks for work when the queue is empty [s].
+POLL_INTERVAL = 0.01
+#: The MCAP profile of ROS 2 recordings.
+PROFILE = "ros2"
+#: RMW_DURATION_INFINITE as rosbag2 writes it: {sec: 9223372036, nsec: 854775807}.
+INFINITE_DURATION = (9223372036, 854775807)
+
+#: QoS of the twin's sensor-like inputs (rclpy ``qos_profile_sensor_data``).
+SENSOR_QOS: dict[str, Any] = {"history": "keep_last", "depth": 5, "reliability": "best_effort",
+                              "durability": "volatile"}
+#: QoS of the twin's state outputs (reliable, keep last 10).
+STATE_QOS: dict[str, Any] = {"history": "keep_last", "depth": 10, "reliability": "reliable",
+                             "durability": "volatile"}
+#: QoS of latched topics (reliable + transient local).
+LATCHED_QOS: dict[str, Any] = {"history": "keep_last", "depth": 1, "reliability": "reliable",
+                               "durability": "transient_local"}
+
+
+class LogError(RuntimeError):
+    """A message that cannot be logged (unknown type, unusable stamp, logger closed)."""
+
+
+# ------------------------------------------------------------------ QoS
+def _policy_name(value: Any) -> str:
+    name = getattr(value, "name", value)
+    return str(name).lower()
+
+
+def _duration(value: Any) -> tuple[int, int]:
+    """(sec, nsec) of an rclpy Duration, nanoseconds int, (sec, nsec) or {sec, nsec}.
+
+    0 (rclpy's "unspecified" default) is written as infinite: that is what the RMW reports as
+    the offered QoS of such a publisher, and what ``ros2 bag record`` stores.
+    """
+    if value is None:
+        return INFINITE_DURATION
+    if isinstance(value, Mapping):
+        sec, nsec = int(value["sec"]), int(value["nsec"])
+    elif isinstance(value, tuple):
+        sec, nsec = int(value[0]), int(value[1])
+    else:
+        ns = int(getattr(value, "nanoseconds", value))
+        sec, nsec = divmod(ns, 1_000_000_000)
+    if sec == 0 and nsec == 0:
+        return INFINITE_DURATION
+    return sec, nsec
+
+
+def qos_dict(qos: Any = None) -> dict[str, Any]:
+    """The nine QoS entries rosbag2 records, from an rclpy QoSProfile or a partial mapping.
+
+    Names follow rmw's strings (``keep_last``, ``best_effort``, ``transient_local``,
+    ``automatic``); durations are ``{sec, nsec}``. Missing entries take rclpy's defaults
+    (keep last 10, reliable, volatile, automatic liveliness, infinite durations).
+    """
+    src: Mapping[str, Any]
+    if qos is None:
+        src = {}
+    elif isinstance(qos, Mapping):
+        src = qos
+    else:
+        src = {k: getattr(qos, k) for k in (
+            "history", "depth", "reliability", "durability", "deadline", "lifespan",
+            "liveliness", "liveliness_lease_duration", "avoid_ros_namespace_conventions")}
+    history = _policy_name(src.get("history", "keep_last"))
+    liveliness = _policy_name(src.get("liveliness", "automatic"))
+    if liveliness == "system_default":  # what Fast DDS / rmw resolve it to
+        liveliness = "automatic"
+    out: dict[str, Any] = {
+        "history": history,
+        "depth": int(src.get("depth", 10)),
+        "reliability": _policy_name(src.get("reliability", "reliable")),
+        "durability": _policy_name(src.get("durability", "volatile")),
+    }
+    for key in ("deadline", "lifespan"):
+        sec, nsec = _duration(src.get(key))
+        out[key] = {"sec": sec, "nsec": nsec}
+    out["liveliness"] = liveliness
+    sec, nsec = _duration(src.get("liveliness_lease_duration"))
+    out["liveliness_lease_duration"] = {"sec": sec, "nsec": nsec}
+    out["avoid_ros_namespace_conventions"] = bool(src.get("avoid_ros_namespace_conventions",
+                                                          False))
+    return out
+
+
+def qos_yaml(qos: Any = None) -> str:
+    """``offered_qos_profiles`` text: a YAML list of one profile, as rosbag2 (Jazzy) writes."""
+    d = qos_dict(qos)
+    lines = []
+    first = True
+    for key, value in d.items():
+        lead = "- " if first else "  "
+        first = False
+        if isinstance(value, dict):
+            lines.append(f"{lead}{key}:")
+            lines.append(f"    sec: {value['sec']}")
+            lines.append(f"    nsec: {value['nsec']}")
+        elif isinstance(value, bool):
+            lines.append(f"{lead}{key}: {'true' if value else 'false'}")
+        else:
+            lines.append(f"{lead}{key}: {value}")
+    return "\n".join(lines) + "\n"
+
+
+def parse_qos_yaml(text: str) -> list[dict[str, Any]]:
+    """The profiles of an ``offered_qos_profiles`` text (empty list for empty text).
+
+    Accepts rosbag2's two spellings: policy names (version >= 9) and integers (older).
+    """
+    import yaml
+
+    if not text or not text.strip():
+        return []
+    data = yaml.safe_load(text)
+    if isinstance(data, dict):
+        data = [data]
+    if not isinstance(data, list):
+        raise ValueError("offered_qos_profiles is not a YAML list")
+    ints = {"history": {0: "system_default", 1: "keep_last", 2: "keep_all"},
+            "reliability": {0: "system_default", 1: "reliable", 2: "best_effort"},
+            "durability": {0: "system_default", 1: "transient_local", 2: "volatile"},
+            "liveliness": {0: "system_default", 1: "automatic", 3: "manual_by_topic"}}
+    out = []
+    for item in data:
+        prof = dict(item)
+        for key, table in ints.items():
+            if isinstance(prof.get(key), int):
+                prof[key] = table.get(prof[key], "unknown")
+        out.append(prof)
+    return out
+
+
+def rclpy_qos(profile: Mapping[str, Any]) -> Any:
+    """An rclpy QoSProfile from one parsed profile (infinite durations left unspecified)."""
+    from rclpy.duration import Duration
+    from rclpy.qos import (
+        DurabilityPolicy,
+        HistoryPolicy,
+        LivelinessPolicy,
+        QoSProfile,
+        ReliabilityPolicy,
+    )
+
+    def dur(value: Any) -> Duration:
+        if not isinstance(value, Mapping):
+            return Duration()
+        sec, nsec = int(value.get("sec", 0)), int(value.get("nsec", 0))
+        if (sec, nsec) == INFINITE_DURATION or sec >= 2**31 - 1:
+            return Duration()
+        return Duration(seconds=sec, nanoseconds=nsec)
+
+    def pol(enum: Any, value: Any, default: Any) -> Any:
+        try:
+            return enum[str(value).upper()]
+        except KeyError:
+            return default
+
+    history = pol(HistoryPolicy, profile.get("history", "keep_last"), HistoryPolicy.KEEP_LAST)
+    if history not in (HistoryPolicy.KEEP_LAST, HistoryPolicy.KEEP_ALL):
+        history = HistoryPolicy.KEEP_LAST
+    depth = max(int(profile.get("depth", 10) or 10), 1)
+    return QoSProfile(
+        history=history, depth=depth,
+        reliability=pol(ReliabilityPolicy, profile.get("reliability"),
+                        ReliabilityPolicy.RELIABLE),
+        durability=pol(DurabilityPolicy, profile.get("durability"), DurabilityPolicy.VOLATILE),
+        deadline=dur(profile.get("deadline")), lifespan=dur(profile.get("lifespan")),
+        liveliness=pol(LivelinessPolicy, profile.get("liveliness"),
+                       LivelinessPolicy.SYSTEM_DEFAULT),
+        liveliness_lease_duration=dur(profile.get("liveliness_lease_duration")),
+        avoid_ros_namespace_conventions=bool(profile.get("avoid_ros_namespace_conventions",
+                                                         False)))
+
+
+# ------------------------------------------------------------------ times
+def to_nanoseconds(stamp: Any) -> int:
+    """A time as integer nanoseconds.
+
+    Accepts int [ns], float [s], an rclpy ``Time`` (``.nanoseconds``) or a
+    ``builtin_interfaces/Time`` (``.sec``, ``.nanosec``).
+    """
+    if isinstance(stamp, bool):
+        raise LogError(f"not a time stamp: {stamp!r}")
+    if isinstance(stamp, int):
+        return stamp
+    if isinstance(stamp, float):
+        return int(round(stamp * 1e9))
+    ns = getattr(stamp, "nanoseconds", None)
+    if isinstance(ns, int):
+        return ns
+    sec, nsec = getattr(stamp, "sec", None), getattr(stamp, "nanosec", None)
+    if sec is not None and nsec is not None:
+        return int(sec) * 1_000_000_000 + int(nsec)
+    raise LogError(f"not a time stamp: {stamp!r}")
+
+
+def header_stamp_ns(msg: Any) -> int | None:
+    """The header stamp [ns] of a message with ``header.stamp``, else None (0 counts as none)."""
+    header = getattr(msg, "header", None)
+    stamp = getattr(header, "stamp", None)
+    if stamp is None:
+        return None
+    try:
+        ns = to_nanoseconds(stamp)
+    except LogError:
+        return None
+    return ns or None
+
+
+# ------------------------------------------------------------------ CDR
+def to_plain(msg: Any) -> Any:
+    """An rclpy message as nested dicts / lists the schema-driven CDR encoder accepts.
+
+    ``byte`` fields (rclpy gives ``bytes`` of length 1) become ints, fixed-size arrays (numpy
+    in rclpy) lists; ``uint8[]`` stays bytes.
+    """
+    fields = getattr(msg, "get_fields_and_field_types", None)
+    if fields is None:
+        return msg
+    out: dict[str, Any] = {}
+    for name, ftype in fields().items():
+        value = getattr(msg, name)
+        if hasattr(value, "get_fields_and_field_types"):
+            out[name] = to_plain(value)
+        elif isinstance(value, list):
+            out[name] = [to_plain(v) for v in value]
+        elif ftype in ("octet", "char") and isinstance(value, (bytes, bytearray)):
+            out[name] = value[0] if len(value) else 0
+        elif ftype in ("octet", "char") and isinstance(value, str):
+            out[name] = ord(value) if value else 0
+        elif hasattr(value, "tolist") and not isinstance(value, (bytes, bytearray)):
+            items = value.tolist()
+            if ftype.startswith(("octet", "sequence<octet", "uint8", "sequence<uint8")):
+                out[name] = bytes(items)
+            else:
+                out[name] = items
+        else:
+            out[name] = value
+    return out
+
+
+@functools.lru_cache(maxsize=128)
+def cdr_encoder(type_name: str) -> Callable[[Any], bytes]:
+    """A function message -> CDR bytes for ``pkg/msg/Type``, driven by the definition text.
+
+    Used instead of ``rclpy.serialization.serialize_message``, whose output (Jazzy wheels)
+    carries uninitialised alignment padding and trailing bytes beyond the message: payloads
+    would differ from run to run and strict decoders (``rosbags``) reject them. The output
+    here is exact and zero-padded, and rclpy deserialises it.
+    """
+    from mcap_ros2._dynamic import serialize_dynamic
+
+    name = mcap_schemas.full_name(type_name)
+    encoders = serialize_dynamic(name, mcap_schemas.definition_text(name))
+    raw = encoders[name]
+
+    def encode(msg: Any) -> bytes:
+        return bytes(raw(to_plain(msg)))
+
+    return encode
+
+
+def encode_message(msg: Any, type_name: str | None = None) -> bytes:
+    """CDR bytes of an rclpy message (exact length, deterministic padding)."""
+    return cdr_encoder(type_name or mcap_schemas.type_name_of(msg))(msg)
+
+
+# ------------------------------------------------------------------ the logger
+@dataclass
+class _Topic:
+    topic: str
+    type_name: str
+    qos_yaml: str
+
+
+def software_metadata() -> dict[str, str]:
+    """Versions of the software that wrote a file (no times, no host names)."""
+    from .. import __version__
+
+    try:
+        from importlib.metadata import version
+        mcap_version = version("mcap")
+    except Exception:  # noqa: BLE001 - metadata lookup is best effort
+        mcap_version = "unknown"
+    return {"software": "drillriser_ros", "version": __version__,
+            "mcap_python": mcap_version, "python": sys.version.split()[0]}
+
+
+class McapLogger:
+    """Writes ROS 2 messages to MCAP from a bounded queue on a writer thread.
+
+    Parameters
+    ----------
+    path
+        Output file (``.mcap``). With rotation the files are ``<stem>_0000.mcap``, ...
+    compression
+        ``"zstd"`` (default), ``"lz4"`` or ``"none"``.
+    chunk_size
+        Largest uncompressed chunk [bytes].
+    chunk_interval
+        Longest chunk [s] of log time (and of wall-clock time while the feed is quiet).
+    max_file_size
+        Start a new file once this many bytes are written [bytes]; 0: never.
+    max_file_duration
+        Start a new file after this much log time [s]; 0: never.
+    queue_size
+        Most messages waiting for the writer thread; more are dropped and counted.
+    case_yaml
+        The case configuration (``dump_case``) stored as metadata and attachment.
+    metadata
+        Extra ``{key: text}`` for the ``drillriser`` metadata record.
+    threaded
+        False: write in the caller's thread (nothing is dropped; for offline replay).
+    handle_signals
+        Finish on SIGINT/SIGTERM (chaining to the previous handlers) when called from the main
+        thread and rclpy has not installed its own handlers (then the node's shutdown closes
+        the sinks). The logger is always finished at interpreter exit (atexit).
+    qos
+        ``{topic: QoS}`` for topics logged without :meth:`add_topic`.
+    clock
+        Wall clock [ns] for ``log`` calls without a stamp and the attachment time.
+    attachment_time
+        Log/create time [ns] of the attachment (default: ``clock()`` at open).
+    """
+
+    def __init__(self, path: str | os.PathLike[str], *, compression: str = "zstd",
+                 chunk_size: int = DEFAULT_CHUNK_SIZE,
+                 chunk_interval: float = DEFAULT_CHUNK_INTERVAL,
+                 max_file_size: int = 0, max_file_duration: float = 0.0,
+                 queue_size: int = DEFAULT_QUEUE_SIZE, case_yaml: str | None = None,
+                 metadata: Mapping[str, str] | None = None, threaded: bool = True,
+                 handle_signals: bool = True, qos: Mapping[str, Any] | None = None,
+                 clock: Callable[[], int] = time.time_ns,
+                 attachment_time: int | None = None) -> None:
+        if compression not in COMPRESSIONS:
+            raise ValueError(f"compression must be one of {COMPRESSIONS}, got {compression!r}")
+        if chunk_size <= 0 or not chunk_interval > 0:
+            raise ValueError("chunk_size and chunk_interval must be positive")
+        if max_file_size < 0 or max_file_duration < 0 or queue_size <= 0:
+            raise ValueError("max_file_size, max_file_duration >= 0 and queue_size > 0 required")
+        self.path = Path(path)
+        self.compression = compression
+        self.chunk_size = int(chunk_size)
+        self.chunk_interval_ns = int(round(chunk_interval * 1e9))
+        self.max_file_size = int(max_file_size)
+        self.max_file_duration_ns = int(round(max_file_duration * 1e9))
+        self.queue_size = int(queue_size)
+        self.case_yaml = case_yaml
+        self.extra_metadata = dict(metadata or {})
+        self.threaded = threaded
+        self.clock = clock
+        self.attachment_time = attachment_time
+        self._qos_defaults = dict(qos or {})
+        self._topics: dict[str, _Topic] = {}
+        self._queue: collections.deque = collections.deque()
+        self._written = 0
+        self._dropped = 0
+        self._errors = 0
+        self._last_error = ""
+        self._files: list[Path] = []
+        self._closed = False
+        self._stopping = False
+        self._busy = False
+        self._pending_signal: int | None = None
+        self._flush_request = False
+        # per-file writer state (writer thread only)
+        self._writer: Any = None
+        self._stream: Any = None
+        self._schema_ids: dict[str, int] = {}
+        self._channel_ids: dict[str, int] = {}
+        self._file_start_ns: int | None = None
+        self._chunk_start_ns: int | None = None
+        self._chunk_wall: float = 0.0
+        self._pending = 0
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._open_next()
+        self._thread: threading.Thread | None = None
+        if threaded:
+            self._thread = threading.Thread(target=self._run, name="mcap-writer", daemon=True)
+            self._thread.start()
+        _LIVE.add(self)
+        if handle_signals:
+            install_signal_handlers()
+
+    # ------------------------------------------------------------ public API
+    @property
+    def rotating(self) -> bool:
+        """Whether the log is split into numbered files."""
+        return self.max_file_size > 0 or self.max_file_duration_ns > 0
+
+    def add_topic(self, topic: str, msg_type: str | type, qos: Any = None) -> None:
+        """Declare a topic's message type (``pkg/msg/Type`` or class) and QoS before logging.
+
+        The definition text is looked up at once so a missing .msg fails here.
+        """
+        type_name = (mcap_schemas.full_name(msg_type) if isinstance(msg_type, str)
+                     else mcap_schemas.type_name_of(msg_type))
+        text = mcap_schemas.definition_text(type_name)
+        mcap_schemas.check_definition(type_name, text)
+        if qos is None:
+            qos = self._qos_defaults.get(topic)
+        self._topics[topic] = _Topic(topic, type_name, qos_yaml(qos))
+
+    def on_inputs(self, topic: str, msg: Any, stamp: Any) -> None:
+        """Output-sink hook: an input message received at ``stamp``."""
+        self.log(topic, msg, stamp)
+
+    def on_outputs(self, topic: str, msg: Any, stamp: Any) -> None:
+        """Output-sink hook: an output message published at ``stamp``."""
+        self.log(topic, msg, stamp)
+
+    def log(self, topic: str, msg: Any, stamp: Any = None, *, msg_type: str | None = None,
+            publish_time: Any = None) -> bool:
+        """Queue one message; returns False when it was dropped (queue full or closed).
+
+        Parameters
+        ----------
+        topic
+            Topic name as published.
+        msg
+            An rclpy message, or its CDR bytes (then the topic must be declared or
+            ``msg_type`` given).
+        stamp
+            Receive / publish time (log time); None: ``clock()``.
+        msg_type
+            ``pkg/msg/Type`` when the topic was not declared.
+        publish_time
+            Publish time; default: the message's header stamp, else the log time.
+        """
+        if self._closed or self._stopping:
+            self._dropped += 1
+            return False
+        info = self._topics.get(topic)
+        if info is None:
+            if msg_type is None and isinstance(msg, (bytes, bytearray, memoryview)):
+                raise LogError(f"topic {topic!r}: raw bytes need a declared type")
+            self.add_topic(topic, msg_type or type(msg), None)
+            info = self._topics[topic]
+        if self.threaded and len(self._queue) >= self.queue_size:
+            self._dropped += 1
+            return False
+        log_ns = self.clock() if stamp is None else to_nanoseconds(stamp)
+        if isinstance(msg, (bytes, bytearray, memoryview)):
+            data: Any = bytes(msg)
+            pub_ns = None
+        else:  # encoded on the writer thread: the caller must not change msg afterwards
+            data = msg
+            pub_ns = header_stamp_ns(msg)
+        if publish_time is not None:
+            pub_ns = to_nanoseconds(publish_time)
+        item = (topic, log_ns, log_ns if pub_ns is None else pub_ns, data)
+        if self.threaded:
+            self._queue.append(item)
+        else:
+            self._busy = True
+            try:
+                self._write(item)
+            finally:
+                self._busy = False
+            if self._pending_signal is not None:
+                signum, self._pending_signal = self._pending_signal, None
+                self.close()
+                _chain(signum, None)
+        return True
+
+    def stats(self) -> dict[str, Any]:
+        """Counters for diagnostics: queued, written, dropped, files, current_file, errors."""
+        return {"queued": len(self._queue), "written": self._written,
+                "dropped": self._dropped, "files": len(self._files),
+                "current_file": str(self._files[-1]) if self._files else "",
+                "errors": self._errors, "last_error": self._last_error,
+                "closed": self._closed}
+
+    @property
+    def files(self) -> list[Path]:
+        """Every file written so far, in order."""
+        return list(self._files)
+
+    def flush(self, timeout: float = 5.0) -> None:
+        """Wait until the queue is written and close the open chunk (for tests and rotation)."""
+        if self.threaded:
+            end = time.monotonic() + timeout
+            while self._queue and time.monotonic() < end:
+                time.sleep(POLL_INTERVAL)
+            self._flush_request = True
+            while self._flush_request and time.monotonic() < end \
+                    and self._thread is not None and self._thread.is_alive():
+                time.sleep(POLL_INTERVAL)
+        elif self._writer is not None:
+            self._close_chunk()
+
+    def close(self, timeout: float = 10.0) -> None:
+        """Write everything queued, then the summary and footer (idempotent)."""
+        if self._closed:
+            return
+        self._stopping = True
+        if self._thread is not None and self._thread.is_alive() \
+                and threading.current_thread() is not self._thread:
+            self._thread.join(timeout)
+        if self._thread is None or not self._thread.is_alive():
+            self._finish_file()
+        self._closed = True
+        _LIVE.discard(self)
+
+    finish = close
+
+    def __enter__(self) -> McapLogger:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # ------------------------------------------------------------ writer side
+    def _file_path(self, index: int) -> Path:
+        if not self.rotating:
+            return self.path
+        return self.path.with_name(f"{self.path.stem}_{index:04d}{self.path.suffix or '.mcap'}")
+
+    def _open_next(self) -> None:
+        from mcap.writer import CompressionType, Writer
+
+        path = self._file_path(len(self._files))
+        self._stream = open(path, "wb")  # noqa: SIM115 - closed in _finish_file
+        comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4,
+                "none": CompressionType.NONE}[self.compression]
+        self._writer = Writer(self._stream, chunk_size=self.chunk_size, compression=comp)
+        meta = software_metadata()
+        self._writer.start(profile=PROFILE,
+                           library=f"drillriser_ros/{meta['version']} "
+                                   f"mcap-python/{meta['mcap_python']}")
+        meta.update({k: str(v) for k, v in self.extra_metadata.items()})
+        meta["file_index"] = str(len(self._files))
+        if self.case_yaml is not None:
+            meta["case_attachment"] = "case.yaml"
+        self._writer.add_metadata("drillriser", meta)
+        if self.case_yaml is not None:
+            self._writer.add_metadata("case", {"yaml": self.case_yaml})
+            t = self.clock() if self.attachment_time is None else int(self.attachment_time)
+            self._writer.add_attachment(create_time=t, log_time=t, name="case.yaml",
+                                        media_type="application/yaml",
+                                        data=self.case_yaml.encode("utf-8"))
+        self._stream.flush()
+        self._schema_ids = {}
+        self._channel_ids = {}
+        self._file_start_ns = None
+        self._chunk_start_ns = None
+        self._pending = 0
+        self._files.append(path)
+
+    def _finish_file(self) -> None:
+        if self._writer is None:
+            return
+        try:
+            self._writer.finish()
+        finally:
+            self._stream.close()
+            self._writer = None
+            self._stream = None
+
+    def _channel(self, topic: str) -> int:
+        cid = self._channel_ids.get(topic)
+        if cid is not None:
+            return cid
+        info = self._topics[topic]
+        sid = self._schema_ids.get(info.type_name)
+        if sid is None:
+            text = mcap_schemas.definition_text(info.type_name)
+            sid = self._writer.register_schema(name=info.type_name,
+                                               encoding=mcap_schemas.SCHEMA_ENCODING,
+                                               data=text.encode("utf-8"))
+            self._schema_ids[info.type_name] = sid
+        cid = self._writer.register_channel(topic=topic,
+                                            message_encoding=mcap_schemas.MESSAGE_ENCODING,
+                                            schema_id=sid,
+                                            metadata={"offered_qos_profiles": info.qos_yaml})
+        self._channel_ids[topic] = cid
+        return cid
+
+    def _close_chunk(self) -> None:
+        if self._pending:
+            self._writer.flush()
+            self._pending = 0
+        self._chunk_start_ns = None
+
+    def _write(self, item: tuple[str, int, int, Any]) -> None:
+        topic, log_ns, pub_ns, data = item
+        if not isinstance(data, bytes):
+            data = encode_message(data, self._topics[topic].type_name)
+        if self._file_start_ns is not None and self.rotating:
+            too_long = (self.max_file_duration_ns > 0
+                        and log_ns - self._file_start_ns >= self.max_file_duration_ns)
+            too_big = self.max_file_size > 0 and self._stream.tell() >= self.max_file_size
+            if too_long or too_big:
+                self._finish_file()
+                self._open_next()
+        if self._chunk_start_ns is not None and (
+                log_ns - self._chunk_start_ns >= self.chunk_interval_ns
+                or log_ns < self._chunk_start_ns - self.chunk_interval_ns):
+            self._close_chunk()
+        cid = self._channel(topic)
+        self._writer.add_message(channel_id=cid, log_time=log_ns, data=data,
+                                 publish_time=pub_ns)
+        if self._file_start_ns is None:
+            self._file_start_ns = log_ns
+        if self._chunk_start_ns is None:
+            self._chunk_start_ns = log_ns
+            self._chunk_wall = time.monotonic()
+        self._pending += 1
+        self._written += 1
+
+    def _run(self) -> None:
+        interval_s = self.chunk_interval_ns / 1e9
+        try:
+            while True:
+                try:
+                    item = self._queue.popleft()
+                except IndexError:
+                    if self._stopping:
+                        break
+                    if self._pending and (self._flush_request
+                                          or time.monotonic() - self._chunk_wall
+                                          >= interval_s):
+                        self._close_chunk()
+                    self._flush_request = False
+                    time.sleep(POLL_INTERVAL)
+                    continue
+                try:
+                    self._write(item)
+                except Exception as exc:  # noqa: BLE001 - a bad message must not stop logging
+                    self._errors += 1
+                    self._last_error = f"{type(exc).__name__}: {exc}"
+        finally:
+            self._finish_file()
+
+
+# ------------------------------------------------------------------ exit and signals
+_LIVE: weakref.WeakSet[McapLogger] = weakref.WeakSet()
+_PREVIOUS: dict[int, Any] = {}
+
+
+def close_all() -> None:
+    """Finish every open logger (registered with atexit)."""
+    for logger in list(_LIVE):
+        try:
+            logger.close()
+        except Exception:  # noqa: BLE001 - at exit, finish what can be finished
+            pass
+
+
+atexit.register(close_all)
+
+
+def _chain(signum: int, frame: Any) -> None:
+    prev = _PREVIOUS.get(signum, signal.SIG_DFL)
+    if callable(prev):
+        prev(signum, frame)
+    elif prev == signal.SIG_DFL:
+        signal.signal(signum, signal.SIG_DFL)
+        os.kill(os.getpid(), signum)
+
+
+def _on_signal(signum: int, frame: Any) -> None:
+    deferred = False
+    for logger in list(_LIVE):
+        if logger._busy:  # a synchronous write is in progress: finish right after it
+            logger._pending_signal = signum
+            deferred = True
+        else:
+            try:
+                logger.close()
+            except Exception:  # noqa: BLE001 - still deliver the signal
+                pass
+    if not deferred:
+        _chain(signum, frame)
+
+
+def _rclpy_handles_signals() -> bool:
+    if "rclpy" not in sys.modules:
+        return False
+    try:
+        from rclpy.signals import SignalHandlerOptions, get_current_signal_handlers_options
+
+        return get_current_signal_handlers_options() != SignalHandlerOptions.NO
+    except Exception:  # noqa: BLE001 - older rclpy: assume it handles them
+        return True
+
+
+def install_signal_handlers() -> bool:
+    """Finish all loggers on SIGINT / SIGTERM, then run the previous handler.
+
+    Does nothing (returns False) off the main thread or when rclpy's own signal handlers are
+    installed: replacing them would stop rclpy from shutting down, and the node's shutdown
+    closes its sinks anyway.
+    """
+    if threading.current_thread() is not threading.main_thread() or _rclpy_handles_signals():
+        return False
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        current = signal.getsignal(sig)
+        if current is _on_signal:
+            continue
+        if current is None:  # installed from C: we cannot chain to it
+            continue
+        _PREVIOUS[sig] = current
+        signal.signal(sig, _on_signal)
+    return True
+
+
+# ------------------------------------------------------------------ the twin's topics
+def twin_topics() -> dict[str, tuple[str, Any]]:
+    """{topic: (``pkg/msg/Type``, QoS)} of every topic the live node subscribes or publishes.
+
+    Taken from :mod:`drillriser_ros.ros.node` (inputs: ``qos_profile_sensor_data``; outputs:
+    the node's ``STATE_QOS``), so the channels carry the QoS the node really uses.
+    """
+    from rclpy.qos import qos_profile_sensor_data
+
+    from ..ros import node as twin_node
+    from ..ros.inputs import TOPICS
+
+    out: dict[str, tuple[str, Any]] = {}
+    for name, topic in TOPICS.items():
+        out[topic] = (mcap_schemas.type_name_of(twin_node.INPUT_TYPES[name]),
+                      qos_profile_sensor_data)
+    outputs = {twin_node.JOINT_TOPIC: "sensor_msgs/msg/JointState",
+               twin_node.RISER_CLOUD_TOPIC: "sensor_msgs/msg/PointCloud2",
+               twin_node.DS_CLOUD_TOPIC: "sensor_msgs/msg/PointCloud2",
+               twin_node.MARKER_TOPIC: "visualization_msgs/msg/MarkerArray",
+               twin_node.DIAG_TOPIC: "diagnostic_msgs/msg/DiagnosticArray"}
+    for topic, type_name in outputs.items():
+        out[topic] = (type_name, twin_node.STATE_QOS)
+    return out
+
+
+def twin_logger(path: str | os.PathLike[str], case_yaml: str | None = None,
+                **kwargs: Any) -> McapLogger:
+    """A :class:`McapLogger` with every topic of the live node declared (types and QoS).
+
+    ``node.add_sink(twin_logger("log/twin.mcap", dump_case(node.case)))``; keyword arguments
+    go to :class:`McapLogger` (rotation, compression, queue size, ...).
+    """
+    logger = McapLogger(path, case_yaml=case_yaml, **kwargs)
+    for topic, (type_name, qos) in twin_topics().items():
+        logger.add_topic(topic, type_name, qos)
+    return logger
