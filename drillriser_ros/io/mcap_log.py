@@ -383,6 +383,9 @@ class McapLogger:
         Wall clock [ns] for ``log`` calls without a stamp and the attachment time.
     attachment_time
         Log/create time [ns] of the attachment (default: ``clock()`` at open).
+    namespace
+        Relative topic names (``riser/profile``) are recorded resolved in this namespace
+        (``/riser/profile``), as ``ros2 bag record`` stores them; None keeps names as given.
     """
 
     def __init__(self, path: str | os.PathLike[str], *, compression: str = "zstd",
@@ -393,7 +396,7 @@ class McapLogger:
                  metadata: Mapping[str, str] | None = None, threaded: bool = True,
                  handle_signals: bool = True, qos: Mapping[str, Any] | None = None,
                  clock: Callable[[], int] = time.time_ns,
-                 attachment_time: int | None = None) -> None:
+                 attachment_time: int | None = None, namespace: str | None = "/") -> None:
         if compression not in COMPRESSIONS:
             raise ValueError(f"compression must be one of {COMPRESSIONS}, got {compression!r}")
         if chunk_size <= 0 or not chunk_interval > 0:
@@ -412,7 +415,8 @@ class McapLogger:
         self.threaded = threaded
         self.clock = clock
         self.attachment_time = attachment_time
-        self._qos_defaults = dict(qos or {})
+        self.namespace = namespace
+        self._qos_defaults = {self.resolve(t): q for t, q in (qos or {}).items()}
         self._topics: dict[str, _Topic] = {}
         self._queue: collections.deque = collections.deque()
         self._written = 0
@@ -450,11 +454,19 @@ class McapLogger:
         """Whether the log is split into numbered files."""
         return self.max_file_size > 0 or self.max_file_duration_ns > 0
 
+    def resolve(self, topic: str) -> str:
+        """The recorded name of ``topic`` (relative names resolved in :attr:`namespace`)."""
+        if self.namespace is None or topic.startswith("/"):
+            return topic
+        ns = self.namespace.strip("/")
+        return f"/{ns}/{topic}" if ns else f"/{topic}"
+
     def add_topic(self, topic: str, msg_type: str | type, qos: Any = None) -> None:
         """Declare a topic's message type (``pkg/msg/Type`` or class) and QoS before logging.
 
         The definition text is looked up at once so a missing .msg fails here.
         """
+        topic = self.resolve(topic)
         type_name = (mcap_schemas.full_name(msg_type) if isinstance(msg_type, str)
                      else mcap_schemas.type_name_of(msg_type))
         text = mcap_schemas.definition_text(type_name)
@@ -462,6 +474,10 @@ class McapLogger:
         if qos is None:
             qos = self._qos_defaults.get(topic)
         self._topics[topic] = _Topic(topic, type_name, qos_yaml(qos))
+
+    def declared(self, topic: str) -> bool:
+        """Whether ``topic`` has a declared type."""
+        return self.resolve(topic) in self._topics
 
     def on_inputs(self, topic: str, msg: Any, stamp: Any) -> None:
         """Output-sink hook: an input message received at ``stamp``."""
@@ -492,6 +508,7 @@ class McapLogger:
         if self._closed or self._stopping:
             self._dropped += 1
             return False
+        topic = self.resolve(topic)
         info = self._topics.get(topic)
         if info is None:
             if msg_type is None and isinstance(msg, (bytes, bytearray, memoryview)):
