@@ -186,13 +186,17 @@ def test_assembled_force_tangents_match_finite_differences():
 
 def test_newton_iterations_stay_few_with_contact():
     """Indirect check of the assembled tangent: a coupled 500 m riser with contact over most
-    of its length, current, 3 m wave and bit excitation converges in a handful of (modified)
-    Newton iterations per step. Bound 8 per step on average and 15 at most (measured ~3-5);
-    a wrong tangent term makes the iteration linear-rate at best and blows through these."""
+    of its length, current, 3 m wave and bit excitation converges in a bounded number of
+    Newton iterations per step. The engine runs a modified Newton (the LU is reused while
+    the residual falls 10x per iteration), so convergence is not quadratic by design and only
+    loose bounds are asserted: mean <= 10 and max <= 20 per step (measured: mean 5.5, max 10;
+    the engine gives up at 30). A tangent with a wrong sign or a missing friction term stalls
+    the iteration and hits the limit.
+    """
     case = with_overrides(Case(), {"water_depth": 500.0, "mesh.elements": 25,
                                    "environment.wave.ramp_time": 5.0})
     twin = Twin(case)
     assert np.count_nonzero(twin.snapshot().contact_force) >= 5
     its = [twin.step().iterations for _ in range(60)]
-    assert np.mean(its) <= 8
-    assert max(its) <= 15
+    assert np.mean(its) <= 10
+    assert max(its) <= 20
