@@ -30,8 +30,8 @@ BASE = {
 }
 
 
-def _case(**over) -> Case:
-    return with_overrides(Case(), {**BASE, **over})
+def _case(over: dict | None = None) -> Case:
+    return with_overrides(Case(), {**BASE, **(over or {})})
 
 
 def _directions(case: Case) -> dict[str, float]:
@@ -88,10 +88,24 @@ def _assert_transformed(snaps_a, snaps_b, matrix: np.ndarray) -> None:
         assert _rel(b.riser_load, a.riser_load @ matrix.T) <= SYM_RTOL
 
 
-def test_mirrored_load_case_gives_mirrored_response():
+#: Load sets for the mirror test: offset alone (current, wind and wave off), current and
+#: wind alone (no offset, no wave), and everything at once.
+LOAD_SETS = {
+    "offset-only": {"vessel.offset_x": 12.0, "vessel.offset_y": 0.0,
+                    "environment.current.surface_speed": 0.0, "environment.wind.speed": 0.0,
+                    "environment.wave.height": 0.0},
+    "current-only": {"vessel.offset_x": 0.0, "vessel.offset_y": 0.0,
+                     "environment.current.direction": 0.0, "environment.wind.direction": 0.0,
+                     "environment.wave.height": 0.0},
+    "combined": {},
+}
+
+
+@pytest.mark.parametrize("load", list(LOAD_SETS))
+def test_mirrored_load_case_gives_mirrored_response(load):
     """Offset +x vs -x, current/wind/wave/bit directions theta vs 180 - theta, rpm reversed:
     x components change sign, y components do not (static start and 20 dynamic steps)."""
-    case = _case()
+    case = _case(LOAD_SETS[load])
     _assert_transformed(_run(case), _run(_mirror_x(case)), np.diag([-1.0, 1.0]))
 
 
