@@ -62,6 +62,12 @@ test: venv
 
 demo: venv
 	$(BIN)/drillriser simulate config/cases/paper_2000m.yaml --out out/paper_2000m
+	@echo "== live twin: drillriser node + drillriser feed for 60 s on loopback (ROS_DOMAIN_ID=$(ROS_DOMAIN_ID))"
+	@mkdir -p out/live_twin
+	$(BIN)/drillriser node --duration 62 --summary out/live_twin/summary.json \
+		--ros-args --params-file config/drillriser.yaml & node=$$!; \
+	sleep 3; $(BIN)/drillriser feed --duration 60; wait $$node
+	@echo "== outputs: out/paper_2000m/ (offline run), out/live_twin/summary.json (live alarms), ROS logs in $(ROS_LOG_DIR)"
 
 bench: venv
 	@shopt -s nullglob; files=(benchmarks/*.py); \

@@ -1,0 +1,56 @@
+# Parameters of the live twin node `drillriser` (load with
+#   drillriser node --ros-args --params-file config/drillriser.yaml).
+# Every value here is the built-in default; docs/ros_interface.md describes each one.
+# Floating-point parameters must be written with a decimal point (2.0, not 2).
+drillriser:
+  ros__parameters:
+    case_file: ""                 # empty: config/cases/paper_2000m.yaml
+    frame_id: well
+    hardware_id: drillriser_twin
+    time_step: 0.0                # s; 0: the case's time.step
+    max_catchup_steps: 10
+    publish_rate: 10.0            # Hz
+    diagnostics_period: 1.0       # s (also at once on any level change)
+    markers:
+      enabled: true
+      exaggeration: 10.0          # lateral deflection scale
+    solver:
+      error_hold: 10.0            # s
+    inputs:
+      vessel_offset: {timeout: 2.0}      # s
+      wave: {timeout: 30.0}
+      current: {timeout: 30.0}
+      current_profile: {timeout: 60.0}
+      wind: {timeout: 30.0}
+      max_offset_fraction: 0.2    # of water depth
+      max_wave_height: 30.0       # m
+      max_wave_period: 40.0       # s
+      max_current_speed: 5.0      # m/s
+      max_wind_speed: 80.0        # m/s
+      reject_hold: 10.0           # s
+    alarms:
+      mode: drilling              # drilling | connected_non_drilling
+      warn_fraction: 0.8
+      hysteresis_fraction: 0.05
+      mean_window: 60.0           # s
+      drilling:
+        mean_flex_joint_angle_deg: 2.0   # API RP 16Q
+        max_flex_joint_angle_deg: 4.0    # API RP 16Q
+        von_mises_fraction: 0.4          # of yield, API RP 16Q
+      connected_non_drilling:
+        available_rotation_deg: 10.0     # flex joint rating
+        rotation_fraction: 0.9           # API RP 16Q
+        von_mises_fraction: 0.67         # of yield, API RP 16Q
+      top_tension:
+        tensioners: 6
+        tensioners_out: 1
+        reduction_factor: 0.9
+        weight_tolerance_factor: 1.05
+        buoyancy_tolerance_factor: 0.96
+      min_effective_tension: 0.0         # N
+      contact:
+        force_per_length: 5000.0         # N/m (project default)
+        wear_energy_per_length: 10000000.0  # J/m (project default)
+    # operating.* default to the case's values; set them here or live:
+    #   operating: {riser_top_tension_ratio: 1.2, drillstring_top_tension_ratio: 1.0,
+    #               weight_on_bit: 0.0}

@@ -1,0 +1,134 @@
+"""``drillriser node``: run the live twin (ROS 2 node ``drillriser``) until stopped.
+
+    drillriser node [--case FILE] [--set KEY=VALUE ...] [--duration S] [--summary FILE]
+                    [--ros-args --params-file config/drillriser.yaml ...]
+
+With no arguments it runs the paper's 2000 m case with the drillstring in. ``--case`` and
+``--set`` win over ``case_file`` / ``case_overrides`` from a params file. DDS discovery is
+kept on this host unless ROS_AUTOMATIC_DISCOVERY_RANGE says otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+from ..cli import UserError
+
+NAME = "node"
+HELP = "run the live twin as a ROS 2 node (real time, safety alarms on /diagnostics)"
+ORDER = 40
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``drillriser node``."""
+    parser.add_argument("--case", metavar="FILE", default=None,
+                        help="case file (YAML); default: config/cases/paper_2000m.yaml")
+    parser.add_argument("--set", dest="overrides", action="append", default=[],
+                        metavar="KEY=VALUE",
+                        help="override one case value, e.g. --set mesh.element_length=20")
+    parser.add_argument("--duration", type=float, default=None, metavar="S",
+                        help="stop by itself after S wall-clock seconds (default: run until "
+                             "Ctrl-C)")
+    parser.add_argument("--summary", metavar="FILE", default=None,
+                        help="write final alarm levels and performance figures as JSON")
+    parser.epilog = ("ROS arguments go after --ros-args, e.g. --ros-args --params-file "
+                     "config/drillriser.yaml -p alarms.mode:=connected_non_drilling")
+
+
+def ros_environment() -> None:
+    """Keep DDS on this host unless the caller chose otherwise; quiet rcl's log dir."""
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+
+
+def init_ros(ros_args: list[str]) -> Any:
+    """rclpy.init with the ``--ros-args ...`` part of the command line; returns the context."""
+    ros_environment()
+    try:
+        import rclpy
+        from rclpy.context import Context
+    except ImportError as exc:  # pragma: no cover - the ros extra is missing
+        raise UserError(f"rclpy is not installed ({exc}); pip install '.[ros]'") from None
+    context = Context()
+    try:
+        rclpy.init(args=["drillriser", *ros_args], context=context)
+    except Exception as exc:  # noqa: BLE001 - rcl argument errors have many types
+        raise UserError(f"bad ROS arguments {' '.join(ros_args)!r}: {exc}") from None
+    return context
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _jsonable(v) for k, v in value.items()}
+    return value
+
+
+def print_summary(summary: dict[str, Any], out: Any = sys.stdout) -> None:
+    """A few lines an operator can read at the end of a run."""
+    levels = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
+    print(f"drillriser node: model time {summary['model_time_s']:.1f} s in "
+          f"{summary['steps']} steps, real-time factor {summary['real_time_factor']:.3f}, "
+          f"compute speed {summary['compute_speed']:.1f}x real time, step latency p50 "
+          f"{summary['step_latency_p50_ms']:.2f} ms / p99 {summary['step_latency_p99_ms']:.2f} ms",
+          file=out)
+    for name, d in summary["diagnostics"].items():
+        print(f"  {levels.get(d['level'], d['level']):5s} {name}: {d['message']}", file=out)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the node until Ctrl-C, shutdown or ``--duration``."""
+    from ..io.case_file import parse_overrides
+
+    if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
+        raise UserError(f"--duration must be a positive number of seconds, got {args.duration}")
+    parse_overrides(args.overrides)  # fail early with a clear message
+    if args.case is not None and not Path(args.case).is_file():
+        raise FileNotFoundError(f"case file {args.case} does not exist")
+    context = init_ros(list(args.ros_args or []))
+    import rclpy
+    from rclpy.exceptions import ParameterException
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.parameter import Parameter
+
+    from ..ros.node import TwinNode, spin
+
+    overrides = []
+    if args.case is not None:
+        overrides.append(Parameter("case_file", value=str(args.case)))
+    if args.overrides:
+        overrides.append(Parameter("case_overrides", value=list(args.overrides)))
+    node = None
+    try:
+        try:
+            node = TwinNode(context=context, parameter_overrides=overrides)
+        except (ValueError, TypeError, ParameterException) as exc:
+            raise UserError(str(exc).splitlines()[0]) from None
+        print(f"drillriser node: live twin of '{node.case.name}' running (domain "
+              f"{context.get_domain_id()}); topics riser/joint_states, riser/profile, "
+              f"drillstring/profile, riser/markers, /diagnostics", flush=True)
+        try:
+            spin(node, args.duration)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        summary = node.summary()
+        print_summary(summary)
+        if args.summary:
+            path = Path(args.summary)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps(_jsonable(summary), indent=2) + "\n")
+            print(f"drillriser node: summary written to {path}")
+        log_dir = os.environ.get("ROS_LOG_DIR", "~/.ros/log")
+        print(f"drillriser node: ROS log files in {log_dir}")
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    return 0

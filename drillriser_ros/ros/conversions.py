@@ -1,0 +1,302 @@
+"""Pure conversions between engine data and standard ROS 2 messages (no node, no spinning).
+
+Outgoing: :func:`joint_state`, :func:`riser_cloud` / :func:`drillstring_cloud`
+(PointCloud2 packed with numpy), :func:`markers`, :func:`diagnostic_array`.
+Incoming: :func:`offset_from_msg`, :func:`wave_from_msg`, :func:`velocity_from_msg`,
+:func:`profile_from_msg` (and :func:`profile_to_msg` for feeds and tests).
+Decoding helpers (:func:`cloud_to_arrays`) serve tests and sinks.
+
+Frame ``well``: origin at the wellhead (mudline), x east, y north, z up; SI units.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+
+import numpy as np
+from builtin_interfaces.msg import Time as TimeMsg
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Point, PointStamped, Vector3Stamped
+from sensor_msgs.msg import JointState, PointCloud2, PointField
+from std_msgs.msg import ColorRGBA, Float64MultiArray, Header, MultiArrayDimension
+from visualization_msgs.msg import Marker, MarkerArray
+
+from ..model.postpro import PipeResponse, Snapshot
+from .diagnostics import Status
+
+#: The frame every message is expressed in.
+FRAME_ID = "well"
+#: Joint names of ``riser/joint_states`` in order.
+JOINT_NAMES = ("upper_flex_joint", "upper_flex_joint_x", "upper_flex_joint_y",
+               "lower_flex_joint", "lower_flex_joint_x", "lower_flex_joint_y")
+#: Fields of ``riser/profile`` and ``drillstring/profile`` (all FLOAT32) in order.
+CLOUD_FIELDS = ("x", "y", "z", "bending_moment", "von_mises", "utilization",
+                "effective_tension", "contact_force")
+#: Labels of the two dimensions of ``sea_state/current_profile``.
+PROFILE_LABELS = ("depth", "depth_m,east_m_s,north_m_s")
+
+_FLOAT32 = PointField.FLOAT32
+
+
+def header(stamp: TimeMsg | None = None, frame_id: str = FRAME_ID) -> Header:
+    """A std_msgs/Header in ``frame_id``."""
+    h = Header()
+    h.frame_id = frame_id
+    if stamp is not None:
+        h.stamp = stamp
+    return h
+
+
+# ---------------------------------------------------------------- JointState
+def joint_state(snap: Snapshot, hdr: Header) -> JointState:
+    """Flex-joint inclinations [rad] and moments [N m] as a JointState.
+
+    ``upper_flex_joint`` / ``lower_flex_joint``: inclination from vertical; ``_x`` / ``_y``:
+    the inclination of the projection on the xz / yz plane (atan of the slope component),
+    signed. effort = joint stiffness x angle [N m].
+    """
+    msg = JointState()
+    msg.header = hdr
+    msg.name = list(JOINT_NAMES)
+    pos = []
+    eff = []
+    for angle, comps, k in ((snap.upper_joint_angle, snap.upper_joint, snap.upper_joint_stiffness),
+                            (snap.lower_joint_angle, snap.lower_joint, snap.lower_joint_stiffness)):
+        ax, ay = math.atan(float(comps[0])), math.atan(float(comps[1]))
+        pos += [angle, ax, ay]
+        eff += [k * angle, k * ax, k * ay]
+    msg.position = [float(v) for v in pos]
+    msg.effort = [float(v) for v in eff]
+    return msg
+
+
+def joint_state_values(msg: JointState) -> dict[str, tuple[float, float]]:
+    """{name: (position [rad], effort [N m])} of a JointState."""
+    eff = list(msg.effort) or [math.nan] * len(msg.name)
+    return {n: (float(p), float(e)) for n, p, e in zip(msg.name, msg.position, eff, strict=True)}
+
+
+# ---------------------------------------------------------------- PointCloud2
+def pack_cloud(columns: Mapping[str, np.ndarray], hdr: Header) -> PointCloud2:
+    """An unorganised PointCloud2 (height 1) of FLOAT32 fields, one per column, in order."""
+    names = list(columns)
+    n = len(next(iter(columns.values()))) if columns else 0
+    dtype = np.dtype({"names": names, "formats": ["<f4"] * len(names),
+                      "offsets": [4 * i for i in range(len(names))], "itemsize": 4 * len(names)})
+    rec = np.empty(n, dtype=dtype)
+    for name in names:
+        col = np.asarray(columns[name], dtype=float)
+        if col.shape != (n,):
+            raise ValueError(f"column {name!r} has shape {col.shape}, expected ({n},)")
+        rec[name] = col
+    msg = PointCloud2()
+    msg.header = hdr
+    msg.height = 1
+    msg.width = n
+    msg.fields = [PointField(name=name, offset=4 * i, datatype=_FLOAT32, count=1)
+                  for i, name in enumerate(names)]
+    msg.is_bigendian = False
+    msg.point_step = 4 * len(names)
+    msg.row_step = msg.point_step * n
+    msg.data = rec.tobytes()
+    msg.is_dense = True
+    return msg
+
+
+_NUMPY_OF = {PointField.INT8: "i1", PointField.UINT8: "u1", PointField.INT16: "i2",
+             PointField.UINT16: "u2", PointField.INT32: "i4", PointField.UINT32: "u4",
+             PointField.FLOAT32: "f4", PointField.FLOAT64: "f8"}
+
+
+def cloud_to_arrays(msg: PointCloud2) -> dict[str, np.ndarray]:
+    """Decode a PointCloud2 into {field name: float64 array} using its fields and offsets."""
+    end = ">" if msg.is_bigendian else "<"
+    dtype = np.dtype({"names": [f.name for f in msg.fields],
+                      "formats": [end + _NUMPY_OF[f.datatype] for f in msg.fields],
+                      "offsets": [f.offset for f in msg.fields], "itemsize": msg.point_step})
+    count = msg.width * msg.height
+    rec = np.frombuffer(bytes(msg.data), dtype=dtype, count=count)
+    return {f.name: rec[f.name].astype(float) for f in msg.fields}
+
+
+def pipe_columns(snap: Snapshot, pipe: PipeResponse, allowable_stress: float
+                 ) -> dict[str, np.ndarray]:
+    """Columns of one pipe's profile cloud (see :data:`CLOUD_FIELDS`).
+
+    utilization = von Mises / ``allowable_stress`` [-] (1.0 = at the alarm limit);
+    contact_force [N] per node level (shared by both pipes).
+    """
+    return {"x": pipe.position[:, 0], "y": pipe.position[:, 1], "z": snap.z,
+            "bending_moment": pipe.moment_magnitude, "von_mises": pipe.von_mises,
+            "utilization": pipe.von_mises / allowable_stress,
+            "effective_tension": pipe.effective_tension, "contact_force": snap.contact_force}
+
+
+def riser_cloud(snap: Snapshot, hdr: Header, allowable_stress: float) -> PointCloud2:
+    """``riser/profile``: one point per node level."""
+    return pack_cloud(pipe_columns(snap, snap.riser, allowable_stress), hdr)
+
+
+def drillstring_cloud(snap: Snapshot, hdr: Header, allowable_stress: float) -> PointCloud2:
+    """``drillstring/profile`` (an empty cloud when no drillstring is modelled)."""
+    if snap.drillstring is None:
+        return pack_cloud({name: np.zeros(0) for name in CLOUD_FIELDS}, hdr)
+    return pack_cloud(pipe_columns(snap, snap.drillstring, allowable_stress), hdr)
+
+
+# ---------------------------------------------------------------- markers
+def utilisation_colors(u: np.ndarray) -> np.ndarray:
+    """RGB [n, 3] in [0, 1]: green at 0, yellow at 0.8, red at and beyond 1.0."""
+    u = np.clip(np.nan_to_num(np.asarray(u, float), nan=1.0), 0.0, 1.0)
+    r = np.clip(u / 0.8, 0.0, 1.0)
+    g = np.where(u <= 0.8, 1.0, np.clip((1.0 - u) / 0.2, 0.0, 1.0))
+    return np.column_stack([r, g, np.zeros_like(u)])
+
+
+def _color(r: float, g: float, b: float, a: float = 1.0) -> ColorRGBA:
+    return ColorRGBA(r=float(r), g=float(g), b=float(b), a=float(a))
+
+
+def _points(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> list[Point]:
+    return [Point(x=float(a), y=float(b), z=float(c)) for a, b, c in zip(x, y, z, strict=True)]
+
+
+def markers(snap: Snapshot, hdr: Header, exaggeration: float, allowable_stress: float,
+            ) -> MarkerArray:
+    """Riser / drillstring line strips (lateral deflection x ``exaggeration``), coloured by
+    utilisation, contact points and the vessel (a box at the riser top).
+
+    Sizes scale with the water depth L so the scene reads at any depth.
+    """
+    depth = float(snap.z[-1] - snap.z[0]) or 1.0
+    width = depth / 400.0
+    out = MarkerArray()
+
+    def base(ns: str, mid: int, kind: int) -> Marker:
+        m = Marker()
+        m.header = hdr
+        m.ns = ns
+        m.id = mid
+        m.type = kind
+        m.action = Marker.ADD
+        m.pose.orientation.w = 1.0
+        m.frame_locked = False
+        return m
+
+    riser = base("riser", 0, Marker.LINE_STRIP)
+    riser.scale.x = width
+    rx, ry = exaggeration * snap.riser.position[:, 0], exaggeration * snap.riser.position[:, 1]
+    riser.points = _points(rx, ry, snap.z)
+    riser.colors = [_color(*c) for c in utilisation_colors(snap.riser.von_mises /
+                                                           allowable_stress)]
+    riser.color = _color(0.2, 0.8, 0.2)
+    out.markers.append(riser)
+
+    ds = base("drillstring", 1, Marker.LINE_STRIP)
+    ds.scale.x = width / 3.0
+    ds.color = _color(0.3, 0.5, 1.0)
+    if snap.drillstring is not None:
+        dx = exaggeration * snap.drillstring.position[:, 0]
+        dy = exaggeration * snap.drillstring.position[:, 1]
+        ds.points = _points(dx, dy, snap.z)
+    else:
+        ds.action = Marker.DELETE
+    out.markers.append(ds)
+
+    contact = base("contact", 2, Marker.SPHERE_LIST)
+    contact.scale.x = contact.scale.y = contact.scale.z = 2.5 * width
+    contact.color = _color(1.0, 0.5, 0.0)
+    touching = snap.contact_force > 0
+    if np.any(touching):
+        contact.points = _points(rx[touching], ry[touching], snap.z[touching])
+    out.markers.append(contact)
+
+    vessel = base("vessel", 3, Marker.CUBE)
+    vessel.pose.position.x = float(exaggeration * snap.vessel_offset[0])
+    vessel.pose.position.y = float(exaggeration * snap.vessel_offset[1])
+    vessel.pose.position.z = float(snap.z[-1] + 0.01 * depth)
+    vessel.scale.x, vessel.scale.y, vessel.scale.z = 0.08 * depth, 0.03 * depth, 0.02 * depth
+    vessel.color = _color(0.7, 0.7, 0.7, 0.8)
+    out.markers.append(vessel)
+    return out
+
+
+# ---------------------------------------------------------------- diagnostics
+def level_byte(level: int) -> bytes:
+    """A diagnostic level as the ``byte`` value rclpy expects (b'\\x00' ... b'\\x03')."""
+    return bytes([int(level)])
+
+
+def diagnostic_status(status: Status) -> DiagnosticStatus:
+    """diagnostic_msgs/DiagnosticStatus of a :class:`Status`."""
+    msg = DiagnosticStatus()
+    msg.level = level_byte(status.level)
+    msg.name = status.name
+    msg.message = status.message
+    msg.hardware_id = status.hardware_id
+    msg.values = [KeyValue(key=k, value=v) for k, v in status.values]
+    return msg
+
+
+def diagnostic_array(statuses: Iterable[Status], hdr: Header) -> DiagnosticArray:
+    """A DiagnosticArray of several statuses."""
+    msg = DiagnosticArray()
+    msg.header = hdr
+    msg.status = [diagnostic_status(s) for s in statuses]
+    return msg
+
+
+def status_level(msg: DiagnosticStatus) -> int:
+    """The level of a received DiagnosticStatus as an int (0 OK ... 3 STALE)."""
+    lv = msg.level
+    return lv[0] if isinstance(lv, (bytes, bytearray)) else int(lv)
+
+
+# ---------------------------------------------------------------- inputs
+def offset_from_msg(msg: PointStamped) -> tuple[float, float]:
+    """``vessel/offset``: (east, north) offset of the riser top from the well centre [m]."""
+    return float(msg.point.x), float(msg.point.y)
+
+
+def wave_from_msg(msg: Vector3Stamped) -> tuple[float, float, float]:
+    """``sea_state/wave``: (height H [m], period [s], direction of travel [deg])."""
+    return float(msg.vector.x), float(msg.vector.y), float(msg.vector.z)
+
+
+def velocity_from_msg(msg: Vector3Stamped) -> tuple[float, float]:
+    """``sea_state/current`` or ``sea_state/wind``: (east, north) velocity [m/s]."""
+    return float(msg.vector.x), float(msg.vector.y)
+
+
+def profile_from_msg(msg: Float64MultiArray) -> np.ndarray:
+    """``sea_state/current_profile`` rows (depth below surface [m], east, north [m/s]) [k, 3].
+
+    With a two-dimensional layout, dim[0] counts rows and dim[1] must have size 3;
+    without a layout the data is read as consecutive triples. Raises ValueError otherwise.
+    """
+    data = np.asarray(msg.data, dtype=float)[int(msg.layout.data_offset):]
+    dims = list(msg.layout.dim)
+    if dims:
+        if len(dims) != 2 or dims[1].size != 3:
+            raise ValueError("current_profile layout must be [rows, 3]")
+        rows = int(dims[0].size)
+        stride = int(dims[1].stride) or 3
+        if stride != 3 or data.size < rows * 3:
+            raise ValueError("current_profile data does not match its layout")
+        data = data[:rows * 3]
+    if data.size % 3:
+        raise ValueError(f"current_profile needs triples, got {data.size} values")
+    return data.reshape(-1, 3)
+
+
+def profile_to_msg(rows: Sequence[Sequence[float]] | np.ndarray) -> Float64MultiArray:
+    """A labelled Float64MultiArray of profile rows (depth [m], east, north [m/s])."""
+    a = np.asarray(rows, dtype=float).reshape(-1, 3)
+    msg = Float64MultiArray()
+    msg.layout.dim = [MultiArrayDimension(label=PROFILE_LABELS[0], size=a.shape[0],
+                                          stride=a.size),
+                      MultiArrayDimension(label=PROFILE_LABELS[1], size=3, stride=3)]
+    msg.layout.data_offset = 0
+    msg.data = [float(v) for v in a.ravel()]
+    return msg

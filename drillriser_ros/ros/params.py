@@ -1,0 +1,206 @@
+"""ROS parameters of the twin node: one table of specs, converted once into dataclasses.
+
+:data:`SPECS` lists every parameter with default, unit, range and description; the node
+declares them with descriptors (ranges enforced by rclpy) and validates cross-field rules
+with :func:`validate`. :func:`limits_from` and :func:`bounds_from` turn a parameter mapping
+into :class:`~drillriser_ros.model.limits.Limits` and :class:`~.inputs.InputBounds`.
+No ROS imports here, so the table is testable and documented from one place.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from ..model import limits as lim
+from ..model.config import Case
+from .inputs import DEFAULT_TIMEOUTS, TOPICS, InputBounds
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One ROS parameter of the node."""
+
+    name: str
+    default: Any
+    unit: str
+    description: str
+    #: Closed range for numbers (None: no range).
+    lo: float | None = None
+    hi: float | None = None
+    #: Read-only parameters can only be given at start (command line or params file).
+    read_only: bool = False
+    #: Allowed values of a string parameter.
+    choices: tuple[str, ...] = ()
+
+    def range_text(self) -> str:
+        """The allowed range / values, for docs and refusal reasons."""
+        if self.choices:
+            return " | ".join(self.choices)
+        if self.lo is None:
+            return ""
+        return f"[{self.lo:g}, {self.hi:g}]"
+
+
+_EPS = 1e-6
+_D = lim.MEAN_WINDOW
+
+SPECS: tuple[ParamSpec, ...] = (
+    ParamSpec("case_file", "", "", "YAML case file; empty: the paper's 2000 m case "
+              "(config/cases/paper_2000m.yaml)", read_only=True),
+    ParamSpec("case_overrides", [""], "", "case overrides 'dotted.key=value' (like --set)",
+              read_only=True),
+    ParamSpec("frame_id", "well", "", "frame of every message (wellhead origin, z up)",
+              read_only=True),
+    ParamSpec("hardware_id", "drillriser_twin", "", "hardware_id of every diagnostic status"),
+    ParamSpec("time_step", 0.0, "s", "model time step; 0: the case's time.step", 0.0, 5.0),
+    ParamSpec("max_catchup_steps", 10, "-", "most model steps run in one timer tick; a "
+              "backlog beyond one more tick's worth is dropped and counted as overrun", 1, 1000),
+    ParamSpec("publish_rate", 10.0, "Hz", "state publication rate (joint states, profiles, "
+              "markers); alarms are evaluated at this rate", 0.1, 100.0),
+    ParamSpec("diagnostics_period", 1.0, "s", "regular /diagnostics period (also at once on "
+              "any level change)", 0.05, 60.0),
+    ParamSpec("markers.enabled", True, "", "publish riser/markers"),
+    ParamSpec("markers.exaggeration", 10.0, "-", "lateral deflection scale of the markers",
+              1.0, 1000.0),
+    ParamSpec("solver.error_hold", 10.0, "s", "how long a failed step keeps `solver` at ERROR",
+              0.0, 3600.0),
+    *(ParamSpec(f"inputs.{n}.timeout", DEFAULT_TIMEOUTS[n], "s",
+                f"age after which {TOPICS[n]} is stale", 0.05, 86400.0) for n in TOPICS),
+    ParamSpec("inputs.max_offset_fraction", 0.2, "-", "largest accepted vessel offset as a "
+              "fraction of water depth", _EPS, 1.0),
+    ParamSpec("inputs.max_wave_height", 30.0, "m", "largest accepted wave height H", 0.1, 30.0),
+    ParamSpec("inputs.max_wave_period", 40.0, "s", "largest accepted wave period", 1.0, 40.0),
+    ParamSpec("inputs.max_current_speed", 5.0, "m/s", "largest accepted surface current speed",
+              0.1, 5.0),
+    ParamSpec("inputs.max_wind_speed", 80.0, "m/s", "largest accepted wind speed", 1.0, 80.0),
+    ParamSpec("inputs.reject_hold", 10.0, "s", "a rejected sample keeps `inputs` at WARN this "
+              "long", 0.0, 3600.0),
+    ParamSpec("alarms.mode", "drilling", "", "operating mode selecting the limits",
+              choices=lim.MODES),
+    ParamSpec("alarms.drilling.mean_flex_joint_angle_deg", 2.0, "deg",
+              "mean flex-joint angle limit while drilling (API RP 16Q)", 0.01, 20.0),
+    ParamSpec("alarms.drilling.max_flex_joint_angle_deg", 4.0, "deg",
+              "instantaneous flex-joint angle limit while drilling (API RP 16Q)", 0.01, 20.0),
+    ParamSpec("alarms.drilling.von_mises_fraction", lim.DRILLING_VON_MISES_FRACTION, "-",
+              "allowed von Mises / yield while drilling (API RP 16Q)", 0.01, 1.0),
+    ParamSpec("alarms.connected_non_drilling.available_rotation_deg", 10.0, "deg",
+              "available flex-joint rotation (equipment rating)", 0.1, 30.0),
+    ParamSpec("alarms.connected_non_drilling.rotation_fraction",
+              lim.NON_DRILLING_ROTATION_FRACTION, "-",
+              "allowed fraction of the available rotation (API RP 16Q)", 0.01, 1.0),
+    ParamSpec("alarms.connected_non_drilling.von_mises_fraction",
+              lim.NON_DRILLING_VON_MISES_FRACTION, "-",
+              "allowed von Mises / yield, extreme / non-drilling (API RP 16Q)", 0.01, 1.0),
+    ParamSpec("alarms.warn_fraction", lim.WARN_FRACTION, "-", "WARN at this fraction of a limit",
+              0.05, 0.99),
+    ParamSpec("alarms.hysteresis_fraction", lim.HYSTERESIS_FRACTION, "-",
+              "hysteresis as a fraction of the limit", 0.0, 0.5),
+    ParamSpec("alarms.mean_window", _D, "s", "window of the mean flex-joint angle", 1.0,
+              3600.0),
+    ParamSpec("alarms.top_tension.tensioners", lim.TENSIONERS, "-", "number of tensioners N",
+              2, 64),
+    ParamSpec("alarms.top_tension.tensioners_out", lim.TENSIONERS_OUT, "-",
+              "tensioners assumed lost n", 0, 63),
+    ParamSpec("alarms.top_tension.reduction_factor", lim.TENSION_REDUCTION_FACTOR, "-",
+              "tension reduction factor R_f", 0.01, 1.0),
+    ParamSpec("alarms.top_tension.weight_tolerance_factor", lim.WEIGHT_TOLERANCE_FACTOR, "-",
+              "weight tolerance factor f_wt", 1.0, 2.0),
+    ParamSpec("alarms.top_tension.buoyancy_tolerance_factor", lim.BUOYANCY_TOLERANCE_FACTOR, "-",
+              "buoyancy loss and tolerance factor f_bt", 0.5, 1.0),
+    ParamSpec("alarms.min_effective_tension", lim.MIN_EFFECTIVE_TENSION, "N",
+              "lowest allowed riser effective tension", 0.0, 1e8),
+    ParamSpec("alarms.contact.force_per_length", lim.CONTACT_FORCE_PER_LENGTH, "N/m",
+              "contact force per length limit (project default)", 1.0, 1e8),
+    ParamSpec("alarms.contact.wear_energy_per_length", lim.WEAR_ENERGY_PER_LENGTH, "J/m",
+              "cumulative friction energy per metre limit (project default)", 1.0, 1e15),
+)
+
+#: Operator inputs that may change live; defaults come from the case.
+OPERATING: tuple[ParamSpec, ...] = (
+    ParamSpec("operating.riser_top_tension_ratio", 1.2, "-",
+              "riser top tension / total submerged weight", 0.5, 10.0),
+    ParamSpec("operating.drillstring_top_tension_ratio", 1.0, "-",
+              "drillstring hook load / submerged weight", 0.5, 10.0),
+    ParamSpec("operating.weight_on_bit", 0.0, "N", "weight on bit", 0.0, 5e6),
+)
+
+SPEC_BY_NAME: dict[str, ParamSpec] = {s.name: s for s in (*SPECS, *OPERATING)}
+
+
+def operating_defaults(case: Case) -> dict[str, float]:
+    """Operating parameter defaults taken from ``case``."""
+    return {"operating.riser_top_tension_ratio": case.riser.top_tension_ratio,
+            "operating.drillstring_top_tension_ratio": case.drillstring.top_tension_ratio,
+            "operating.weight_on_bit": case.drillstring.weight_on_bit}
+
+
+def defaults() -> dict[str, Any]:
+    """{name: default} of :data:`SPECS` (operating ones not included)."""
+    return {s.name: s.default for s in SPECS}
+
+
+def limits_from(p: Mapping[str, Any]) -> lim.Limits:
+    """:class:`Limits` from parameter values (degrees converted to radians here)."""
+    return lim.Limits(
+        mode=str(p["alarms.mode"]),
+        drilling_mean_flex_joint_angle=math.radians(p["alarms.drilling.mean_flex_joint_angle_deg"]),
+        drilling_max_flex_joint_angle=math.radians(p["alarms.drilling.max_flex_joint_angle_deg"]),
+        available_rotation=math.radians(
+            p["alarms.connected_non_drilling.available_rotation_deg"]),
+        non_drilling_rotation_fraction=float(p["alarms.connected_non_drilling.rotation_fraction"]),
+        drilling_von_mises_fraction=float(p["alarms.drilling.von_mises_fraction"]),
+        non_drilling_von_mises_fraction=float(
+            p["alarms.connected_non_drilling.von_mises_fraction"]),
+        weight_tolerance_factor=float(p["alarms.top_tension.weight_tolerance_factor"]),
+        buoyancy_tolerance_factor=float(p["alarms.top_tension.buoyancy_tolerance_factor"]),
+        tensioners=int(p["alarms.top_tension.tensioners"]),
+        tensioners_out=int(p["alarms.top_tension.tensioners_out"]),
+        tension_reduction_factor=float(p["alarms.top_tension.reduction_factor"]),
+        min_effective_tension=float(p["alarms.min_effective_tension"]),
+        contact_force_per_length=float(p["alarms.contact.force_per_length"]),
+        wear_energy_per_length=float(p["alarms.contact.wear_energy_per_length"]),
+        warn_fraction=float(p["alarms.warn_fraction"]),
+        hysteresis_fraction=float(p["alarms.hysteresis_fraction"]),
+        mean_window=float(p["alarms.mean_window"]))
+
+
+def bounds_from(p: Mapping[str, Any], water_depth: float) -> InputBounds:
+    """:class:`InputBounds` from parameter values for a case of ``water_depth`` [m]."""
+    return InputBounds(water_depth=water_depth,
+                       max_offset_fraction=float(p["inputs.max_offset_fraction"]),
+                       max_wave_height=float(p["inputs.max_wave_height"]),
+                       max_wave_period=float(p["inputs.max_wave_period"]),
+                       max_current_speed=float(p["inputs.max_current_speed"]),
+                       max_wind_speed=float(p["inputs.max_wind_speed"]))
+
+
+def timeouts_from(p: Mapping[str, Any]) -> dict[str, float]:
+    """{input name: timeout [s]}."""
+    return {n: float(p[f"inputs.{n}.timeout"]) for n in TOPICS}
+
+
+def validate(p: Mapping[str, Any]) -> str | None:
+    """None when the parameter set is consistent, else the reason (for a refused set).
+
+    Checks what a single range cannot: finite numbers, ranges (again, for callers outside
+    rclpy), string choices and the cross-field rules of :class:`Limits`.
+    """
+    for name, value in p.items():
+        spec = SPEC_BY_NAME.get(name)
+        if spec is None:
+            continue
+        if isinstance(value, float) and not math.isfinite(value):
+            return f"{name} = {value!r}: must be a finite number"
+        if spec.choices and value not in spec.choices:
+            return f"{name} = {value!r}: must be one of {spec.range_text()}"
+        if spec.lo is not None and isinstance(value, (int, float)) and not isinstance(
+                value, bool) and not spec.lo <= value <= spec.hi:
+            return f"{name} = {value!r} is out of range {spec.range_text()} {spec.unit}".rstrip()
+    try:
+        limits_from(p)
+    except (ValueError, KeyError) as exc:
+        return str(exc)
+    return None

@@ -1,0 +1,164 @@
+"""Message conversions without spinning a node: PointCloud2, JointState, DiagnosticArray,
+markers and input decoding round-trip to the engine's arrays."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import PointStamped, Vector3Stamped
+from rclpy.serialization import deserialize_message, serialize_message
+from sensor_msgs.msg import JointState, PointCloud2, PointField
+from std_msgs.msg import Float64MultiArray
+from visualization_msgs.msg import Marker, MarkerArray
+
+from drillriser_ros.io.case_file import load_case
+from drillriser_ros.model.analysis import solve_static
+from drillriser_ros.model.limits import Limits, SafetyMonitor
+from drillriser_ros.ros import conversions as conv
+from drillriser_ros.ros.diagnostics import Status, check_status
+
+#: PointCloud2 fields are FLOAT32: relative resolution 6e-8, so 1e-6 relative plus a small
+#: absolute floor for values near zero.
+F32 = {"rtol": 1e-6, "atol": 1e-6}
+
+
+@pytest.fixture(scope="module")
+def static():
+    case = load_case(None, {"water_depth": 500.0, "mesh.element_length": 25.0,
+                            "environment.current.surface_speed": 0.3,
+                            "environment.wind.speed": 0.0, "vessel.offset_x": 20.0,
+                            "vessel.offset_y": -5.0})
+    return solve_static(case)
+
+
+def test_point_cloud_fields_and_offsets_decode_to_engine_arrays(static):
+    twin, snap = static
+    allowable = 0.4 * twin.case.riser.yield_strength
+    msg = conv.riser_cloud(snap, conv.header(), allowable)
+    assert [f.name for f in msg.fields] == list(conv.CLOUD_FIELDS)
+    assert [f.offset for f in msg.fields] == [4 * i for i in range(len(conv.CLOUD_FIELDS))]
+    assert {f.datatype for f in msg.fields} == {PointField.FLOAT32}
+    assert (msg.height, msg.width, msg.point_step) == (1, snap.z.size, 32)
+    assert msg.row_step == 32 * snap.z.size and len(msg.data) == msg.row_step
+    assert msg.header.frame_id == "well"
+    # survive CDR serialisation as a subscriber would see it
+    got = conv.cloud_to_arrays(deserialize_message(serialize_message(msg), PointCloud2))
+    np.testing.assert_allclose(got["x"], snap.riser.position[:, 0], **F32)
+    np.testing.assert_allclose(got["y"], snap.riser.position[:, 1], **F32)
+    np.testing.assert_allclose(got["z"], snap.z, **F32)
+    np.testing.assert_allclose(got["bending_moment"], snap.riser.moment_magnitude, rtol=1e-6,
+                               atol=1e-3)
+    np.testing.assert_allclose(got["von_mises"], snap.riser.von_mises, rtol=1e-6)
+    np.testing.assert_allclose(got["utilization"], snap.riser.von_mises / allowable, **F32)
+    np.testing.assert_allclose(got["effective_tension"], snap.riser.effective_tension,
+                               rtol=1e-6)
+    np.testing.assert_allclose(got["contact_force"], snap.contact_force, rtol=1e-6, atol=1e-3)
+    ds = conv.cloud_to_arrays(conv.drillstring_cloud(snap, conv.header(), allowable))
+    np.testing.assert_allclose(ds["x"], snap.drillstring.position[:, 0], **F32)
+    np.testing.assert_allclose(ds["effective_tension"], snap.drillstring.effective_tension,
+                               rtol=1e-6, atol=1e-2)
+
+
+def test_cloud_decoder_honours_offsets_and_types():
+    # a foreign layout: float64 x at offset 8 after a uint32, padding at the end
+    dtype = np.dtype({"names": ["id", "x"], "formats": ["<u4", "<f8"], "offsets": [0, 8],
+                      "itemsize": 24})
+    rec = np.zeros(3, dtype)
+    rec["id"] = [1, 2, 3]
+    rec["x"] = [0.5, -1.25, 1e10]
+    msg = PointCloud2(height=1, width=3, point_step=24, row_step=72, data=rec.tobytes(),
+                      fields=[PointField(name="id", offset=0, datatype=PointField.UINT32,
+                                         count=1),
+                              PointField(name="x", offset=8, datatype=PointField.FLOAT64,
+                                         count=1)])
+    got = conv.cloud_to_arrays(msg)
+    assert got["id"].tolist() == [1, 2, 3]
+    assert got["x"].tolist() == [0.5, -1.25, 1e10]
+    with pytest.raises(ValueError):
+        conv.pack_cloud({"x": np.zeros(3), "y": np.zeros(2)}, conv.header())
+
+
+def test_joint_state_names_and_values(static):
+    twin, snap = static
+    msg = deserialize_message(serialize_message(conv.joint_state(snap, conv.header())),
+                              JointState)
+    assert list(msg.name) == ["upper_flex_joint", "upper_flex_joint_x", "upper_flex_joint_y",
+                              "lower_flex_joint", "lower_flex_joint_x", "lower_flex_joint_y"]
+    v = conv.joint_state_values(msg)
+    assert v["upper_flex_joint"][0] == pytest.approx(snap.upper_joint_angle, rel=1e-12)
+    assert v["lower_flex_joint"][0] == pytest.approx(snap.lower_joint_angle, rel=1e-12)
+    assert v["lower_flex_joint_x"][0] == pytest.approx(math.atan(snap.lower_joint[0]))
+    assert v["lower_flex_joint_y"][0] == pytest.approx(math.atan(snap.lower_joint[1]))
+    assert v["lower_flex_joint_y"][0] < 0  # offset -5 m north tilts the riser south
+    assert v["lower_flex_joint"][1] == pytest.approx(snap.lower_joint_moment, rel=1e-12)
+    assert v["upper_flex_joint_x"][1] == pytest.approx(
+        snap.upper_joint_stiffness * math.atan(snap.upper_joint[0]))
+
+
+def test_diagnostic_levels_are_bytes():
+    statuses = [Status(f"drillriser: c{lv}", lv, "m", "hw", (("k", "v"),)) for lv in range(4)]
+    msg = conv.diagnostic_array(statuses, conv.header())
+    levels = [s.level for s in msg.status]
+    assert levels == [b"\x00", b"\x01", b"\x02", b"\x03"]
+    assert levels == [DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR,
+                      DiagnosticStatus.STALE]
+    assert [conv.status_level(s) for s in msg.status] == [0, 1, 2, 3]
+    assert msg.status[0].hardware_id == "hw"
+    assert (msg.status[0].values[0].key, msg.status[0].values[0].value) == ("k", "v")
+
+
+def test_check_status_carries_value_limit_margin_and_node_level(static):
+    twin, snap = static
+    mon = SafetyMonitor(twin.case, Limits(), twin.structure.tributary)
+    res = {r.name: r for r in mon.evaluate(snap, twin.riser_top_tension)}
+    st = check_status(res["lower_flex_joint_angle"], "drillriser", "rig7")
+    kv = dict(st.values)
+    assert st.name == "drillriser: lower_flex_joint_angle" and st.hardware_id == "rig7"
+    for key in ("value", "limit", "margin", "unit", "utilisation", "z_m", "depth_m",
+                "value_deg", "limit_deg", "margin_deg"):
+        assert key in kv
+    assert float(kv["value"]) == pytest.approx(snap.lower_joint_angle, rel=1e-5)
+    assert float(kv["limit_deg"]) == pytest.approx(4.0)
+    assert float(kv["depth_m"]) == 500.0
+
+
+def test_markers(static):
+    twin, snap = static
+    msg = conv.markers(snap, conv.header(), 10.0, 0.4 * twin.case.riser.yield_strength)
+    assert isinstance(msg, MarkerArray)
+    by_ns = {m.ns: m for m in msg.markers}
+    assert set(by_ns) == {"riser", "drillstring", "contact", "vessel"}
+    riser = by_ns["riser"]
+    assert riser.type == Marker.LINE_STRIP and len(riser.points) == snap.z.size
+    assert len(riser.colors) == snap.z.size
+    assert riser.points[-1].x == pytest.approx(10.0 * snap.riser.position[-1, 0])
+    assert riser.points[-1].z == pytest.approx(snap.z[-1])
+    assert len(by_ns["contact"].points) == int(np.count_nonzero(snap.contact_force))
+    assert by_ns["vessel"].pose.position.x == pytest.approx(10.0 * 20.0)
+    np.testing.assert_allclose(conv.utilisation_colors(np.array([0.0, 0.8, 1.0, 5.0])),
+                               [[0, 1, 0], [1, 1, 0], [1, 0, 0], [1, 0, 0]])
+
+
+def test_input_decoding_and_profile_round_trip():
+    p = PointStamped()
+    p.point.x, p.point.y, p.point.z = 3.0, -4.0, 99.0
+    assert conv.offset_from_msg(p) == (3.0, -4.0)
+    v = Vector3Stamped()
+    v.vector.x, v.vector.y, v.vector.z = 4.0, 10.0, 30.0
+    assert conv.wave_from_msg(v) == (4.0, 10.0, 30.0)
+    assert conv.velocity_from_msg(v) == (4.0, 10.0)
+    rows = [[0.0, 1.0, 0.5], [100.0, 0.5, 0.2]]
+    msg = deserialize_message(serialize_message(conv.profile_to_msg(rows)), Float64MultiArray)
+    assert [d.label for d in msg.layout.dim] == list(conv.PROFILE_LABELS)
+    np.testing.assert_array_equal(conv.profile_from_msg(msg), rows)
+    bare = Float64MultiArray(data=[0.0, 1.0, 0.0, 50.0, 0.5, 0.0])
+    assert conv.profile_from_msg(bare).shape == (2, 3)
+    with pytest.raises(ValueError):
+        conv.profile_from_msg(Float64MultiArray(data=[1.0, 2.0]))
+    broken = conv.profile_to_msg(rows)
+    broken.layout.dim[1].size = 2
+    with pytest.raises(ValueError):
+        conv.profile_from_msg(broken)
