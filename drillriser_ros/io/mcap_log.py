@@ -77,6 +77,19 @@ STATE_QOS: dict[str, Any] = {"history": "keep_last", "depth": 10, "reliability":
 LATCHED_QOS: dict[str, Any] = {"history": "keep_last", "depth": 1, "reliability": "reliable",
                                "durability": "transient_local"}
 
+#: The twin's input topics (relative names): logged with :data:`SENSOR_QOS` by default.
+INPUT_TOPIC_NAMES = ("vessel/offset", "sea_state/wave", "sea_state/current",
+                     "sea_state/current_profile", "sea_state/wind")
+
+
+def default_qos(topic: str) -> dict[str, Any]:
+    """QoS assumed for a topic logged without one: sensor data for the twin's inputs (as the
+    node subscribes them), reliable keep-last 10 otherwise."""
+    t = topic.strip("/")
+    if any(t == n or t.endswith("/" + n) for n in INPUT_TOPIC_NAMES):
+        return dict(SENSOR_QOS)
+    return dict(STATE_QOS)
+
 
 class LogError(RuntimeError):
     """A message that cannot be logged (unknown type, unusable stamp, logger closed)."""
@@ -472,7 +485,7 @@ class McapLogger:
         text = mcap_schemas.definition_text(type_name)
         mcap_schemas.check_definition(type_name, text)
         if qos is None:
-            qos = self._qos_defaults.get(topic)
+            qos = self._qos_defaults.get(topic, default_qos(topic))
         self._topics[topic] = _Topic(topic, type_name, qos_yaml(qos))
 
     def declared(self, topic: str) -> bool:
