@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drillriser_ros.model import Case, analysis, with_overrides
+from drillriser_ros.model import Case, analysis, postpro, with_overrides
 from drillriser_ros.model.assembly import DISP, RISER, X, Y
 from drillriser_ros.model.current import table_profile
 from drillriser_ros.model.forces import force_model
@@ -107,3 +107,34 @@ def test_static_mesh_convergence_real_riser():
     errors = [abs(deflection(n) - ref) for n in meshes]
     slope = np.polyfit(np.log([SPAN / n for n in meshes]), np.log(errors), 1)[0]
     assert slope == pytest.approx(2.0, abs=0.25)
+
+
+def test_bending_moment_matches_closed_form(beam_case, uniform_tension_structure):
+    """Post-processed moment EI w'' along the span vs the closed form
+    M(x) = EI (q/T) (cosh(k (x - L/2)) / cosh(kL/2) - 1).
+
+    Away from the ends the exact deflection is a parabola plus a boundary layer of length
+    1/k = 10.4 m, so the mid-span moment -q/k^2 is reproduced to round-off (asserted 1e-8).
+    The error sits in the end boundary layers: at most 0.55 % of |M_mid| at 6.25 m elements
+    (asserted 1 %), and it falls at least second order with the element length (measured
+    slope ~2.7 between 12.5 and 3.1 m; asserted > 2).
+    """
+    k = np.sqrt(T / EI)
+    errors, sizes = [], []
+    for elements in (40, 80, 160):
+        case = beam_case(elements)
+        structure, u, forces, _ = _static_uniform(beam_case, uniform_tension_structure,
+                                                  elements)
+        snap = postpro.snapshot(case, structure, 0.0, u, forces)
+        z = structure.z
+        exact = EI * Q / T * (np.cosh(k * (z - SPAN / 2)) / np.cosh(k * SPAN / 2) - 1)
+        moment = snap.riser.moment[:, 0]
+        mid = elements // 2
+        assert moment[mid] == pytest.approx(exact[mid], rel=1e-8)
+        np.testing.assert_allclose(snap.riser.effective_tension, T, rtol=1e-15)
+        err = float(np.abs(moment - exact).max() / abs(exact[mid]))
+        if elements == 80:
+            assert err <= 0.01
+        errors.append(err)
+        sizes.append(SPAN / elements)
+    assert np.polyfit(np.log(sizes), np.log(errors), 1)[0] > 2.0
