@@ -433,7 +433,8 @@ def payloads(path: str | Path, topics: Iterable[str] | None = None
 # ------------------------------------------------------------------ live playback
 def publish(rec_path: str | Path, rate: float = 1.0, all_topics: bool = False,
             context: Any = None, stop: Callable[[], bool] | None = None,
-            node_name: str = "drillriser_replay") -> dict[str, int]:
+            node_name: str = "drillriser_replay", wait_subscribers: float = 0.0
+            ) -> dict[str, int]:
     """Play a recording onto live ROS topics at its recorded timing (like ``ros2 bag play``).
 
     Each topic gets a publisher of its recorded type with the QoS recorded in its channel's
@@ -448,6 +449,9 @@ def publish(rec_path: str | Path, rate: float = 1.0, all_topics: bool = False,
         An initialised rclpy Context (default: the global one).
     stop
         Called between messages; True stops the playback.
+    wait_subscribers
+        Wait up to this long [s] for every publisher to have a subscriber before playing
+        (volatile topics: messages sent before discovery are lost).
 
     Returns
     -------
@@ -482,6 +486,16 @@ def publish(rec_path: str | Path, rate: float = 1.0, all_topics: bool = False,
             count[ch.topic] = 0
         if not msgs:
             return count
+        if wait_subscribers > 0:
+            from rclpy.executors import SingleThreadedExecutor
+
+            ex = SingleThreadedExecutor(context=node.context)
+            ex.add_node(node)
+            end = time.monotonic() + wait_subscribers
+            while time.monotonic() < end and any(p.get_subscription_count() == 0
+                                                 for p in pubs.values()):
+                ex.spin_once(timeout_sec=0.05)
+            ex.shutdown()
         t0 = msgs[0].log_time
         wall0 = time.perf_counter()
         for m in msgs:

@@ -48,6 +48,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--publish", action="store_true",
                         help="play IN onto live ROS topics at the recorded rate instead "
                              "(like ros2 bag play; --rate scales the speed)")
+    parser.add_argument("--wait-subscribers", type=float, default=0.0, metavar="S",
+                        help="with --publish: wait up to S seconds for a subscriber on every "
+                             "topic before playing")
     parser.add_argument("--all-topics", action="store_true",
                         help="with --publish: play every topic, not only the inputs")
 
@@ -79,7 +82,8 @@ def _publish(args: argparse.Namespace) -> int:
     rclpy.init(args=list(args.ros_args) or None)
     try:
         start = time.perf_counter()
-        counts = publish(args.input, rate=rate, all_topics=args.all_topics)
+        counts = publish(args.input, rate=rate, all_topics=args.all_topics,
+                         wait_subscribers=args.wait_subscribers)
     except KeyboardInterrupt:
         print("replay --publish: interrupted", file=sys.stderr)
         return 130

@@ -74,6 +74,8 @@ class Scan:
     metadata: list[tuple[str, dict[str, str]]] = field(default_factory=list)
     attachments: list[Attachment] = field(default_factory=list)
     chunks: int = 0
+    #: (message_start_time, message_end_time) [ns] of every readable chunk, in file order.
+    chunk_times: list[tuple[int, int]] = field(default_factory=list)
     bad_chunks: int = 0
     compression: set[str] = field(default_factory=set)
     data_end: bool = False
@@ -250,6 +252,7 @@ def scan(path: str | Path, *, keep_messages: bool = True,
                     result.warnings.append(f"chunk at byte {result.good_until - length - 9} "
                                            f"unreadable: {exc}")
                     continue
+                result.chunk_times.append((rec.message_start_time, rec.message_end_time))
                 for r in inner:
                     if isinstance(r, Schema):
                         result.schemas[r.id] = r

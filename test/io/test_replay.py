@@ -1,0 +1,268 @@
+"""Replay: a recording from another writer drives the twin at the recorded times; outputs
+are the node's topics, deterministic; what-if overrides; truncated input; pacing; live
+playback. Coarse case (500 m, 25 m elements) and recordings of a few seconds keep it cheap."""
+
+import os
+import threading
+import time
+
+import numpy as np
+import pytest
+import yaml
+
+from drillriser_ros.cli import main
+from drillriser_ros.io import mcap_read
+from drillriser_ros.io.case_file import dump_case, load_case
+from drillriser_ros.replay import (
+    ReplaySettings,
+    load_recording,
+    payloads,
+    replay,
+    write_synthetic_recording,
+)
+
+pytestmark = pytest.mark.io
+
+COARSE = ["--set", "water_depth=500", "--set", "mesh.element_length=25"]
+T0 = 1_700_000_000_000_000_000
+X0, X1, T_JUMP = 4.0, 9.0, 1.5  # vessel offset east [m] before / after T_JUMP [s]
+DURATION = 3.0  # s
+
+
+def coarse_case(**extra):
+    return load_case(None, {"water_depth": 500.0, "mesh.element_length": 25.0, **extra})
+
+
+def write_step_feed(path, duration=DURATION):
+    """``ros2 bag record``-like file (mcap_ros2 writer): offset X0 -> X1 at T_JUMP, 10 Hz;
+    sea state once at the start."""
+    from mcap_ros2.writer import Writer
+
+    from drillriser_ros.io.mcap_schemas import definition_text
+
+    with open(path, "wb") as f:
+        w = Writer(f)
+        ps = w.register_msgdef("geometry_msgs/msg/PointStamped",
+                               definition_text("geometry_msgs/msg/PointStamped"))
+        vs = w.register_msgdef("geometry_msgs/msg/Vector3Stamped",
+                               definition_text("geometry_msgs/msg/Vector3Stamped"))
+
+        def hdr(t):
+            return {"stamp": {"sec": t // 10**9, "nanosec": t % 10**9}, "frame_id": "well"}
+
+        w.write_message("/sea_state/wave", vs, {"header": hdr(T0), "vector": {
+            "x": 2.0, "y": 8.0, "z": 0.0}}, log_time=T0, publish_time=T0)
+        w.write_message("/sea_state/current", vs, {"header": hdr(T0), "vector": {
+            "x": 0.8, "y": 0.1, "z": 0.0}}, log_time=T0, publish_time=T0)
+        for k in range(int(duration * 10) + 1):
+            t = T0 + k * 100_000_000
+            x = X0 if k * 0.1 < T_JUMP - 1e-9 else X1
+            w.write_message("/vessel/offset", ps, {"header": hdr(t), "point": {
+                "x": x, "y": 0.0, "z": 0.0}}, log_time=t, publish_time=t)
+        w.finish()
+
+
+@pytest.fixture(scope="module")
+def feed(tmp_path_factory):
+    path = tmp_path_factory.mktemp("replay") / "feed.mcap"
+    write_step_feed(path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def baseline(feed, tmp_path_factory):
+    out = tmp_path_factory.mktemp("replay_out") / "out.mcap"
+    assert main(["replay", str(feed), "--out", str(out), *COARSE]) == 0
+    return out
+
+
+def _top_x(out):
+    """(stamp ns, riser top x [m]) of every riser/profile message."""
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import PointCloud2
+
+    from drillriser_ros.ros.conversions import cloud_to_arrays
+
+    s = mcap_read.scan(out, topics=["/riser/profile"])
+    rows = []
+    for m in s.messages:
+        cols = cloud_to_arrays(deserialize_message(m.data, PointCloud2))
+        top = int(np.argmax(cols["z"]))
+        rows.append((m.log_time, float(cols["x"][top])))
+    return rows
+
+
+def test_outputs_are_the_node_topics(baseline, capsys):
+    s = mcap_read.scan(baseline)
+    topics = s.topics()
+    steps = int(DURATION / 0.1)
+    for t in ("/riser/joint_states", "/riser/profile", "/drillstring/profile",
+              "/riser/markers"):
+        assert topics[t]["count"] == steps + 1, t  # 10 Hz incl. t = 0
+    assert topics["/diagnostics"]["count"] >= DURATION  # at least once per second
+    assert topics["/vessel/offset"]["count"] == steps + 1  # inputs copied unchanged
+    assert topics["/riser/joint_states"]["type"] == "sensor_msgs/msg/JointState"
+    assert "reliable" in topics["/riser/joint_states"]["qos"]
+    assert "best_effort" in topics["/vessel/offset"]["qos"]
+    # stamps from model time: log time = header stamp = t0 + k dt
+    js = [m for m in s.messages if m.topic == "/riser/joint_states"]
+    assert [m.log_time for m in js] == [T0 + k * 100_000_000 for k in range(steps + 1)]
+    assert all(m.publish_time == m.log_time for m in js)
+    meta = s.metadata_dict("drillriser")
+    assert meta["replay_of"] == "feed.mcap"
+    assert yaml.safe_load(s.metadata_dict("case")["yaml"])["water_depth"] == 500.0
+
+
+def test_inputs_applied_at_their_recorded_times(baseline):
+    rows = _top_x(baseline)
+    jump = T0 + int(T_JUMP * 1e9)
+    before = [x for t, x in rows if t <= jump]
+    after = [x for t, x in rows if t > jump]
+    # started static under the first recorded offset; unchanged until the jump
+    np.testing.assert_allclose(before, X0, atol=1e-9)
+    # then the top follows the critically damped offset filter (omega = 1 / filter time)
+    # started at T_JUMP exactly; float32 cloud -> 1e-5 m
+    omega = 1.0 / coarse_case().vessel.filter_time
+    tau = np.array([(t - jump) / 1e9 for t, _ in rows if t > jump])
+    expected = X1 - (X1 - X0) * (1 + omega * tau) * np.exp(-omega * tau)
+    np.testing.assert_allclose(after, expected, atol=1e-5)
+
+
+def test_two_replays_give_identical_payloads(feed, baseline, tmp_path):
+    out = tmp_path / "again.mcap"
+    assert main(["replay", str(feed), "--out", str(out), *COARSE]) == 0
+    a, b = payloads(baseline), payloads(out)
+    assert len(a) == len(b) > 0
+    assert a == b
+
+
+def test_what_if_override_changes_the_response(feed, baseline, tmp_path, capsys):
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+
+    out = tmp_path / "whatif.mcap"
+    assert main(["replay", str(feed), "--out", str(out), *COARSE,
+                 "--set", "riser.top_tension_ratio=1.4"]) == 0
+    assert "x real time" in capsys.readouterr().out
+    case = yaml.safe_load(mcap_read.scan(out).metadata_dict("case")["yaml"])
+    assert case["riser"]["top_tension_ratio"] == 1.4
+
+    def last_lower(path):
+        s = mcap_read.scan(path, topics=["/riser/joint_states"])
+        js = deserialize_message(s.messages[-1].data, JointState)
+        return js.position[list(js.name).index("lower_flex_joint")]
+
+    base, stiff = last_lower(baseline), last_lower(out)
+    assert stiff < base  # more top tension, straighter riser, smaller lower joint angle
+
+
+def test_our_own_truncated_recording(tmp_path, capsys):
+    """A recording from the twin's logger, cut mid-chunk: replay uses what is there, with the
+    case stored in the file, and says what was lost."""
+    from geometry_msgs.msg import PointStamped
+
+    from drillriser_ros.io.mcap_log import McapLogger
+
+    src = tmp_path / "rig.mcap"
+    with McapLogger(src, case_yaml=dump_case(coarse_case()), handle_signals=False,
+                    threaded=False) as log:
+        for k in range(41):  # 4 s at 10 Hz, chunks of 1 s
+            t = T0 + k * 100_000_000
+            m = PointStamped()
+            m.point.x = 3.0
+            log.log("vessel/offset", m, t)
+    data = src.read_bytes()
+    s = mcap_read.scan(src)
+    start = T0 + 2_000_000_000
+    # cut in the middle of the chunk that holds t = 2 s
+    from mcap.opcode import Opcode
+    pos, chunk_at = 8, []
+    while pos + 9 <= len(data):
+        op, length = data[pos], int.from_bytes(data[pos + 1:pos + 9], "little")
+        if op == Opcode.CHUNK:
+            chunk_at.append((pos, length))
+        pos += 9 + length
+    times = s.chunk_times
+    idx = next(i for i, (a, b) in enumerate(times) if a <= start <= b)
+    cut_pos = chunk_at[idx][0] + chunk_at[idx][1] // 2
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[:cut_pos])
+    rec = load_recording(cut)
+    assert not rec.complete and "summary and footer missing" in rec.loss_report
+    assert rec.case_yaml is not None and rec.duration < 2.0
+
+    out = tmp_path / "out.mcap"
+    assert main(["replay", str(cut), "--out", str(out)]) == 0  # case from the file
+    err = capsys.readouterr().err
+    assert "incomplete" in err and "the case stored in the recording" in err
+    assert "lost from the input" in err
+    o = mcap_read.scan(out)
+    assert o.complete and o.metadata_dict("drillriser")["replay_source_complete"] == "false"
+    assert yaml.safe_load(o.metadata_dict("case")["yaml"])["water_depth"] == 500.0
+    n = o.topics()["/riser/joint_states"]["count"]
+    assert n == int(round(rec.duration / 0.1)) + 1
+
+
+def test_rate_paces_the_replay(feed, tmp_path):
+    """--rate R: the replay waits for wall time (a fake sleep records the requests)."""
+    slept = []
+    rec = load_recording(feed)
+    replay(rec, coarse_case(), tmp_path / "paced.mcap",
+           ReplaySettings(rate=0.01, duration=0.5, markers=False), sleep=slept.append)
+    assert len(slept) == 5 and all(s > 0 for s in slept)
+
+
+def test_synthetic_feed_and_bad_input(tmp_path, capsys):
+    path = tmp_path / "syn.mcap"
+    n = write_synthetic_recording(path, 4.0, offset_rate=2.0, sea_state_every=2.0,
+                                  water_depth=500.0)
+    rec = load_recording(path)
+    assert sum(rec.counts().values()) == n and rec.counts()["current_profile"] == 3
+    assert main(["replay", str(path), "--out", str(tmp_path / "o.mcap"), *COARSE,
+                 "--no-markers", "--duration", "1"]) == 0
+    s = mcap_read.scan(tmp_path / "o.mcap")
+    assert "/riser/markers" not in s.topics()
+    assert s.topics()["/sea_state/current_profile"]["count"] == 1
+    assert main(["replay", str(path)]) == 2
+    assert "--out" in capsys.readouterr().err
+
+
+def test_publish_plays_onto_live_topics(feed, ros_context):
+    import rclpy
+    from geometry_msgs.msg import PointStamped, Vector3Stamped
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import qos_profile_sensor_data
+
+    from drillriser_ros.replay import publish
+
+    assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+    node = rclpy.create_node("replay_listener", context=ros_context)
+    got = []
+    node.create_subscription(PointStamped, "/vessel/offset", lambda m: got.append(m.point.x),
+                             qos_profile_sensor_data)
+    waves = []
+    for topic in ("/sea_state/wave", "/sea_state/current"):
+        node.create_subscription(Vector3Stamped, topic, waves.append, qos_profile_sensor_data)
+    ex = SingleThreadedExecutor(context=ros_context)
+    ex.add_node(node)
+    done = threading.Event()
+    counts = {}
+
+    def play():
+        counts.update(publish(feed, rate=1.0, context=ros_context, wait_subscribers=10.0))
+        done.set()
+
+    th = threading.Thread(target=play)
+    th.start()
+    end = time.monotonic() + 30
+    while not done.is_set() and time.monotonic() < end:
+        ex.spin_once(timeout_sec=0.05)
+    for _ in range(20):
+        ex.spin_once(timeout_sec=0.05)
+    th.join(5)
+    ex.shutdown()
+    node.destroy_node()
+    assert counts["/vessel/offset"] == int(DURATION * 10) + 1
+    assert counts["/sea_state/wave"] == 1
+    assert len(got) >= counts["/vessel/offset"] // 2
+    assert set(got) <= {X0, X1}
