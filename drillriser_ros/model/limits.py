@@ -32,15 +32,15 @@ from .postpro import Snapshot
 from .sections import pipe_areas
 
 # ---------------------------------------------------------------- named limits and sources
-#: Mean flex-joint angle while drilling [rad]. API RP 16Q (1993) §3.2, Table 3.1: 2 deg.
+#: Mean flex-joint angle while drilling [rad]. API RP 16Q (1993): 2 deg.
 DRILLING_MEAN_FLEX_JOINT_ANGLE = math.radians(2.0)
-#: Maximum flex-joint angle while drilling [rad]. API RP 16Q (1993) Table 3.1: 4 deg.
+#: Maximum flex-joint angle while drilling [rad]. API RP 16Q (1993): 4 deg.
 DRILLING_MAX_FLEX_JOINT_ANGLE = math.radians(4.0)
 #: Available flex-joint rotation [rad] (equipment rating; 10 deg is a typical value,
 #: unconfirmed: set it from the flex joint's data sheet).
 AVAILABLE_ROTATION = math.radians(10.0)
 #: Connected non-drilling: allowed fraction of the available rotation [-].
-#: API RP 16Q (1993) Table 3.1: 90 % of available (unconfirmed).
+#: API RP 16Q (1993): 90 % of available (unconfirmed).
 NON_DRILLING_ROTATION_FRACTION = 0.9
 #: Allowed von Mises stress while drilling as a fraction of yield [-]. API RP 16Q (1993):
 #: 0.4 sigma_y (unconfirmed).
@@ -58,7 +58,8 @@ TENSIONERS = 6
 TENSIONERS_OUT = 1
 #: Tension reduction factor R_f at the slip ring [-] (API RP 16Q §3.3: typically 0.9).
 TENSION_REDUCTION_FACTOR = 0.9
-#: Lubinski (1950) first-order buckling of a vertical string: WOB_cr = 1.94 (EI w^2)^(1/3).
+#: Lubinski (1950) first-order buckling of a vertical string: WOB_cr = 1.94 (EI w^2)^(1/3)
+#: (the factor as commonly quoted from Lubinski's paper; unconfirmed against the original).
 LUBINSKI_FIRST_ORDER = 1.94
 #: Lowest allowed riser effective tension [N] (common practice: stay in tension).
 MIN_EFFECTIVE_TENSION = 0.0
@@ -140,8 +141,8 @@ class Limits:
     def mean_flex_joint_angle(self) -> float:
         """Mean flex-joint angle limit of the current mode [rad].
 
-        Connected non-drilling has no separate mean limit in API RP 16Q: the instantaneous
-        limit (90 % of available rotation) is used for the mean too.
+        For connected non-drilling only a maximum (90 % of available rotation) is given in
+        the reference table; it is used for the mean as well (an interpretation).
         """
         if self.mode == "drilling":
             return self.drilling_mean_flex_joint_angle
