@@ -318,10 +318,8 @@ def to_plain(msg: Any) -> Any:
 def cdr_encoder(type_name: str) -> Callable[[Any], bytes]:
     """A function message -> CDR bytes for ``pkg/msg/Type``, driven by the definition text.
 
-    Used instead of ``rclpy.serialization.serialize_message``, whose output (Jazzy wheels)
-    carries uninitialised alignment padding and trailing bytes beyond the message: payloads
-    would differ from run to run and strict decoders (``rosbags``) reject them. The output
-    here is exact and zero-padded, and rclpy deserialises it.
+    The slow, general path of :func:`encode_message` (see :mod:`.mcap_cdr` for why not
+    ``rclpy.serialization.serialize_message``). The output is exact and zero-padded.
     """
     from mcap_ros2._dynamic import serialize_dynamic
 
@@ -336,7 +334,18 @@ def cdr_encoder(type_name: str) -> Callable[[Any], bytes]:
 
 
 def encode_message(msg: Any, type_name: str | None = None) -> bytes:
-    """CDR bytes of an rclpy message (exact length, deterministic padding)."""
+    """CDR bytes of a message (exact length, zero padding, the same bytes every run).
+
+    rclpy messages go through the compiled encoder of :mod:`.mcap_cdr`; anything else
+    (mappings, classes it does not support) through the schema-driven :func:`cdr_encoder`.
+    """
+    if hasattr(msg, "get_fields_and_field_types"):
+        from . import mcap_cdr
+
+        try:
+            return mcap_cdr.encode(msg)
+        except mcap_cdr.CdrError:
+            pass
     return cdr_encoder(type_name or mcap_schemas.type_name_of(msg))(msg)
 
 

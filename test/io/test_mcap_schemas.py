@@ -60,3 +60,30 @@ def test_names():
         ms.split_type("no_slash")
     with pytest.raises(ms.SchemaError, match="not found"):
         ms.msg_file("std_msgs/msg/DoesNotExist")
+
+
+def test_compiled_cdr_matches_the_schema_driven_encoder():
+    """mcap_cdr (fast path) gives the same bytes as mcap_ros2's encoder driven by the schema
+    text, and rclpy reads them back equal, for many message shapes."""
+    from geometry_msgs.msg import Point32, PolygonStamped
+    from rclpy.serialization import deserialize_message
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import CameraInfo, JointState, NavSatFix
+    from std_msgs.msg import Bool, Empty, Int8MultiArray, String
+
+    from drillriser_ros.io import mcap_cdr
+    from drillriser_ros.io.mcap_log import cdr_encoder
+
+    ci = CameraInfo()
+    ci.d, ci.distortion_model = [1.0, 2.0], "plumb_bob"
+    ci.k[2] = 3.0
+    poly = PolygonStamped()
+    poly.polygon.points = [Point32(x=1.0, y=2.0, z=3.0)] * 3
+    js = JointState()
+    js.name, js.position = ["a", "bb", "ccc"], [1.0]
+    msgs = [NavSatFix(), ci, Clock(), Empty(), String(data="héllo"), Bool(data=True), poly,
+            Int8MultiArray(data=[-1, 2, 3]), js]
+    for m in msgs:
+        fast = mcap_cdr.encode(m)
+        assert fast == cdr_encoder(ms.type_name_of(m))(m), type(m).__name__
+        assert deserialize_message(fast, type(m)) == m

@@ -1,0 +1,67 @@
+"""Replay speed-up of a one-hour synthetic rig feed on the paper's 2000 m case.
+
+    .venv/bin/python benchmarks/replay_speed.py              # 60 minutes of feed
+    .venv/bin/python benchmarks/replay_speed.py --minutes 5  # shorter
+
+The feed is written with ``mcap_ros2.writer.Writer`` (another writer, as ``ros2 bag record``
+would): vessel offset at 1 Hz, wave / current / current profile / wind every 60 s. It is then
+replayed as fast as possible (``--rate 0``) through the twin with the node's outputs at 10 Hz,
+and the speed-up (model seconds per wall-clock second) is printed, with and without the
+markers (the most expensive output to encode). Progress is shown on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from drillriser_ros.io.case_file import load_case
+from drillriser_ros.io.progress import ProgressBar
+from drillriser_ros.replay import ReplaySettings, load_recording, replay, write_synthetic_recording
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--minutes", type=float, default=60.0,
+                    help="length of the synthetic recording [min] (default 60)")
+    ap.add_argument("--no-markers-run", action="store_true",
+                    help="also replay without riser/markers and print both figures")
+    ap.add_argument("--set", dest="overrides", action="append", default=[],
+                    metavar="KEY=VALUE", help="case override (default: the paper case)")
+    args = ap.parse_args(argv)
+    from drillriser_ros.io.case_file import parse_overrides
+
+    case = load_case(None, parse_overrides(args.overrides))
+    duration = 60.0 * args.minutes
+    with tempfile.TemporaryDirectory(prefix="drillriser-replay-bench-") as tmp:
+        feed = Path(tmp) / "feed.mcap"
+        t = time.perf_counter()
+        n = write_synthetic_recording(feed, duration, offset_rate=1.0, sea_state_every=60.0,
+                                      water_depth=case.water_depth)
+        print(f"feed: {n} messages over {duration:.0f} s written in "
+              f"{time.perf_counter() - t:.2f} s ({feed.stat().st_size} bytes)")
+        rec = load_recording(feed)
+        runs = [("with markers", True)]
+        if args.no_markers_run:
+            runs.append(("without markers", False))
+        for label, markers in runs:
+            out = Path(tmp) / f"out_{markers}.mcap"
+            bar = ProgressBar(case.time.step, label=f"replay ({label})")
+            try:
+                r = replay(rec, case, out, ReplaySettings(rate=0.0, markers=markers),
+                           progress=bar)
+            finally:
+                bar.close()
+            size = out.stat().st_size
+            print(f"replay {label}: case {case.name} ({case.water_depth:g} m, step "
+                  f"{case.time.step:g} s), {r.steps} steps, {r.model_time:.0f} s of model "
+                  f"time in {r.wall_time:.1f} s wall clock -> speed-up {r.speedup:.2f}x "
+                  f"real time; {sum(r.written.values())} messages, {size / 1e6:.1f} MB out")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

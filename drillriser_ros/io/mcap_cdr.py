@@ -1,0 +1,236 @@
+"""Fast, exact CDR encoding of rclpy messages for MCAP (``cdr`` message encoding).
+
+Why not ``rclpy.serialization.serialize_message``: with the Jazzy wheels its output carries
+uninitialised alignment padding and trailing bytes beyond the message, so payloads differ
+between runs and strict decoders (``rosbags``) reject them. The generic schema-driven encoder
+of ``mcap_ros2`` is exact but slow (about 15 ms for the riser markers). This module compiles,
+per message class, an encoder from the class's own field table
+(``get_fields_and_field_types()``): plain CDR, little endian, alignment relative to the end of
+the 4-byte encapsulation header, zero padding, no trailing bytes. Primitive sequences are
+packed in one call, and sequences of small all-same-primitive structs (``Point``,
+``ColorRGBA``, ...) in one ``struct.pack``.
+
+    encode(msg) -> bytes        # compiled on first use per class, cached
+"""
+
+from __future__ import annotations
+
+import array
+import functools
+import importlib
+import operator
+import re
+import struct
+from collections.abc import Callable
+from itertools import chain
+from typing import Any
+
+#: Encapsulation header of little-endian plain CDR.
+HEADER = b"\x00\x01\x00\x00"
+
+#: rosidl type name -> (struct code, size [bytes]).
+PRIMITIVES: dict[str, tuple[str, int]] = {
+    "boolean": ("?", 1), "octet": ("B", 1), "char": ("B", 1), "uint8": ("B", 1),
+    "int8": ("b", 1), "uint16": ("H", 2), "int16": ("h", 2), "uint32": ("I", 4),
+    "int32": ("i", 4), "uint64": ("Q", 8), "int64": ("q", 8), "float": ("f", 4),
+    "double": ("d", 8),
+}
+_SEQ = re.compile(r"^sequence<(.+?)(?:,\s*\d+)?>$")
+_ARR = re.compile(r"^(.+)\[(\d+)\]$")
+_STR = re.compile(r"^w?string(?:<=\d+)?$")
+_ZEROS = bytes(8)
+
+Encoder = Callable[[bytearray, Any], None]
+
+
+class CdrError(TypeError):
+    """A message class this encoder does not support (e.g. wstring fields)."""
+
+
+def _align(buf: bytearray, size: int) -> None:
+    pad = -(len(buf) - 4) % size
+    if pad:
+        buf += _ZEROS[:pad]
+
+
+def _class(type_name: str) -> type:
+    pkg, _, name = type_name.partition("/")
+    name = name.split("/")[-1]
+    return getattr(importlib.import_module(f"{pkg}.msg"), name)
+
+
+def _octet(v: Any) -> int:
+    if isinstance(v, (bytes, bytearray)):
+        return v[0] if v else 0
+    if isinstance(v, str):
+        return ord(v) if v else 0
+    return int(v)
+
+
+def _scalar(tname: str) -> Encoder:
+    code, size = PRIMITIVES[tname]
+    packer = struct.Struct("<" + code).pack
+    conv: Callable[[Any], Any] = _octet if tname in ("octet", "char") else (
+        bool if tname == "boolean" else (float if code in "fd" else int))
+
+    def enc(buf: bytearray, v: Any) -> None:
+        if size > 1:
+            _align(buf, size)
+        buf += packer(conv(v))
+    return enc
+
+
+def _string(buf: bytearray, v: Any) -> None:
+    data = v.encode("utf-8") if isinstance(v, str) else bytes(v)
+    _align(buf, 4)
+    buf += struct.pack("<I", len(data) + 1)
+    buf += data
+    buf += b"\x00"
+
+
+def _primitive_block(tname: str) -> Callable[[bytearray, Any], int]:
+    """Writes the elements of a primitive array (no count); returns the element count."""
+    code, size = PRIMITIVES[tname]
+
+    def enc(buf: bytearray, v: Any) -> int:
+        if isinstance(v, array.array) and v.itemsize == size and v.typecode.lower() == \
+                code.lower():
+            data = v.tobytes()
+            n = len(v)
+        elif isinstance(v, (bytes, bytearray)) and size == 1:
+            data, n = bytes(v), len(v)
+        elif hasattr(v, "dtype"):  # numpy (fixed-size arrays in rclpy)
+            import numpy as np
+
+            a = np.ascontiguousarray(v, dtype="<" + (code if code != "?" else "?"))
+            data, n = a.tobytes(), a.size
+        else:
+            items = list(v)
+            if tname in ("octet", "char"):
+                items = [_octet(x) for x in items]
+            n = len(items)
+            data = struct.pack(f"<{n}{code}", *items)
+        if n and size > 1:
+            _align(buf, size)
+        buf += data
+        return n
+    return enc
+
+
+def _flat_struct(cls: type) -> tuple[str, int, Callable[[Any], tuple]] | None:
+    """(code, size, getter) when every field of ``cls`` is the same non-bool primitive."""
+    fields = cls.get_fields_and_field_types()
+    kinds = set(fields.values())
+    if len(kinds) != 1:
+        return None
+    (kind,) = kinds
+    if kind not in PRIMITIVES or kind in ("boolean", "octet", "char"):
+        return None
+    code, size = PRIMITIVES[kind]
+    names = list(fields)
+    getter = operator.attrgetter(*names) if len(names) > 1 else (
+        lambda o, _n=names[0]: (getattr(o, _n),))
+    return code * len(names), size, getter
+
+
+def _field(ftype: str) -> Encoder:
+    if ftype in PRIMITIVES:
+        return _scalar(ftype)
+    if _STR.match(ftype):
+        if ftype.startswith("w"):
+            raise CdrError("wstring fields are not supported")
+        return _string
+    m = _SEQ.match(ftype)
+    if m:
+        return _sequence(m.group(1))
+    m = _ARR.match(ftype)
+    if m:
+        return _array(m.group(1), int(m.group(2)))
+    sub = class_encoder(_class(ftype))
+    return sub
+
+
+def _sequence(inner: str) -> Encoder:
+    count = struct.Struct("<I").pack
+    if inner in PRIMITIVES:
+        block = _primitive_block(inner)
+
+        def enc_prim(buf: bytearray, v: Any) -> None:
+            _align(buf, 4)
+            pos = len(buf)
+            buf += b"\0\0\0\0"
+            n = block(buf, v)
+            buf[pos:pos + 4] = count(n)
+        return enc_prim
+    if _STR.match(inner):
+        def enc_str(buf: bytearray, v: Any) -> None:
+            _align(buf, 4)
+            buf += count(len(v))
+            for s in v:
+                _string(buf, s)
+        return enc_str
+    cls = _class(inner)
+    flat = _flat_struct(cls)
+    sub = class_encoder(cls)
+    if flat is not None:
+        code, size, getter = flat
+
+        def enc_flat(buf: bytearray, v: Any) -> None:
+            _align(buf, 4)
+            buf += count(len(v))
+            if v:
+                _align(buf, size)
+                buf += struct.pack(f"<{code * len(v)}", *chain.from_iterable(map(getter, v)))
+        return enc_flat
+
+    def enc_msgs(buf: bytearray, v: Any) -> None:
+        _align(buf, 4)
+        buf += count(len(v))
+        for item in v:
+            sub(buf, item)
+    return enc_msgs
+
+
+def _array(inner: str, size: int) -> Encoder:
+    if inner in PRIMITIVES:
+        block = _primitive_block(inner)
+
+        def enc_prim(buf: bytearray, v: Any) -> None:
+            if len(v) != size:
+                raise ValueError(f"fixed array needs {size} elements, got {len(v)}")
+            block(buf, v)
+        return enc_prim
+    if _STR.match(inner):
+        def enc_str(buf: bytearray, v: Any) -> None:
+            for s in v:
+                _string(buf, s)
+        return enc_str
+    sub = class_encoder(_class(inner))
+
+    def enc_msgs(buf: bytearray, v: Any) -> None:
+        for item in v:
+            sub(buf, item)
+    return enc_msgs
+
+
+@functools.lru_cache(maxsize=256)
+def class_encoder(cls: type) -> Encoder:
+    """The compiled encoder of one rclpy message class: ``enc(buffer, msg)``."""
+    table = cls.get_fields_and_field_types()
+    parts = [(name, _field(ftype)) for name, ftype in table.items()]
+    if not parts:  # empty messages carry one uint8 (rosidl's structure_needs_at_least_one)
+        def enc_empty(buf: bytearray, msg: Any) -> None:
+            buf += b"\x00"
+        return enc_empty
+
+    def enc(buf: bytearray, msg: Any) -> None:
+        for name, f in parts:
+            f(buf, getattr(msg, name))
+    return enc
+
+
+def encode(msg: Any) -> bytes:
+    """CDR bytes (with encapsulation header) of an rclpy message."""
+    buf = bytearray(HEADER)
+    class_encoder(type(msg))(buf, msg)
+    return bytes(buf)
