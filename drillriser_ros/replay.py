@@ -122,12 +122,12 @@ def load_recording(path: str | Path) -> Recording:
     mcap_read.McapReadError
         If the file is not MCAP, or holds no message at all.
     """
-    s = mcap_read.scan(path)
+    s = mcap_read.scan(path, topics=lambda t: input_name(t) is not None)
     msgs = mcap_read.sorted_messages(s)
-    if not msgs:
+    if s.first_ns is None or s.last_ns is None:
         raise mcap_read.McapReadError(f"{path}: no readable messages"
                                       + (f" ({s.loss_report()})" if s.loss_report() else ""))
-    t0, end = msgs[0].log_time, msgs[-1].log_time
+    t0, end = s.first_ns, s.last_ns
     ignored: dict[str, str] = {}
     use: dict[int, str] = {}
     qos: dict[str, str] = {}

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import io
 import struct
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -73,6 +73,11 @@ class Scan:
     messages: list[RawMessage] = field(default_factory=list)
     metadata: list[tuple[str, dict[str, str]]] = field(default_factory=list)
     attachments: list[Attachment] = field(default_factory=list)
+    #: Messages read per channel id (all of them, whatever ``topics`` kept).
+    counts: dict[int, int] = field(default_factory=dict)
+    #: First / last log time [ns] over all messages read (None when there are none).
+    first_ns: int | None = None
+    last_ns: int | None = None
     chunks: int = 0
     #: (message_start_time, message_end_time) [ns] of every readable chunk, in file order.
     chunk_times: list[tuple[int, int]] = field(default_factory=list)
@@ -172,7 +177,7 @@ def _parse(opcode: int, body: bytes) -> Any:
 
 
 def scan(path: str | Path, *, keep_messages: bool = True,
-         topics: Iterable[str] | None = None) -> Scan:
+         topics: Iterable[str] | Callable[[str], bool] | None = None) -> Scan:
     """Read every complete record of ``path`` linearly (no seeking, no summary needed).
 
     Parameters
@@ -180,7 +185,8 @@ def scan(path: str | Path, *, keep_messages: bool = True,
     keep_messages
         False: count messages but do not keep their payloads.
     topics
-        Keep only messages of these topics (all topics are still counted as channels).
+        Keep only messages of these topics (names, or a predicate on the name); all messages
+        are still counted (``counts``, ``first_ns``, ``last_ns``).
 
     Raises
     ------
@@ -190,7 +196,11 @@ def scan(path: str | Path, *, keep_messages: bool = True,
     p = Path(path)
     size = p.stat().st_size
     result = Scan(path=p, size=size)
-    wanted = None if topics is None else set(topics)
+    if topics is None or callable(topics):
+        wanted = topics
+    else:
+        names = set(topics)
+        wanted = names.__contains__
     with open(p, "rb") as f:
         if f.read(len(MAGIC)) != MAGIC:
             raise McapReadError(f"{p}: not an MCAP file (bad or missing magic)")
@@ -202,7 +212,11 @@ def scan(path: str | Path, *, keep_messages: bool = True,
             if ch is None:
                 result.warnings.append(f"message on unknown channel {msg.channel_id}")
                 return
-            if wanted is not None and ch.topic not in wanted:
+            result.counts[msg.channel_id] = result.counts.get(msg.channel_id, 0) + 1
+            t = msg.log_time
+            result.first_ns = t if result.first_ns is None else min(result.first_ns, t)
+            result.last_ns = t if result.last_ns is None else max(result.last_ns, t)
+            if wanted is not None and not wanted(ch.topic):
                 return
             sch = result.schemas.get(ch.schema_id)
             result.messages.append(RawMessage(
