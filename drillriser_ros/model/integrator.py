@@ -131,62 +131,100 @@ class HHTIntegrator:
         f = evaluate(self.model, u, v, fv, fa, self.s.ndof)
         return State(t, u.copy(), v, np.zeros_like(u), self.history(u, v, f.vector))
 
-    def step(self, state: State, dt: float, prescribed: NDArray, flow: FlowFn) -> tuple[
-            State, StepInfo]:
+    def step(self, state: State, dt: float,
+             prescribed: NDArray | tuple[NDArray, NDArray, NDArray], flow: FlowFn,
+             robust: bool = False) -> tuple[State, StepInfo]:
         """Advance ``state`` by ``dt`` [s] with prescribed dof values at the new time.
+
+        ``prescribed`` holds the displacements of the prescribed dofs, or a tuple
+        (displacement, velocity, acceleration); with only displacements, their velocity and
+        acceleration follow from the Newmark relations.
+
+        The fast path is modified Newton on a cached LU. ``robust`` (used when a step is
+        retried) refactors every iteration (full Newton) and globalises it with a backtracking
+        line search on the residual norm, for steps where contact units open and close.
 
         Raises
         ------
         StepFailed
-            If Newton does not converge within ``max_iterations`` or values become non-finite.
+            If Newton does not converge within ``max_iterations`` (three times as many when
+            robust) or values become non-finite.
         """
         s = self.s
         beta, gamma, alpha = self.beta, self.gamma, self.alpha
         t1 = state.t + dt
+        pv = pa = None
+        if isinstance(prescribed, tuple):
+            prescribed, pv, pa = prescribed
+        pidx = s.prescribed
         u_star = state.u + dt * state.v + dt * dt * (0.5 - beta) * state.a
         v_star = state.v + dt * (1 - gamma) * state.a
-        u = state.u.copy()  # initial guess
-        u[s.prescribed] = prescribed
         fv, fa = flow(t1)
         cv = gamma / (beta * dt)
         op = 1.0 + alpha
         free = s.free
-        tol = self.tolerance
-        res_norm = math.inf
+        c_a = 1.0 / (beta * dt * dt)
+
+        def residual(uu: NDArray) -> tuple[NDArray, Forces, NDArray, NDArray, NDArray]:
+            aa = (uu - u_star) * c_a
+            vv = v_star + gamma * dt * aa
+            if pv is not None:
+                vv[pidx] = pv
+                aa[pidx] = pa
+            ff = evaluate(self.model, uu, vv, fv, fa, s.ndof)
+            gg = self.a0 * (self.M @ vv) + self.K @ (uu + self.a1 * vv) - ff.vector
+            rr = self.M @ aa + op * gg - alpha * state.g
+            rr[~free] = 0.0
+            return rr, ff, aa, vv, gg
+
+        u = state.u.copy()  # initial guess
+        u[s.prescribed] = prescribed
+        r, forces, a, v, g = residual(u)
+        res_norm = float(np.max(np.abs(r)))
         prev = math.inf
         du = np.zeros_like(u)
         backtracks = 0
-        for it in range(self.max_iterations + 1):
-            a = (u - u_star) / (beta * dt * dt)
-            v = v_star + gamma * dt * a
-            forces = evaluate(self.model, u, v, fv, fa, s.ndof)
-            g = self.a0 * (self.M @ v) + self.K @ (u + self.a1 * v) - forces.vector
-            r = self.M @ a + op * g - alpha * state.g
-            r[~free] = 0.0
-            res_norm = float(np.max(np.abs(r)))
+        max_it = self.max_iterations * (3 if robust else 1)
+        for it in range(max_it + 1):
             scale = float(np.max(np.abs(forces.vector))) + 1.0
             if not math.isfinite(res_norm):
                 raise StepFailed(f"non-finite residual at t = {t1:.3f} s")
-            if it > 0 and (res_norm <= tol * scale or float(np.max(np.abs(du))) <= 1e-13):
-                new = State(t1, u, v, a, g)
-                return new, StepInfo(True, it, res_norm / scale, forces)
-            if it == self.max_iterations:
+            if it > 0 and (res_norm <= self.tolerance * scale or
+                           float(np.max(np.abs(du))) <= 1e-13):
+                return State(t1, u, v, a, g), StepInfo(True, it, res_norm / scale, forces)
+            if it == max_it:
                 break
-            if res_norm > 4.0 * prev and backtracks < 6:
+            if not robust and res_norm > 4.0 * prev and backtracks < 6:
                 # the last correction overshot (a contact unit closed hard): go half the way
                 backtracks += 1
                 du = 0.5 * du
                 u = u - du
+                r, forces, a, v, g = residual(u)
+                res_norm = float(np.max(np.abs(r)))
                 continue
             active = forces.contact.active if forces.contact is not None else None
-            if self._needs_factor(dt, active, res_norm, prev, it):
+            if robust or self._needs_factor(dt, active, res_norm, prev, it):
                 blocks = -op * (forces.d_disp + cv * forces.d_vel) * self._block_mask
                 self._factor(self._constant_band(dt), blocks, dt, active)
             prev = res_norm
-            du, info = dgbtrs(self._lu, self._bw, self._bw, -r, self._piv)
-            u = u + du
+            du, _ = dgbtrs(self._lu, self._bw, self._bw, -r, self._piv)
+            if robust:
+                norm0 = float(np.linalg.norm(r))
+                lam = 1.0
+                for _ in range(12):
+                    trial = residual(u + lam * du)
+                    if float(np.linalg.norm(trial[0])) <= (1 - 1e-4 * lam) * norm0:
+                        break
+                    lam *= 0.5
+                du = lam * du
+                u = u + du
+                r, forces, a, v, g = trial
+            else:
+                u = u + du
+                r, forces, a, v, g = residual(u)
+            res_norm = float(np.max(np.abs(r)))
         raise StepFailed(f"Newton did not converge at t = {t1:.3f} s "
-                         f"(residual {res_norm:.3e} N after {self.max_iterations} iterations)")
+                         f"(residual {res_norm:.3e} N after {max_it} iterations)")
 
     def _needs_factor(self, dt: float, active: NDArray | None, res: float, prev: float,
                       it: int) -> bool:

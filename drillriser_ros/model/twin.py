@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from .assembly import DISP, DRILLSTRING, RISER, SLOPE, Structure, X, Y, assemble
+from .assembly import DISP, DRILLSTRING, RISER, Structure, X, Y, assemble
 from .config import Case
 from .environment import SeaField, SeaInputs, direction_vector
 from .forces import ForceModel, Forces, evaluate, force_model
@@ -87,15 +87,18 @@ class Twin:
         self._elapsed = 0.0
         u = np.zeros(s.ndof)
         if start_static:
-            u, _, _ = self.integrator.static(u, self._prescribed(0.0, offset, 0.0, 0.0),
-                                             self.sea.current)
+            u, _, _ = self.integrator.static(u, self._prescribed0(offset), self.sea.current)
         else:
-            u[s.prescribed] = self._prescribed(0.0, offset, 0.0, 0.0)
+            u[s.prescribed] = self._prescribed0(offset)
         flow = self._flow_fn(0.0, 0.0, 0.0)
         self.state = self.integrator.initial_state(0.0, u, flow)
         self.last_forces: Forces | None = evaluate(self.forces_model, self.state.u,
                                                    self.state.v, *flow(0.0), s.ndof)
         self.last_info: StepInfo | None = None
+
+    def _prescribed0(self, offset: NDArray) -> NDArray:
+        zero = np.zeros(2)
+        return self._prescribed(0.0, (offset, zero, zero), 0.0, 0.0)[0]
 
     # ------------------------------------------------------------------ inputs
     def set_inputs(self, *, vessel_offset: tuple[float, float] | NDArray | None = None,
@@ -178,32 +181,39 @@ class Twin:
         return t.top_tension if t is not None else 0.0
 
     # ------------------------------------------------------------------ stepping
-    def _bit(self, t: float) -> NDArray:
-        ds = self.case.drillstring
-        f = ds.bit_frequency or abs(ds.rpm) / 60.0
-        return ds.bit_amplitude * math.sin(2 * math.pi * f * t) * direction_vector(
-            ds.bit_direction)
+    def _prescribed(self, t: float, offset: tuple[NDArray, NDArray, NDArray], phase: float,
+                    elapsed: float) -> tuple[NDArray, NDArray, NDArray]:
+        """Displacement, velocity and acceleration of the prescribed dofs at time t.
 
-    def _prescribed(self, t: float, offset: NDArray, phase: float, elapsed: float) -> NDArray:
+        Given analytically (vessel offset from its filter, vessel wave motion and drill-bit
+        motion as ramped sines) so the moving supports do not inject the spurious
+        acceleration noise that Newmark's relations produce for a prescribed history.
+        """
         s = self.structure
-        vals = np.zeros(s.ndof)
-        top = offset + self._vessel_wave(phase, elapsed)
+        c = self.case
+        ramp_time = c.environment.wave.ramp_time
+        top = [np.asarray(x, float).copy() for x in offset]
+        amp = c.vessel.wave_motion_amplitude
+        if amp:
+            w = ramped_sine(amp, self.sea.omega, phase, elapsed, ramp_time)
+            for k in range(3):
+                top[k] = top[k] + w[k] * self.sea.wave_dir
+        ds = c.drillstring
+        f_bit = ds.bit_frequency or abs(ds.rpm) / 60.0
+        bit = ramped_sine(ds.bit_amplitude, 2 * math.pi * f_bit, 2 * math.pi * f_bit * t,
+                          elapsed, ramp_time)
+        bit_dir = direction_vector(ds.bit_direction)
+        out = []
         n = s.nodes - 1
-        bit = self._bit(t)
-        for comp in (X, Y):
-            vals[s.dof(RISER, comp, DISP)[n]] = top[comp]
-            if s.pipes == 2:
-                vals[s.dof(DRILLSTRING, comp, DISP)[n]] = top[comp]
-                vals[s.dof(DRILLSTRING, comp, DISP)[0]] = bit[comp]
-                vals[s.dof(DRILLSTRING, comp, SLOPE)[0]] = 0.0
-        return vals[s.prescribed]
-
-    def _vessel_wave(self, phase: float, elapsed: float) -> NDArray:
-        amp = self.case.vessel.wave_motion_amplitude
-        if amp == 0.0:
-            return np.zeros(2)
-        scale = ramp(elapsed, self.case.environment.wave.ramp_time)
-        return amp * scale * math.sin(phase) * self.sea.wave_dir
+        for k in range(3):
+            vals = np.zeros(s.ndof)
+            for comp in (X, Y):
+                vals[s.dof(RISER, comp, DISP)[n]] = top[k][comp]
+                if s.pipes == 2:
+                    vals[s.dof(DRILLSTRING, comp, DISP)[n]] = top[k][comp]
+                    vals[s.dof(DRILLSTRING, comp, DISP)[0]] = bit[k] * bit_dir[comp]
+            out.append(vals[s.prescribed])
+        return out[0], out[1], out[2]
 
     def _flow_fn(self, t_ref: float, phase_ref: float, elapsed_ref: float):
         """Flow at time t for a wave phase and ramp clock known at t_ref."""
@@ -215,16 +225,18 @@ class Twin:
             return self.sea.flow(phase_ref + omega * (t - t_ref), scale)
         return flow
 
-    def _advance(self, dt: float) -> StepInfo:
+    def _advance(self, dt: float, robust: bool = False) -> StepInfo:
         st = self.state
-        omega = max(1.0 / max(self.case.vessel.filter_time, 1e-9), 0.0)
+        omega = 1.0 / max(self.case.vessel.filter_time, 1e-9)
         y, yd = critically_damped(self._offset - self.offset_target, self._offset_rate,
                                   omega, dt)
         offset = self.offset_target + y
+        ydd = -2 * omega * yd - omega**2 * y
         phase1 = self._phase + self.sea.omega * dt
-        presc = self._prescribed(st.t + dt, offset, phase1, self._elapsed + dt)
+        presc = self._prescribed(st.t + dt, (offset, yd, ydd), phase1, self._elapsed + dt)
         new, info = self.integrator.step(st, dt, presc,
-                                         self._flow_fn(st.t, self._phase, self._elapsed))
+                                         self._flow_fn(st.t, self._phase, self._elapsed),
+                                         robust=robust)
         if not np.all(np.isfinite(new.u)):
             raise StepFailed(f"non-finite displacement at t = {new.t:.3f} s")
         self.state = new
@@ -238,20 +250,21 @@ class Twin:
     def step(self, dt: float | None = None) -> StepInfo:
         """Advance one step of ``dt`` [s] (default ``case.time.step``).
 
-        A step that fails is rolled back and retried as 2, 4, ... substeps (up to
-        ``MAX_STEP_HALVINGS`` halvings); if it still fails the state is restored and
-        :class:`StepFailed` is raised.
+        A step that fails is rolled back and retried with robust Newton (full tangent and a
+        line search), then as 2, 4, ... substeps (up to ``MAX_STEP_HALVINGS`` halvings); if it
+        still fails the state is restored and :class:`StepFailed` is raised.
         """
         dt = self.case.time.step if dt is None else float(dt)
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"time step must be a positive number of seconds, got {dt!r}")
         saved = self.save_state()
-        for level in range(MAX_STEP_HALVINGS + 1):
-            parts = 2**level
+        # first the fast path, then robust Newton at 1, 2, 4, ... substeps
+        attempts = [(1, False)] + [(2**level, True) for level in range(MAX_STEP_HALVINGS + 1)]
+        for parts, robust in attempts:
             try:
                 info = None
                 for _ in range(parts):
-                    info = self._advance(dt / parts)
+                    info = self._advance(dt / parts, robust)
                 assert info is not None
                 return info
             except (StepFailed, np.linalg.LinAlgError, FloatingPointError, ValueError):
@@ -282,6 +295,28 @@ class Twin:
         """Engineering results at the current time."""
         return snapshot(self.case, self.structure, self.state.t, self.state.u,
                         self.last_forces)
+
+
+def ramped_sine(amplitude: float, omega: float, phase: float, elapsed: float,
+                ramp_time: float) -> tuple[float, float, float]:
+    """x = A r(t) sin(phase) with the cosine ramp r, and its first two time derivatives.
+
+    ``omega`` [rad/s] is d(phase)/dt; ``elapsed`` [s] the ramp clock.
+    """
+    if amplitude == 0.0:
+        return 0.0, 0.0, 0.0
+    sn, cs = math.sin(phase), math.cos(phase)
+    if ramp_time > 0 and elapsed < ramp_time:
+        q = math.pi / ramp_time
+        r = 0.5 * (1 - math.cos(q * elapsed)) if elapsed > 0 else 0.0
+        r1 = 0.5 * q * math.sin(q * elapsed) if elapsed > 0 else 0.0
+        r2 = 0.5 * q * q * math.cos(q * elapsed) if elapsed > 0 else 0.0
+    else:
+        r, r1, r2 = 1.0, 0.0, 0.0
+    x = amplitude * r * sn
+    v = amplitude * (r1 * sn + r * omega * cs)
+    a = amplitude * (r2 * sn + 2 * r1 * omega * cs - r * omega * omega * sn)
+    return x, v, a
 
 
 def _pair(value: tuple[float, float] | NDArray, name: str) -> tuple[float, float]:
