@@ -6,8 +6,9 @@
 The feed is written with ``mcap_ros2.writer.Writer`` (another writer, as ``ros2 bag record``
 would): vessel offset at 1 Hz, wave / current / current profile / wind every 60 s. It is then
 replayed as fast as possible (``--rate 0``) through the twin with the node's outputs at 10 Hz,
-and the speed-up (model seconds per wall-clock second) is printed, with and without the
-markers (the most expensive output to encode). Progress is shown on stderr.
+and the speed-up (model seconds per wall-clock second, and per CPU second of this process, which
+is what an idle core would give on a shared machine) is printed, with markers and, with
+``--no-markers-run``, without them. Progress is shown on stderr (on a terminal).
 """
 
 from __future__ import annotations
@@ -50,16 +51,20 @@ def main(argv: list[str] | None = None) -> int:
         for label, markers in runs:
             out = Path(tmp) / f"out_{markers}.mcap"
             bar = ProgressBar(case.time.step, label=f"replay ({label})")
+            cpu0 = time.process_time()
             try:
                 r = replay(rec, case, out, ReplaySettings(rate=0.0, markers=markers),
                            progress=bar)
             finally:
                 bar.close()
+            cpu = time.process_time() - cpu0
             size = out.stat().st_size
             print(f"replay {label}: case {case.name} ({case.water_depth:g} m, step "
                   f"{case.time.step:g} s), {r.steps} steps, {r.model_time:.0f} s of model "
                   f"time in {r.wall_time:.1f} s wall clock -> speed-up {r.speedup:.2f}x "
-                  f"real time; {sum(r.written.values())} messages, {size / 1e6:.1f} MB out")
+                  f"real time ({cpu:.1f} s CPU: {r.model_time / cpu:.2f}x per CPU second, "
+                  f"the figure on an idle core); {sum(r.written.values())} messages, "
+                  f"{size / 1e6:.1f} MB out")
     return 0
 
 
