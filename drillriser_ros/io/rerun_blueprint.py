@@ -1,0 +1,135 @@
+"""Entity paths and the default Rerun layout of the twin's recording.
+
+The layout (sent with every recording, so the viewer opens on it with nothing to arrange):
+
+* left: the 3D view in the ``well`` frame, lateral deflection exaggerated, with a second tab
+  showing the true-scale shape;
+* middle: depth profiles (deflection, bending moment, von Mises stress) over the text log of
+  alarms and input problems;
+* right: time series (flex-joint angles with the API RP 16Q limits, utilisation, top
+  tensions, maximum contact force, real-time factor).
+
+Entity paths are named constants here so the sink, the tests and the docs share one spelling.
+``rerun`` is imported inside :func:`default_blueprint` only.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    import rerun.blueprint as rrb
+
+#: Timeline of the model time [s] (a Rerun duration timeline).
+TIMELINE = "sim_time"
+
+# ---------------------------------------------------------------- 3D view (frame ``well``)
+WELL = "well"
+#: Centre lines in display coordinates (lateral exaggerated), one segment per element,
+#: coloured by von Mises utilisation.
+RISER = "well/riser"
+DRILLSTRING = "well/drillstring"
+#: Contact points between drillstring and riser, radius proportional to the contact force.
+CONTACT = "well/contact"
+VESSEL = "well/vessel"
+BOP = "well/bop"
+CURRENT = "well/current"
+WAVE = "well/wave"
+SEA_SURFACE = "well/sea_surface"
+MUDLINE = "well/mudline"
+#: Centre lines at true scale (one strip per pipe, positions in metres in the well frame).
+TRUE_SCALE = "well/true_scale"
+TRUE_RISER = "well/true_scale/riser"
+TRUE_DRILLSTRING = "well/true_scale/drillstring"
+
+# ---------------------------------------------------------------- depth profiles (2D views)
+PROFILES = "profiles"
+#: Profile name -> (title, unit shown on the axis).
+PROFILE_TITLES = {
+    "deflection": ("deflection", "m"),
+    "moment": ("bending moment", "kN m"),
+    "von_mises": ("von Mises stress", "MPa"),
+}
+
+# ---------------------------------------------------------------- time series
+TIMESERIES = "timeseries"
+FLEX_JOINT = "timeseries/flex_joint_deg"
+UTILISATION = "timeseries/utilisation"
+TENSION = "timeseries/top_tension_kN"
+CONTACT_MAX = "timeseries/contact_force_max_kN"
+PERFORMANCE = "timeseries/real_time_factor"
+
+# ---------------------------------------------------------------- text log
+LOG = "log"
+ALARMS = "log/alarms"
+INPUTS = "log/inputs"
+SINK_LOG = "log/sink"
+
+
+def profile_path(name: str, part: str | None = None) -> str:
+    """Entity path of profile ``name`` (a key of :data:`PROFILE_TITLES`), or one of its parts."""
+    base = f"{PROFILES}/{name}"
+    return base if part is None else f"{base}/{part}"
+
+
+def default_blueprint(water_depth: float, lateral_exaggeration: float,
+                      profile_width: float) -> rrb.Blueprint:
+    """The twin's layout: 3D view, depth profiles, time series and log.
+
+    Parameters
+    ----------
+    water_depth
+        Riser length L [m]: sets the 3D camera and the 2D view bounds.
+    lateral_exaggeration
+        Factor applied to lateral positions in the 3D view [-] (shown in the view name).
+    profile_width
+        Width of a depth-profile panel in its own units [m of depth-axis units]; see
+        :class:`drillriser_ros.io.rerun_sink.FrameLogger`.
+    """
+    import rerun.blueprint as rrb
+
+    L = float(water_depth)
+    ex = f"{lateral_exaggeration:g}"
+    # No fixed eye position: the viewer fits the camera to what is drawn, whatever the
+    # deflection; only "up" is fixed (z, the well frame's vertical).
+    eye = rrb.EyeControls3D(eye_up=(0.0, 0.0, 1.0))
+    view3d = rrb.Spatial3DView(
+        origin=WELL, name=f"3D well frame: lateral x{ex}, vertical true scale",
+        contents=[f"+ /{WELL}/**", f"- /{TRUE_SCALE}/**"], eye_controls=eye,
+        line_grid=rrb.LineGrid3D(visible=False))
+    view_true = rrb.Spatial3DView(
+        origin=WELL, name="3D well frame: true scale",
+        contents=[f"+ /{TRUE_SCALE}/**", f"+ /{SEA_SURFACE}", f"+ /{MUDLINE}", f"+ /{BOP}"],
+        eye_controls=eye, line_grid=rrb.LineGrid3D(visible=False))
+    w = float(profile_width)
+    bounds = rrb.VisualBounds2D(x_range=(-0.32 * w, 1.12 * w), y_range=(-0.09 * L, 1.04 * L))
+    profiles = [rrb.Spatial2DView(origin=profile_path(name), name=f"{title} [{unit}] vs depth",
+                                  visual_bounds=bounds)
+                for name, (title, unit) in PROFILE_TITLES.items()]
+    legend = rrb.PlotLegend(corner="LeftTop")
+    hidden = rrb.PlotLegend(visible=False)
+    series: list[Any] = [
+        rrb.TimeSeriesView(origin=FLEX_JOINT, name="flex joint angles [deg]",
+                           plot_legend=legend),
+        rrb.TimeSeriesView(origin=UTILISATION, name="max von Mises utilisation [-]",
+                           plot_legend=legend),
+        rrb.TimeSeriesView(origin=TENSION, name="top effective tension [kN]",
+                           plot_legend=legend),
+        rrb.Horizontal(
+            rrb.TimeSeriesView(origin=CONTACT_MAX, name="max contact force [kN]",
+                               plot_legend=hidden),
+            rrb.TimeSeriesView(origin=PERFORMANCE, name="real-time factor [-]",
+                               plot_legend=hidden)),
+    ]
+    layout = rrb.Horizontal(
+        rrb.Tabs(view3d, view_true, active_tab=0),
+        rrb.Vertical(rrb.Horizontal(*profiles),
+                     rrb.TextLogView(origin=LOG, name="alarms and input problems"),
+                     row_shares=[3.0, 1.0]),
+        rrb.Vertical(*series, row_shares=[1.4, 1.0, 1.0, 0.9]),
+        column_shares=[1.1, 1.5, 1.2],
+    )
+    return rrb.Blueprint(layout, rrb.BlueprintPanel(state="collapsed"),
+                         rrb.SelectionPanel(state="collapsed"),
+                         rrb.TimePanel(state="collapsed", timeline=TIMELINE),
+                         auto_views=False)
