@@ -49,15 +49,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--compare-riser-alone", action="store_true",
                         help="run the case again without the drillstring and draw the "
                              "Fig. 2(c) comparison of riser deflection")
+    parser.add_argument("--rerun", metavar="FILE.rrd",
+                        help="also record the run for the Rerun viewer (open with "
+                             "`rerun FILE.rrd`; see docs/rerun.md)")
 
 
 def step_hooks(args: argparse.Namespace, twin: Twin) -> list[StepHook]:
     """Extra per-step consumers of a run of ``twin`` chosen by the arguments.
 
-    None yet. This is where an option such as ``--rerun FILE.rrd`` adds its logger: a
-    callable ``hook(done, total)`` reading ``twin.snapshot()``, with an optional ``close()``.
+    Each is a callable ``hook(done, total)`` reading ``twin.snapshot()``, with an optional
+    ``close()``: ``--rerun FILE.rrd`` adds the Rerun recorder.
     """
-    return []
+    if not getattr(args, "rerun", None):
+        return []
+    from ..io.rerun_sink import RerunUnavailable, SimulateHook
+
+    try:
+        return [SimulateHook(args.rerun, twin)]
+    except (RerunUnavailable, ValueError) as exc:
+        raise UserError(f"--rerun: {exc}") from None
 
 
 def run_case(case: Case, label: str, hooks_for: Callable[[Twin], list[StepHook]]

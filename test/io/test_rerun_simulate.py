@@ -1,0 +1,46 @@
+"""``drillriser simulate --rerun FILE.rrd`` records the run for the Rerun viewer."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+from drillriser_ros.cli import main
+from drillriser_ros.io import rerun_blueprint as paths
+
+pytestmark = pytest.mark.io
+
+CASE = Path(__file__).resolve().parents[2] / "config" / "cases" / "paper_2000m.yaml"
+#: 2 wave periods (18 s) of the paper case; the hook logs every T/8 = 1.125 s of model time.
+SHORT = ["--duration-periods", "2", "--window-periods", "1", "--no-figures"]
+
+
+def test_simulate_writes_rrd(tmp_path):
+    rrd = tmp_path / "rec" / "run.rrd"
+    so, se = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(so), contextlib.redirect_stderr(se):
+        code = main(["simulate", str(CASE), *SHORT, "--out", str(tmp_path / "out"),
+                     "--rerun", str(rrd)])
+    assert code == 0, se.getvalue()
+    reader = RrdReader(rrd)
+    assert len(reader.blueprints()) == 1
+    times = []
+    for chunk in reader.stream():
+        if chunk.entity_path == f"/{paths.TRUE_RISER}" and not chunk.is_static:
+            rb = chunk.to_record_batch()
+            times += rb.column(paths.TIMELINE).cast("int64").to_pylist()
+    t = np.sort(np.array(times)) * 1e-9
+    assert 14 <= t.size <= 17  # 18 s every 1.125 s (start and rounding give +-1)
+    assert np.all(np.diff(t) >= 1.125 - 1e-6)
+
+
+def test_simulate_rejects_bad_rerun_target(tmp_path, capsys):
+    code = main(["simulate", str(CASE), *SHORT, "--out", str(tmp_path / "o"),
+                 "--rerun", str(tmp_path / "run.txt")])
+    assert code == 2
+    assert "--rerun" in capsys.readouterr().err
