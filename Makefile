@@ -66,6 +66,7 @@ demo: venv
 	@mkdir -p out/live_twin
 	$(BIN)/drillriser node --duration 62 --summary out/live_twin/summary.json \
 		--ros-args --params-file config/drillriser.yaml & node=$$!; \
+	trap 'kill $$node 2>/dev/null' INT TERM; \
 	sleep 3; $(BIN)/drillriser feed --duration 60; wait $$node
 	@echo "== outputs: out/paper_2000m/ (offline run), out/live_twin/summary.json (live alarms), ROS logs in $(ROS_LOG_DIR)"
 

@@ -31,9 +31,10 @@ def run(args: argparse.Namespace) -> int:
         v = getattr(args, name)
         if v is not None and not (v > 0 and math.isfinite(v)):
             raise UserError(f"--{name.replace('_', '-')} must be a positive number, got {v}")
-    from .node import init_ros
+    from .node import init_ros, stop_on_sigterm
 
     context = init_ros(list(args.ros_args or []))
+    stop_on_sigterm()
     import rclpy
     from rclpy.executors import ExternalShutdownException
 

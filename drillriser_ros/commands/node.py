@@ -63,6 +63,16 @@ def init_ros(ros_args: list[str]) -> Any:
     return context
 
 
+def stop_on_sigterm() -> None:
+    """Treat SIGTERM like Ctrl-C so the run ends with its summary (rclpy handles SIGINT)."""
+    import signal
+
+    def _handler(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, _handler)
+
+
 def _jsonable(value: Any) -> Any:
     if isinstance(value, float) and not math.isfinite(value):
         return None
@@ -93,6 +103,7 @@ def run(args: argparse.Namespace) -> int:
     if args.case is not None and not Path(args.case).is_file():
         raise FileNotFoundError(f"case file {args.case} does not exist")
     context = init_ros(list(args.ros_args or []))
+    stop_on_sigterm()
     import rclpy
     from rclpy.exceptions import ParameterException
     from rclpy.executors import ExternalShutdownException

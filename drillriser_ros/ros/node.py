@@ -353,15 +353,16 @@ class TwinNode(Node):
             self.twin.restore_state(saved)
             self._step_failed(f"{type(exc).__name__}: {exc}")
             return False
-        dt_wall = time.perf_counter() - t0
-        self.step_latency.add(dt_wall)
-        self._compute += dt_wall
         self._elapsed += self.dt
         self.steps += 1
         self.last_info = info
         snap = self.twin.snapshot()
         self.snapshot = snap
         self.monitor.observe(snap, self.dt, _slip(self.twin))
+        # step latency: the whole per-step work (engine step, snapshot, alarm accumulation)
+        dt_wall = time.perf_counter() - t0
+        self.step_latency.add(dt_wall)
+        self._compute += dt_wall
         return True
 
     def _step_failed(self, message: str) -> None:
