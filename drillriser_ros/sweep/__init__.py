@@ -1,0 +1,11 @@
+"""Load-case sweeps: the paper's parameter studies as many runs of the same engine.
+
+* :mod:`.spec` — reading and validating a sweep file and expanding it into cases (pure);
+* :mod:`.execute` — running one case (static / simulate / modes) into plain result data;
+* :mod:`.runner` — running every case on Dask distributed, with resume and progress;
+* :mod:`.tables` — per-case result files and the tidy result tables (pandas);
+* :mod:`.metrics` — the numbers behind the paper's findings (pure numpy).
+
+The command line is ``drillriser sweep SWEEP.yaml --out DIR`` and ``drillriser report DIR``
+(see docs/sweeps.md).
+"""
