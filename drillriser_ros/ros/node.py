@@ -37,7 +37,7 @@ from visualization_msgs.msg import MarkerArray
 from ..io.case_file import load_case, parse_overrides
 from ..model.assembly import Structure
 from ..model.config import Case
-from ..model.integrator import StepFailed
+from ..model.integrator import StepFailed, StepInfo
 from ..model.limits import ERROR, OK, WARN, SafetyMonitor, slip_speed
 from ..model.postpro import Snapshot
 from ..model.twin import Twin
@@ -113,7 +113,7 @@ def _descriptor(spec: prm.ParamSpec) -> ParameterDescriptor:
                             read_only=spec.read_only)
     if spec.choices:
         d.additional_constraints = "one of: " + ", ".join(spec.choices)
-    if spec.lo is not None:
+    if spec.lo is not None and spec.hi is not None:
         if isinstance(spec.default, bool):
             pass
         elif isinstance(spec.default, int):
@@ -125,7 +125,7 @@ def _descriptor(spec: prm.ParamSpec) -> ParameterDescriptor:
     return d
 
 
-def _slip(twin: Twin) -> np.ndarray | None:
+def slip_speeds(twin: Twin) -> np.ndarray | None:
     """Sliding speed of the drillstring on the riser wall per node [m/s] (None: no string)."""
     s: Structure = twin.structure
     units = twin.forces_model.contact
@@ -136,6 +136,10 @@ def _slip(twin: Twin) -> np.ndarray | None:
     d = u[tr[:, 0:2]] - u[tr[:, 2:4]]
     dd = v[tr[:, 0:2]] - v[tr[:, 2:4]]
     return slip_speed(d, dd, units.surface_speed)
+
+
+#: Former private name, kept for callers that import it.
+_slip = slip_speeds
 
 
 class TwinNode(Node):
@@ -207,7 +211,7 @@ class TwinNode(Node):
         self.shed_level = 0
         self._shed_changed = time.monotonic()
         self._publish_count = 0
-        self.last_info = None
+        self.last_info: StepInfo | None = None
 
         # ---- ROS interfaces
         self._subs = []
@@ -358,7 +362,7 @@ class TwinNode(Node):
         self.last_info = info
         snap = self.twin.snapshot()
         self.snapshot = snap
-        self.monitor.observe(snap, self.dt, _slip(self.twin))
+        self.monitor.observe(snap, self.dt, slip_speeds(self.twin))
         # step latency: the whole per-step work (engine step, snapshot, alarm accumulation)
         dt_wall = time.perf_counter() - t0
         self.step_latency.add(dt_wall)

@@ -196,8 +196,8 @@ def validate(p: Mapping[str, Any]) -> str | None:
             return f"{name} = {value!r}: must be a finite number"
         if spec.choices and value not in spec.choices:
             return f"{name} = {value!r}: must be one of {spec.range_text()}"
-        if spec.lo is not None and isinstance(value, (int, float)) and not isinstance(
-                value, bool) and not spec.lo <= value <= spec.hi:
+        if spec.lo is not None and spec.hi is not None and isinstance(value, (int, float)) \
+                and not isinstance(value, bool) and not spec.lo <= value <= spec.hi:
             return f"{name} = {value!r} is out of range {spec.range_text()} {spec.unit}".rstrip()
     try:
         limits_from(p)
