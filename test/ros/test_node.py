@@ -203,8 +203,10 @@ class _FlakyTwin(Twin):
 
 
 def test_failed_steps_reported_and_node_keeps_publishing(harness_factory):
+    # a 60 s diagnostics period: the level changes below are published at once regardless
     h = harness_factory(twin_factory=_FlakyTwin,
-                        overrides=[Parameter("solver.error_hold", value=2.0)])
+                        overrides=[Parameter("solver.error_hold", value=2.0),
+                                   Parameter("diagnostics_period", value=60.0)])
     h.advance(2.0)
     assert h.level("solver") == OK
     t_model = h.node.twin.time
