@@ -79,7 +79,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  publish tick          {pct(node.publish_latency.values())}")
     print(f"  joint_states delay    {pct(np.asarray(delays))}")
     print(f"  real-time factor      {s['real_time_factor']:.4f} (model s per clock s)")
-    print(f"  compute speed         {s['compute_speed']:.1f} x real time (model s per wall s spent stepping)")
+    print(f"  compute speed         {s['compute_speed']:.1f} x real time "
+          f"(model s per wall s spent stepping)")
     print(f"  model time            {s['model_time_s']:.1f} s in {s['steps']} steps, overruns "
           f"{s['overruns']}, shed level {node.shed_level}, failures {s['failures']}")
     return 0
