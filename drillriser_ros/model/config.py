@@ -228,7 +228,8 @@ class Case:
     #: Sea depth: length of the riser from the wellhead to the sea surface [m].
     water_depth: float = _f(2000.0, "m", 1.0, 12000.0, "water depth L")
     #: Gravitational acceleration [m/s^2].
-    gravity: float = _f(9.81, "m/s^2", 0.0, 100.0, "gravitational acceleration")
+    gravity: float = _f(9.81, "m/s^2", 0.0, 100.0,
+                       "gravitational acceleration (0: weightless, no waves)")
     #: A short name for outputs.
     name: str = "case"
     riser: Riser = field(default_factory=Riser)
@@ -343,8 +344,9 @@ def check_case(case: Case) -> Case:
         gap = (riser_id - case.drillstring.outer_diameter) / 2
         if gap <= 0:
             raise ConfigError(
-                f"annulus gap (riser ID {riser_id:g} m - drillstring OD "
-                f"{case.drillstring.outer_diameter:g} m)/2 = {gap:g} m must be > 0")
+                f"drillstring.outer_diameter = {case.drillstring.outer_diameter:g} m leaves no "
+                f"annulus gap: (riser ID {riser_id:g} m - drillstring OD)/2 = {gap:g} m must be "
+                f"> 0 (riser ID = riser.outer_diameter - 2 riser.wall_thickness)")
     if case.time.window_periods > case.time.duration_periods:
         raise ConfigError(
             f"time.window_periods = {case.time.window_periods:g} must not exceed "
@@ -355,7 +357,9 @@ def check_case(case: Case) -> Case:
         raise ConfigError("riser.buoyancy_bottom must not exceed riser.buoyancy_top")
     if case.environment.current.surface_speed + case.environment.current.wind_factor * \
             case.environment.wind.speed > 10.0:
-        raise ConfigError("surface current (tidal + wind part) exceeds 10 m/s")
+        raise ConfigError(
+            "environment.current.surface_speed + environment.current.wind_factor x "
+            "environment.wind.speed exceeds 10 m/s at the surface")
     return case
 
 

@@ -65,8 +65,12 @@ class SeaField:
                                        inputs.wind_velocity, c.environment.current.wind_factor,
                                        c.environment.current.latitude)
         self.omega = 2 * math.pi / inputs.wave_period
-        self.k = wave_number(inputs.wave_period, c.water_depth, c.gravity)
-        self.attenuation = depth_attenuation(self.k, self.z, c.water_depth)
+        if c.gravity > 0:
+            self.k = wave_number(inputs.wave_period, c.water_depth, c.gravity)
+            self.attenuation = depth_attenuation(self.k, self.z, c.water_depth)
+        else:  # no gravity, no surface waves (used by weightless verification cases)
+            self.k = math.inf
+            self.attenuation = np.zeros_like(self.z, dtype=float)
         self.wave_dir = direction_vector(inputs.wave_direction)
 
     def flow(self, phase: float, wave_scale: float) -> tuple[NDArray, NDArray]:

@@ -323,7 +323,10 @@ class HHTIntegrator:
                     sigma = 0.0
             u, r, forces = u_try, r_try, f_try
             scale = float(np.max(np.abs(forces.vector))) + 1.0
-            if float(np.max(np.abs(r))) <= self.tolerance * scale and lam == 1.0 and sigma == 0:
+            small_step = float(np.max(np.abs(lam * du))) <= 1e-12 * (
+                float(np.max(np.abs(u))) + 1e-30)
+            if (float(np.max(np.abs(r))) <= self.tolerance * scale or small_step) \
+                    and lam == 1.0 and sigma == 0:
                 return u, forces, it
         raise StepFailed(f"static solve did not converge (residual {np.max(np.abs(r)):.3e} N)")
 
