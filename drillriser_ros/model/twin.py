@@ -69,6 +69,15 @@ class Twin:
     def _build(self) -> None:
         c = self.case
         self.structure: Structure = assemble(c, self._ttr_riser, self._ttr_ds, self._wob)
+        s = self.structure
+        pos = {int(d): i for i, d in enumerate(s.prescribed)}
+        n = s.nodes - 1
+
+        def where(pipe: int, node: int) -> NDArray:
+            return np.array([pos[int(s.dof(pipe, comp, DISP)[node])] for comp in (X, Y)])
+        #: positions in ``prescribed`` of riser top, drillstring top and bit (x, y) dofs
+        self._presc_index = (where(RISER, n), where(DRILLSTRING, n) if s.pipes == 2 else None,
+                             where(DRILLSTRING, 0) if s.pipes == 2 else None)
         self.forces_model: ForceModel = force_model(c, self.structure)
         self.integrator = HHTIntegrator(
             self.structure, self.forces_model,
@@ -203,16 +212,15 @@ class Twin:
         bit = ramped_sine(ds.bit_amplitude, 2 * math.pi * f_bit, 2 * math.pi * f_bit * t,
                           elapsed, ramp_time)
         bit_dir = direction_vector(ds.bit_direction)
+        top_idx, ds_top_idx, bit_idx = self._presc_index
         out = []
-        n = s.nodes - 1
         for k in range(3):
-            vals = np.zeros(s.ndof)
-            for comp in (X, Y):
-                vals[s.dof(RISER, comp, DISP)[n]] = top[k][comp]
-                if s.pipes == 2:
-                    vals[s.dof(DRILLSTRING, comp, DISP)[n]] = top[k][comp]
-                    vals[s.dof(DRILLSTRING, comp, DISP)[0]] = bit[k] * bit_dir[comp]
-            out.append(vals[s.prescribed])
+            vals = np.zeros(s.prescribed.size)
+            vals[top_idx] = top[k]
+            if s.pipes == 2:
+                vals[ds_top_idx] = top[k]
+                vals[bit_idx] = bit[k] * bit_dir
+            out.append(vals)
         return out[0], out[1], out[2]
 
     def _flow_fn(self, t_ref: float, phase_ref: float, elapsed_ref: float):
@@ -257,7 +265,9 @@ class Twin:
         dt = self.case.time.step if dt is None else float(dt)
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"time step must be a positive number of seconds, got {dt!r}")
-        saved = self.save_state()
+        # state arrays are never modified in place, so a shallow record suffices to roll back
+        saved = TwinState(self.state, self._phase, self._offset, self._offset_rate,
+                          self._elapsed)
         # first the fast path, then robust Newton at 1, 2, 4, ... substeps
         attempts = [(1, False)] + [(2**level, True) for level in range(MAX_STEP_HALVINGS + 1)]
         for parts, robust in attempts:
