@@ -108,3 +108,19 @@ def test_case_id_is_stable_and_depends_on_every_value():
     other = parse_sweep(sweep(analysis={"type": "simulate", "duration_periods": 3,
                                         "window_periods": 1}))
     assert make_id(resolve(a, base), other.analysis, other.outputs) != ida
+
+
+def test_command_line_reports_a_bad_sweep_file_in_one_line_naming_the_key(tmp_path, capsys):
+    from drillriser_ros.cli import main
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("base: paper_2000m.yaml\nparameters:\n  riser.wal_thickness: [0.02]\n")
+    assert main(["sweep", str(bad), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "sweep file key parameters.riser.wal_thickness" in err
+    assert not (tmp_path / "out").exists()  # nothing is written for an invalid sweep
+    missing = tmp_path / "missing_base.yaml"
+    missing.write_text("base: nowhere.yaml\nparameters: {water_depth: [300]}\n")
+    assert main(["sweep", str(missing), "--out", str(tmp_path / "out")]) == 2
+    assert "case file 'nowhere.yaml' not found" in capsys.readouterr().err
