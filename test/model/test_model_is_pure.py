@@ -1,0 +1,33 @@
+"""drillriser_ros.model imports numpy and scipy only (STYLE.md rule 1)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+BLOCKED = ("rclpy", "mcap", "mcap_ros2", "rerun", "matplotlib", "yaml", "dask", "pandas")
+
+SCRIPT = f"""
+import importlib.abc, sys
+class Block(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.split('.')[0] in {BLOCKED!r}:
+            raise ImportError('blocked: ' + name)
+        return None
+sys.meta_path.insert(0, Block())
+import pkgutil, importlib
+import drillriser_ros.model as m
+for info in pkgutil.iter_modules(m.__path__):
+    importlib.import_module('drillriser_ros.model.' + info.name)
+from drillriser_ros.model import Case, Twin
+twin = Twin(Case(water_depth=300.0))
+twin.step()
+print('ok', sorted(k for k in sys.modules if k.split('.')[0] in {BLOCKED!r}))
+"""
+
+
+def test_model_imports_and_steps_with_ros_io_and_plotting_blocked() -> None:
+    out = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "ok []"
