@@ -73,7 +73,9 @@ def profile_path(name: str, part: str | None = None) -> str:
 
 
 def default_blueprint(water_depth: float, lateral_exaggeration: float,
-                      profile_width: float) -> rrb.Blueprint:
+                      profile_width: float,
+                      eye: tuple[tuple[float, float, float], tuple[float, float, float]]
+                      | None = None) -> rrb.Blueprint:
     """The twin's layout: 3D view, depth profiles, time series and log.
 
     Parameters
@@ -85,24 +87,28 @@ def default_blueprint(water_depth: float, lateral_exaggeration: float,
     profile_width
         Width of a depth-profile panel in its own units [m of depth-axis units]; see
         :class:`drillriser_ros.io.rerun_sink.FrameLogger`.
+    eye
+        (camera position, look target) of the 3D views in display coordinates [m]; None
+        lets the viewer fit the camera to the first data.
     """
     import rerun.blueprint as rrb
 
     L = float(water_depth)
     ex = f"{lateral_exaggeration:g}"
-    # No fixed eye position: the viewer fits the camera to what is drawn, whatever the
-    # deflection; only "up" is fixed (z, the well frame's vertical).
-    eye = rrb.EyeControls3D(eye_up=(0.0, 0.0, 1.0))
+    if eye is None:
+        eye3d = rrb.EyeControls3D(eye_up=(0.0, 0.0, 1.0))
+    else:
+        eye3d = rrb.EyeControls3D(position=eye[0], look_target=eye[1], eye_up=(0.0, 0.0, 1.0))
     view3d = rrb.Spatial3DView(
         origin=WELL, name=f"3D well frame: lateral x{ex}, vertical true scale",
-        contents=[f"+ /{WELL}/**", f"- /{TRUE_SCALE}/**"], eye_controls=eye,
+        contents=[f"+ /{WELL}/**", f"- /{TRUE_SCALE}/**"], eye_controls=eye3d,
         line_grid=rrb.LineGrid3D(visible=False))
     view_true = rrb.Spatial3DView(
         origin=WELL, name="3D well frame: true scale",
         contents=[f"+ /{TRUE_SCALE}/**", f"+ /{SEA_SURFACE}", f"+ /{MUDLINE}", f"+ /{BOP}"],
-        eye_controls=eye, line_grid=rrb.LineGrid3D(visible=False))
+        line_grid=rrb.LineGrid3D(visible=False))
     w = float(profile_width)
-    bounds = rrb.VisualBounds2D(x_range=(-0.32 * w, 1.12 * w), y_range=(-0.09 * L, 1.04 * L))
+    bounds = rrb.VisualBounds2D(x_range=(-0.32 * w, 1.12 * w), y_range=(-0.09 * L, 1.16 * L))
     profiles = [rrb.Spatial2DView(origin=profile_path(name), name=f"{title} [{unit}] vs depth",
                                   visual_bounds=bounds)
                 for name, (title, unit) in PROFILE_TITLES.items()]
@@ -127,9 +133,10 @@ def default_blueprint(water_depth: float, lateral_exaggeration: float,
                      rrb.TextLogView(origin=LOG, name="alarms and input problems"),
                      row_shares=[3.0, 1.0]),
         rrb.Vertical(*series, row_shares=[1.4, 1.0, 1.0, 0.9]),
-        column_shares=[1.1, 1.5, 1.2],
+        column_shares=[1.5, 1.4, 1.2],
     )
     return rrb.Blueprint(layout, rrb.BlueprintPanel(state="collapsed"),
                          rrb.SelectionPanel(state="collapsed"),
-                         rrb.TimePanel(state="collapsed", timeline=TIMELINE),
+                         rrb.TimePanel(state="collapsed", timeline=TIMELINE,
+                                       play_state="following"),
                          auto_views=False)

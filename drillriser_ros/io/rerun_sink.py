@@ -195,6 +195,10 @@ class RerunSettings:
 
     #: Factor applied to lateral positions in the 3D view [-] (paper figures: 10).
     lateral_exaggeration: float = 10.0
+    #: The first frame fixes the factor actually used: the largest of lateral_exaggeration,
+    #: 5, 2, 1 that keeps its exaggerated deflection within this fraction of the water depth
+    #: (so large deflections do not leave the view) [-].
+    max_lateral_fraction: float = 0.5
     #: Allowable von Mises stress as a fraction of the pipe's yield strength [-].
     allowable_fraction: float = ALLOWABLE_FRACTION
     #: Explicit allowable von Mises stress of the riser / drillstring [Pa] (None: fraction).
@@ -209,9 +213,9 @@ class RerunSettings:
     #: Accept a frame only when model time advanced this much since the last one [s].
     every_s: float = 0.0
     #: Contact-point radius per newton of contact force, in display metres [m/N].
-    contact_radius_per_newton: float = 5e-3
+    contact_radius_per_newton: float = 5e-4
     #: Largest contact-point radius as a fraction of the water depth [-].
-    contact_radius_max_fraction: float = 0.03
+    contact_radius_max_fraction: float = 0.01
     #: Current arrow length per m/s as a fraction of the water depth [1/(m/s)].
     current_arrow_fraction: float = 0.1
     #: Contact forces below this are not drawn [N].
@@ -225,7 +229,8 @@ class RerunSettings:
     flex_joint_max_limit_deg: float = FLEX_JOINT_MAX_LIMIT_DEG
 
     def __post_init__(self) -> None:
-        for name in ("lateral_exaggeration", "allowable_fraction", "contact_radius_per_newton",
+        for name in ("lateral_exaggeration", "max_lateral_fraction", "allowable_fraction",
+                     "contact_radius_per_newton",
                      "contact_radius_max_fraction", "current_arrow_fraction",
                      "probe_interval_s", "mean_window_s", "flex_joint_mean_limit_deg",
                      "flex_joint_max_limit_deg"):
@@ -375,7 +380,10 @@ class FrameLogger:
         self.case = case
         self.settings = settings
         self.L = float(case.water_depth)
+        #: Lateral exaggeration in use [-]; fixed by the first frame (see :meth:`prepare`).
         self.E = float(settings.lateral_exaggeration)
+        self.prepared = False
+        self._eye: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None
         f = settings.allowable_fraction
         self.riser_allowable = settings.riser_allowable or f * case.riser.yield_strength
         self.drillstring_allowable = settings.drillstring_allowable or \
@@ -388,8 +396,29 @@ class FrameLogger:
 
     # ------------------------------------------------------------ static content
     def blueprint(self) -> Any:
-        """The default layout for this case."""
-        return paths.default_blueprint(self.L, self.E, self.profile_width)
+        """The default layout for this case (exaggeration and camera set by :meth:`prepare`)."""
+        return paths.default_blueprint(self.L, self.E, self.profile_width, self._eye)
+
+    def prepare(self, snap: Snapshot) -> None:
+        """Fix the lateral exaggeration and the 3D camera from the first snapshot."""
+        L, s = self.L, self.settings
+        pipes = [snap.riser] + ([snap.drillstring] if snap.drillstring is not None else [])
+        d = max(float(np.max(p.deflection)) for p in pipes)
+        want = float(s.lateral_exaggeration)
+        choices = [want] + [c for c in (5.0, 2.0, 1.0) if c < want]
+        self.E = next((c for c in choices if c * d <= s.max_lateral_fraction * L), choices[-1])
+        pts = np.vstack([self.display(p.position, snap.z) for p in pipes])
+        h = REFERENCE_HALF_WIDTH_FRACTION * L
+        mast = np.array(CURRENT_MAST_FRACTION) * L
+        lo = np.minimum(pts[:, :2].min(axis=0), np.minimum(mast, -h))
+        hi = np.maximum(pts[:, :2].max(axis=0), h)
+        cx, cy = (lo + hi) / 2
+        extent = max(L, float(np.max(hi - lo)))
+        target = (float(cx), float(cy), 0.5 * L)
+        view = np.array([0.55, -1.0, 0.3])
+        pos = np.array(target) + 1.5 * extent * view / np.linalg.norm(view)
+        self._eye = (tuple(float(v) for v in pos), target)  # type: ignore[assignment]
+        self.prepared = True
 
     def log_static(self) -> None:
         """Frame, references, BOP and series styles (logged once per connection)."""
@@ -397,10 +426,10 @@ class FrameLogger:
         rec.log(paths.WELL, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         h = REFERENCE_HALF_WIDTH_FRACTION * L
         square = np.array([[-h, -h], [h, -h], [h, h], [-h, h], [-h, -h]])
-        for path, z, color, label in ((paths.SEA_SURFACE, L, SEA_COLOR, "sea surface"),
-                                      (paths.MUDLINE, 0.0, MUDLINE_COLOR, "mudline")):
+        for path, z, color, label in ((paths.SEA_SURFACE, L, SEA_COLOR, None),
+                                      (paths.MUDLINE, 0.0, MUDLINE_COLOR, ["mudline"])):
             rec.log(path, rr.LineStrips3D([np.c_[square, np.full(5, z)]], colors=[color],
-                                          radii=rr.Radius.ui_points(1.0), labels=[label]),
+                                          radii=rr.Radius.ui_points(1.0), labels=label),
                     static=True)
         b = 0.008 * L
         rec.log(paths.BOP, rr.Boxes3D(centers=[(0.0, 0.0, b)], half_sizes=[(b, b, b)],
@@ -408,21 +437,21 @@ class FrameLogger:
                                       fill_mode="solid"), static=True)
         s = self.settings
         styles = {
-            f"{paths.FLEX_JOINT}/upper": ("upper flex joint", (31, 119, 180), 2.0),
-            f"{paths.FLEX_JOINT}/lower": ("lower flex joint", (255, 127, 14), 2.0),
-            f"{paths.FLEX_JOINT}/upper_mean": (f"upper, {s.mean_window_s:g} s mean",
+            f"{paths.FLEX_JOINT}/upper": ("upper", (31, 119, 180), 2.0),
+            f"{paths.FLEX_JOINT}/lower": ("lower", (255, 127, 14), 2.0),
+            f"{paths.FLEX_JOINT}/upper_mean": (f"upper {s.mean_window_s:g} s mean",
                                                (120, 170, 220), 1.0),
-            f"{paths.FLEX_JOINT}/lower_mean": (f"lower, {s.mean_window_s:g} s mean",
+            f"{paths.FLEX_JOINT}/lower_mean": (f"lower {s.mean_window_s:g} s mean",
                                                (255, 190, 120), 1.0),
             f"{paths.FLEX_JOINT}/mean_limit": (
-                f"mean limit {s.flex_joint_mean_limit_deg:g} deg (API RP 16Q drilling)",
+                f"mean limit {s.flex_joint_mean_limit_deg:g} deg (API RP 16Q)",
                 MEAN_LIMIT_COLOR, 1.5),
             f"{paths.FLEX_JOINT}/max_limit": (
-                f"max limit {s.flex_joint_max_limit_deg:g} deg (API RP 16Q drilling)",
+                f"max limit {s.flex_joint_max_limit_deg:g} deg (API RP 16Q)",
                 LIMIT_COLOR, 1.5),
             f"{paths.UTILISATION}/riser": ("riser", RISER_COLOR, 2.0),
             f"{paths.UTILISATION}/drillstring": ("drillstring", DRILLSTRING_COLOR, 2.0),
-            f"{paths.UTILISATION}/limit": ("allowable (utilisation 1)", LIMIT_COLOR, 1.5),
+            f"{paths.UTILISATION}/limit": ("allowable", LIMIT_COLOR, 1.5),
             f"{paths.TENSION}/riser": ("riser top", RISER_COLOR, 2.0),
             f"{paths.TENSION}/drillstring": ("drillstring top", DRILLSTRING_COLOR, 2.0),
             f"{paths.CONTACT_MAX}/drillstring_riser": ("max nodal contact force",
@@ -446,6 +475,16 @@ class FrameLogger:
         """Log one snapshot at its model time on the ``sim_time`` timeline."""
         rr, rec = self.rr, self.rec
         extras = extras or FrameExtras()
+        if not self.prepared:
+            self.prepare(snap)
+            rec.send_blueprint(self.blueprint(), make_active=True, make_default=True)
+            if self.E != self.settings.lateral_exaggeration:
+                rec.set_time(paths.TIMELINE, duration=float(snap.t))
+                rec.log(paths.SINK_LOG, rr.TextLog(
+                    f"lateral exaggeration x{self.E:g} instead of "
+                    f"x{self.settings.lateral_exaggeration:g}: the deflection "
+                    f"({max(np.max(snap.riser.deflection), 0.0):.1f} m) would leave the view",
+                    level="INFO"))
         rec.set_time(paths.TIMELINE, duration=float(snap.t))
         z = np.asarray(snap.z, float)
         radius = {"riser": rr.Radius.ui_points(4.0), "drillstring": rr.Radius.ui_points(2.0)}
@@ -524,12 +563,13 @@ class FrameLogger:
         h, period, direction = extras.wave or (wv.height, wv.period, wv.direction)
         d = math.radians(direction)
         length = 0.15 * L
+        corner = 0.7 * REFERENCE_HALF_WIDTH_FRACTION * L  # on the sea surface, off the riser
         rec.log(paths.WAVE, rr.Arrows3D(
-            origins=[(top[0] - 0.5 * length * math.cos(d), top[1] - 0.5 * length * math.sin(d),
-                      L + 0.02 * L)],
+            origins=[(-corner - 0.5 * length * math.cos(d), corner - 0.5 * length * math.sin(d),
+                      L)],
             vectors=[(length * math.cos(d), length * math.sin(d), 0.0)],
             colors=[WAVE_COLOR], radii=rr.Radius.ui_points(2.0),
-            labels=[f"wave H {h:.1f} m, T {period:.1f} s, towards {direction:.0f} deg"]))
+            labels=[f"wave {h:.1f} m / {period:.1f} s"]))
 
     def _profile_values(self, snap: Snapshot) -> dict[str, list[tuple[str, NDArray]]]:
         pipes = [("riser", snap.riser)]
@@ -579,7 +619,7 @@ class FrameLogger:
                                            ("drillstring", self.drillstring_allowable))):
             x = allow / 1e6 / full * W
             strips.append([(x, 0.0), (x, L)])
-            pos.append((x, (0.55 + 0.07 * i) * L))
+            pos.append((x + 0.3 * W, (0.3 + 0.07 * i) * L))
             labels.append(f"{pipe} allowable {allow / 1e6:.0f} MPa")
         colors = [LIMIT_COLOR, (150, 20, 20)]
         self.rec.log(paths.profile_path("von_mises", "allowable"),
@@ -599,7 +639,7 @@ class FrameLogger:
                 rr.LineStrips2D(frame + grid, colors=[AXES_COLOR],
                                 radii=rr.Radius.ui_points(0.5), draw_order=-1.0))
         pos = [(-0.02 * W, 0.0)] + [(-0.02 * W, d) for d in depths] + [(-0.02 * W, L)]
-        lab = ["0 m"] + [f"{d:g} m" for d in depths] + [f"{L:g} m depth"]
+        lab = ["0 m"] + [f"{d:g} m" for d in depths] + [f"{L:g} m"]
         for frac in (0.0, 0.5, 1.0):
             pos.append((frac * W, -0.02 * L))
             lab.append(f"{frac * full:g}")
@@ -609,12 +649,11 @@ class FrameLogger:
                 rr.Points2D(pos, labels=lab, show_labels=True, colors=[AXES_COLOR],
                             radii=rr.Radius.ui_points(1.0)))
         if name == "von_mises":
-            legend = [("riser (thick), drillstring (thin): colour = utilisation",
-                       (200, 200, 200))]
+            legend = [("colour: utilisation", (200, 200, 200))]
         else:
             legend = [("riser", RISER_COLOR), ("drillstring", DRILLSTRING_COLOR)]
         rec.log(paths.profile_path(name, "legend"),
-                rr.Points2D([(0.62 * W, (0.9 + 0.045 * i) * L) for i in range(len(legend))],
+                rr.Points2D([((0.15 + 0.55 * i) * W, 1.09 * L) for i in range(len(legend))],
                             labels=[t for t, _ in legend], colors=[c for _, c in legend],
                             show_labels=True, radii=rr.Radius.ui_points(3.0)))
 
@@ -734,7 +773,8 @@ class RerunSink:
     # ------------------------------------------------------------ opening the sink
     def _open(self) -> None:
         rr, spec = require_rerun(), self.spec
-        bp = self.frame_logger.blueprint()
+        # the layout depends on the first frame (exaggeration, camera): FrameLogger sends it
+        bp = None
         if spec.kind == "file":
             assert spec.path is not None
             spec.path.parent.mkdir(parents=True, exist_ok=True)
@@ -776,7 +816,8 @@ class RerunSink:
         assert url is not None
         up = _probe(url)
         if up and not self._connected:
-            self.rec.connect_grpc(url, default_blueprint=self.frame_logger.blueprint())
+            fl = self.frame_logger
+            self.rec.connect_grpc(url, default_blueprint=fl.blueprint() if fl.prepared else None)
             self.uri = url
             self._on_connected()
             self._warned.discard("no-viewer")
@@ -1086,7 +1127,7 @@ def write_rrd(result_or_snapshots: SimulationResult | Iterable[Snapshot], path: 
     spec = SinkSpec("file", path=out)
     rec = rr.RecordingStream(APP_ID)
     fl = FrameLogger(rec, case, settings or RerunSettings.for_spec(spec))
-    rec.save(str(out), default_blueprint=fl.blueprint())
+    rec.save(str(out))
     try:
         fl.log_static()
         for snap in snaps:

@@ -109,7 +109,11 @@ def test_rrd_round_trip_matches_engine(tmp_path, case, run):
 
     times = [t for t, _ in temporal[f"/{paths.TRUE_RISER}"]]
     assert times == [round(s.t * 1e9) for s, _ in run]
-    ex = RerunSettings().lateral_exaggeration
+    ex = sink.frame_logger.E  # fixed by the first frame: <= 10 and keeps the view readable
+    d0 = run[0][0].riser.deflection.max()
+    assert ex in (10.0, 5.0, 2.0, 1.0) and ex * d0 <= 0.5 * case.water_depth
+    bigger = {5.0: 10.0, 2.0: 5.0, 1.0: 2.0}
+    assert ex == 10.0 or bigger[ex] * d0 > 0.5 * case.water_depth  # the largest that fits
     for (_, row), (_, seg_row), (snap, _) in zip(temporal[f"/{paths.TRUE_RISER}"],
                                                  temporal[f"/{paths.RISER}"], run,
                                                  strict=True):
