@@ -26,6 +26,8 @@ from .waves import ramp
 
 #: How many times a failing step is retried with its step halved (1/2, 1/4, ... 1/2^n).
 MAX_STEP_HALVINGS = 4
+#: Steps that start directly with robust Newton after one that needed it.
+ROBUST_STICKY_STEPS = 50
 
 
 @dataclass(frozen=True)
@@ -58,6 +60,7 @@ class Twin:
         self._ttr_riser: float | None = None
         self._ttr_ds: float | None = None
         self._wob: float | None = None
+        self._robust_left = 0
         self.inputs = SeaInputs.from_case(case)
         self.offset_target = np.array([case.vessel.offset_x, case.vessel.offset_y], float)
         self._build()
@@ -268,14 +271,22 @@ class Twin:
         # state arrays are never modified in place, so a shallow record suffices to roll back
         saved = TwinState(self.state, self._phase, self._offset, self._offset_rate,
                           self._elapsed)
-        # first the fast path, then robust Newton at 1, 2, 4, ... substeps
-        attempts = [(1, False)] + [(2**level, True) for level in range(MAX_STEP_HALVINGS + 1)]
+        # first the fast path, then robust Newton at 1, 2, 4, ... substeps; after a step that
+        # needed robust Newton the next ROBUST_STICKY_STEPS start with it (a rattling
+        # drillstring keeps needing it, and the failed fast attempt is the expensive part)
+        attempts = [(2**level, True) for level in range(MAX_STEP_HALVINGS + 1)]
+        if self._robust_left > 0:
+            self._robust_left -= 1
+        else:
+            attempts.insert(0, (1, False))
         for parts, robust in attempts:
             try:
                 info = None
                 for _ in range(parts):
                     info = self._advance(dt / parts, robust)
                 assert info is not None
+                if robust and self._robust_left == 0:
+                    self._robust_left = ROBUST_STICKY_STEPS
                 return info
             except (StepFailed, np.linalg.LinAlgError, FloatingPointError, ValueError):
                 self.restore_state(saved)
