@@ -27,7 +27,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
     from matplotlib.axes import Axes
 
 #: Resolution of the PNG files [dots per inch] (keeps each file well under 300 KB).
-DPI = 90
+DPI = 80
 #: Size of the 3x3 comparison figure and of one panel [inch].
 GRID_SIZE = (12.0, 12.5)
 PANEL_SIZE = (5.0, 5.5)
