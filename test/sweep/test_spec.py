@@ -124,3 +124,31 @@ def test_command_line_reports_a_bad_sweep_file_in_one_line_naming_the_key(tmp_pa
     missing.write_text("base: nowhere.yaml\nparameters: {water_depth: [300]}\n")
     assert main(["sweep", str(missing), "--out", str(tmp_path / "out")]) == 2
     assert "case file 'nowhere.yaml' not found" in capsys.readouterr().err
+
+
+def test_modes_sweep_in_process_and_tty_progress(tmp_path):
+    import io
+
+    import pandas as pd
+
+    from drillriser_ros.sweep.plan import plan_sweep
+    from drillriser_ros.sweep.runner import run_plan
+
+    sweep = tmp_path / "modes.yaml"
+    sweep.write_text("base: paper_2000m.yaml\nset: {mesh.element_length: 50.0}\n"
+                     "parameters: {water_depth: [300, 600]}\n"
+                     "analysis: {type: modes, count: 4}\n")
+
+    class Tty(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    stream = Tty()
+    run = run_plan(plan_sweep(sweep), tmp_path / "out", workers=0, stream=stream)
+    assert (run.computed, run.failed) == (2, 0)
+    s = pd.read_parquet(tmp_path / "out" / "summary.parquet")
+    f = s["mode_1_frequency_Hz"].to_numpy()
+    assert 0 < f[1] < f[0]  # the longer riser has the lower fundamental frequency
+    assert "riser_mode_4_shape" in pd.read_parquet(tmp_path / "out" / "results.parquet")
+    text = stream.getvalue()
+    assert "\r" in text and "2/2 cases: 2 done, 0 failed" in text
