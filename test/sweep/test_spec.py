@@ -152,3 +152,25 @@ def test_modes_sweep_in_process_and_tty_progress(tmp_path):
     assert "riser_mode_4_shape" in pd.read_parquet(tmp_path / "out" / "results.parquet")
     text = stream.getvalue()
     assert "\r" in text and "2/2 cases: 2 done, 0 failed" in text
+
+
+def test_tables_fall_back_to_csv_without_pyarrow(tmp_path, monkeypatch):
+    import io
+
+    from drillriser_ros.sweep import tables
+    from drillriser_ros.sweep.plan import plan_sweep
+    from drillriser_ros.sweep.runner import run_plan
+
+    monkeypatch.setattr(tables, "table_format", lambda: "csv")
+    sweep = tmp_path / "csv.yaml"
+    sweep.write_text("base: paper_2000m.yaml\nset: {mesh.element_length: 50.0}\n"
+                     "parameters: {water_depth: [300, 400]}\n")
+    out = tmp_path / "out"
+    run_plan(plan_sweep(sweep), out, workers=0, stream=io.StringIO())
+    assert sorted(p.name for p in out.glob("*.csv")) == ["results.csv", "summary.csv"]
+    assert not list(out.glob("*.parquet"))
+    summary = tables.read_frame(out / "summary")
+    assert summary["status"].tolist() == ["ok", "ok"]
+    assert summary["water_depth"].tolist() == [300.0, 400.0]
+    again = run_plan(plan_sweep(sweep), out, workers=0, resume=True, stream=io.StringIO())
+    assert again.skipped == 2
