@@ -694,6 +694,17 @@ def _free_display() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
+def _port_free(host: str, port: int) -> bool:
+    """True when a TCP server could listen on host:port (nothing listens there now)."""
+    with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            s.bind((host, port))
+        except OSError:
+            return False
+    return True
+
+
 def _probe(url: str, timeout_s: float = 0.5) -> bool:
     """True when something accepts TCP connections at the host:port of ``url``."""
     u = urlparse(url)
@@ -782,6 +793,10 @@ class RerunSink:
             self.uri = str(spec.path)
             self._on_connected()
         elif spec.kind == "serve":
+            if not _port_free(spec.host, int(spec.port)):
+                raise RerunUnavailable(
+                    f"cannot serve Rerun on {spec.host}:{spec.port}: the port is in use "
+                    "(another viewer or twin?); choose another with serve:HOST:PORT")
             server = rr.GrpcServerSink(bind_ip=spec.host, port=int(spec.port),
                                        server_memory_limit=spec.memory_limit)
             self.rec.set_sinks(server, default_blueprint=bp)

@@ -258,6 +258,14 @@ def test_every_s_decimates_by_model_time(tmp_path, case, run):
     assert accepted == [True, False, False, False, True, False, False, False, True]
 
 
+def test_serve_on_busy_port_fails_clearly(case):
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        with pytest.raises(RerunUnavailable, match="in use"):
+            RerunSink(f"serve:127.0.0.1:{busy.getsockname()[1]}", case)
+
+
 def test_spawn_without_display_fails_clearly(case, monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
