@@ -50,6 +50,6 @@ vessel:
 mesh:
   element_length: 10.0       # m
 time:
-  step: 0.1                  # s
+  step: 0.025                # s: the drillstring rattles at 1000 m (see docs/model.md)
   duration_periods: 100      # paper: 100 wave periods
   window_periods: 20         # paper: last 20 analysed
