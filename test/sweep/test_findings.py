@@ -71,17 +71,15 @@ def test_each_design_lever_moves_the_response_in_the_safe_direction(tmp_path):
             assert row[q] < standard[q], (label, q)
 
 
-#: 200 m and 2000 m on coarse meshes (5 and 20 elements), 4 wave periods with the last one
-#: analysed, 0.2 s steps. The drillstring does not rotate here: with 60 rpm the engine's
-#: Newton needs many substeps at 200 m (reported in docs/sweeps.md), making this test slow.
+#: The three paper cases as shipped (60 rpm, each file's own time step: 0.0125 / 0.025 / 0.1 s)
+#: on coarse meshes (5, 20 and 40 elements), 4 wave periods with the last one analysed.
+#: Halving every time step changes the joint ranges here by < 1 %.
 JOINT_SWEEP = """\
 name: joints
-base: paper_2000m.yaml
-set: {drillstring.rpm: 0.0, time.step: 0.2}
+cases: [paper_200m.yaml, paper_1000m.yaml, paper_2000m.yaml]
 mode: zipped
 parameters:
-  water_depth: [200, 2000]
-  mesh.element_length: [40, 100]
+  mesh.element_length: [40, 50, 50]
 analysis: {type: simulate, duration_periods: 4, window_periods: 1}
 """
 
@@ -91,9 +89,12 @@ def test_lower_flex_joint_fluctuates_in_shallow_water_and_is_steady_in_deep_wate
     sweep.write_text(JOINT_SWEEP)
     plan = plan_sweep(sweep)
     assert run_plan(plan, tmp_path / "out", workers=0, stream=io.StringIO()).failed == 0
-    s = pd.read_parquet(tmp_path / "out" / "summary.parquet").set_index("water_depth")
-    # range (max - min) over the window of the lower joint angle over that of the upper one
-    ratio = s["lower_joint_range_deg"] / s["upper_joint_range_deg"]
-    assert ratio[200.0] > 0.3
-    assert ratio[2000.0] < 0.05
-    assert s.loc[200.0, "lower_joint_range_deg"] > 20 * s.loc[2000.0, "lower_joint_range_deg"]
+    s = pd.read_parquet(tmp_path / "out" / "summary.parquet").set_index("case_file")
+    lower = s["lower_joint_range_deg"]
+    # range (max - min) over the window of the lower joint angle over that of the upper one;
+    # in deep water what is left is the 1 Hz bit excitation of the rotating drillstring
+    ratio = lower / s["upper_joint_range_deg"]
+    assert ratio["paper_200m.yaml"] > 0.3
+    for deep in ("paper_1000m.yaml", "paper_2000m.yaml"):
+        assert ratio[deep] < 0.1
+        assert lower["paper_200m.yaml"] > 20 * lower[deep]
