@@ -4,7 +4,8 @@
     .venv/bin/python benchmarks/replay_speed.py --minutes 5  # shorter
 
 The feed is written with ``mcap_ros2.writer.Writer`` (another writer, as ``ros2 bag record``
-would): vessel offset at 1 Hz, wave / current / current profile / wind every 60 s. It is then
+would): vessel offset at 1 Hz, wave / current / wind (and, with ``--with-current-profile``, a
+measured current profile) every 60 s. It is then
 replayed as fast as possible (``--rate 0``) through the twin with the node's outputs at 10 Hz,
 and the speed-up (model seconds per wall-clock second, and per CPU second of this process, which
 is what an idle core would give on a shared machine) is printed, with markers and, with
@@ -30,6 +31,10 @@ def main(argv: list[str] | None = None) -> int:
                     help="length of the synthetic recording [min] (default 60)")
     ap.add_argument("--no-markers-run", action="store_true",
                     help="also replay without riser/markers and print both figures")
+    ap.add_argument("--with-current-profile", action="store_true",
+                    help="also send sea_state/current_profile with each sea state (see the "
+                         "note in docs/mcap.md: the engine slows down about 30x with a "
+                         "measured profile after about a minute)")
     ap.add_argument("--set", dest="overrides", action="append", default=[],
                     metavar="KEY=VALUE", help="case override (default: the paper case)")
     args = ap.parse_args(argv)
@@ -41,7 +46,8 @@ def main(argv: list[str] | None = None) -> int:
         feed = Path(tmp) / "feed.mcap"
         t = time.perf_counter()
         n = write_synthetic_recording(feed, duration, offset_rate=1.0, sea_state_every=60.0,
-                                      water_depth=case.water_depth)
+                                      water_depth=case.water_depth,
+                                      profile=args.with_current_profile)
         print(f"feed: {n} messages over {duration:.0f} s written in "
               f"{time.perf_counter() - t:.2f} s ({feed.stat().st_size} bytes)")
         rec = load_recording(feed)
