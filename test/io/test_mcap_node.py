@@ -1,6 +1,7 @@
 """End to end: the live node records every input and output topic through the MCAP sink,
 and the recording replays through the twin with the case stored in it."""
 
+import os
 import time
 from pathlib import Path
 
@@ -11,10 +12,29 @@ from drillriser_ros.io.case_file import dump_case
 
 pytestmark = [pytest.mark.io, pytest.mark.ros]
 
+
+#: Private DDS domain of this module's live test (the MCAP/replay tests use 73-75).
+DOMAIN_ID = int(os.environ.get("DRILLRISER_MCAP_TEST_DOMAIN_ID", "75"))
+
+
+@pytest.fixture
+def private_context():
+    """An initialised rclpy Context on :data:`DOMAIN_ID` (loopback, see the top conftest)."""
+    import rclpy
+    from rclpy.context import Context
+
+    context = Context()
+    rclpy.init(context=context, domain_id=DOMAIN_ID)
+    try:
+        yield context
+    finally:
+        if context.ok():
+            rclpy.shutdown(context=context)
+
 COARSE_CASE = Path(__file__).resolve().parents[1] / "ros" / "cases" / "coarse_500m.yaml"
 
 
-def test_node_records_and_the_recording_replays(ros_context, tmp_path):
+def test_node_records_and_the_recording_replays(private_context, tmp_path):
     import rclpy
     from geometry_msgs.msg import PointStamped, Vector3Stamped
     from rclpy.executors import SingleThreadedExecutor
@@ -25,15 +45,15 @@ def test_node_records_and_the_recording_replays(ros_context, tmp_path):
     from drillriser_ros.io.mcap_log import twin_logger
     from drillriser_ros.ros.node import TwinNode
 
-    node = TwinNode(context=ros_context,
+    node = TwinNode(context=private_context,
                     parameter_overrides=[Parameter("case_file", value=str(COARSE_CASE))])
     path = tmp_path / "live.mcap"
     logger = twin_logger(path, dump_case(node.case), namespace=node.get_namespace())
     node.add_sink(logger)
-    probe = rclpy.create_node("probe", context=ros_context)
+    probe = rclpy.create_node("probe", context=private_context)
     pub_off = probe.create_publisher(PointStamped, "vessel/offset", qos_profile_sensor_data)
     pub_wave = probe.create_publisher(Vector3Stamped, "sea_state/wave", qos_profile_sensor_data)
-    ex = SingleThreadedExecutor(context=ros_context)
+    ex = SingleThreadedExecutor(context=private_context)
     ex.add_node(node)
     ex.add_node(probe)
     end = time.monotonic() + 30.0  # safety net only

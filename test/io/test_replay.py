@@ -23,6 +23,25 @@ from drillriser_ros.replay import (
 
 pytestmark = pytest.mark.io
 
+
+#: Private DDS domain of this module's live test (the MCAP/replay tests use 73-75).
+DOMAIN_ID = int(os.environ.get("DRILLRISER_MCAP_TEST_DOMAIN_ID", "74"))
+
+
+@pytest.fixture
+def private_context():
+    """An initialised rclpy Context on :data:`DOMAIN_ID` (loopback, see the top conftest)."""
+    import rclpy
+    from rclpy.context import Context
+
+    context = Context()
+    rclpy.init(context=context, domain_id=DOMAIN_ID)
+    try:
+        yield context
+    finally:
+        if context.ok():
+            rclpy.shutdown(context=context)
+
 COARSE = ["--set", "water_depth=500", "--set", "mesh.element_length=25"]
 T0 = 1_700_000_000_000_000_000
 X0, X1, T_JUMP = 4.0, 9.0, 1.5  # vessel offset east [m] before / after T_JUMP [s]
@@ -227,7 +246,7 @@ def test_synthetic_feed_and_bad_input(tmp_path, capsys):
     assert "--out" in capsys.readouterr().err
 
 
-def test_publish_plays_onto_live_topics(feed, ros_context):
+def test_publish_plays_onto_live_topics(feed, private_context):
     import rclpy
     from geometry_msgs.msg import PointStamped, Vector3Stamped
     from rclpy.executors import SingleThreadedExecutor
@@ -236,20 +255,20 @@ def test_publish_plays_onto_live_topics(feed, ros_context):
     from drillriser_ros.replay import publish
 
     assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
-    node = rclpy.create_node("replay_listener", context=ros_context)
+    node = rclpy.create_node("replay_listener", context=private_context)
     got = []
     node.create_subscription(PointStamped, "/vessel/offset", lambda m: got.append(m.point.x),
                              qos_profile_sensor_data)
     waves = []
     for topic in ("/sea_state/wave", "/sea_state/current"):
         node.create_subscription(Vector3Stamped, topic, waves.append, qos_profile_sensor_data)
-    ex = SingleThreadedExecutor(context=ros_context)
+    ex = SingleThreadedExecutor(context=private_context)
     ex.add_node(node)
     done = threading.Event()
     counts = {}
 
     def play():
-        counts.update(publish(feed, rate=1.0, context=ros_context, wait_subscribers=10.0))
+        counts.update(publish(feed, rate=1.0, context=private_context, wait_subscribers=10.0))
         done.set()
 
     th = threading.Thread(target=play)
