@@ -128,9 +128,13 @@ def run(args: argparse.Namespace) -> int:
     settings = ReplaySettings(rate=args.rate, publish_rate=args.publish_rate,
                               markers=not args.no_markers, duration=args.duration,
                               compression=args.compression)
+    from . import _common
+
     bar = ProgressBar(case.time.step, label=NAME)
     try:
         result = replay(rec, case, args.out, settings, progress=bar)
+    except _common.ENGINE_FAILURES as exc:  # e.g. no static equilibrium at the start
+        return _common.engine_failure(NAME, exc)
     except ValueError as exc:
         raise UserError(str(exc)) from None
     finally:
