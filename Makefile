@@ -61,14 +61,21 @@ test: venv
 	$(BIN)/python -m pytest $(TESTS) $(PYTEST_ARGS)
 
 demo: venv
-	$(BIN)/drillriser simulate config/cases/paper_2000m.yaml --out out/paper_2000m
+	$(BIN)/drillriser simulate config/cases/paper_2000m.yaml --out out/paper_2000m \
+		--rerun out/paper_2000m/paper_2000m.rrd
 	@echo "== live twin: drillriser node + drillriser feed for 60 s on loopback (ROS_DOMAIN_ID=$(ROS_DOMAIN_ID))"
 	@mkdir -p out/live_twin
 	$(BIN)/drillriser node --duration 62 --summary out/live_twin/summary.json \
+		--mcap out/live_twin/live_twin.mcap --rerun out/live_twin/live_twin.rrd \
 		--ros-args --params-file config/drillriser.yaml & node=$$!; \
 	trap 'kill $$node 2>/dev/null' INT TERM; \
 	sleep 3; $(BIN)/drillriser feed --duration 60; wait $$node
-	@echo "== outputs: out/paper_2000m/ (offline run), out/live_twin/summary.json (live alarms), ROS logs in $(ROS_LOG_DIR)"
+	$(BIN)/drillriser mcap-info out/live_twin/live_twin.mcap
+	@echo "== outputs:"
+	@echo "   out/paper_2000m/            offline paper run: tables, summary.json, figures/, paper_2000m.rrd"
+	@echo "   out/live_twin/live_twin.mcap every input and output topic of the live run (Foxglove, ros2 bag play, drillriser replay)"
+	@echo "   out/live_twin/live_twin.rrd  Rerun recording: $(BIN)/rerun out/live_twin/live_twin.rrd"
+	@echo "   out/live_twin/summary.json   final alarm levels and performance; ROS logs in $(ROS_LOG_DIR)"
 
 bench: venv
 	@shopt -s nullglob; files=(benchmarks/*.py); \

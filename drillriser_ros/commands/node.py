@@ -37,6 +37,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "Ctrl-C)")
     parser.add_argument("--summary", metavar="FILE", default=None,
                         help="write final alarm levels and performance figures as JSON")
+    parser.add_argument("--mcap", metavar="FILE.mcap", default=None,
+                        help="record every input and output topic to this MCAP file "
+                             "(ros2 profile, zstd chunks of <= 1 s)")
+    parser.add_argument("--mcap-max-size", type=float, default=0.0, metavar="MB",
+                        help="start a new MCAP file after this many MB (0: never)")
+    parser.add_argument("--mcap-max-duration", type=float, default=0.0, metavar="S",
+                        help="start a new MCAP file after this many seconds (0: never)")
+    parser.add_argument("--rerun", metavar="SPEC", default=None,
+                        help="stream to Rerun: FILE.rrd, serve[:HOST:PORT], "
+                             "rerun+http://HOST:PORT/proxy or spawn (docs/rerun.md)")
     parser.epilog = ("ROS arguments go after --ros-args, e.g. --ros-args --params-file "
                      "config/drillriser.yaml -p alarms.mode:=connected_non_drilling")
 
@@ -93,6 +103,30 @@ def print_summary(summary: dict[str, Any], out: Any = sys.stdout) -> None:
         print(f"  {levels.get(d['level'], d['level']):5s} {name}: {d['message']}", file=out)
 
 
+def output_sinks(args: argparse.Namespace, node: Any) -> list[Any]:
+    """The recorders asked for on the command line (MCAP logger, Rerun stream)."""
+    sinks: list[Any] = []
+    if args.mcap:
+        from ..io.case_file import dump_case
+        from ..io.mcap_log import twin_logger
+
+        if args.mcap_max_size < 0 or args.mcap_max_duration < 0:
+            raise UserError("--mcap-max-size and --mcap-max-duration must be >= 0")
+        sinks.append(twin_logger(args.mcap, dump_case(node.case), namespace=node.get_namespace(),
+                                 max_file_size=int(args.mcap_max_size * 1e6),
+                                 max_file_duration=float(args.mcap_max_duration)))
+        print(f"drillriser node: recording to {args.mcap}", flush=True)
+    if args.rerun:
+        from ..io.rerun_sink import NodeRerunSink
+
+        try:
+            sinks.append(NodeRerunSink(node, args.rerun))
+        except (ValueError, OSError, RuntimeError) as exc:
+            raise UserError(f"--rerun {args.rerun}: {exc}") from None
+        print(f"drillriser node: streaming to Rerun ({args.rerun})", flush=True)
+    return sinks
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the node until Ctrl-C, shutdown or ``--duration``."""
     from ..io.case_file import parse_overrides
@@ -122,6 +156,8 @@ def run(args: argparse.Namespace) -> int:
             node = TwinNode(context=context, parameter_overrides=overrides)
         except (ValueError, TypeError, ParameterException) as exc:
             raise UserError(str(exc).splitlines()[0]) from None
+        for sink in output_sinks(args, node):
+            node.add_sink(sink)
         print(f"drillriser node: live twin of '{node.case.name}' running (domain "
               f"{context.get_domain_id()}); topics riser/joint_states, riser/profile, "
               f"drillstring/profile, riser/markers, /diagnostics", flush=True)

@@ -163,6 +163,7 @@ class TwinNode(Node):
         super().__init__(node_name, **kwargs)
         self.sinks: list[Sink] = list(sinks)
         self._sink_errors = 0
+        self._recorder_dropped: dict[int, int] = {}
         for spec in prm.SPECS:
             self.declare_parameter(spec.name, spec.default, _descriptor(spec))
         self.case = case if case is not None else self._load_case()
@@ -229,6 +230,7 @@ class TwinNode(Node):
         self.updater.add(self._alarm_statuses)
         self.updater.add(self._input_statuses)
         self.updater.add(self._solver_statuses)
+        self.updater.add(self._recording_statuses)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
         self._step_timer = self.create_timer(self.dt, self._on_step_timer)
@@ -503,6 +505,37 @@ class TwinNode(Node):
             level, msg = OK, (f"real time, model t = {self.twin.time:.1f} s, step p99 "
                               f"{1e3 * self.step_latency.percentile(99):.1f} ms")
         return [self.updater.status("solver", level, msg, kv)]
+
+    def _recording_statuses(self) -> list[Status]:
+        """``recording``: health of every sink that reports ``stats()`` (e.g. the MCAP logger).
+
+        WARN while messages are being dropped (the disk cannot keep up) or a write failed;
+        the physics never waits for a recorder.
+        """
+        out = []
+        for sink in self.sinks:
+            stats_fn = getattr(sink, "stats", None)
+            if stats_fn is None:
+                continue
+            try:
+                st = dict(stats_fn())
+            except Exception as exc:  # noqa: BLE001 - a recorder must not take the node down
+                st = {"error": repr(exc)}
+            dropped = int(st.get("dropped", 0) or 0)
+            errors = int(st.get("errors", 0) or 0)
+            prev = self._recorder_dropped.get(id(sink), 0)
+            self._recorder_dropped[id(sink)] = dropped
+            kv = [(str(k), str(v)) for k, v in st.items()]
+            name = type(sink).__name__
+            if errors or "error" in st:
+                level, msg = ERROR, f"{name}: write errors ({st.get('last_error', st)})"
+            elif dropped > prev:
+                level, msg = WARN, (f"{name}: dropping messages, the disk cannot keep up "
+                                    f"({dropped} dropped so far)")
+            else:
+                level, msg = OK, f"{name}: {st.get('written', '?')} messages written"
+            out.append(self.updater.status("recording", level, msg, kv))
+        return out
 
     # ------------------------------------------------------------------ parameters
     def _on_set_parameters(self, changed: list[Parameter]) -> SetParametersResult:
