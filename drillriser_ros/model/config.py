@@ -206,6 +206,10 @@ class Time:
     tolerance: float = _f(1e-6, "-", 0.0, 1.0, "Newton tolerance", lo_open=True)
     #: Maximum Newton iterations per step [-].
     max_iterations: int = _f(30, "-", 1, 1000, "maximum Newton iterations")
+    #: Local error estimate per (sub)step that triggers finer substeps [m]; 0: fixed step.
+    error_tolerance: float = _f(2e-3, "m", 0.0, 10.0, "adaptive substep error tolerance")
+    #: Most substeps one step may be split into [-].
+    max_substeps: int = _f(16, "-", 1, 1024, "maximum substeps per step")
     #: Start the time-domain run from the static equilibrium (else from rest, Eq. 10).
     start_from_static: bool = True
 

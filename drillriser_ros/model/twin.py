@@ -28,6 +28,8 @@ from .waves import ramp
 MAX_STEP_HALVINGS = 4
 #: Steps that start directly with robust Newton after one that needed it.
 ROBUST_STICKY_STEPS = 50
+#: Steps with a local error below 1/8 of the tolerance before the substep count is halved.
+CALM_STEPS = 20
 
 
 @dataclass(frozen=True)
@@ -61,6 +63,12 @@ class Twin:
         self._ttr_ds: float | None = None
         self._wob: float | None = None
         self._robust_left = 0
+        self._substeps = 1
+        self._calm = 0
+        self._step_error = 0.0
+        #: Local error estimate of the last step [m] and the substeps it took.
+        self.last_error = 0.0
+        self.last_substeps = 1
         self.inputs = SeaInputs.from_case(case)
         self.offset_target = np.array([case.vessel.offset_x, case.vessel.offset_y], float)
         self._build()
@@ -78,6 +86,9 @@ class Twin:
 
         def where(pipe: int, node: int) -> NDArray:
             return np.array([pos[int(s.dof(pipe, comp, DISP)[node])] for comp in (X, Y)])
+        #: free translational dofs, where the local error estimate is measured
+        tr = s.translational().ravel()
+        self._error_dofs = tr[s.free[tr]]
         #: positions in ``prescribed`` of riser top, drillstring top and bit (x, y) dofs
         self._presc_index = (where(RISER, n), where(DRILLSTRING, n) if s.pipes == 2 else None,
                              where(DRILLSTRING, 0) if s.pipes == 2 else None)
@@ -250,6 +261,10 @@ class Twin:
                                          robust=robust)
         if not np.all(np.isfinite(new.u)):
             raise StepFailed(f"non-finite displacement at t = {new.t:.3f} s")
+        # Zienkiewicz-Xie local error estimate of Newmark: |beta - 1/6| dt^2 |a1 - a0| [m]
+        da = np.abs(new.a[self._error_dofs] - st.a[self._error_dofs])
+        err = abs(self.integrator.beta - 1.0 / 6.0) * dt * dt * float(da.max(initial=0.0))
+        self._step_error = max(self._step_error, err)
         self.state = new
         self._offset, self._offset_rate = offset, yd
         self._phase = phase1
@@ -258,12 +273,40 @@ class Twin:
         self.last_info = info
         return info
 
+    def _attempt(self, dt: float, parts: int, saved: TwinState) -> StepInfo:
+        """``parts`` substeps of dt / parts: fast Newton, then robust Newton, then halving."""
+        attempts = [(parts * 2**level, True) for level in range(MAX_STEP_HALVINGS + 1)]
+        if self._robust_left > 0:
+            self._robust_left -= 1
+        else:
+            attempts.insert(0, (parts, False))
+        for n, robust in attempts:
+            self._step_error = 0.0
+            try:
+                info = None
+                for _ in range(n):
+                    info = self._advance(dt / n, robust)
+                assert info is not None
+                if robust and self._robust_left == 0:
+                    self._robust_left = ROBUST_STICKY_STEPS
+                self.last_substeps = n
+                return info
+            except (StepFailed, np.linalg.LinAlgError, FloatingPointError, ValueError):
+                self.restore_state(saved)
+        raise StepFailed(f"step of {dt} s failed even in {parts * 2**MAX_STEP_HALVINGS} "
+                         f"substeps at t = {self.state.t:.3f} s")
+
     def step(self, dt: float | None = None) -> StepInfo:
         """Advance one step of ``dt`` [s] (default ``case.time.step``).
 
-        A step that fails is rolled back and retried with robust Newton (full tangent and a
-        line search), then as 2, 4, ... substeps (up to ``MAX_STEP_HALVINGS`` halvings); if it
-        still fails the state is restored and :class:`StepFailed` is raised.
+        The step is taken as ``n`` equal substeps, n adapted so that the local error
+        estimate of every substep stays below ``case.time.error_tolerance`` [m] (a step over
+        the tolerance is redone with twice the substeps, up to ``case.time.max_substeps``;
+        after 20 calm steps n is halved again). This refines the step where the drillstring
+        rattles against the riser and leaves smooth conditions at one substep. A substep
+        that fails is rolled back and retried with robust Newton (full tangent and a line
+        search), then halved (up to ``MAX_STEP_HALVINGS`` times); if it still fails the
+        state is restored and :class:`StepFailed` is raised.
         """
         dt = self.case.time.step if dt is None else float(dt)
         if not (dt > 0 and math.isfinite(dt)):
@@ -271,27 +314,27 @@ class Twin:
         # state arrays are never modified in place, so a shallow record suffices to roll back
         saved = TwinState(self.state, self._phase, self._offset, self._offset_rate,
                           self._elapsed)
-        # first the fast path, then robust Newton at 1, 2, 4, ... substeps; after a step that
-        # needed robust Newton the next ROBUST_STICKY_STEPS start with it (a rattling
-        # drillstring keeps needing it, and the failed fast attempt is the expensive part)
-        attempts = [(2**level, True) for level in range(MAX_STEP_HALVINGS + 1)]
-        if self._robust_left > 0:
-            self._robust_left -= 1
-        else:
-            attempts.insert(0, (1, False))
-        for parts, robust in attempts:
-            try:
-                info = None
-                for _ in range(parts):
-                    info = self._advance(dt / parts, robust)
-                assert info is not None
-                if robust and self._robust_left == 0:
-                    self._robust_left = ROBUST_STICKY_STEPS
-                return info
-            except (StepFailed, np.linalg.LinAlgError, FloatingPointError, ValueError):
+        tol = self.case.time.error_tolerance
+        max_sub = self.case.time.max_substeps
+        parts = min(self._substeps, max_sub)
+        while True:
+            info = self._attempt(dt, parts, saved)
+            if tol > 0 and self._step_error > tol and parts < max_sub:
                 self.restore_state(saved)
-        raise StepFailed(f"step of {dt} s failed even in {2**MAX_STEP_HALVINGS} substeps "
-                         f"at t = {self.state.t:.3f} s")
+                parts = min(2 * parts, max_sub)
+                self._calm = 0
+                continue
+            break
+        if tol > 0 and parts > 1 and self._step_error < tol / 8:
+            self._calm += 1
+            if self._calm >= CALM_STEPS:
+                parts //= 2
+                self._calm = 0
+        elif self._step_error >= tol / 8:
+            self._calm = 0
+        self._substeps = parts
+        self.last_error = self._step_error
+        return info
 
     @property
     def time(self) -> float:
