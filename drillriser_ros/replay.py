@@ -212,14 +212,6 @@ class ReplayResult:
         return self.model_time / self.wall_time if self.wall_time > 0 else math.inf
 
 
-def _slip_speed(twin: Any) -> Any:
-    try:
-        from .ros.node import _slip
-    except ImportError:  # pragma: no cover - node module always ships with the package
-        return None
-    return _slip(twin)
-
-
 class _Outputs:
     """The node's outputs for one snapshot, written to the replay's logger."""
 
@@ -330,7 +322,7 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
             twin.set_inputs(**kw)
         return i
 
-    from .model.limits import SafetyMonitor
+    from .model.limits import SafetyMonitor, twin_slip_speeds
 
     wall0 = time.perf_counter()
     twin = Twin(case)
@@ -385,7 +377,7 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
                 failures += 1
                 last_failure = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             snap = twin.snapshot()
-            monitor.observe(snap, dt, _slip_speed(twin))
+            monitor.observe(snap, dt, twin_slip_speeds(twin))
             if k % every == 0:
                 t_model = k * dt
                 stamp = rec.t0_ns + int(round(t_model * 1e9))

@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -483,3 +484,19 @@ class SafetyMonitor:
             f"z = {z[j]:.0f} m", extra=(("total_wear_energy_J",
                                          float(np.sum(self.wear * self.tributary))),))
         return out
+
+
+def twin_slip_speeds(twin: Any) -> NDArray | None:
+    """Sliding speed of the drillstring on the riser wall per node of a twin [m/s].
+
+    ``twin`` is a :class:`drillriser_ros.model.twin.Twin`; None without a drillstring.
+    """
+    s = twin.structure
+    units = twin.forces_model.contact
+    if s.pipes != 2 or units is None:
+        return None
+    tr = s.translational()
+    u, v = twin.state.u, twin.state.v
+    d = u[tr[:, 0:2]] - u[tr[:, 2:4]]
+    dd = v[tr[:, 0:2]] - v[tr[:, 2:4]]
+    return slip_speed(d, dd, units.surface_speed)

@@ -35,10 +35,9 @@ from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
 
 from ..io.case_file import load_case, parse_overrides
-from ..model.assembly import Structure
 from ..model.config import Case
 from ..model.integrator import StepFailed, StepInfo
-from ..model.limits import ERROR, OK, WARN, SafetyMonitor, slip_speed
+from ..model.limits import ERROR, OK, WARN, SafetyMonitor, twin_slip_speeds
 from ..model.postpro import Snapshot
 from ..model.twin import Twin
 from . import conversions as conv
@@ -125,21 +124,8 @@ def _descriptor(spec: prm.ParamSpec) -> ParameterDescriptor:
     return d
 
 
-def slip_speeds(twin: Twin) -> np.ndarray | None:
-    """Sliding speed of the drillstring on the riser wall per node [m/s] (None: no string)."""
-    s: Structure = twin.structure
-    units = twin.forces_model.contact
-    if s.pipes != 2 or units is None:
-        return None
-    tr = s.translational()
-    u, v = twin.state.u, twin.state.v
-    d = u[tr[:, 0:2]] - u[tr[:, 2:4]]
-    dd = v[tr[:, 0:2]] - v[tr[:, 2:4]]
-    return slip_speed(d, dd, units.surface_speed)
-
-
-#: Former private name, kept for callers that import it.
-_slip = slip_speeds
+#: Sliding speed of the drillstring on the riser wall per node (kept as a name here).
+slip_speeds = twin_slip_speeds
 
 
 class TwinNode(Node):
