@@ -40,3 +40,10 @@ def test_node_writes_a_complete_mcap_and_an_rrd(tmp_path: Path) -> None:
     topics = {m.channel.topic for m in read_ros2_messages(str(mcap))}
     assert {"/riser/joint_states", "/riser/profile", "/diagnostics"} <= topics
     assert rrd.stat().st_size > 10_000
+    # Rerun's own MCAP loader reads the recording too
+    rerun = Path(sys.prefix) / "bin" / "rerun"
+    conv = subprocess.run([str(rerun), "mcap", "convert", str(mcap), "-o",
+                           str(tmp_path / "from_mcap.rrd")], capture_output=True, text=True,
+                          timeout=120)
+    assert conv.returncode == 0, conv.stderr
+    assert (tmp_path / "from_mcap.rrd").stat().st_size > 10_000
