@@ -8,7 +8,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from . import beam
 from .assembly import DISP, DRILLSTRING, RISER, SLOPE, Structure, X, Y
 from .config import Case
 from .forces import Forces
@@ -102,10 +101,11 @@ def nodal_derivatives(w: NDArray, th: NDArray, z: NDArray) -> tuple[NDArray, NDA
     Interior values are the average of the two adjacent elements' end values.
     """
     h = np.diff(z)
-    loc = np.stack([w[:-1], th[:-1], w[1:], th[1:]], axis=1)
-    k0 = np.einsum("ej,ej->e", beam.shape_dz2(np.zeros_like(h), h), loc)
-    k1 = np.einsum("ej,ej->e", beam.shape_dz2(np.ones_like(h), h), loc)
-    d3 = np.einsum("ej,ej->e", beam.shape_dz3(h), loc)
+    w1, w2, t1, t2 = w[:-1], w[1:], h * th[:-1], h * th[1:]
+    # Hermite second derivative at xi = 0 and 1 and (constant) third derivative
+    k0 = (6.0 * (w2 - w1) - 4.0 * t1 - 2.0 * t2) / h**2
+    k1 = (6.0 * (w1 - w2) + 2.0 * t1 + 4.0 * t2) / h**2
+    d3 = (12.0 * (w1 - w2) + 6.0 * (t1 + t2)) / h**3
     curv = np.zeros_like(z)
     third = np.zeros_like(z)
     curv[:-1] += k0
