@@ -172,10 +172,13 @@ class HHTIntegrator:
                 vv[pidx] = pv
                 aa[pidx] = pa
             ff = evaluate(self.model, uu, vv, fv, fa, s.ndof)
-            gg = self.a0 * (self.M @ vv) + self.K @ (uu + self.a1 * vv) - ff.vector
-            rr = self.M @ aa + op * gg - alpha * state.g
+            # g = a0 M v + K (u + a1 v) - f and r = M a + (1 + alpha) g - alpha g_n, with the
+            # two mass products folded into one:
+            # r = M (a + op a0 v) + op (K (u + a1 v) - f) - alpha g_n
+            ku_f = self.K @ (uu + self.a1 * vv) - ff.vector
+            rr = self.M @ (aa + (op * self.a0) * vv) + op * ku_f - alpha * state.g
             rr[~free] = 0.0
-            return rr, ff, aa, vv, gg
+            return rr, ff, aa, vv, ku_f
 
         u = state.u.copy()  # initial guess
         u[s.prescribed] = prescribed
@@ -191,6 +194,7 @@ class HHTIntegrator:
                 raise StepFailed(f"non-finite residual at t = {t1:.3f} s")
             if it > 0 and (res_norm <= self.tolerance * scale or
                            float(np.max(np.abs(du))) <= 1e-13):
+                g = g + self.a0 * (self.M @ v)  # ... and the history g needs M v once
                 return State(t1, u, v, a, g), StepInfo(True, it, res_norm / scale, forces)
             if it == max_it:
                 break
