@@ -32,9 +32,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-markers-run", action="store_true",
                     help="also replay without riser/markers and print both figures")
     ap.add_argument("--with-current-profile", action="store_true",
-                    help="also send sea_state/current_profile with each sea state (see the "
-                         "note in docs/mcap.md: the engine slows down about 30x with a "
-                         "measured profile after about a minute)")
+                    help="also send sea_state/current_profile with each sea state (the "
+                         "engine then takes more substeps; see docs/mcap.md)")
     ap.add_argument("--set", dest="overrides", action="append", default=[],
                     metavar="KEY=VALUE", help="case override (default: the paper case)")
     args = ap.parse_args(argv)
