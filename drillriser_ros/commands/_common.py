@@ -77,6 +77,18 @@ def prepare_out(path: str) -> Path:
     return out
 
 
+def require_figures(no_figures: bool) -> None:
+    """Fail early, with one line, when figures are wanted but matplotlib is missing."""
+    if no_figures:
+        return
+    from ..io import figures
+
+    try:
+        figures.require()
+    except figures.FiguresUnavailable as exc:
+        raise UserError(str(exc)) from None
+
+
 def figures_dir(out: Path) -> Path:
     """``out/figures``, created."""
     d = out / "figures"

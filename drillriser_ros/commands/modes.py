@@ -62,13 +62,7 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--count must be at least 1, got {args.count}")
     case = _common.load(args)
     out = _common.prepare_out(args.out)
-    if not args.no_figures:
-        from ..io import figures
-
-        try:
-            figures.require()
-        except figures.FiguresUnavailable as exc:
-            raise UserError(str(exc)) from None
+    _common.require_figures(args.no_figures)
     try:
         twin = Twin(case, start_static=True)
         modes = modal_analysis(case, count=args.count, twin=twin)

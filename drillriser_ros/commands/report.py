@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from ..cli import UserError
+from . import _common
 
 NAME = "report"
 HELP = "comparison figures and a summary table of a finished sweep"
@@ -170,13 +171,10 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"{d}: no summary table (the sweep did not finish)")
     results, series = read_frame(d / "results"), read_frame(d / "series")
     written = []
+    _common.require_figures(args.no_figures)
     if not args.no_figures:
-        from ..io import figures, report_figures
+        from ..io import report_figures
 
-        try:
-            figures.require()
-        except figures.FiguresUnavailable as exc:
-            raise UserError(str(exc)) from None
         lines = case_lines(meta, summary, results, series)
         if lines:
             written += report_figures.comparison_figures(d / "figures", lines,

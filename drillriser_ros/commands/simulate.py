@@ -173,13 +173,7 @@ def run(args: argparse.Namespace) -> int:
     if args.compare_riser_alone and not case.drillstring.enabled:
         raise UserError("--compare-riser-alone needs a case with drillstring.enabled = true")
     out = _common.prepare_out(args.out)
-    if not args.no_figures:
-        from ..io import figures
-
-        try:
-            figures.require()
-        except figures.FiguresUnavailable as exc:
-            raise UserError(str(exc)) from None
+    _common.require_figures(args.no_figures)
 
     def hooks_for(twin: Twin) -> list[StepHook]:
         return step_hooks(args, twin)

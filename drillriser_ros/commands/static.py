@@ -13,7 +13,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..cli import UserError
 from ..io.tables import write_csv, write_json
 from ..model.analysis import quantities, solve_static
 from ..model.config import Case
@@ -100,13 +99,7 @@ def run(args: argparse.Namespace) -> int:
     """Solve the static equilibrium and write table, summary and figure."""
     case = _common.load(args)
     out = _common.prepare_out(args.out)
-    if not args.no_figures:
-        from ..io import figures
-
-        try:
-            figures.require()
-        except figures.FiguresUnavailable as exc:
-            raise UserError(str(exc)) from None
+    _common.require_figures(args.no_figures)
     try:
         twin, snap = solve_static(case)
     except _common.ENGINE_FAILURES as exc:
