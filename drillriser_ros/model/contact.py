@@ -57,41 +57,44 @@ def friction_shape(v: NDArray, v_eps: float) -> tuple[NDArray, NDArray]:
 
 
 def contact_forces(units: ContactUnits, d: NDArray, d_dot: NDArray) -> ContactResult:
-    """Forces of every unit for relative displacement d [n, 2] and velocity d_dot [n, 2]."""
+    """Forces of every unit for relative displacement d [n, 2] and velocity d_dot [n, 2].
+
+    Evaluated on all units at once (most are closed when the drillstring leans on the wall);
+    open units get exactly zero force and tangent through the mask.
+    """
     n_units = d.shape[0]
-    force = np.zeros((n_units, 2))
-    normal = np.zeros(n_units)
-    jd = np.zeros((n_units, 2, 2))
-    jv = np.zeros((n_units, 2, 2))
-    delta = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2)
+    jd = np.empty((n_units, 2, 2))
+    jv = np.empty((n_units, 2, 2))
+    dx, dy = d[:, 0], d[:, 1]
+    delta = np.sqrt(dx * dx + dy * dy)
     sm = units.smoothing
     active = delta > units.gap - sm if sm > 0 else delta >= units.gap
-    if not np.any(active):
-        return ContactResult(force, normal, active, jd, jv)
-    idx = np.nonzero(active)[0]
-    kk = units.stiffness[idx]
-    dl = delta[idx]
-    nx = d[idx, 0] / dl
-    ny = d[idx, 1] / dl
-    pen = dl - units.gap
-    nf = kk * pen
-    k = kk  # dN/d delta
+    if not active.any():
+        return ContactResult(np.zeros((n_units, 2)), np.zeros(n_units), active,
+                             np.zeros((n_units, 2, 2)), np.zeros((n_units, 2, 2)))
+    kk = np.where(active, units.stiffness, 0.0)
+    dl = np.where(delta > 0, delta, 1.0)
+    nx = dx / dl
+    ny = dy / dl
+    pen = delta - units.gap
     if sm > 0:
+        q = np.clip(pen + sm, 0.0, None)
         ramp = pen < sm
-        if np.any(ramp):
-            q = np.where(ramp, pen + sm, 0.0)
-            nf = np.where(ramp, kk * q * q / (4 * sm), nf)
-            k = np.where(ramp, kk * q / (2 * sm), kk)
-    ddx = d_dot[idx, 0]
-    ddy = d_dot[idx, 1]
+        nf = np.where(ramp, kk * q * q / (4 * sm), kk * pen)
+        k = np.where(ramp, kk * q / (2 * sm), kk)  # dN/d delta
+    else:
+        nf = kk * pen
+        k = kk
+    ddx = d_dot[:, 0]
+    ddy = d_dot[:, 1]
     # t = (-ny, nx); v_s = -t . d_dot - omega R
     vs = ny * ddx - nx * ddy - units.surface_speed
     phi, dphi = friction_shape(vs, units.slip_velocity)
     mu = units.friction
     fr = mu * nf * phi
-    force[idx, 0] = nf * nx + fr * ny
-    force[idx, 1] = nf * ny - fr * nx
-    normal[idx] = nf
+    force = np.empty((n_units, 2))
+    force[:, 0] = nf * nx + fr * ny
+    force[:, 1] = nf * ny - fr * nx
     # A = c1 nn + c2 tt - mu c3 tn + mu c5 nt  (see module docstring for the symbols)
     c1 = k
     c2 = nf / dl - mu * nf * dphi * (ddx * nx + ddy * ny) / dl
@@ -100,13 +103,13 @@ def contact_forces(units: ContactUnits, d: NDArray, d_dot: NDArray) -> ContactRe
     nxx, nyy, nxy = nx * nx, ny * ny, nx * ny
     # nn = [[nxx, nxy], [nxy, nyy]]; tt = [[nyy, -nxy], [-nxy, nxx]]
     # tn = t n^T = [[-nxy, -nyy], [nxx, nxy]]; nt = tn^T
-    jd[idx, 0, 0] = c1 * nxx + c2 * nyy + (c3 - c5) * nxy
-    jd[idx, 0, 1] = (c1 - c2) * nxy + c3 * nyy + c5 * nxx
-    jd[idx, 1, 0] = (c1 - c2) * nxy - c3 * nxx - c5 * nyy
-    jd[idx, 1, 1] = c1 * nyy + c2 * nxx - (c3 - c5) * nxy
+    jd[:, 0, 0] = c1 * nxx + c2 * nyy + (c3 - c5) * nxy
+    jd[:, 0, 1] = (c1 - c2) * nxy + c3 * nyy + c5 * nxx
+    jd[:, 1, 0] = (c1 - c2) * nxy - c3 * nxx - c5 * nyy
+    jd[:, 1, 1] = c1 * nyy + c2 * nxx - (c3 - c5) * nxy
     b = mu * nf * dphi
-    jv[idx, 0, 0] = b * nyy
-    jv[idx, 0, 1] = -b * nxy
-    jv[idx, 1, 0] = -b * nxy
-    jv[idx, 1, 1] = b * nxx
-    return ContactResult(force, normal, active, jd, jv)
+    jv[:, 0, 0] = b * nyy
+    jv[:, 0, 1] = -b * nxy
+    jv[:, 1, 0] = -b * nxy
+    jv[:, 1, 1] = b * nxx
+    return ContactResult(force, nf, active, jd, jv)
