@@ -6,8 +6,6 @@ import xml.etree.ElementTree as ET
 from importlib import metadata
 from pathlib import Path
 
-import pytest
-
 import drillriser_ros
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -63,10 +61,9 @@ def test_setup_py_declares_console_script():
 
 
 def test_installed_console_script_entry_point():
-    try:
-        dist = metadata.distribution("drillriser_ros")
-    except metadata.PackageNotFoundError:
-        pytest.skip("drillriser_ros is not pip-installed in this interpreter")
+    # make test / make demo always pip-install the package into .venv: a missing
+    # distribution here is a broken install, not a reason to skip
+    dist = metadata.distribution("drillriser_ros")
     assert dist.version == drillriser_ros.__version__
     scripts = {ep.name: ep.value for ep in dist.entry_points if ep.group == "console_scripts"}
     assert scripts.get("drillriser") == "drillriser_ros.cli:main"
