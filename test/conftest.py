@@ -30,15 +30,29 @@ os.environ.setdefault("ROS_LOG_DIR", os.path.join(tempfile.gettempdir(), "drillr
 
 
 @pytest.fixture
-def ros_context():
-    """A private, initialised rclpy Context, shut down after the test."""
+def make_ros_context():
+    """Factory of private, initialised rclpy Contexts on a given domain, all shut down after
+    the test: ``context = make_ros_context(domain_id)``."""
     import rclpy
     from rclpy.context import Context
 
-    context = Context()
-    rclpy.init(context=context, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    made = []
+
+    def make(domain_id: int):
+        context = Context()
+        rclpy.init(context=context, domain_id=int(domain_id))
+        made.append(context)
+        return context
+
     try:
-        yield context
+        yield make
     finally:
-        if context.ok():
-            rclpy.shutdown(context=context)
+        for context in made:
+            if context.ok():
+                rclpy.shutdown(context=context)
+
+
+@pytest.fixture
+def ros_context(make_ros_context):
+    """A private, initialised rclpy Context on ROS_DOMAIN_ID, shut down after the test."""
+    return make_ros_context(int(os.environ["ROS_DOMAIN_ID"]))

@@ -151,29 +151,19 @@ class Scan:
         return "; ".join(parts)
 
 
+#: Record types a linear read decodes (indexes and summary offsets are not needed).
+_RECORD_TYPES = {Opcode.HEADER: Header, Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel,
+                 Opcode.CHUNK: Chunk, Opcode.METADATA: Metadata, Opcode.ATTACHMENT: Attachment,
+                 Opcode.DATA_END: DataEnd, Opcode.STATISTICS: Statistics,
+                 Opcode.FOOTER: Footer}
+
+
 def _parse(opcode: int, body: bytes) -> Any:
     stream = ReadDataStream(io.BytesIO(body))
-    if opcode == Opcode.HEADER:
-        return Header.read(stream)
-    if opcode == Opcode.SCHEMA:
-        return Schema.read(stream)
-    if opcode == Opcode.CHANNEL:
-        return Channel.read(stream)
     if opcode == Opcode.MESSAGE:
         return Message.read(stream, len(body))
-    if opcode == Opcode.CHUNK:
-        return Chunk.read(stream)
-    if opcode == Opcode.METADATA:
-        return Metadata.read(stream)
-    if opcode == Opcode.ATTACHMENT:
-        return Attachment.read(stream)
-    if opcode == Opcode.DATA_END:
-        return DataEnd.read(stream)
-    if opcode == Opcode.STATISTICS:
-        return Statistics.read(stream)
-    if opcode == Opcode.FOOTER:
-        return Footer.read(stream)
-    return None  # indexes and summary offsets: not needed for a linear read
+    record = _RECORD_TYPES.get(opcode)
+    return record.read(stream) if record is not None else None
 
 
 def scan(path: str | Path, *, keep_messages: bool = True,

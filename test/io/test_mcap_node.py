@@ -18,18 +18,9 @@ DOMAIN_ID = int(os.environ.get("DRILLRISER_MCAP_TEST_DOMAIN_ID", "75"))
 
 
 @pytest.fixture
-def private_context():
+def private_context(make_ros_context):
     """An initialised rclpy Context on :data:`DOMAIN_ID` (loopback, see the top conftest)."""
-    import rclpy
-    from rclpy.context import Context
-
-    context = Context()
-    rclpy.init(context=context, domain_id=DOMAIN_ID)
-    try:
-        yield context
-    finally:
-        if context.ok():
-            rclpy.shutdown(context=context)
+    return make_ros_context(DOMAIN_ID)
 
 COARSE_CASE = Path(__file__).resolve().parents[1] / "ros" / "cases" / "coarse_500m.yaml"
 

@@ -29,18 +29,9 @@ DOMAIN_ID = int(os.environ.get("DRILLRISER_MCAP_TEST_DOMAIN_ID", "74"))
 
 
 @pytest.fixture
-def private_context():
+def private_context(make_ros_context):
     """An initialised rclpy Context on :data:`DOMAIN_ID` (loopback, see the top conftest)."""
-    import rclpy
-    from rclpy.context import Context
-
-    context = Context()
-    rclpy.init(context=context, domain_id=DOMAIN_ID)
-    try:
-        yield context
-    finally:
-        if context.ok():
-            rclpy.shutdown(context=context)
+    return make_ros_context(DOMAIN_ID)
 
 COARSE = ["--set", "water_depth=500", "--set", "mesh.element_length=25"]
 T0 = 1_700_000_000_000_000_000

@@ -25,18 +25,9 @@ WAIT_S = 20.0
 
 
 @pytest.fixture
-def twin_context():
+def twin_context(make_ros_context):
     """A private, initialised rclpy Context on :data:`DOMAIN_ID`."""
-    import rclpy
-    from rclpy.context import Context
-
-    context = Context()
-    rclpy.init(context=context, domain_id=DOMAIN_ID)
-    try:
-        yield context
-    finally:
-        if context.ok():
-            rclpy.shutdown(context=context)
+    return make_ros_context(DOMAIN_ID)
 
 
 class Harness:
