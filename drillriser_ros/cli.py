@@ -13,11 +13,10 @@ import sys
 from collections.abc import Sequence
 
 from . import __version__, commands
+from .errors import UserError
 from .model.config import ConfigError
 
-
-class UserError(Exception):
-    """An error caused by the user's input: reported as one line, exit code 2."""
+__all__ = ["UserError", "build_parser", "main"]
 
 
 def _command_modules() -> list:

@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import __version__
-from ..cli import UserError
+from ..errors import UserError
 from ..io.case_file import load_case, parse_overrides
 from ..model.config import Case, case_to_dict
 from ..model.integrator import StepFailed

@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from ..cli import UserError
+from ..errors import UserError
 
 NAME = "feed"
 HELP = "publish a synthetic rig feed for the live twin (demo)"

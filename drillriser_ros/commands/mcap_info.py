@@ -13,7 +13,7 @@ import json
 import sys
 from datetime import UTC, datetime
 
-from ..cli import UserError
+from ..errors import UserError
 
 NAME = "mcap-info"
 HELP = "summarise an MCAP recording (also a truncated one); --recover writes a valid copy"

@@ -12,7 +12,7 @@ from typing import Any
 
 from numpy.typing import NDArray
 
-from ..cli import UserError
+from ..errors import UserError
 from ..io.tables import write_csv, write_json
 from ..model.modal import Modes, modal_analysis
 from ..model.twin import Twin

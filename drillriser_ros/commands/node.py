@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ..cli import UserError
+from ..errors import UserError
 
 NAME = "node"
 HELP = "run the live twin as a ROS 2 node (real time, safety alarms on /diagnostics)"

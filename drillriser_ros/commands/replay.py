@@ -14,7 +14,7 @@ import argparse
 import sys
 import time
 
-from ..cli import UserError
+from ..errors import UserError
 from ..io.progress import ProgressBar
 
 NAME = "replay"

@@ -17,7 +17,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from ..cli import UserError
+from ..errors import UserError
 from . import _common
 
 NAME = "report"

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..cli import UserError
+from ..errors import UserError
 from ..io.progress import ProgressBar
 from ..io.tables import write_csv, write_json
 from ..model.analysis import SERIES, SimulationResult, simulate

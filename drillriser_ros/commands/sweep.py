@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ..cli import UserError
+from ..errors import UserError
 
 NAME = "sweep"
 HELP = "run a load-case sweep (parameter study) on Dask distributed"
