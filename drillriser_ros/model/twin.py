@@ -119,6 +119,43 @@ class Twin:
                                                    self.state.v, *flow(0.0), s.ndof)
         self.last_info: StepInfo | None = None
 
+    def resync(self) -> int:
+        """Jump to the static equilibrium at the present inputs, keeping the model clock.
+
+        For inputs the model should not integrate across (the first vessel-offset sample, a
+        position-reference jump, a state that went absurd): the applied offset is set to the
+        target at rest, the wave and drill-bit excitation ramp up again from zero over
+        ``case.environment.wave.ramp_time`` (so stepping resumes without a shock), and the
+        displacements come from a static solve with the present current. Returns the static
+        solve's Newton iterations.
+
+        Raises
+        ------
+        StepFailed
+            If no static equilibrium is found (the state is then left as it was).
+        """
+        s = self.structure
+        t = self.state.t
+        offset = self.offset_target.copy()
+        presc = self._prescribed0(offset)
+        guess = self.state.u if np.all(np.isfinite(self.state.u)) else np.zeros(s.ndof)
+        try:
+            u, _, its = self.integrator.static(guess, presc, self.sea.current)
+        except StepFailed:
+            u, _, its = self.integrator.static(np.zeros(s.ndof), presc, self.sea.current)
+        self._offset = offset
+        self._offset_rate = np.zeros(2)
+        self._elapsed = 0.0
+        flow = self._flow_fn(t, self._phase, 0.0)
+        self.state = self.integrator.initial_state(t, u, flow)
+        self.last_forces = evaluate(self.forces_model, self.state.u, self.state.v, *flow(t),
+                                    s.ndof)
+        self.last_info = None
+        self._substeps = 1
+        self._calm = 0
+        self._robust_left = 0
+        return its
+
     def _prescribed0(self, offset: NDArray) -> NDArray:
         zero = np.zeros(2)
         return self._prescribed(0.0, (offset, zero, zero), 0.0, 0.0)[0]
