@@ -176,6 +176,14 @@ class Vessel:
     #: Time constant of the critically damped filter from offset input to riser top [s].
     filter_time: float = _f(2.0, "s", 0.0, 1e4, "offset input filter time constant",
                             lo_open=True)
+    #: Fastest horizontal speed of the riser top the offset follower allows [m/s]
+    #: (a drilling vessel on DP drifts or drives off at 0.5-2 m/s; see docs/model.md).
+    max_speed: float = _f(2.5, "m/s", 0.0, 50.0, "vessel speed bound of the offset follower",
+                          lo_open=True)
+    #: Largest horizontal acceleration of the riser top the offset follower allows [m/s^2].
+    max_acceleration: float = _f(2.0, "m/s^2", 0.0, 100.0,
+                                 "vessel acceleration bound of the offset follower",
+                                 lo_open=True)
 
 
 @dataclass(frozen=True)
