@@ -64,6 +64,8 @@ CORE_PINNED = [
     "numpy==2.4.6",
     "scipy==1.17.1",
     "pyyaml==6.0.4",
+    "numba==0.68.1",
+    "llvmlite==0.50.0",
 ]
 
 setup(
@@ -86,6 +88,7 @@ setup(
         "numpy>=2.0",
         "scipy>=1.13",
         "pyyaml>=6.0",
+        "numba>=0.60",
     ],
     extras_require={
         "ros": ROS_REQUIRES,

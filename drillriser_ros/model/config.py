@@ -106,6 +106,10 @@ class Contact:
     #: Regularisation velocity of Coulomb friction [m/s].
     slip_velocity: float = _f(0.01, "m/s", 0.0, 10.0, "friction regularisation velocity",
                               lo_open=True)
+    #: Coefficient of restitution of a drillstring impact on the riser wall [-] (sets the
+    #: normal dashpot of each unit, docs/model.md "Contact damping"; 1: no damping).
+    restitution: float = _f(0.5, "-", 0.0, 1.0, "impact coefficient of restitution",
+                            lo_open=True)
 
 
 @dataclass(frozen=True)
@@ -173,17 +177,18 @@ class Vessel:
     offset_y: float = _f(0.0, "m", -1e4, 1e4, "mean vessel offset north")
     #: Amplitude of the wave-frequency surge of the vessel along the wave direction [m].
     wave_motion_amplitude: float = _f(0.0, "m", 0.0, 50.0, "vessel first-order motion")
-    #: Time constant of the critically damped filter from offset input to riser top [s].
-    filter_time: float = _f(2.0, "s", 0.0, 1e4, "offset input filter time constant",
-                            lo_open=True)
     #: Fastest horizontal speed of the riser top the offset follower allows [m/s]
     #: (a drilling vessel on DP drifts or drives off at 0.5-2 m/s; see docs/model.md).
     max_speed: float = _f(2.5, "m/s", 0.0, 50.0, "vessel speed bound of the offset follower",
                           lo_open=True)
-    #: Largest horizontal acceleration of the riser top the offset follower allows [m/s^2].
-    max_acceleration: float = _f(2.0, "m/s^2", 0.0, 100.0,
-                                 "vessel acceleration bound of the offset follower",
+    #: Largest acceleration of the vessel's mean position [m/s^2] (thrusters and environment
+    #: on a 50-100 kt hull give 0.01-0.05 m/s^2; see docs/model.md).
+    max_acceleration: float = _f(0.1, "m/s^2", 0.0, 100.0,
+                                 "drive-off acceleration bound of the offset follower",
                                  lo_open=True)
+    #: Largest acceleration of the wave-frequency motion passed to the riser top [m/s^2].
+    max_wave_acceleration: float = _f(2.0, "m/s^2", 0.0, 100.0,
+                                      "wave-frequency acceleration bound of the follower")
 
 
 @dataclass(frozen=True)
@@ -209,7 +214,7 @@ class Time:
     window_periods: float = _f(20.0, "-", 0.0, 1e6, "analysis window in wave periods",
                                lo_open=True)
     #: HHT-alpha parameter (0 = Newmark average acceleration) [-].
-    hht_alpha: float = _f(-0.05, "-", -1.0 / 3.0, 0.0, "HHT-alpha numerical damping")
+    hht_alpha: float = _f(-0.3, "-", -1.0 / 3.0, 0.0, "HHT-alpha numerical damping")
     #: Newton convergence tolerance on the residual, relative to the load scale [-].
     tolerance: float = _f(1e-6, "-", 0.0, 1.0, "Newton tolerance", lo_open=True)
     #: Maximum Newton iterations per step [-].

@@ -2,17 +2,29 @@
 
 At each node level, with d = u_riser - u_drillstring (horizontal, [m]) and delta = |d|:
 the gap closes when delta >= G; the wall then pushes the drillstring with the normal force
-N n, N = K_node (delta - G), n = d / delta, and a regularised Coulomb friction force
--mu N phi(v_s) t tangential to the wall (t = e_z x n), opposing the sliding velocity
-v_s = t . (v_ds - v_riser) - omega R_ds of the drillstring surface on the riser wall
-(omega: rotary speed). The riser receives the opposite force. phi(v) = v / sqrt(v^2 + v_eps^2).
+N n, n = d / delta, and a regularised Coulomb friction force -mu N phi(v_s) t tangential to
+the wall (t = e_z x n), opposing the sliding velocity v_s = -t . d_dot - omega R_ds of the
+drillstring surface on the riser wall (omega: rotary speed). The riser receives the opposite
+force. phi(v) = v / sqrt(v^2 + v_eps^2).
+
+The normal force is a spring with a rounded switch plus a dashpot on the closing speed
+(Kelvin-Voigt contact, docs/model.md "Contact damping"):
+
+    N = N_s(delta) + c s(delta) (n . d_dot),   N >= 0,
+
+with N_s = K (delta - G) beyond the rounding and K q^2 / (4 s_w) inside it (q = delta - G +
+s_w), and s(delta) = dN_s/d delta / K the same switch for the damper, so both start smoothly
+from zero at first touch. A unit whose damper would pull (separating faster than the spring
+relaxes) carries no force.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 
@@ -22,8 +34,8 @@ class ContactUnits:
 
     #: Lumped normal stiffness per node K * tributary length [N/m].
     stiffness: NDArray
-    #: Radial gap G [m].
-    gap: float
+    #: Radial gap G [m], one value or one per node level.
+    gap: float | NDArray
     #: Friction coefficient [-].
     friction: float
     #: Regularisation velocity [m/s].
@@ -32,6 +44,16 @@ class ContactUnits:
     surface_speed: float
     #: Half-width s of the rounding of the contact switch [m] (0: a sharp switch).
     smoothing: float = 0.0
+    #: Lumped normal damping per node [N s/m] (0: none), one value or one per node level.
+    damping: float | NDArray = 0.0
+
+    def arrays(self) -> tuple[NDArray, NDArray, NDArray]:
+        """(stiffness, gap, damping) as float arrays of one value per unit, for the kernel."""
+        n = np.asarray(self.stiffness).size
+        k = np.ascontiguousarray(np.broadcast_to(np.asarray(self.stiffness, float), (n,)))
+        g = np.ascontiguousarray(np.broadcast_to(np.asarray(self.gap, float), (n,)))
+        c = np.ascontiguousarray(np.broadcast_to(np.asarray(self.damping, float), (n,)))
+        return k, g, c
 
 
 @dataclass(frozen=True)
@@ -42,7 +64,7 @@ class ContactResult:
     force: NDArray
     #: Normal force magnitude N [n] [N].
     normal: NDArray
-    #: Which units are closed [n].
+    #: Which units are closed (carry a force) [n].
     active: NDArray
     #: d force / d d  [n, 2, 2] with d = u_riser - u_ds.
     d_disp: NDArray
@@ -50,66 +72,132 @@ class ContactResult:
     d_vel: NDArray
 
 
-def friction_shape(v: NDArray, v_eps: float) -> tuple[NDArray, NDArray]:
-    """phi(v) = v / sqrt(v^2 + v_eps^2) and its derivative."""
-    r = np.sqrt(v * v + v_eps * v_eps)
-    return v / r, v_eps * v_eps / r**3
+def damping_from_restitution(restitution: float, stiffness: NDArray, mass: NDArray) -> NDArray:
+    """Dashpot c = 2 zeta sqrt(K m) [N s/m] of a unit whose impacts rebound with ``restitution``.
+
+    For a linear spring-dashpot contact of stiffness K and effective mass m the coefficient of
+    restitution is e = exp(-zeta pi / sqrt(1 - zeta^2)), so zeta = -ln e / sqrt(pi^2 + ln^2 e).
+    ``restitution`` 1 gives no damping.
+    """
+    if not 0.0 < restitution <= 1.0:
+        raise ValueError(f"restitution must lie in (0, 1], got {restitution!r}")
+    le = math.log(restitution)
+    zeta = -le / math.sqrt(math.pi**2 + le * le)
+    return 2.0 * zeta * np.sqrt(np.asarray(stiffness, float) * np.asarray(mass, float))
+
+
+@njit(cache=True, nogil=True)
+def contact_kernel(k: NDArray, gap: NDArray, c: NDArray, mu: float, v_eps: float,
+                   surface_speed: float, sm: float, d: NDArray, d_dot: NDArray,
+                   force: NDArray, normal: NDArray, active: NDArray, jd: NDArray,
+                   jv: NDArray) -> int:
+    """Forces and tangents of every unit (see the module docstring); returns the closed count.
+
+    Inputs: per-unit stiffness ``k`` [N/m], ``gap`` [m], damping ``c`` [N s/m]; ``d``,
+    ``d_dot`` [n, 2]. Outputs (overwritten): ``force`` [n, 2], ``normal`` [n], ``active`` [n],
+    ``jd`` = dF/dd and ``jv`` = dF/dd_dot [n, 2, 2].
+    """
+    n_units = d.shape[0]
+    v2 = v_eps * v_eps
+    closed = 0
+    for i in range(n_units):
+        dx = d[i, 0]
+        dy = d[i, 1]
+        delta = math.sqrt(dx * dx + dy * dy)
+        g = gap[i]
+        on = delta > g - sm if sm > 0.0 else delta >= g
+        nf = 0.0
+        if on:
+            dl = delta if delta > 0.0 else 1.0
+            nx = dx / dl
+            ny = dy / dl
+            tx = -ny
+            ty = nx
+            pen = delta - g
+            kk = k[i]
+            if sm > 0.0 and pen < sm:
+                q = pen + sm
+                if q < 0.0:
+                    q = 0.0
+                ns = kk * q * q / (4.0 * sm)
+                ks = kk * q / (2.0 * sm)
+                sw = q / (2.0 * sm)
+                dsw = 1.0 / (2.0 * sm)
+            else:
+                ns = kk * pen
+                ks = kk
+                sw = 1.0
+                dsw = 0.0
+            ddx = d_dot[i, 0]
+            ddy = d_dot[i, 1]
+            pd = nx * ddx + ny * ddy  # closing speed
+            td = tx * ddx + ty * ddy
+            cc = c[i]
+            nf = ns + cc * sw * pd
+            if nf <= 0.0:
+                on = False
+        if not on:
+            force[i, 0] = 0.0
+            force[i, 1] = 0.0
+            normal[i] = 0.0
+            active[i] = False
+            for a in range(2):
+                for b in range(2):
+                    jd[i, a, b] = 0.0
+                    jv[i, a, b] = 0.0
+            continue
+        closed += 1
+        vs = -td - surface_speed
+        r = math.sqrt(vs * vs + v2)
+        phi = vs / r
+        dphi = v2 / (r * r * r)
+        # dN/dd = gn n + gt t ; dN/dd_dot = hn n
+        gn = ks + cc * dsw * pd
+        gt = cc * sw * td / dl
+        hn = cc * sw
+        # F = N n - mu N phi t
+        fx = nf * nx - mu * nf * phi * tx
+        fy = nf * ny - mu * nf * phi * ty
+        force[i, 0] = fx
+        force[i, 1] = fy
+        normal[i] = nf
+        active[i] = True
+        # a = n - mu phi t (direction of dN contributions)
+        ax = nx - mu * phi * tx
+        ay = ny - mu * phi * ty
+        # dF/dd = a (gn n + gt t)^T + (N/dl) t t^T - mu N dphi (pd/dl) t t^T
+        #         + mu N phi / dl n t^T
+        ctt = nf / dl - mu * nf * dphi * pd / dl
+        cnt = mu * nf * phi / dl
+        gx = gn * nx + gt * tx
+        gy = gn * ny + gt * ty
+        jd[i, 0, 0] = ax * gx + ctt * tx * tx + cnt * nx * tx
+        jd[i, 0, 1] = ax * gy + ctt * tx * ty + cnt * nx * ty
+        jd[i, 1, 0] = ay * gx + ctt * ty * tx + cnt * ny * tx
+        jd[i, 1, 1] = ay * gy + ctt * ty * ty + cnt * ny * ty
+        # dF/dd_dot = hn a n^T + mu N dphi t t^T
+        b = mu * nf * dphi
+        jv[i, 0, 0] = hn * ax * nx + b * tx * tx
+        jv[i, 0, 1] = hn * ax * ny + b * tx * ty
+        jv[i, 1, 0] = hn * ay * nx + b * ty * tx
+        jv[i, 1, 1] = hn * ay * ny + b * ty * ty
+    return closed
 
 
 def contact_forces(units: ContactUnits, d: NDArray, d_dot: NDArray) -> ContactResult:
     """Forces of every unit for relative displacement d [n, 2] and velocity d_dot [n, 2].
 
-    Evaluated on all units at once (most are closed when the drillstring leans on the wall);
-    open units get exactly zero force and tangent through the mask.
+    A thin allocating wrapper of :func:`contact_kernel` for callers outside the stepper.
     """
     n_units = d.shape[0]
+    k, g, c = units.arrays()
+    force = np.empty((n_units, 2))
+    normal = np.empty(n_units)
+    active = np.empty(n_units, dtype=np.bool_)
     jd = np.empty((n_units, 2, 2))
     jv = np.empty((n_units, 2, 2))
-    dx, dy = d[:, 0], d[:, 1]
-    delta = np.sqrt(dx * dx + dy * dy)
-    sm = units.smoothing
-    active = delta > units.gap - sm if sm > 0 else delta >= units.gap
-    if not active.any():
-        return ContactResult(np.zeros((n_units, 2)), np.zeros(n_units), active,
-                             np.zeros((n_units, 2, 2)), np.zeros((n_units, 2, 2)))
-    kk = np.where(active, units.stiffness, 0.0)
-    dl = np.where(delta > 0, delta, 1.0)
-    nx = dx / dl
-    ny = dy / dl
-    pen = delta - units.gap
-    if sm > 0:
-        q = np.clip(pen + sm, 0.0, None)
-        ramp = pen < sm
-        nf = np.where(ramp, kk * q * q / (4 * sm), kk * pen)
-        k = np.where(ramp, kk * q / (2 * sm), kk)  # dN/d delta
-    else:
-        nf = kk * pen
-        k = kk
-    ddx = d_dot[:, 0]
-    ddy = d_dot[:, 1]
-    # t = (-ny, nx); v_s = -t . d_dot - omega R
-    vs = ny * ddx - nx * ddy - units.surface_speed
-    phi, dphi = friction_shape(vs, units.slip_velocity)
-    mu = units.friction
-    fr = mu * nf * phi
-    force = np.empty((n_units, 2))
-    force[:, 0] = nf * nx + fr * ny
-    force[:, 1] = nf * ny - fr * nx
-    # A = c1 nn + c2 tt - mu c3 tn + mu c5 nt  (see module docstring for the symbols)
-    c1 = k
-    c2 = nf / dl - mu * nf * dphi * (ddx * nx + ddy * ny) / dl
-    c3 = mu * phi * k
-    c5 = mu * nf * phi / dl
-    nxx, nyy, nxy = nx * nx, ny * ny, nx * ny
-    # nn = [[nxx, nxy], [nxy, nyy]]; tt = [[nyy, -nxy], [-nxy, nxx]]
-    # tn = t n^T = [[-nxy, -nyy], [nxx, nxy]]; nt = tn^T
-    jd[:, 0, 0] = c1 * nxx + c2 * nyy + (c3 - c5) * nxy
-    jd[:, 0, 1] = (c1 - c2) * nxy + c3 * nyy + c5 * nxx
-    jd[:, 1, 0] = (c1 - c2) * nxy - c3 * nxx - c5 * nyy
-    jd[:, 1, 1] = c1 * nyy + c2 * nxx - (c3 - c5) * nxy
-    b = mu * nf * dphi
-    jv[:, 0, 0] = b * nyy
-    jv[:, 0, 1] = -b * nxy
-    jv[:, 1, 0] = -b * nxy
-    jv[:, 1, 1] = b * nxx
-    return ContactResult(force, nf, active, jd, jv)
+    contact_kernel(k, g, c, float(units.friction), float(units.slip_velocity),
+                   float(units.surface_speed), float(units.smoothing),
+                   np.ascontiguousarray(d, float), np.ascontiguousarray(d_dot, float),
+                   force, normal, active, jd, jv)
+    return ContactResult(force, normal, active, jd, jv)

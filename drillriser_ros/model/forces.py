@@ -1,4 +1,9 @@
-"""The state-dependent force vector (Morison drag and inertia, contact) and its tangents."""
+"""The state-dependent force vector (Morison drag and inertia, contact) and its tangents.
+
+:func:`forces_kernel` is the compiled evaluation the stepper calls every Newton iteration
+(writing into work arrays, allocating nothing); :func:`evaluate` is its allocating wrapper for
+everything else (initial states, snapshots, tests).
+"""
 
 from __future__ import annotations
 
@@ -6,12 +11,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from .assembly import Structure
 from .config import Case
-from .contact import ContactResult, ContactUnits, contact_forces
-from .morison import drag_force, inertia_force
+from .contact import ContactResult, ContactUnits, contact_kernel, damping_from_restitution
+from .morison import drag_at
 from .sections import annulus_gap
 
 
@@ -29,6 +35,18 @@ class ForceModel:
     translational: NDArray
     #: Tributary length per node [m].
     tributary: NDArray
+
+    def kernel_arrays(self) -> tuple:
+        """Contact constants as the kernel takes them:
+        (stiffness [n], gap [n], damping [n], mu, v_eps, surface speed, smoothing)."""
+        n = self.tributary.size
+        if self.contact is None:
+            z = np.zeros(n)
+            return z, np.full(n, np.inf), z, 0.0, 1.0, 0.0, 0.0
+        c = self.contact
+        k, g, d = c.arrays()
+        return (k, g, d, float(c.friction), float(c.slip_velocity), float(c.surface_speed),
+                float(c.smoothing))
 
 
 @dataclass
@@ -53,51 +71,139 @@ def force_model(case: Case, structure: Structure) -> ForceModel:
     units = None
     if structure.pipes == 2:
         ds = case.drillstring
-        units = ContactUnits(stiffness=case.contact.stiffness * trib, gap=annulus_gap(case),
-                             friction=case.contact.friction,
-                             slip_velocity=case.contact.slip_velocity,
+        cc = case.contact
+        stiffness = cc.stiffness * trib
+        # effective mass of a unit: the two pipes' lumped masses in series (reduced mass)
+        m_r = structure.riser.mass_per_length * trib
+        m_d = structure.drillstring.mass_per_length * trib
+        mass = np.where(trib > 0, m_r * m_d / np.maximum(m_r + m_d, 1e-300), 0.0)
+        damping = damping_from_restitution(cc.restitution, stiffness, mass)
+        units = ContactUnits(stiffness=stiffness, gap=annulus_gap(case),
+                             friction=cc.friction, slip_velocity=cc.slip_velocity,
                              surface_speed=2 * math.pi * ds.rpm / 60 * ds.outer_diameter / 2,
-                             smoothing=case.contact.smoothing)
+                             smoothing=cc.smoothing, damping=damping)
     return ForceModel(drag, inertia, units, structure.translational(), trib)
+
+
+@njit(cache=True, nogil=True)
+def forces_kernel(tr: NDArray, drag_coef: NDArray, inertia_coef: NDArray, ck: NDArray,
+                  cgap: NDArray, cdamp: NDArray, mu: float, v_eps: float,
+                  surface_speed: float, smoothing: float, u: NDArray, v: NDArray,
+                  flow_vel: NDArray, flow_acc: NDArray, f: NDArray, jd: NDArray, jv: NDArray,
+                  load: NDArray, rel_d: NDArray, rel_v: NDArray, c_force: NDArray,
+                  c_normal: NDArray, c_active: NDArray, c_jd: NDArray, c_jv: NDArray) -> int:
+    """Force vector ``f`` [ndof] and per-node tangent blocks ``jd`` = df/du, ``jv`` = df/dv
+    [n, m, m] at displacement u and velocity v, for flow velocity/acceleration [n, 2].
+
+    Riser nodes carry relative-velocity Morison drag and inertia (``load`` [n, 2] gets the
+    lumped hydrodynamic force [N]); with a drillstring (m = 4) the contact units act between
+    the pipes (``rel_d``/``rel_v``: work arrays [n, 2]; ``c_*``: the contact outputs of
+    :func:`contact.contact_kernel`). Returns the number of closed units.
+    """
+    n = tr.shape[0]
+    m = tr.shape[1]
+    for i in range(f.shape[0]):
+        f[i] = 0.0
+    for p in range(n):
+        for a in range(m):
+            for b in range(m):
+                jd[p, a, b] = 0.0
+                jv[p, a, b] = 0.0
+    for p in range(n):
+        rx = tr[p, 0]
+        ry = tr[p, 1]
+        wx = flow_vel[p, 0] - v[rx]
+        wy = flow_vel[p, 1] - v[ry]
+        fx, fy, j00, j01, j11 = drag_at(drag_coef[p], wx, wy)
+        lx = fx + inertia_coef[p] * flow_acc[p, 0]
+        ly = fy + inertia_coef[p] * flow_acc[p, 1]
+        load[p, 0] = lx
+        load[p, 1] = ly
+        f[rx] = lx
+        f[ry] = ly
+        jv[p, 0, 0] = -j00
+        jv[p, 0, 1] = -j01
+        jv[p, 1, 0] = -j01
+        jv[p, 1, 1] = -j11
+    if m < 4:
+        return 0
+    for p in range(n):
+        rel_d[p, 0] = u[tr[p, 0]] - u[tr[p, 2]]
+        rel_d[p, 1] = u[tr[p, 1]] - u[tr[p, 3]]
+        rel_v[p, 0] = v[tr[p, 0]] - v[tr[p, 2]]
+        rel_v[p, 1] = v[tr[p, 1]] - v[tr[p, 3]]
+    closed = contact_kernel(ck, cgap, cdamp, mu, v_eps, surface_speed, smoothing, rel_d, rel_v,
+                            c_force, c_normal, c_active, c_jd, c_jv)
+    if closed == 0:
+        return 0
+    for p in range(n):
+        if not c_active[p]:
+            continue
+        fcx = c_force[p, 0]
+        fcy = c_force[p, 1]
+        f[tr[p, 0]] -= fcx
+        f[tr[p, 1]] -= fcy
+        f[tr[p, 2]] = fcx
+        f[tr[p, 3]] = fcy
+        # f_ds = F(d), f_riser = -F(d), d = u_riser - u_ds
+        for a in range(2):
+            for b in range(2):
+                ad = c_jd[p, a, b]
+                av = c_jv[p, a, b]
+                jd[p, a, b] = -ad
+                jd[p, a, 2 + b] = ad
+                jd[p, 2 + a, b] = ad
+                jd[p, 2 + a, 2 + b] = -ad
+                jv[p, a, b] -= av
+                jv[p, a, 2 + b] = av
+                jv[p, 2 + a, b] = av
+                jv[p, 2 + a, 2 + b] = -av
+    return closed
+
+
+class ForceWork:
+    """Work and output arrays of :func:`forces_kernel` for one structure."""
+
+    def __init__(self, model: ForceModel, ndof: int) -> None:
+        n, m = model.translational.shape
+        self.tr = np.ascontiguousarray(model.translational, dtype=np.int64)
+        self.params = model.kernel_arrays()
+        self.f = np.zeros(ndof)
+        self.jd = np.zeros((n, m, m))
+        self.jv = np.zeros((n, m, m))
+        self.load = np.zeros((n, 2))
+        self.rel_d = np.zeros((n, 2))
+        self.rel_v = np.zeros((n, 2))
+        self.c_force = np.zeros((n, 2))
+        self.c_normal = np.zeros(n)
+        self.c_active = np.zeros(n, dtype=np.bool_)
+        self.c_jd = np.zeros((n, 2, 2))
+        self.c_jv = np.zeros((n, 2, 2))
+
+    def run(self, model: ForceModel, u: NDArray, v: NDArray, flow_vel: NDArray,
+            flow_acc: NDArray) -> int:
+        """Evaluate into the work arrays; returns the number of closed contact units."""
+        k, g, c, mu, v_eps, ss, sm = self.params
+        return forces_kernel(self.tr, model.drag_coef, model.inertia_coef, k, g, c, mu, v_eps,
+                             ss, sm, u, v, np.ascontiguousarray(flow_vel, float),
+                             np.ascontiguousarray(flow_acc, float), self.f, self.jd, self.jv,
+                             self.load, self.rel_d, self.rel_v, self.c_force, self.c_normal,
+                             self.c_active, self.c_jd, self.c_jv)
+
+    def result(self, model: ForceModel) -> Forces:
+        """A :class:`Forces` holding copies of the work arrays."""
+        res = None
+        if model.contact is not None:
+            res = ContactResult(self.c_force.copy(), self.c_normal.copy(),
+                                self.c_active.copy(), self.c_jd.copy(), self.c_jv.copy())
+        load = self.load / model.tributary[:, None]
+        return Forces(self.f.copy(), self.jd.copy(), self.jv.copy(), res, load)
 
 
 def evaluate(model: ForceModel, u: NDArray, v: NDArray, flow_vel: NDArray, flow_acc: NDArray,
              ndof: int) -> Forces:
     """Forces at displacement u and velocity v for flow velocity/acceleration [n, 2] at nodes."""
-    tr = model.translational
-    n, m = tr.shape
-    f = np.zeros(ndof)
-    jd = np.zeros((n, m, m))
-    jv = np.zeros((n, m, m))
-    rx, ry = tr[:, 0], tr[:, 1]
-    w = flow_vel.copy()
-    w[:, 0] -= v[rx]
-    w[:, 1] -= v[ry]
-    fd, dfdw = drag_force(model.drag_coef, w)
-    load = fd + inertia_force(model.inertia_coef, flow_acc)
-    jv[:, 0:2, 0:2] = -dfdw
-    f[rx] = load[:, 0]
-    f[ry] = load[:, 1]
-    res = None
-    if model.contact is not None:
-        dx, dy = tr[:, 2], tr[:, 3]
-        d = np.column_stack([u[rx] - u[dx], u[ry] - u[dy]])
-        dd = np.column_stack([v[rx] - v[dx], v[ry] - v[dy]])
-        res = contact_forces(model.contact, d, dd)
-        fc = res.force
-        f[rx] -= fc[:, 0]
-        f[ry] -= fc[:, 1]
-        f[dx] = fc[:, 0]
-        f[dy] = fc[:, 1]
-        a, b = res.d_disp, res.d_vel
-        # f_ds = F(d), f_riser = -F(d), d = u_riser - u_ds
-        jd[:, 0:2, 0:2] = -a
-        jd[:, 0:2, 2:4] = a
-        jd[:, 2:4, 0:2] = a
-        jd[:, 2:4, 2:4] = -a
-        jv[:, 0:2, 0:2] -= b
-        jv[:, 0:2, 2:4] = b
-        jv[:, 2:4, 0:2] = b
-        jv[:, 2:4, 2:4] = -b
-    load /= model.tributary[:, None]
-    return Forces(f, jd, jv, res, load)
+    work = ForceWork(model, ndof)
+    work.run(model, np.ascontiguousarray(u, float), np.ascontiguousarray(v, float),
+             flow_vel, flow_acc)
+    return work.result(model)

@@ -4,8 +4,14 @@ Equation of motion with Rayleigh damping C = a0 M + a1 K and state-dependent loa
     M a_{n+1} + (1 + alpha) g_{n+1} - alpha g_n = 0,   g = C v + K u - f(u, v, t),
 with beta = (1 - alpha)^2 / 4 and gamma = 1/2 - alpha. Newton iterates on u_{n+1} with the
 consistent tangent (drag and contact blocks included); prescribed dofs are eliminated by
-zeroing their rows and columns. The constant part of the iteration matrix is kept in LAPACK
-band storage so each Newton iteration costs one banded LU (half bandwidth dofs_per_node + 1).
+zeroing their rows and columns.
+
+The whole Newton iteration of a step runs in one compiled call (:func:`newton_kernel`): force
+evaluation, residual, banded LU with partial pivoting and solve, on work arrays that live with
+the integrator, so a step allocates nothing and releases the GIL. The fast path is modified
+Newton (the LU is kept across iterations and steps while the residual falls at least tenfold
+per iteration); the robust path (a retried step) refactors every iteration and globalises it
+with a backtracking line search.
 """
 
 from __future__ import annotations
@@ -15,11 +21,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
-from scipy.linalg.lapack import dgbtrf, dgbtrs
 
-from .assembly import Structure, block_band_index, constrain_band, to_band
-from .forces import ForceModel, Forces, evaluate
+from .assembly import Structure
+from .banded import band_lu, band_lu_nopivot, band_lu_solve, band_matvec, band_matvec2, row_band
+from .forces import ForceModel, Forces, ForceWork, evaluate, forces_kernel
 
 
 @dataclass(frozen=True)
@@ -64,6 +71,205 @@ def rayleigh_coefficients(ratio: float, f_low: float, f_high: float) -> tuple[fl
 
 FlowFn = Callable[[float], tuple[NDArray, NDArray]]
 
+#: Status codes of :func:`newton_kernel`.
+CONVERGED, NOT_CONVERGED, NON_FINITE, SINGULAR = 0, 1, 2, 3
+#: Backtracking halvings of the fast path when a correction overshoots (a unit closed hard).
+MAX_BACKTRACKS = 6
+#: Halvings of the robust path's line search.
+MAX_LINE_SEARCH = 12
+
+
+@njit(cache=True, nogil=True)
+def _max_abs(x: NDArray) -> float:
+    m = 0.0
+    for i in range(x.shape[0]):
+        a = abs(x[i])
+        if a > m:
+            m = a
+    return m
+
+
+@njit(cache=True, nogil=True)
+def _norm2(x: NDArray) -> float:
+    s = 0.0
+    for i in range(x.shape[0]):
+        s += x[i] * x[i]
+    return math.sqrt(s)
+
+
+@njit(cache=True, nogil=True)
+def _residual(uu, vv, aa, kuf, r, tmp1, tmp2, u_star, v_star, g_n, presc, pv, pa, has_pv,
+              c_a, gdt, op, alpha, a0, a1, kR, mR, bw, free, tr, drag_coef, inertia_coef,
+              ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc, f, jd, jv, load, rel_d,
+              rel_v, cf, cn, ca, cjd, cjv) -> float:
+    """Residual r(u) of the HHT equation at displacement uu; returns max|f| (the load scale).
+
+    Fills vv, aa from the Newmark relations (prescribed dofs from pv, pa when given),
+    kuf = K (u + a1 v) - f and r = M (a + op a0 v) + op kuf - alpha g_n (zero on prescribed).
+    """
+    n = uu.shape[0]
+    for i in range(n):
+        ai = (uu[i] - u_star[i]) * c_a
+        aa[i] = ai
+        vv[i] = v_star[i] + gdt * ai
+    if has_pv:
+        for k in range(presc.shape[0]):
+            vv[presc[k]] = pv[k]
+            aa[presc[k]] = pa[k]
+    forces_kernel(tr, drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, uu, vv,
+                  flow_vel, flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
+    opa0 = op * a0
+    for i in range(n):
+        tmp1[i] = uu[i] + a1 * vv[i]
+        tmp2[i] = aa[i] + opa0 * vv[i]
+    # kuf <- K (u + a1 v), r <- M (a + op a0 v)
+    band_matvec2(kR, mR, bw, tmp1, tmp2, kuf, r)
+    fmax = 0.0
+    for i in range(n):
+        fi = f[i]
+        kuf[i] -= fi
+        r[i] = (r[i] + op * kuf[i] - alpha * g_n[i]) if free[i] else 0.0
+        if abs(fi) > fmax:
+            fmax = abs(fi)
+    return fmax
+
+
+@njit(cache=True, nogil=True)
+def _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, op, cv, sigma, mdiag) -> None:
+    """F = constant band + per-node blocks -op (jd + cv jv) (free x free) (+ sigma diag(M))."""
+    n = F.shape[0]
+    width = cT.shape[1]
+    for j in range(n):
+        for q in range(bw):
+            F[j, q] = 0.0
+        for q in range(width):
+            F[j, bw + q] = cT[j, q]
+    if sigma != 0.0:
+        for j in range(n):
+            F[j, 2 * bw] += sigma * mdiag[j]
+    kv = 2 * bw
+    for p in range(tr.shape[0]):
+        m = tr.shape[1]
+        for a in range(m):
+            i = tr[p, a]
+            for b in range(m):
+                msk = blk_mask[p, a, b]
+                if msk != 0.0:
+                    j = tr[p, b]
+                    F[j, kv + i - j] += -op * (jd[p, a, b] + cv * jv[p, a, b]) * msk
+
+
+@njit(cache=True, nogil=True)
+def newton_kernel(kR, mR, cT, bw, tr, free, presc, blk_mask, u_star, v_star, g_n, pv, pa,
+                  has_pv, c_a, gdt, op, alpha, a0, a1, cv, drag_coef, inertia_coef, ck, cgap,
+                  cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc, tol, max_it, robust,
+                  refactor_ratio, refactor_on_contact_change, F, piv, lu_state, lu_active,
+                  u, v, a, g, r, du, tmp1, tmp2, u_try, f, jd, jv, load, rel_d, rel_v, cf, cn,
+                  ca, cjd, cjv, out) -> int:
+    """Newton iteration of one HHT step on u (in: initial guess with prescribed values set;
+    out: the solution). v, a, g get the velocity, acceleration and history g = C v + K u - f.
+
+    ``lu_state`` [3]: (factors in F are valid, factorisations so far, superdiagonals of U:
+    bw without row interchanges, 2 bw with); ``out`` [2]: (iterations, residual / load
+    scale). Returns a status code (CONVERGED ...).
+    """
+    n = u.shape[0]
+    fscale = _residual(u, v, a, g, r, tmp1, tmp2, u_star, v_star, g_n, presc, pv, pa, has_pv,
+                       c_a, gdt, op, alpha, a0, a1, kR, mR, bw, free, tr, drag_coef,
+                       inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc, f,
+                       jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
+    res = _max_abs(r)
+    prev = math.inf
+    backtracks = 0
+    limit = max_it * 3 if robust else max_it
+    for i in range(n):
+        du[i] = 0.0
+    dmax = 0.0
+    for it in range(limit + 1):
+        scale = fscale + 1.0
+        out[0] = it
+        out[1] = res / scale
+        if not math.isfinite(res):
+            return NON_FINITE
+        if it > 0 and (res <= tol * scale or dmax <= 1e-13):
+            # history g = a0 M v + K (u + a1 v) - f: g holds the last two terms
+            band_matvec(mR, bw, v, tmp2)
+            for i in range(n):
+                g[i] += a0 * tmp2[i]
+            return CONVERGED
+        if it == limit:
+            break
+        if not robust and res > 4.0 * prev and backtracks < MAX_BACKTRACKS:
+            # the last correction overshot (a contact unit closed hard): go half the way
+            backtracks += 1
+            for i in range(n):
+                du[i] *= 0.5
+                u[i] -= du[i]
+            fscale = _residual(u, v, a, g, r, tmp1, tmp2, u_star, v_star, g_n, presc, pv, pa,
+                               has_pv, c_a, gdt, op, alpha, a0, a1, kR, mR, bw, free, tr,
+                               drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm,
+                               flow_vel, flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca,
+                               cjd, cjv)
+            res = _max_abs(r)
+            dmax = _max_abs(du)
+            continue
+        need = robust or lu_state[0] == 0
+        if not need:
+            if it == 0:
+                if refactor_on_contact_change:
+                    for p in range(ca.shape[0]):
+                        if ca[p] != lu_active[p]:
+                            need = True
+                            break
+            else:
+                need = res > refactor_ratio * prev
+        if need:
+            _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, op, cv, 0.0, tmp1)
+            lu_state[1] += 1
+            lu_state[2] = bw
+            if band_lu_nopivot(F, bw, piv) != 0:
+                # a small pivot: factorise again with row interchanges
+                _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, op, cv, 0.0, tmp1)
+                lu_state[2] = 2 * bw
+                if band_lu(F, bw, piv) != 0:
+                    lu_state[0] = 0
+                    return SINGULAR
+            lu_state[0] = 1
+            for p in range(ca.shape[0]):
+                lu_active[p] = ca[p]
+        prev = res
+        for i in range(n):
+            du[i] = -r[i]
+        band_lu_solve(F, bw, piv, du, lu_state[2])
+        if robust:
+            norm0 = _norm2(r)
+            lam = 1.0
+            for _ in range(MAX_LINE_SEARCH):
+                for i in range(n):
+                    u_try[i] = u[i] + lam * du[i]
+                fscale = _residual(u_try, v, a, g, r, tmp1, tmp2, u_star, v_star, g_n, presc,
+                                   pv, pa, has_pv, c_a, gdt, op, alpha, a0, a1, kR, mR, bw,
+                                   free, tr, drag_coef, inertia_coef, ck, cgap, cdamp, mu,
+                                   v_eps, ss, sm, flow_vel, flow_acc, f, jd, jv, load, rel_d,
+                                   rel_v, cf, cn, ca, cjd, cjv)
+                if _norm2(r) <= (1.0 - 1e-4 * lam) * norm0:
+                    break
+                lam *= 0.5
+            for i in range(n):
+                du[i] *= lam
+                u[i] = u_try[i]
+        else:
+            for i in range(n):
+                u[i] += du[i]
+            fscale = _residual(u, v, a, g, r, tmp1, tmp2, u_star, v_star, g_n, presc, pv, pa,
+                               has_pv, c_a, gdt, op, alpha, a0, a1, kR, mR, bw, free, tr,
+                               drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm,
+                               flow_vel, flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca,
+                               cjd, cjv)
+        res = _max_abs(r)
+        dmax = _max_abs(du)
+    return NOT_CONVERGED
+
 
 class HHTIntegrator:
     """HHT-alpha / Newmark stepping of one structure with one force model."""
@@ -84,41 +290,51 @@ class HHTIntegrator:
         self.M = structure.mass
         bw = structure.bandwidth
         self._bw = bw
-        self._k_band = to_band(self.K, bw)
-        self._m_band = to_band(self.M, bw)
-        br, bc = block_band_index(structure)
-        self._br = br.ravel()
-        self._bc = bc.ravel()
+        self._kR = row_band(self.K, bw)
+        self._mR = row_band(self.M, bw)
+        ndof = structure.ndof
         tr = structure.translational()
         fr = structure.free[tr]
-        self._block_mask = (fr[:, :, None] & fr[:, None, :]).astype(float)
+        self._block_mask = np.ascontiguousarray((fr[:, :, None] & fr[:, None, :]).astype(float))
+        self._free = np.ascontiguousarray(structure.free)
+        self._presc = np.ascontiguousarray(structure.prescribed, dtype=np.int64)
+        self._mdiag = np.where(structure.free, self.M.diagonal(), 0.0)
         self._cache: dict[float, NDArray] = {}
-        self._lu: NDArray | None = None
-        self._piv: NDArray | None = None
+        self._work = ForceWork(model, ndof)
+        n_nodes = tr.shape[0]
+        self._F = np.zeros((ndof, 3 * bw + 1))
+        self._piv = np.zeros(ndof, dtype=np.int64)
+        self._lu_state = np.zeros(3, dtype=np.int64)
+        self._lu_active = np.zeros(n_nodes, dtype=np.bool_)
         self._lu_dt = 0.0
-        self._lu_active: NDArray | None = None
+        self._vec = {name: np.zeros(ndof) for name in ("r", "du", "tmp1", "tmp2", "u_try")}
+        self._out = np.zeros(2)
         #: Refactor when an iteration reduces the residual by less than this factor.
         self.refactor_ratio = 0.1
+        #: First pseudo-transient shift of the static fallback [1/s^2].
+        self.ptc_sigma0 = 1.0
         #: Refactor at the start of a step whenever the set of closed contact units changed.
         self.refactor_on_contact_change = structure.pipes == 2 and model.contact is not None \
             and model.contact.smoothing == 0.0
-        #: Number of LU factorisations so far (for benchmarks).
-        self.factorizations = 0
-        scale = np.abs(self.K.diagonal()).max()
-        self._ref = float(scale)
+
+    @property
+    def factorizations(self) -> int:
+        """Number of LU factorisations so far (for benchmarks)."""
+        return int(self._lu_state[1])
 
     def _constant_band(self, dt: float) -> NDArray:
-        ab = self._cache.get(dt)
-        if ab is None:
+        """Constant part of the iteration matrix in column band storage, constrained."""
+        cb = self._cache.get(dt)
+        if cb is None:
             cv = self.gamma / (self.beta * dt)
             cm = 1.0 / (self.beta * dt * dt)
             op = 1.0 + self.alpha
-            ab = op * (1 + cv * self.a1) * self._k_band + (cm + op * cv * self.a0) * self._m_band
-            constrain_band(ab, self.s.prescribed, self._bw)
+            row = op * (1 + cv * self.a1) * self._kR + (cm + op * cv * self.a0) * self._mR
+            cb = _constrained_column_band(row, self._bw, self.s.prescribed)
             if len(self._cache) > 8:
                 self._cache.clear()
-            self._cache[dt] = ab
-        return ab
+            self._cache[dt] = cb
+        return cb
 
     def history(self, u: NDArray, v: NDArray, f: NDArray) -> NDArray:
         """g = C v + K u - f."""
@@ -150,118 +366,50 @@ class HHTIntegrator:
             If Newton does not converge within ``max_iterations`` (three times as many when
             robust) or values become non-finite.
         """
-        s = self.s
         beta, gamma, alpha = self.beta, self.gamma, self.alpha
         t1 = state.t + dt
         pv = pa = None
         if isinstance(prescribed, tuple):
             prescribed, pv, pa = prescribed
-        pidx = s.prescribed
         u_star = state.u + dt * state.v + dt * dt * (0.5 - beta) * state.a
         v_star = state.v + dt * (1 - gamma) * state.a
         fv, fa = flow(t1)
-        cv = gamma / (beta * dt)
-        op = 1.0 + alpha
-        free = s.free
-        c_a = 1.0 / (beta * dt * dt)
-
-        def residual(uu: NDArray) -> tuple[NDArray, Forces, NDArray, NDArray, NDArray]:
-            aa = (uu - u_star) * c_a
-            vv = v_star + gamma * dt * aa
-            if pv is not None:
-                vv[pidx] = pv
-                aa[pidx] = pa
-            ff = evaluate(self.model, uu, vv, fv, fa, s.ndof)
-            # g = a0 M v + K (u + a1 v) - f and r = M a + (1 + alpha) g - alpha g_n, with the
-            # two mass products folded into one:
-            # r = M (a + op a0 v) + op (K (u + a1 v) - f) - alpha g_n
-            ku_f = self.K @ (uu + self.a1 * vv) - ff.vector
-            rr = self.M @ (aa + (op * self.a0) * vv) + op * ku_f - alpha * state.g
-            rr[~free] = 0.0
-            return rr, ff, aa, vv, ku_f
-
-        u = state.u.copy()  # initial guess
-        u[s.prescribed] = prescribed
-        r, forces, a, v, g = residual(u)
-        res_norm = float(np.max(np.abs(r)))
-        prev = math.inf
-        du = np.zeros_like(u)
-        backtracks = 0
-        max_it = self.max_iterations * (3 if robust else 1)
-        for it in range(max_it + 1):
-            scale = float(np.max(np.abs(forces.vector))) + 1.0
-            if not math.isfinite(res_norm):
-                raise StepFailed(f"non-finite residual at t = {t1:.3f} s")
-            if it > 0 and (res_norm <= self.tolerance * scale or
-                           float(np.max(np.abs(du))) <= 1e-13):
-                g = g + self.a0 * (self.M @ v)  # ... and the history g needs M v once
-                return State(t1, u, v, a, g), StepInfo(True, it, res_norm / scale, forces)
-            if it == max_it:
-                break
-            if not robust and res_norm > 4.0 * prev and backtracks < 6:
-                # the last correction overshot (a contact unit closed hard): go half the way
-                backtracks += 1
-                du = 0.5 * du
-                u = u - du
-                r, forces, a, v, g = residual(u)
-                res_norm = float(np.max(np.abs(r)))
-                continue
-            active = forces.contact.active if forces.contact is not None else None
-            if robust or self._needs_factor(dt, active, res_norm, prev, it):
-                blocks = -op * (forces.d_disp + cv * forces.d_vel) * self._block_mask
-                self._factor(self._constant_band(dt), blocks, dt, active)
-            prev = res_norm
-            du, _ = dgbtrs(self._lu, self._bw, self._bw, -r, self._piv)
-            if robust:
-                norm0 = float(np.linalg.norm(r))
-                lam = 1.0
-                for _ in range(12):
-                    trial = residual(u + lam * du)
-                    if float(np.linalg.norm(trial[0])) <= (1 - 1e-4 * lam) * norm0:
-                        break
-                    lam *= 0.5
-                du = lam * du
-                u = u + du
-                r, forces, a, v, g = trial
-            else:
-                u = u + du
-                r, forces, a, v, g = residual(u)
-            res_norm = float(np.max(np.abs(r)))
-        raise StepFailed(f"Newton did not converge at t = {t1:.3f} s "
-                         f"(residual {res_norm:.3e} N after {max_it} iterations)")
-
-    def _needs_factor(self, dt: float, active: NDArray | None, res: float, prev: float,
-                      it: int) -> bool:
-        """Modified Newton: refactor only when the cached tangent is stale or converges slowly.
-
-        With the rounded contact switch a unit that opens or closes changes the tangent
-        continuously, so a change of the active set alone does not force a refactorisation
-        unless ``refactor_on_contact_change`` is set (for a sharp switch).
-        """
-        if self._lu is None or self._lu_dt != dt:
-            return True
-        if it == 0:
-            if not self.refactor_on_contact_change:
-                return False
-            same = (active is None and self._lu_active is None) or (
-                active is not None and self._lu_active is not None and
-                np.array_equal(active, self._lu_active))
-            return not same
-        return res > self.refactor_ratio * prev
-
-    def _factor(self, ab0: NDArray, blocks: NDArray, dt: float, active: NDArray | None) -> None:
-        bw = self._bw
-        abf = np.empty((3 * bw + 1, ab0.shape[1]))
-        abf[:bw] = 0.0
-        abf[bw:] = ab0
-        abf[bw + self._br, self._bc] += blocks.ravel()
-        lu, piv, info = dgbtrf(abf, bw, bw, overwrite_ab=1)
-        if info != 0:
-            self._lu = None
-            raise StepFailed(f"singular iteration matrix (LAPACK dgbtrf info {info})")
-        self._lu, self._piv, self._lu_dt = lu, piv, dt
-        self._lu_active = None if active is None else active.copy()
-        self.factorizations += 1
+        if dt != self._lu_dt:
+            self._lu_state[0] = 0
+            self._lu_dt = dt
+        cT = self._constant_band(dt)
+        u = u_star + (beta * dt * dt) * state.a  # initial guess: a_{n+1} = a_n
+        u[self._presc] = prescribed
+        v = np.empty_like(u)
+        a = np.empty_like(u)
+        g = np.empty_like(u)
+        has_pv = pv is not None
+        if not has_pv:
+            pv = pa = np.zeros(self._presc.size)
+        w = self._work
+        k, gp, cd, mu, v_eps, ss, sm = w.params
+        vec = self._vec
+        status = newton_kernel(
+            self._kR, self._mR, cT, self._bw, w.tr, self._free, self._presc, self._block_mask,
+            u_star, v_star, state.g, np.asarray(pv, float), np.asarray(pa, float), has_pv,
+            1.0 / (beta * dt * dt), gamma * dt, 1.0 + alpha, alpha, self.a0, self.a1,
+            gamma / (beta * dt), self.model.drag_coef, self.model.inertia_coef, k, gp, cd, mu,
+            v_eps, ss, sm, np.ascontiguousarray(fv, float), np.ascontiguousarray(fa, float),
+            self.tolerance, self.max_iterations, robust, self.refactor_ratio,
+            self.refactor_on_contact_change, self._F, self._piv, self._lu_state,
+            self._lu_active, u, v, a, g, vec["r"], vec["du"], vec["tmp1"], vec["tmp2"],
+            vec["u_try"], w.f, w.jd, w.jv, w.load, w.rel_d, w.rel_v, w.c_force, w.c_normal,
+            w.c_active, w.c_jd, w.c_jv, self._out)
+        its, rel = int(self._out[0]), float(self._out[1])
+        if status == NON_FINITE:
+            self._lu_state[0] = 0
+            raise StepFailed(f"non-finite residual at t = {t1:.3f} s")
+        if status == SINGULAR:
+            raise StepFailed("singular iteration matrix (zero pivot in the banded LU)")
+        if status != CONVERGED:
+            raise StepFailed(f"Newton did not converge at t = {t1:.3f} s (residual "
+                             f"{rel:.3e} of the load scale after {its} iterations)")
+        return State(t1, u, v, a, g), StepInfo(True, its, rel, w.result(self.model))
 
     def static(self, u0: NDArray, prescribed: NDArray, flow_vel: NDArray,
                max_iterations: int = 60) -> tuple[NDArray, Forces, int]:
@@ -277,46 +425,48 @@ class HHTIntegrator:
         except StepFailed:
             return self._static_solve(u0, prescribed, flow_vel, 40 * max_iterations, ptc=True)
 
+    def _static_residual(self, u: NDArray, flow_vel: NDArray, flow_acc: NDArray,
+                         zero_v: NDArray, r: NDArray) -> float:
+        """r = K u - f(u, 0) on free dofs (into r); returns max|r|."""
+        w = self._work
+        w.run(self.model, u, zero_v, flow_vel, flow_acc)
+        band_matvec(self._kR, self._bw, u, r)
+        r -= w.f
+        r[~self._free] = 0.0
+        return float(np.max(np.abs(r)))
+
     def _static_solve(self, u0: NDArray, prescribed: NDArray, flow_vel: NDArray,
                       max_iterations: int, ptc: bool) -> tuple[NDArray, Forces, int]:
         s = self.s
-        u = u0.copy()
-        u[s.prescribed] = prescribed
+        w = self._work
+        u = np.array(u0, float)
+        u[self._presc] = prescribed
         zero_v = np.zeros_like(u)
+        flow_vel = np.ascontiguousarray(flow_vel, float)
         acc = np.zeros_like(flow_vel)
-        kb = self._k_band.copy()
-        constrain_band(kb, s.prescribed, self._bw)
-        mdiag = np.where(s.free, self.M.diagonal(), 0.0)
-
-        def residual(uu: NDArray) -> tuple[NDArray, Forces]:
-            f = evaluate(self.model, uu, zero_v, flow_vel, acc, s.ndof)
-            rr = self.K @ uu - f.vector
-            rr[~s.free] = 0.0
-            return rr, f
-
-        r, forces = residual(u)
-        sigma = 1.0 if ptc else 0.0  # [1/s^2]: pseudo time step of about 1 s to start
+        cT = self._static_band()
+        r = np.empty_like(u)
+        r_try = np.empty_like(u)
+        F, piv = np.empty((s.ndof, 3 * self._bw + 1)), np.zeros(s.ndof, dtype=np.int64)
+        res = self._static_residual(u, flow_vel, acc, zero_v, r)
+        sigma = self.ptc_sigma0 if ptc else 0.0  # [1/s^2]: 1 / (pseudo time step)^2 to start
         for it in range(1, max_iterations + 1):
-            blocks = -forces.d_disp * self._block_mask
-            ab = kb.copy()
-            ab[self._br, self._bc] += blocks.ravel()
-            if sigma > 0:
-                ab[self._bw] += sigma * mdiag
-            du = _banded_solve(ab, self._bw, -r)
+            _assemble_factor(F, cT, self._bw, w.tr, self._block_mask, w.jd, w.jv, 1.0, 0.0,
+                             sigma, self._mdiag)
+            if band_lu(F, self._bw, piv) != 0:
+                raise StepFailed("singular stiffness matrix (zero pivot in the banded LU)")
+            du = -r
+            band_lu_solve(F, self._bw, piv, du)
             norm0 = float(np.linalg.norm(r))
             lam = 1.0
-            if ptc:
-                u_try = u + du
-                r_try, f_try = residual(u_try)
-            else:
-                for _ in range(30):
-                    u_try = u + lam * du
-                    r_try, f_try = residual(u_try)
-                    if np.linalg.norm(r_try) <= (1 - 1e-4 * lam) * norm0 or lam < 1e-3:
-                        break
-                    lam *= 0.5
-                if lam < 1e-3:
-                    raise StepFailed("static Newton stalled in its line search")
+            for _ in range(1 if ptc else 30):
+                u_try = u + lam * du
+                res_try = self._static_residual(u_try, flow_vel, acc, zero_v, r_try)
+                if ptc or np.linalg.norm(r_try) <= (1 - 1e-4 * lam) * norm0 or lam < 1e-3:
+                    break
+                lam *= 0.5
+            if not ptc and lam < 1e-3:
+                raise StepFailed("static Newton stalled in its line search")
             if not np.all(np.isfinite(u_try)):
                 raise StepFailed("static solve produced non-finite values")
             norm1 = float(np.linalg.norm(r_try))
@@ -325,22 +475,32 @@ class HHTIntegrator:
                 sigma = sigma * min(norm1 / max(norm0, 1e-300), 2.0)
                 if sigma < 1e-10:
                     sigma = 0.0
-            u, r, forces = u_try, r_try, f_try
-            scale = float(np.max(np.abs(forces.vector))) + 1.0
+            u, r, r_try, res = u_try, r_try, r, res_try
+            scale = float(np.max(np.abs(w.f))) + 1.0
             small_step = float(np.max(np.abs(lam * du))) <= 1e-12 * (
                 float(np.max(np.abs(u))) + 1e-30)
-            if (float(np.max(np.abs(r))) <= self.tolerance * scale or small_step) \
-                    and lam == 1.0 and sigma == 0:
-                return u, forces, it
-        raise StepFailed(f"static solve did not converge (residual {np.max(np.abs(r)):.3e} N)")
+            if (res <= self.tolerance * scale or small_step) and lam == 1.0 and sigma == 0:
+                return u, w.result(self.model), it
+        raise StepFailed(f"static solve did not converge (residual {res:.3e} N)")
+
+    def _static_band(self) -> NDArray:
+        cb = self._cache.get(0.0)
+        if cb is None:
+            cb = _constrained_column_band(self._kR, self._bw, self.s.prescribed)
+            self._cache[0.0] = cb
+        return cb
 
 
-def _banded_solve(ab: NDArray, bw: int, rhs: NDArray) -> NDArray:
-    """Solve a banded system given in band storage ab[bw + i - j, j] (LAPACK gbtrf/gbtrs)."""
-    abf = np.zeros((3 * bw + 1, ab.shape[1]))
-    abf[bw:] = ab
-    lu, piv, info = dgbtrf(abf, bw, bw, overwrite_ab=1)
-    if info != 0:
-        raise StepFailed(f"singular stiffness matrix (LAPACK dgbtrf info {info})")
-    x, _ = dgbtrs(lu, bw, bw, rhs, piv)
-    return x
+def _constrained_column_band(row: NDArray, bw: int, prescribed: NDArray) -> NDArray:
+    """Column band C[j, bw + i - j] of a symmetric row-band matrix with the prescribed rows and
+    columns zeroed and a unit diagonal."""
+    n = row.shape[0]
+    col = np.zeros_like(row)
+    # symmetric: A[i, j] = A[j, i] = row[j, bw + i - j]
+    col[:] = row
+    for i in prescribed:
+        col[i, :] = 0.0  # column i
+        j = np.arange(max(0, i - bw), min(n, i + bw + 1))
+        col[j, bw + i - j] = 0.0  # row i
+        col[i, bw] = 1.0
+    return np.ascontiguousarray(col)

@@ -22,6 +22,7 @@ from .environment import SeaField, SeaInputs, direction_vector
 from .forces import ForceModel, Forces, evaluate, force_model
 from .integrator import HHTIntegrator, State, StepFailed, StepInfo, rayleigh_coefficients
 from .postpro import Snapshot, snapshot
+from .vessel import TargetSample, follow, new_sample, still_target
 from .waves import ramp
 
 #: How many times a failing step is retried with its step halved (1/2, 1/4, ... 1/2^n).
@@ -39,19 +40,11 @@ class TwinState:
     integrator: State
     #: Wave phase omega t accumulated over input changes [rad].
     phase: float
-    #: Filtered vessel offset and its rate (east, north) [m], [m/s].
+    #: Applied vessel offset and its rate (east, north) [m], [m/s].
     offset: NDArray
     offset_rate: NDArray
     #: Time since the start of the run, for the wave ramp [s].
     elapsed: float
-
-
-def critically_damped(y0: NDArray, yd0: NDArray, omega: float, dt: float
-                      ) -> tuple[NDArray, NDArray]:
-    """Exact step of y'' + 2 omega y' + omega^2 y = 0 over dt: (y, y')."""
-    e = math.exp(-omega * dt)
-    c = yd0 + omega * y0
-    return (y0 + c * dt) * e, (yd0 - omega * c * dt) * e
 
 
 class Twin:
@@ -71,6 +64,7 @@ class Twin:
         self.last_substeps = 1
         self.inputs = SeaInputs.from_case(case)
         self.offset_target = np.array([case.vessel.offset_x, case.vessel.offset_y], float)
+        self._target: TargetSample = still_target(self.offset_target, 0.0)
         self._build()
         self.sea = SeaField(case, self.structure.z, self.inputs)
         start_static = case.time.start_from_static if start_static is None else start_static
@@ -104,6 +98,7 @@ class Twin:
         """Restart at t = 0: from the static equilibrium, or straight and at rest (Eq. 10)."""
         s = self.structure
         offset = self.offset_target.copy()
+        self._target = still_target(offset, 0.0)
         self._offset = offset
         self._offset_rate = np.zeros(2)
         self._phase = 0.0
@@ -143,6 +138,7 @@ class Twin:
             u, _, its = self.integrator.static(guess, presc, self.sea.current)
         except StepFailed:
             u, _, its = self.integrator.static(np.zeros(s.ndof), presc, self.sea.current)
+        self._target = still_target(offset, t)
         self._offset = offset
         self._offset_rate = np.zeros(2)
         self._elapsed = 0.0
@@ -171,8 +167,12 @@ class Twin:
         Parameters
         ----------
         vessel_offset
-            Target horizontal offset of the riser top (east, north) [m]; the applied offset
-            follows it through a critically damped filter of ``case.vessel.filter_time``.
+            Target horizontal offset of the riser top (east, north) [m], a sample at the
+            present model time. The applied offset follows the samples with the vessel's
+            bounded speed and acceleration (``case.vessel.max_speed``, ``max_acceleration``;
+            see :mod:`drillriser_ros.model.vessel`): wave-frequency motion passes, a jump
+            becomes a drift. Call it once per new sample (repeating an old sample tells the
+            follower the vessel stood still); :meth:`resync` jumps instead.
         current_velocity
             Surface velocity of the tidal/background current (east, north) [m/s].
         current_profile
@@ -187,6 +187,10 @@ class Twin:
             if off.shape != (2,) or not np.all(np.isfinite(off)):
                 raise ValueError(f"vessel_offset must be 2 finite numbers, got {vessel_offset!r}")
             self.offset_target = off.copy()
+            vessel = self.case.vessel
+            t_now = self.state.t if hasattr(self, "state") else 0.0
+            self._target = new_sample(self._target, (float(off[0]), float(off[1])), t_now,
+                                      vessel.max_speed, vessel.max_wave_acceleration)
         new = self.inputs
         if current_velocity is not None:
             new = replace(new, current_velocity=_pair(current_velocity, "current_velocity"))
@@ -286,11 +290,12 @@ class Twin:
 
     def _advance(self, dt: float, robust: bool = False) -> StepInfo:
         st = self.state
-        omega = 1.0 / max(self.case.vessel.filter_time, 1e-9)
-        y, yd = critically_damped(self._offset - self.offset_target, self._offset_rate,
-                                  omega, dt)
-        offset = self.offset_target + y
-        ydd = -2 * omega * yd - omega**2 * y
+        vessel = self.case.vessel
+        x1, v1, a1 = follow((float(self._offset[0]), float(self._offset[1])),
+                            (float(self._offset_rate[0]), float(self._offset_rate[1])),
+                            self._target, st.t, dt, vessel.max_speed, vessel.max_acceleration,
+                            vessel.max_wave_acceleration)
+        offset, yd, ydd = np.array(x1), np.array(v1), np.array(a1)
         phase1 = self._phase + self.sea.omega * dt
         presc = self._prescribed(st.t + dt, (offset, yd, ydd), phase1, self._elapsed + dt)
         new, info = self.integrator.step(st, dt, presc,
@@ -377,6 +382,16 @@ class Twin:
     def time(self) -> float:
         """Model time [s]."""
         return self.state.t
+
+    @property
+    def applied_offset(self) -> NDArray:
+        """Offset of the riser top the model applies now (east, north) [m] (a copy)."""
+        return self._offset.copy()
+
+    @property
+    def applied_offset_velocity(self) -> NDArray:
+        """Velocity of the applied riser-top offset (east, north) [m/s] (a copy)."""
+        return self._offset_rate.copy()
 
     def save_state(self) -> TwinState:
         """A copy of the full dynamic state."""

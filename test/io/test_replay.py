@@ -130,11 +130,22 @@ def test_inputs_applied_at_their_recorded_times(baseline):
     after = [x for t, x in rows if t > jump]
     # started static under the first recorded offset; unchanged until the jump
     np.testing.assert_allclose(before, X0, atol=1e-9)
-    # then the top follows the critically damped offset filter (omega = 1 / filter time)
-    # started at T_JUMP exactly; float32 cloud -> 1e-5 m
-    omega = 1.0 / coarse_case().vessel.filter_time
-    tau = np.array([(t - jump) / 1e9 for t, _ in rows if t > jump])
-    expected = X1 - (X1 - X0) * (1 + omega * tau) * np.exp(-omega * tau)
+    # then the top follows the bounded offset follower (a 5 m jump in one sample is no vessel
+    # motion: a drive to X1 at vessel.max_acceleration) started at T_JUMP exactly, stepped at
+    # the case's time step; float32 cloud -> 1e-5 m
+    from drillriser_ros.model.vessel import follow, still_target
+
+    vessel, dt = coarse_case().vessel, coarse_case().time.step
+    target = still_target((X1, 0.0), T_JUMP)
+    x, v, t_model, expected = (X0, 0.0), (0.0, 0.0), T_JUMP, []
+    for t, _ in rows:
+        if t <= jump:
+            continue
+        while t_model < (t - T0) / 1e9 - 1e-9:
+            x, v, _ = follow(x, v, target, t_model, dt, vessel.max_speed,
+                             vessel.max_acceleration, vessel.max_wave_acceleration)
+            t_model += dt
+        expected.append(x[0])
     np.testing.assert_allclose(after, expected, atol=1e-5)
 
 

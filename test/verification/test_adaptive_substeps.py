@@ -1,13 +1,15 @@
-"""Adaptive substeps resolve the drillstring's contact dynamics where a fixed step fails.
+"""Adaptive substeps resolve the drillstring's contact dynamics; the fixed step no longer pumps.
 
 At 1000 m the drillstring is pressed only lightly against the riser and the 1 Hz bit keeps
-contact units opening and closing. A fixed 0.1 s step pumps energy into that motion (the
-lower flex joint swings by ~1 deg, contact peaks reach ~0.5 MN); 0.025 s is converged
-(0.0102 deg, 12.5 kN; 0.0125 s gives 0.0099 deg, 12.7 kN). The adaptive twin asked for 0.1 s
-with the default 2 mm local error tolerance must remove the artefact (a tenth of the fixed-step
-range, peak contact within twice the converged one: the tiny 0.01 deg range is chaotic at that
-setting), and with 1 mm land on the converged answer: lower joint range to 0.002 deg (0.05 % of
-the 4 deg API limit), peak contact force to 5 %.
+contact units opening and closing. With the undamped contact and HHT alpha = -0.05 of the
+first release, a fixed 0.1 s step pumped energy into that motion (the lower flex joint swung by
+~1 deg, contact peaks reached ~0.5 MN). The contact dashpot (restitution 0.5) and alpha = -0.3
+(docs/model.md, "Contact transients") remove that artefact: the fixed 0.1 s step now stays
+within 15 % of the converged peak contact force (measured 13.8 kN against 12.3 kN at 0.025 s)
+and within 0.05 deg of its lower-joint range (0.039 deg against 0.009 deg). The adaptive twin
+asked for 0.1 s must land on the converged answer with the default 2 mm local error tolerance
+and with 1 mm: lower joint range to 0.002 deg (0.05 % of the 4 deg API limit), peak contact
+force to 5 %.
 """
 
 from __future__ import annotations
@@ -41,10 +43,11 @@ def test_adaptive_step_matches_converged_fixed_step() -> None:
     print(f"fixed 0.025 s: {ref_range:.4f} deg, {ref_contact:.0f} N; fixed 0.1 s: "
           f"{fix_range:.4f} deg, {fix_contact:.0f} N; adaptive 2 mm: {dflt_range:.4f} deg, "
           f"{dflt_contact:.0f} N; adaptive 1 mm: {fine_range:.4f} deg, {fine_contact:.0f} N")
-    assert fix_range > 10 * ref_range and fix_contact > 10 * ref_contact
-    assert dflt_range < 0.1 * fix_range and dflt_contact < 2 * ref_contact
-    assert abs(fine_range - ref_range) <= 0.002
-    assert abs(fine_contact - ref_contact) <= 0.05 * ref_contact
+    assert abs(fix_range - ref_range) <= 0.05 and abs(fix_contact - ref_contact) <= \
+        0.15 * ref_contact
+    for rng, peak in ((dflt_range, dflt_contact), (fine_range, fine_contact)):
+        assert abs(rng - ref_range) <= 0.002
+        assert abs(peak - ref_contact) <= 0.05 * ref_contact
 
 
 def test_smooth_deep_water_keeps_one_substep() -> None:

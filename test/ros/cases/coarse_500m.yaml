@@ -16,7 +16,7 @@ environment:
   wind:
     speed: 0.0
 vessel:
-  filter_time: 5.0
+  max_speed: 2.0
 mesh:
   element_length: 25.0
 time:

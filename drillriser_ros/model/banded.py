@@ -1,0 +1,194 @@
+"""Compiled banded linear algebra for the stepper: products, LU with partial pivoting, solves.
+
+Every global matrix of the structure is banded with half bandwidth ``bw`` (see
+:mod:`.assembly`). Two storages are used, both C-ordered so the inner loops run over
+contiguous memory:
+
+* **row band** ``R[i, bw + j - i] = A[i, j]`` (shape ``(n, 2 bw + 1)``), for products;
+* **factor storage** ``F[j, 2 bw + i - j] = A[i, j]`` (shape ``(n, 3 bw + 1)``): LAPACK's
+  ``dgbtrf`` band layout transposed (column j contiguous), with ``bw`` extra rows above for the
+  fill-in that row interchanges bring into U.
+
+The LU is LAPACK's unblocked ``dgbtf2`` algorithm (partial pivoting by rows), written out so
+the whole Newton iteration runs in one compiled call without allocating. Kernels release the
+GIL (``nogil``) and are cached on disk (``cache``), so the first-call compile is paid once per
+machine.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from numba import njit
+from numpy.typing import NDArray
+
+
+def row_band(matrix: sp.spmatrix, bw: int) -> NDArray:
+    """Row band storage R[i, bw + j - i] = A[i, j] of a sparse matrix of half bandwidth bw."""
+    coo = matrix.tocoo()
+    off = coo.col - coo.row
+    if np.any(np.abs(off) > bw):
+        raise ValueError("matrix is wider than the given bandwidth")
+    out = np.zeros((matrix.shape[0], 2 * bw + 1))
+    np.add.at(out, (coo.row, bw + off), coo.data)
+    return out
+
+
+def lapack_to_column_band(ab: NDArray) -> NDArray:
+    """LAPACK band storage ab[bw + i - j, j] (2 bw + 1 rows) as C[j, bw + i - j]."""
+    return np.ascontiguousarray(ab.T)
+
+
+@njit(cache=True, nogil=True)
+def band_matvec(R: NDArray, bw: int, x: NDArray, out: NDArray) -> None:
+    """out = A x for A in row band storage R."""
+    n = x.shape[0]
+    for i in range(n):
+        lo = max(0, i - bw)
+        hi = min(n, i + bw + 1)
+        s = 0.0
+        for j in range(lo, hi):
+            s += R[i, bw + j - i] * x[j]
+        out[i] = s
+
+
+@njit(cache=True, nogil=True)
+def band_matvec2(R: NDArray, S: NDArray, bw: int, x: NDArray, y: NDArray, out_r: NDArray,
+                 out_s: NDArray) -> None:
+    """out_r = A x and out_s = B y in one pass over the rows (A, B in row band storage)."""
+    n = x.shape[0]
+    for i in range(n):
+        lo = max(0, i - bw)
+        hi = min(n, i + bw + 1)
+        s1 = 0.0
+        s2 = 0.0
+        for j in range(lo, hi):
+            q = bw + j - i
+            s1 += R[i, q] * x[j]
+            s2 += S[i, q] * y[j]
+        out_r[i] = s1
+        out_s[i] = s2
+
+
+@njit(cache=True, nogil=True)
+def band_lu(F: NDArray, bw: int, piv: NDArray) -> int:
+    """In-place LU with partial pivoting of the matrix in factor storage F (``dgbtf2``).
+
+    Returns 0, or j + 1 when the pivot of column j is exactly zero (the matrix is singular).
+    """
+    n = F.shape[0]
+    kl = bw
+    ku = bw
+    kv = kl + ku  # row of the diagonal in factor storage
+    # the fill-in rows above the band start zeroed
+    for j in range(n):
+        for r in range(kv - ku):
+            F[j, r] = 0.0
+    ju = 0
+    info = 0
+    for j in range(n):
+        km = min(kl, n - 1 - j)
+        # pivot: largest |A[j + p, j]|, p = 0..km
+        jp = 0
+        best = abs(F[j, kv])
+        for p in range(1, km + 1):
+            val = abs(F[j, kv + p])
+            if val > best:
+                best = val
+                jp = p
+        piv[j] = j + jp
+        if F[j, kv + jp] == 0.0:
+            if info == 0:
+                info = j + 1
+            continue
+        last = min(j + ku + jp, n - 1)
+        if last > ju:
+            ju = last
+        if jp != 0:
+            # swap rows j and j + jp in columns j..ju: A[j, c] at F[c, kv + j - c]
+            for c in range(j, ju + 1):
+                a_idx = kv + j - c
+                b_idx = a_idx + jp
+                tmp = F[c, a_idx]
+                F[c, a_idx] = F[c, b_idx]
+                F[c, b_idx] = tmp
+        pivot = F[j, kv]
+        for p in range(1, km + 1):
+            F[j, kv + p] /= pivot
+        for c in range(j + 1, ju + 1):
+            ajc = F[c, kv + j - c]
+            if ajc != 0.0:
+                base = kv + j - c
+                for p in range(1, km + 1):
+                    F[c, base + p] -= F[j, kv + p] * ajc
+    return info
+
+
+#: A pivot below this fraction of the largest diagonal entry sends :func:`band_lu_nopivot`
+#: back to the pivoting factorisation.
+PIVOT_RATIO = 1e-10
+
+
+@njit(cache=True, nogil=True)
+def band_lu_nopivot(F: NDArray, bw: int, piv: NDArray) -> int:
+    """In-place LU without row interchanges of the matrix in factor storage F.
+
+    Half the work of :func:`band_lu` (U keeps the bandwidth ``bw``), for the diagonally
+    heavy iteration matrices of implicit dynamics. Returns 0, or j + 1 if the pivot of column
+    j falls below ``PIVOT_RATIO`` of the largest diagonal entry (F is then spoiled: assemble
+    it again and use :func:`band_lu`). ``piv`` is set to the identity so that
+    :func:`band_lu_solve` works on the result.
+    """
+    n = F.shape[0]
+    kv = 2 * bw
+    ref = 0.0
+    for j in range(n):
+        a = abs(F[j, kv])
+        if a > ref:
+            ref = a
+    tiny = PIVOT_RATIO * ref
+    for j in range(n):
+        piv[j] = j
+        pivot = F[j, kv]
+        if not abs(pivot) > tiny:
+            return j + 1
+        km = min(bw, n - 1 - j)
+        inv = 1.0 / pivot
+        for p in range(1, km + 1):
+            F[j, kv + p] *= inv
+        last = min(j + bw, n - 1)
+        for c in range(j + 1, last + 1):
+            base = kv + j - c
+            ajc = F[c, base]
+            if ajc != 0.0:
+                for p in range(1, km + 1):
+                    F[c, base + p] -= F[j, kv + p] * ajc
+    return 0
+
+
+@njit(cache=True, nogil=True)
+def band_lu_solve(F: NDArray, bw: int, piv: NDArray, b: NDArray, upper: int = -1) -> None:
+    """Solve A x = b in place (b becomes x) with the factors of :func:`band_lu` (or of
+    :func:`band_lu_nopivot` with ``upper`` = bw: U then has bw superdiagonals, not 2 bw)."""
+    n = F.shape[0]
+    kl = bw
+    kv = 2 * bw
+    up = kv if upper < 0 else upper
+    for j in range(n - 1):
+        lm = min(kl, n - 1 - j)
+        p = piv[j]
+        if p != j:
+            tmp = b[p]
+            b[p] = b[j]
+            b[j] = tmp
+        bj = b[j]
+        if bj != 0.0:
+            for r in range(1, lm + 1):
+                b[j + r] -= F[j, kv + r] * bj
+    for j in range(n - 1, -1, -1):
+        bj = b[j] / F[j, kv]
+        b[j] = bj
+        if bj != 0.0:
+            lo = max(0, j - up)
+            for i in range(lo, j):
+                b[i] -= F[j, kv + i - j] * bj
