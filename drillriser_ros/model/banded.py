@@ -52,6 +52,35 @@ def band_matvec(R: NDArray, bw: int, x: NDArray, out: NDArray) -> None:
         out[i] = s
 
 
+def paired_csr(a: sp.spmatrix, b: sp.spmatrix) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """CSR arrays (indptr, indices, values of a, values of b) on the union of both patterns."""
+    a = sp.csr_matrix(a)
+    b = sp.csr_matrix(b)
+    pattern = (abs(a) + abs(b)).tocsr()
+    pattern.sort_indices()
+    rows = np.repeat(np.arange(pattern.shape[0]), np.diff(pattern.indptr))
+    cols = pattern.indices
+    va = np.asarray(a[rows, cols]).ravel()
+    vb = np.asarray(b[rows, cols]).ravel()
+    return (pattern.indptr.astype(np.int64), cols.astype(np.int64), va.astype(float),
+            vb.astype(float))
+
+
+@njit(cache=True, nogil=True)
+def csr_matvec2(indptr: NDArray, indices: NDArray, va: NDArray, vb: NDArray, x: NDArray,
+                y: NDArray, out_a: NDArray, out_b: NDArray) -> None:
+    """out_a = A x and out_b = B y for A, B sharing one CSR pattern (see :func:`paired_csr`)."""
+    for i in range(x.shape[0]):
+        s1 = 0.0
+        s2 = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            s1 += va[k] * x[j]
+            s2 += vb[k] * y[j]
+        out_a[i] = s1
+        out_b[i] = s2
+
+
 @njit(cache=True, nogil=True)
 def band_matvec2(R: NDArray, S: NDArray, bw: int, x: NDArray, y: NDArray, out_r: NDArray,
                  out_s: NDArray) -> None:

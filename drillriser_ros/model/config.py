@@ -106,10 +106,9 @@ class Contact:
     #: Regularisation velocity of Coulomb friction [m/s].
     slip_velocity: float = _f(0.01, "m/s", 0.0, 10.0, "friction regularisation velocity",
                               lo_open=True)
-    #: Coefficient of restitution of a drillstring impact on the riser wall [-] (sets the
-    #: normal dashpot of each unit, docs/model.md "Contact damping"; 1: no damping).
-    restitution: float = _f(0.5, "-", 0.0, 1.0, "impact coefficient of restitution",
-                            lo_open=True)
+    #: Critical damping ratio zeta of each unit's normal dashpot, c = 2 zeta sqrt(K m) with m
+    #: the two pipes' lumped masses in series [-] (docs/model.md "Contact damping"; 0: none).
+    damping_ratio: float = _f(0.2, "-", 0.0, 0.99, "contact normal damping ratio")
 
 
 @dataclass(frozen=True)

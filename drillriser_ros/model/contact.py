@@ -72,18 +72,17 @@ class ContactResult:
     d_vel: NDArray
 
 
-def damping_from_restitution(restitution: float, stiffness: NDArray, mass: NDArray) -> NDArray:
-    """Dashpot c = 2 zeta sqrt(K m) [N s/m] of a unit whose impacts rebound with ``restitution``.
+def critical_damping(stiffness: NDArray, mass: NDArray) -> NDArray:
+    """Critical damping 2 sqrt(K m) [N s/m] of a unit of stiffness K [N/m] and mass m [kg]."""
+    return 2.0 * np.sqrt(np.asarray(stiffness, float) * np.asarray(mass, float))
 
-    For a linear spring-dashpot contact of stiffness K and effective mass m the coefficient of
-    restitution is e = exp(-zeta pi / sqrt(1 - zeta^2)), so zeta = -ln e / sqrt(pi^2 + ln^2 e).
-    ``restitution`` 1 gives no damping.
-    """
-    if not 0.0 < restitution <= 1.0:
-        raise ValueError(f"restitution must lie in (0, 1], got {restitution!r}")
-    le = math.log(restitution)
-    zeta = -le / math.sqrt(math.pi**2 + le * le)
-    return 2.0 * zeta * np.sqrt(np.asarray(stiffness, float) * np.asarray(mass, float))
+
+def linear_restitution(zeta: float) -> float:
+    """Coefficient of restitution exp(-pi zeta / sqrt(1 - zeta^2)) of an impact on a linear
+    spring-dashpot that lets go when its spring is back at zero (no no-tension clamp)."""
+    if not 0.0 <= zeta < 1.0:
+        raise ValueError(f"damping ratio must lie in [0, 1), got {zeta!r}")
+    return math.exp(-math.pi * zeta / math.sqrt(1.0 - zeta * zeta))
 
 
 @njit(cache=True, nogil=True)

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from .assembly import Structure
 from .config import Case
-from .contact import ContactResult, ContactUnits, contact_kernel, damping_from_restitution
+from .contact import ContactResult, ContactUnits, contact_kernel, critical_damping
 from .morison import drag_at
 from .sections import annulus_gap
 
@@ -77,7 +77,7 @@ def force_model(case: Case, structure: Structure) -> ForceModel:
         m_r = structure.riser.mass_per_length * trib
         m_d = structure.drillstring.mass_per_length * trib
         mass = np.where(trib > 0, m_r * m_d / np.maximum(m_r + m_d, 1e-300), 0.0)
-        damping = damping_from_restitution(cc.restitution, stiffness, mass)
+        damping = cc.damping_ratio * critical_damping(stiffness, mass)
         units = ContactUnits(stiffness=stiffness, gap=annulus_gap(case),
                              friction=cc.friction, slip_velocity=cc.slip_velocity,
                              surface_speed=2 * math.pi * ds.rpm / 60 * ds.outer_diameter / 2,

@@ -25,7 +25,15 @@ from numba import njit
 from numpy.typing import NDArray
 
 from .assembly import Structure
-from .banded import band_lu, band_lu_nopivot, band_lu_solve, band_matvec, band_matvec2, row_band
+from .banded import (
+    band_lu,
+    band_lu_nopivot,
+    band_lu_solve,
+    band_matvec,
+    csr_matvec2,
+    paired_csr,
+    row_band,
+)
 from .forces import ForceModel, Forces, ForceWork, evaluate, forces_kernel
 
 
@@ -99,9 +107,9 @@ def _norm2(x: NDArray) -> float:
 
 @njit(cache=True, nogil=True)
 def _residual(uu, vv, aa, kuf, r, tmp1, tmp2, u_star, v_star, g_n, presc, pv, pa, has_pv,
-              c_a, gdt, op, alpha, a0, a1, kR, mR, bw, free, tr, drag_coef, inertia_coef,
-              ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc, f, jd, jv, load, rel_d,
-              rel_v, cf, cn, ca, cjd, cjv) -> float:
+              c_a, gdt, op, alpha, a0, a1, kmp, kmi, kv_, mv_, free, tr, drag_coef,
+              inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc, f, jd, jv,
+              load, rel_d, rel_v, cf, cn, ca, cjd, cjv) -> float:
     """Residual r(u) of the HHT equation at displacement uu; returns max|f| (the load scale).
 
     Fills vv, aa from the Newmark relations (prescribed dofs from pv, pa when given),
@@ -123,7 +131,7 @@ def _residual(uu, vv, aa, kuf, r, tmp1, tmp2, u_star, v_star, g_n, presc, pv, pa
         tmp1[i] = uu[i] + a1 * vv[i]
         tmp2[i] = aa[i] + opa0 * vv[i]
     # kuf <- K (u + a1 v), r <- M (a + op a0 v)
-    band_matvec2(kR, mR, bw, tmp1, tmp2, kuf, r)
+    csr_matvec2(kmp, kmi, kv_, mv_, tmp1, tmp2, kuf, r)
     fmax = 0.0
     for i in range(n):
         fi = f[i]
@@ -160,8 +168,9 @@ def _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, op, cv, sigma, mdiag) -> N
 
 
 @njit(cache=True, nogil=True)
-def newton_kernel(kR, mR, cT, bw, tr, free, presc, blk_mask, u_star, v_star, g_n, pv, pa,
-                  has_pv, c_a, gdt, op, alpha, a0, a1, cv, drag_coef, inertia_coef, ck, cgap,
+def newton_kernel(kmp, kmi, kv_, mv_, cT, bw, tr, free, presc, blk_mask, u_star, v_star, g_n,
+                  pv, pa, has_pv, c_a, gdt, op, alpha, a0, a1, cv, drag_coef, inertia_coef, ck,
+                  cgap,
                   cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc, tol, max_it, robust,
                   refactor_ratio, refactor_on_contact_change, F, piv, lu_state, lu_active,
                   u, v, a, g, r, du, tmp1, tmp2, u_try, f, jd, jv, load, rel_d, rel_v, cf, cn,
@@ -175,7 +184,7 @@ def newton_kernel(kR, mR, cT, bw, tr, free, presc, blk_mask, u_star, v_star, g_n
     """
     n = u.shape[0]
     fscale = _residual(u, v, a, g, r, tmp1, tmp2, u_star, v_star, g_n, presc, pv, pa, has_pv,
-                       c_a, gdt, op, alpha, a0, a1, kR, mR, bw, free, tr, drag_coef,
+                       c_a, gdt, op, alpha, a0, a1, kmp, kmi, kv_, mv_, free, tr, drag_coef,
                        inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc, f,
                        jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
     res = _max_abs(r)
@@ -193,7 +202,7 @@ def newton_kernel(kR, mR, cT, bw, tr, free, presc, blk_mask, u_star, v_star, g_n
             return NON_FINITE
         if it > 0 and (res <= tol * scale or dmax <= 1e-13):
             # history g = a0 M v + K (u + a1 v) - f: g holds the last two terms
-            band_matvec(mR, bw, v, tmp2)
+            csr_matvec2(kmp, kmi, kv_, mv_, v, v, tmp1, tmp2)
             for i in range(n):
                 g[i] += a0 * tmp2[i]
             return CONVERGED
@@ -206,7 +215,7 @@ def newton_kernel(kR, mR, cT, bw, tr, free, presc, blk_mask, u_star, v_star, g_n
                 du[i] *= 0.5
                 u[i] -= du[i]
             fscale = _residual(u, v, a, g, r, tmp1, tmp2, u_star, v_star, g_n, presc, pv, pa,
-                               has_pv, c_a, gdt, op, alpha, a0, a1, kR, mR, bw, free, tr,
+                               has_pv, c_a, gdt, op, alpha, a0, a1, kmp, kmi, kv_, mv_, free, tr,
                                drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm,
                                flow_vel, flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca,
                                cjd, cjv)
@@ -248,7 +257,7 @@ def newton_kernel(kR, mR, cT, bw, tr, free, presc, blk_mask, u_star, v_star, g_n
                 for i in range(n):
                     u_try[i] = u[i] + lam * du[i]
                 fscale = _residual(u_try, v, a, g, r, tmp1, tmp2, u_star, v_star, g_n, presc,
-                                   pv, pa, has_pv, c_a, gdt, op, alpha, a0, a1, kR, mR, bw,
+                                   pv, pa, has_pv, c_a, gdt, op, alpha, a0, a1, kmp, kmi, kv_, mv_,
                                    free, tr, drag_coef, inertia_coef, ck, cgap, cdamp, mu,
                                    v_eps, ss, sm, flow_vel, flow_acc, f, jd, jv, load, rel_d,
                                    rel_v, cf, cn, ca, cjd, cjv)
@@ -262,7 +271,7 @@ def newton_kernel(kR, mR, cT, bw, tr, free, presc, blk_mask, u_star, v_star, g_n
             for i in range(n):
                 u[i] += du[i]
             fscale = _residual(u, v, a, g, r, tmp1, tmp2, u_star, v_star, g_n, presc, pv, pa,
-                               has_pv, c_a, gdt, op, alpha, a0, a1, kR, mR, bw, free, tr,
+                               has_pv, c_a, gdt, op, alpha, a0, a1, kmp, kmi, kv_, mv_, free, tr,
                                drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm,
                                flow_vel, flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca,
                                cjd, cjv)
@@ -292,6 +301,7 @@ class HHTIntegrator:
         self._bw = bw
         self._kR = row_band(self.K, bw)
         self._mR = row_band(self.M, bw)
+        self._csr = paired_csr(self.K, self.M)
         ndof = structure.ndof
         tr = structure.translational()
         fr = structure.free[tr]
@@ -390,7 +400,7 @@ class HHTIntegrator:
         k, gp, cd, mu, v_eps, ss, sm = w.params
         vec = self._vec
         status = newton_kernel(
-            self._kR, self._mR, cT, self._bw, w.tr, self._free, self._presc, self._block_mask,
+            *self._csr, cT, self._bw, w.tr, self._free, self._presc, self._block_mask,
             u_star, v_star, state.g, np.asarray(pv, float), np.asarray(pa, float), has_pv,
             1.0 / (beta * dt * dt), gamma * dt, 1.0 + alpha, alpha, self.a0, self.a1,
             gamma / (beta * dt), self.model.drag_coef, self.model.inertia_coef, k, gp, cd, mu,

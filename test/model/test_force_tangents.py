@@ -58,11 +58,12 @@ def test_drag_at_zero_relative_velocity_is_finite_and_zero():
     assert np.all(f == 0) and np.all(jac == 0)
 
 
-def _units(n: int, smoothing: float, friction: float = 0.3, surface: float = 0.47
-           ) -> ContactUnits:
+def _units(n: int, smoothing: float, friction: float = 0.3, surface: float = 0.47,
+           damping: float = 0.0) -> ContactUnits:
     rng = np.random.default_rng(11)
     return ContactUnits(stiffness=rng.uniform(1e7, 5e7, n), gap=GAP, friction=friction,
-                        slip_velocity=0.05, surface_speed=surface, smoothing=smoothing)
+                        slip_velocity=0.05, surface_speed=surface, smoothing=smoothing,
+                        damping=damping)
 
 
 def _contact_states(n: int, smoothing: float, penetration: tuple[float, float]
@@ -82,15 +83,21 @@ def _contact_states(n: int, smoothing: float, penetration: tuple[float, float]
     (2e-3, (-1.5e-3, 1.5e-3)),  # rounded switch, inside the quadratic rounding
 ], ids=["sharp", "rounded-linear", "rounded-ramp"])
 @pytest.mark.parametrize("surface", [0.47, -0.47, 0.0], ids=["ccw", "cw", "no-rotation"])
-def test_contact_tangents_match_finite_differences(smoothing, penetration, surface):
+@pytest.mark.parametrize("damping", [0.0, 2e5], ids=["no-dashpot", "dashpot"])
+def test_contact_tangents_match_finite_differences(smoothing, penetration, surface, damping):
     """d F / d d and d F / d d_dot with friction 0.3 and drillstring rotation, 16 random units.
 
     The finite-difference step (1e-6 of the gap, ~1.7e-7 m) stays far from the kinks of the
     piecewise law (states are at least 5e-4 m from them), so the force is smooth over it.
     """
     n = 16
-    units = _units(n, smoothing, surface=surface)
+    units = _units(n, smoothing, surface=surface, damping=damping)
     d, d_dot = _contact_states(n, smoothing, penetration)
+    if damping:
+        # closing (not separating) units, so the dashpot never drives N to its zero clamp
+        nrm = d / np.hypot(d[:, 0], d[:, 1])[:, None]
+        closing = np.einsum("ij,ij->i", nrm, d_dot)
+        d_dot = d_dot + nrm * (np.abs(closing) - closing)[:, None]
     if smoothing > 0:
         pen = np.hypot(d[:, 0], d[:, 1]) - GAP
         assert np.all(np.abs(np.abs(pen) - smoothing) > 4e-4)  # away from the kinks

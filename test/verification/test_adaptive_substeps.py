@@ -3,7 +3,7 @@
 At 1000 m the drillstring is pressed only lightly against the riser and the 1 Hz bit keeps
 contact units opening and closing. With the undamped contact and HHT alpha = -0.05 of the
 first release, a fixed 0.1 s step pumped energy into that motion (the lower flex joint swung by
-~1 deg, contact peaks reached ~0.5 MN). The contact dashpot (restitution 0.5) and alpha = -0.3
+~1 deg, contact peaks reached ~0.5 MN). The contact dashpot (damping ratio 0.2) and alpha = -0.3
 (docs/model.md, "Contact transients") remove that artefact: the fixed 0.1 s step now stays
 within 15 % of the converged peak contact force (measured 13.8 kN against 12.3 kN at 0.025 s)
 and within 0.05 deg of its lower-joint range (0.039 deg against 0.009 deg). The adaptive twin

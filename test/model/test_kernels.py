@@ -1,0 +1,196 @@
+"""The compiled kernels equal the plain numpy formulas (test/model/numpy_reference.py).
+
+Tolerance: 1e-12 relative to each array's largest entry. The kernels evaluate the same
+formulas in a different order (loops instead of vectorised expressions), so they agree to a
+few ulps; any wrong term differs at O(1).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy_reference as ref
+import pytest
+import scipy.sparse as sp
+
+from drillriser_ros.model import Case, with_overrides
+from drillriser_ros.model.assembly import assemble
+from drillriser_ros.model.banded import (
+    band_lu,
+    band_lu_nopivot,
+    band_lu_solve,
+    csr_matvec2,
+    paired_csr,
+)
+from drillriser_ros.model.contact import contact_kernel
+from drillriser_ros.model.forces import ForceWork, force_model
+from drillriser_ros.model.integrator import _residual
+from drillriser_ros.model.morison import drag_kernel
+
+RTOL = 1e-12
+GAP = 0.173
+
+
+def _close(a, b):
+    scale = max(float(np.max(np.abs(b))), 1e-300)
+    np.testing.assert_allclose(a, b, rtol=0, atol=RTOL * scale)
+
+
+def test_drag_kernel_equals_numpy():
+    rng = np.random.default_rng(1)
+    coef = rng.uniform(10, 500, 50)
+    w = rng.normal(size=(50, 2))
+    w[3] = 0.0
+    f, jac = np.empty((50, 2)), np.empty((50, 2, 2))
+    drag_kernel(coef, w, f, jac)
+    fr, jr = ref.drag(coef, w)
+    _close(f, fr)
+    _close(jac, jr)
+
+
+@pytest.mark.parametrize("smoothing", [0.0, 2e-3])
+@pytest.mark.parametrize("damping", [0.0, 3e5])
+def test_contact_kernel_equals_numpy(smoothing, damping):
+    """Open, rounding-zone and closed units, approaching and separating, with friction,
+    rotation and the dashpot (a separating unit whose damper would pull carries nothing)."""
+    rng = np.random.default_rng(2)
+    n = 400
+    ang = rng.uniform(-np.pi, np.pi, n)
+    delta = GAP + rng.uniform(-0.01, 0.01, n)
+    d = np.column_stack([np.cos(ang), np.sin(ang)]) * delta[:, None]
+    dd = rng.normal(scale=0.2, size=(n, 2))
+    k = rng.uniform(1e7, 3e8, n)
+    gap = np.full(n, GAP)
+    c = np.full(n, damping)
+    out = (np.empty((n, 2)), np.empty(n), np.empty(n, dtype=bool), np.empty((n, 2, 2)),
+           np.empty((n, 2, 2)))
+    closed = contact_kernel(k, gap, c, 0.3, 0.05, 0.47, smoothing, d, dd, *out)
+    expect = ref.contact(k, gap, c, 0.3, 0.05, 0.47, smoothing, d, dd)
+    assert closed == int(expect[2].sum()) and 0 < closed < n
+    np.testing.assert_array_equal(out[2], expect[2])
+    for got, want in zip(out[:2] + out[3:], expect[:2] + expect[3:], strict=True):
+        _close(got, want)
+
+
+def _coupled_state():
+    case = with_overrides(Case(), {"water_depth": 100.0, "mesh.elements": 8,
+                                   "contact.friction": 0.3})
+    s = assemble(case)
+    model = force_model(case, s)
+    rng = np.random.default_rng(5)
+    tr = s.translational()
+    u = np.zeros(s.ndof)
+    v = np.zeros(s.ndof)
+    u[tr[:, 0:2].ravel()] = rng.normal(size=2 * s.nodes)
+    rel = rng.normal(size=(s.nodes, 2))
+    rel *= (GAP + rng.uniform(-0.05, 0.03, (s.nodes, 1))) / np.hypot(*rel.T)[:, None]
+    u[tr[:, 2]] = u[tr[:, 0]] - rel[:, 0]
+    u[tr[:, 3]] = u[tr[:, 1]] - rel[:, 1]
+    v[:] = rng.normal(scale=0.3, size=s.ndof)
+    u[~s.free] = 0.0
+    fv = rng.normal(scale=0.8, size=(s.nodes, 2))
+    fa = rng.normal(scale=0.3, size=(s.nodes, 2))
+    return case, s, model, u, v, fv, fa
+
+
+def test_forces_kernel_equals_numpy():
+    _, s, model, u, v, fv, fa = _coupled_state()
+    work = ForceWork(model, s.ndof)
+    work.run(model, u, v, fv, fa)
+    f, jd, jv, load = ref.forces(model, u, v, fv, fa, s.ndof)
+    for got, want in ((work.f, f), (work.jd, jd), (work.jv, jv), (work.load, load)):
+        _close(got, want)
+
+
+def test_hht_residual_kernel_equals_numpy():
+    """One residual evaluation of the Newton kernel against the HHT formula with numpy."""
+    case, s, model, u, v, fv, fa = _coupled_state()
+    rng = np.random.default_rng(9)
+    n = s.ndof
+    u_star, v_star, g_n = rng.normal(size=(3, n))
+    alpha, a0, a1, dt = -0.3, 0.01, 0.002, 0.1
+    beta, gamma = (1 - alpha) ** 2 / 4, 0.5 - alpha
+    c_a, gdt = 1 / (beta * dt * dt), gamma * dt
+    presc = s.prescribed.astype(np.int64)
+    pv, pa = rng.normal(size=(2, presc.size))
+    uu = u.copy()
+    vv, aa, kuf, r, t1, t2 = (np.empty(n) for _ in range(6))
+    work = ForceWork(model, n)
+    kmp, kmi, kv_, mv_ = paired_csr(s.stiffness, s.mass)
+    k, g, cd, mu, v_eps, ss, sm = work.params
+    fmax = _residual(uu, vv, aa, kuf, r, t1, t2, u_star, v_star, g_n, presc, pv, pa, True, c_a,
+                     gdt, 1 + alpha, alpha, a0, a1, kmp, kmi, kv_, mv_, s.free, work.tr,
+                     model.drag_coef, model.inertia_coef, k, g, cd, mu, v_eps, ss, sm, fv, fa,
+                     work.f, work.jd, work.jv, work.load, work.rel_d, work.rel_v, work.c_force,
+                     work.c_normal, work.c_active, work.c_jd, work.c_jv)
+    a_ref = (u - u_star) * c_a
+    v_ref = v_star + gdt * a_ref
+    v_ref[presc], a_ref[presc] = pv, pa
+    f, _, _, _ = ref.forces(model, u, v_ref, fv, fa, n)
+    r_ref = ref.hht_residual(s.stiffness, s.mass, f, u, v_ref, a_ref, g_n, alpha, a0, a1,
+                             s.free)
+    _close(vv, v_ref)
+    _close(aa, a_ref)
+    _close(r, r_ref)
+    assert fmax == pytest.approx(np.max(np.abs(f)), rel=1e-15)
+
+
+def _banded(n: int, bw: int, rng, diag: float) -> tuple[np.ndarray, np.ndarray]:
+    """A random banded matrix (dense) and its factor storage F[j, 2 bw + i - j]."""
+    a = np.zeros((n, n))
+    for i in range(n):
+        lo, hi = max(0, i - bw), min(n, i + bw + 1)
+        a[i, lo:hi] = rng.normal(size=hi - lo)
+    a += diag * np.eye(n)
+    f = np.zeros((n, 3 * bw + 1))
+    for j in range(n):
+        for i in range(max(0, j - bw), min(n, j + bw + 1)):
+            f[j, 2 * bw + i - j] = a[i, j]
+    return a, f
+
+
+@pytest.mark.parametrize("diag", [0.0, 30.0], ids=["needs-pivoting", "diagonally-heavy"])
+def test_banded_lu_solves_like_numpy(diag):
+    """Partial-pivoting band LU on a matrix that needs row interchanges, and on one that does
+    not; the solution against numpy.linalg.solve to 1e-10 relative (condition ~1e4)."""
+    rng = np.random.default_rng(4)
+    n, bw = 300, 9
+    a, f = _banded(n, bw, rng, diag)
+    b = rng.normal(size=n)
+    piv = np.zeros(n, dtype=np.int64)
+    assert band_lu(f, bw, piv) == 0
+    x = b.copy()
+    band_lu_solve(f, bw, piv, x)
+    want = np.linalg.solve(a, b)
+    np.testing.assert_allclose(x, want, rtol=0, atol=1e-10 * np.abs(want).max())
+    if diag == 0.0:
+        assert np.any(piv != np.arange(n))  # interchanges did happen
+
+
+def test_banded_lu_without_pivoting_and_its_fallback():
+    rng = np.random.default_rng(6)
+    n, bw = 300, 9
+    a, f = _banded(n, bw, rng, 30.0)
+    b = rng.normal(size=n)
+    piv = np.zeros(n, dtype=np.int64)
+    assert band_lu_nopivot(f, bw, piv) == 0
+    x = b.copy()
+    band_lu_solve(f, bw, piv, x, bw)
+    want = np.linalg.solve(a, b)
+    np.testing.assert_allclose(x, want, rtol=0, atol=1e-12 * np.abs(want).max())
+    # a zero leading pivot is refused (the caller then factorises with interchanges)
+    _, g = _banded(n, bw, rng, 0.0)
+    g[0, 2 * bw] = 0.0
+    assert band_lu_nopivot(g, bw, piv) == 1
+
+
+def test_csr_pair_product_equals_scipy():
+    case = with_overrides(Case(), {"water_depth": 300.0, "mesh.elements": 30})
+    s = assemble(case)
+    rng = np.random.default_rng(8)
+    x, y = rng.normal(size=(2, s.ndof))
+    ptr, idx, kv, mv = paired_csr(s.stiffness, s.mass)
+    ox, oy = np.empty(s.ndof), np.empty(s.ndof)
+    csr_matvec2(ptr, idx, kv, mv, x, y, ox, oy)
+    _close(ox, s.stiffness @ x)
+    _close(oy, s.mass @ y)
+    assert sp.csr_matrix(s.stiffness).nnz <= idx.size
