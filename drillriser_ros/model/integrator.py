@@ -98,6 +98,18 @@ def _max_abs(x: NDArray) -> float:
 
 
 @njit(cache=True, nogil=True)
+def max_abs_difference(x: NDArray, y: NDArray, index: NDArray) -> float:
+    """max |x[i] - y[i]| over the indices ``index`` (0 for none)."""
+    m = 0.0
+    for k in range(index.shape[0]):
+        i = index[k]
+        a = abs(x[i] - y[i])
+        if a > m:
+            m = a
+    return m
+
+
+@njit(cache=True, nogil=True)
 def _norm2(x: NDArray) -> float:
     s = 0.0
     for i in range(x.shape[0]):

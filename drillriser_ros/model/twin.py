@@ -20,7 +20,14 @@ from .assembly import DISP, DRILLSTRING, RISER, Structure, X, Y, assemble
 from .config import Case
 from .environment import SeaField, SeaInputs, direction_vector
 from .forces import ForceModel, Forces, evaluate, force_model
-from .integrator import HHTIntegrator, State, StepFailed, StepInfo, rayleigh_coefficients
+from .integrator import (
+    HHTIntegrator,
+    State,
+    StepFailed,
+    StepInfo,
+    max_abs_difference,
+    rayleigh_coefficients,
+)
 from .postpro import Snapshot, snapshot
 from .vessel import TargetSample, follow, new_sample, still_target
 from .waves import ramp
@@ -59,6 +66,8 @@ class Twin:
         self._substeps = 1
         self._calm = 0
         self._step_error = 0.0
+        self._impulse: NDArray | float = 0.0
+        self.step_contact_force: NDArray | None = None
         #: Local error estimate of the last step [m] and the substeps it took.
         self.last_error = 0.0
         self.last_substeps = 1
@@ -113,6 +122,7 @@ class Twin:
         self.last_forces: Forces | None = evaluate(self.forces_model, self.state.u,
                                                    self.state.v, *flow(0.0), s.ndof)
         self.last_info: StepInfo | None = None
+        self.step_contact_force = None
 
     def resync(self) -> int:
         """Jump to the static equilibrium at the present inputs, keeping the model clock.
@@ -147,6 +157,7 @@ class Twin:
         self.last_forces = evaluate(self.forces_model, self.state.u, self.state.v, *flow(t),
                                     s.ndof)
         self.last_info = None
+        self.step_contact_force = None
         self._substeps = 1
         self._calm = 0
         self._robust_left = 0
@@ -256,26 +267,22 @@ class Twin:
         s = self.structure
         c = self.case
         ramp_time = c.environment.wave.ramp_time
-        top = [np.asarray(x, float).copy() for x in offset]
+        top = np.array(offset, float)  # [3, 2]: displacement, velocity, acceleration
         amp = c.vessel.wave_motion_amplitude
         if amp:
             w = ramped_sine(amp, self.sea.omega, phase, elapsed, ramp_time)
-            for k in range(3):
-                top[k] = top[k] + w[k] * self.sea.wave_dir
+            top += np.outer(w, self.sea.wave_dir)
         ds = c.drillstring
         f_bit = ds.bit_frequency or abs(ds.rpm) / 60.0
         bit = ramped_sine(ds.bit_amplitude, 2 * math.pi * f_bit, 2 * math.pi * f_bit * t,
                           elapsed, ramp_time)
         bit_dir = direction_vector(ds.bit_direction)
         top_idx, ds_top_idx, bit_idx = self._presc_index
-        out = []
-        for k in range(3):
-            vals = np.zeros(s.prescribed.size)
-            vals[top_idx] = top[k]
-            if s.pipes == 2:
-                vals[ds_top_idx] = top[k]
-                vals[bit_idx] = bit[k] * bit_dir
-            out.append(vals)
+        out = np.zeros((3, s.prescribed.size))
+        out[:, top_idx] = top
+        if s.pipes == 2:
+            out[:, ds_top_idx] = top
+            out[:, bit_idx] = np.outer(bit, bit_dir)
         return out[0], out[1], out[2]
 
     def _flow_fn(self, t_ref: float, phase_ref: float, elapsed_ref: float):
@@ -304,13 +311,19 @@ class Twin:
         if not np.all(np.isfinite(new.u)):
             raise StepFailed(f"non-finite displacement at t = {new.t:.3f} s")
         # Zienkiewicz-Xie local error estimate of Newmark: |beta - 1/6| dt^2 |a1 - a0| [m]
-        da = np.abs(new.a[self._error_dofs] - st.a[self._error_dofs])
-        err = abs(self.integrator.beta - 1.0 / 6.0) * dt * dt * float(da.max(initial=0.0))
+        err = abs(self.integrator.beta - 1.0 / 6.0) * dt * dt * \
+            max_abs_difference(new.a, st.a, self._error_dofs)
         self._step_error = max(self._step_error, err)
         self.state = new
         self._offset, self._offset_rate = offset, yd
         self._phase = phase1
         self._elapsed += dt
+        if info.forces.contact is not None and self.last_forces is not None and \
+                self.last_forces.contact is not None:
+            # impulse of the contact units over the substep (trapezoidal, as Newmark's
+            # average acceleration transmits it) [N s]
+            self._impulse += (0.5 * dt) * (self.last_forces.contact.normal +
+                                           info.forces.contact.normal)
         self.last_forces = info.forces
         self.last_info = info
         return info
@@ -324,6 +337,7 @@ class Twin:
             attempts.insert(0, (parts, False))
         for n, robust in attempts:
             self._step_error = 0.0
+            self._impulse = 0.0
             try:
                 info = None
                 for _ in range(n):
@@ -376,6 +390,9 @@ class Twin:
             self._calm = 0
         self._substeps = parts
         self.last_error = self._step_error
+        #: Contact force per unit averaged over the last step, impulse / step [N] (see
+        #: :meth:`snapshot`).
+        self.step_contact_force = self._impulse / dt if np.ndim(self._impulse) else None
         return info
 
     @property
@@ -408,9 +425,19 @@ class Twin:
 
     # ------------------------------------------------------------------ results
     def snapshot(self) -> Snapshot:
-        """Engineering results at the current time."""
-        return snapshot(self.case, self.structure, self.state.t, self.state.u,
+        """Engineering results at the current time.
+
+        The contact force of each unit is its average over the last step, impulse / step
+        (docs/model.md, "Contact force reported"): a drillstring impact lasts a few
+        milliseconds, far below any output rate, and its impulse, not its instantaneous peak,
+        is what a step resolves and what wear integrates. Before the first step (and after
+        :meth:`resync`) it is the force of the static state.
+        """
+        snap = snapshot(self.case, self.structure, self.state.t, self.state.u,
                         self.last_forces)
+        if self.step_contact_force is not None:
+            snap = replace(snap, contact_force=self.step_contact_force.copy())
+        return snap
 
 
 def ramped_sine(amplitude: float, omega: float, phase: float, elapsed: float,

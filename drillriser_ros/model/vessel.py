@@ -146,6 +146,9 @@ def follow(x: Vec, v: Vec, target: TargetSample, t: float, dt: float, max_speed:
         ``max_wave_acceleration``) plus the loop's correction (at most ``max_acceleration``);
         the speed is bounded by ``max_speed``.
     """
+    if v == (0.0, 0.0) and target.velocity == (0.0, 0.0) and \
+            target.acceleration == (0.0, 0.0) and (x[0], x[1]) == target.position:
+        return x, v, (0.0, 0.0)  # at rest on a still target
     n = max(1, math.ceil(dt / INTERNAL_STEP - 1e-9))
     h = dt / n
     kv = min(2.0 * FOLLOWER_BANDWIDTH, 1.0 / h)
