@@ -64,6 +64,7 @@ CORE_PINNED = [
     "numpy==2.4.6",
     "scipy==1.17.1",
     "pyyaml==6.0.4",
+    "fatpack==0.7.8",
 ]
 
 setup(
@@ -86,6 +87,7 @@ setup(
         "numpy>=2.0",
         "scipy>=1.13",
         "pyyaml>=6.0",
+        "fatpack>=0.7.8",
     ],
     extras_require={
         "ros": ROS_REQUIRES,

@@ -17,6 +17,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, TypeVar, get_type_hints
 
+from .sn_curves import CURVE_NAMES, ENVIRONMENTS
+
 INF = math.inf
 
 
@@ -233,6 +235,61 @@ class Damping:
                                lo_open=True)
 
 
+# ---- fatigue and VIV screening (issue 13; used by model/fatigue.py and model/viv.py)
+@dataclass(frozen=True)
+class Fatigue:
+    """Fatigue hot spots, S-N curves (DNV-RP-C203, see model/sn_curves.py) and alarm limits.
+
+    Curve names: B1, C, D, E, F, F1, F3; environments: ``air``, ``seawater_cp``.
+    SCFs and curves other than the riser's are project defaults, not a standard's values.
+    """
+
+    #: Design life of the riser system [years].
+    design_life: float = _f(20.0, "years", 0.0, 1000.0, "design fatigue life", lo_open=True)
+    #: Design fatigue factor: the predicted life must exceed design_life x this [-].
+    safety_factor: float = _f(10.0, "-", 1.0, 100.0,
+                              "design fatigue factor (API RP 2RD, DNV-ST-F201: 3-10)")
+    #: Hot-spot points around the circumference of each pipe section [-].
+    points: int = _f(8, "-", 8, 360, "hot-spot points around the circumference")
+    #: Riser girth welds: curve, environment and stress concentration factor.
+    riser_curve: str = "F1"
+    riser_environment: str = "seawater_cp"
+    riser_scf: float = _f(1.2, "-", 1.0, 10.0, "SCF of riser girth welds (misalignment)")
+    #: Wellhead / lower flex joint region (stress from the lower flex joint moment).
+    wellhead_curve: str = "E"
+    wellhead_environment: str = "seawater_cp"
+    wellhead_scf: float = _f(1.5, "-", 1.0, 10.0, "SCF of the wellhead / lower flex joint")
+    #: Drillstring where it bends through the flex joints (in mud, no CP: 'air' curve).
+    drillstring_curve: str = "B1"
+    drillstring_environment: str = "air"
+    drillstring_scf: float = _f(1.0, "-", 1.0, 10.0, "SCF of the drill pipe (tool joints)")
+    #: Length of drillstring above the lower / below the upper flex joint with hot spots [m].
+    drillstring_region: float = _f(50.0, "m", 0.0, INF, "drillstring hot-spot region per end")
+    #: Length of one counting block of the live monitor [s] (bounded memory).
+    block_length: float = _f(30.0, "s", 1.0, 3600.0, "live rainflow block length",
+                             lo_open=True)
+    #: Time over which the live damage rate is averaged [s].
+    rate_window: float = _f(600.0, "s", 1.0, 86400.0, "live damage-rate averaging window")
+
+
+@dataclass(frozen=True)
+class Viv:
+    """Vortex-induced vibration screening (model/viv.py): a screening, not SHEAR7."""
+
+    #: Strouhal number St [-] (about 0.2 for a circular cylinder, subcritical Re).
+    strouhal: float = _f(0.2, "-", 0.05, 0.5, "Strouhal number St")
+    #: Lock-in band: |f_shedding / f_mode - 1| <= this [-] (0.2: reduced velocity 4.2-6.3).
+    lock_in_band: float = _f(0.2, "-", 0.0, 1.0, "relative half-width of the lock-in band",
+                             lo_open=True)
+    #: A mode is likely excited when its power-in length is at least this fraction of L [-].
+    min_power_in_fraction: float = _f(0.1, "-", 0.0, 1.0, "power-in fraction to flag a mode",
+                                      lo_open=True)
+    #: Screening cross-flow amplitude over the diameter A/D of an excited mode [-].
+    amplitude_ratio: float = _f(0.5, "-", 0.0, 3.0, "screening amplitude A/D")
+    #: Most modes computed to reach the highest shedding frequency [-].
+    max_modes: int = _f(400, "-", 1, 5000, "largest number of modes screened")
+
+
 @dataclass(frozen=True)
 class Case:
     """A complete drillstring-riser load case."""
@@ -253,6 +310,8 @@ class Case:
     mesh: Mesh = field(default_factory=Mesh)
     time: Time = field(default_factory=Time)
     damping: Damping = field(default_factory=Damping)
+    fatigue: Fatigue = field(default_factory=Fatigue)
+    viv: Viv = field(default_factory=Viv)
 
 
 T = TypeVar("T")
@@ -372,7 +431,21 @@ def check_case(case: Case) -> Case:
         raise ConfigError(
             "environment.current.surface_speed + environment.current.wind_factor x "
             "environment.wind.speed exceeds 10 m/s at the surface")
+    _check_fatigue(case.fatigue)
     return case
+
+
+def _check_fatigue(fat: Fatigue) -> None:
+    """S-N curve names and environments of ``fatigue.*`` must be in the DNV-RP-C203 table."""
+    for part in ("riser", "wellhead", "drillstring"):
+        curve = getattr(fat, f"{part}_curve")
+        env = getattr(fat, f"{part}_environment")
+        if curve not in CURVE_NAMES:
+            raise ConfigError(f"fatigue.{part}_curve = {curve!r} is not a DNV-RP-C203 curve "
+                              f"(allowed: {', '.join(CURVE_NAMES)})")
+        if env not in ENVIRONMENTS:
+            raise ConfigError(f"fatigue.{part}_environment = {env!r} is not allowed "
+                              f"(allowed: {', '.join(ENVIRONMENTS)})")
 
 
 def case_from_dict(data: Mapping[str, Any] | None) -> Case:

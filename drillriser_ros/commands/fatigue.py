@@ -1,0 +1,128 @@
+"""``drillriser fatigue CASE.yaml --out DIR``: fatigue damage of the hot spots.
+
+A time-domain run (:func:`drillriser_ros.model.fatigue_run.fatigue_analysis`) whose hot-spot
+stresses are rainflow counted (fatpack) on the DNV-RP-C203 curves of ``fatigue.*``. Writes
+``DIR/fatigue.csv`` (one row per node level and pipe, worst point of the circumference),
+``DIR/stress_history.csv`` (the three most damaged hot spots, stress in Pa, to recount),
+``DIR/summary.json`` and ``DIR/figures/fatigue.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+import numpy as np
+
+from ..errors import UserError
+from ..io.progress import ProgressBar
+from ..io.tables import write_csv, write_json
+from ..model.fatigue_run import FatigueResult, fatigue_analysis
+from ..model.twin import Twin
+from . import _common
+
+NAME = "fatigue"
+HELP = "fatigue damage of riser, wellhead and drillstring hot spots (rainflow, DNV-RP-C203)"
+ORDER = 40
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``drillriser fatigue``."""
+    _common.add_case_arguments(parser)
+    parser.add_argument("--duration", type=float, metavar="S",
+                        help="simulated time [s] (default: time.duration_periods wave periods)")
+    parser.add_argument("--skip", type=float, metavar="S",
+                        help="start-up time not counted [s] (default: the wave ramp time)")
+
+
+def fatigue_columns(result: FatigueResult) -> dict[str, Any]:
+    """Columns of ``fatigue.csv``: z_m, pipe, damage, damage_per_year, life_years, curve,
+    then depth_m, angle_deg (worst point), scf."""
+    lv = result.levels
+    return {"z_m": lv.z, "pipe": [str(p) for p in lv.pipe], "damage": lv.damage,
+            "damage_per_year": lv.damage_per_year, "life_years": lv.life_years,
+            "curve": [str(c) for c in lv.curve],
+            "depth_m": result.case.water_depth - lv.z,
+            "angle_deg": np.degrees(lv.angle),
+            "scf": [result.spots.scf[str(p)] for p in lv.pipe]}
+
+
+def history_columns(result: FatigueResult) -> dict[str, Any]:
+    """Columns of ``stress_history.csv``: time_s, then one ``<pipe>_z<z>m_<angle>deg_Pa``
+    per most damaged hot spot (most damaged first)."""
+    cols: dict[str, Any] = {"time_s": result.time}
+    sp = result.spots
+    for k, i in enumerate(result.top):
+        name = (f"{sp.pipe[i]}_z{sp.z[i]:.1f}m_{math.degrees(sp.angle[i]):.0f}deg_Pa")
+        cols[name] = result.top_stress[:, k]
+    return cols
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the fatigue analysis and write tables, summary and figure."""
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        raise UserError(f"--duration must be a positive number of seconds, got {args.duration}")
+    if args.skip is not None and not (math.isfinite(args.skip) and args.skip >= 0):
+        raise UserError(f"--skip must be >= 0 s, got {args.skip}")
+    case = _common.load(args)
+    period = case.environment.wave.period
+    duration = args.duration if args.duration is not None else \
+        case.time.duration_periods * period
+    skip = args.skip if args.skip is not None else case.environment.wave.ramp_time
+    if skip >= duration:
+        raise UserError(f"--skip ({skip:g} s) must be shorter than the duration "
+                        f"({duration:g} s)")
+    out = _common.prepare_out(args.out)
+    _common.require_figures(args.no_figures)
+    bar = ProgressBar(case.time.step, label=NAME)
+    ok = False
+    try:
+        twin = Twin(case)
+        result = fatigue_analysis(case, duration, skip, progress=bar, twin=twin)
+        ok = True
+    except _common.ENGINE_FAILURES as exc:
+        return _common.engine_failure(NAME, exc)
+    finally:
+        bar.close(summary=ok)
+    written = [write_csv(out / "fatigue.csv", fatigue_columns(result)),
+               write_csv(out / "stress_history.csv", history_columns(result))]
+    lv = result.levels
+    fat = case.fatigue
+    summary = _common.summary_base(NAME, case, twin)
+    worst = {}
+    for pipe in ("riser", "wellhead", "drillstring"):
+        m = lv.pipe == pipe
+        if not m.any():
+            continue
+        j = int(np.argmax(lv.damage_per_year[m]))
+        worst[pipe] = {"z_m": float(lv.z[m][j]),
+                       "depth_m": float(case.water_depth - lv.z[m][j]),
+                       "damage": float(lv.damage[m][j]),
+                       "damage_per_year": float(lv.damage_per_year[m][j]),
+                       "life_years": float(lv.life_years[m][j]),
+                       "curve": str(lv.curve[m][j]), "scf": result.spots.scf[pipe]}
+    required = fat.design_life * fat.safety_factor
+    life = min(w["life_years"] for w in worst.values())
+    summary["fatigue"] = {
+        "counted_s": result.duration, "skip_s": skip, "duration_s": duration,
+        "hot_spots": result.spots.count, "points_per_level": result.spots.points,
+        "design_life_years": fat.design_life, "safety_factor": fat.safety_factor,
+        "required_life_years": required, "shortest_life_years": life,
+        "acceptable": bool(life >= required), "worst": worst,
+        "most_damaged": [result.spots.label(int(i)) for i in result.top],
+        "counting": "fatpack 0.7.8 find_rainflow_cycles (4-point), residue as half cycles",
+    }
+    written.append(write_json(out / "summary.json", summary))
+    if not args.no_figures:
+        from ..io.fatigue_figures import fatigue_figure
+
+        written.append(fatigue_figure(_common.figures_dir(out) / "fatigue.png", result,
+                                      fat.design_life, fat.safety_factor))
+    w = min(worst.values(), key=lambda v: v["life_years"])
+    where = [p for p, v in worst.items() if v is w][0]
+    print(f"fatigue: shortest life {w['life_years']:.4g} years ({where} at "
+          f"{w['depth_m']:.1f} m depth, {w['curve']}), required {required:g} years "
+          f"({'OK' if life >= required else 'NOT met'}); {result.spots.count} hot spots, "
+          f"{result.duration:.0f} s counted; wrote {len(written)} files to {out}")
+    return 0

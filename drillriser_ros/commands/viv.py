@@ -1,0 +1,103 @@
+"""``drillriser viv CASE.yaml --out DIR``: vortex-induced vibration screening.
+
+Modes about the static equilibrium (enough of them to pass the highest shedding frequency)
+screened against the case's current profile (:mod:`drillriser_ros.model.viv`). Writes
+``DIR/viv.csv`` (one row per riser cross-flow mode), ``DIR/viv_profile.csv`` (current,
+diameter, shedding frequency and VIV damage rate along the depth), ``DIR/summary.json`` and
+``DIR/figures/viv.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+import numpy as np
+
+from ..io.tables import write_csv, write_json
+from ..model.twin import Twin
+from ..model.viv import VivScreening, screen, screening_modes
+from . import _common
+
+NAME = "viv"
+HELP = "vortex-induced vibration screening: power-in lengths of the modes in the current"
+ORDER = 45
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``drillriser viv``."""
+    _common.add_case_arguments(parser)
+
+
+def viv_columns(s: VivScreening) -> dict[str, Any]:
+    """Columns of ``viv.csv``: mode (1-based index in the modal analysis), frequency_hz,
+    power_in_fraction, excited, reduced_velocity_max, then power_in_length_m, rank,
+    power_in_speed_m_s, amplitude_m, time_share, damage_rate_per_year."""
+    return {"mode": s.mode_index + 1, "frequency_hz": s.frequency,
+            "power_in_fraction": s.power_in_fraction, "excited": s.excited,
+            "reduced_velocity_max": s.reduced_velocity_max,
+            "power_in_length_m": s.power_in_length, "rank": s.rank,
+            "power_in_speed_m_s": s.power_in_speed, "amplitude_m": s.amplitude,
+            "time_share": s.time_share, "damage_rate_per_year": s.mode_damage_rate}
+
+
+def profile_columns(s: VivScreening, water_depth: float) -> dict[str, Any]:
+    """Columns of ``viv_profile.csv``: z_m, depth_m, current_speed_m_s, diameter_m,
+    shedding_frequency_hz, damage_rate_per_year."""
+    return {"z_m": s.z, "depth_m": water_depth - s.z, "current_speed_m_s": s.speed,
+            "diameter_m": s.diameter, "shedding_frequency_hz": s.shedding_frequency,
+            "damage_rate_per_year": s.damage_rate}
+
+
+def run(args: argparse.Namespace) -> int:
+    """Screen the case and write tables, summary and figure."""
+    case = _common.load(args)
+    out = _common.prepare_out(args.out)
+    _common.require_figures(args.no_figures)
+    try:
+        twin = Twin(case, start_static=True)
+        modes = screening_modes(case, twin)
+    except _common.ENGINE_FAILURES as exc:
+        return _common.engine_failure(NAME, exc)
+    s = screen(case, modes, twin.sea.current)
+    written = [write_csv(out / "viv.csv", viv_columns(s)),
+               write_csv(out / "viv_profile.csv", profile_columns(s, case.water_depth))]
+    summary = _common.summary_base(NAME, case, twin)
+    order = s.excited_order
+    v = case.viv
+    summary["viv"] = {
+        "strouhal": v.strouhal, "lock_in_band": v.lock_in_band,
+        "min_power_in_fraction": v.min_power_in_fraction,
+        "amplitude_ratio": v.amplitude_ratio,
+        "modes_computed": int(modes.frequency.size),
+        "highest_mode_frequency_hz": float(modes.frequency[-1]),
+        "cross_flow_modes": int(s.frequency.size),
+        "max_shedding_frequency_hz": float(s.shedding_frequency.max()),
+        "max_current_speed_m_s": float(s.speed.max()),
+        "excited": [{"mode": int(s.mode_index[j] + 1), "frequency_hz": float(s.frequency[j]),
+                     "rank": int(s.rank[j]), "power_in_fraction": float(s.power_in_fraction[j]),
+                     "power_in_speed_m_s": float(s.power_in_speed[j]),
+                     "amplitude_m": float(s.amplitude[j]),
+                     "time_share": float(s.time_share[j])} for j in order],
+        "max_damage_rate_per_year": s.max_damage_rate,
+        "max_damage_rate_depth_m": float(case.water_depth - s.z[int(np.argmax(s.damage_rate))]),
+        "model": "screening (power-in lengths, A/D amplitude, time sharing); not SHEAR7",
+    }
+    written.append(write_json(out / "summary.json", summary))
+    if not args.no_figures:
+        from ..io.fatigue_figures import viv_figure
+
+        written.append(viv_figure(_common.figures_dir(out) / "viv.png", s, case.water_depth,
+                                  case.name))
+    if order.size:
+        j = order[0]
+        head = (f"{order.size} modes likely excited, first mode {s.mode_index[j] + 1} "
+                f"({s.frequency[j]:.4g} Hz, power-in {100 * s.power_in_fraction[j]:.0f} % at "
+                f"{s.power_in_speed[j]:.2f} m/s); screening damage rate "
+                f"{s.max_damage_rate:.3g}/year")
+    else:
+        head = (f"no mode excited (highest shedding frequency "
+                f"{s.shedding_frequency.max():.4g} Hz)")
+    print(f"viv: {head}; {s.frequency.size} cross-flow modes screened; wrote {len(written)} "
+          f"files to {out}")
+    return 0

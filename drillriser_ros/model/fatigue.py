@@ -1,0 +1,328 @@
+"""Fatigue damage: hot-spot stresses, rainflow counting (fatpack) and Miner's sum.
+
+Hot spots (``case.fatigue``):
+
+* ``riser``: every node level, ``points`` points around the outer fibre;
+* ``wellhead``: the wellhead / lower flex joint region, loaded by the lower flex joint moment
+  k_b theta (components from the joint inclination in the xz and yz planes) on the riser
+  section at the mudline;
+* ``drillstring``: the drill pipe at every node level within ``drillstring_region`` of the
+  lower and of the upper flex joint, where it bends through the joints.
+
+At a point at angle phi (counter-clockwise from +x) on the outer fibre of radius r,
+
+    sigma = SCF (T_wall / A - (r / I) (M_x cos phi + M_y sin phi)),
+
+with the true wall tension T_wall (effective tension and pressures, as
+:func:`~drillriser_ros.model.postpro.pipe_response` computes it) and the bending moment
+components M = EI w'' of the two planes (a positive curvature compresses the fibre on the
+side it bends towards). Only stress *ranges* enter the S-N curves (no mean-stress
+correction, as DNV-RP-C203 prescribes for welded details).
+
+Cycle counting: :func:`fatpack.find_rainflow_cycles` (the four-point rainflow rule, closed
+cycles plus the residue). The turning points handed to it are exact (peak-valley filtering
+without load classes), so ranges are not quantised. Closed cycles count fully; the residue
+counts as half cycles (ASTM E1049-85 section 5.4.4 gives the same counts). Block-wise
+counting keeps only the residue between blocks, which gives exactly the closed cycles of the
+whole history: memory is bounded by the block and the residue (capped at
+:data:`MAX_RESIDUE`; beyond it the oldest ranges are counted as half cycles).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import fatpack
+import numpy as np
+from numpy.typing import NDArray
+
+from .assembly import Structure
+from .config import Case
+from .postpro import Snapshot
+from .sections import Section
+from .sn_curves import SNCurve, sn_curve
+
+#: Seconds per year [s] (Julian year, 365.25 days).
+SECONDS_PER_YEAR = 365.25 * 86400.0
+#: Hot-spot groups, in the order of the stress vector.
+GROUPS = ("riser", "wellhead", "drillstring")
+#: Largest residue (turning points) kept per hot spot between blocks [-]. A stationary stress
+#: history keeps a residue of a few dozen points; only a long monotone drift of the mean
+#: could grow it further.
+MAX_RESIDUE = 512
+
+
+def turning_points(y: NDArray) -> NDArray:
+    """Peaks and valleys of ``y`` (first and last sample kept), repeated values merged."""
+    y = np.asarray(y, float)
+    if y.size < 2:
+        return y.copy()
+    y = y[np.concatenate(([True], np.diff(y) != 0.0))]
+    if y.size < 3:
+        return y
+    d = np.diff(y)
+    keep = np.concatenate(([True], d[1:] * d[:-1] < 0.0, [True]))
+    return y[keep]
+
+
+def rainflow(y: NDArray) -> tuple[NDArray, NDArray]:
+    """Rainflow ranges and counts (1 full, 0.5 half cycle) of the whole history ``y``."""
+    rev = turning_points(y)
+    if rev.size < 2:
+        return np.zeros(0), np.zeros(0)
+    cycles, residue = fatpack.find_rainflow_cycles(rev)
+    closed = np.abs(cycles[:, 1] - cycles[:, 0]) if cycles.size else np.zeros(0)
+    halves = np.abs(np.diff(residue)) if residue.size > 1 else np.zeros(0)
+    return (np.concatenate([closed, halves]),
+            np.concatenate([np.ones(closed.size), np.full(halves.size, 0.5)]))
+
+
+@dataclass(frozen=True)
+class HotSpots:
+    """The hot spots of a structure: where, which curve, and how to get their stress."""
+
+    #: Group per hot spot (``riser``, ``wellhead``, ``drillstring``) [H].
+    pipe: NDArray
+    #: Height above the mudline [m] and node index [H].
+    z: NDArray
+    node: NDArray
+    #: Angle of the point on the circumference [rad] [H].
+    angle: NDArray
+    #: Curve of each group and the thickness [m] its correction uses.
+    curves: dict[str, SNCurve]
+    thickness: dict[str, float]
+    #: Stress concentration factor per group [-].
+    scf: dict[str, float]
+    #: Node indices of the drillstring hot spots.
+    ds_nodes: NDArray
+    #: Number of points per level.
+    points: int
+    #: Sections (riser, drillstring or None) and lower flex joint stiffness [N m/rad].
+    riser: Section
+    drillstring: Section | None
+    lower_joint_stiffness: float
+
+    @property
+    def count(self) -> int:
+        """Number of hot spots H."""
+        return int(self.z.size)
+
+    def group(self, name: str) -> NDArray:
+        """Indices of the hot spots of one group."""
+        return np.nonzero(self.pipe == name)[0]
+
+    def label(self, i: int) -> str:
+        """``riser z=1230.0 m @ 90 deg``."""
+        return (f"{self.pipe[i]} z={self.z[i]:.1f} m @ "
+                f"{math.degrees(self.angle[i]):.0f} deg")
+
+    # ------------------------------------------------------------------ stresses
+    def components(self, snap: Snapshot) -> NDArray:
+        """The per-step inputs of the stresses, flat: riser axial stress, M_x, M_y [n each];
+        lower flex joint M_x, M_y; drillstring axial, M_x, M_y at its hot-spot nodes."""
+        r = snap.riser
+        ax = r.wall_tension / self.riser.area
+        lj = self.lower_joint_stiffness * np.arctan(np.asarray(snap.lower_joint, float))
+        parts = [ax, r.moment[:, 0], r.moment[:, 1], lj]
+        if self.ds_nodes.size:
+            d = snap.drillstring
+            assert d is not None and self.drillstring is not None
+            parts += [d.wall_tension[self.ds_nodes] / self.drillstring.area,
+                      d.moment[self.ds_nodes, 0], d.moment[self.ds_nodes, 1]]
+        return np.concatenate(parts)
+
+    def stresses(self, comp: NDArray) -> NDArray:
+        """Hot-spot stresses [Pa] from components ([nc] or [steps, nc]): [H] or [steps, H]."""
+        c = np.atleast_2d(np.asarray(comp, float))
+        n = self.group("riser").size // self.points
+        phi = np.arange(self.points) * 2 * math.pi / self.points
+        cos, sin = np.cos(phi), np.sin(phi)
+        rs = self.riser.outer_diameter / 2 / self.riser.second_moment
+        ax, mx, my = c[:, :n], c[:, n:2 * n], c[:, 2 * n:3 * n]
+        riser = self.scf["riser"] * (ax[:, :, None] - rs * (mx[:, :, None] * cos
+                                                             + my[:, :, None] * sin))
+        ljx, ljy = c[:, 3 * n], c[:, 3 * n + 1]
+        wh = self.scf["wellhead"] * (ax[:, 0, None] - rs * (ljx[:, None] * cos
+                                                           + ljy[:, None] * sin))
+        parts = [riser.reshape(c.shape[0], -1), wh]
+        m = self.ds_nodes.size
+        if m:
+            assert self.drillstring is not None
+            o = 3 * n + 2
+            dax, dmx, dmy = c[:, o:o + m], c[:, o + m:o + 2 * m], c[:, o + 2 * m:o + 3 * m]
+            ds = self.drillstring
+            rd = ds.outer_diameter / 2 / ds.second_moment
+            dss = self.scf["drillstring"] * (dax[:, :, None] - rd * (dmx[:, :, None] * cos
+                                                                      + dmy[:, :, None] * sin))
+            parts.append(dss.reshape(c.shape[0], -1))
+        out = np.concatenate(parts, axis=1)
+        return out[0] if np.ndim(comp) == 1 else out
+
+    def snapshot_stresses(self, snap: Snapshot) -> NDArray:
+        """Hot-spot stresses [Pa] [H] of one snapshot."""
+        return self.stresses(self.components(snap))
+
+    # ------------------------------------------------------------------ damage
+    def damage(self, ranges: list[NDArray], counts: list[NDArray]) -> NDArray:
+        """Miner's sum per hot spot from per-spot ranges [Pa] and counts [H]."""
+        out = np.zeros(self.count)
+        for g in GROUPS:
+            curve, t = self.curves.get(g), self.thickness.get(g, 0.0)
+            if curve is None:
+                continue
+            for i in self.group(g):
+                if ranges[i].size:
+                    out[i] = curve.damage(ranges[i], counts[i], t)
+        return out
+
+
+def hot_spots(case: Case, structure: Structure) -> HotSpots:
+    """The hot spots of ``case`` on ``structure`` (see the module docstring)."""
+    fat = case.fatigue
+    p = int(fat.points)
+    z = structure.z
+    n = z.size
+    phi = np.arange(p) * 2 * math.pi / p
+    pipe = ["riser"] * (n * p) + ["wellhead"] * p
+    zz = [np.repeat(z, p), np.zeros(p)]
+    node = [np.repeat(np.arange(n), p), np.zeros(p, int)]
+    ang = [np.tile(phi, n), phi]
+    curves = {"riser": sn_curve(fat.riser_curve, fat.riser_environment),
+              "wellhead": sn_curve(fat.wellhead_curve, fat.wellhead_environment)}
+    thickness = {"riser": case.riser.wall_thickness, "wellhead": case.riser.wall_thickness}
+    ds_nodes = np.zeros(0, int)
+    if structure.drillstring is not None:
+        region = fat.drillstring_region
+        ds_nodes = np.nonzero((z <= region + 1e-9) | (z >= case.water_depth - region - 1e-9))[0]
+        curves["drillstring"] = sn_curve(fat.drillstring_curve, fat.drillstring_environment)
+        thickness["drillstring"] = case.drillstring.wall_thickness
+        pipe += ["drillstring"] * (ds_nodes.size * p)
+        zz.append(np.repeat(z[ds_nodes], p))
+        node.append(np.repeat(ds_nodes, p))
+        ang.append(np.tile(phi, ds_nodes.size))
+    return HotSpots(np.array(pipe), np.concatenate(zz), np.concatenate(node),
+                    np.concatenate(ang), curves, thickness,
+                    {"riser": fat.riser_scf, "wellhead": fat.wellhead_scf,
+                     "drillstring": fat.drillstring_scf}, ds_nodes, p, structure.riser,
+                    structure.drillstring, case.riser.lower_joint_stiffness)
+
+
+class DamageCounter:
+    """Block-wise rainflow counting and Miner's sum for H hot spots (bounded memory).
+
+    ``add_block(stresses)`` with a [steps, H] block counts the cycles closed so far; the
+    unclosed residue of each hot spot is carried to the next block. ``damage`` is the sum
+    over closed cycles; :meth:`total_damage` adds the residue as half cycles.
+    """
+
+    def __init__(self, spots: HotSpots) -> None:
+        self.spots = spots
+        #: Miner's sum of the closed cycles per hot spot [-].
+        self.damage = np.zeros(spots.count)
+        #: Turning points not yet closed per hot spot [Pa].
+        self.residue: list[NDArray] = [np.zeros(0) for _ in range(spots.count)]
+        #: Time counted [s].
+        self.duration = 0.0
+        #: Closed cycles counted (full cycle = 1) [-].
+        self.cycles = 0.0
+
+    def add_block(self, stresses: NDArray, duration: float) -> NDArray:
+        """Count a block of hot-spot stresses [steps, H] [Pa] lasting ``duration`` [s];
+        returns the damage it added per hot spot [H]."""
+        block = np.asarray(stresses, float)
+        if block.ndim != 2 or block.shape[1] != self.spots.count:
+            raise ValueError(f"block must be [steps, {self.spots.count}], got {block.shape}")
+        ranges: list[NDArray] = []
+        counts: list[NDArray] = []
+        for i in range(self.spots.count):
+            rev = turning_points(np.concatenate([self.residue[i], block[:, i]]))
+            r_i: NDArray = np.zeros(0)
+            c_i: NDArray = np.zeros(0)
+            if rev.size >= 4:
+                cyc, res = fatpack.find_rainflow_cycles(rev)
+                if cyc.size:
+                    r_i = np.abs(cyc[:, 1] - cyc[:, 0])
+                    c_i = np.ones(r_i.size)
+            else:
+                res = rev
+            if res.size > MAX_RESIDUE:  # count the oldest ranges as half cycles
+                cut = res.size - MAX_RESIDUE
+                r_i = np.concatenate([r_i, np.abs(np.diff(res[:cut + 1]))])
+                c_i = np.concatenate([c_i, np.full(cut, 0.5)])
+                res = res[cut:]
+            self.residue[i] = np.asarray(res, float)
+            ranges.append(r_i)
+            counts.append(c_i)
+            self.cycles += float(c_i.sum())
+        added = self.spots.damage(ranges, counts)
+        self.damage += added
+        self.duration += float(duration)
+        return added
+
+    def residue_damage(self) -> NDArray:
+        """Damage of the residue counted as half cycles, per hot spot [-]."""
+        ranges = [np.abs(np.diff(r)) if r.size > 1 else np.zeros(0) for r in self.residue]
+        counts = [np.full(r.size, 0.5) for r in ranges]
+        return self.spots.damage(ranges, counts)
+
+    def total_damage(self) -> NDArray:
+        """Closed cycles plus the residue as half cycles, per hot spot [-]."""
+        return self.damage + self.residue_damage()
+
+    # ------------------------------------------------------------------ state
+    def state(self) -> dict:
+        """Plain state (lists and floats) to persist and restore with :meth:`restore`."""
+        return {"damage": self.damage.tolist(),
+                "residue": [r.tolist() for r in self.residue],
+                "duration_s": self.duration, "cycles": self.cycles}
+
+    def restore(self, state: dict) -> None:
+        """Adopt a :meth:`state`; raises ValueError when it does not fit these hot spots."""
+        dmg = np.asarray(state["damage"], float)
+        res = state["residue"]
+        if dmg.shape != (self.spots.count,) or len(res) != self.spots.count:
+            raise ValueError(f"state has {dmg.size} hot spots, this model {self.spots.count}")
+        if not np.all(np.isfinite(dmg)) or np.any(dmg < 0):
+            raise ValueError("state damage must be finite and >= 0")
+        residue = [np.asarray(r, float) for r in res]
+        if any(r.ndim != 1 or not np.all(np.isfinite(r)) for r in residue):
+            raise ValueError("state residue must be finite lists")
+        duration = float(state["duration_s"])
+        if not (math.isfinite(duration) and duration >= 0):
+            raise ValueError("state duration must be finite and >= 0")
+        self.damage = dmg
+        self.residue = residue
+        self.duration = duration
+        self.cycles = float(state.get("cycles", 0.0))
+
+
+@dataclass(frozen=True)
+class LevelTable:
+    """Damage per (pipe, node level), worst point of the circumference."""
+
+    z: NDArray
+    pipe: NDArray
+    #: Worst damage over the level's points [-], its damage per year [1/year], life [years].
+    damage: NDArray
+    damage_per_year: NDArray
+    life_years: NDArray
+    curve: NDArray
+    #: Index of the worst hot spot of the level, and its angle [rad].
+    worst: NDArray
+    angle: NDArray
+
+
+def level_table(spots: HotSpots, damage: NDArray, duration: float) -> LevelTable:
+    """Worst damage per level and pipe from damage per hot spot [-] over ``duration`` [s]."""
+    p = spots.points
+    d = np.asarray(damage, float).reshape(-1, p)
+    worst_local = np.argmax(d, axis=1)
+    worst = np.arange(d.shape[0]) * p + worst_local
+    dmg = d[np.arange(d.shape[0]), worst_local]
+    per_year = dmg * SECONDS_PER_YEAR / duration if duration > 0 else np.full(dmg.size, np.nan)
+    with np.errstate(divide="ignore"):
+        life = np.where(per_year > 0, 1.0 / np.where(per_year > 0, per_year, 1.0), np.inf)
+    curve = np.array([spots.curves[g].label for g in spots.pipe[worst]])
+    return LevelTable(spots.z[worst], spots.pipe[worst], dmg, per_year, life, curve, worst,
+                      spots.angle[worst])

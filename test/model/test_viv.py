@@ -1,0 +1,89 @@
+"""VIV screening: lock-in of the mode nearest St U / D, no lock-in in a weak current, and
+power-in lengths of a sheared current against the hand computation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from drillriser_ros.model import Twin, case_from_dict
+from drillriser_ros.model.viv import band_length, hydrodynamic_diameter, screen, screening_modes
+
+DEPTH = 300.0
+
+
+def make_case(rows: list[list[float]]):
+    return case_from_dict({"water_depth": DEPTH, "drillstring": {"enabled": False},
+                           "environment": {"wind": {"speed": 0.0},
+                                           "current": {"profile": rows}},
+                           "viv": {"min_power_in_fraction": 0.1}})
+
+
+def run(rows: list[list[float]]):
+    case = make_case(rows)
+    twin = Twin(case, start_static=True)
+    modes = screening_modes(case, twin)
+    return case, modes, screen(case, modes, twin.sea.current)
+
+
+def test_uniform_current_excites_the_mode_nearest_st_u_over_d() -> None:
+    u = 0.8
+    case, modes, s = run([[0.0, u, 0.0], [DEPTH, u, 0.0]])
+    d = case.riser.outer_diameter
+    fs = case.viv.strouhal * u / d
+    np.testing.assert_allclose(s.shedding_frequency, fs, rtol=1e-12)
+    assert modes.frequency[-1] >= (1 + case.viv.lock_in_band) * fs  # enough modes computed
+    best = s.excited_order[0]
+    nearest = int(np.argmin(np.abs(s.frequency - fs)))
+    assert best == nearest
+    # a uniform current puts the whole riser in the band of every mode within +-20 %
+    inside = np.abs(fs / s.frequency - 1) <= case.viv.lock_in_band
+    np.testing.assert_array_equal(s.excited, inside)
+    np.testing.assert_allclose(s.power_in_fraction[inside], 1.0, rtol=1e-12)
+    assert s.power_in_speed[best] == pytest.approx(u)
+    assert s.reduced_velocity_max[best] == pytest.approx(u / (s.frequency[best] * d))
+    assert s.amplitude[best] == pytest.approx(case.viv.amplitude_ratio * d)
+    assert s.time_share[s.excited].sum() == pytest.approx(1.0)
+    assert s.max_damage_rate > 0
+
+
+def test_current_too_weak_for_the_first_mode_excites_nothing() -> None:
+    case = make_case([[0.0, 1.0, 0.0], [DEPTH, 1.0, 0.0]])
+    twin = Twin(case, start_static=True)
+    modes = screening_modes(case, twin)
+    f1 = float(modes.frequency[0])
+    d = case.riser.outer_diameter
+    u = 0.5 * (1 - case.viv.lock_in_band) * f1 * d / case.viv.strouhal  # f_s = 0.4 f_1
+    rows = [[0.0, u, 0.0], [DEPTH, u, 0.0]]
+    weak = make_case(rows)
+    twin = Twin(weak, start_static=True)
+    s = screen(weak, modes, twin.sea.current)
+    assert not s.excited.any()
+    assert np.all(s.power_in_length == 0.0)
+    assert s.max_damage_rate == 0.0
+
+
+def test_sheared_current_power_in_lengths_match_hand_computation() -> None:
+    # linear shear: U = U0 at the surface to 0 at the mudline, so f_s(z) = St U0 z / (L D)
+    u0 = 1.2
+    case, modes, s = run([[0.0, u0, 0.0], [DEPTH, 0.0, 0.0]])
+    d = case.riser.outer_diameter
+    st, b = case.viv.strouhal, case.viv.lock_in_band
+    for j, f in enumerate(s.frequency):
+        lo = (1 - b) * f * DEPTH * d / (st * u0)   # height where f_s = (1 - b) f_n
+        hi = (1 + b) * f * DEPTH * d / (st * u0)
+        hand = max(0.0, min(DEPTH, hi) - max(0.0, lo))
+        assert s.power_in_length[j] == pytest.approx(hand, rel=1e-9, abs=1e-9)
+    assert s.excited.any() and (~s.excited).any()
+
+
+def test_band_length_of_linear_pieces() -> None:
+    h = np.array([10.0, 10.0, 10.0])
+    got = band_length(np.array([0.0, 1.0, 2.0]), np.array([1.0, 2.0, 2.0]), h, 0.5, 1.5)
+    np.testing.assert_allclose(got, [5.0, 5.0, 0.0])
+    assert band_length(np.array([1.0]), np.array([1.0]), np.array([4.0]), 0.5, 1.5)[0] == 4.0
+
+
+def test_diameter_is_the_hydrodynamic_one() -> None:
+    case = case_from_dict({"riser": {"hydrodynamic_diameter": 1.3}})
+    np.testing.assert_array_equal(hydrodynamic_diameter(case, np.array([0.0, 5.0])), 1.3)
