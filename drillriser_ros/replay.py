@@ -332,6 +332,8 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
         twin.reset(case.time.start_from_static)
     monitor = SafetyMonitor(case, prm.limits_from(params), twin.structure.tributary)
     outputs = _Outputs(logger, case, settings, params, hardware_id, node_name)
+    from .ros.fatigue_monitor import ReplayHook  # issue 13: fatigue and VIV monitoring
+    fatigue = ReplayHook(case, twin, logger)
     failures = 0
     last_failure = ""
     info = None
@@ -359,6 +361,7 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
         lv, msg = (ERROR, f"model step failed: {last_failure}") if last_failure else (
             OK, f"replay, model t = {twin.time:.1f} s")
         out.append(outputs.updater.status("solver", lv, msg, skv))
+        out.extend(fatigue.statuses(outputs.updater))  # issue 13
         return out
 
     k = 0
@@ -378,10 +381,12 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
                 last_failure = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             snap = twin.snapshot()
             monitor.observe(snap, dt, twin_slip_speeds(twin))
+            fatigue.observe(snap, dt)  # issue 13
             if k % every == 0:
                 t_model = k * dt
                 stamp = rec.t0_ns + int(round(t_model * 1e9))
                 outputs.publish(snap, stamp, statuses(snap, t_model), t_model)
+                fatigue.publish(stamp, t_model)  # issue 13: riser/fatigue
             if progress is not None:
                 progress(k, total)
             if settings.rate > 0:

@@ -43,6 +43,7 @@ from ..model.twin import Twin
 from . import conversions as conv
 from . import params as prm
 from .diagnostics import Status, Updater, check_status, fmt
+from .fatigue_monitor import NodeHook as FatigueHook
 from .inputs import TOPICS, InputSet
 
 #: Node name (the params-file key).
@@ -217,6 +218,8 @@ class TwinNode(Node):
         self.updater.add(self._input_statuses)
         self.updater.add(self._solver_statuses)
         self.updater.add(self._recording_statuses)
+        # ---- fatigue and VIV monitoring (issue 13, all in ros/fatigue_monitor.py)
+        self.fatigue = FatigueHook(self)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
         self._step_timer = self.create_timer(self.dt, self._on_step_timer)
@@ -351,6 +354,7 @@ class TwinNode(Node):
         snap = self.twin.snapshot()
         self.snapshot = snap
         self.monitor.observe(snap, self.dt, slip_speeds(self.twin))
+        self.fatigue.observe(snap, self.dt)  # issue 13: fatigue counting
         # step latency: the whole per-step work (engine step, snapshot, alarm accumulation)
         dt_wall = time.perf_counter() - t0
         self.step_latency.add(dt_wall)
@@ -393,6 +397,7 @@ class TwinNode(Node):
             self._publish(self._pub_markers, MARKER_TOPIC, conv.markers(
                 snap, hdr, float(self.get_parameter("markers.exaggeration").value),
                 self._allowable()), stamp_ns)
+        self.fatigue.publish(hdr, stamp_ns, now)  # issue 13: riser/fatigue
         self.results = self._evaluate(snap)
         self.publish_latency.add(time.perf_counter() - wall0)
         statuses = self.updater.collect()
@@ -597,6 +602,8 @@ class TwinNode(Node):
 
     def destroy_node(self) -> None:
         """Close the sinks, then destroy the node."""
+        if getattr(self, "fatigue", None) is not None:  # issue 13: save the fatigue state
+            self.fatigue.close()
         self.close_sinks()
         super().destroy_node()
 

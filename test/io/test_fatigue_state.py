@@ -1,0 +1,178 @@
+"""The live fatigue monitor: block counting equals the offline count, the state file survives
+a restart, and a corrupt or foreign state file is reported and kept aside, never zeroed
+silently."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drillriser_ros.io.fatigue_state import CorruptStateFile, load_state, save_state
+from drillriser_ros.model import Twin, case_from_dict
+from drillriser_ros.model.fatigue import DamageCounter, hot_spots
+from drillriser_ros.model.limits import OK, WARN
+from drillriser_ros.ros.fatigue_monitor import FatigueMonitor, VivMonitor, fatigue_columns
+
+STEPS = 150
+
+
+@pytest.fixture(scope="module")
+def run() -> tuple:
+    """A small case stepped with waves: (case, structure, snapshots)."""
+    case = case_from_dict({"water_depth": 300.0, "mesh": {"element_length": 15.0},
+                           "environment": {"wave": {"height": 6.0, "period": 6.0,
+                                                    "ramp_time": 3.0}},
+                           "vessel": {"wave_motion_amplitude": 1.0},
+                           "fatigue": {"block_length": 2.0, "rate_window": 6.0}})
+    twin = Twin(case)
+    snaps = []
+    for _ in range(STEPS):
+        twin.step()
+        snaps.append(twin.snapshot())
+    return case, twin.structure, snaps
+
+
+def offline_damage(case, structure, snaps) -> np.ndarray:
+    spots = hot_spots(case, structure)
+    c = DamageCounter(spots)
+    c.add_block(spots.stresses(np.array([spots.components(s) for s in snaps])),
+                len(snaps) * case.time.step)
+    return c.damage
+
+
+def test_monitor_counts_what_the_offline_counter_counts(run) -> None:
+    case, structure, snaps = run
+    mon = FatigueMonitor(case, structure)
+    for s in snaps:
+        mon.observe(s, case.time.step)
+    mon.flush()
+    ref = offline_damage(case, structure, snaps)
+    assert ref.max() > 0
+    np.testing.assert_allclose(mon.counter.damage, ref, rtol=1e-12, atol=1e-300)
+    assert mon.blocks == 8  # 7 full 2 s blocks and the 1 s flushed at the end
+    assert len(mon._recent) == 3  # the rate window holds 6 s of blocks (bounded)
+    level, message, kv = mon.status()
+    assert level in (OK, WARN) and "life" in message
+    cols = fatigue_columns(mon, None)
+    assert cols["z"].size == cols["damage"].size and np.all(cols["damage_rate"] >= 0)
+
+
+def test_state_survives_a_restart(run, tmp_path: Path) -> None:
+    case, structure, snaps = run
+    path = tmp_path / "fatigue_state.json"
+    first = FatigueMonitor(case, structure, path)
+    assert first.state_event == "new"
+    for s in snaps[:70]:  # three blocks and a part of the fourth
+        first.observe(s, case.time.step)
+    first.close()  # the part block is counted and saved
+    saved = load_state(path)
+    assert saved is not None and saved["counter"]["duration_s"] == pytest.approx(7.0)
+
+    second = FatigueMonitor(case, structure, path)  # the restart
+    assert second.state_event == "loaded"
+    np.testing.assert_array_equal(second.counter.damage, first.counter.damage)
+    assert [r.tolist() for r in second.counter.residue] == \
+        [r.tolist() for r in first.counter.residue]
+    for s in snaps[70:]:
+        second.observe(s, case.time.step)
+    second.close()
+    # closed cycles do not depend on where the history was cut
+    np.testing.assert_allclose(second.counter.total_damage(),
+                               _uninterrupted_total(case, structure, snaps), rtol=1e-12,
+                               atol=1e-300)
+    assert second.counter.duration == pytest.approx(STEPS * case.time.step)
+
+
+def _uninterrupted_total(case, structure, snaps) -> np.ndarray:
+    mon = FatigueMonitor(case, structure)
+    for s in snaps:
+        mon.observe(s, case.time.step)
+    mon.flush()
+    return mon.counter.total_damage()
+
+
+@pytest.mark.parametrize("damage", ["truncate", "bitflip", "garbage"])
+def test_corrupt_state_file_is_reported_and_kept_aside(run, tmp_path: Path,
+                                                       damage: str) -> None:
+    case, structure, snaps = run
+    path = tmp_path / "state.json"
+    mon = FatigueMonitor(case, structure, path)
+    for s in snaps[:40]:
+        mon.observe(s, case.time.step)
+    mon.close()
+    good = path.read_bytes()
+    if damage == "truncate":
+        bad = good[: len(good) // 2]
+    elif damage == "bitflip":  # a digit of a damage value changes: only the checksum sees it
+        doc = json.loads(good)
+        d = doc["payload"]["counter"]["damage"]
+        k = int(np.argmax(d))
+        d[k] = d[k] * 1.5
+        bad = json.dumps(doc).encode()
+    else:
+        bad = b"\x00\xff not json"
+    path.write_bytes(bad)
+
+    again = FatigueMonitor(case, structure, path)
+    assert again.state_event == "corrupt"
+    kept = [p for p in tmp_path.iterdir() if p.name.startswith("state.json.corrupt-")]
+    assert len(kept) == 1 and kept[0].read_bytes() == bad  # kept aside, untouched
+    assert not path.exists()  # nothing is written over it until the next block
+    level, message, _ = again.status()
+    assert level == WARN and "corrupt" in message and str(kept[0]) in message
+    for s in snaps[:20]:
+        again.observe(s, case.time.step)
+    assert path.exists() and kept[0].read_bytes() == bad  # the aside copy survives saving
+    assert again.status()[0] == WARN  # still reported after new blocks
+
+
+def test_state_of_another_layout_is_kept_aside(run, tmp_path: Path) -> None:
+    case, structure, snaps = run
+    path = tmp_path / "state.json"
+    mon = FatigueMonitor(case, structure, path)
+    for s in snaps[:25]:
+        mon.observe(s, case.time.step)
+    mon.close()
+    other = case_from_dict({**_plain(case), "fatigue": {"points": 16}})
+    twin = Twin(other, start_static=False)
+    foreign = FatigueMonitor(other, twin.structure, path)
+    assert foreign.state_event == "mismatch"
+    assert any(p.name.startswith("state.json.mismatch-") for p in tmp_path.iterdir())
+    assert "another case" in foreign.status()[1]
+
+
+def _plain(case) -> dict:
+    from drillriser_ros.model import case_to_dict
+
+    return case_to_dict(case)
+
+
+def test_save_is_atomic_and_checked(tmp_path: Path) -> None:
+    p = tmp_path / "s.json"
+    save_state(p, {"a": [1.0, 0.1 + 0.2]})
+    assert load_state(p) == {"a": [1.0, 0.1 + 0.2]}  # round-trip floats exactly
+    assert [q.name for q in tmp_path.iterdir()] == ["s.json"]  # no temporary left behind
+    assert load_state(tmp_path / "missing.json") is None
+    p.write_text('{"format": "other"}')
+    with pytest.raises(CorruptStateFile) as exc:
+        load_state(p)
+    assert exc.value.kept_as is not None and exc.value.kept_as.exists()
+
+
+def test_viv_monitor_status_names_the_mode(run) -> None:
+    case, _, _ = run
+    u = 1.0
+    rows = ((0.0, u, 0.0), (300.0, u, 0.0))
+    twin = Twin(case, start_static=True)
+    twin.set_inputs(current_profile=np.array(rows))
+    mon = VivMonitor(case, background=True, current=twin.sea.current)
+    assert mon.wait(60.0)
+    level, message, kv = mon.status(twin.sea.current)
+    values = dict(kv)
+    assert level == WARN and f"mode {values['mode']}" in message and "1.00 m/s" in message
+    twin.set_inputs(current_profile=np.array(((0.0, 0.01, 0.0), (300.0, 0.01, 0.0))))
+    level, message, _ = mon.status(twin.sea.current)
+    assert level == OK and "no mode" in message
