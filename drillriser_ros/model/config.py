@@ -266,7 +266,7 @@ class Fatigue:
     #: Length of drillstring above the lower / below the upper flex joint with hot spots [m].
     drillstring_region: float = _f(50.0, "m", 0.0, INF, "drillstring hot-spot region per end")
     #: Length of one counting block of the live monitor [s] (bounded memory).
-    block_length: float = _f(30.0, "s", 1.0, 3600.0, "live rainflow block length",
+    block_length: float = _f(30.0, "s", 0.0, 3600.0, "live rainflow block length",
                              lo_open=True)
     #: Time over which the live damage rate is averaged [s].
     rate_window: float = _f(600.0, "s", 1.0, 86400.0, "live damage-rate averaging window")

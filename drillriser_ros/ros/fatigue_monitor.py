@@ -44,6 +44,8 @@ FATIGUE_TOPIC = "riser/fatigue"
 #: ``life`` [years] (1 / damage_rate, inf when nothing is counted yet), ``viv_damage_rate``
 #: [1/year] (VIV screening at that level, 0 off the riser).
 FATIGUE_FIELDS = ("z", "pipe", "damage_rate", "damage", "life", "viv_damage_rate")
+#: Largest finite FLOAT32 value.
+FLOAT32_MAX = float(np.finfo(np.float32).max)
 PIPE_CODES = {"riser": 0.0, "wellhead": 1.0, "drillstring": 2.0}
 #: Layout keys a state file must match to be adopted.
 STATE_FORMAT = "fatigue-monitor"
@@ -353,6 +355,7 @@ def fatigue_columns(monitor: FatigueMonitor, viv_rate: NDArray | None) -> dict[s
     per_year = rate.damage_per_year if monitor.rate_window() > 0 else np.zeros(z.size)
     with np.errstate(divide="ignore"):
         life = np.where(per_year > 0, 1.0 / np.where(per_year > 0, per_year, 1.0), np.inf)
+    life = np.where(life > FLOAT32_MAX, np.inf, life)  # FLOAT32 field: inf, not an overflow
     return {"z": z, "pipe": np.array([PIPE_CODES[str(p)] for p in rate.pipe]),
             "damage_rate": per_year, "damage": acc.damage, "life": life,
             "viv_damage_rate": viv}
