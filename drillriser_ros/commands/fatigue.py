@@ -90,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
     lv = result.levels
     fat = case.fatigue
     summary = _common.summary_base(NAME, case, twin)
-    worst = {}
+    worst: dict[str, dict[str, Any]] = {}
     for pipe in ("riser", "wellhead", "drillstring"):
         m = lv.pipe == pipe
         if not m.any():
@@ -103,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
                        "life_years": float(lv.life_years[m][j]),
                        "curve": str(lv.curve[m][j]), "scf": result.spots.scf[pipe]}
     required = fat.design_life * fat.safety_factor
-    life = min(w["life_years"] for w in worst.values())
+    life = float(min(w["life_years"] for w in worst.values()))
     summary["fatigue"] = {
         "counted_s": result.duration, "skip_s": skip, "duration_s": duration,
         "hot_spots": result.spots.count, "points_per_level": result.spots.points,
@@ -119,8 +119,8 @@ def run(args: argparse.Namespace) -> int:
 
         written.append(fatigue_figure(_common.figures_dir(out) / "fatigue.png", result,
                                       fat.design_life, fat.safety_factor))
-    w = min(worst.values(), key=lambda v: v["life_years"])
-    where = [p for p, v in worst.items() if v is w][0]
+    where = min(worst, key=lambda p: float(worst[p]["life_years"]))
+    w = worst[where]
     print(f"fatigue: shortest life {w['life_years']:.4g} years ({where} at "
           f"{w['depth_m']:.1f} m depth, {w['curve']}), required {required:g} years "
           f"({'OK' if life >= required else 'NOT met'}); {result.spots.count} hot spots, "

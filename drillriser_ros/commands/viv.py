@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import UserError
 from ..io.tables import write_csv, write_json
 from ..model.twin import Twin
 from ..model.viv import VivScreening, screen, screening_modes
@@ -27,6 +28,9 @@ ORDER = 45
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``drillriser viv``."""
     _common.add_case_arguments(parser)
+    parser.add_argument("--rerun", metavar="FILE.rrd",
+                        help="also write the power-in regions on the riser for the Rerun "
+                             "viewer (open with `rerun FILE.rrd`)")
 
 
 def viv_columns(s: VivScreening) -> dict[str, Any]:
@@ -60,6 +64,16 @@ def run(args: argparse.Namespace) -> int:
     except _common.ENGINE_FAILURES as exc:
         return _common.engine_failure(NAME, exc)
     s = screen(case, modes, twin.sea.current)
+    rrd = None
+    if args.rerun:
+        from ..io.rerun_sink import RerunUnavailable, require_rerun
+        from ..io.rerun_viv import write_viv_rrd
+
+        try:
+            require_rerun()
+        except RerunUnavailable as exc:
+            raise UserError(f"--rerun: {exc}") from None
+        rrd = write_viv_rrd(args.rerun, s, twin.snapshot().riser.position, twin.sea.current)
     written = [write_csv(out / "viv.csv", viv_columns(s)),
                write_csv(out / "viv_profile.csv", profile_columns(s, case.water_depth))]
     summary = _common.summary_base(NAME, case, twin)
@@ -84,6 +98,8 @@ def run(args: argparse.Namespace) -> int:
         "model": "screening (power-in lengths, A/D amplitude, time sharing); not SHEAR7",
     }
     written.append(write_json(out / "summary.json", summary))
+    if rrd is not None:
+        written.append(rrd)
     if not args.no_figures:
         from ..io.fatigue_figures import viv_figure
 

@@ -102,6 +102,9 @@ def test_doc_examples_run(tmp_path, capsys, monkeypatch):
         argv = shlex.split(line)[1:]
         i = argv.index("--out")
         argv[i + 1] = str(tmp_path / argv[i + 1])
+        if "--rerun" in argv:
+            j = argv.index("--rerun")
+            argv[j + 1] = str(tmp_path / "viv.rrd")
         argv += ["--no-figures"]
         if argv[0] == "fatigue":
             argv += SHORT  # 30 s instead of 300 s (the last option wins)
@@ -111,3 +114,4 @@ def test_doc_examples_run(tmp_path, capsys, monkeypatch):
         assert code == 0, err
         assert (tmp_path / shlex.split(line)[shlex.split(line).index("--out") + 1]
                 / "summary.json").is_file()
+    assert (tmp_path / "viv.rrd").stat().st_size > 1000
