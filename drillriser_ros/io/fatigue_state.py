@@ -2,8 +2,10 @@
 
 A state file is JSON ``{"format", "version", "checksum", "payload"}``; ``checksum`` is the
 SHA-256 of the payload's canonical JSON (sorted keys, no spaces), so a truncated, edited or
-bit-flipped file is detected. Floats are written with Python's shortest round-trip repr, so
-a restored state equals the saved one bit for bit.
+bit-flipped file is detected. numpy arrays in the payload are stored as
+``{"__ndarray__": dtype, "shape": [...], "base64": ...}`` of their little-endian bytes and
+floats with Python's shortest round-trip repr, so a restored state equals the saved one bit
+for bit (and a large state is written in milliseconds, not as text numbers).
 
 Writes go to a temporary file in the same directory, are flushed and fsync'ed, then
 ``os.replace``'d over the old file (atomic on POSIX), and the directory is fsync'ed: a crash
@@ -14,6 +16,7 @@ is renamed aside (``<name>.corrupt-<UTC time>``) and reported through
 
 from __future__ import annotations
 
+import base64
 import contextlib
 import hashlib
 import json
@@ -22,6 +25,8 @@ import tempfile
 import time
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 #: Value of the ``format`` key.
 FORMAT = "drillriser-fatigue-state"
@@ -38,6 +43,35 @@ class CorruptStateFile(RuntimeError):
         self.kept_as = kept_as
 
 
+def encode(value: Any) -> Any:
+    """``value`` with numpy arrays replaced by their base64 form (see the module docstring)."""
+    if isinstance(value, np.ndarray):
+        a = np.ascontiguousarray(value)
+        le = a.astype(a.dtype.newbyteorder("<"), copy=False)
+        return {"__ndarray__": le.dtype.str, "shape": list(a.shape),
+                "base64": base64.b64encode(le.tobytes()).decode("ascii")}
+    if isinstance(value, dict):
+        return {str(k): encode(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [encode(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def decode(value: Any) -> Any:
+    """Inverse of :func:`encode`."""
+    if isinstance(value, dict):
+        if "__ndarray__" in value:
+            raw = base64.b64decode(value["base64"].encode("ascii"), validate=True)
+            return np.frombuffer(raw, dtype=np.dtype(value["__ndarray__"])).reshape(
+                value["shape"]).copy()
+        return {k: decode(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [decode(v) for v in value]
+    return value
+
+
 def _canonical(payload: Any) -> bytes:
     return json.dumps(payload, sort_keys=True, separators=(",", ":"),
                       allow_nan=False).encode("utf-8")
@@ -49,11 +83,13 @@ def checksum(payload: Any) -> str:
 
 
 def save_state(path: str | os.PathLike[str], payload: dict[str, Any]) -> Path:
-    """Write ``payload`` (plain JSON types, finite floats) to ``path`` atomically."""
+    """Write ``payload`` (plain JSON types with finite floats, and numpy arrays) to ``path``
+    atomically."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
-    doc = {"format": FORMAT, "version": VERSION, "checksum": checksum(payload),
-           "payload": payload}
+    plain = encode(payload)
+    doc = {"format": FORMAT, "version": VERSION, "checksum": checksum(plain),
+           "payload": plain}
     data = json.dumps(doc, sort_keys=True, allow_nan=False).encode("utf-8")
     fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=".tmp")
     try:
@@ -108,7 +144,9 @@ def load_state(path: str | os.PathLike[str]) -> dict[str, Any] | None:
         payload = doc["payload"]
         if not isinstance(payload, dict) or checksum(payload) != doc.get("checksum"):
             raise ValueError("checksum mismatch")
-    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as exc:
+        payload = decode(payload)
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError,
+            AttributeError) as exc:
         kept = None
         with contextlib.suppress(OSError):
             kept = keep_aside(p)

@@ -167,13 +167,20 @@ class HotSpots:
     def damage(self, ranges: list[NDArray], counts: list[NDArray]) -> NDArray:
         """Miner's sum per hot spot from per-spot ranges [Pa] and counts [H]."""
         out = np.zeros(self.count)
+        sizes = np.array([r.size for r in ranges])
+        if not sizes.any():
+            return out
+        spot = np.repeat(np.arange(self.count), sizes)
+        r_all = np.concatenate(ranges)
+        c_all = np.concatenate(counts)
         for g in GROUPS:
-            curve, t = self.curves.get(g), self.thickness.get(g, 0.0)
+            curve = self.curves.get(g)
             if curve is None:
                 continue
-            for i in self.group(g):
-                if ranges[i].size:
-                    out[i] = curve.damage(ranges[i], counts[i], t)
+            sel = self.pipe[spot] == g
+            if sel.any():
+                n = curve.cycles(r_all[sel], self.thickness.get(g, 0.0))
+                out += np.bincount(spot[sel], weights=c_all[sel] / n, minlength=self.count)
         return out
 
 
@@ -272,27 +279,34 @@ class DamageCounter:
 
     # ------------------------------------------------------------------ state
     def state(self) -> dict:
-        """Plain state (lists and floats) to persist and restore with :meth:`restore`."""
-        return {"damage": self.damage.tolist(),
-                "residue": [r.tolist() for r in self.residue],
+        """State to persist and restore with :meth:`restore`: damage [H], the residues
+        concatenated with their offsets [H + 1], counted time [s], closed cycles."""
+        sizes = np.array([r.size for r in self.residue], dtype=np.int64)
+        return {"damage": self.damage.copy(),
+                "residue_values": (np.concatenate(self.residue) if sizes.sum()
+                                   else np.zeros(0)),
+                "residue_offsets": np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64),
                 "duration_s": self.duration, "cycles": self.cycles}
 
     def restore(self, state: dict) -> None:
         """Adopt a :meth:`state`; raises ValueError when it does not fit these hot spots."""
         dmg = np.asarray(state["damage"], float)
-        res = state["residue"]
-        if dmg.shape != (self.spots.count,) or len(res) != self.spots.count:
+        values = np.asarray(state["residue_values"], float)
+        offsets = np.asarray(state["residue_offsets"], np.int64)
+        if dmg.shape != (self.spots.count,) or offsets.shape != (self.spots.count + 1,):
             raise ValueError(f"state has {dmg.size} hot spots, this model {self.spots.count}")
         if not np.all(np.isfinite(dmg)) or np.any(dmg < 0):
             raise ValueError("state damage must be finite and >= 0")
-        residue = [np.asarray(r, float) for r in res]
-        if any(r.ndim != 1 or not np.all(np.isfinite(r)) for r in residue):
-            raise ValueError("state residue must be finite lists")
+        if offsets[0] != 0 or offsets[-1] != values.size or np.any(np.diff(offsets) < 0):
+            raise ValueError("state residue offsets are inconsistent")
+        if not np.all(np.isfinite(values)):
+            raise ValueError("state residue must be finite")
         duration = float(state["duration_s"])
         if not (math.isfinite(duration) and duration >= 0):
             raise ValueError("state duration must be finite and >= 0")
-        self.damage = dmg
-        self.residue = residue
+        self.damage = dmg.copy()
+        self.residue = [values[a:b].copy() for a, b in zip(offsets[:-1], offsets[1:],
+                                                           strict=True)]
         self.duration = duration
         self.cycles = float(state.get("cycles", 0.0))
 

@@ -18,6 +18,7 @@ level; messages are built lazily through :mod:`drillriser_ros.ros.conversions`).
 from __future__ import annotations
 
 import math
+import queue
 import threading
 from collections import deque
 from pathlib import Path
@@ -60,10 +61,14 @@ class FatigueMonitor:
         The case and the twin's structure (node levels and sections).
     state_path
         State file to continue from and save to (None: nothing persisted).
+    threaded
+        Count full blocks and save the state on a worker thread, so :meth:`observe` (called
+        on the engine's step) only copies the stress components of the snapshot. Off for
+        replay, where the counting must happen at the same step every run.
     """
 
     def __init__(self, case: Case, structure: Structure,
-                 state_path: str | Path | None = None) -> None:
+                 state_path: str | Path | None = None, threaded: bool = False) -> None:
         self.case = case
         self.spots = hot_spots(case, structure)
         self.counter = DamageCounter(self.spots)
@@ -72,7 +77,11 @@ class FatigueMonitor:
         self._recent: deque[tuple[float, NDArray]] = deque(maxlen=blocks)
         self._buf: list[NDArray] = []
         self._buf_time = 0.0
-        self._lock = threading.Lock()
+        self._lock = threading.Lock()  # counter, recent blocks, state events
+        self._buf_lock = threading.Lock()  # the block being filled
+        self._queue: queue.Queue[tuple[NDArray, float] | None] = queue.Queue()
+        self._worker: threading.Thread | None = None
+        self._closed = False
         self.blocks = 0
         self.state_path = Path(state_path) if state_path else None
         #: What happened to the state file at start: "none", "new", "loaded", "corrupt",
@@ -83,6 +92,10 @@ class FatigueMonitor:
         self.last_save_error = ""
         if self.state_path is not None:
             self._load()
+        if threaded:
+            self._worker = threading.Thread(target=self._work, name="drillriser-fatigue",
+                                            daemon=True)
+            self._worker.start()
 
     # ------------------------------------------------------------------ state file
     def layout(self) -> dict[str, Any]:
@@ -152,35 +165,71 @@ class FatigueMonitor:
 
     # ------------------------------------------------------------------ counting
     def observe(self, snap: Snapshot, dt: float) -> bool:
-        """Take one model step's snapshot lasting ``dt`` [s]; True when a block was counted."""
-        with self._lock:
-            self._buf.append(self.spots.components(snap))
+        """Take one model step's snapshot lasting ``dt`` [s]; True when a block was full
+        (counted now, or handed to the worker thread)."""
+        comp = self.spots.components(snap)
+        with self._buf_lock:
+            self._buf.append(comp)
             self._buf_time += float(dt)
             if self._buf_time < self.block_length - 1e-9:
                 return False
-            self._count_block()
-        self.save()
+            block, duration = self._take()
+        if self._worker is not None:
+            self._queue.put((block, duration))
+        else:
+            self._count(block, duration)
+            self.save()
         return True
 
-    def _count_block(self) -> None:
-        if not self._buf:
-            return
-        added = self.counter.add_block(self.spots.stresses(np.asarray(self._buf)),
-                                       self._buf_time)
-        self._recent.append((self._buf_time, added))
-        self.blocks += 1
+    def _take(self) -> tuple[NDArray, float]:
+        block, duration = np.asarray(self._buf), self._buf_time
         self._buf = []
         self._buf_time = 0.0
+        return block, duration
+
+    def _count(self, comps: NDArray, duration: float) -> None:
+        if comps.shape[0] == 0:
+            return
+        stresses = self.spots.stresses(comps)
+        with self._lock:
+            added = self.counter.add_block(stresses, duration)
+            self._recent.append((duration, added))
+            self.blocks += 1
+
+    def _work(self) -> None:
+        while True:
+            item = self._queue.get()
+            try:
+                if item is None:
+                    return
+                self._count(*item)
+                self.save()
+            finally:
+                self._queue.task_done()
+
+    @property
+    def pending(self) -> int:
+        """Full blocks waiting for the worker thread."""
+        return self._queue.qsize()
 
     def flush(self) -> None:
-        """Count the partial block now (e.g. before a shutdown) and save."""
-        with self._lock:
-            self._count_block()
+        """Count every full block and the partial one now (e.g. before a shutdown); save."""
+        if self._worker is not None:
+            self._queue.join()
+        with self._buf_lock:
+            block, duration = self._take()
+        self._count(block, duration)
         self.save()
 
     def close(self) -> None:
-        """Flush and save (idempotent)."""
+        """Flush, save and stop the worker thread (idempotent)."""
+        if self._closed:
+            return
         self.flush()
+        self._closed = True
+        if self._worker is not None:
+            self._queue.put(None)
+            self._worker.join(10.0)
 
     # ------------------------------------------------------------------ results
     def rate_window(self) -> float:
@@ -209,6 +258,7 @@ class FatigueMonitor:
             ("design_life_years", fmt(fat.design_life)),
             ("safety_factor", fmt(fat.safety_factor)),
             ("counted_s", fmt(self.counter.duration)), ("blocks", str(self.blocks)),
+            ("blocks_pending", str(self.pending)),
             ("state_file", str(self.state_path or "")), ("state", self.state_event)]
         if self.save_errors:
             kv += [("save_errors", str(self.save_errors)),
@@ -388,7 +438,7 @@ class NodeHook:
             description="period of riser/fatigue [s]"))
         self.node = node
         path = str(node.get_parameter("fatigue.state_file").value or "") or None
-        self.fatigue = FatigueMonitor(node.case, node.twin.structure, path)
+        self.fatigue = FatigueMonitor(node.case, node.twin.structure, path, threaded=True)
         self.viv = VivMonitor(node.case, background=True, current=node.twin.sea.current)
         from .node import STATE_QOS
 

@@ -70,6 +70,7 @@ def test_state_survives_a_restart(run, tmp_path: Path) -> None:
     first.close()  # the part block is counted and saved
     saved = load_state(path)
     assert saved is not None and saved["counter"]["duration_s"] == pytest.approx(7.0)
+    np.testing.assert_array_equal(saved["counter"]["damage"], first.counter.damage)
 
     second = FatigueMonitor(case, structure, path)  # the restart
     assert second.state_event == "loaded"
@@ -106,11 +107,12 @@ def test_corrupt_state_file_is_reported_and_kept_aside(run, tmp_path: Path,
     good = path.read_bytes()
     if damage == "truncate":
         bad = good[: len(good) // 2]
-    elif damage == "bitflip":  # a digit of a damage value changes: only the checksum sees it
-        doc = json.loads(good)
+    elif damage == "bitflip":  # one character of the damage array changes: valid JSON and
+        doc = json.loads(good)  # valid base64, only the checksum sees it
         d = doc["payload"]["counter"]["damage"]
-        k = int(np.argmax(d))
-        d[k] = d[k] * 1.5
+        k = len(d["base64"]) // 2
+        d["base64"] = d["base64"][:k] + ("B" if d["base64"][k] == "A" else "A") + \
+            d["base64"][k + 1:]
         bad = json.dumps(doc).encode()
     else:
         bad = b"\x00\xff not json"
@@ -152,8 +154,12 @@ def _plain(case) -> dict:
 
 def test_save_is_atomic_and_checked(tmp_path: Path) -> None:
     p = tmp_path / "s.json"
-    save_state(p, {"a": [1.0, 0.1 + 0.2]})
-    assert load_state(p) == {"a": [1.0, 0.1 + 0.2]}  # round-trip floats exactly
+    arr = np.array([1e-300, 0.1 + 0.2, 5e17])
+    save_state(p, {"a": [1.0, 0.1 + 0.2], "x": arr, "i": np.arange(3)})
+    back = load_state(p)
+    assert back is not None and back["a"] == [1.0, 0.1 + 0.2]  # floats round-trip exactly
+    np.testing.assert_array_equal(back["x"], arr)
+    assert back["i"].dtype == np.arange(3).dtype
     assert [q.name for q in tmp_path.iterdir()] == ["s.json"]  # no temporary left behind
     assert load_state(tmp_path / "missing.json") is None
     p.write_text('{"format": "other"}')
