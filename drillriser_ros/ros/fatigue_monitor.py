@@ -77,7 +77,7 @@ class FatigueMonitor:
         self._recent: deque[tuple[float, NDArray]] = deque(maxlen=blocks)
         self._buf: list[NDArray] = []
         self._buf_time = 0.0
-        self._lock = threading.Lock()  # counter, recent blocks, state events
+        self._lock = threading.RLock()  # counter, recent blocks (re-entered by the readers)
         self._buf_lock = threading.Lock()  # the block being filled
         self._queue: queue.Queue[tuple[NDArray, float] | None] = queue.Queue()
         self._worker: threading.Thread | None = None
@@ -234,7 +234,8 @@ class FatigueMonitor:
     # ------------------------------------------------------------------ results
     def rate_window(self) -> float:
         """Time the present damage rate is averaged over [s]."""
-        return float(sum(d for d, _ in self._recent))
+        with self._lock:
+            return float(sum(d for d, _ in self._recent))
 
     def rate_table(self) -> LevelTable:
         """Damage rate per level over the recent blocks (``damage_per_year``)."""
@@ -271,7 +272,7 @@ class FatigueMonitor:
             f"; {self.state_message}"
         if self.save_errors:
             note += f"; state not saved ({self.last_save_error})"
-        if not self._recent:
+        if self.rate_window() <= 0:
             level = WARN if note else OK
             return level, f"collecting the first {self.block_length:g} s block{note}", kv
         rate = self.rate_table()
