@@ -87,3 +87,45 @@ def test_band_length_of_linear_pieces() -> None:
 def test_diameter_is_the_hydrodynamic_one() -> None:
     case = case_from_dict({"riser": {"hydrodynamic_diameter": 1.3}})
     np.testing.assert_array_equal(hydrodynamic_diameter(case, np.array([0.0, 5.0])), 1.3)
+
+
+def test_screening_damage_rate_of_a_pinned_beam_mode_matches_the_closed_form() -> None:
+    """Weightless pinned-pinned riser (no tension, no flex joints): mode n is sin(n pi z / L),
+    so the screening amplitude A gives the stress range 2 SCF E (D/2) A (n pi / L)^2 at the
+    antinodes, counted f_n times a second. A uniform current tuned to mode 3 excites it
+    alone (f_2 / f_3 = 0.44, f_4 / f_3 = 1.78 lie outside the +-20 % band)."""
+    import math
+
+    from drillriser_ros.model.fatigue import SECONDS_PER_YEAR
+    from drillriser_ros.model.sn_curves import sn_curve
+
+    span, n = 300.0, 3
+    base = {"water_depth": span, "gravity": 0.0, "drillstring": {"enabled": False},
+            "riser": {"upper_joint_stiffness": 0.0, "lower_joint_stiffness": 0.0},
+            "mesh": {"elements": 60}, "environment": {"wind": {"speed": 0.0}}}
+    probe = case_from_dict({**base, "environment": {"wind": {"speed": 0.0}, "current": {
+        "profile": [[0.0, 0.1, 0.0], [span, 0.1, 0.0]]}}})
+    twin = Twin(probe, start_static=True)
+    modes = screening_modes(probe, twin)
+    d = probe.riser.outer_diameter
+    s0 = screen(probe, modes, twin.sea.current)
+    f3 = float(s0.frequency[n - 1])  # the cross-flow modes are 1, 2, 3, ... in order
+    u = f3 * d / probe.viv.strouhal
+    case = case_from_dict({**base, "environment": {"wind": {"speed": 0.0}, "current": {
+        "profile": [[0.0, u, 0.0], [span, u, 0.0]]}}})
+    twin = Twin(case, start_static=True)
+    s = screen(case, modes, twin.sea.current)
+    assert s.excited.sum() == 1 and s.excited[n - 1]
+    # the closed-form frequency of a pinned-pinned beam: (n pi / L)^2 sqrt(EI / m) / 2 pi
+    sec = twin.structure.riser
+    f_closed = (n * math.pi / span) ** 2 * math.sqrt(sec.bending_stiffness
+                                                     / sec.mass_per_length) / (2 * math.pi)
+    assert f3 == pytest.approx(f_closed, rel=2e-3)  # 20 cubic elements per half wave
+    amp = case.viv.amplitude_ratio * d
+    dsigma = 2 * case.fatigue.riser_scf * case.riser.youngs_modulus * d / 2 * amp \
+        * (n * math.pi / span) ** 2
+    curve = sn_curve(case.fatigue.riser_curve, case.fatigue.riser_environment)
+    closed = f3 * SECONDS_PER_YEAR / float(curve.cycles(dsigma, case.riser.wall_thickness))
+    # second differences on 5 m elements: |phi''| low by (k h)^2 / 12 = 0.2 %, damage by
+    # m times that (m = 3 or 5): 1 %
+    assert s.max_damage_rate == pytest.approx(closed, rel=0.015)
