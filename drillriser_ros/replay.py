@@ -332,7 +332,7 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
         twin.reset(case.time.start_from_static)
     monitor = SafetyMonitor(case, prm.limits_from(params), twin.structure.tributary)
     outputs = _Outputs(logger, case, settings, params, hardware_id, node_name)
-    from .ros.fatigue_monitor import ReplayHook  # issue 13: fatigue and VIV monitoring
+    from .ros.fatigue_hooks import ReplayHook  # issue 13: fatigue and VIV monitoring
     fatigue = ReplayHook(case, twin, logger)
     failures = 0
     last_failure = ""

@@ -11,8 +11,8 @@ level; messages are built lazily through :mod:`drillriser_ros.ros.conversions`).
 * :class:`VivMonitor` screens the present current profile against the modes
   (:mod:`drillriser_ros.model.viv`) and gives the ``viv`` status: WARN naming the best-ranked
   likely excited mode and the current speed over its power-in region.
-* :class:`NodeHook` / :class:`ReplayHook` wire both into the live node and into replay, and
-  publish ``riser/fatigue`` (PointCloud2, see :data:`FATIGUE_FIELDS`).
+* :mod:`drillriser_ros.ros.fatigue_hooks` wires both into the live node and into replay, and
+  publishes ``riser/fatigue`` (PointCloud2, see :data:`FATIGUE_FIELDS`).
 """
 
 from __future__ import annotations
@@ -417,102 +417,3 @@ def fatigue_cloud(monitor: FatigueMonitor, viv_rate: NDArray | None, hdr: Any) -
     from . import conversions as conv
 
     return conv.pack_cloud(fatigue_columns(monitor, viv_rate), hdr)
-
-
-# ---------------------------------------------------------------------- hooks
-class NodeHook:
-    """Fatigue and VIV monitoring inside :class:`~drillriser_ros.ros.node.TwinNode`.
-
-    Declares the node parameters ``fatigue.state_file`` (string, '' = not persisted) and
-    ``fatigue.publish_period`` [s]; creates ``riser/fatigue``; adds the ``fatigue`` and
-    ``viv`` statuses to the node's diagnostics updater.
-    """
-
-    def __init__(self, node: Any) -> None:
-        from rcl_interfaces.msg import ParameterDescriptor
-        from sensor_msgs.msg import PointCloud2
-
-        node.declare_parameter("fatigue.state_file", "", ParameterDescriptor(
-            description="fatigue state file to continue from and save to ('' = none)",
-            read_only=True))
-        node.declare_parameter("fatigue.publish_period", 1.0, ParameterDescriptor(
-            description="period of riser/fatigue [s]"))
-        self.node = node
-        path = str(node.get_parameter("fatigue.state_file").value or "") or None
-        self.fatigue = FatigueMonitor(node.case, node.twin.structure, path, threaded=True)
-        self.viv = VivMonitor(node.case, background=True, current=node.twin.sea.current)
-        from .node import STATE_QOS
-
-        self.pub = node.create_publisher(PointCloud2, FATIGUE_TOPIC, STATE_QOS)
-        self._last_publish = -math.inf
-        node.updater.add(self.statuses)
-        node.get_logger().info(f"fatigue: {self.fatigue.spots.count} hot spots, "
-                               f"{self.fatigue.state_message}")
-
-    def observe(self, snap: Snapshot, dt: float) -> None:
-        """After every model step."""
-        self.fatigue.observe(snap, dt)
-
-    def publish(self, hdr: Any, stamp_ns: int, now: float) -> None:
-        """From the publish timer: ``riser/fatigue`` every ``fatigue.publish_period``."""
-        period = float(self.node.get_parameter("fatigue.publish_period").value)
-        if now - self._last_publish < period - 1e-9:
-            return
-        self._last_publish = now
-        self.node._publish(self.pub, FATIGUE_TOPIC,
-                           fatigue_cloud(self.fatigue, self.viv.damage_rate(), hdr), stamp_ns)
-
-    def statuses(self) -> list:
-        """The ``fatigue`` and ``viv`` statuses."""
-        up = self.node.updater
-        out = [up.status("fatigue", *self.fatigue.status())]
-        out.append(up.status("viv", *self.viv.status(self.node.twin.sea.current)))
-        return out
-
-    def close(self) -> None:
-        """Count the partial block and save the state."""
-        self.fatigue.close()
-
-
-class ReplayHook:
-    """The same monitoring in :func:`drillriser_ros.replay.replay` (modes computed at once,
-    so a replay is deterministic)."""
-
-    def __init__(self, case: Case, twin: Any, logger: Any,
-                 state_path: str | Path | None = None) -> None:
-        from .node import STATE_QOS
-
-        self.twin = twin
-        self.logger = logger
-        self.fatigue = FatigueMonitor(case, twin.structure, state_path)
-        self.viv = VivMonitor(case, background=False, current=twin.sea.current)
-        self._last_publish = -math.inf
-        logger.add_topic(FATIGUE_TOPIC, "sensor_msgs/msg/PointCloud2", STATE_QOS)
-
-    def observe(self, snap: Snapshot, dt: float) -> None:
-        """After every model step."""
-        self.fatigue.observe(snap, dt)
-
-    def statuses(self, updater: Any) -> list:
-        """The ``fatigue`` and ``viv`` statuses."""
-        return [updater.status("fatigue", *self.fatigue.status()),
-                updater.status("viv", *self.viv.status(self.twin.sea.current))]
-
-    def publish(self, stamp_ns: int, now: float, period: float = 1.0) -> None:
-        """Write ``riser/fatigue`` at ``stamp_ns`` (model time ``now`` [s]) every ``period``."""
-        if now - self._last_publish < period - 1e-9:
-            return
-        self._last_publish = now
-        from builtin_interfaces.msg import Time
-
-        from . import conversions as conv
-
-        sec, nsec = divmod(stamp_ns, 1_000_000_000)
-        hdr = conv.header(Time(sec=int(sec), nanosec=int(nsec)), conv.FRAME_ID)
-        self.logger.log(FATIGUE_TOPIC, fatigue_cloud(self.fatigue, self.viv.damage_rate(), hdr),
-                        stamp_ns)
-
-    def close(self) -> None:
-        """Count the partial block and save the state."""
-        self.fatigue.close()
-

@@ -43,7 +43,7 @@ from ..model.twin import Twin
 from . import conversions as conv
 from . import params as prm
 from .diagnostics import Status, Updater, check_status, fmt
-from .fatigue_monitor import NodeHook as FatigueHook
+from .fatigue_hooks import NodeHook as FatigueHook
 from .inputs import TOPICS, InputSet
 
 #: Node name (the params-file key).
@@ -218,7 +218,7 @@ class TwinNode(Node):
         self.updater.add(self._input_statuses)
         self.updater.add(self._solver_statuses)
         self.updater.add(self._recording_statuses)
-        # ---- fatigue and VIV monitoring (issue 13, all in ros/fatigue_monitor.py)
+        # ---- fatigue and VIV monitoring (issue 13: ros/fatigue_hooks.py)
         self.fatigue = FatigueHook(self)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
