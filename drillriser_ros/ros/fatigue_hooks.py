@@ -8,7 +8,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from ..model.config import Case
+from ..model.config import Case, with_overrides
 from ..model.postpro import Snapshot
 from .fatigue_monitor import FATIGUE_TOPIC, FatigueMonitor, VivMonitor, fatigue_cloud
 
@@ -33,6 +33,7 @@ class NodeHook:
         self.node = node
         path = str(node.get_parameter("fatigue.state_file").value or "") or None
         self.fatigue = FatigueMonitor(node.case, node.twin.structure, path, threaded=True)
+        self._operating = self._operating_values()
         self.viv = VivMonitor(node.case, background=True, current=node.twin.sea.current)
         from .node import STATE_QOS
 
@@ -55,8 +56,26 @@ class NodeHook:
         self.node._publish(self.pub, FATIGUE_TOPIC,
                            fatigue_cloud(self.fatigue, self.viv.damage_rate(), hdr), stamp_ns)
 
+    def _operating_values(self) -> dict[str, float]:
+        """The operator's live top tensions and weight on bit as case keys."""
+        get = self.node.get_parameter
+        return {"riser.top_tension_ratio": float(get("operating.riser_top_tension_ratio").value),
+                "drillstring.top_tension_ratio":
+                    float(get("operating.drillstring_top_tension_ratio").value),
+                "drillstring.weight_on_bit": float(get("operating.weight_on_bit").value)}
+
+    def _follow_operating(self) -> None:
+        """Recompute the VIV modes (in the background) after a change of top tension."""
+        now = self._operating_values()
+        if now == self._operating:
+            return
+        self._operating = now
+        case = with_overrides(self.node.case, now)
+        self.viv = VivMonitor(case, background=True, current=self.node.twin.sea.current)
+
     def statuses(self) -> list:
         """The ``fatigue`` and ``viv`` statuses."""
+        self._follow_operating()
         up = self.node.updater
         out = [up.status("fatigue", *self.fatigue.status())]
         out.append(up.status("viv", *self.viv.status(self.node.twin.sea.current)))

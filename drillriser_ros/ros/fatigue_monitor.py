@@ -83,6 +83,8 @@ class FatigueMonitor:
         self._worker: threading.Thread | None = None
         self._closed = False
         self.blocks = 0
+        #: Snapshots left out because a stress component was not finite.
+        self.skipped = 0
         self.state_path = Path(state_path) if state_path else None
         #: What happened to the state file at start: "none", "new", "loaded", "corrupt",
         #: "mismatch", and a message for the status.
@@ -168,6 +170,9 @@ class FatigueMonitor:
         """Take one model step's snapshot lasting ``dt`` [s]; True when a block was full
         (counted now, or handed to the worker thread)."""
         comp = self.spots.components(snap)
+        if not np.all(np.isfinite(comp)):  # never let a bad state poison the history
+            self.skipped += 1
+            return False
         with self._buf_lock:
             self._buf.append(comp)
             self._buf_time += float(dt)
@@ -259,7 +264,7 @@ class FatigueMonitor:
             ("design_life_years", fmt(fat.design_life)),
             ("safety_factor", fmt(fat.safety_factor)),
             ("counted_s", fmt(self.counter.duration)), ("blocks", str(self.blocks)),
-            ("blocks_pending", str(self.pending)),
+            ("blocks_pending", str(self.pending)), ("skipped_steps", str(self.skipped)),
             ("state_file", str(self.state_path or "")), ("state", self.state_event)]
         if self.save_errors:
             kv += [("save_errors", str(self.save_errors)),

@@ -182,3 +182,15 @@ def test_viv_monitor_status_names_the_mode(run) -> None:
     twin.set_inputs(current_profile=np.array(((0.0, 0.01, 0.0), (300.0, 0.01, 0.0))))
     level, message, _ = mon.status(twin.sea.current)
     assert level == OK and "no mode" in message
+
+
+def test_non_finite_snapshots_are_left_out_and_counted(run) -> None:
+    import dataclasses
+
+    case, structure, snaps = run
+    mon = FatigueMonitor(case, structure)
+    bad = dataclasses.replace(snaps[0], riser=dataclasses.replace(
+        snaps[0].riser, moment=np.full_like(snaps[0].riser.moment, np.nan)))
+    assert mon.observe(bad, case.time.step) is False
+    assert mon.skipped == 1 and mon._buf == []
+    assert dict(mon.status()[2])["skipped_steps"] == "1"

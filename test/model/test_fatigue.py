@@ -144,3 +144,24 @@ def test_hot_spot_stress_formula(small) -> None:
     assert ds_z.min() == 0.0 and ds_z.max() == case.water_depth
     assert np.all((ds_z <= case.fatigue.drillstring_region)
                   | (ds_z >= case.water_depth - case.fatigue.drillstring_region))
+
+
+def test_residue_cap_keeps_memory_bounded_and_the_damage(small) -> None:
+    # a growing oscillation closes no cycle: without the cap the residue would hold it all
+    from drillriser_ros.model.fatigue import MAX_RESIDUE
+
+    case, twin = small
+    spots = hot_spots(case, twin.structure)
+    k = np.arange(3 * MAX_RESIDUE)
+    y = (-1.0) ** k * (1e6 + 1e4 * k)
+    data = np.zeros((y.size, spots.count))
+    data[:, 0] = y
+    counter = DamageCounter(spots)
+    for a in range(0, y.size, 100):
+        counter.add_block(data[a:a + 100], 10.0)
+    assert counter.residue[0].size <= MAX_RESIDUE
+    curve = spots.curves["riser"]
+    r, c = rainflow(y)
+    assert np.all(c == 0.5)  # only half cycles, as expected
+    assert counter.total_damage()[0] == pytest.approx(
+        curve.damage(r, c, spots.thickness["riser"]), rel=1e-12)

@@ -47,6 +47,16 @@ def test_node_counts_fatigue_persists_it_and_continues_after_a_restart(harness_f
     assert dict((kv.key, kv.value) for kv in st.values)["state"] == "new"
     viv = h.status("viv")
     assert viv is not None and viv.message  # a light current: screened, OK or WARN
+    # an operator's top tension change recomputes the VIV modes for the new tension
+    from rclpy.parameter import Parameter
+
+    old_viv = h.node.fatigue.viv
+    assert h.node.set_parameters([Parameter("operating.riser_top_tension_ratio",
+                                            value=1.6)])[0].successful
+    h.advance(1.2, until=lambda: h.node.fatigue.viv is not old_viv)
+    assert h.node.fatigue.viv is not old_viv
+    assert h.node.fatigue.viv.case.riser.top_tension_ratio == 1.6
+    assert h.node.fatigue.viv.wait(60.0)
     counted = mon.counter.duration
     damage = mon.counter.damage.copy()
     h.close()  # destroy_node saves the state (part block included)
