@@ -16,6 +16,8 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 
 #: Colour of the wellhead hot spot.
 WELLHEAD_COLOUR = "tab:red"
+#: Span of the damage-rate axis below the largest rate [-].
+DYNAMIC_RANGE = 1e-10
 #: Most modal frequencies drawn as vertical lines in the VIV figure.
 MODE_LINES = 60
 
@@ -28,7 +30,10 @@ def fatigue_figure(path: str | Path, result: FatigueResult, design_life: float,
     L = result.case.water_depth
     fig, axes = new_figure(1, 1, size=(5.6, 6.4))
     ax = axes[0, 0]
-    floor = 1e-12
+    top = float(np.nanmax(lv.damage_per_year)) if lv.damage_per_year.size else 0.0
+    allow = 1.0 / (design_life * safety_factor)
+    #: rates below DYNAMIC_RANGE x the largest one (or the allowable) sit on the left edge
+    floor = max(top, allow) * DYNAMIC_RANGE
     for pipe, colour, style in (("riser", RISER_COLOUR, "-"), ("drillstring", DS_COLOUR, "o"),
                                 ("wellhead", WELLHEAD_COLOUR, "s")):
         m = lv.pipe == pipe
@@ -39,11 +44,11 @@ def fatigue_figure(path: str | Path, result: FatigueResult, design_life: float,
             ax.plot(rate, L - lv.z[m], style, color=colour, lw=1.4, label=f"{pipe} (worst point)")
         else:
             ax.plot(rate, L - lv.z[m], style, color=colour, ms=4, label=pipe)
-    allow = 1.0 / (design_life * safety_factor)
     ax.axvline(allow, color="k", ls="--", lw=1.0,
                label=f"allowable 1/({design_life:g} y x {safety_factor:g})")
     ax.set_xscale("log")
-    ax.set_xlabel("fatigue damage per year [1/year]")
+    ax.set_xlim(floor / 2, max(top, allow) * 5)
+    ax.set_xlabel(f"fatigue damage per year [1/year] (below {floor:.0e}: at the left edge)")
     depth_axis(ax, L)
     ax.set_title(f"{result.case.name}: fatigue damage rate ({result.duration:.0f} s counted)",
                  fontsize=10)
