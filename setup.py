@@ -66,6 +66,7 @@ CORE_PINNED = [
     "pyyaml==6.0.4",
     "numba==0.68.1",
     "llvmlite==0.50.0",
+    "fatpack==0.7.8",
 ]
 
 setup(
@@ -89,6 +90,7 @@ setup(
         "scipy>=1.13",
         "pyyaml>=6.0",
         "numba>=0.60",
+        "fatpack>=0.7.8",
     ],
     extras_require={
         "ros": ROS_REQUIRES,
