@@ -29,6 +29,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from numba import njit
+
 #: Natural frequency of the follower's tracking loop [rad/s].
 FOLLOWER_BANDWIDTH = 8.0
 #: Longest internal integration step of the follower [s] (keeps the loop stable and exact).
@@ -134,6 +136,78 @@ def new_sample(previous: TargetSample | None, position: Vec, t: float, max_speed
     return TargetSample((x, y), (vx, vy), (ax, ay), t, tuple(hist), (jx, jy))
 
 
+@njit(cache=True, nogil=True)
+def _follow_kernel(px: float, py: float, vx: float, vy: float, t0: float, tx: float, ty: float,
+                   tvx: float, tvy: float, tax: float, tay: float, tjx: float, tjy: float,
+                   t: float, dt: float, vmax: float, amax: float,
+                   awave: float) -> tuple[float, float, float, float, float, float]:
+    """The internal steps of :func:`follow` on plain floats (target as Taylor coefficients
+    about its sample time t0)."""
+    n = max(1, math.ceil(dt / INTERNAL_STEP - 1e-9))
+    h = dt / n
+    kv = min(2.0 * FOLLOWER_BANDWIDTH, 1.0 / h)
+    kp = 0.5 * FOLLOWER_BANDWIDTH
+    brake = 2.0 * BRAKING_MARGIN * amax
+    ax = 0.0
+    ay = 0.0
+    for i in range(n):
+        tau = t + (i + 1) * h - t0
+        if tau < 0.0:
+            tau = 0.0
+        held = tau > EXTRAPOLATION_HORIZON
+        if held:
+            tau = EXTRAPOLATION_HORIZON
+        t2 = 0.5 * tau * tau
+        t3 = tau * t2 / 3.0
+        rx = tx + tvx * tau + tax * t2 + tjx * t3
+        ry = ty + tvy * tau + tay * t2 + tjy * t3
+        if held:
+            rvx = rvy = rax = ray = 0.0
+        else:
+            rvx = tvx + tax * tau + tjx * t2
+            rvy = tvy + tay * tau + tjy * t2
+            rax = tax + tjx * tau
+            ray = tay + tjy * tau
+        ex = rx - (px + vx * h)
+        ey = ry - (py + vy * h)
+        dist = math.sqrt(ex * ex + ey * ey)
+        wx = rvx
+        wy = rvy
+        if dist > 0.0:
+            close = min(kp * dist, math.sqrt(brake * dist)) / dist
+            wx += ex * close
+            wy += ey * close
+        sp = math.sqrt(wx * wx + wy * wy)
+        if sp > vmax:
+            wx *= vmax / sp
+            wy *= vmax / sp
+        fx = kv * (wx - vx)
+        fy = kv * (wy - vy)
+        am = math.sqrt(fx * fx + fy * fy)
+        if am > amax:
+            fx *= amax / am
+            fy *= amax / am
+        am = math.sqrt(rax * rax + ray * ray)
+        if am > awave:
+            rax *= awave / am
+            ray *= awave / am
+        ax = rax + fx
+        ay = ray + fy
+        px += vx * h + 0.5 * ax * h * h
+        py += vy * h + 0.5 * ay * h * h
+        vx += ax * h
+        vy += ay * h
+        sp = math.sqrt(vx * vx + vy * vy)
+        if sp > vmax:  # round-off at the bound
+            vx *= vmax / sp
+            vy *= vmax / sp
+    return px, py, vx, vy, ax, ay
+
+
+#: Distance [m] and speed [m/s] below which the follower counts as at rest on a still target.
+REST_TOLERANCE = 1e-9
+
+
 def follow(x: Vec, v: Vec, target: TargetSample, t: float, dt: float, max_speed: float,
            max_acceleration: float, max_wave_acceleration: float) -> tuple[Vec, Vec, Vec]:
     """Advance the applied offset x [m] with velocity v [m/s] from model time t by dt [s].
@@ -146,44 +220,13 @@ def follow(x: Vec, v: Vec, target: TargetSample, t: float, dt: float, max_speed:
         ``max_wave_acceleration``) plus the loop's correction (at most ``max_acceleration``);
         the speed is bounded by ``max_speed``.
     """
-    if v == (0.0, 0.0) and target.velocity == (0.0, 0.0) and \
-            target.acceleration == (0.0, 0.0) and (x[0], x[1]) == target.position:
-        return x, v, (0.0, 0.0)  # at rest on a still target
-    n = max(1, math.ceil(dt / INTERNAL_STEP - 1e-9))
-    h = dt / n
-    kv = min(2.0 * FOLLOWER_BANDWIDTH, 1.0 / h)
-    kp = 0.5 * FOLLOWER_BANDWIDTH
-    amax, vmax = max_acceleration, max_speed
-    brake = 2.0 * BRAKING_MARGIN * amax
-    px, py = x
-    vx, vy = v
-    ax = ay = 0.0
-    for i in range(n):
-        th = t + (i + 1) * h
-        (rx, ry), (rvx, rvy), (rax, ray) = target.at(th)
-        ex, ey = rx - (px + vx * h), ry - (py + vy * h)
-        dist = math.hypot(ex, ey)
-        wx, wy = rvx, rvy
-        if dist > 0.0:
-            close = min(kp * dist, math.sqrt(brake * dist)) / dist
-            wx += ex * close
-            wy += ey * close
-        sp = math.hypot(wx, wy)
-        if sp > vmax:
-            wx, wy = wx * vmax / sp, wy * vmax / sp
-        fx, fy = kv * (wx - vx), kv * (wy - vy)
-        am = math.hypot(fx, fy)
-        if am > amax:
-            fx, fy = fx * amax / am, fy * amax / am
-        am = math.hypot(rax, ray)
-        if am > max_wave_acceleration:
-            rax, ray = rax * max_wave_acceleration / am, ray * max_wave_acceleration / am
-        ax, ay = rax + fx, ray + fy
-        px += vx * h + 0.5 * ax * h * h
-        py += vy * h + 0.5 * ay * h * h
-        vx += ax * h
-        vy += ay * h
-        sp = math.hypot(vx, vy)
-        if sp > vmax:  # round-off at the bound
-            vx, vy = vx * vmax / sp, vy * vmax / sp
+    (tx, ty), (tvx, tvy), (tax, tay), (tjx, tjy) = (target.position, target.velocity,
+                                                    target.acceleration, target.jerk)
+    if tvx == tvy == tax == tay == tjx == tjy == 0.0 and \
+            abs(x[0] - tx) + abs(x[1] - ty) <= REST_TOLERANCE and \
+            abs(v[0]) + abs(v[1]) <= REST_TOLERANCE:
+        return (tx, ty), (0.0, 0.0), (0.0, 0.0)  # at rest on a still target
+    px, py, vx, vy, ax, ay = _follow_kernel(
+        float(x[0]), float(x[1]), float(v[0]), float(v[1]), target.time, tx, ty, tvx, tvy, tax,
+        tay, tjx, tjy, t, dt, max_speed, max_acceleration, max_wave_acceleration)
     return (px, py), (vx, vy), (ax, ay)
