@@ -38,7 +38,7 @@ def _final_displacement(alpha: float, step: float) -> np.ndarray:
     return np.concatenate([twin.state.u[s.dof(RISER, c, DISP)] for c in (X, Y)])
 
 
-@pytest.mark.parametrize("alpha", [0.0, -0.05])
+@pytest.mark.parametrize("alpha", [0.0, -0.05, -0.3])
 def test_time_step_convergence_is_second_order(alpha):
     """Riser displacement at t = 18 s for dt = 0.4, 0.2, 0.1 s vs a dt = 0.1/16 s reference.
 
