@@ -71,7 +71,10 @@ def modal_analysis(case: Case, count: int = 20, twin: Twin | None = None,
     mf = s.mass[s.free][:, s.free]
     nfree = kf.shape[0]
     count = min(count, nfree - 2)
-    vals, vecs = spla.eigsh(kf.tocsc(), k=count, M=mf.tocsc(), sigma=0.0, which="LM")
+    # a fixed start vector: ARPACK's default is random, so repeated analyses (a replay run
+    # twice) would differ in the last digits
+    v0 = np.random.default_rng(0).standard_normal(nfree)
+    vals, vecs = spla.eigsh(kf.tocsc(), k=count, M=mf.tocsc(), sigma=0.0, which="LM", v0=v0)
     order = np.argsort(vals)
     vals, vecs = vals[order], vecs[:, order]
     freq = np.sqrt(np.maximum(vals, 0.0)) / (2 * math.pi)
