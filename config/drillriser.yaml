@@ -27,6 +27,10 @@ drillriser:
       max_wave_period: 40.0       # s
       max_current_speed: 5.0      # m/s
       max_wind_speed: 80.0        # m/s
+      min_wave_period: 1.0        # s
+      max_wave_steepness: 0.14285714285714285  # H/L, breaking limit 1/7
+      max_stamp_future: 1.0       # s ahead of the node clock
+      frames: [""]                # e.g. ["vessel_ref 10.0 -5.0 90.0"]: NAME X_M Y_M YAW_DEG
       reject_hold: 10.0           # s
     alarms:
       mode: drilling              # drilling | connected_non_drilling

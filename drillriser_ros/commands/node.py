@@ -65,6 +65,9 @@ def init_ros(ros_args: list[str]) -> Any:
         from rclpy.context import Context
     except ImportError as exc:  # pragma: no cover - the ros extra is missing
         raise UserError(f"rclpy is not installed ({exc}); pip install '.[ros]'") from None
+    from ..io.safe_yaml import check_params_files  # i14: params files read strictly first
+
+    check_params_files(ros_args)
     context = Context()
     try:
         rclpy.init(args=["drillriser", *ros_args], context=context)

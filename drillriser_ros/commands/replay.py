@@ -56,15 +56,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _case(args: argparse.Namespace, stored_yaml: str | None):
-    import yaml
-
+    from ..io import safe_yaml
     from ..io.case_file import load_case, parse_overrides
     from ..model.config import ConfigError, case_from_dict, set_dotted
 
     overrides = parse_overrides(args.overrides)
     if args.case is not None or stored_yaml is None:
         return load_case(args.case, overrides), (args.case or "paper_2000m (default)")
-    data = yaml.safe_load(stored_yaml) or {}
+    data = safe_yaml.loads(stored_yaml, f"case stored in {args.input}") or {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"case stored in {args.input}: not a mapping of keys")
     for key, value in overrides.items():
         set_dotted(data, key, value)
     try:

@@ -10,6 +10,7 @@ from typing import Any
 import yaml
 
 from ..model.config import Case, ConfigError, case_from_dict, case_to_dict, set_dotted
+from . import safe_yaml
 
 #: Directory of the case files shipped with the package (source tree or installed share/).
 CASES_DIR = Path(__file__).resolve().parents[2] / "config" / "cases"
@@ -32,11 +33,11 @@ def default_case_path() -> Path:
 
 
 def parse_value(text: str) -> Any:
-    """A --set value as YAML scalar (numbers, true/false, lists); 'nan' is kept to be rejected."""
-    try:
-        value = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"cannot parse value {text!r}: {exc}") from None
+    """A --set value as YAML scalar (numbers, true/false, lists); 'nan' is kept to be rejected.
+
+    Parsed by the strict reader of :mod:`.safe_yaml` (no aliases, bounded nesting).
+    """
+    value = safe_yaml.loads(text, f"value {_short(text)}")
     if isinstance(value, float) and math.isnan(value):
         raise ConfigError(f"value {text!r}: NaN is not allowed")
     return value
@@ -56,19 +57,24 @@ def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
     return out
 
 
+def _short(text: str, limit: int = 40) -> str:
+    return repr(text) if len(text) <= limit else repr(text[:limit - 3] + "...")
+
+
 def read_case_mapping(path: str | Path) -> dict[str, Any]:
-    """The raw mapping of a YAML case file."""
+    """The raw mapping of a YAML case file, read by the strict reader of :mod:`.safe_yaml`.
+
+    Raises
+    ------
+    ConfigError
+        The file is not UTF-8 YAML within the reader's bounds, is empty (an empty case file
+        is refused rather than silently running the built-in defaults) or is not a mapping.
+    """
     p = Path(path)
-    if not p.exists():
-        raise FileNotFoundError(f"case file {p} does not exist")
-    if p.is_dir():
-        raise IsADirectoryError(f"case file {p} is a directory")
-    try:
-        data = yaml.safe_load(p.read_text())
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{p}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    data = safe_yaml.loads(safe_yaml.read_text(p, "case file"), str(p))
     if data is None:
-        data = {}
+        raise ConfigError(f"{p}: the case file is empty (write at least one key, e.g. "
+                          f"'name: my_case'; config/cases/ has complete examples)")
     if not isinstance(data, dict):
         raise ConfigError(f"{p}: a case file must be a mapping of keys, got {type(data).__name__}")
     return data

@@ -182,11 +182,11 @@ def parse_qos_yaml(text: str) -> list[dict[str, Any]]:
 
     Accepts rosbag2's two spellings: policy names (version >= 9) and integers (older).
     """
-    import yaml
+    from .safe_yaml import loads  # the strict reader of user YAML (a recording is user input)
 
     if not text or not text.strip():
         return []
-    data = yaml.safe_load(text)
+    data = loads(text, "offered_qos_profiles")
     if isinstance(data, dict):
         data = [data]
     if not isinstance(data, list):

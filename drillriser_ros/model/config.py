@@ -264,6 +264,18 @@ def _range_text(meta: Mapping[str, Any]) -> str:
     return f"{left}{lo:g}, {hi:g}] {meta['unit']}"
 
 
+def _shown(value: Any, limit: int = 60) -> str:
+    """A value in an error message: numbers with at most 6 significant digits, other values
+    cut to ``limit`` characters (a 1e308 or a 10 kB string never fills the terminal)."""
+    if isinstance(value, float) or (isinstance(value, int) and not isinstance(value, bool)):
+        try:
+            return f"{float(value):.6g}"
+        except OverflowError:
+            return f"an integer of about {int(value.bit_length() * 0.30103) + 1} digits"
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
 def _convert(key: str, hint: Any, value: Any) -> Any:
     """Convert a plain value to the field's type, or raise ConfigError naming the key."""
     if hint is bool:
@@ -271,24 +283,24 @@ def _convert(key: str, hint: Any, value: Any) -> Any:
             return value
         if isinstance(value, str) and value.lower() in ("true", "false"):
             return value.lower() == "true"
-        raise ConfigError(f"{key}: expected true or false, got {value!r}")
+        raise ConfigError(f"{key}: expected true or false, got {_shown(value)}")
     if hint is int:
         if isinstance(value, bool) or not isinstance(value, (int, float, str)):
-            raise ConfigError(f"{key}: expected an integer, got {value!r}")
+            raise ConfigError(f"{key}: expected an integer, got {_shown(value)}")
         try:
             fv = float(value)
-        except ValueError:
-            raise ConfigError(f"{key}: expected an integer, got {value!r}") from None
+        except (ValueError, OverflowError):
+            raise ConfigError(f"{key}: expected an integer, got {_shown(value)}") from None
         if not math.isfinite(fv) or fv != int(fv):
-            raise ConfigError(f"{key}: expected an integer, got {value!r}")
+            raise ConfigError(f"{key}: expected an integer, got {_shown(value)}")
         return int(fv)
     if hint is float:
         if isinstance(value, bool) or not isinstance(value, (int, float, str)):
-            raise ConfigError(f"{key}: expected a number, got {value!r}")
+            raise ConfigError(f"{key}: expected a number, got {_shown(value)}")
         try:
             fv = float(value)
-        except ValueError:
-            raise ConfigError(f"{key}: expected a number, got {value!r}") from None
+        except (ValueError, OverflowError):
+            raise ConfigError(f"{key}: expected a number, got {_shown(value)}") from None
         if math.isnan(fv):
             raise ConfigError(f"{key}: NaN is not allowed")
         return fv
@@ -298,7 +310,7 @@ def _convert(key: str, hint: Any, value: Any) -> Any:
     try:
         rows = tuple(tuple(float(c) for c in row) for row in value)
     except (TypeError, ValueError):
-        raise ConfigError(f"{key}: expected rows of numbers, got {value!r}") from None
+        raise ConfigError(f"{key}: expected rows of numbers, got {_shown(value)}") from None
     for row in rows:
         if len(row) != 3 or not all(math.isfinite(c) for c in row):
             raise ConfigError(
@@ -338,7 +350,7 @@ def from_dict(cls: type[T], data: Mapping[str, Any] | None, prefix: str = "") ->
             lo, hi = meta["lo"], meta["hi"]
             bad_lo = v <= lo if meta.get("lo_open") else v < lo
             if bad_lo or v > hi:
-                raise ConfigError(f"{key} = {value!r} is out of range {_range_text(meta)}")
+                raise ConfigError(f"{key} = {_shown(value)} is out of range {_range_text(meta)}")
         kwargs[name] = v
     obj = cls(**kwargs)
     return obj
@@ -372,6 +384,10 @@ def check_case(case: Case) -> Case:
         raise ConfigError(
             "environment.current.surface_speed + environment.current.wind_factor x "
             "environment.wind.speed exceeds 10 m/s at the surface")
+    # physical plausibility and size bounds (waves, tensions, mesh, time step)
+    from .plausibility import check_plausible
+
+    check_plausible(case)
     return case
 
 

@@ -9,11 +9,13 @@ the model; an input older than its timeout is *stale*: the model holds the last 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+
+from ..model.plausibility import BREAKING_STEEPNESS, MIN_WAVE_PERIOD, wave_problem
 
 #: Input names, in report order, and the ROS topic each one comes from.
 TOPICS: dict[str, str] = {
@@ -34,6 +36,71 @@ class InputRejected(ValueError):
     """A sample is not acceptable; the message says which value and why."""
 
 
+# ------------------------------------------------------------------ frames (issue 14)
+@dataclass(frozen=True)
+class FrameOffset:
+    """A frame fixed to ``well``: origin at (x, y) [m] in ``well``, axes turned by ``yaw``
+    [rad] counter-clockwise about z (z stays up: every input is horizontal)."""
+
+    x: float = 0.0
+    y: float = 0.0
+    yaw: float = 0.0
+
+    def point(self, px: float, py: float) -> tuple[float, float]:
+        """A point given in this frame, in ``well`` [m]."""
+        vx, vy = self.vector(px, py)
+        return self.x + vx, self.y + vy
+
+    def vector(self, vx: float, vy: float) -> tuple[float, float]:
+        """A horizontal vector given in this frame, in ``well`` (rotation only)."""
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return c * vx - s * vy, s * vx + c * vy
+
+    def direction(self, deg: float) -> float:
+        """A direction of travel [deg counter-clockwise from +x] in ``well``."""
+        return deg + math.degrees(self.yaw)
+
+
+#: Longest accepted frame name [characters] (ROS frame ids are short names).
+MAX_FRAME_ID_LENGTH = 256
+
+
+def parse_frames(items: Sequence[str]) -> dict[str, FrameOffset]:
+    """The ``inputs.frames`` parameter: entries ``"NAME X_M Y_M YAW_DEG"`` (empty ones skipped).
+
+    Raises
+    ------
+    ValueError
+        An entry that is not a name and three finite numbers, or a repeated name.
+    """
+    out: dict[str, FrameOffset] = {}
+    for item in items:
+        parts = str(item).split()
+        if not parts:
+            continue
+        if len(parts) != 4:
+            raise ValueError(f"inputs.frames entry {_clip(item)}: expected 'NAME X_M Y_M "
+                             f"YAW_DEG'")
+        name = parts[0]
+        try:
+            x, y, yaw = (float(v) for v in parts[1:])
+        except ValueError:
+            raise ValueError(f"inputs.frames entry {_clip(item)}: X_M Y_M YAW_DEG must be "
+                             f"numbers") from None
+        if not all(math.isfinite(v) for v in (x, y, yaw)) or max(abs(x), abs(y)) > 1e5:
+            raise ValueError(f"inputs.frames entry {_clip(item)}: offsets must be finite and "
+                             f"within 100 km, yaw finite")
+        if name in out:
+            raise ValueError(f"inputs.frames: frame {_clip(name)} listed twice")
+        out[name] = FrameOffset(x, y, math.radians(yaw))
+    return out
+
+
+def _clip(text: Any, limit: int = 40) -> str:
+    t = repr(str(text))
+    return t if len(t) <= limit else t[:limit - 4] + "...'"
+
+
 @dataclass(frozen=True)
 class InputBounds:
     """Plausibility bounds of the live inputs (SI units)."""
@@ -44,13 +111,23 @@ class InputBounds:
     max_offset_fraction: float = 0.2
     #: Largest wave height H [m].
     max_wave_height: float = 30.0
-    #: Wave period range [s] (exclusive lower bound).
-    min_wave_period: float = 0.0
+    #: Wave period range [s] (both bounds inclusive; see model/plausibility.py).
+    min_wave_period: float = MIN_WAVE_PERIOD
     max_wave_period: float = 40.0
+    #: Largest wave steepness H/L with the finite-depth wavelength [-] (breaking limit).
+    max_wave_steepness: float = BREAKING_STEEPNESS
+    #: Gravitational acceleration of the case [m/s^2] (the wavelength depends on it).
+    gravity: float = 9.81
     #: Largest surface current speed [m/s].
     max_current_speed: float = 5.0
     #: Largest wind speed at 10 m [m/s].
     max_wind_speed: float = 80.0
+    #: The frame inputs are expressed in (the node's ``frame_id``).
+    well_frame: str = "well"
+    #: Other accepted frames with their fixed offset/rotation to ``well_frame``.
+    frames: Mapping[str, FrameOffset] = field(default_factory=dict)
+    #: Largest time a stamp may lie ahead of the node clock [s] (clock skew, in flight).
+    max_stamp_future: float = 1.0
 
     @property
     def max_offset(self) -> float:
@@ -70,20 +147,26 @@ def validate_offset(xy: tuple[float, float], b: InputBounds) -> tuple[float, flo
     _finite("vessel_offset", x, y)
     r = math.hypot(x, y)
     if r > b.max_offset:
-        raise InputRejected(f"vessel_offset: {r:.1f} m exceeds {b.max_offset_fraction:g} x water "
+        raise InputRejected(f"vessel_offset: {r:.3g} m exceeds {b.max_offset_fraction:g} x water "
                             f"depth = {b.max_offset:.1f} m")
     return x, y
 
 
 def validate_wave(hpd: tuple[float, float, float], b: InputBounds) -> tuple[float, float, float]:
-    """Wave (height [m], period [s], direction [deg]): H in [0, max], T in (min, max]."""
+    """Wave (height [m], period [s], direction [deg]): H in [0, max], T in [min, max], and a
+    wave that has not broken: H/L <= ``b.max_wave_steepness`` with the finite-depth
+    wavelength L (the rule of :func:`~drillriser_ros.model.plausibility.wave_problem`)."""
     h, p, d = (float(v) for v in hpd)
     _finite("wave", h, p, d)
     if not 0.0 <= h <= b.max_wave_height:
-        raise InputRejected(f"wave: height {h:g} m outside [0, {b.max_wave_height:g}] m")
-    if not b.min_wave_period < p <= b.max_wave_period:
-        raise InputRejected(f"wave: period {p:g} s outside ({b.min_wave_period:g}, "
+        raise InputRejected(f"wave: height {h:.3g} m outside [0, {b.max_wave_height:g}] m")
+    if not b.min_wave_period <= p <= b.max_wave_period:
+        raise InputRejected(f"wave: period {p:.3g} s outside [{b.min_wave_period:g}, "
                             f"{b.max_wave_period:g}] s")
+    problem = wave_problem(h, p, b.water_depth, b.gravity, b.min_wave_period,
+                           b.max_wave_steepness)
+    if problem is not None:
+        raise InputRejected(f"wave: {problem}")
     return h, p, math.remainder(d, 360.0)
 
 
@@ -93,7 +176,7 @@ def validate_velocity(name: str, v: tuple[float, float], limit: float) -> tuple[
     _finite(name, x, y)
     s = math.hypot(x, y)
     if s > limit:
-        raise InputRejected(f"{name}: speed {s:g} m/s exceeds {limit:g} m/s")
+        raise InputRejected(f"{name}: speed {s:.3g} m/s exceeds {limit:g} m/s")
     return x, y
 
 
@@ -117,9 +200,109 @@ def validate_profile(rows: np.ndarray, b: InputBounds) -> np.ndarray:
         raise InputRejected("current_profile: depths must be strictly increasing")
     speed = np.hypot(a[:, 1], a[:, 2]).max()
     if speed > b.max_current_speed:
-        raise InputRejected(f"current_profile: speed {speed:g} m/s exceeds "
+        raise InputRejected(f"current_profile: speed {speed:.3g} m/s exceeds "
                             f"{b.max_current_speed:g} m/s")
     return a
+
+
+# ------------------------------------------------------------------ frames and stamps (issue 14)
+#: Inputs whose message has a header (Float64MultiArray, the profile, has none).
+STAMPED = ("vessel_offset", "wave", "current", "wind")
+
+
+def check_frame(name: str, frame_id: str, b: InputBounds) -> FrameOffset | None:
+    """The transform of ``frame_id`` to ``well`` (None: it is ``well`` itself).
+
+    Raises
+    ------
+    InputRejected
+        An empty, over-long or unlisted frame.
+    """
+    if frame_id == b.well_frame:
+        return None
+    if not frame_id:
+        raise InputRejected(f"{name}: empty frame_id (expected {b.well_frame!r} or a frame in "
+                            f"inputs.frames)")
+    if len(frame_id) > MAX_FRAME_ID_LENGTH:
+        raise InputRejected(f"{name}: frame_id of {len(frame_id)} characters")
+    frame = b.frames.get(frame_id)
+    if frame is None:
+        listed = ", ".join([b.well_frame, *b.frames])
+        raise InputRejected(f"{name}: frame_id {_clip(frame_id)} is not accepted (accepted: "
+                            f"{_clip(listed, 80)}; add it to inputs.frames with its offset)")
+    return frame
+
+
+def check_stamp(name: str, stamp: float, now: float, timeout: float, b: InputBounds) -> float:
+    """The sample time [s] of a stamp: at most ``b.max_stamp_future`` ahead of the node clock
+    and not older than the input's ``timeout`` (it would be stale on arrival).
+
+    Returns ``min(stamp, now)``: the time from which the sample's age counts.
+    """
+    if not math.isfinite(stamp):
+        raise InputRejected(f"{name}: stamp is not a finite time")
+    if stamp == 0.0:
+        raise InputRejected(f"{name}: header stamp not set (0)")
+    ahead = stamp - now
+    if ahead > b.max_stamp_future:
+        raise InputRejected(f"{name}: stamp {ahead:.3g} s ahead of the node clock (limit "
+                            f"inputs.max_stamp_future = {b.max_stamp_future:g} s)")
+    if -ahead > timeout:
+        raise InputRejected(f"{name}: stamp {-ahead:.3g} s old, older than its timeout "
+                            f"{timeout:g} s (stale on arrival)")
+    return min(stamp, now)
+
+
+def to_well(name: str, value: Any, frame: FrameOffset | None) -> Any:
+    """A validated value of input ``name`` given in ``frame``, expressed in ``well``."""
+    if frame is None:
+        return value
+    if name == "vessel_offset":
+        return frame.point(*value)
+    if name == "wave":
+        h, p, d = value
+        return h, p, frame.direction(d)
+    return frame.vector(*value)
+
+
+def stamp_seconds(header: Any) -> float:
+    """A ``std_msgs/Header`` stamp as seconds (int32 sec may be negative: before 1970)."""
+    return int(header.stamp.sec) + int(header.stamp.nanosec) * 1e-9
+
+
+def profile_layout_problem(msg: Any) -> str | None:
+    """What exactly is wrong with the layout of a ``sea_state/current_profile``
+    Float64MultiArray (None: nothing). Expected: no dims (consecutive triples) or two dims,
+    ``dim[0].size`` rows and ``dim[1].size == 3`` with stride 3 (or 0)."""
+    dims = list(msg.layout.dim)
+    n = len(msg.data)
+    offset = int(msg.layout.data_offset)
+    if offset > n:
+        return f"layout.data_offset = {offset} beyond the {n} data values"
+    left = n - offset
+    if not dims:
+        if left % 3:
+            return (f"no layout and {left} values after data_offset {offset}: not a whole "
+                    f"number of (depth, east, north) triples")
+        return None
+    if len(dims) != 2:
+        return f"layout has {len(dims)} dims, expected 2 ([rows, 3]) or none"
+    if int(dims[1].size) != 3:
+        return f"layout dim[1].size = {int(dims[1].size)}, expected 3 (depth, east, north)"
+    if int(dims[1].stride) not in (0, 3):
+        return f"layout dim[1].stride = {int(dims[1].stride)}, expected 3"
+    rows = int(dims[0].size)
+    if rows * 3 > left:
+        return (f"layout says {rows} rows ({rows * 3} values) but only {left} values follow "
+                f"data_offset {offset}")
+    return None
+
+
+def decode_reason(name: str, exc: BaseException) -> str:
+    """The rejection reason of a message the decoder could not read (what exactly is wrong)."""
+    text = str(exc).strip() or type(exc).__name__
+    text = text if len(text) <= 160 else text[:157] + "..."
+    return text if text.startswith(name) else f"{name}: malformed message ({text})"
 
 
 @dataclass
@@ -165,19 +348,59 @@ class InputSet:
         """Change the timeout [s] of one input."""
         self.slots[name].timeout = float(timeout)
 
-    def offer(self, name: str, raw: Any, now: float) -> bool:
+    # -------------------------------------------------------------- messages (issue 14)
+    def offer_message(self, name: str, msg: Any, decode: Callable[[Any], Any],
+                      now: float) -> bool:
+        """Check the frame and stamp of a received ROS message, decode it, express it in
+        ``well`` and :meth:`offer` it; the sample's age counts from its stamp.
+
+        The profile (no header) is only decoded. A rejected message is counted with the
+        exact reason (frame, stamp, layout or value).
+        """
+        frame = None
+        sample_time = now
+        try:
+            if name in STAMPED:
+                header = msg.header
+                frame = check_frame(name, str(header.frame_id), self.bounds)
+                sample_time = check_stamp(name, stamp_seconds(header), now,
+                                          self.slots[name].timeout, self.bounds)
+            elif name == "current_profile":
+                problem = profile_layout_problem(msg)
+                if problem:
+                    raise InputRejected(f"current_profile: {problem}")
+            raw = decode(msg)
+        except InputRejected as exc:
+            return self._reject(name, str(exc), now)
+        except (ValueError, TypeError, AttributeError, IndexError, OverflowError) as exc:
+            return self._reject(name, decode_reason(name, exc), now)
+        return self.offer(name, raw, now, frame=frame, sample_time=sample_time)
+
+    def _reject(self, name: str, reason: str, now: float) -> bool:
+        slot = self.slots[name]
+        slot.rejected += 1
+        slot.last_reject_reason = reason
+        slot.last_reject = now
+        return False
+
+    def offer(self, name: str, raw: Any, now: float, frame: FrameOffset | None = None,
+              sample_time: float | None = None) -> bool:
         """Validate ``raw`` for input ``name`` received at node time ``now`` [s].
 
-        Returns True when accepted (it replaces the slot's value), False when rejected (the
-        reason is kept in the slot and counted).
+        ``frame``: the frame ``raw`` is given in (None: ``well``); ``sample_time``: node time
+        the sample stands for (its stamp; default ``now``). Returns True when accepted (it
+        replaces the slot's value), False when rejected (the reason is kept in the slot and
+        counted).
         """
         slot = self.slots[name]
         b = self.bounds
         try:
             if raw is None:
                 raise InputRejected(f"{name}: malformed message")
-            if name == "vessel_offset":
-                value: Any = validate_offset(raw, b)
+            if name == "vessel_offset":  # the bound holds in well, after the transform
+                xy = (float(raw[0]), float(raw[1]))
+                _finite(name, *xy)
+                value: Any = validate_offset(to_well(name, xy, frame), b)
             elif name == "wave":
                 value = validate_wave(raw, b)
             elif name == "current":
@@ -188,13 +411,15 @@ class InputSet:
                 value = validate_profile(raw, b)
             else:  # pragma: no cover - names are fixed
                 raise KeyError(name)
-        except (InputRejected, TypeError, ValueError, IndexError) as exc:
+            if name != "vessel_offset":
+                value = to_well(name, value, frame)
+        except (InputRejected, TypeError, ValueError, IndexError, OverflowError) as exc:
             slot.rejected += 1
             slot.last_reject_reason = str(exc)
             slot.last_reject = now
             return False
         slot.value = value
-        slot.received = now
+        slot.received = now if sample_time is None else sample_time
         slot.pending = True
         slot.accepted += 1
         return True

@@ -38,6 +38,7 @@ from ..io.case_file import load_case, parse_overrides
 from ..model.config import Case
 from ..model.integrator import StepFailed, StepInfo
 from ..model.limits import ERROR, OK, WARN, SafetyMonitor, twin_slip_speeds
+from ..model.plausibility import wellhead_tension_status
 from ..model.postpro import Snapshot
 from ..model.twin import Twin
 from . import conversions as conv
@@ -176,7 +177,7 @@ class TwinNode(Node):
         self._apply_operating(values, initial=True)
         self.limits = prm.limits_from(values)
         self.monitor = SafetyMonitor(self.case, self.limits, self.twin.structure.tributary)
-        self.inputs = InputSet(prm.bounds_from(values, self.case.water_depth),
+        self.inputs = InputSet(prm.bounds_from(values, self.case.water_depth, self.case.gravity),
                                prm.timeouts_from(values), float(values["inputs.reject_hold"]))
         self.snapshot: Snapshot = self.twin.snapshot()
         self.results: list = []
@@ -217,6 +218,7 @@ class TwinNode(Node):
         self.updater.add(self._input_statuses)
         self.updater.add(self._solver_statuses)
         self.updater.add(self._recording_statuses)
+        self.updater.add(self._operating_statuses)  # i14: tension plausibility (WARN)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
         self._step_timer = self.create_timer(self.dt, self._on_step_timer)
@@ -270,11 +272,8 @@ class TwinNode(Node):
 
         def callback(msg: Any) -> None:
             stamp = self._stamp_ns()
-            try:
-                raw = decode(msg)
-            except (ValueError, TypeError, AttributeError):
-                raw = None
-            self.inputs.offer(name, raw, stamp * 1e-9)
+            # i14: frame, stamp, decoding (with the exact reason) and values in one place
+            self.inputs.offer_message(name, msg, decode, stamp * 1e-9)
             if self.sinks:
                 self._to_sinks("on_inputs", topic, msg, stamp)
         return callback
@@ -445,6 +444,15 @@ class TwinNode(Node):
         level, message, kv = self.inputs.status(self.now())
         return [self.updater.status("inputs", level, message, kv)]
 
+    def _operating_statuses(self) -> list[Status]:
+        """i14: ``operating`` WARN when the tension setting compresses the riser at the
+        wellhead (model/plausibility.py; refused offline, reported live)."""
+        level, message, kv = wellhead_tension_status(
+            self.case, *(float(self.get_parameter(f"operating.{n}").value) for n in
+                         ("riser_top_tension_ratio", "drillstring_top_tension_ratio",
+                          "weight_on_bit")))
+        return [self.updater.status("operating", level, message, kv)]
+
     def real_time_factor(self) -> float:
         """Model seconds per clock second over the last few seconds (1.0 = keeping up)."""
         if len(self._rtf_hist) < 2:
@@ -545,7 +553,8 @@ class TwinNode(Node):
         if any(n.startswith("inputs.") for n in names):
             for n, t in prm.timeouts_from(values).items():
                 self.inputs.set_timeout(n, t)
-            self.inputs.bounds = prm.bounds_from(values, self.case.water_depth)
+            self.inputs.bounds = prm.bounds_from(values, self.case.water_depth,
+                                                 self.case.gravity)
             self.inputs.reject_hold = float(values["inputs.reject_hold"])
         if "hardware_id" in names:
             self.hardware_id = str(values["hardware_id"])

@@ -15,8 +15,9 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..model import limits as lim
+from ..model import plausibility as plaus
 from ..model.config import Case
-from .inputs import DEFAULT_TIMEOUTS, TOPICS, InputBounds
+from .inputs import DEFAULT_TIMEOUTS, TOPICS, InputBounds, parse_frames
 
 
 @dataclass(frozen=True)
@@ -76,6 +77,16 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("inputs.max_current_speed", 5.0, "m/s", "largest accepted surface current speed",
               0.1, 5.0),
     ParamSpec("inputs.max_wind_speed", 80.0, "m/s", "largest accepted wind speed", 1.0, 80.0),
+    # i14 (issue 14): physical plausibility, frames and stamps of the inputs
+    ParamSpec("inputs.min_wave_period", plaus.MIN_WAVE_PERIOD, "s", "shortest accepted wave "
+              "period (model/plausibility.py MIN_WAVE_PERIOD)", 0.1, 10.0),
+    ParamSpec("inputs.max_wave_steepness", plaus.BREAKING_STEEPNESS, "-", "largest accepted "
+              "wave steepness H/L, finite-depth wavelength (breaking limit 1/7)", 0.01,
+              plaus.BREAKING_STEEPNESS),
+    ParamSpec("inputs.max_stamp_future", 1.0, "s", "a stamp further ahead of the node clock "
+              "is rejected (older than the input's timeout is rejected too)", 0.0, 3600.0),
+    ParamSpec("inputs.frames", [""], "", "other accepted input frames, 'NAME X_M Y_M YAW_DEG': "
+              "origin and yaw of the frame in `well` (inputs in `frame_id` always accepted)"),
     ParamSpec("inputs.reject_hold", 10.0, "s", "a rejected sample keeps `inputs` at WARN this "
               "long", 0.0, 3600.0),
     ParamSpec("alarms.mode", "drilling", "", "operating mode selecting the limits",
@@ -167,9 +178,15 @@ def limits_from(p: Mapping[str, Any]) -> lim.Limits:
         mean_window=float(p["alarms.mean_window"]))
 
 
-def bounds_from(p: Mapping[str, Any], water_depth: float) -> InputBounds:
+def bounds_from(p: Mapping[str, Any], water_depth: float, gravity: float = 9.81
+                ) -> InputBounds:
     """:class:`InputBounds` from parameter values for a case of ``water_depth`` [m]."""
-    return InputBounds(water_depth=water_depth,
+    return InputBounds(water_depth=water_depth, gravity=gravity,
+                       min_wave_period=float(p["inputs.min_wave_period"]),
+                       max_wave_steepness=float(p["inputs.max_wave_steepness"]),
+                       max_stamp_future=float(p["inputs.max_stamp_future"]),
+                       well_frame=str(p["frame_id"]),
+                       frames=parse_frames(p["inputs.frames"] or []),
                        max_offset_fraction=float(p["inputs.max_offset_fraction"]),
                        max_wave_height=float(p["inputs.max_wave_height"]),
                        max_wave_period=float(p["inputs.max_wave_period"]),
@@ -201,6 +218,8 @@ def validate(p: Mapping[str, Any]) -> str | None:
             return f"{name} = {value!r} is out of range {spec.range_text()} {spec.unit}".rstrip()
     try:
         limits_from(p)
+        if "inputs.frames" in p:
+            parse_frames(p["inputs.frames"] or [])
     except (ValueError, KeyError) as exc:
         return str(exc)
     return None

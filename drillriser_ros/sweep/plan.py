@@ -11,8 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from ..io import safe_yaml
 from ..io.case_file import CASES_DIR, default_case_path, read_case_mapping
 from ..model.config import ConfigError
 from .execute import Task
@@ -62,14 +61,8 @@ def find_case_file(name: str, sweep_dir: Path) -> Path:
 
 def read_sweep_mapping(path: Path) -> Any:
     """The parsed YAML of a sweep file."""
-    if not path.exists():
-        raise FileNotFoundError(f"sweep file {path} does not exist")
-    if path.is_dir():
-        raise IsADirectoryError(f"sweep file {path} is a directory")
-    try:
-        return yaml.safe_load(path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    # the one strict reader of user YAML (drillriser_ros.io.safe_yaml)
+    return safe_yaml.loads(safe_yaml.read_text(path, "sweep file"), str(path))
 
 
 def apply_command_line(data: Any, overrides: Mapping[str, Any] | None = None,
