@@ -1,6 +1,7 @@
 """Shared pytest setup: keep ROS 2 / DDS traffic on loopback before rclpy is imported.
 
-Nothing here imports the model. rclpy is imported lazily, inside the fixture.
+Nothing here imports the model (drillriser_ros.ros.dds_profile is stdlib only). rclpy is
+imported lazily, inside the fixture.
 """
 
 import os
@@ -10,18 +11,19 @@ import warnings
 
 import pytest
 
-# DDS must never leave the machine: force loopback discovery whatever the caller set.
-if os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE") != "LOCALHOST":
-    if "ROS_AUTOMATIC_DISCOVERY_RANGE" in os.environ:
-        warnings.warn(
-            "ROS_AUTOMATIC_DISCOVERY_RANGE="
-            f"{os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE']!r} overridden to LOCALHOST",
-            stacklevel=1,
-        )
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-# Static peers or a custom Fast DDS profile could point traffic elsewhere.
-for _var in ("ROS_STATIC_PEERS", "FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE"):
-    os.environ.pop(_var, None)
+# DDS must never leave the machine. The shipped loopback-only Fast DDS profile
+# (config/dds/loopback_only.xml) is selected whatever the caller set: a user's profile or
+# static peers are dropped, both profile variables point at ours, and the discovery range is
+# SYSTEM_DEFAULT so rmw_fastrtps applies the profile as written (its LOCALHOST mode would add
+# an any-address locator that opens sockets on every interface; see docs/deployment.md).
+# Should the profile be missing or not loopback-only, the range falls back to LOCALHOST.
+from drillriser_ros.ros.dds_profile import loopback_environment  # noqa: E402 - stdlib only
+
+_caller_range = os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE")
+_range = loopback_environment(os.environ)
+if _caller_range not in (None, "LOCALHOST", _range):
+    warnings.warn(f"ROS_AUTOMATIC_DISCOVERY_RANGE={_caller_range!r} overridden to {_range}",
+                  stacklevel=1)
 os.environ.setdefault("ROS_DOMAIN_ID", "42")
 # ament_index_python needs the prefix the ros-jazzy-* wheels install into (the venv).
 os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)

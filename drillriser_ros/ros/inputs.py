@@ -241,8 +241,6 @@ def check_stamp(name: str, stamp: float, now: float, timeout: float, b: InputBou
     """
     if not math.isfinite(stamp):
         raise InputRejected(f"{name}: stamp is not a finite time")
-    if stamp == 0.0:
-        raise InputRejected(f"{name}: header stamp not set (0)")
     ahead = stamp - now
     if ahead > b.max_stamp_future:
         raise InputRejected(f"{name}: stamp {ahead:.3g} s ahead of the node clock (limit "

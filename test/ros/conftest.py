@@ -119,6 +119,10 @@ class Harness:
         from drillriser_ros.ros.conversions import header, profile_to_msg
 
         stamp = self.node.get_clock().now().to_msg()
+        if stamp.sec == 0 and stamp.nanosec == 0:  # no /clock yet: stamp with the sim time
+            from builtin_interfaces.msg import Time  # the node takes next (stamps are checked)
+
+            stamp = Time(sec=self.clock_ns // 1_000_000_000, nanosec=self.clock_ns % 1_000_000_000)
         if name == "vessel_offset":
             msg: Any = PointStamped()
             msg.header = header(stamp)
