@@ -11,8 +11,22 @@ BIN := $(VENV_ABS)/bin
 STAMP := $(VENV)/.drillriser-installed
 
 # ---- ROS 2 environment, exported once for every target -------------------
-# DDS discovery stays on loopback, always (not overridable).
+# Every DDS socket stays on loopback, always (not overridable): the shipped Fast DDS
+# profile config/dds/loopback_only.xml allows UDP on 127.0.0.1 only (plus shared memory)
+# and discovers by unicast to 127.0.0.1. It is selected here for every target (test, demo,
+# bench; CI runs `make test` through .ci/run), never a profile of the caller's. With it the
+# discovery range is SYSTEM_DEFAULT so rmw_fastrtps applies the profile as written (its
+# LOCALHOST mode adds an any-address locator, and Fast DDS then opens sockets on 0.0.0.0
+# and the machine's address; see docs/deployment.md). Without the file, LOCALHOST.
+DDS_PROFILE := $(CURDIR)/config/dds/loopback_only.xml
+ifneq ($(wildcard $(DDS_PROFILE)),)
+export FASTRTPS_DEFAULT_PROFILES_FILE := $(DDS_PROFILE)
+export FASTDDS_DEFAULT_PROFILES_FILE := $(DDS_PROFILE)
+export ROS_AUTOMATIC_DISCOVERY_RANGE := SYSTEM_DEFAULT
+else
+unexport FASTRTPS_DEFAULT_PROFILES_FILE FASTDDS_DEFAULT_PROFILES_FILE
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+endif
 # Domain 42 unless the caller picks another (e.g. `make test ROS_DOMAIN_ID=57`).
 ROS_DOMAIN_ID ?= 42
 export ROS_DOMAIN_ID
@@ -24,7 +38,7 @@ export AMENT_PREFIX_PATH := $(VENV_ABS)
 # rcl writes log files; keep them out of ~/.ros.
 export ROS_LOG_DIR ?= $(CURDIR)/out/ros_log
 # Nothing may point DDS at other hosts.
-unexport ROS_STATIC_PEERS FASTRTPS_DEFAULT_PROFILES_FILE FASTDDS_DEFAULT_PROFILES_FILE
+unexport ROS_STATIC_PEERS
 # LD_LIBRARY_PATH is not set here on purpose: the ros-wheels-bootstrapper .pth
 # (installed with ros-jazzy-rclpy) re-executes the venv's python once with the
 # wheel library dirs on LD_LIBRARY_PATH.

@@ -28,9 +28,9 @@ def read_version() -> str:
     return match.group(1)
 
 
-def config_files(subdir: str) -> list:
-    """Data-file entries for config YAMLs; a missing or empty directory is skipped."""
-    files = sorted(glob(f"{subdir}/*.yaml"))
+def config_files(subdir: str, pattern: str = "*.yaml") -> list:
+    """Data-file entries for config files; a missing or empty directory is skipped."""
+    files = sorted(glob(f"{subdir}/{pattern}"))
     return [(f"share/{PACKAGE_NAME}/{subdir}", files)] if files else []
 
 
@@ -81,6 +81,7 @@ setup(
         *config_files("config"),
         *config_files("config/cases"),
         *config_files("config/sweeps"),
+        *config_files("config/dds", "*.xml"),
     ],
     install_requires=[
         "numpy>=2.0",
