@@ -134,7 +134,10 @@ def tension_problem(case: Case, riser_ratio: float | None = None,
         r = ds.top_tension_ratio if drillstring_ratio is None else drillstring_ratio
         wob = ds.weight_on_bit if weight_on_bit is None else weight_on_bit
         hook = drillstring_top_tension(case, r, wob)
-        if hook <= 0.0:
+        from .tension import drillstring_tension
+
+        weight = drillstring_tension(case, r, wob).submerged_weight_total
+        if hook < 0.0 or (hook == 0.0 and weight > 0.0):  # weightless: zero is fine
             return ("drillstring.top_tension_ratio",
                     f"drillstring.top_tension_ratio = {_g(r)} with drillstring.weight_on_bit "
                     f"= {_g(wob)} N gives a hook load of {_g(hook / 1e3)} kN: the hook cannot "
