@@ -264,6 +264,11 @@ def _range_text(meta: Mapping[str, Any]) -> str:
     return f"{left}{lo:g}, {hi:g}] {meta['unit']}"
 
 
+def _clip(text: str, limit: int = 60) -> str:
+    """``text`` cut to ``limit`` characters for an error message."""
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
 def _shown(value: Any, limit: int = 60) -> str:
     """A value in an error message: numbers with at most 6 significant digits, other values
     cut to ``limit`` characters (a 1e308 or a 10 kB string never fills the terminal)."""
@@ -330,13 +335,15 @@ def from_dict(cls: type[T], data: Mapping[str, Any] | None, prefix: str = "") ->
     """
     data = {} if data is None else data
     if not isinstance(data, Mapping):
-        raise ConfigError(f"{prefix.rstrip('.') or 'case'}: expected a mapping, got {data!r}")
+        raise ConfigError(f"{prefix.rstrip('.') or 'case'}: expected a mapping, got "
+                          f"{_shown(data)}")
     hints = get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-    unknown = sorted(set(data) - set(fields))
+    unknown = sorted(set(data) - set(fields), key=str)
     if unknown:
         allowed = ", ".join(sorted(fields))
-        raise ConfigError(f"unknown key {prefix}{unknown[0]!s} (allowed here: {allowed})")
+        raise ConfigError(f"unknown key {_clip(prefix + str(unknown[0]))} (allowed here: "
+                          f"{allowed})")
     kwargs: dict[str, Any] = {}
     for name, value in data.items():
         key = prefix + name
@@ -417,7 +424,7 @@ def set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
     for p in parts[:-1]:
         nxt = node.setdefault(p, {})
         if not isinstance(nxt, dict):
-            raise ConfigError(f"{key}: {p} is a value, not a section")
+            raise ConfigError(f"{_clip(key)}: {_clip(p)} is a value, not a section")
         node = nxt
     node[parts[-1]] = value
 

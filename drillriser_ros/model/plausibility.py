@@ -55,6 +55,8 @@ MAX_RUN_MEMORY = 2 << 30
 #: Per-step channels and per-node quantities the offline run keeps (model/analysis.py:
 #: 13 series + time + iterations every step; 8 riser + 5 drillstring quantities over the
 #: analysis window).
+#: Longest case name [characters] (it labels outputs, logs and diagnostics; one line).
+MAX_NAME_LENGTH = 200
 RUN_SERIES_PER_STEP = 15
 RUN_QUANTITIES_PER_NODE = 13
 
@@ -231,6 +233,9 @@ def check_plausible(case: Case) -> None:
     ConfigError
         Naming the dotted key, the value and the rule.
     """
+    if len(case.name) > MAX_NAME_LENGTH or not case.name.isprintable():
+        raise ConfigError(f"name: must be at most {MAX_NAME_LENGTH} printable characters "
+                          f"(got {len(case.name)} characters)")
     nodes = mesh_nodes(case)
     if nodes > MAX_MESH_NODES:
         key = (f"mesh.elements = {case.mesh.elements}" if case.mesh.elements else
