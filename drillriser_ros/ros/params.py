@@ -56,7 +56,8 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("frame_id", "well", "", "frame of every message (wellhead origin, z up)",
               read_only=True),
     ParamSpec("hardware_id", "drillriser_twin", "", "hardware_id of every diagnostic status"),
-    ParamSpec("time_step", 0.0, "s", "model time step; 0: the case's time.step", 0.0, 5.0),
+    ParamSpec("time_step", 0.0, "s", "model time step; 0: the case's time.step (else >= 1e-4 s)",
+              0.0, 5.0),
     ParamSpec("max_catchup_steps", 10, "-", "most model steps run in one timer tick; a "
               "backlog beyond one more tick's worth is dropped and counted as overrun", 1, 1000),
     ParamSpec("publish_rate", 10.0, "Hz", "state publication rate (joint states, profiles, "
@@ -216,6 +217,11 @@ def validate(p: Mapping[str, Any]) -> str | None:
         if spec.lo is not None and spec.hi is not None and isinstance(value, (int, float)) \
                 and not isinstance(value, bool) and not spec.lo <= value <= spec.hi:
             return f"{name} = {value!r} is out of range {spec.range_text()} {spec.unit}".rstrip()
+    # i14: the live step obeys the offline minimum (a 1e-9 s timer would only burn the CPU)
+    step = p.get("time_step", 0.0)
+    if isinstance(step, (int, float)) and 0.0 < step < plaus.MIN_TIME_STEP:
+        return (f"time_step = {step:.3g} s: 0 (the case's step) or at least "
+                f"{plaus.MIN_TIME_STEP:g} s")
     try:
         limits_from(p)
         if "inputs.frames" in p:

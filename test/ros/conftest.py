@@ -118,11 +118,9 @@ class Harness:
 
         from drillriser_ros.ros.conversions import header, profile_to_msg
 
+        if self.node.get_clock().now().nanoseconds == 0:  # no /clock yet: the node checks
+            self.publish_clock()  # stamps against its clock, so start the clock first
         stamp = self.node.get_clock().now().to_msg()
-        if stamp.sec == 0 and stamp.nanosec == 0:  # no /clock yet: stamp with the sim time
-            from builtin_interfaces.msg import Time  # the node takes next (stamps are checked)
-
-            stamp = Time(sec=self.clock_ns // 1_000_000_000, nanosec=self.clock_ns % 1_000_000_000)
         if name == "vessel_offset":
             msg: Any = PointStamped()
             msg.header = header(stamp)

@@ -150,3 +150,15 @@ def test_good_profile_layouts_pass():
     rows = np.array([[0.0, 1.0, 0.0], [100.0, 0.5, 0.0]])
     assert profile_layout_problem(conv.profile_to_msg(rows)) is None
     assert profile_layout_problem(_profile(rows.ravel())) is None
+
+
+def test_live_time_step_obeys_the_offline_minimum():
+    from drillriser_ros.ros import params as prm
+
+    p = prm.defaults()
+    p["time_step"] = 1e-9
+    assert "at least" in prm.validate(p)
+    p["time_step"] = 0.05
+    assert prm.validate(p) is None
+    p["inputs.frames"] = ["vessel_ref 1 2"]
+    assert "NAME X_M Y_M YAW_DEG" in prm.validate(p)
