@@ -23,7 +23,7 @@ MAIN = "import sys; from drillriser_ros.cli import main; sys.exit(main(sys.argv[
 
 
 def _run(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
-    env = dict(os.environ, ROS_DOMAIN_ID=CLI_DOMAIN, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env = dict(os.environ, ROS_DOMAIN_ID=CLI_DOMAIN)  # loopback profile from test/conftest.py
     return subprocess.run([sys.executable, "-c", MAIN, *args], cwd=ROOT,
                           env=env, capture_output=True, text=True, timeout=timeout)
 

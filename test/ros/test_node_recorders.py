@@ -21,7 +21,7 @@ MAIN = "import sys; from drillriser_ros.cli import main; sys.exit(main(sys.argv[
 
 def test_node_writes_a_complete_mcap_and_an_rrd(tmp_path: Path) -> None:
     mcap, rrd, summary = tmp_path / "live.mcap", tmp_path / "live.rrd", tmp_path / "s.json"
-    env = dict(os.environ, ROS_DOMAIN_ID=DOMAIN, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env = dict(os.environ, ROS_DOMAIN_ID=DOMAIN)  # loopback profile from test/conftest.py
     res = subprocess.run([sys.executable, "-c", MAIN, "node", "--case", str(CASE),
                           "--duration", "4", "--mcap", str(mcap), "--rerun", str(rrd),
                           "--summary", str(summary)],
