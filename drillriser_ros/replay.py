@@ -282,7 +282,8 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
     node_name = "drillriser"
     hardware_id = str(params["hardware_id"])
 
-    inputs = InputSet(prm.bounds_from(params, case.water_depth), prm.timeouts_from(params),
+    inputs = InputSet(prm.bounds_from(params, case.water_depth, case.gravity),
+                      prm.timeouts_from(params),
                       float(params["inputs.reject_hold"]))
     events = [e for e in rec.events if e.t <= span + 1e-9]
     # the step at which each event is applied: first boundary k dt >= t
