@@ -58,6 +58,15 @@ def _sockets(proc: subprocess.Popen) -> list:
     return socks
 
 
+def _wait_for_participant(proc: subprocess.Popen, who: str) -> None:
+    """Until ``proc`` holds its DDS sockets (discovery + user unicast: at least 3)."""
+    deadline = time.monotonic() + 90.0
+    while len(_sockets(proc)) < 3:
+        assert proc.poll() is None, (who, proc.communicate()[1])
+        assert time.monotonic() < deadline, f"the {who} opened no DDS sockets"
+        time.sleep(0.2)
+
+
 def test_the_shipped_profile_is_loopback_only():
     assert profile_problem(LOOPBACK_PROFILE) is None
     assert os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(LOOPBACK_PROFILE)
@@ -82,19 +91,17 @@ def test_profile_check_refuses_a_profile_that_listens_elsewhere(tmp_path):
 
 def test_node_and_feed_bind_no_socket_off_loopback(tmp_path):
     summary = tmp_path / "summary.json"
-    node = _start("node", "--case", str(CASE), "--set", "time.step=0.5", "--duration", "12",
+    node = _start("node", "--case", str(CASE), "--set", "time.step=0.5", "--duration", "120",
                   "--summary", str(summary))
     feed = None
     try:
-        deadline = time.monotonic() + 60.0
-        while len(_sockets(node)) < 3:  # participant up: discovery + user unicast sockets
-            assert node.poll() is None, node.communicate()[1]
-            assert time.monotonic() < deadline, "the node opened no DDS sockets"
-            time.sleep(0.2)
-        feed = _start("feed", "--duration", "5")
-        time.sleep(3.0)
+        _wait_for_participant(node, "node")
+        feed = _start("feed", "--duration", "8")
+        _wait_for_participant(feed, "feed")
+        time.sleep(1.0)  # both talking
         seen = {"node": _sockets(node), "feed": _sockets(feed)}
         feed_out = feed.communicate(timeout=60)
+        node.terminate()  # SIGTERM: the node ends with its summary
         node_out = node.communicate(timeout=60)
     finally:
         for p in (feed, node):
