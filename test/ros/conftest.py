@@ -118,6 +118,8 @@ class Harness:
 
         from drillriser_ros.ros.conversions import header, profile_to_msg
 
+        if self.node.get_clock().now().nanoseconds == 0:  # no /clock yet: the node checks
+            self.publish_clock()  # stamps against its clock, so start the clock first
         stamp = self.node.get_clock().now().to_msg()
         if name == "vessel_offset":
             msg: Any = PointStamped()
