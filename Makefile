@@ -11,21 +11,17 @@ BIN := $(VENV_ABS)/bin
 STAMP := $(VENV)/.drillriser-installed
 
 # ---- ROS 2 environment, exported once for every target -------------------
-# Every DDS socket stays on loopback, always (not overridable): the shipped Fast DDS
-# profile config/dds/loopback_only.xml allows UDP on 127.0.0.1 only (plus shared memory)
-# and discovers by unicast to 127.0.0.1. It is selected here for every target (test, demo,
-# bench; CI runs `make test` through .ci/run), never a profile of the caller's. With it the
-# discovery range is SYSTEM_DEFAULT so rmw_fastrtps applies the profile as written (its
-# LOCALHOST mode adds an any-address locator, and Fast DDS then opens sockets on 0.0.0.0
-# and the machine's address; see docs/deployment.md). Without the file, LOCALHOST.
+# DDS stays on loopback, always (not overridable): discovery range LOCALHOST, and the shipped
+# Fast DDS profile config/dds/loopback_only.xml (UDP receive locators on 127.0.0.1 only, plus
+# shared memory, unicast discovery to 127.0.0.1) for every target (test, demo, bench; CI runs
+# `make test` through .ci/run), never a profile of the caller's. See docs/deployment.md.
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 DDS_PROFILE := $(CURDIR)/config/dds/loopback_only.xml
 ifneq ($(wildcard $(DDS_PROFILE)),)
 export FASTRTPS_DEFAULT_PROFILES_FILE := $(DDS_PROFILE)
 export FASTDDS_DEFAULT_PROFILES_FILE := $(DDS_PROFILE)
-export ROS_AUTOMATIC_DISCOVERY_RANGE := SYSTEM_DEFAULT
 else
 unexport FASTRTPS_DEFAULT_PROFILES_FILE FASTDDS_DEFAULT_PROFILES_FILE
-export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 endif
 # Domain 42 unless the caller picks another (e.g. `make test ROS_DOMAIN_ID=57`).
 ROS_DOMAIN_ID ?= 42

@@ -11,17 +11,14 @@ import warnings
 
 import pytest
 
-# DDS must never leave the machine. The shipped loopback-only Fast DDS profile
-# (config/dds/loopback_only.xml) is selected whatever the caller set: a user's profile or
-# static peers are dropped, both profile variables point at ours, and the discovery range is
-# SYSTEM_DEFAULT so rmw_fastrtps applies the profile as written (its LOCALHOST mode would add
-# an any-address locator that opens sockets on every interface; see docs/deployment.md).
-# Should the profile be missing or not loopback-only, the range falls back to LOCALHOST.
+# DDS must never leave the machine: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST always, and the
+# shipped loopback-only Fast DDS profile (config/dds/loopback_only.xml) is selected whatever
+# the caller set (a user's profile or static peers are dropped; see docs/deployment.md).
 from drillriser_ros.ros.dds_profile import loopback_environment  # noqa: E402 - stdlib only
 
 _caller_range = os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE")
 _range = loopback_environment(os.environ)
-if _caller_range not in (None, "LOCALHOST", _range):
+if _caller_range not in (None, "LOCALHOST"):
     warnings.warn(f"ROS_AUTOMATIC_DISCOVERY_RANGE={_caller_range!r} overridden to {_range}",
                   stacklevel=1)
 os.environ.setdefault("ROS_DOMAIN_ID", "42")

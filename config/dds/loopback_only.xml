@@ -3,10 +3,10 @@
   drillriser_ros: Fast DDS profile that keeps every DDS socket on loopback (127.0.0.1).
 
   Selected by the Makefile for `make test`, `make demo` and CI (.ci/run), together with
-  ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT so rmw_fastrtps applies this profile as
-  written (with LOCALHOST, rmw adds an "any address" discovery locator of its own, and Fast
-  DDS then opens two sending sockets on 0.0.0.0 and on the machine's address). See
-  docs/deployment.md ("Listen only where asked") for the reasons and for a rig.
+  ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST (the project's rule; rmw's LOCALHOST mode still
+  opens two ephemeral sending sockets on 0.0.0.0 and on the machine's address, every
+  receiving socket is on 127.0.0.1). See docs/deployment.md ("Listen only where asked") for
+  the reasons and for a rig.
 
   * one UDPv4 transport, allowed on 127.0.0.1 only (interfaceWhiteList), no built-in
     transports: nothing binds 0.0.0.0 or a network interface;

@@ -66,22 +66,32 @@ def loopback_environment(env: MutableMapping[str, str] = os.environ,
                          profile: Path = LOOPBACK_PROFILE) -> str:
     """Select the loopback profile in ``env`` (never a user's); returns the discovery range set.
 
-    A user's profile variables and static peers are removed. With a valid ``profile`` both
-    profile variables point at it and ``ROS_AUTOMATIC_DISCOVERY_RANGE`` is ``SYSTEM_DEFAULT``
-    (rmw_fastrtps then applies the profile as written; its LOCALHOST mode adds an any-address
-    discovery locator that opens sockets on every interface). Without a valid profile the
-    range is ``LOCALHOST`` (discovery stays on this host, sockets may not).
+    A user's profile variables and static peers are removed; with a valid ``profile`` both
+    profile variables point at it. ``ROS_AUTOMATIC_DISCOVERY_RANGE`` is always ``LOCALHOST``
+    (this project's rule for tests, CI and the demo): discovery stays on this host whatever
+    happens to the profile. The profile then keeps every *receiving* locator on 127.0.0.1;
+    rmw_fastrtps's LOCALHOST mode still opens two ephemeral sending sockets (on 0.0.0.0 and on
+    the host's address) that send only to the loopback peers (docs/deployment.md).
     """
     env.pop("ROS_STATIC_PEERS", None)
     for var in PROFILE_VARIABLES:
         env.pop(var, None)
-    if profile_problem(profile) is not None:
-        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-        return "LOCALHOST"
-    for var in PROFILE_VARIABLES:
-        env[var] = str(profile)
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SYSTEM_DEFAULT"
-    return "SYSTEM_DEFAULT"
+    if profile_problem(profile) is None:
+        for var in PROFILE_VARIABLES:
+            env[var] = str(profile)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    return "LOCALHOST"
+
+
+def rtps_ports(domain: int, participants: int = 32) -> set[int]:
+    """The RTPS well-known ports of ``domain`` (multicast and unicast, metatraffic and user
+    data, participant ids 0..participants-1): PB 7400, DG 250, PG 2, d0 0, d1 10, d2 1,
+    d3 11 of the RTPS 2.x specification's defaults."""
+    base = 7400 + 250 * domain
+    out = {base, base + 1}
+    for pid in range(participants):
+        out |= {base + 10 + 2 * pid, base + 11 + 2 * pid}
+    return out
 
 
 @dataclass(frozen=True)

@@ -256,8 +256,8 @@ def test_publish_plays_onto_live_topics(feed, private_context):
 
     from drillriser_ros.replay import publish
 
-    # loopback only: test/conftest.py selects config/dds/loopback_only.xml (SYSTEM_DEFAULT)
-    assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] in ("LOCALHOST", "SYSTEM_DEFAULT")
+    # loopback only: test/conftest.py sets LOCALHOST and selects config/dds/loopback_only.xml
+    assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
     node = rclpy.create_node("replay_listener", context=private_context)
     got = []
     node.create_subscription(PointStamped, "/vessel/offset", lambda m: got.append(m.point.x),

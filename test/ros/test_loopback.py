@@ -9,11 +9,11 @@ pytestmark = pytest.mark.ros
 
 
 def test_discovery_is_pinned_to_loopback():
-    """The loopback-only profile is selected (test/conftest.py), so rmw applies it as written
-    (SYSTEM_DEFAULT); test/ros/test_dds_sockets.py shows where the sockets end up."""
+    """Discovery on this host (LOCALHOST) and the loopback-only profile selected
+    (test/conftest.py); test/ros/test_dds_sockets.py shows where the sockets end up."""
     from drillriser_ros.ros.dds_profile import LOOPBACK_PROFILE, PROFILE_VARIABLES
 
-    assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SYSTEM_DEFAULT"
+    assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
     for var in PROFILE_VARIABLES:
         assert os.environ[var] == str(LOOPBACK_PROFILE)
     assert "ROS_STATIC_PEERS" not in os.environ
