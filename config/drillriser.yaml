@@ -8,7 +8,6 @@ drillriser:
     frame_id: well
     hardware_id: drillriser_twin
     time_step: 0.0                # s; 0: the case's time.step
-    max_catchup_steps: 10
     publish_rate: 10.0            # Hz
     diagnostics_period: 1.0       # s (also at once on any level change)
     markers:
@@ -16,6 +15,11 @@ drillriser:
       exaggeration: 10.0          # lateral deflection scale
     solver:
       error_hold: 10.0            # s
+      lag_warn: 1.0               # s: WARN above this lag behind the node clock
+      lag_error: 5.0              # s: ERROR above this lag
+      resync_lag: 10.0            # s: skip ahead (resync at the latest inputs) above this lag
+      failures_to_resync: 5       # failed steps in a row that resynchronise the twin
+      max_flex_joint_angle_deg: 45.0   # beyond: an absurd state, resynchronised
     inputs:
       vessel_offset: {timeout: 2.0}      # s
       wave: {timeout: 30.0}
@@ -27,6 +31,7 @@ drillriser:
       max_wave_period: 40.0       # s
       max_current_speed: 5.0      # m/s
       max_wind_speed: 80.0        # m/s
+      jump_margin: 5.0            # m, on top of case vessel.max_speed x elapsed
       reject_hold: 10.0           # s
     alarms:
       mode: drilling              # drilling | connected_non_drilling

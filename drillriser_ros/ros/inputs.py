@@ -24,6 +24,9 @@ TOPICS: dict[str, str] = {
     "wind": "sea_state/wind",
 }
 
+#: Inputs a rig may not have: never receiving one is OK (the case's law is used).
+OPTIONAL: tuple[str, ...] = ("current_profile",)
+
 #: Default timeouts [s]: the vessel position is fast, the sea state slow.
 DEFAULT_TIMEOUTS: dict[str, float] = {
     "vessel_offset": 2.0, "wave": 30.0, "current": 30.0, "current_profile": 60.0, "wind": 30.0,
@@ -156,6 +159,9 @@ class InputSet:
     timeouts: Mapping[str, float] = field(default_factory=lambda: dict(DEFAULT_TIMEOUTS))
     #: Rejections within this many seconds keep the ``inputs`` diagnostic at WARN.
     reject_hold: float = 10.0
+    #: Node-clock time [s] the node started (set by the node): an input never received is
+    #: WARN until its timeout from this time, then STALE.
+    started: float | None = None
 
     def __post_init__(self) -> None:
         self.slots = {n: Slot(n, float(self.timeouts.get(n, DEFAULT_TIMEOUTS[n])))
@@ -238,11 +244,19 @@ class InputSet:
         if recent:
             parts.append("rejected recently: " + ", ".join(
                 f"{n} ({self.slots[n].last_reject_reason})" for n in recent))
-        never = [n for n, s in self.slots.items() if s.received is None]
+        never = [n for n, s in self.slots.items() if s.received is None and n not in OPTIONAL]
+        never_stale = [n for n in never if self.started is not None
+                       and now - self.started > self.slots[n].timeout]
+        for n in never:
+            if n in never_stale:
+                parts.append(f"no {TOPICS[n]} received in {self.slots[n].timeout:g} s, "
+                             f"using the case value")
+            else:
+                parts.append(f"no {TOPICS[n]} received yet, using the case value")
         if not parts:
-            parts.append("all received inputs fresh" if len(never) < len(TOPICS)
-                         else "no inputs received yet")
-        if never:
-            parts.append("case values for: " + ", ".join(never))
-        level = 3 if stale else (1 if recent else 0)
+            parts.append("all inputs fresh")
+        unused = [n for n in OPTIONAL if self.slots[n].received is None]
+        if unused:
+            parts.append("case law for: " + ", ".join(unused))
+        level = 3 if stale or never_stale else (1 if recent or never else 0)
         return level, "; ".join(parts), kv

@@ -1,10 +1,11 @@
 """The live twin: an rclpy node that steps the engine in real time and raises safety alarms.
 
 Thin by design: parameters in (:mod:`.params`), validated inputs (:mod:`.inputs`), model
-steps (:class:`~drillriser_ros.model.twin.Twin`), alarm checks
-(:class:`~drillriser_ros.model.limits.SafetyMonitor`), messages out (:mod:`.conversions`)
-and diagnostics (:mod:`.diagnostics`). Every received and published message is also handed
-to the registered *sinks* (MCAP, Rerun, ... recorders; see :class:`Sink`).
+steps and alarm checks on the engine thread (:mod:`.engine`), messages out
+(:mod:`.conversions`) and diagnostics (:mod:`.diagnostics`, :mod:`.health`). The executor
+never runs an engine step: it publishes the latest completed state at its rates. Every
+received and published message is also handed to the registered *sinks* (MCAP, Rerun, ...
+recorders; see :class:`Sink`).
 
 Run it as ``drillriser node [--ros-args --params-file config/drillriser.yaml]``.
 """
@@ -12,13 +13,14 @@ Run it as ``drillriser node [--ros-args --params-file config/drillriser.yaml]``.
 from __future__ import annotations
 
 import math
+import sys
 import time
-from collections import deque
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any, Protocol
 
 import numpy as np
 import rclpy
+from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, Vector3Stamped
 from rcl_interfaces.msg import (
@@ -36,13 +38,15 @@ from visualization_msgs.msg import MarkerArray
 
 from ..io.case_file import load_case, parse_overrides
 from ..model.config import Case
-from ..model.integrator import StepFailed, StepInfo
-from ..model.limits import ERROR, OK, WARN, SafetyMonitor, twin_slip_speeds
+from ..model.integrator import StepFailed
+from ..model.limits import SafetyMonitor, twin_slip_speeds
 from ..model.postpro import Snapshot
 from ..model.twin import Twin
 from . import conversions as conv
+from . import health
 from . import params as prm
 from .diagnostics import Status, Updater, check_status, fmt
+from .engine import EngineRunner, Percentiles
 from .inputs import TOPICS, InputSet
 
 #: Node name (the params-file key).
@@ -64,16 +68,18 @@ _DECODERS: dict[str, Callable[[Any], Any]] = {
     "vessel_offset": conv.offset_from_msg, "wave": conv.wave_from_msg,
     "current": conv.velocity_from_msg, "current_profile": conv.profile_from_msg,
     "wind": conv.velocity_from_msg}
-#: Load shedding levels: 0 all outputs; 1 markers at 1/5 rate; 2 no markers, profiles at 1/2.
-SHED_MAX = 2
+#: GIL switch interval while the engine thread runs [s] (Python's default is 5 ms): how long
+#: the executor may wait for the GIL when a publish timer fires during pure-Python engine work.
+SWITCH_INTERVAL_S = 0.001
 
 
 class Sink(Protocol):
     """An output sink: gets every input received and every message published.
 
-    ``stamp_ns`` is the node clock (wall or /clock) in integer nanoseconds. Calls happen on
-    the executor thread: a slow sink must queue work to its own thread. An exception in a
-    sink is logged and the sink removed; the node keeps running.
+    ``stamp_ns`` is the node clock (wall or /clock) in integer nanoseconds at the call (the
+    messages' header stamps carry the model time of the state). Calls happen on the executor
+    thread, never the engine thread: a slow sink must queue work to its own thread. An
+    exception in a sink is logged and the sink removed; the node keeps running.
     """
 
     def on_inputs(self, topic: str, msg: Any, stamp_ns: int) -> None: ...
@@ -81,29 +87,6 @@ class Sink(Protocol):
     def on_outputs(self, topic: str, msg: Any, stamp_ns: int) -> None: ...
 
     def close(self) -> None: ...
-
-
-class Percentiles:
-    """Latency samples in a fixed ring buffer [s] (bounded memory)."""
-
-    def __init__(self, size: int = 2000) -> None:
-        self._buf = np.zeros(size)
-        self._n = 0
-
-    def add(self, value: float) -> None:
-        self._buf[self._n % self._buf.size] = value
-        self._n += 1
-
-    def values(self) -> np.ndarray:
-        return self._buf[:min(self._n, self._buf.size)]
-
-    def percentile(self, q: float) -> float:
-        v = self.values()
-        return float(np.percentile(v, q)) if v.size else math.nan
-
-    @property
-    def count(self) -> int:
-        return self._n
 
 
 def _descriptor(spec: prm.ParamSpec) -> ParameterDescriptor:
@@ -131,6 +114,11 @@ slip_speeds = twin_slip_speeds
 class TwinNode(Node):
     """The drillriser live twin node.
 
+    The engine steps on its own thread (:class:`~.engine.EngineRunner`); this node's
+    executor only takes inputs, answers parameter changes and publishes the latest completed
+    state at ``publish_rate`` and ``/diagnostics`` every ``diagnostics_period``, whatever a
+    step costs.
+
     Parameters
     ----------
     case
@@ -138,14 +126,17 @@ class TwinNode(Node):
     sinks
         Output sinks (see :class:`Sink`); more can be added with :meth:`add_sink`.
     twin_factory
-        Builds the :class:`Twin` (tests inject failing twins here).
+        Builds the :class:`Twin` (tests inject failing or slow twins here).
+    start_engine
+        Start the engine thread at once (False: call :meth:`start_engine` later).
     Other keyword arguments go to :class:`rclpy.node.Node` (``context``,
     ``parameter_overrides``, ``namespace``, ...).
     """
 
     def __init__(self, *, case: Case | None = None, sinks: Sequence[Sink] = (),
                  twin_factory: Callable[[Case], Twin] | None = None,
-                 node_name: str = NODE_NAME, **kwargs: Any) -> None:
+                 node_name: str = NODE_NAME, start_engine: bool = True,
+                 **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
         self.sinks: list[Sink] = list(sinks)
         self._sink_errors = 0
@@ -164,41 +155,27 @@ class TwinNode(Node):
         self.hardware_id = str(values["hardware_id"])
 
         # ---- model
-        self._failures = 0
-        self._last_failure: tuple[float, str] | None = None
+        start_failure = None
         factory = twin_factory or (lambda c: Twin(c))
         try:
-            self.twin = factory(self.case)
+            twin = factory(self.case)
         except (StepFailed, np.linalg.LinAlgError, FloatingPointError) as exc:
             self.get_logger().error(f"static start failed ({exc}); starting straight at rest")
-            self.twin = Twin(self.case, start_static=False)
-            self._note_failure(f"static start failed: {exc}")
-        self._apply_operating(values, initial=True)
+            twin = Twin(self.case, start_static=False)
+            start_failure = f"static start failed: {exc}"
         self.limits = prm.limits_from(values)
-        self.monitor = SafetyMonitor(self.case, self.limits, self.twin.structure.tributary)
-        self.inputs = InputSet(prm.bounds_from(values, self.case.water_depth),
-                               prm.timeouts_from(values), float(values["inputs.reject_hold"]))
-        self.snapshot: Snapshot = self.twin.snapshot()
-        self.results: list = []
-
-        # ---- real-time bookkeeping
+        monitor = SafetyMonitor(self.case, self.limits, twin.structure.tributary)
+        inputs = InputSet(prm.bounds_from(values, self.case.water_depth),
+                          prm.timeouts_from(values), float(values["inputs.reject_hold"]))
         self.dt = float(values["time_step"]) or self.case.time.step
-        self.max_catchup = int(values["max_catchup_steps"])
-        self._clock_ref: float | None = None
-        self._elapsed = 0.0  # model time advanced since the reference [s]
-        self.steps = 0
-        self.overruns = 0
-        self.dropped_time = 0.0
-        self._last_overrun: float | None = None
-        self.step_latency = Percentiles()
+        self.engine = EngineRunner(twin, monitor, inputs, self.now,
+                                   prm.runner_settings_from(values, self.dt), self.get_logger())
+        if start_failure:
+            self.engine.counters.failures += 1
+            self.engine.counters.last_failure = (self.now(), start_failure)
+        self._apply_operating(values, initial=True)
         self.publish_latency = Percentiles()
-        self._rtf_hist: deque[tuple[float, float, float]] = deque(maxlen=64)
-        self._compute = 0.0  # step compute time [s] (for compute speed)
-        self._busy: deque[tuple[float, float]] = deque(maxlen=256)  # (wall, busy) per tick
-        self.shed_level = 0
-        self._shed_changed = time.monotonic()
         self._publish_count = 0
-        self.last_info: StepInfo | None = None
 
         # ---- ROS interfaces
         self._subs = []
@@ -219,13 +196,16 @@ class TwinNode(Node):
         self.updater.add(self._recording_statuses)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
-        self._step_timer = self.create_timer(self.dt, self._on_step_timer)
+        # a cheap tick at the step period wakes the engine (matters under /clock)
+        self._wake_timer = self.create_timer(self.dt, self.engine.wake)
         self._publish_timer = self.create_timer(1.0 / float(values["publish_rate"]),
                                                 self._on_publish_timer)
         self.get_logger().info(
             f"twin of case '{self.case.name}' ({self.case.water_depth:g} m, "
-            f"{self.twin.structure.nodes} node levels, drillstring "
+            f"{twin.structure.nodes} node levels, drillstring "
             f"{'in' if self.case.drillstring.enabled else 'out'}), step {self.dt:g} s")
+        if start_engine:
+            self.start_engine()
 
     # ------------------------------------------------------------------ set-up helpers
     def _load_case(self) -> Case:
@@ -238,6 +218,12 @@ class TwinNode(Node):
                                              if self.has_parameter(s.name)]
         return {n: self.get_parameter(n).value for n in names}
 
+    def start_engine(self) -> None:
+        """Start the engine thread (and shorten the GIL switch interval, see docs)."""
+        if sys.getswitchinterval() > SWITCH_INTERVAL_S:
+            sys.setswitchinterval(SWITCH_INTERVAL_S)
+        self.engine.start()
+
     def add_sink(self, sink: Sink) -> None:
         """Register an output sink (see :class:`Sink`)."""
         self.sinks.append(sink)
@@ -248,6 +234,55 @@ class TwinNode(Node):
 
     def _stamp_ns(self) -> int:
         return self.get_clock().now().nanoseconds
+
+    # ------------------------------------------------------------------ views of the engine
+    @property
+    def twin(self) -> Twin:
+        """The engine (owned by the engine thread: read it, change it through ``engine``)."""
+        return self.engine.twin
+
+    @property
+    def inputs(self) -> InputSet:
+        """The live input slots (guarded by ``engine.inputs_lock``)."""
+        return self.engine.inputs
+
+    @property
+    def monitor(self) -> SafetyMonitor:
+        return self.engine.monitor
+
+    @property
+    def snapshot(self) -> Snapshot:
+        """The latest completed state's snapshot."""
+        return self.engine.latest.snapshot
+
+    @property
+    def results(self) -> list:
+        """Alarm results of the latest completed state."""
+        return list(self.engine.latest.results)
+
+    @property
+    def steps(self) -> int:
+        return self.engine.counters.steps
+
+    @property
+    def step_latency(self) -> Percentiles:
+        return self.engine.step_latency
+
+    @property
+    def dropped_time(self) -> float:
+        return self.engine.counters.dropped_time
+
+    @property
+    def overruns(self) -> int:
+        return self.engine.counters.overruns
+
+    def real_time_factor(self) -> float:
+        """Model seconds per clock second over the last few seconds (1.0 = keeping up)."""
+        return self.engine.real_time_factor()
+
+    def compute_speed(self) -> float:
+        """Model seconds per second of step compute time (headroom over real time)."""
+        return self.engine.compute_speed()
 
     # ------------------------------------------------------------------ sinks
     def _to_sinks(self, kind: str, topic: str, msg: Any, stamp_ns: int) -> None:
@@ -267,6 +302,8 @@ class TwinNode(Node):
     # ------------------------------------------------------------------ inputs
     def _input_callback(self, name: str, topic: str) -> Callable[[Any], None]:
         decode = _DECODERS[name]
+        lock = self.engine.inputs_lock
+        inputs = self.engine.inputs
 
         def callback(msg: Any) -> None:
             stamp = self._stamp_ns()
@@ -274,96 +311,11 @@ class TwinNode(Node):
                 raw = decode(msg)
             except (ValueError, TypeError, AttributeError):
                 raw = None
-            self.inputs.offer(name, raw, stamp * 1e-9)
+            with lock:
+                inputs.offer(name, raw, stamp * 1e-9)
             if self.sinks:
                 self._to_sinks("on_inputs", topic, msg, stamp)
         return callback
-
-    def _apply_inputs(self, now: float) -> None:
-        new = self.inputs.take(now)
-        if not new:
-            return
-        kwargs: dict[str, Any] = {}
-        if "vessel_offset" in new:
-            kwargs["vessel_offset"] = new["vessel_offset"]
-        if "wave" in new:
-            kwargs["wave"] = new["wave"]
-        if "current" in new:
-            kwargs["current_velocity"] = new["current"]
-        if "wind" in new:
-            kwargs["wind_velocity"] = new["wind"]
-        if "current_profile" in new:
-            kwargs["current_profile"] = new["current_profile"]
-        try:
-            self.twin.set_inputs(**kwargs)
-        except ValueError as exc:  # validated already; keep running whatever happens
-            self.get_logger().error(f"model refused inputs {kwargs}: {exc}")
-
-    # ------------------------------------------------------------------ stepping
-    def _note_failure(self, message: str) -> None:
-        self._failures += 1
-        self._last_failure = (self.now(), message)
-
-    def _on_step_timer(self) -> None:
-        wall0 = time.perf_counter()
-        now = self.now()
-        if now <= 0.0:  # use_sim_time and no /clock yet
-            return
-        self._apply_inputs(now)
-        if self._clock_ref is None:
-            self._clock_ref = now
-            return
-        owed = (now - self._clock_ref) - self._elapsed
-        if owed < -self.max_catchup * self.dt:  # the clock jumped back: re-anchor
-            self._clock_ref = now - self._elapsed
-            return
-        due = int(math.floor(owed / self.dt + 1e-6))
-        run = min(due, self.max_catchup)
-        for _ in range(max(run, 0)):
-            if not self._step_once():
-                break
-        backlog = due - run
-        if backlog > 0:
-            self.overruns += 1
-            self._last_overrun = now
-            if backlog > self.max_catchup:  # bounded: drop what one more tick can't catch up
-                drop = (backlog - self.max_catchup) * self.dt
-                self._clock_ref += drop
-                self.dropped_time += drop
-        self._rtf_hist.append((now, self._elapsed, self._compute))
-        self._busy.append((time.perf_counter(), time.perf_counter() - wall0))
-
-    def _step_once(self) -> bool:
-        saved = self.twin.save_state()
-        t0 = time.perf_counter()
-        try:
-            info = self.twin.step(self.dt)
-        except StepFailed as exc:  # the twin has rolled back already
-            self._step_failed(str(exc))
-            return False
-        except Exception as exc:  # noqa: BLE001 - the model never takes the node down
-            self.twin.restore_state(saved)
-            self._step_failed(f"{type(exc).__name__}: {exc}")
-            return False
-        self._elapsed += self.dt
-        self.steps += 1
-        self.last_info = info
-        snap = self.twin.snapshot()
-        self.snapshot = snap
-        self.monitor.observe(snap, self.dt, slip_speeds(self.twin))
-        # step latency: the whole per-step work (engine step, snapshot, alarm accumulation)
-        dt_wall = time.perf_counter() - t0
-        self.step_latency.add(dt_wall)
-        self._compute += dt_wall
-        return True
-
-    def _step_failed(self, message: str) -> None:
-        # time passes even when the model cannot: skip this step's worth of clock
-        self._elapsed += self.dt
-        self.dropped_time += self.dt
-        self._note_failure(message)
-        self.get_logger().error(f"model step failed, state restored: {message}",
-                                throttle_duration_sec=5.0)
 
     # ------------------------------------------------------------------ publishing
     def _allowable(self) -> float:
@@ -371,157 +323,52 @@ class TwinNode(Node):
 
     def _on_publish_timer(self) -> None:
         wall0 = time.perf_counter()
-        now = self.now()
-        if now <= 0.0:
+        now_ns = self._stamp_ns()
+        if now_ns <= 0:
             return
-        self._update_shedding()
-        stamp_ns = self._stamp_ns()
-        hdr = conv.header(self.get_clock().now().to_msg(), self.frame_id)
-        snap = self.snapshot
+        done = self.engine.latest  # one reference: a consistent state whatever the engine does
+        snap = done.snapshot
+        sec, nsec = divmod(done.stamp_ns or now_ns, 1_000_000_000)
+        hdr = conv.header(TimeMsg(sec=sec, nanosec=nsec), self.frame_id)
         self._publish_count += 1
-        k = self._publish_count
-        self._publish(self._pub_joint, JOINT_TOPIC, conv.joint_state(snap, hdr), stamp_ns)
-        if self.shed_level < 2 or k % 2 == 0:
-            allowable = self._allowable()
-            self._publish(self._pub_riser, RISER_CLOUD_TOPIC,
-                          conv.riser_cloud(snap, hdr, allowable), stamp_ns)
-            if snap.drillstring is not None:
-                self._publish(self._pub_ds, DS_CLOUD_TOPIC,
-                              conv.drillstring_cloud(snap, hdr, allowable), stamp_ns)
-        markers_on = bool(self.get_parameter("markers.enabled").value)
-        if markers_on and (self.shed_level == 0 or (self.shed_level == 1 and k % 5 == 0)):
+        self._publish(self._pub_joint, JOINT_TOPIC, conv.joint_state(snap, hdr), now_ns)
+        allowable = self._allowable()
+        self._publish(self._pub_riser, RISER_CLOUD_TOPIC,
+                      conv.riser_cloud(snap, hdr, allowable), now_ns)
+        if snap.drillstring is not None:
+            self._publish(self._pub_ds, DS_CLOUD_TOPIC,
+                          conv.drillstring_cloud(snap, hdr, allowable), now_ns)
+        if bool(self.get_parameter("markers.enabled").value):
             self._publish(self._pub_markers, MARKER_TOPIC, conv.markers(
                 snap, hdr, float(self.get_parameter("markers.exaggeration").value),
-                self._allowable()), stamp_ns)
-        self.results = self._evaluate(snap)
+                allowable), now_ns)
         self.publish_latency.add(time.perf_counter() - wall0)
+        now = now_ns * 1e-9
         statuses = self.updater.collect()
         if self.updater.due(now, statuses):
-            self._publish(self._pub_diag, DIAG_TOPIC, conv.diagnostic_array(statuses, hdr),
-                          stamp_ns)
+            sec, nsec = divmod(now_ns, 1_000_000_000)
+            dhdr = conv.header(TimeMsg(sec=sec, nanosec=nsec), self.frame_id)
+            self._publish(self._pub_diag, DIAG_TOPIC, conv.diagnostic_array(statuses, dhdr),
+                          now_ns)
             self.updater.mark_published(now, statuses)
-        self._busy.append((time.perf_counter(), time.perf_counter() - wall0))
-
-    def _evaluate(self, snap: Snapshot) -> list:
-        s = self.twin.structure
-        w = ei = None
-        if s.drillstring is not None and s.drillstring_tension is not None:
-            w = s.drillstring_tension.weight
-            ei = s.drillstring.bending_stiffness
-        return self.monitor.evaluate(snap, self.twin.riser_top_tension, w, ei)
-
-    def _busy_fraction(self, span: float = 2.0) -> float:
-        if len(self._busy) < 2:
-            return 0.0
-        t_end = self._busy[-1][0]
-        recent = [(t, b) for t, b in self._busy if t >= t_end - span]
-        elapsed = max(t_end - recent[0][0], 1e-3)
-        return min(1.0, sum(b for _, b in recent[1:]) / elapsed)
-
-    def _update_shedding(self) -> None:
-        now_w = time.monotonic()
-        if now_w - self._shed_changed < 2.0:
-            return
-        # wall-clock busy fraction means nothing when /clock drives time (it may race ahead
-        # of wall time on purpose); then only a backlog beyond the catch-up bound counts
-        sim = bool(self.get_parameter("use_sim_time").value)
-        busy = 0.0 if sim else self._busy_fraction()
-        lagging = self._last_overrun is not None and self.now() - self._last_overrun < 2.0
-        if (busy > 0.9 or lagging) and self.shed_level < SHED_MAX:
-            self.shed_level += 1
-            self._shed_changed = now_w
-            self.get_logger().warning(f"cannot keep up (busy {busy:.0%}); shedding visual "
-                                      f"work, level {self.shed_level}")
-        elif busy < 0.5 and not lagging and self.shed_level > 0 and \
-                now_w - self._shed_changed > 5.0:
-            self.shed_level -= 1
-            self._shed_changed = now_w
 
     # ------------------------------------------------------------------ diagnostics
     def _alarm_statuses(self) -> list[Status]:
-        return [check_status(r, self.get_name(), self.hardware_id) for r in self.results]
+        return [check_status(r, self.get_name(), self.hardware_id)
+                for r in self.engine.latest.results]
 
     def _input_statuses(self) -> list[Status]:
-        level, message, kv = self.inputs.status(self.now())
-        return [self.updater.status("inputs", level, message, kv)]
-
-    def real_time_factor(self) -> float:
-        """Model seconds per clock second over the last few seconds (1.0 = keeping up)."""
-        if len(self._rtf_hist) < 2:
-            return math.nan
-        (t0, e0, _), (t1, e1, _) = self._rtf_hist[0], self._rtf_hist[-1]
-        return (e1 - e0) / (t1 - t0) if t1 > t0 else math.nan
-
-    def compute_speed(self) -> float:
-        """Model seconds per second of step compute time (headroom over real time)."""
-        return self._elapsed / self._compute if self._compute > 0 else math.nan
+        return [health.input_status(self.engine, self.updater, self.now())]
 
     def _solver_statuses(self) -> list[Status]:
-        now = self.now()
         hold = float(self.get_parameter("solver.error_hold").value)
-        lag = (now - self._clock_ref - self._elapsed) if self._clock_ref is not None else 0.0
-        kv = [("model_time_s", fmt(self.twin.time)), ("steps", str(self.steps)),
-              ("time_step_s", fmt(self.dt)),
-              ("real_time_factor", fmt(self.real_time_factor())),
-              ("compute_speed", fmt(self.compute_speed())),
-              ("step_latency_p50_ms", fmt(1e3 * self.step_latency.percentile(50))),
-              ("step_latency_p99_ms", fmt(1e3 * self.step_latency.percentile(99))),
-              ("publish_latency_p50_ms", fmt(1e3 * self.publish_latency.percentile(50))),
-              ("publish_latency_p99_ms", fmt(1e3 * self.publish_latency.percentile(99))),
-              ("busy_fraction", fmt(self._busy_fraction())),
-              ("lag_s", fmt(lag)), ("overruns", str(self.overruns)),
-              ("dropped_model_time_s", fmt(self.dropped_time)),
-              ("shed_level", str(self.shed_level)),
-              ("failures", str(self._failures)), ("sink_errors", str(self._sink_errors)),
-              ("riser_top_tension_N", fmt(self.twin.riser_top_tension)),
-              ("drillstring_top_tension_N", fmt(self.twin.drillstring_top_tension))]
-        if self.last_info is not None:
-            kv += [("newton_iterations", str(self.last_info.iterations)),
-                   ("residual", fmt(self.last_info.residual))]
-        if self._last_failure is not None:
-            kv.append(("last_failure", self._last_failure[1]))
-        if self._last_failure is not None and now - self._last_failure[0] <= hold:
-            level, msg = ERROR, f"model step failed, state restored: {self._last_failure[1]}"
-        elif self.shed_level > 0:
-            level, msg = WARN, (f"cannot keep up: shedding visual work (level "
-                                f"{self.shed_level})")
-        elif self._last_overrun is not None and now - self._last_overrun <= 10.0:
-            level, msg = WARN, f"behind real time ({self.overruns} overruns)"
-        else:
-            level, msg = OK, (f"real time, model t = {self.twin.time:.1f} s, step p99 "
-                              f"{1e3 * self.step_latency.percentile(99):.1f} ms")
-        return [self.updater.status("solver", level, msg, kv)]
+        extra = [("publish_latency_p50_ms", fmt(1e3 * self.publish_latency.percentile(50))),
+                 ("publish_latency_p99_ms", fmt(1e3 * self.publish_latency.percentile(99))),
+                 ("sink_errors", str(self._sink_errors))]
+        return [health.solver_status(self.engine, self.updater, self.now(), hold, extra)]
 
     def _recording_statuses(self) -> list[Status]:
-        """``recording``: health of every sink that reports ``stats()`` (e.g. the MCAP logger).
-
-        WARN while messages are being dropped (the disk cannot keep up) or a write failed;
-        the physics never waits for a recorder.
-        """
-        out = []
-        for sink in self.sinks:
-            stats_fn = getattr(sink, "stats", None)
-            if stats_fn is None:
-                continue
-            try:
-                st = dict(stats_fn())
-            except Exception as exc:  # noqa: BLE001 - a recorder must not take the node down
-                st = {"error": repr(exc)}
-            dropped = int(st.get("dropped", 0) or 0)
-            errors = int(st.get("errors", 0) or 0)
-            prev = self._recorder_dropped.get(id(sink), 0)
-            self._recorder_dropped[id(sink)] = dropped
-            kv = [(str(k), str(v)) for k, v in st.items()]
-            name = type(sink).__name__
-            if errors or "error" in st:
-                level, msg = ERROR, f"{name}: write errors ({st.get('last_error', st)})"
-            elif dropped > prev:
-                level, msg = WARN, (f"{name}: dropping messages, the disk cannot keep up "
-                                    f"({dropped} dropped so far)")
-            else:
-                level, msg = OK, f"{name}: {st.get('written', '?')} messages written"
-            out.append(self.updater.status("recording", level, msg, kv))
-        return out
+        return health.recording_statuses(self.sinks, self.updater, self._recorder_dropped)
 
     # ------------------------------------------------------------------ parameters
     def _on_set_parameters(self, changed: list[Parameter]) -> SetParametersResult:
@@ -537,27 +384,29 @@ class TwinNode(Node):
     def _after_set_parameters(self, changed: list[Parameter]) -> None:
         names = {p.name for p in changed}
         values = self._values()
+        engine = self.engine
         if any(n.startswith("operating.") for n in names):
             self._apply_operating(values)
         if any(n.startswith("alarms.") for n in names):
-            self.limits = prm.limits_from(values)
-            self.monitor.set_limits(self.limits)
+            self.limits = limits = prm.limits_from(values)
+            engine.call(lambda: engine.monitor.set_limits(limits))
         if any(n.startswith("inputs.") for n in names):
-            for n, t in prm.timeouts_from(values).items():
-                self.inputs.set_timeout(n, t)
-            self.inputs.bounds = prm.bounds_from(values, self.case.water_depth)
-            self.inputs.reject_hold = float(values["inputs.reject_hold"])
+            with engine.inputs_lock:
+                for n, t in prm.timeouts_from(values).items():
+                    engine.inputs.set_timeout(n, t)
+                engine.inputs.bounds = prm.bounds_from(values, self.case.water_depth)
+                engine.inputs.reject_hold = float(values["inputs.reject_hold"])
         if "hardware_id" in names:
             self.hardware_id = str(values["hardware_id"])
             self.updater.hardware_id = self.hardware_id
         if "diagnostics_period" in names:
             self.updater.period = float(values["diagnostics_period"])
-        if "max_catchup_steps" in names:
-            self.max_catchup = int(values["max_catchup_steps"])
         if "time_step" in names:
             self.dt = float(values["time_step"]) or self.case.time.step
-            self.destroy_timer(self._step_timer)
-            self._step_timer = self.create_timer(self.dt, self._on_step_timer)
+            self.destroy_timer(self._wake_timer)
+            self._wake_timer = self.create_timer(self.dt, engine.wake)
+        if "time_step" in names or any(n.startswith(("solver.", "inputs.jump")) for n in names):
+            engine.set_settings(prm.runner_settings_from(values, self.dt))
         if "publish_rate" in names:
             self.destroy_timer(self._publish_timer)
             self._publish_timer = self.create_timer(1.0 / float(values["publish_rate"]),
@@ -573,17 +422,7 @@ class TwinNode(Node):
                                     self.case.drillstring.top_tension_ratio,
                                 "weight_on_bit": self.case.drillstring.weight_on_bit}:
             return
-        try:
-            self.twin.set_operating(**want)
-        except Exception as exc:  # noqa: BLE001 - keep running on the previous setting
-            self._note_failure(f"set_operating({want}) failed: {exc}")
-            self.get_logger().error(f"operating change failed: {exc}")
-            return
-        self.snapshot = self.twin.snapshot()
-        self.get_logger().info(
-            f"operating: riser top tension {self.twin.riser_top_tension / 1e3:.0f} kN, "
-            f"drillstring {self.twin.drillstring_top_tension / 1e3:.0f} kN, WOB "
-            f"{want['weight_on_bit'] / 1e3:.0f} kN")
+        self.engine.set_operating(want)
 
     # ------------------------------------------------------------------ shutdown
     def close_sinks(self) -> None:
@@ -596,23 +435,28 @@ class TwinNode(Node):
         self.sinks = []
 
     def destroy_node(self) -> None:
-        """Close the sinks, then destroy the node."""
+        """Stop the engine thread, close the sinks, then destroy the node."""
+        self.engine.stop()
         self.close_sinks()
         super().destroy_node()
 
     def summary(self) -> dict[str, Any]:
         """Final figures: alarm levels, real-time performance, counters (for the CLI)."""
         statuses = self.updater.collect()
+        e = self.engine
+        with e.inputs_lock:
+            accepted = {n: s.accepted for n, s in e.inputs.slots.items()}
+            rejected = {n: s.rejected for n, s in e.inputs.slots.items()}
         return {
-            "model_time_s": self.twin.time, "steps": self.steps,
+            "model_time_s": e.latest.snapshot.t, "steps": e.counters.steps,
+            "lag_s": e.lag(self.now()),
             "real_time_factor": self.real_time_factor(), "compute_speed": self.compute_speed(),
-            "step_latency_p50_ms": 1e3 * self.step_latency.percentile(50),
-            "step_latency_p99_ms": 1e3 * self.step_latency.percentile(99),
+            "step_latency_p50_ms": 1e3 * e.step_latency.percentile(50),
+            "step_latency_p99_ms": 1e3 * e.step_latency.percentile(99),
             "publish_latency_p50_ms": 1e3 * self.publish_latency.percentile(50),
             "publish_latency_p99_ms": 1e3 * self.publish_latency.percentile(99),
-            "overruns": self.overruns, "failures": self._failures,
-            "inputs_accepted": {n: s.accepted for n, s in self.inputs.slots.items()},
-            "inputs_rejected": {n: s.rejected for n, s in self.inputs.slots.items()},
+            **health.summary_counters(e),
+            "inputs_accepted": accepted, "inputs_rejected": rejected,
             "diagnostics": {s.name: {"level": s.level, "message": s.message}
                             for s in statuses},
         }

@@ -16,6 +16,7 @@ from typing import Any
 
 from ..model import limits as lim
 from ..model.config import Case
+from .engine import RunnerSettings
 from .inputs import DEFAULT_TIMEOUTS, TOPICS, InputBounds
 
 
@@ -56,8 +57,6 @@ SPECS: tuple[ParamSpec, ...] = (
               read_only=True),
     ParamSpec("hardware_id", "drillriser_twin", "", "hardware_id of every diagnostic status"),
     ParamSpec("time_step", 0.0, "s", "model time step; 0: the case's time.step", 0.0, 5.0),
-    ParamSpec("max_catchup_steps", 10, "-", "most model steps run in one timer tick; a "
-              "backlog beyond one more tick's worth is dropped and counted as overrun", 1, 1000),
     ParamSpec("publish_rate", 10.0, "Hz", "state publication rate (joint states, profiles, "
               "markers); alarms are evaluated at this rate", 0.1, 100.0),
     ParamSpec("diagnostics_period", 1.0, "s", "regular /diagnostics period (also at once on "
@@ -65,8 +64,18 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("markers.enabled", True, "", "publish riser/markers"),
     ParamSpec("markers.exaggeration", 10.0, "-", "lateral deflection scale of the markers",
               1.0, 1000.0),
-    ParamSpec("solver.error_hold", 10.0, "s", "how long a failed step keeps `solver` at ERROR",
-              0.0, 3600.0),
+    ParamSpec("solver.error_hold", 10.0, "s", "how long a failed step or a resync keeps "
+              "`solver` at ERROR (a skip-ahead at WARN)", 0.0, 3600.0),
+    ParamSpec("solver.lag_warn", 1.0, "s", "`solver` WARNs while the latest state is further "
+              "behind the node clock than this", 0.01, 3600.0),
+    ParamSpec("solver.lag_error", 5.0, "s", "`solver` is ERROR while the lag exceeds this",
+              0.01, 3600.0),
+    ParamSpec("solver.resync_lag", 10.0, "s", "beyond this lag the twin skips ahead: the time "
+              "is dropped and the twin resynchronised at the latest inputs", 0.1, 86400.0),
+    ParamSpec("solver.failures_to_resync", 5, "-", "failed steps in a row that resynchronise "
+              "the twin", 1, 10000),
+    ParamSpec("solver.max_flex_joint_angle_deg", 45.0, "deg", "a flex-joint angle beyond "
+              "this is an absurd state: the twin is resynchronised", 1.0, 90.0),
     *(ParamSpec(f"inputs.{n}.timeout", DEFAULT_TIMEOUTS[n], "s",
                 f"age after which {TOPICS[n]} is stale", 0.05, 86400.0) for n in TOPICS),
     ParamSpec("inputs.max_offset_fraction", 0.2, "-", "largest accepted vessel offset as a "
@@ -76,6 +85,9 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("inputs.max_current_speed", 5.0, "m/s", "largest accepted surface current speed",
               0.1, 5.0),
     ParamSpec("inputs.max_wind_speed", 80.0, "m/s", "largest accepted wind speed", 1.0, 80.0),
+    ParamSpec("inputs.jump_margin", 5.0, "m", "a vessel/offset sample further from the last "
+              "one than case vessel.max_speed x elapsed time + this margin is a "
+              "position-reference jump (the twin is resynchronised)", 0.0, 1e4),
     ParamSpec("inputs.reject_hold", 10.0, "s", "a rejected sample keeps `inputs` at WARN this "
               "long", 0.0, 3600.0),
     ParamSpec("alarms.mode", "drilling", "", "operating mode selecting the limits",
@@ -182,6 +194,16 @@ def timeouts_from(p: Mapping[str, Any]) -> dict[str, float]:
     return {n: float(p[f"inputs.{n}.timeout"]) for n in TOPICS}
 
 
+def runner_settings_from(p: Mapping[str, Any], dt: float) -> RunnerSettings:
+    """:class:`~.engine.RunnerSettings` from parameter values and the time step ``dt`` [s]."""
+    return RunnerSettings(dt=float(dt), lag_warn=float(p["solver.lag_warn"]),
+                          lag_error=float(p["solver.lag_error"]),
+                          resync_lag=float(p["solver.resync_lag"]),
+                          failures_to_resync=int(p["solver.failures_to_resync"]),
+                          max_angle=math.radians(p["solver.max_flex_joint_angle_deg"]),
+                          jump_margin=float(p["inputs.jump_margin"]))
+
+
 def validate(p: Mapping[str, Any]) -> str | None:
     """None when the parameter set is consistent, else the reason (for a refused set).
 
@@ -199,6 +221,11 @@ def validate(p: Mapping[str, Any]) -> str | None:
         if spec.lo is not None and spec.hi is not None and isinstance(value, (int, float)) \
                 and not isinstance(value, bool) and not spec.lo <= value <= spec.hi:
             return f"{name} = {value!r} is out of range {spec.range_text()} {spec.unit}".rstrip()
+    if all(k in p for k in ("solver.lag_warn", "solver.lag_error", "solver.resync_lag")) \
+            and not p["solver.lag_warn"] <= p["solver.lag_error"] <= p["solver.resync_lag"]:
+        return (f"solver.lag_warn ({p['solver.lag_warn']!r}) <= solver.lag_error "
+                f"({p['solver.lag_error']!r}) <= solver.resync_lag ({p['solver.resync_lag']!r}) "
+                f"must hold")
     try:
         limits_from(p)
     except (ValueError, KeyError) as exc:
