@@ -178,6 +178,8 @@ class EngineRunner:
         self._wake = threading.Event()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
+        #: Whether :meth:`start` was called (a started engine that is not running is a fault).
+        self.started = False
         self._origin_ns: int | None = None
         self._last_offset: tuple[np.ndarray, float] | None = None
         self._lagging = False
@@ -190,6 +192,7 @@ class EngineRunner:
     def start(self) -> None:
         """Start the engine thread (daemon: a step that never returns cannot block exit)."""
         if self._thread is None:
+            self.started = True
             self._thread = threading.Thread(target=self._run, name="drillriser-engine",
                                             daemon=True)
             self._thread.start()
@@ -215,6 +218,7 @@ class EngineRunner:
 
     @property
     def running(self) -> bool:
+        """Whether the engine thread is alive."""
         return self._thread is not None and self._thread.is_alive()
 
     # ------------------------------------------------------------------ timeline
@@ -226,7 +230,7 @@ class EngineRunner:
 
     def lag(self, now: float) -> float:
         """How far the latest completed state is behind the node clock ``now`` [s]."""
-        if self._origin_ns is None:
+        if self._origin_ns is None or not self.latest.stamp_ns:
             return 0.0
         return now - self.latest.stamp_ns * 1e-9
 
@@ -265,6 +269,7 @@ class EngineRunner:
             self._origin_ns = int(round(now * 1e9)) - int(round(self.twin.time * 1e9))
             with self.inputs_lock:
                 self.inputs.started = now
+            self.latest = self._complete()  # the start state, stamped on the timeline
         self._apply_inputs(now)
         lag = now - self.stamp_ns() * 1e-9
         if lag < -s.resync_lag:  # the clock jumped back: re-anchor, nothing to replay

@@ -2,6 +2,7 @@
 
 ``solver`` levels, first match wins (``hold`` = parameter ``solver.error_hold``):
 
+* ERROR when the engine thread has stopped;
 * ERROR "resynchronised after ..." within ``hold`` of a resync for failed steps in a row or
   an absurd state;
 * ERROR "model step failed, state restored: ..." within ``hold`` of a failed step;
@@ -58,7 +59,9 @@ def solver_status(runner: EngineRunner, updater: Updater, now: float, hold: floa
     if r is not None:
         kv.append(("last_resync", f"{r.kind}: {r.message}"))
     recent = (lambda t: now - t <= hold)  # noqa: E731
-    if r is not None and r.kind in ("failures", "absurd") and recent(r.time):
+    if runner.started and not runner.running:
+        level, msg = ERROR, "the engine thread is not running: the state is frozen"
+    elif r is not None and r.kind in ("failures", "absurd") and recent(r.time):
         level, msg = ERROR, f"resynchronised after {r.message}"
         if not r.ok:
             msg = f"resync failed after {r.message}"

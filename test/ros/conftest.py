@@ -34,7 +34,8 @@ class Harness:
     """The twin node under test, a probe node publishing inputs and /clock, one executor."""
 
     def __init__(self, context: Any, overrides: list | None = None,
-                 twin_factory: Callable | None = None, start_s: float = 1000.0) -> None:
+                 twin_factory: Callable | None = None, start_s: float = 1000.0,
+                 sync_engine: bool = True) -> None:
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import PointStamped, Vector3Stamped
         from rclpy.executors import SingleThreadedExecutor
@@ -57,6 +58,9 @@ class Harness:
         self.executor.add_node(self.node)
         self.executor.add_node(self.probe)
         self.clock_ns = int(start_s * 1e9)
+        #: After each /clock tick, wait until the engine thread has caught up with it (False
+        #: for tests of an engine that cannot keep up).
+        self.sync_engine = sync_engine
         self._clock_pub = self.probe.create_publisher(
             Clock, "/clock", QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
         sensor = qos_profile_sensor_data
@@ -110,7 +114,21 @@ class Harness:
             if time.monotonic() > deadline:
                 raise AssertionError("/clock not received by the node")
             self.spin(1, 0.01)
+        if self.sync_engine:
+            self.wait_engine()
+            # the publish timer may have fired before the engine caught up: publish the
+            # caught-up state too, so the outputs reflect this clock
+            self.node._on_publish_timer()
         self.spin(12, 0.0)  # let the timers that became ready run and outputs arrive
+
+    def wait_engine(self) -> None:
+        """Spin until the engine thread has nothing left to do at the present clock."""
+        self.node.engine.wake()
+        deadline = time.monotonic() + WAIT_S
+        while self.node.engine.idle_until < self.clock_ns * 1e-9 - 1e-9:
+            if time.monotonic() > deadline:
+                raise AssertionError("the engine did not catch up with /clock")
+            self.spin(1, 0.002)
 
     def publish(self, name: str, *values: float) -> None:
         """Publish one input sample (offset x, y; wave H, T, dir; current/wind x, y)."""

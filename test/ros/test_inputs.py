@@ -50,12 +50,14 @@ def test_good_samples_latest_only_and_taken_once(inputs):
     assert taken["vessel_offset"] == pytest.approx((9.99, 1.0))
     assert taken["wave"] == (3.0, 9.0, 10.0)  # direction wrapped into [-180, 180]
     assert inputs.take(2.1) == {}
-    assert inputs.status(2.1)[0] == 0
+    # WARN only for the inputs never received (current, wind)
+    level, message, _ = inputs.status(2.1)
+    assert level == 1 and "rejected" not in message and "no sea_state/wind received" in message
 
 
 def test_staleness_and_profile_fallback(inputs):
     inputs.set_timeout("vessel_offset", 2.0)
-    inputs.offer("vessel_offset", (1.0, 0.0), 10.0)
+    _feed_all(inputs, 10.0)
     inputs.offer("current_profile", np.array([[0.0, 1.0, 0.0], [400.0, 0.1, 0.0]]), 10.0)
     inputs.take(10.0)
     assert inputs.status(11.9)[0] == 0
@@ -68,18 +70,38 @@ def test_staleness_and_profile_fallback(inputs):
     assert taken["current_profile"].shape == (0, 3)
     assert inputs.take(72.0) == {}
     # a fresh sample clears STALE
-    inputs.offer("vessel_offset", (1.0, 0.0), 80.0)
+    _feed_all(inputs, 80.0)
     inputs.offer("current_profile", np.zeros((0, 3)), 80.0)
     assert inputs.status(80.5)[0] == 0
 
 
-def test_never_received_is_not_stale(inputs):
-    level, message, kv = inputs.status(1e6)
-    assert level == 0 and "no inputs received" in message
+def _feed_all(inputs, now):
+    inputs.offer("vessel_offset", (1.0, 0.0), now)
+    inputs.offer("wave", (3.0, 9.0, 0.0), now)
+    inputs.offer("current", (1.0, 0.0), now)
+    inputs.offer("wind", (5.0, 0.0), now)
+
+
+def test_never_received_warns_then_goes_stale(inputs):
+    level, message, kv = inputs.status(1e6)  # no start time known: WARN
+    assert level == 1 and "no sea_state/wave received yet, using the case value" in message
     assert dict(kv)["wave.age_s"] == "never"
+    inputs.started = 100.0
+    inputs.set_timeout("vessel_offset", 2.0)
+    level, message, _ = inputs.status(101.0)
+    assert level == 1 and "no vessel/offset received yet" in message
+    level, message, _ = inputs.status(102.5)  # 2 s after the start: STALE
+    assert level == 3 and "no vessel/offset received in 2 s, using the case value" in message
+    assert "no sea_state/wave received yet" in message  # its timeout is 30 s
+    # the optional measured profile is never a fault
+    _feed_all(inputs, 102.6)
+    level, message, _ = inputs.status(102.7)
+    assert level == 0 and "case law for: current_profile" in message
 
 
 def test_rejection_warn_expires(inputs):
+    inputs.set_timeout("vessel_offset", 30.0)
+    _feed_all(inputs, 1.0)
     inputs.offer("wind", (math.nan, 0.0), 1.0)
     assert inputs.status(5.9)[0] == 1
     assert inputs.status(6.1)[0] == 0

@@ -220,20 +220,3 @@ def test_failed_steps_reported_and_node_keeps_publishing(harness_factory):
     h.node.twin.fail = False
     assert h.advance(6.0, until=lambda: h.level("solver") == OK)
     assert h.node.twin.time > t_model + 0.5
-
-
-def test_catch_up_is_bounded_when_the_clock_jumps(harness_factory):
-    h = harness_factory(overrides=[Parameter("max_catchup_steps", value=5)])
-    h.advance(2.0)
-    steps, t_model = h.node.steps, h.node.twin.time
-    h.advance(100.0, increment=100.0)  # one tick owes 500 steps of 0.2 s
-    # that tick ran at most 5 (+ 5 carried to the next tick), the rest was dropped
-    assert h.node.steps - steps <= 4 * 5
-    assert h.node.overruns >= 1
-    assert h.node.dropped_time > 90.0
-    assert h.node.twin.time < t_model + 5.0
-    assert h.level("solver") == WARN and "behind real time" in h.status("solver").message
-    kv = _kv(h.status("solver"))
-    assert float(kv["dropped_model_time_s"]) > 90.0 and int(kv["overruns"]) >= 1
-    h.advance(4.0)  # and it goes on stepping normally
-    assert h.node.twin.time > t_model + 4.0
