@@ -1,11 +1,22 @@
-"""Live-twin latency at the default rate on the paper's 2000 m case (drillstring in).
+"""Live-twin latency: joint-state delivery delay and gaps, calm and across an offset step.
 
-Runs the ``drillriser`` node, the synthetic feed and a probe subscriber in one process on a
-private rclpy Context (loopback, ROS_DOMAIN_ID from the environment) for ``--duration``
-wall-clock seconds and prints step and publish latency percentiles, the real-time factor,
-and the transport delay of riser/joint_states (header stamp to probe receipt).
+The ``drillriser`` node (paper 2000 m case, drillstring in, wall clock) runs in this process;
+a second process runs a live-like rig feed (``drillriser feed``'s synthetic vessel drift and
+sea state, 10 Hz offsets, 1 Hz sea state) and a probe subscriber, as a rig display would be.
+After ``--calm`` seconds the feed's offset steps by ``--step`` metres (0 -> 150 m by
+default; ``--step-speed V`` moves it there at V m/s instead of in one sample).
 
-    python benchmarks/node_latency.py [--duration 20] [--case FILE]
+Printed per window (calm, after the step):
+
+* delivery delay = probe receipt - the node's ``publish()`` call for the same message (both
+  on this machine's wall clock), p50 / p99 / max;
+* the largest gap between consecutive received messages, in ms and in publish periods;
+* the model lag = receipt - header stamp (the stamp is the model time of the state).
+
+Then the engine's figures (steps, real-time factor, step latency, resyncs) and the machine
+load. Loopback only, ROS_DOMAIN_ID from the environment.
+
+    python benchmarks/node_latency.py [--duration 60] [--calm 20] [--step 150] [--case FILE]
 
 Figures only: nothing here asserts on time.
 """
@@ -13,76 +24,206 @@ Figures only: nothing here asserts on time.
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
 
+# ---------------------------------------------------------------------- the probe process
+def probe_main(args: argparse.Namespace) -> int:
+    """Feed + probe: publish the rig feed, record every joint state's receipt."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from sensor_msgs.msg import JointState
+
+    from drillriser_ros.ros.feed import FeedNode
+    from drillriser_ros.ros.node import STATE_QOS
+
+    context = Context()
+    rclpy.init(context=context, domain_id=int(os.environ.get("ROS_DOMAIN_ID", "42")))
+    feed = FeedNode(context=context)
+    base_offset = feed.scenario.offset
+    step: dict[str, float | None] = {"t0": None}
+
+    def offset(t: float) -> tuple[float, float]:
+        x, y = base_offset(t)
+        t_step = step["t0"]
+        if t_step is None:
+            return x, y
+        elapsed = time.time() - t_step
+        if elapsed < 0:
+            return x, y
+        dx = args.step if args.step_speed <= 0 else min(args.step, args.step_speed * elapsed)
+        return x + dx, y
+
+    feed.scenario = _OffsetOverride(feed.scenario, offset)
+    probe = rclpy.create_node("drillriser_latency_probe", context=context)
+    received: list[tuple[int, int]] = []
+
+    def on_joints(msg: JointState) -> None:
+        received.append((time.time_ns(), msg.header.stamp.sec * 1_000_000_000
+                         + msg.header.stamp.nanosec))
+
+    sub = probe.create_subscription(JointState, "riser/joint_states", on_joints, STATE_QOS)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(feed)
+    executor.add_node(probe)
+    deadline = time.monotonic() + 60.0
+    while sub.get_publisher_count() == 0 and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+    t_start = time.time()
+    step["t0"] = t_start + args.calm
+    end = time.monotonic() + args.duration
+    try:
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+    finally:
+        Path(args.out).write_text(json.dumps({"start": t_start, "step": step["t0"],
+                                              "received": received}))
+        executor.shutdown()
+        feed.destroy_node()
+        probe.destroy_node()
+        rclpy.shutdown(context=context)
+    return 0
+
+
+class _OffsetOverride:
+    """A feed scenario whose offset is replaced (everything else delegated)."""
+
+    def __init__(self, scenario: object, offset: object) -> None:
+        self._scenario = scenario
+        self.offset = offset
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self._scenario, name)
+
+
+# ---------------------------------------------------------------------- the node process
+def _match(published: list[tuple[int, int]], received: list[tuple[int, int]]
+           ) -> list[tuple[int, float]]:
+    """(receipt [ns], delivery delay [s]): each receipt matched in order to the publish of
+    the same stamp (stamps repeat while the engine is slow; order keeps them apart)."""
+    delays = []
+    j = 0
+    for recv_ns, stamp in received:
+        k = j
+        while k < len(published) and (published[k][1] != stamp or published[k][0] > recv_ns):
+            k += 1
+        if k == len(published):
+            continue
+        delays.append((recv_ns, (recv_ns - published[k][0]) * 1e-9))
+        j = k + 1
+    return delays
+
+
+def _pct(v: np.ndarray, unit: float = 1e3, label: str = "ms") -> str:
+    if v.size == 0:
+        return "n/a"
+    p = np.percentile(v, [50, 99]) * unit
+    return f"p50 {p[0]:.2f} / p99 {p[1]:.2f} / max {v.max() * unit:.2f} {label} (n = {v.size})"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--duration", type=float, default=20.0, help="wall seconds [s]")
+    parser.add_argument("--duration", type=float, default=60.0, help="measured wall seconds")
+    parser.add_argument("--calm", type=float, default=20.0,
+                        help="seconds of calm input before the offset step")
+    parser.add_argument("--step", type=float, default=150.0, help="offset step [m]")
+    parser.add_argument("--step-speed", type=float, default=0.0,
+                        help="move the offset at this speed [m/s] instead of one jump")
     parser.add_argument("--case", default="", help="case file (default: paper 2000 m)")
+    parser.add_argument("--probe", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--out", default="", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+    if args.probe:
+        return probe_main(args)
 
     import rclpy
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
-    from sensor_msgs.msg import JointState
 
-    from drillriser_ros.ros.feed import FeedNode
-    from drillriser_ros.ros.node import STATE_QOS, TwinNode
+    from drillriser_ros.ros.node import TwinNode
 
+    load0 = os.getloadavg()
     context = Context()
     rclpy.init(context=context, domain_id=int(os.environ.get("ROS_DOMAIN_ID", "42")))
     node = TwinNode(context=context,
                     parameter_overrides=[Parameter("case_file", value=args.case)])
-    feed = FeedNode(context=context)
-    probe = rclpy.create_node("drillriser_latency_probe", context=context)
-    delays: list[float] = []
+    rate = float(node.get_parameter("publish_rate").value)
+    published: list[tuple[int, int]] = []
+    pub = node._pub_joint
+    real_publish = pub.publish
 
-    def on_joints(msg: JointState) -> None:
-        now = probe.get_clock().now().nanoseconds
-        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        delays.append((now - stamp) * 1e-9)
+    def publish(msg: object) -> None:
+        t = time.time_ns()
+        real_publish(msg)
+        published.append((t, msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec))
 
-    probe.create_subscription(JointState, "riser/joint_states", on_joints, STATE_QOS)
-    executor = SingleThreadedExecutor(context=context)
-    for n in (node, feed, probe):
-        executor.add_node(n)
+    pub.publish = publish
     print(f"node_latency: case '{node.case.name}', {node.twin.structure.nodes} node levels, "
-          f"step {node.dt:g} s, publish rate "
-          f"{node.get_parameter('publish_rate').value:g} Hz, {args.duration:g} s wall")
-    t_end = time.monotonic() + args.duration
+          f"step {node.dt:g} s, publish rate {rate:g} Hz; {args.duration:g} s wall, offset "
+          f"step {args.step:g} m at {args.calm:g} s"
+          + (f" at {args.step_speed:g} m/s" if args.step_speed > 0 else " (one sample)")
+          + f"; load average {load0[0]:.2f} on {os.cpu_count()} cores", flush=True)
+    out = Path(tempfile.mkdtemp(prefix="drillriser_latency_")) / "probe.json"
+    child = subprocess.Popen([sys.executable, __file__, "--probe", "--out", str(out),
+                              "--duration", str(args.duration), "--calm", str(args.calm),
+                              "--step", str(args.step), "--step-speed", str(args.step_speed)],
+                             env=dict(os.environ))
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    last_print = time.monotonic()
     try:
-        while time.monotonic() < t_end:
+        while child.poll() is None:
             executor.spin_once(timeout_sec=0.05)
+            if time.monotonic() - last_print > 10.0:
+                last_print = time.monotonic()
+                lag = node.engine.lag(node.now())
+                print(f"  ... model t {node.engine.latest.snapshot.t:.1f} s, lag {lag:.2f} s, "
+                      f"{len(published)} joint states published", flush=True)
         s = node.summary()
     finally:
         executor.shutdown()
-        for n in (probe, feed, node):
-            n.destroy_node()
+        node.destroy_node()
         rclpy.shutdown(context=context)
-
-    def pct(v: np.ndarray, unit: float = 1e3) -> str:
-        if v.size == 0:
-            return "n/a"
-        p = np.percentile(v, [50, 90, 99]) * unit
-        return (f"p50 {p[0]:.2f} / p90 {p[1]:.2f} / p99 {p[2]:.2f} / max {v.max() * unit:.2f}"
-                f" ms (n = {v.size})")
-
-    print(f"  model step            {pct(node.step_latency.values())}")
-    print(f"  publish tick          {pct(node.publish_latency.values())}")
-    print(f"  joint_states delay    {pct(np.asarray(delays))}")
-    print(f"  real-time factor      {s['real_time_factor']:.4f} (model s per clock s)")
-    print(f"  compute speed         {s['compute_speed']:.1f} x real time "
-          f"(model s per wall s spent stepping)")
-    print(f"  model time            {s['model_time_s']:.1f} s in {s['steps']} steps, overruns "
-          f"{s['overruns']}, shed level {node.shed_level}, failures {s['failures']}")
+    load1 = os.getloadavg()
+    data = json.loads(out.read_text())
+    received = [tuple(r) for r in data["received"]]
+    period = 1.0 / rate
+    step_ns = int(data["step"] * 1e9)
+    matched = _match(published, received)
+    print(f"  publish() calls {len(published)}, received {len(received)}, matched "
+          f"{len(matched)}")
+    for label, sel in (("calm", lambda t: t < step_ns), ("after the step", lambda t: t >= step_ns)):
+        rec = [r for r in received if sel(r[0])]
+        delays = np.asarray([d for t, d in matched if sel(t)])
+        t = np.asarray([r[0] for r in rec], float) * 1e-9
+        gaps = np.diff(t) if t.size > 1 else np.zeros(0)
+        lag = np.asarray([(r[0] - r[1]) * 1e-9 for r in rec])
+        gap = gaps.max() if gaps.size else float("nan")
+        print(f"  [{label}] joint_states delivery delay {_pct(delays)}")
+        span = t[-1] - t[0] if t.size else 0.0
+        print(f"  [{label}] max gap between messages {gap * 1e3:.1f} ms = {gap / period:.2f} "
+              f"publish periods ({len(rec)} messages in {span:.1f} s)")
+        print(f"  [{label}] model lag (receipt - stamp) {_pct(lag, 1.0, 's')}")
+    print(f"  engine: model time {s['model_time_s']:.1f} s in {s['steps']} steps, real-time "
+          f"factor {s['real_time_factor']:.3f}, compute speed {s['compute_speed']:.1f} x, step "
+          f"p50 {s['step_latency_p50_ms']:.1f} / p99 {s['step_latency_p99_ms']:.1f} ms, "
+          f"publish tick p99 {s['publish_latency_p99_ms']:.2f} ms")
+    print(f"  engine: resyncs {s['resyncs']}, jumps {s['jumps']}, failures {s['failures']}, "
+          f"dropped model time {s['dropped_model_time_s']:.1f} s, final lag {s['lag_s']:.2f} s")
+    print(f"  machine load average {load0[0]:.2f} -> {load1[0]:.2f} (1 min) on "
+          f"{os.cpu_count()} cores")
     return 0
 
 

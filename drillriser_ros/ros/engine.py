@@ -422,9 +422,12 @@ class EngineRunner:
             self.log.error(f"resync after {why} failed: {exc}")
             return
         c.last_resync = Resync(now, kind, why)
-        (self.log.info if kind == "first_sample" else self.log.warning)(
-            f"resynchronised after {why}")
         self.latest = self._complete()
+        # (rclpy refuses two severities from one call site: two calls)
+        if kind == "first_sample":
+            self.log.info(f"resynchronised after {why}")
+        else:
+            self.log.warning(f"resynchronised after {why}")
 
     def _complete(self, snap: Snapshot | None = None, info: StepInfo | None = None
                   ) -> Completed:
