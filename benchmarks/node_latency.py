@@ -106,6 +106,24 @@ class _OffsetOverride:
 
 
 # ---------------------------------------------------------------------- the node process
+def _burning_twin(burn_s: float):
+    """A twin factory whose steps spend ``burn_s`` extra wall seconds holding the GIL."""
+    from drillriser_ros.model.twin import Twin
+
+    if burn_s <= 0:
+        return None
+
+    class BurningTwin(Twin):
+        def step(self, dt=None):
+            end = time.perf_counter() + burn_s
+            x = 0
+            while time.perf_counter() < end:
+                x += 1
+            return super().step(dt)
+
+    return BurningTwin
+
+
 def _match(published: list[tuple[int, int]], received: list[tuple[int, int]]
            ) -> list[tuple[int, float]]:
     """(receipt [ns], delivery delay [s]): each receipt matched in order to the publish of
@@ -139,6 +157,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--step-speed", type=float, default=0.0,
                         help="move the offset at this speed [m/s] instead of one jump")
     parser.add_argument("--case", default="", help="case file (default: paper 2000 m)")
+    parser.add_argument("--warmup", type=float, default=3.0,
+                        help="seconds after the start left out of the calm window (node "
+                             "start, first-sample resync)")
+    parser.add_argument("--engine-burn", type=float, default=0.0, metavar="S",
+                        help="make every engine step S wall seconds slower with pure-Python "
+                             "work that holds the GIL (a slow engine, worst case for the "
+                             "executor)")
     parser.add_argument("--probe", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--out", default="", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -157,7 +182,7 @@ def main(argv: list[str] | None = None) -> int:
     load0 = os.getloadavg()
     context = Context()
     rclpy.init(context=context, domain_id=int(os.environ.get("ROS_DOMAIN_ID", "42")))
-    node = TwinNode(context=context,
+    node = TwinNode(context=context, twin_factory=_burning_twin(args.engine_burn),
                     parameter_overrides=[Parameter("case_file", value=args.case)])
     rate = float(node.get_parameter("publish_rate").value)
     published: list[tuple[int, int]] = []
@@ -174,6 +199,7 @@ def main(argv: list[str] | None = None) -> int:
           f"step {node.dt:g} s, publish rate {rate:g} Hz; {args.duration:g} s wall, offset "
           f"step {args.step:g} m at {args.calm:g} s"
           + (f" at {args.step_speed:g} m/s" if args.step_speed > 0 else " (one sample)")
+          + (f", engine burn {args.engine_burn:g} s per step" if args.engine_burn > 0 else "")
           + f"; load average {load0[0]:.2f} on {os.cpu_count()} cores", flush=True)
     out = Path(tempfile.mkdtemp(prefix="drillriser_latency_")) / "probe.json"
     child = subprocess.Popen([sys.executable, __file__, "--probe", "--out", str(out),
@@ -201,10 +227,12 @@ def main(argv: list[str] | None = None) -> int:
     received = [tuple(r) for r in data["received"]]
     period = 1.0 / rate
     step_ns = int(data["step"] * 1e9)
+    warm_ns = int((data["start"] + args.warmup) * 1e9)
     matched = _match(published, received)
     print(f"  publish() calls {len(published)}, received {len(received)}, matched "
           f"{len(matched)}")
-    for label, sel in (("calm", lambda t: t < step_ns), ("after the step", lambda t: t >= step_ns)):
+    for label, sel in (("calm", lambda t: warm_ns <= t < step_ns),
+                       ("after the step", lambda t: t >= step_ns)):
         rec = [r for r in received if sel(r[0])]
         delays = np.asarray([d for t, d in matched if sel(t)])
         t = np.asarray([r[0] for r in rec], float) * 1e-9
