@@ -99,6 +99,11 @@ def print_summary(summary: dict[str, Any], out: Any = sys.stdout) -> None:
           f"compute speed {summary['compute_speed']:.1f}x real time, step latency p50 "
           f"{summary['step_latency_p50_ms']:.2f} ms / p99 {summary['step_latency_p99_ms']:.2f} ms",
           file=out)
+    if "lag_s" in summary:
+        resyncs = ", ".join(f"{k} {v}" for k, v in summary.get("resyncs", {}).items() if v)
+        print(f"  lag {summary['lag_s']:.2f} s behind the clock, dropped model time "
+              f"{summary.get('dropped_model_time_s', 0.0):.1f} s, resyncs: {resyncs or 'none'}",
+              file=out)
     for name, d in summary["diagnostics"].items():
         print(f"  {levels.get(d['level'], d['level']):5s} {name}: {d['message']}", file=out)
 
