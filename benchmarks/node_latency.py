@@ -239,10 +239,12 @@ def main(argv: list[str] | None = None) -> int:
         gaps = np.diff(t) if t.size > 1 else np.zeros(0)
         lag = np.asarray([(r[0] - r[1]) * 1e-9 for r in rec])
         gap = gaps.max() if gaps.size else float("nan")
+        at = (t[int(np.argmax(gaps))] - data["start"]) if gaps.size else float("nan")
         print(f"  [{label}] joint_states delivery delay {_pct(delays)}")
         span = t[-1] - t[0] if t.size else 0.0
         print(f"  [{label}] max gap between messages {gap * 1e3:.1f} ms = {gap / period:.2f} "
-              f"publish periods ({len(rec)} messages in {span:.1f} s)")
+              f"publish periods, after t = {at:.1f} s ({len(rec)} messages in {span:.1f} s; "
+              f"gaps > 1.5 periods: {int(np.sum(gaps > 1.5 * period))})")
         print(f"  [{label}] model lag (receipt - stamp) {_pct(lag, 1.0, 's')}")
     print(f"  engine: model time {s['model_time_s']:.1f} s in {s['steps']} steps, real-time "
           f"factor {s['real_time_factor']:.3f}, compute speed {s['compute_speed']:.1f} x, step "
