@@ -32,6 +32,7 @@ Falling behind, jumps and absurd states (the resync policy)
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import threading
 import time
@@ -51,6 +52,8 @@ from .inputs import InputSet
 #: Engine-thread poll period [s of wall time] while nothing is due (also the reaction time
 #: to a /clock that advanced when no wake-up came).
 POLL_S = 0.05
+#: Failed steps are logged at most once per this many wall seconds (all are counted).
+FAILURE_LOG_S = 5.0
 
 
 class Percentiles:
@@ -184,6 +187,7 @@ class EngineRunner:
         self._last_offset: tuple[np.ndarray, float] | None = None
         self._lagging = False
         self._seq = 0
+        self._last_failure_log = -math.inf
         #: Node-clock time [s] up to which the engine has nothing left to do (tests wait on it).
         self.idle_until = -math.inf
         self.latest: Completed = self._complete()
@@ -358,8 +362,10 @@ class EngineRunner:
             return
         snap = twin.snapshot()
         absurd = self._absurd(snap)
-        if absurd:
-            self._step_failed(now, absurd, count_step=False)
+        if absurd:  # the model clock advanced: resync from there (nothing to skip)
+            self.counters.failures += 1
+            self.counters.last_failure = (now, absurd)
+            self.log.error(f"absurd state after a step: {absurd}")
             self._resync(now, "absurd", f"an absurd state ({absurd})")
             return
         self.counters.consecutive_failures = 0
@@ -386,28 +392,33 @@ class EngineRunner:
                     f"{math.degrees(self.settings.max_angle):g} deg")
         return None
 
-    def _step_failed(self, now: float, message: str, count_step: bool = True) -> None:
+    def _step_failed(self, now: float, message: str) -> None:
         c = self.counters
         c.failures += 1
         c.last_failure = (now, message)
         # time passes even when the model cannot: this step's worth of clock is skipped
         self._skip(self.settings.dt)
-        if count_step:
-            c.consecutive_failures += 1
-            self.log.error(f"model step failed, state restored: {message}")
-            if c.consecutive_failures >= self.settings.failures_to_resync:
-                n = c.consecutive_failures
-                c.consecutive_failures = 0
-                self._resync(now, "failures", f"{n} failed steps in a row (last: {message})")
+        c.consecutive_failures += 1
+        wall = time.monotonic()
+        if wall - self._last_failure_log >= FAILURE_LOG_S:  # a failing run must not flood
+            self._last_failure_log = wall
+            self.log.error(f"model step failed, state restored: {message} "
+                           f"({c.failures} failed steps so far)")
+        if c.consecutive_failures >= self.settings.failures_to_resync:
+            n = c.consecutive_failures
+            c.consecutive_failures = 0
+            self._resync(now, "failures", f"{n} failed steps in a row (last: {message})")
 
     def _skip(self, seconds: float) -> None:
+        """Drop ``seconds`` of model time: the present state now stands for a later instant."""
         assert self._origin_ns is not None
         self._origin_ns += int(round(seconds * 1e9))
         self.counters.dropped_time += seconds
+        self.latest = dataclasses.replace(self.latest, stamp_ns=self.stamp_ns())
 
     def _skip_ahead(self, now: float, lag: float) -> None:
         dt = self.settings.dt
-        skipped = math.floor(lag / dt) * dt
+        skipped = math.floor(lag / dt + 1e-9) * dt
         self._skip(skipped)
         self._resync(now, "lag", f"skipping {skipped:.1f} s ahead (lag {lag:.1f} s)")
 

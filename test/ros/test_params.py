@@ -52,6 +52,8 @@ def test_shipped_params_file_matches_the_table():
     ("alarms.warn_fraction", 2.0, "out of range"),
     ("alarms.top_tension.tensioners_out", 6, "tensioners_out"),
     ("alarms.hysteresis_fraction", 0.5, "hysteresis"),  # with warn_fraction 0.4
+    ("solver.lag_error", 20.0, "solver.resync_lag"),    # above the 10 s skip-ahead lag
+    ("solver.lag_warn", 6.0, "solver.lag_error"),       # above the 5 s ERROR lag
 ])
 def test_refusals_name_the_reason(name, value, words):
     p = prm.defaults()

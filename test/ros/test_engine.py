@@ -1,0 +1,138 @@
+"""The engine runner's policy without ROS or threads: its passes driven by a fake clock."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from drillriser_ros.io.case_file import load_case
+from drillriser_ros.model.integrator import StepFailed
+from drillriser_ros.model.limits import Limits, SafetyMonitor
+from drillriser_ros.model.twin import Twin
+from drillriser_ros.ros.engine import EngineRunner, RunnerSettings
+from drillriser_ros.ros.inputs import InputBounds, InputSet
+
+COARSE_CASE = Path(__file__).resolve().parent / "cases" / "coarse_500m.yaml"
+DT = 0.2
+
+
+class _Log:
+    def __init__(self) -> None:
+        self.lines: list[tuple[str, str]] = []
+
+    def info(self, m: str) -> None:
+        self.lines.append(("info", m))
+
+    def warning(self, m: str) -> None:
+        self.lines.append(("warning", m))
+
+    def error(self, m: str) -> None:
+        self.lines.append(("error", m))
+
+
+class _FlakyTwin(Twin):
+    fail = False
+
+    def step(self, dt=None):
+        if self.fail:
+            raise StepFailed("injected failure")
+        return super().step(dt)
+
+
+@pytest.fixture(scope="module")
+def case():
+    return load_case(COARSE_CASE)
+
+
+def _runner(case, **settings):
+    twin = _FlakyTwin(case)
+    clock = [1000.0]
+    runner = EngineRunner(twin, SafetyMonitor(case, Limits(), twin.structure.tributary),
+                          InputSet(InputBounds(water_depth=case.water_depth)),
+                          lambda: clock[0], RunnerSettings(dt=DT, **settings), _Log())
+    return runner, clock
+
+
+def _run_until_idle(runner, passes: int = 10_000) -> None:
+    for _ in range(passes):
+        if runner._tick() > 0:
+            return
+    raise AssertionError("the runner never went idle")
+
+
+def test_stamps_are_start_plus_model_time_and_steps_follow_the_clock(case):
+    r, clock = _runner(case)
+    _run_until_idle(r)  # anchors the timeline at 1000 s
+    assert r.latest.stamp_ns == 1000 * 10**9
+    clock[0] += 1.0
+    _run_until_idle(r)
+    assert r.counters.steps == 5  # 1 s of 0.2 s steps
+    assert r.latest.stamp_ns == pytest.approx(1001e9, abs=1e3)
+    assert r.latest.snapshot.t == pytest.approx(r.twin.time)
+    assert r.lag(clock[0]) == pytest.approx(0.0, abs=1e-6)
+    clock[0] += 0.1  # less than a step owed: nothing to do, the lag is visible
+    _run_until_idle(r)
+    assert r.counters.steps == 5 and r.lag(clock[0]) == pytest.approx(0.1)
+
+
+@pytest.mark.parametrize("extra,jump", [(-0.01, False), (+0.01, True)])
+def test_jump_rule_is_max_speed_times_elapsed_plus_margin(case, extra, jump):
+    r, clock = _runner(case, jump_margin=5.0)
+    _run_until_idle(r)
+    r.inputs.offer("vessel_offset", (10.0, 0.0), clock[0])
+    _run_until_idle(r)
+    assert r.counters.resyncs["first_sample"] == 1 and r.counters.jumps == 0
+    assert r.twin.offset_target.tolist() == [10.0, 0.0]
+    clock[0] += 2.0
+    # the rule at its boundary: 2.5 m/s x 2 s + 5 m = 10 m (along a diagonal)
+    d = case.vessel.max_speed * 2.0 + 5.0 + extra
+    r.inputs.offer("vessel_offset", (10.0 + d / math.sqrt(2), d / math.sqrt(2)), clock[0])
+    _run_until_idle(r)
+    assert r.counters.jumps == int(jump) and r.counters.resyncs["jump"] == int(jump)
+    if jump:
+        assert "position-reference jump of 10.0 m in 2.00 s" in r.counters.last_jump[1]
+
+
+def test_skip_ahead_beyond_resync_lag(case):
+    r, clock = _runner(case, resync_lag=10.0)
+    _run_until_idle(r)
+    clock[0] += 100.0
+    _run_until_idle(r)
+    c = r.counters
+    assert c.resyncs["lag"] == 1
+    assert c.dropped_time == pytest.approx(100.0, abs=1e-6)  # whole steps of the 100 s lag
+    assert c.steps == 0 and r.lag(clock[0]) == pytest.approx(0.0, abs=1e-6)
+    assert c.last_resync.kind == "lag" and "skipping 100.0 s ahead" in c.last_resync.message
+
+
+def test_failures_in_a_row_resync_and_the_clock_moves_on(case):
+    r, clock = _runner(case, failures_to_resync=3)
+    _run_until_idle(r)
+    r.twin.fail = True
+    t_model = r.twin.time
+    clock[0] += 1.0  # five steps owed, all fail
+    _run_until_idle(r)
+    c = r.counters
+    assert c.failures == 5 and c.resyncs["failures"] == 1 and c.consecutive_failures == 2
+    assert c.dropped_time == pytest.approx(1.0)
+    assert r.twin.time == t_model and r.lag(clock[0]) == pytest.approx(0.0, abs=1e-6)
+    assert "3 failed steps in a row (last: injected failure)" in c.last_resync.message
+    r.twin.fail = False
+    clock[0] += 1.0
+    _run_until_idle(r)
+    assert c.consecutive_failures == 0 and r.twin.time == pytest.approx(t_model + 1.0)
+
+
+def test_clock_jumping_back_reanchors(case):
+    r, clock = _runner(case, resync_lag=10.0)
+    _run_until_idle(r)
+    clock[0] += 1.0
+    _run_until_idle(r)
+    clock[0] -= 50.0
+    _run_until_idle(r)
+    assert r.lag(clock[0] + 1e-3) < DT  # stamps continue from the new clock
+    clock[0] += 0.4
+    _run_until_idle(r)
+    assert r.counters.steps == 7 and r.counters.resyncs["lag"] == 0
