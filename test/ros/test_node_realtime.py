@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import threading
 import time
 from pathlib import Path
@@ -31,10 +32,19 @@ WAIT_S = 20.0
 
 pytestmark = pytest.mark.ros
 
+#: Domain of these tests (its own: never meets test_node.py's nodes on 63).
+DOMAIN_ID = int(os.environ.get("DRILLRISER_TEST_REALTIME_DOMAIN_ID", "66"))
+
 #: A resynchronised state is the static state at the new offset up to the few steps taken
 #: from it before publication (no waves, no bit motion in the coarse case): 0.03 deg, as for
 #: the settled states in test_node.py.
 ANGLE_TOL = math.radians(0.03)
+
+
+@pytest.fixture
+def twin_context(make_ros_context):
+    """The harness (test/ros/conftest.py) on this module's private domain."""
+    return make_ros_context(DOMAIN_ID)
 
 
 def _kv(status) -> dict[str, str]:
