@@ -94,7 +94,9 @@ class Harness:
     def wait_for_subscribers(self) -> None:
         """Wait until the node's subscriptions and the probe's are matched (discovery)."""
         deadline = time.monotonic() + WAIT_S
-        pubs = [self._clock_pub, *self.pub.values()]
+        pubs = list(self.pub.values())
+        if self.node.get_parameter("use_sim_time").value:  # a wall-clock node has no /clock
+            pubs.append(self._clock_pub)
         while time.monotonic() < deadline:
             if all(p.get_subscription_count() > 0 for p in pubs) and \
                     self.node._pub_diag.get_subscription_count() > 0 and \

@@ -126,6 +126,30 @@ def test_slow_engine_still_publishes_at_the_rate_and_warns_with_the_lag(harness_
     assert h.node.dropped_time == 0.0
 
 
+def test_on_the_wall_clock_a_sleeping_engine_does_not_slow_publishing(harness_factory):
+    """Wall-clock time (no /clock): steps of 1 s for 0.2 s of model time, 10 Hz publishing.
+
+    No wall-time assertion: publishing is compared with the engine's own progress.
+    """
+    h = harness_factory(twin_factory=_SlowTwin, sync_engine=False,
+                        overrides=[Parameter("use_sim_time", value=False),
+                                   Parameter("solver.lag_warn", value=0.5),
+                                   Parameter("diagnostics_period", value=0.1)])
+    h.node.twin.delay = 1.0
+    steps0, n0 = h.node.steps, len(h.joints)
+    deadline = time.monotonic() + WAIT_S
+    while time.monotonic() < deadline and (len(h.joints) - n0 < 20
+                                           or h.level("solver") != WARN):
+        h.spin(1, 0.01)
+    got = len(h.joints) - n0
+    steps = h.node.steps - steps0
+    assert got >= 20 and h.level("solver") == WARN, h.status("solver").message
+    assert steps <= got / 3  # 10 publications per completed step expected, 3 required
+    assert "behind real time by" in h.status("solver").message
+    assert float(_kv(h.status("solver"))["lag_s"]) > 0.5
+    h.node.twin.delay = 0.0
+
+
 def test_joint_states_flow_while_a_step_is_stuck(harness_factory):
     """A step that does not return (a blocked engine) does not hold up publishing."""
     entered, release = threading.Event(), threading.Event()
