@@ -174,9 +174,19 @@ def test_joint_states_flow_while_a_step_is_stuck(harness_factory):
         h.advance(1.0, increment=0.1)
         assert len(h.joints) - n0 >= 9
         assert all(_stamp_s(m) == pytest.approx(stamp0 * 1e-9) for m in h.joints[n0 + 1:])
+        # inputs and parameters are taken meanwhile (they act once the step returns)
+        h.publish("vessel_offset", 3.0, 0.0)
+        h.wait_input("vessel_offset", accepted=1)
+        result = h.node.set_parameters([Parameter("alarms.warn_fraction", value=0.7)])[0]
+        assert result.successful
+        assert h.node.limits.warn_fraction == pytest.approx(0.7)
     finally:
         h.node.twin.stuck = False
         release.set()
+    h.sync_engine = True
+    h.advance(0.4)
+    assert h.node.twin.offset_target.tolist() == [3.0, 0.0]
+    assert h.node.monitor.limits.warn_fraction == pytest.approx(0.7)
 
 
 def test_skip_ahead_when_far_behind(harness_factory):
