@@ -41,7 +41,8 @@ def probe_main(args: argparse.Namespace) -> int:
     import rclpy
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
-    from sensor_msgs.msg import JointState
+    from sensor_msgs.msg import JointState, PointCloud2
+    from visualization_msgs.msg import MarkerArray
 
     from drillriser_ros.ros.feed import FeedNode
     from drillriser_ros.ros.node import STATE_QOS
@@ -72,6 +73,13 @@ def probe_main(args: argparse.Namespace) -> int:
                          + msg.header.stamp.nanosec))
 
     sub = probe.create_subscription(JointState, "riser/joint_states", on_joints, STATE_QOS)
+    # like a rig display: every state topic is read, so the node builds every message
+    others = {"riser/profile": PointCloud2, "drillstring/profile": PointCloud2,
+              "riser/markers": MarkerArray}
+    counts = dict.fromkeys(others, 0)
+    for topic, kind in others.items():
+        probe.create_subscription(kind, topic, lambda m, t=topic: counts.__setitem__(
+            t, counts[t] + 1), STATE_QOS)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(feed)
     executor.add_node(probe)
@@ -86,7 +94,7 @@ def probe_main(args: argparse.Namespace) -> int:
             executor.spin_once(timeout_sec=0.05)
     finally:
         Path(args.out).write_text(json.dumps({"start": t_start, "step": step["t0"],
-                                              "received": received}))
+                                              "received": received, "others": counts}))
         executor.shutdown()
         feed.destroy_node()
         probe.destroy_node()
@@ -230,7 +238,7 @@ def main(argv: list[str] | None = None) -> int:
     warm_ns = int((data["start"] + args.warmup) * 1e9)
     matched = _match(published, received)
     print(f"  publish() calls {len(published)}, received {len(received)}, matched "
-          f"{len(matched)}")
+          f"{len(matched)}; also received {data['others']}")
     for label, sel in (("calm", lambda t: warm_ns <= t < step_ns),
                        ("after the step", lambda t: t >= step_ns)):
         rec = [r for r in received if sel(r[0])]

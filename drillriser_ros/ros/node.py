@@ -321,6 +321,11 @@ class TwinNode(Node):
     def _allowable(self) -> float:
         return self.limits.von_mises_fraction * self.case.riser.yield_strength
 
+    def _wanted(self, pub: Any) -> bool:
+        """Whether a message for ``pub`` has a reader (a subscriber or a sink): the profiles
+        and markers are not built for nobody."""
+        return bool(self.sinks) or pub.get_subscription_count() > 0
+
     def _on_publish_timer(self) -> None:
         wall0 = time.perf_counter()
         now_ns = self._stamp_ns()
@@ -333,12 +338,14 @@ class TwinNode(Node):
         self._publish_count += 1
         self._publish(self._pub_joint, JOINT_TOPIC, conv.joint_state(snap, hdr), now_ns)
         allowable = self._allowable()
-        self._publish(self._pub_riser, RISER_CLOUD_TOPIC,
-                      conv.riser_cloud(snap, hdr, allowable), now_ns)
-        if snap.drillstring is not None:
+        wanted = self._wanted
+        if wanted(self._pub_riser):
+            self._publish(self._pub_riser, RISER_CLOUD_TOPIC,
+                          conv.riser_cloud(snap, hdr, allowable), now_ns)
+        if snap.drillstring is not None and wanted(self._pub_ds):
             self._publish(self._pub_ds, DS_CLOUD_TOPIC,
                           conv.drillstring_cloud(snap, hdr, allowable), now_ns)
-        if bool(self.get_parameter("markers.enabled").value):
+        if bool(self.get_parameter("markers.enabled").value) and wanted(self._pub_markers):
             self._publish(self._pub_markers, MARKER_TOPIC, conv.markers(
                 snap, hdr, float(self.get_parameter("markers.exaggeration").value),
                 allowable), now_ns)
