@@ -73,6 +73,7 @@ class Updater:
         self._tasks: list[Callable[[], Iterable[Status]]] = []
         self._last_levels: dict[str, int] = {}
         self._last_time: float | None = None
+        self._forced = False
         #: The statuses of the last publication.
         self.last: list[Status] = []
 
@@ -102,15 +103,21 @@ class Updater:
         """Whether any status's level differs from the last publication (or is new)."""
         return any(self._last_levels.get(s.name) != s.level for s in statuses)
 
+    def request(self) -> None:
+        """Publish at the next opportunity (e.g. limits changed: values and limits did)."""
+        self._forced = True
+
     def due(self, now: float, statuses: list[Status]) -> bool:
-        """Publish now? (period elapsed, first time, or a level changed.)"""
-        if self._last_time is None or now - self._last_time >= self.period - 1e-9:
+        """Publish now? (period elapsed, first time, requested, or a level changed.)"""
+        if self._forced or self._last_time is None or \
+                now - self._last_time >= self.period - 1e-9:
             return True
         return self.changed(statuses)
 
     def mark_published(self, now: float, statuses: list[Status]) -> None:
         """Record a publication at node time ``now`` [s]."""
         self._last_time = now
+        self._forced = False
         self._last_levels = {s.name: s.level for s in statuses}
         self.last = list(statuses)
 

@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from ..model.integrator import StepFailed, StepInfo
-from ..model.limits import CheckResult, SafetyMonitor, twin_slip_speeds
+from ..model.limits import CheckResult, Limits, SafetyMonitor, twin_slip_speeds
 from ..model.postpro import Snapshot
 from ..model.twin import Twin
 from .inputs import InputSet
@@ -471,6 +471,16 @@ class EngineRunner:
                 f"operating: riser top tension {self.twin.riser_top_tension / 1e3:.0f} kN, "
                 f"drillstring {self.twin.drillstring_top_tension / 1e3:.0f} kN, WOB "
                 f"{want['weight_on_bit'] / 1e3:.0f} kN")
+        self.call(apply)
+
+    def set_limits(self, limits: Limits, then: Callable[[], None] | None = None) -> None:
+        """Adopt new alarm limits and re-evaluate the latest state with them (engine thread);
+        ``then()`` runs after that (e.g. ask for a diagnostics publication)."""
+        def apply() -> None:
+            self.monitor.set_limits(limits)
+            self.latest = self._complete()
+            if then is not None:
+                then()
         self.call(apply)
 
     def set_settings(self, settings: RunnerSettings) -> None:

@@ -395,8 +395,8 @@ class TwinNode(Node):
         if any(n.startswith("operating.") for n in names):
             self._apply_operating(values)
         if any(n.startswith("alarms.") for n in names):
-            self.limits = limits = prm.limits_from(values)
-            engine.call(lambda: engine.monitor.set_limits(limits))
+            self.limits = prm.limits_from(values)
+            engine.set_limits(self.limits, then=self.updater.request)
         if any(n.startswith("inputs.") for n in names):
             with engine.inputs_lock:
                 for n, t in prm.timeouts_from(values).items():
