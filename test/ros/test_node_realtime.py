@@ -61,12 +61,15 @@ def _static_lower(**overrides: float) -> float:
 
 
 class _SlowTwin(Twin):
-    """A twin whose every step first sleeps ``delay`` wall seconds (a slow engine)."""
+    """A twin whose every step first sleeps ``delay`` wall seconds (a slow engine); setting
+    ``delay`` to 0 ends a sleep in progress."""
 
     delay = 0.0
 
     def step(self, dt=None):
-        time.sleep(self.delay)
+        end = time.monotonic() + self.delay
+        while self.delay > 0 and time.monotonic() < end:
+            time.sleep(0.01)
         return super().step(dt)
 
 
@@ -95,7 +98,7 @@ def test_slow_engine_still_publishes_at_the_rate_and_warns_with_the_lag(harness_
     h.advance(1.0, increment=0.1)
     h.wait_engine()
     assert h.level("solver") == OK
-    h.node.twin.delay = 2.0  # each 0.2 s step now takes 2 s of wall time: 0.1x real time
+    h.node.twin.delay = 5.0  # each 0.2 s step now takes 5 s of wall time: 0.04x real time
     n0 = len(h.joints)
     h.advance(1.5, increment=0.1)  # /clock at the publish period: one publish per tick
     got = h.joints[n0:]
