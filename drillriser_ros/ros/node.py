@@ -12,6 +12,7 @@ Run it as ``drillriser node [--ros-args --params-file config/drillriser.yaml]``.
 
 from __future__ import annotations
 
+import gc
 import math
 import sys
 import time
@@ -219,9 +220,15 @@ class TwinNode(Node):
         return {n: self.get_parameter(n).value for n in names}
 
     def start_engine(self) -> None:
-        """Start the engine thread (and shorten the GIL switch interval, see docs)."""
+        """Start the engine thread; shorten the GIL switch interval and freeze the start-up
+        objects out of the garbage collector (see docs/ros_interface.md, "Threads")."""
         if sys.getswitchinterval() > SWITCH_INTERVAL_S:
             sys.setswitchinterval(SWITCH_INTERVAL_S)
+        # A full collection walks every object of the process (case, structure, rclpy,
+        # numpy...): 25-50 ms with the GIL held, measured as a 1.7-period gap in joint states.
+        # Frozen, the start-up objects are never walked again (0.2 ms per full collection).
+        gc.collect()
+        gc.freeze()
         self.engine.start()
 
     def add_sink(self, sink: Sink) -> None:
