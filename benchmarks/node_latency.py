@@ -254,6 +254,12 @@ def main(argv: list[str] | None = None) -> int:
               f"publish periods, after t = {at:.1f} s ({len(rec)} messages in {span:.1f} s; "
               f"gaps > 1.5 periods: {int(np.sum(gaps > 1.5 * period))})")
         print(f"  [{label}] model lag (receipt - stamp) {_pct(lag, 1.0, 's')}")
+        last = received[-1][0] if received else 0  # the probe stops before the node
+        tp = np.asarray([p[0] for p in published if sel(p[0]) and p[0] <= last], float) * 1e-9
+        if tp.size > 1:
+            k = int(np.argmax(np.diff(tp)))
+            print(f"  [{label}] node side: largest interval between publish() calls "
+                  f"{np.diff(tp).max() * 1e3:.1f} ms, after t = {tp[k] - data['start']:.1f} s")
     print(f"  engine: model time {s['model_time_s']:.1f} s in {s['steps']} steps, real-time "
           f"factor {s['real_time_factor']:.3f}, compute speed {s['compute_speed']:.1f} x, step "
           f"p50 {s['step_latency_p50_ms']:.1f} / p99 {s['step_latency_p99_ms']:.1f} ms, "
