@@ -86,13 +86,13 @@ def test_jump_rule_is_max_speed_times_elapsed_plus_margin(case, extra, jump):
     assert r.counters.resyncs["first_sample"] == 1 and r.counters.jumps == 0
     assert r.twin.offset_target.tolist() == [10.0, 0.0]
     clock[0] += 2.0
-    # the rule at its boundary: 2.5 m/s x 2 s + 5 m = 10 m (along a diagonal)
+    # the rule at its boundary: max_speed x 2 s + 5 m (2 m/s in the coarse case: 9 m), diagonal
     d = case.vessel.max_speed * 2.0 + 5.0 + extra
     r.inputs.offer("vessel_offset", (10.0 + d / math.sqrt(2), d / math.sqrt(2)), clock[0])
     _run_until_idle(r)
     assert r.counters.jumps == int(jump) and r.counters.resyncs["jump"] == int(jump)
     if jump:
-        assert "position-reference jump of 10.0 m in 2.00 s" in r.counters.last_jump[1]
+        assert f"position-reference jump of {d:.1f} m in 2.00 s" in r.counters.last_jump[1]
 
 
 def test_skip_ahead_beyond_resync_lag(case):
