@@ -11,6 +11,9 @@ riser:
   yield_strength: 552.0e6    # Pa (X80; the paper gives none)
   top_tension_ratio: 1.2     # top tension / total submerged weight
   buoyancy_factor: 0.9       # module uplift / bare joint weight in seawater
+  buoyancy_density: 500.0    # kg/m^3 syntactic foam (the paper gives none; modules add mass)
+  buoyed_hydrodynamic_diameter: 0.5334  # m: the paper's Morison loads use the riser OD
+                             # (Eq. 5); 0 gives the module diameter (docs/model.md)
   upper_joint_stiffness: 5.0e6   # N m/rad
   lower_joint_stiffness: 7.3e6   # N m/rad
 drillstring:

@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 from typing import Any, TypeVar, get_type_hints
 
 INF = math.inf
+#: Choices of ``drillstring.end_condition``.
+END_CONDITIONS = ("rig", "paper")
 
 
 class ConfigError(ValueError):
@@ -47,6 +49,9 @@ class Pipe:
     yield_strength: float = _f(552e6, "Pa", 1e6, 5e9, "yield strength", lo_open=True)
     #: Top tension as a multiple of the string's total submerged weight [-].
     top_tension_ratio: float = _f(1.2, "-", 0.0, 10.0, "top tension ratio")
+    #: Top effective tension in newtons [N]; 0 means "use top_tension_ratio". Give one of
+    #: the two (a case that sets both is refused).
+    top_tension: float = _f(0.0, "N", 0.0, 1e9, "top tension in newtons (0: use the ratio)")
 
 
 @dataclass(frozen=True)
@@ -59,8 +64,17 @@ class Riser(Pipe):
     buoyancy_bottom: float = _f(0.0, "m", 0.0, INF, "buoyed length starts at this height")
     #: Highest height above the mudline covered by buoyancy modules [m]; inf = to the top.
     buoyancy_top: float = _f(INF, "m", 0.0, INF, "buoyed length ends at this height")
-    #: Hydrodynamic (drag/inertia) diameter [m]; 0 means "use the outer diameter".
+    #: Hydrodynamic (drag/inertia) diameter of the bare joints [m]; 0 means "use the outer
+    #: diameter".
     hydrodynamic_diameter: float = _f(0.0, "m", 0.0, 10.0, "diameter seen by Morison loads")
+    #: Density of the buoyancy-module material [kg/m^3]: syntactic foam rated for the water
+    #: depth, typically 400-600 kg/m^3 for 1000-3000 m (docs/model.md, "Buoyancy modules").
+    buoyancy_density: float = _f(500.0, "kg/m^3", 0.0, 2000.0,
+                                 "buoyancy-module (syntactic foam) density", lo_open=True)
+    #: Hydrodynamic (drag/inertia/added-mass) diameter of the buoyed joints [m]; 0 means
+    #: "the module's outer diameter", which follows from the uplift asked for.
+    buoyed_hydrodynamic_diameter: float = _f(0.0, "m", 0.0, 10.0,
+                                             "diameter of buoyed joints seen by Morison loads")
     #: Rotational stiffness of the upper flex joint [N m/rad].
     upper_joint_stiffness: float = _f(5.0e6, "N m/rad", 0.0, 1e12, "upper flex joint k_t")
     #: Rotational stiffness of the lower flex joint [N m/rad].
@@ -78,6 +92,10 @@ class Drillstring(Pipe):
     yield_strength: float = _f(517e6, "Pa", 1e6, 5e9, "yield strength (S-135: 931 MPa)",
                                lo_open=True)
     top_tension_ratio: float = _f(1.0, "-", 0.0, 10.0, "hook load / submerged weight")
+    #: Hook load off bottom [N] (the string hanging free); the weight on bit is subtracted
+    #: from it, T_top = top_tension - weight_on_bit. 0 means "use top_tension_ratio".
+    top_tension: float = _f(0.0, "N", 0.0, 1e9,
+                            "hook load off bottom in newtons (0: use the ratio)")
     #: Weight on bit [N]: compression taken at the lower end of the modelled string.
     weight_on_bit: float = _f(0.0, "N", 0.0, 5e6, "weight on bit")
     #: Rotary speed [rev/min]; sets the surface speed seen by wall friction.
@@ -90,6 +108,25 @@ class Drillstring(Pipe):
     bit_direction: float = _f(0.0, "deg", -360.0, 360.0, "drill-bit motion direction")
     #: Added-mass coefficient of the drillstring moving in annulus mud [-].
     added_mass_coefficient: float = _f(1.0, "-", 0.0, 10.0, "annulus added mass C_a")
+    #: Ends of the modelled drillstring: ``"rig"`` runs it on through the BOP stack into the
+    #: casing below the lower flex joint and through the diverter to the rotary table above
+    #: the upper one; ``"paper"`` clamps it vertical at both flex joints (Eq. 12 read
+    #: literally). See docs/model.md, "Drillstring ends".
+    end_condition: str = "rig"
+    #: Lower flex joint to the wellhead connector (LMRP + BOP stack) [m] (rig ends).
+    stack_height: float = _f(15.0, "m", 0.0, 100.0, "BOP stack height below the lower flex joint")
+    #: Bore of the BOP stack and wellhead [m] (18-3/4 in = 0.4763 m).
+    stack_bore: float = _f(0.4763, "m", 0.0, 2.0, "BOP stack / wellhead bore", lo_open=True)
+    #: Drillstring modelled below the wellhead inside the casing [m] (rig ends).
+    casing_length: float = _f(30.0, "m", 0.0, 1000.0, "casing length modelled below the wellhead")
+    #: Casing inner diameter [m] (13-3/8 in 68 lb/ft casing: 12.415 in = 0.3153 m).
+    casing_bore: float = _f(0.3153, "m", 0.0, 2.0, "casing inner diameter", lo_open=True)
+    #: Upper flex joint to the rotary table (diverter housing, drill floor) [m] (rig ends).
+    floor_height: float = _f(10.0, "m", 0.0, 100.0,
+                             "rotary table height above the upper flex joint")
+    #: Bore of the diverter housing and rotary table above the upper flex joint [m].
+    diverter_bore: float = _f(0.4953, "m", 0.0, 2.0, "diverter / rotary table bore",
+                              lo_open=True)
 
 
 @dataclass(frozen=True)
@@ -194,6 +231,14 @@ class Mesh:
     element_length: float = _f(10.0, "m", 0.01, 1e4, "target element length", lo_open=True)
     #: Element count; 0 means "from element_length".
     elements: int = _f(0, "-", 0, 100000, "number of elements (0: use element_length)")
+    #: Element length at the flex joints as a fraction of the mean element length [-]
+    #: (1: uniform mesh). The elements grow away from the joints by ``growth`` per metre.
+    joint_element_fraction: float = _f(0.02, "-", 0.0, 1.0,
+                                       "element length at the flex joints / mean element length",
+                                       lo_open=True)
+    #: Growth of the element length with distance from the nearest flex joint [m/m].
+    growth: float = _f(0.15, "-", 0.0, 1.0, "element length growth per metre from the joints",
+                       lo_open=True)
 
 
 @dataclass(frozen=True)
@@ -365,6 +410,24 @@ def check_case(case: Case) -> Case:
             f"time.duration_periods = {case.time.duration_periods:g}")
     if case.damping.frequency_low >= case.damping.frequency_high:
         raise ConfigError("damping.frequency_low must be below damping.frequency_high")
+    if case.drillstring.end_condition not in END_CONDITIONS:
+        raise ConfigError(
+            f"drillstring.end_condition = {case.drillstring.end_condition!r} must be one of "
+            f"{', '.join(END_CONDITIONS)}")
+    if case.drillstring.enabled and case.drillstring.end_condition == "rig":
+        ds = case.drillstring
+        for key in ("stack_bore", "casing_bore", "diverter_bore"):
+            bore = getattr(ds, key)
+            if bore <= ds.outer_diameter:
+                raise ConfigError(
+                    f"drillstring.{key} = {bore:g} m must exceed drillstring.outer_diameter = "
+                    f"{ds.outer_diameter:g} m")
+    if case.riser.buoyancy_factor > 0 and \
+            case.riser.buoyancy_density >= case.fluids.seawater_density:
+        raise ConfigError(
+            f"riser.buoyancy_density = {case.riser.buoyancy_density:g} kg/m^3 must be below "
+            f"fluids.seawater_density = {case.fluids.seawater_density:g} kg/m^3 for modules "
+            f"to give uplift (riser.buoyancy_factor = {case.riser.buoyancy_factor:g})")
     if case.riser.buoyancy_bottom > case.riser.buoyancy_top:
         raise ConfigError("riser.buoyancy_bottom must not exceed riser.buoyancy_top")
     if case.environment.current.surface_speed + case.environment.current.wind_factor * \
@@ -375,8 +438,36 @@ def check_case(case: Case) -> Case:
     return case
 
 
+#: Pipes whose top tension may be given as a ratio or in newtons (one or the other).
+TENSION_PIPES = ("riser", "drillstring")
+
+
+def _check_tension_forms(data: Mapping[str, Any] | None) -> None:
+    """Refuse a mapping that sets both ``<pipe>.top_tension`` and ``<pipe>.top_tension_ratio``.
+
+    ``top_tension = 0`` counts as not set (it means "use the ratio").
+    """
+    if not isinstance(data, Mapping):
+        return
+    for pipe in TENSION_PIPES:
+        sec = data.get(pipe)
+        if not isinstance(sec, Mapping) or "top_tension" not in sec or \
+                "top_tension_ratio" not in sec:
+            continue
+        try:
+            newtons = float(sec["top_tension"])
+        except (TypeError, ValueError):
+            continue  # the type error is reported by from_dict
+        if newtons != 0.0:
+            raise ConfigError(
+                f"{pipe}.top_tension = {sec['top_tension']!r} N and {pipe}.top_tension_ratio = "
+                f"{sec['top_tension_ratio']!r} are both set: give the top tension in newtons "
+                f"or as a ratio of the submerged weight, not both")
+
+
 def case_from_dict(data: Mapping[str, Any] | None) -> Case:
     """Validated :class:`Case` from a nested mapping (e.g. a parsed YAML case file)."""
+    _check_tension_forms(data)
     return check_case(from_dict(Case, data))
 
 
@@ -391,6 +482,9 @@ def case_to_dict(case: Any) -> dict[str, Any]:
             out[f.name] = [list(r) for r in v]
         else:
             out[f.name] = v
+    if isinstance(case, Pipe) and case.top_tension > 0:
+        # the tension is given in newtons: the ratio is not part of the case
+        out.pop("top_tension_ratio", None)
     return out
 
 
@@ -410,6 +504,13 @@ def with_overrides(case: Case, overrides: Mapping[str, Any]) -> Case:
     """A new validated case with dotted-key overrides applied (e.g. ``riser.top_tension_ratio``)."""
     data = case_to_dict(case)
     for key, value in overrides.items():
+        # an override of one tension form replaces the case's other form
+        parts = key.split(".")
+        if len(parts) == 2 and parts[0] in TENSION_PIPES and isinstance(data.get(parts[0]), dict):
+            other = {"top_tension": "top_tension_ratio",
+                     "top_tension_ratio": "top_tension"}.get(parts[1])
+            if other is not None and f"{parts[0]}.{other}" not in overrides:
+                data[parts[0]].pop(other, None)
         set_dotted(data, key, value)
     return case_from_dict(data)
 

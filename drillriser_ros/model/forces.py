@@ -27,7 +27,8 @@ class ForceModel:
     contact: ContactUnits | None
     #: Translational dof indices per node [n, 2 or 4].
     translational: NDArray
-    #: Tributary length per node [m].
+    #: Length per node the riser load is divided by to report it per metre [m] (the riser's
+    #: tributary length; at the housing nodes beyond the span, the node's tributary length).
     tributary: NDArray
 
 
@@ -44,21 +45,38 @@ class Forces:
 
 
 def force_model(case: Case, structure: Structure) -> ForceModel:
-    """Constants of the load model for ``case`` on ``structure``."""
+    """Constants of the load model for ``case`` on ``structure``.
+
+    Per node: drag 1/2 rho C_d D_h and inertia rho C_m pi/4 D_h^2 times the riser's
+    tributary length (zero at the housing nodes beyond the riser span), with D_h the bare
+    or buoyed hydrodynamic diameter weighted by the buoyed fraction of the tributary length
+    (D_h^2 weighted for inertia); contact stiffness K x tributary length and the radial gap
+    of the bore at that level (``ContactUnits.gap``, an array [n] in metres).
+    """
     fl = case.fluids
-    d_h = case.riser.hydrodynamic_diameter or case.riser.outer_diameter
     trib = structure.tributary
-    drag = 0.5 * fl.seawater_density * fl.drag_coefficient * d_h * trib
-    inertia = fl.seawater_density * fl.inertia_coefficient * math.pi / 4 * d_h**2 * trib
+    r_trib = structure.riser_tributary
+    f = structure.buoyed if structure.buoyed is not None else np.zeros(structure.nodes)
+    d_bare = structure.riser.hydrodynamic_diameter or \
+        (case.riser.hydrodynamic_diameter or case.riser.outer_diameter)
+    d_buoy = structure.riser_buoyed.hydrodynamic_diameter or d_bare
+    d_h = (1.0 - f) * d_bare + f * d_buoy
+    d_h2 = (1.0 - f) * d_bare**2 + f * d_buoy**2
+    drag = 0.5 * fl.seawater_density * fl.drag_coefficient * d_h * r_trib
+    inertia = fl.seawater_density * fl.inertia_coefficient * math.pi / 4 * d_h2 * r_trib
     units = None
     if structure.pipes == 2:
         ds = case.drillstring
-        units = ContactUnits(stiffness=case.contact.stiffness * trib, gap=annulus_gap(case),
+        gap = structure.contact_gap if structure.contact_gap is not None else \
+            np.full(structure.nodes, annulus_gap(case))
+        units = ContactUnits(stiffness=case.contact.stiffness * trib, gap=gap,
                              friction=case.contact.friction,
                              slip_velocity=case.contact.slip_velocity,
                              surface_speed=2 * math.pi * ds.rpm / 60 * ds.outer_diameter / 2,
                              smoothing=case.contact.smoothing)
-    return ForceModel(drag, inertia, units, structure.translational(), trib)
+    # the riser load is reported per metre of riser (housing nodes: per metre of tributary)
+    per_metre = np.where(r_trib > 0, r_trib, trib)
+    return ForceModel(drag, inertia, units, structure.translational(), per_metre)
 
 
 def evaluate(model: ForceModel, u: NDArray, v: NDArray, flow_vel: NDArray, flow_acc: NDArray,
@@ -99,5 +117,5 @@ def evaluate(model: ForceModel, u: NDArray, v: NDArray, flow_vel: NDArray, flow_
         jv[:, 0:2, 2:4] = b
         jv[:, 2:4, 0:2] = b
         jv[:, 2:4, 2:4] = -b
-    load /= model.tributary[:, None]
+    load /= model.tributary[:, None]  # riser load per metre (zero at the housing nodes)
     return Forces(f, jd, jv, res, load)

@@ -73,6 +73,17 @@ class Snapshot:
     lower_joint_stiffness: float
     #: Vessel offset applied at the riser top (east, north) [m].
     vessel_offset: NDArray
+    #: Indices of the node levels at the lower (z = 0) and upper (z = L) flex joint. Levels
+    #: below / above them exist with the rig drillstring ends: there the riser arrays
+    #: describe the rigid housings (BOP stack at rest; diverter with the vessel; zero
+    #: stress) and the contact force is the drillstring bearing on those bores.
+    riser_first: int = 0
+    riser_last: int = -1
+
+    @property
+    def riser_span(self) -> slice:
+        """Slice of the node levels on the riser span [0, L]."""
+        return slice(self.riser_first, self.riser_last % self.z.size + 1)
 
     @property
     def upper_joint_angle(self) -> float:
@@ -136,24 +147,33 @@ def von_mises_outer(axial: NDArray, bending: NDArray, p_in: NDArray, p_out: NDAr
 
 
 def pipe_response(case: Case, structure: Structure, u: NDArray, pipe: int, section: Section,
-                  tension: TensionProfile, p_in_density: float, p_out_density: float
-                  ) -> PipeResponse:
-    """Engineering response of one pipe from the global displacement vector."""
-    z = structure.z
-    pos = np.zeros((z.size, 2))
-    slope = np.zeros((z.size, 2))
-    moment = np.zeros((z.size, 2))
-    shear = np.zeros((z.size, 2))
+                  tension: TensionProfile, p_in_density: float, p_out_density: float,
+                  nodes: slice | None = None) -> PipeResponse:
+    """Engineering response of one pipe from the global displacement vector.
+
+    ``nodes`` restricts the beam to a range of node levels (the riser's span): outside it the
+    position is the prescribed one (the housings), slope, moment, shear and von Mises stress
+    are zero and the tensions are those at the nearest end of the pipe.
+    """
+    z_all = structure.z
+    sl = slice(0, z_all.size) if nodes is None else nodes
+    z = z_all[sl]
+    n_all = z_all.size
+    pos = np.zeros((n_all, 2))
+    slope = np.zeros((n_all, 2))
+    moment = np.zeros((n_all, 2))
+    shear = np.zeros((n_all, 2))
     for comp in (X, Y):
-        w = u[structure.dof(pipe, comp, DISP)]
-        th = u[structure.dof(pipe, comp, SLOPE)]
+        w_all = u[structure.dof(pipe, comp, DISP)]
+        w = w_all[sl]
+        th = u[structure.dof(pipe, comp, SLOPE)][sl]
         curv, third = nodal_derivatives(w, th, z)
-        pos[:, comp] = w
-        slope[:, comp] = th
-        moment[:, comp] = section.bending_stiffness * curv
-        shear[:, comp] = -section.bending_stiffness * third
-    te = tension(z)
-    depth = case.water_depth - z
+        pos[:, comp] = w_all
+        slope[sl, comp] = th
+        moment[sl, comp] = section.bending_stiffness * curv
+        shear[sl, comp] = -section.bending_stiffness * third
+    te = tension(z_all)
+    depth = case.water_depth - z_all
     p_in = hydrostatic_pressure(p_in_density, case.gravity, depth)
     p_out = hydrostatic_pressure(p_out_density, case.gravity, depth)
     tw = true_wall_tension(te, p_in, section.inner_area, p_out, section.outer_area)
@@ -161,15 +181,24 @@ def pipe_response(case: Case, structure: Structure, u: NDArray, pipe: int, secti
     bending = m_abs * (section.outer_diameter / 2) / section.second_moment
     vm = von_mises_outer(tw / section.area, bending, p_in, p_out, section.inner_diameter / 2,
                          section.outer_diameter / 2)
+    if nodes is not None:
+        outside = np.ones(n_all, bool)
+        outside[sl] = False
+        vm[outside] = 0.0
     return PipeResponse(pos, slope, moment, shear, te, tw, vm)
 
 
 def snapshot(case: Case, structure: Structure, t: float, u: NDArray,
              forces: Forces | None) -> Snapshot:
-    """A :class:`Snapshot` of displacement vector u with the forces evaluated there."""
+    """A :class:`Snapshot` of displacement vector u with the forces evaluated there.
+
+    The arrays cover every node level of ``structure`` (the drillstring's extensions beyond
+    the flex joints included); the riser's span is ``Snapshot.riser_span``.
+    """
     fl = case.fluids
+    span = structure.riser_span
     riser = pipe_response(case, structure, u, RISER, structure.riser, structure.riser_tension,
-                          fl.mud_density, fl.seawater_density)
+                          fl.mud_density, fl.seawater_density, span)
     ds = None
     if structure.pipes == 2 and structure.drillstring is not None and \
             structure.drillstring_tension is not None:
@@ -182,9 +211,10 @@ def snapshot(case: Case, structure: Structure, t: float, u: NDArray,
         load = forces.riser_load
         if forces.contact is not None:
             cf = forces.contact.normal.copy()
-    return Snapshot(t, structure.z, riser, ds, cf, load, riser.slope[-1].copy(),
-                    riser.slope[0].copy(), case.riser.upper_joint_stiffness,
-                    case.riser.lower_joint_stiffness, riser.position[-1].copy())
+    i0, i1 = span.start, span.stop - 1
+    return Snapshot(t, structure.z, riser, ds, cf, load, riser.slope[i1].copy(),
+                    riser.slope[i0].copy(), case.riser.upper_joint_stiffness,
+                    case.riser.lower_joint_stiffness, riser.position[i1].copy(), i0, i1)
 
 
 def envelope(values: NDArray) -> dict[str, NDArray]:

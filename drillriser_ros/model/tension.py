@@ -1,29 +1,36 @@
 """Effective and true-wall tension along riser and drillstring.
 
-Heights z [m] are measured up from the mudline (wellhead, z = 0) to the sea surface (z = L).
+Heights z [m] are measured up from the lower flex joint (z = 0) to the sea surface (z = L);
+the modelled drillstring may run beyond both (see :mod:`drillriser_ros.model.ends`).
 Effective tension T_e(z) = T_top - (submerged weight of the string above z); true wall
 tension follows Sparks' relation T_tw = T_e + p_i A_i - p_e A_e.
+
+The top tension is given either as a ratio of the string's total submerged weight
+(``top_tension_ratio``) or in newtons (``top_tension``); :func:`top_tension` resolves which.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .config import Case
+from .ends import drillstring_path
 from .sections import drillstring_section, riser_section
 
 
 @dataclass(frozen=True)
 class TensionProfile:
-    """Piecewise-linear effective tension of one string.
+    """Piecewise-linear effective tension of one string over [bottom, length].
 
-    T_e(z) = top_tension - w0 (L - z) + uplift * overlap([z, L], [z_b, z_t]).
+    T_e(z) = top_tension - w0 (L - z) + uplift * overlap([z, L], [z_b, z_t]), with z clipped
+    to the string's extent.
     """
 
-    #: Span length L [m].
+    #: Height of the string's top L [m] (the span length for a string starting at 0).
     length: float
     #: Top effective tension [N].
     top_tension: float
@@ -34,10 +41,14 @@ class TensionProfile:
     #: Lower and upper height of the buoyed length [m].
     buoyed_from: float = 0.0
     buoyed_to: float = 0.0
+    #: Height of the string's lower end [m].
+    bottom: float = 0.0
+    #: Weight on bit taken off the hook load [N] (drillstring; 0 for the riser).
+    weight_on_bit: float = 0.0
 
     def __call__(self, z: NDArray | float) -> NDArray:
-        """Effective tension [N] at heights z [m]."""
-        z = np.asarray(z, dtype=float)
+        """Effective tension [N] at heights z [m] (clipped to [bottom, length])."""
+        z = np.clip(np.asarray(z, dtype=float), self.bottom, self.length)
         lo = np.clip(z, self.buoyed_from, self.buoyed_to)
         overlap = np.maximum(self.buoyed_to - lo, 0.0)
         return self.top_tension - self.weight * (self.length - z) + self.uplift * overlap
@@ -45,36 +56,71 @@ class TensionProfile:
     @property
     def submerged_weight_total(self) -> float:
         """Submerged weight of the whole string, modules included [N]."""
-        return self.weight * self.length - self.uplift * (self.buoyed_to - self.buoyed_from)
+        return self.weight * (self.length - self.bottom) - \
+            self.uplift * (self.buoyed_to - self.buoyed_from)
 
     @property
     def bottom_tension(self) -> float:
         """Effective tension at the lower end [N]."""
-        return float(self(0.0))
+        return float(self(self.bottom))
+
+    @property
+    def top_tension_ratio(self) -> float:
+        """(Top tension + weight on bit) / total submerged weight [-] (NaN for no weight)."""
+        w = self.submerged_weight_total
+        return (self.top_tension + self.weight_on_bit) / w if w > 0 else math.nan
 
 
-def riser_tension(case: Case, top_tension_ratio: float | None = None) -> TensionProfile:
-    """Riser effective tension; top tension = ratio x total submerged weight (Table 1)."""
-    ratio = case.riser.top_tension_ratio if top_tension_ratio is None else top_tension_ratio
+def top_tension(weight: float, case_ratio: float, case_newtons: float,
+                ratio: float | None = None, newtons: float | None = None) -> float:
+    """Top tension [N] from the case's form or an explicit override.
+
+    An explicit ``newtons`` (> 0) wins, then an explicit ``ratio`` (x ``weight`` [N]), then
+    the case's ``case_newtons`` (> 0), then ``case_ratio`` x ``weight``.
+    """
+    if newtons is not None and newtons > 0:
+        return float(newtons)
+    if ratio is not None:
+        return float(ratio) * weight
+    if case_newtons > 0:
+        return float(case_newtons)
+    return float(case_ratio) * weight
+
+
+def riser_tension(case: Case, top_tension_ratio: float | None = None,
+                  top_tension_n: float | None = None) -> TensionProfile:
+    """Riser effective tension over [0, L].
+
+    Top tension = ratio x total submerged weight (Table 1) or ``riser.top_tension`` [N];
+    the optional arguments override the case (see :func:`top_tension`).
+    """
+    r = case.riser
     length = case.water_depth
     bare = riser_section(case, buoyed=False).submerged_weight
     buoyed = riser_section(case, buoyed=True).submerged_weight
-    z_b = min(case.riser.buoyancy_bottom, length)
-    z_t = min(case.riser.buoyancy_top, length)
+    z_b = min(r.buoyancy_bottom, length)
+    z_t = min(r.buoyancy_top, length)
     profile = TensionProfile(length, 0.0, bare, bare - buoyed, z_b, z_t)
-    top = ratio * profile.submerged_weight_total
+    top = top_tension(profile.submerged_weight_total, r.top_tension_ratio, r.top_tension,
+                      top_tension_ratio, top_tension_n)
     return TensionProfile(length, top, bare, bare - buoyed, z_b, z_t)
 
 
 def drillstring_tension(case: Case, top_tension_ratio: float | None = None,
-                        weight_on_bit: float | None = None) -> TensionProfile:
-    """Drillstring effective tension: T_top = ratio x W - WOB, so T(0) = (ratio - 1) W - WOB."""
+                        weight_on_bit: float | None = None,
+                        top_tension_n: float | None = None) -> TensionProfile:
+    """Drillstring effective tension over its modelled extent.
+
+    T_top = H - WOB with the hook load off bottom H = ratio x W (W the submerged weight of
+    the modelled string) or ``drillstring.top_tension`` [N]; so T(bottom) = H - W - WOB.
+    """
     ds = case.drillstring
-    ratio = ds.top_tension_ratio if top_tension_ratio is None else top_tension_ratio
     wob = ds.weight_on_bit if weight_on_bit is None else weight_on_bit
     w = drillstring_section(case).submerged_weight
-    length = case.water_depth
-    return TensionProfile(length, ratio * w * length - wob, w)
+    path = drillstring_path(case)
+    hook = top_tension(w * path.length, ds.top_tension_ratio, ds.top_tension,
+                       top_tension_ratio, top_tension_n)
+    return TensionProfile(path.top, hook - wob, w, bottom=path.bottom, weight_on_bit=wob)
 
 
 def hydrostatic_pressure(density: float, gravity: float, depth: NDArray | float) -> NDArray:

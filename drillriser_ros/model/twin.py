@@ -61,6 +61,9 @@ class Twin:
         self.case = case
         self._ttr_riser: float | None = None
         self._ttr_ds: float | None = None
+        #: top tensions set in newtons (win over the ratios; see set_operating)
+        self._tt_riser: float | None = None
+        self._tt_ds: float | None = None
         self._wob: float | None = None
         self._robust_left = 0
         self._substeps = 1
@@ -79,19 +82,28 @@ class Twin:
     # ------------------------------------------------------------------ set-up
     def _build(self) -> None:
         c = self.case
-        self.structure: Structure = assemble(c, self._ttr_riser, self._ttr_ds, self._wob)
+        self.structure: Structure = assemble(c, self._ttr_riser, self._ttr_ds, self._wob,
+                                             self._tt_riser, self._tt_ds)
         s = self.structure
         pos = {int(d): i for i, d in enumerate(s.prescribed)}
         n = s.nodes - 1
 
-        def where(pipe: int, node: int) -> NDArray:
-            return np.array([pos[int(s.dof(pipe, comp, DISP)[node])] for comp in (X, Y)])
+        def where(pipe: int, nodes: range | list[int]) -> NDArray:
+            """Positions in ``prescribed`` of the (x, y) displacement dofs [k, 2]."""
+            return np.array([[pos[int(s.dof(pipe, comp, DISP)[node])] for comp in (X, Y)]
+                             for node in nodes], int).reshape(-1, 2)
         #: free translational dofs, where the local error estimate is measured
         tr = s.translational().ravel()
         self._error_dofs = tr[s.free[tr]]
-        #: positions in ``prescribed`` of riser top, drillstring top and bit (x, y) dofs
-        self._presc_index = (where(RISER, n), where(DRILLSTRING, n) if s.pipes == 2 else None,
-                             where(DRILLSTRING, 0) if s.pipes == 2 else None)
+        #: positions in ``prescribed`` of the (x, y) dofs that move with the vessel (riser at
+        #: the upper flex joint and the housings above it, the drillstring's top end) and of
+        #: the drill-bit excitation (the drillstring's lower end) [k, 2]
+        vessel = [where(RISER, range(s.riser_last % s.nodes, s.nodes))]
+        bit = None
+        if s.pipes == 2:
+            vessel.append(where(DRILLSTRING, [n]))
+            bit = where(DRILLSTRING, [0])
+        self._presc_index = (np.concatenate(vessel), bit)
         self.forces_model: ForceModel = force_model(c, self.structure)
         self.integrator = HHTIntegrator(
             self.structure, self.forces_model,
@@ -208,17 +220,42 @@ class Twin:
 
     def set_operating(self, *, riser_top_tension_ratio: float | None = None,
                       drillstring_top_tension_ratio: float | None = None,
-                      weight_on_bit: float | None = None) -> None:
-        """Change top tensions or weight on bit [N]: rebuilds the stiffness, keeps the state."""
+                      weight_on_bit: float | None = None,
+                      riser_top_tension: float | None = None,
+                      drillstring_top_tension: float | None = None) -> None:
+        """Change top tensions or weight on bit [N]: rebuilds the stiffness, keeps the state.
+
+        Each string's top tension is given as a ratio of its submerged weight or in newtons
+        (``riser_top_tension`` [N]; ``drillstring_top_tension``, the hook load off bottom
+        [N]), not both; a value in newtons of 0 counts as not given. The form given last
+        stays in force until the other is given.
+
+        Raises
+        ------
+        ValueError
+            For a negative or non-finite value, or both forms of one string at once.
+        """
         for name, v in (("riser_top_tension_ratio", riser_top_tension_ratio),
                         ("drillstring_top_tension_ratio", drillstring_top_tension_ratio),
-                        ("weight_on_bit", weight_on_bit)):
+                        ("weight_on_bit", weight_on_bit),
+                        ("riser_top_tension", riser_top_tension),
+                        ("drillstring_top_tension", drillstring_top_tension)):
             if v is not None and (not math.isfinite(v) or v < 0):
                 raise ValueError(f"{name} must be finite and >= 0, got {v!r}")
+        for pipe, ratio, newtons in (("riser", riser_top_tension_ratio, riser_top_tension),
+                                     ("drillstring", drillstring_top_tension_ratio,
+                                      drillstring_top_tension)):
+            if ratio is not None and newtons:
+                raise ValueError(f"give {pipe}_top_tension_ratio or {pipe}_top_tension [N], "
+                                 f"not both (got {ratio!r} and {newtons!r})")
         if riser_top_tension_ratio is not None:
-            self._ttr_riser = riser_top_tension_ratio
+            self._ttr_riser, self._tt_riser = riser_top_tension_ratio, None
+        if riser_top_tension:
+            self._ttr_riser, self._tt_riser = None, riser_top_tension
         if drillstring_top_tension_ratio is not None:
-            self._ttr_ds = drillstring_top_tension_ratio
+            self._ttr_ds, self._tt_ds = drillstring_top_tension_ratio, None
+        if drillstring_top_tension:
+            self._ttr_ds, self._tt_ds = None, drillstring_top_tension
         if weight_on_bit is not None:
             self._wob = weight_on_bit
         old = self.state
@@ -233,6 +270,17 @@ class Twin:
     def riser_top_tension(self) -> float:
         """Riser top effective tension in use [N]."""
         return self.structure.riser_tension.top_tension
+
+    @property
+    def riser_top_tension_ratio(self) -> float:
+        """Riser top tension in use / the riser's total submerged weight [-]."""
+        return self.structure.riser_tension.top_tension_ratio
+
+    @property
+    def drillstring_top_tension_ratio(self) -> float:
+        """Drillstring hook load off bottom / its submerged weight [-] (NaN without one)."""
+        t = self.structure.drillstring_tension
+        return t.top_tension_ratio if t is not None else math.nan
 
     @property
     def drillstring_top_tension(self) -> float:
@@ -263,14 +311,13 @@ class Twin:
         bit = ramped_sine(ds.bit_amplitude, 2 * math.pi * f_bit, 2 * math.pi * f_bit * t,
                           elapsed, ramp_time)
         bit_dir = direction_vector(ds.bit_direction)
-        top_idx, ds_top_idx, bit_idx = self._presc_index
+        vessel_idx, bit_idx = self._presc_index
         out = []
         for k in range(3):
             vals = np.zeros(s.prescribed.size)
-            vals[top_idx] = top[k]
-            if s.pipes == 2:
-                vals[ds_top_idx] = top[k]
-                vals[bit_idx] = bit[k] * bit_dir
+            vals[vessel_idx] = top[k][None, :]
+            if bit_idx is not None:
+                vals[bit_idx] = (bit[k] * bit_dir)[None, :]
             out.append(vals)
         return out[0], out[1], out[2]
 
