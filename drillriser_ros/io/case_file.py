@@ -9,7 +9,8 @@ from typing import Any
 
 import yaml
 
-from ..model.config import Case, ConfigError, case_from_dict, case_to_dict, set_dotted
+from ..model.config import (Case, ConfigError, apply_overrides, case_from_dict, case_to_dict,
+                            set_dotted)
 
 #: Directory of the case files shipped with the package (source tree or installed share/).
 CASES_DIR = Path(__file__).resolve().parents[2] / "config" / "cases"
@@ -78,8 +79,7 @@ def load_case(path: str | Path | None = None, overrides: Mapping[str, Any] | Non
               ) -> Case:
     """Validated case from a YAML file (default: the paper's 2000 m case) plus overrides."""
     data = read_case_mapping(default_case_path() if path is None else path)
-    for key, value in (overrides or {}).items():
-        set_dotted(data, key, value)
+    apply_overrides(data, overrides or {})  # i10: one top-tension form replaces the other
     try:
         return case_from_dict(data)
     except ConfigError as exc:

@@ -503,8 +503,18 @@ def set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
 def with_overrides(case: Case, overrides: Mapping[str, Any]) -> Case:
     """A new validated case with dotted-key overrides applied (e.g. ``riser.top_tension_ratio``)."""
     data = case_to_dict(case)
+    apply_overrides(data, overrides)
+    return case_from_dict(data)
+
+
+def apply_overrides(data: dict[str, Any], overrides: Mapping[str, Any]) -> None:
+    """Set dotted-key ``overrides`` in a case mapping, in place.
+
+    An override of one top-tension form (``<pipe>.top_tension`` or
+    ``<pipe>.top_tension_ratio``) replaces the mapping's other form, unless the overrides
+    set both (which :func:`case_from_dict` then refuses).
+    """
     for key, value in overrides.items():
-        # an override of one tension form replaces the case's other form
         parts = key.split(".")
         if len(parts) == 2 and parts[0] in TENSION_PIPES and isinstance(data.get(parts[0]), dict):
             other = {"top_tension": "top_tension_ratio",
@@ -512,7 +522,6 @@ def with_overrides(case: Case, overrides: Mapping[str, Any]) -> Case:
             if other is not None and f"{parts[0]}.{other}" not in overrides:
                 data[parts[0]].pop(other, None)
         set_dotted(data, key, value)
-    return case_from_dict(data)
 
 
 def field_info(cls: type = Case, prefix: str = "") -> list[tuple[str, str, str, str]]:

@@ -31,7 +31,11 @@ def test_modes_outputs_match_engine(tmp_path, capsys):
     assert list(shapes)[:6] == ["z_m", "depth_m", "mode_1_riser_x", "mode_1_riser_y",
                                 "mode_1_ds_x", "mode_1_ds_y"]
     assert len(shapes) == 2 + 8 * 4
-    assert shapes["z_m"].size == 21
+    # every node level, the drillstring's extensions beyond the flex joints included;
+    # the riser span [0, 500 m] keeps its 20 elements
+    assert shapes["z_m"].size == modes.z.size
+    z = shapes["z_m"]
+    assert np.count_nonzero((z >= 0) & (z <= 500)) == 21
     # shapes are normalised to a largest displacement of 1 per mode
     for k in range(1, 9):
         peak = max(np.abs(shapes[f"mode_{k}_{c}"]).max()

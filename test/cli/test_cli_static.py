@@ -34,7 +34,9 @@ def test_static_outputs_match_engine(tmp_path, capsys):
     for name in REQUIRED + DS_REQUIRED:
         assert name in table, name
     twin, snap = _engine([])
-    assert table["z_m"].size == snap.z.size == 21
+    # every node level (the drillstring's extensions included); 20 elements on the riser span
+    assert table["z_m"].size == snap.z.size
+    assert snap.riser_last - snap.riser_first == 20
     # CSV floats are written in round-trip form: equal, not just close
     np.testing.assert_array_equal(table["z_m"], snap.z)
     np.testing.assert_array_equal(table["depth_m"], 500.0 - snap.z)

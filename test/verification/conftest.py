@@ -1,29 +1,23 @@
 """Fixtures for the verification tests: a pinned beam under *uniform* effective tension.
 
-The engine derives the riser's top tension from ``top_tension_ratio`` times the submerged
-weight, so a uniform tension needs weight zero, which also makes the tension zero. There is no
-case key (yet) for a top tension in newtons. These fixtures therefore build the structure with
-:func:`assembly.assemble` at zero gravity (bending stiffness, mass, pinned boundary conditions)
-and add the geometric stiffness of a constant tension from :func:`beam.geometric_stiffness`,
-scattered onto the riser's x and y dofs. Everything else (Morison drag from a current table,
-the static Newton solve, the mass matrix) is the engine's own.
+A uniform effective tension needs a weightless beam: the fixtures build the case at zero
+gravity and set the riser's top tension in newtons (``riser.top_tension``), which the
+public :func:`assembly.assemble` path turns into a constant tension profile. The beams are
+bare (no buoyancy modules: ``riser.buoyancy_factor = 0``) on a uniform mesh
+(``mesh.joint_element_fraction = 1``), as the closed forms assume. Everything else (Morison
+drag from a current table, the static Newton solve, the mass matrix) is the engine's own.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Callable
 
-import numpy as np
 import pytest
-import scipy.sparse as sp
 
 from drillriser_ros.model import Case, with_overrides
-from drillriser_ros.model.assembly import RISER, Structure, X, Y, assemble
-from drillriser_ros.model.beam import geometric_stiffness
+from drillriser_ros.model.assembly import Structure, assemble
 from drillriser_ros.model.sections import pipe_areas
-from drillriser_ros.model.tension import TensionProfile
 
 #: The closed-form check of the engine issue: T = 2 MN, q = 300 N/m, L = 500 m, EI = 2.146e8.
 UNIFORM_TENSION_N = 2.0e6
@@ -56,31 +50,15 @@ def uniform_beam_case(elements: int, load: float = UNIFORM_LOAD_N_PER_M,
         "gravity": 0.0, "water_depth": span, "drillstring.enabled": False,
         "riser.youngs_modulus": ei / second_moment,
         "riser.upper_joint_stiffness": 0.0, "riser.lower_joint_stiffness": 0.0,
-        "mesh.elements": elements,
+        "riser.buoyancy_factor": 0.0, "mesh.elements": elements,
+        "mesh.joint_element_fraction": 1.0,
         "environment.current.profile": [[0.0, speed, 0.0], [span, speed, 0.0]],
     })
 
 
-def with_uniform_tension(structure: Structure, tension: float) -> Structure:
-    """``structure`` with the geometric stiffness of a constant tension [N] on the riser."""
-    z = structure.z
-    h = np.diff(z)
-    kg = geometric_stiffness(z[:-1], h, lambda zz: np.full_like(zz, tension))
-    n, ndn = structure.nodes, structure.dofs_per_node
-    e = np.arange(n - 1)
-    rows, cols = [], []
-    for comp in (X, Y):
-        b = 4 * RISER + 2 * comp
-        dofs = np.stack([e * ndn + b, e * ndn + b + 1, (e + 1) * ndn + b,
-                         (e + 1) * ndn + b + 1], axis=1)
-        rows.append(np.repeat(dofs, 4, axis=1).ravel())
-        cols.append(np.tile(dofs, (1, 4)).ravel())
-    vals = np.concatenate([kg.ravel(), kg.ravel()])
-    k_geo = sp.csr_matrix((vals, (np.concatenate(rows), np.concatenate(cols))),
-                          shape=(structure.ndof, structure.ndof))
-    return dataclasses.replace(
-        structure, stiffness=(structure.stiffness + k_geo).tocsr(),
-        riser_tension=TensionProfile(structure.z[-1], tension, 0.0))
+def with_uniform_tension(case: Case, tension: float) -> Structure:
+    """Structure of the weightless ``case`` with a constant effective tension [N]."""
+    return assemble(with_overrides(case, {"riser.top_tension": tension}))
 
 
 @pytest.fixture
@@ -99,8 +77,8 @@ def beam_case() -> Callable[..., Case]:
 def uniform_tension_structure() -> Callable[[Case, float], Structure]:
     """Factory ``(case, tension [N]) -> Structure`` with uniform effective tension."""
     def build(case: Case, tension: float = UNIFORM_TENSION_N) -> Structure:
-        # gravity 0 gives zero tension from assemble(); the constant tension is added here
-        structure = assemble(case)
-        assert structure.riser_tension.top_tension == 0.0
-        return with_uniform_tension(structure, tension)
+        assert case.gravity == 0.0  # weightless: the top tension is the tension everywhere
+        structure = with_uniform_tension(case, tension)
+        assert float(structure.riser_tension(0.0)) == tension
+        return structure
     return build

@@ -2,12 +2,18 @@
 
 At 1000 m the drillstring is pressed only lightly against the riser and the 1 Hz bit keeps
 contact units opening and closing. A fixed 0.1 s step pumps energy into that motion (the
-lower flex joint swings by ~1 deg, contact peaks reach ~0.5 MN); 0.025 s is converged
-(0.0102 deg, 12.5 kN; 0.0125 s gives 0.0099 deg, 12.7 kN). The adaptive twin asked for 0.1 s
+lower flex joint swings by ~1 deg, contact peaks reach ~0.5 MN); the reference is a fixed
+0.0125 s step (0.0099 deg, 12.6 kN; with the buoyancy modules' mass a fixed 0.025 s step is
+no longer converged: 0.044 deg). The adaptive twin asked for 0.1 s
 with the default 2 mm local error tolerance must remove the artefact (a tenth of the fixed-step
 range, peak contact within twice the converged one: the tiny 0.01 deg range is chaotic at that
 setting), and with 1 mm land on the converged answer: lower joint range to 0.002 deg (0.05 % of
 the 4 deg API limit), peak contact force to 5 %.
+
+The artefact needs the paper's literal drillstring ends (clamped vertical at the flex joints)
+on the uniform 10 m mesh, which these runs therefore select: with the rig ends (the default)
+the drillstring is held by the flex-joint bores and a fixed 0.1 s step already agrees with
+0.025 s (lower joint range 0.0020 vs 0.0021 deg, peak contact 42.6 kN both; docs/model.md).
 """
 
 from __future__ import annotations
@@ -24,15 +30,20 @@ CASE = "config/cases/paper_1000m.yaml"
 DURATION, WINDOW = 60.0, 20.0
 
 
+#: The paper's ends on a uniform mesh: the set-up whose fixed-step artefact is tested here.
+PAPER_ENDS = {"drillstring.end_condition": "paper", "mesh.joint_element_fraction": 1.0}
+
+
 def _run(overrides: dict) -> tuple[float, float]:
-    r = simulate(load_case(CASE, overrides), duration=DURATION, window=WINDOW)
+    r = simulate(load_case(CASE, {**PAPER_ENDS, **overrides}), duration=DURATION,
+                 window=WINDOW)
     w = r.time >= r.window_start
     return (float(np.ptp(r.series["lower_flex_joint_deg"][w])),
             float(r.series["max_contact_force_N"][w].max()))
 
 
 def test_adaptive_step_matches_converged_fixed_step() -> None:
-    ref_range, ref_contact = _run({"time.step": 0.025, "time.error_tolerance": 0.0})
+    ref_range, ref_contact = _run({"time.step": 0.0125, "time.error_tolerance": 0.0})
     fix_range, fix_contact = _run({"time.step": 0.1, "time.error_tolerance": 0.0})
     # the default 2 mm tolerance removes the energy-pumping artefact ...
     dflt_range, dflt_contact = _run({"time.step": 0.1})
@@ -48,12 +59,18 @@ def test_adaptive_step_matches_converged_fixed_step() -> None:
 
 
 def test_smooth_deep_water_keeps_one_substep() -> None:
+    """The 2000 m case in calm conditions: one substep with the paper's ends; with the rig
+    ends (the default) the wave, once ramped up (t ~ 20 s), makes the drillstring bear on the
+    upper flex-joint bore and a few steps need two substeps (measured over 30 s: mean 1.10,
+    max 2, error estimate at most 1.5 mm). Asserted: max 1 / max 2 and mean <= 1.25."""
     from drillriser_ros.model import Twin
 
-    twin = Twin(load_case())
-    subs = []
-    for _ in range(300):
-        twin.step()
-        subs.append(twin.last_substeps)
-    assert max(subs) == 1
-    assert twin.last_error < load_case().time.error_tolerance
+    for overrides, most, mean in ((PAPER_ENDS, 1, 1.0), ({}, 2, 1.25)):
+        twin = Twin(load_case(overrides=overrides))
+        subs = []
+        for _ in range(300):
+            twin.step()
+            subs.append(twin.last_substeps)
+        assert max(subs) <= most, overrides
+        assert np.mean(subs) <= mean, overrides
+        assert twin.last_error < load_case().time.error_tolerance

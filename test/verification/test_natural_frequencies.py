@@ -93,12 +93,14 @@ def test_linearly_varying_tension_string_modes():
     modes = modal_analysis(case, count=10)
     fe = modes.frequency[0::2][:5]
     np.testing.assert_allclose(modes.frequency[0::2], modes.frequency[1::2], rtol=1e-8)
-    exact = _bessel_string_frequencies(structure.riser.mass_per_length, t_b, t_t, SPAN, 5)
+    # buoyed over the whole length: the modules' mass and their diameter's added mass count
+    mass = structure.riser_buoyed.mass_per_length
+    assert mass > structure.riser.mass_per_length
+    exact = _bessel_string_frequencies(mass, t_b, t_t, SPAN, 5)
     rel = fe / exact - 1
     assert np.all(rel >= -1e-6), rel
     assert np.all(rel <= 5e-3), rel
     # a plain uniform-tension string with the mean tension would be off by more than this
     # check's tolerance, so the test does discriminate the tension profile
-    mean_string = np.arange(1, 6) / (2 * SPAN) * math.sqrt(0.5 * (t_b + t_t) /
-                                                           structure.riser.mass_per_length)
+    mean_string = np.arange(1, 6) / (2 * SPAN) * math.sqrt(0.5 * (t_b + t_t) / mass)
     assert np.max(np.abs(mean_string / exact - 1)) > 5e-3

@@ -1,8 +1,8 @@
 """Static tensioned beam: the closed form and the mesh-convergence rate of the static solve.
 
 The uniform lateral load is the engine's Morison drag of a uniform current table; the static
-solve is :meth:`HHTIntegrator.static`. The uniform tension is added by the fixture (see
-``conftest.py``: no case key sets a riser top tension in newtons).
+solve is :meth:`HHTIntegrator.static`. The uniform tension is the case's ``riser.top_tension``
+on a weightless beam (see ``conftest.py``).
 """
 
 from __future__ import annotations
@@ -94,8 +94,8 @@ def test_static_mesh_convergence_real_riser():
     slope +/- 0.25 (the z^(1/7) current has an unbounded derivative at the mudline, which
     could spoil the asymptotic rate; it does not noticeably).
     """
-    base = with_overrides(Case(), {"water_depth": SPAN,
-                                            "drillstring.enabled": False})
+    base = with_overrides(Case(), {"water_depth": SPAN, "drillstring.enabled": False,
+                                   "mesh.joint_element_fraction": 1.0})
     probe = 250.0  # m above the mudline, a node of every mesh below
 
     def deflection(elements):
