@@ -152,26 +152,39 @@ def summary_base(command: str, case: Case, twin: Twin) -> dict[str, Any]:
         sections["drillstring"] = section_summary(s.drillstring)
     tensions: dict[str, Any] = {
         "riser_top_effective_tension_N": twin.riser_top_tension,
+        "riser_top_tension_ratio": rt.top_tension_ratio,
         "riser_bottom_effective_tension_N": rt.bottom_tension,
         "riser_submerged_weight_N": rt.submerged_weight_total,
         "drillstring_top_effective_tension_N": None,
+        "drillstring_hook_load_N": None,
+        "drillstring_top_tension_ratio": None,
         "drillstring_bottom_effective_tension_N": None,
         "drillstring_submerged_weight_N": None,
     }
     if dt is not None:
         tensions.update({
             "drillstring_top_effective_tension_N": twin.drillstring_top_tension,
+            "drillstring_hook_load_N": dt.top_tension + dt.weight_on_bit,
+            "drillstring_top_tension_ratio": dt.top_tension_ratio,
             "drillstring_bottom_effective_tension_N": dt.bottom_tension,
             "drillstring_submerged_weight_N": dt.submerged_weight_total,
         })
+    h = np.diff(s.z)
+    riser_elements = int(s.riser_span.stop - s.riser_span.start - 1)
     return {
         "software": {"name": "drillriser_ros", "version": __version__},
         "command": command,
         "case_name": case.name,
         "water_depth_m": case.water_depth,
         "drillstring_modelled": s.pipes == 2,
-        "mesh": {"elements": int(s.nodes - 1), "nodes": int(s.nodes),
-                 "element_length_m": float(case.water_depth / (s.nodes - 1))},
+        "mesh": {"elements": riser_elements, "nodes": int(s.nodes),
+                 "element_length_m": float(case.water_depth / riser_elements),
+                 "drillstring_elements": int(s.nodes - 1),
+                 "min_element_length_m": float(h.min()),
+                 "max_element_length_m": float(h.max())},
+        "drillstring_ends": None if s.path is None or s.pipes == 1 else {
+            "end_condition": s.path.end_condition, "bottom_z_m": s.path.bottom,
+            "top_z_m": s.path.top, "wellhead_z_m": s.path.wellhead},
         "annulus_gap_m": float(s.gap) if s.pipes == 2 else None,
         "sections": sections,
         "tensions": tensions,

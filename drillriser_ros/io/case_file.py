@@ -9,8 +9,13 @@ from typing import Any
 
 import yaml
 
-from ..model.config import (Case, ConfigError, apply_overrides, case_from_dict, case_to_dict,
-                            set_dotted)
+from ..model.config import (
+    Case,
+    ConfigError,
+    apply_overrides,
+    case_from_dict,
+    case_to_dict,
+)
 
 #: Directory of the case files shipped with the package (source tree or installed share/).
 CASES_DIR = Path(__file__).resolve().parents[2] / "config" / "cases"

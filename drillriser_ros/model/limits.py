@@ -68,6 +68,13 @@ MIN_EFFECTIVE_TENSION = 0.0
 CONTACT_FORCE_PER_LENGTH = 5.0e3
 #: Cumulative friction energy per metre of riser [J/m] (project default, no standard).
 WEAR_ENERGY_PER_LENGTH = 1.0e7
+#: Error of the small-rotation beam theory, relative to an exact elastica, past which the
+#: model is flagged as outside its theory [-] (issue "alarms you can trust": 1 %).
+MODEL_VALIDITY_ERROR = 0.01
+#: Largest inclination from vertical [rad] up to which that error stays below 1 %: measured
+#: against an exact large-deflection elastica of the paper's 2000 m riser
+#: (test/verification/test_elastica.py; table in docs/validation.md).
+MODEL_VALIDITY_ANGLE = math.radians(12.8)
 #: WARN at this fraction of a limit (utilisation) [-].
 WARN_FRACTION = 0.8
 #: Hysteresis as a fraction of the limit (utilisation units) [-].
