@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .config import Case
+from .ends import FLEX_JOINT_BORE_HALF_LENGTH, joint_zone
 from .postpro import Snapshot
 from .sections import pipe_areas
 
@@ -124,6 +125,8 @@ class Limits:
     hysteresis_fraction: float = HYSTERESIS_FRACTION
     #: Window of the mean flex-joint angle [s].
     mean_window: float = MEAN_WINDOW
+    #: Largest inclination [rad] inside the small-rotation theory's 1 % error (model validity).
+    model_validity_angle: float = MODEL_VALIDITY_ANGLE
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -140,7 +143,7 @@ class Limits:
                      "available_rotation", "non_drilling_rotation_fraction",
                      "drilling_von_mises_fraction", "non_drilling_von_mises_fraction",
                      "tension_reduction_factor", "contact_force_per_length",
-                     "wear_energy_per_length", "mean_window"):
+                     "wear_energy_per_length", "mean_window", "model_validity_angle"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a positive finite number, got {v!r}")
@@ -338,6 +341,44 @@ class _JointWindow:
         return math.atan(math.hypot(self.sum_x / self.span, self.sum_y / self.span))
 
 
+def model_validity_status(snap: Snapshot, limits: Limits, previous: int = OK) -> CheckResult:
+    """The ``model_validity`` check: is the answer inside the small-rotation theory?
+
+    WARN (never ERROR: the twin still answers, with a larger error) while the largest
+    inclination from vertical of the riser or the drillstring exceeds
+    ``limits.model_validity_angle``, the angle past which the small-rotation beam theory
+    differs by more than ``MODEL_VALIDITY_ERROR`` (1 %) from an exact elastica
+    (docs/validation.md). Back to OK once the inclination has fallen
+    ``hysteresis_fraction`` x the angle below it.
+    """
+    limit = limits.model_validity_angle
+    pipes = [("riser", snap.riser.rotation[snap.riser_span], snap.z[snap.riser_span])]
+    if snap.drillstring is not None:
+        pipes.append(("drillstring", snap.drillstring.rotation, snap.z))
+    worst = max(pipes, key=lambda p: float(np.max(p[1])))
+    name, rot, zz = worst
+    i = int(np.argmax(rot))
+    value = float(rot[i])
+    u = value / limit
+    if math.isnan(u) or u > 1.0 or (previous >= WARN and u >= 1.0 - limits.hysteresis_fraction):
+        level = WARN
+    else:
+        level = OK
+    deg = math.degrees
+    depth = snap.z[snap.riser_last % snap.z.size] - float(zz[i])
+    msg = (f"{name} inclined {deg(value):.1f} deg at z = {zz[i]:.0f} m: beyond the "
+           f"{deg(limit):.1f} deg where small-rotation beam theory errs by "
+           f"{100 * MODEL_VALIDITY_ERROR:.0f} % (results less accurate)" if level == WARN else
+           f"largest inclination {deg(value):.1f} deg ({name}, z = {zz[i]:.0f} m) within the "
+           f"small-rotation theory ({deg(limit):.1f} deg)")
+    extra = [("riser_max_inclination_rad", float(np.max(pipes[0][1])))]
+    if len(pipes) > 1:
+        extra.append(("drillstring_max_inclination_rad", float(np.max(pipes[1][1]))))
+    extra.append(("error_fraction", MODEL_VALIDITY_ERROR))
+    return CheckResult("model_validity", level, value, limit, limit - value, u, "rad",
+                       float(zz[i]), float(depth), msg, tuple(extra))
+
+
 class SafetyMonitor:
     """Evaluates every alarm check of the twin from successive snapshots.
 
@@ -348,8 +389,8 @@ class SafetyMonitor:
 
     CHECKS = ("upper_flex_joint_angle", "upper_flex_joint_mean_angle",
               "lower_flex_joint_angle", "lower_flex_joint_mean_angle", "riser_von_mises",
-              "riser_effective_tension", "top_tension", "drillstring_compression", "contact",
-              "contact_wear")
+              "riser_effective_tension", "top_tension", "drillstring_compression",
+              "drillstring_von_mises", "contact", "contact_wear", "model_validity")
 
     def __init__(self, case: Case, limits: Limits, tributary: NDArray) -> None:
         self.case = case
@@ -436,11 +477,14 @@ class SafetyMonitor:
             extra=(("yield_strength_Pa", self.case.riser.yield_strength),
                    ("yield_fraction", lim.von_mises_fraction)))
 
-        te = snap.riser.effective_tension
+        # the riser's own span: beyond it the arrays describe the housings
+        span = snap.riser_span
+        te = np.full(z.size, np.inf)
+        te[span] = snap.riser.effective_tension[span]
         i = int(np.argmin(te))
         # utilisation 1 - (Te_min - limit) / (T_top - limit): 0 for uniform tension, 1 at limit
-        span = max(riser_top_tension - lim.min_effective_tension, 1e-9)
-        u = 1.0 - (te[i] - lim.min_effective_tension) / span
+        t_span = max(riser_top_tension - lim.min_effective_tension, 1e-9)
+        u = 1.0 - (te[i] - lim.min_effective_tension) / t_span
         add("riser_effective_tension", te[i], lim.min_effective_tension, "N", z[i],
             f"riser minimum effective tension {te[i] / 1e3:.0f} kN at z = {z[i]:.0f} m "
             f"(must stay > {lim.min_effective_tension / 1e3:g} kN)", kind="min", utilisation=u,
@@ -470,27 +514,86 @@ class SafetyMonitor:
         else:
             add("drillstring_compression", 0.0, 1.0, "N", math.nan, "no drillstring modelled")
 
+        if ds is not None:
+            vm_ds = ds.von_mises
+            i = int(np.argmax(vm_ds))
+            ys = self.case.drillstring.yield_strength
+            allowable_ds = lim.von_mises_fraction * ys
+            add("drillstring_von_mises", vm_ds[i], allowable_ds, "Pa", z[i],
+                f"drillstring von Mises {vm_ds[i] / 1e6:.0f} MPa at z = {z[i]:.0f} m "
+                f"({_where_text(z[i], L)}; allowable {lim.von_mises_fraction:g} x yield = "
+                f"{allowable_ds / 1e6:.0f} MPa)",
+                extra=(("yield_strength_Pa", ys), ("yield_fraction", lim.von_mises_fraction),
+                       ("median_von_mises_Pa", float(np.median(vm_ds)))))
+        else:
+            add("drillstring_von_mises", 0.0, 1.0, "Pa", math.nan, "no drillstring modelled")
+
         cf = snap.contact_force
         per_len = cf / self.tributary
         i = int(np.argmax(per_len))
         touching = cf > 0
+        joints = flex_joint_bores(snap, self.tributary, self.wear)
         add("contact", per_len[i], lim.contact_force_per_length, "N/m",
             z[i] if touching.any() else math.nan,
-            f"contact {per_len[i] / 1e3:.2f} kN/m at z = {z[i]:.0f} m, "
-            f"{float(np.sum(self.tributary[touching])):.0f} m in contact"
+            f"contact {per_len[i] / 1e3:.2f} kN/m at z = {z[i]:.0f} m "
+            f"({_where_text(z[i], L)}), {float(np.sum(self.tributary[touching])):.0f} m in "
+            f"contact; flex-joint bores: lower "
+            f"{joints['lower_flex_joint_contact_force_N'] / 1e3:.1f} kN, upper "
+            f"{joints['upper_flex_joint_contact_force_N'] / 1e3:.1f} kN"
             if touching.any() else "no riser-drillstring contact",
             extra=(("length_in_contact_m", float(np.sum(self.tributary[touching]))),
                    ("contact_nodes", float(np.count_nonzero(touching))),
                    ("max_contact_force_N", float(cf.max(initial=0.0))),
-                   ("total_contact_force_N", float(cf.sum()))))
+                   ("total_contact_force_N", float(cf.sum())),
+                   ("lower_flex_joint_contact_force_N",
+                    joints["lower_flex_joint_contact_force_N"]),
+                   ("upper_flex_joint_contact_force_N",
+                    joints["upper_flex_joint_contact_force_N"])))
 
         j = int(np.argmax(self.wear))
         add("contact_wear", self.wear[j], lim.wear_energy_per_length, "J/m",
             z[j] if self.wear[j] > 0 else math.nan,
             f"wear indicator {self.wear[j] / 1e3:.1f} kJ/m (cumulative mu N slip per metre) at "
-            f"z = {z[j]:.0f} m", extra=(("total_wear_energy_J",
-                                         float(np.sum(self.wear * self.tributary))),))
+            f"z = {z[j]:.0f} m ({_where_text(z[j], L)})",
+            extra=(("total_wear_energy_J", float(np.sum(self.wear * self.tributary))),
+                   ("lower_flex_joint_wear_J_per_m", joints["lower_flex_joint_wear_J_per_m"]),
+                   ("upper_flex_joint_wear_J_per_m", joints["upper_flex_joint_wear_J_per_m"])))
+
+        out.append(model_validity_status(snap, lim, self.levels["model_validity"]))
+        self.levels["model_validity"] = out[-1].level
         return out
+
+
+def _where_text(z: float, span: float) -> str:
+    """Where a height [m] lies along the drillstring's path, in words."""
+    if z < 0:
+        return "below the lower flex joint"
+    if z > span:
+        return "above the upper flex joint"
+    if abs(z) <= FLEX_JOINT_BORE_HALF_LENGTH:
+        return "lower flex joint"
+    if abs(z - span) <= FLEX_JOINT_BORE_HALF_LENGTH:
+        return "upper flex joint"
+    return "in the riser"
+
+
+def flex_joint_bores(snap: Snapshot, tributary: NDArray, wear: NDArray | None = None
+                     ) -> dict[str, float]:
+    """Contact force [N] and largest wear energy [J/m] where the drillstring bears on the
+    flex-joint bores (nodes within ``FLEX_JOINT_BORE_HALF_LENGTH`` of each joint).
+
+    The force is the sum of the contact units' normal forces over the zone (the bore's
+    total side load); ``wear`` is the cumulative friction energy per metre per node.
+    """
+    out = {}
+    z = snap.z
+    for name, zj in (("lower", z[snap.riser_first]),
+                     ("upper", z[snap.riser_last % z.size])):
+        zone = joint_zone(z, float(zj))
+        out[f"{name}_flex_joint_contact_force_N"] = float(snap.contact_force[zone].sum())
+        out[f"{name}_flex_joint_wear_J_per_m"] = float(wear[zone].max()) \
+            if wear is not None and zone.any() else 0.0
+    return out
 
 
 def twin_slip_speeds(twin: Any) -> NDArray | None:

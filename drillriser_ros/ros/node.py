@@ -564,14 +564,9 @@ class TwinNode(Node):
                                                     self._on_publish_timer)
 
     def _apply_operating(self, values: dict[str, Any], initial: bool = False) -> None:
-        want = {"riser_top_tension_ratio": float(values["operating.riser_top_tension_ratio"]),
-                "drillstring_top_tension_ratio":
-                    float(values["operating.drillstring_top_tension_ratio"]),
-                "weight_on_bit": float(values["operating.weight_on_bit"])}
-        if initial and want == {"riser_top_tension_ratio": self.case.riser.top_tension_ratio,
-                                "drillstring_top_tension_ratio":
-                                    self.case.drillstring.top_tension_ratio,
-                                "weight_on_bit": self.case.drillstring.weight_on_bit}:
+        # i10: a top tension in newtons (> 0) is used instead of the ratio
+        want = prm.operating_request(values)
+        if initial and want == prm.operating_request(prm.operating_defaults(self.case)):
             return
         try:
             self.twin.set_operating(**want)

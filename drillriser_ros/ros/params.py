@@ -116,6 +116,9 @@ SPECS: tuple[ParamSpec, ...] = (
               "contact force per length limit (project default)", 1.0, 1e8),
     ParamSpec("alarms.contact.wear_energy_per_length", lim.WEAR_ENERGY_PER_LENGTH, "J/m",
               "cumulative friction energy per metre limit (project default)", 1.0, 1e15),
+    ParamSpec("alarms.model_validity_angle_deg", math.degrees(lim.MODEL_VALIDITY_ANGLE), "deg",
+              "inclination past which model_validity WARNs (small-rotation error > 1 %)",
+              0.1, 90.0),
 )
 
 #: Operator inputs that may change live; defaults come from the case.
@@ -125,16 +128,41 @@ OPERATING: tuple[ParamSpec, ...] = (
     ParamSpec("operating.drillstring_top_tension_ratio", 1.0, "-",
               "drillstring hook load / submerged weight", 0.5, 10.0),
     ParamSpec("operating.weight_on_bit", 0.0, "N", "weight on bit", 0.0, 5e6),
+    ParamSpec("operating.riser_top_tension", 0.0, "N",
+              "riser top tension in newtons; > 0 is used instead of the ratio, 0 returns to "
+              "the ratio", 0.0, 1e9),
+    ParamSpec("operating.drillstring_top_tension", 0.0, "N",
+              "drillstring hook load off bottom in newtons; > 0 is used instead of the "
+              "ratio, 0 returns to the ratio", 0.0, 1e9),
 )
 
 SPEC_BY_NAME: dict[str, ParamSpec] = {s.name: s for s in (*SPECS, *OPERATING)}
 
 
 def operating_defaults(case: Case) -> dict[str, float]:
-    """Operating parameter defaults taken from ``case``."""
+    """Operating parameter defaults taken from ``case`` (a tension in newtons when the case
+    gives one, else 0 and the ratio)."""
     return {"operating.riser_top_tension_ratio": case.riser.top_tension_ratio,
             "operating.drillstring_top_tension_ratio": case.drillstring.top_tension_ratio,
-            "operating.weight_on_bit": case.drillstring.weight_on_bit}
+            "operating.weight_on_bit": case.drillstring.weight_on_bit,
+            "operating.riser_top_tension": case.riser.top_tension,
+            "operating.drillstring_top_tension": case.drillstring.top_tension}
+
+
+def operating_request(p: Mapping[str, Any]) -> dict[str, float]:
+    """Keyword arguments of :meth:`Twin.set_operating` from the operating parameters.
+
+    A top tension in newtons > 0 is used instead of that string's ratio (the ratio
+    parameter keeps its value and is used again once the newton value is set back to 0).
+    """
+    out = {"weight_on_bit": float(p["operating.weight_on_bit"])}
+    for pipe in ("riser", "drillstring"):
+        newtons = float(p.get(f"operating.{pipe}_top_tension", 0.0))
+        if newtons > 0:
+            out[f"{pipe}_top_tension"] = newtons
+        else:
+            out[f"{pipe}_top_tension_ratio"] = float(p[f"operating.{pipe}_top_tension_ratio"])
+    return out
 
 
 def defaults() -> dict[str, Any]:
@@ -164,7 +192,9 @@ def limits_from(p: Mapping[str, Any]) -> lim.Limits:
         wear_energy_per_length=float(p["alarms.contact.wear_energy_per_length"]),
         warn_fraction=float(p["alarms.warn_fraction"]),
         hysteresis_fraction=float(p["alarms.hysteresis_fraction"]),
-        mean_window=float(p["alarms.mean_window"]))
+        mean_window=float(p["alarms.mean_window"]),
+        model_validity_angle=math.radians(p.get("alarms.model_validity_angle_deg",
+                                                math.degrees(lim.MODEL_VALIDITY_ANGLE))))
 
 
 def bounds_from(p: Mapping[str, Any], water_depth: float) -> InputBounds:
