@@ -12,8 +12,12 @@ from drillriser_ros.io.case_file import load_case
 from drillriser_ros.model import Twin, with_overrides
 from drillriser_ros.model.analysis import solve_static
 from drillriser_ros.model.assembly import DISP, DRILLSTRING, RISER, SLOPE, X, Y, assemble
-from drillriser_ros.model.ends import (contact_gaps, drillstring_path, grading_parameters,
-                                       node_levels)
+from drillriser_ros.model.ends import (
+    contact_gaps,
+    drillstring_path,
+    grading_parameters,
+    node_levels,
+)
 from drillriser_ros.model.limits import Limits, SafetyMonitor, flex_joint_bores
 
 

@@ -7,8 +7,14 @@ import numpy as np
 import pytest
 
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model import Case, ConfigError, Twin, case_from_dict, case_to_dict, \
-    with_overrides
+from drillriser_ros.model import (
+    Case,
+    ConfigError,
+    Twin,
+    case_from_dict,
+    case_to_dict,
+    with_overrides,
+)
 from drillriser_ros.model.assembly import assemble
 from drillriser_ros.ros import params as prm
 
