@@ -24,6 +24,7 @@ from ..io.progress import ProgressBar
 from ..io.tables import write_csv, write_json
 from ..model.analysis import SERIES, SimulationResult, simulate
 from ..model.config import Case, with_overrides
+from ..model.limits import model_validity_summary
 from ..model.twin import Twin
 from . import _common
 
@@ -153,6 +154,10 @@ def simulation_summary(result: SimulationResult, wall_time: float) -> dict[str, 
         "flex_joints": joints,
         "maxima": maxima,
         "minima": minima,
+        "model_validity": model_validity_summary(
+            float(np.max(result.envelopes["riser_rotation_rad"]["max"])),
+            float(np.max(result.envelopes["ds_rotation_rad"]["max"]))
+            if "ds_rotation_rad" in result.envelopes else None),
         "performance": {
             "wall_time_s": wall_time,
             "real_time_factor": duration / wall_time if wall_time > 0 else None,

@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 from ..io.tables import write_csv, write_json
 from ..model.analysis import quantities, solve_static
 from ..model.config import Case
+from ..model.limits import model_validity_summary
 from ..model.postpro import PipeResponse, Snapshot
 from . import _common
 
@@ -90,9 +91,13 @@ def static_summary(case: Case, snap: Snapshot) -> dict[str, Any]:
     q = quantities(snap)
     maxima = {k: _common.where(q[k], snap.z, case.water_depth) for k in SUMMARY_MAXIMA
               if k in q}
+    ds = snap.drillstring
     return {"flex_joints": joint_summary(snap), "maxima": maxima,
             "vessel_offset_m": [float(v) for v in snap.vessel_offset],
-            "contact_nodes": int(np.count_nonzero(snap.contact_force))}
+            "contact_nodes": int(np.count_nonzero(snap.contact_force)),
+            "model_validity": model_validity_summary(
+                float(snap.riser.rotation[snap.riser_span].max()),
+                None if ds is None else float(ds.rotation.max()))}
 
 
 def run(args: argparse.Namespace) -> int:

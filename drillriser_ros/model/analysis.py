@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .config import Case
+from .ends import joint_zone
 from .postpro import Snapshot, envelope
 from .twin import Twin
 
@@ -34,6 +35,7 @@ DS_QUANTITIES: dict[str, Callable[[Snapshot], NDArray]] = {
     "ds_deflection_m": lambda s: s.drillstring.deflection,
     "ds_moment_Nm": lambda s: s.drillstring.moment_magnitude,
     "ds_von_mises_Pa": lambda s: s.drillstring.von_mises,
+    "ds_rotation_rad": lambda s: s.drillstring.rotation,
 }
 
 #: Time-series channels recorded every step (name -> getter of a snapshot).
@@ -49,9 +51,16 @@ SERIES: dict[str, Callable[[Snapshot], float]] = {
     "riser_max_von_mises_Pa": lambda s: float(s.riser.von_mises.max()),
     "max_contact_force_N": lambda s: float(s.contact_force.max()),
     "contact_nodes": lambda s: float(np.count_nonzero(s.contact_force)),
+    "lower_flex_joint_contact_force_N": lambda s: _bore_force(s, s.riser_first),
+    "upper_flex_joint_contact_force_N": lambda s: _bore_force(s, s.riser_last),
     "vessel_offset_x_m": lambda s: float(s.vessel_offset[0]),
     "vessel_offset_y_m": lambda s: float(s.vessel_offset[1]),
 }
+
+
+def _bore_force(snap: Snapshot, joint: int) -> float:
+    """Contact force [N] of the drillstring on a flex joint's bore (sum over its zone)."""
+    return float(snap.contact_force[joint_zone(snap.z, float(snap.z[joint]))].sum())
 
 
 def quantities(snap: Snapshot) -> dict[str, NDArray]:

@@ -379,6 +379,22 @@ def model_validity_status(snap: Snapshot, limits: Limits, previous: int = OK) ->
                        float(zz[i]), float(depth), msg, tuple(extra))
 
 
+def model_validity_summary(riser_inclination: float, drillstring_inclination: float | None,
+                           angle: float = MODEL_VALIDITY_ANGLE) -> dict[str, Any]:
+    """Offline summary field of the model-validity check (see :func:`model_validity_status`).
+
+    Inclinations [rad] are the largest of each pipe (None: no drillstring); ``angle`` [rad]
+    the validity limit. ``status`` is ``"warn"`` past it, else ``"ok"``.
+    """
+    worst = max(riser_inclination, drillstring_inclination or 0.0)
+    return {"riser_max_inclination_deg": math.degrees(riser_inclination),
+            "drillstring_max_inclination_deg": None if drillstring_inclination is None
+            else math.degrees(drillstring_inclination),
+            "validity_angle_deg": math.degrees(angle),
+            "error_fraction_at_validity_angle": MODEL_VALIDITY_ERROR,
+            "status": "warn" if worst > angle else "ok"}
+
+
 class SafetyMonitor:
     """Evaluates every alarm check of the twin from successive snapshots.
 
