@@ -51,6 +51,9 @@ drillriser:
       contact:
         force_per_length: 5000.0         # N/m (project default)
         wear_energy_per_length: 10000000.0  # J/m (project default)
+      model_validity_angle_deg: 12.8     # small-rotation theory within 1 % (docs/validation.md)
     # operating.* default to the case's values; set them here or live:
     #   operating: {riser_top_tension_ratio: 1.2, drillstring_top_tension_ratio: 1.0,
     #               weight_on_bit: 0.0}
+    # or the top tensions in newtons (> 0 is used instead of the ratio):
+    #   operating: {riser_top_tension: 1.5e6, drillstring_top_tension: 5.5e5}

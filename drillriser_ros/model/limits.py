@@ -75,7 +75,8 @@ MODEL_VALIDITY_ERROR = 0.01
 #: Largest inclination from vertical [rad] up to which that error stays below 1 %: measured
 #: against an exact large-deflection elastica of the paper's 2000 m riser
 #: (test/verification/test_elastica.py; table in docs/validation.md).
-MODEL_VALIDITY_ANGLE = math.radians(12.8)
+MODEL_VALIDITY_ANGLE_DEG = 12.8
+MODEL_VALIDITY_ANGLE = math.radians(MODEL_VALIDITY_ANGLE_DEG)
 #: WARN at this fraction of a limit (utilisation) [-].
 WARN_FRACTION = 0.8
 #: Hysteresis as a fraction of the limit (utilisation units) [-].

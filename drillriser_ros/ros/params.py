@@ -116,7 +116,7 @@ SPECS: tuple[ParamSpec, ...] = (
               "contact force per length limit (project default)", 1.0, 1e8),
     ParamSpec("alarms.contact.wear_energy_per_length", lim.WEAR_ENERGY_PER_LENGTH, "J/m",
               "cumulative friction energy per metre limit (project default)", 1.0, 1e15),
-    ParamSpec("alarms.model_validity_angle_deg", math.degrees(lim.MODEL_VALIDITY_ANGLE), "deg",
+    ParamSpec("alarms.model_validity_angle_deg", lim.MODEL_VALIDITY_ANGLE_DEG, "deg",
               "inclination past which model_validity WARNs (small-rotation error > 1 %)",
               0.1, 90.0),
 )
@@ -194,7 +194,7 @@ def limits_from(p: Mapping[str, Any]) -> lim.Limits:
         hysteresis_fraction=float(p["alarms.hysteresis_fraction"]),
         mean_window=float(p["alarms.mean_window"]),
         model_validity_angle=math.radians(p.get("alarms.model_validity_angle_deg",
-                                                math.degrees(lim.MODEL_VALIDITY_ANGLE))))
+                                                lim.MODEL_VALIDITY_ANGLE_DEG)))
 
 
 def bounds_from(p: Mapping[str, Any], water_depth: float) -> InputBounds:

@@ -72,14 +72,16 @@ def test_each_design_lever_moves_the_response_in_the_safe_direction(tmp_path):
 
 
 #: The three paper cases as shipped (60 rpm, each file's own time step: 0.0125 / 0.025 / 0.1 s)
-#: on coarse meshes (5, 20 and 40 elements), 4 wave periods with the last one analysed.
-#: Halving every time step changes the joint ranges here by < 1 %.
+#: on coarse meshes (5, 40 and 40 elements), 4 wave periods with the last one analysed.
+#: With the rig drillstring ends the 1000 m case needs 25 m elements: on 20 elements (50 m)
+#: the graded mesh leaves ~70 m core elements and the 60 rpm contact chatters (lower joint
+#: range 0.12 deg, at dt = 0.0125 s too; 25 m: 0.0033 deg, 10 m: 0.0005 deg).
 JOINT_SWEEP = """\
 name: joints
 cases: [paper_200m.yaml, paper_1000m.yaml, paper_2000m.yaml]
 mode: zipped
 parameters:
-  mesh.element_length: [40, 50, 50]
+  mesh.element_length: [40, 25, 50]
 analysis: {type: simulate, duration_periods: 4, window_periods: 1}
 """
 
