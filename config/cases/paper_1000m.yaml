@@ -26,6 +26,9 @@ drillstring:
   weight_on_bit: 0.0         # N (the paper gives no value)
   rpm: 60.0                  # rev/min (the paper gives none)
   bit_amplitude: 0.02        # m
+  end_condition: rig         # on through the BOP stack into the casing and up through the
+                             # diverter to the rotary table (docs/model.md); "paper" clamps
+                             # it vertical at the flex joints (Eq. 12 read literally)
 contact:
   stiffness: 1.8e7           # N/m per m (18000 kN/m, read as per unit length)
   friction: 0.05

@@ -161,8 +161,7 @@ def span_nodes(length: float, elements: int, fraction: float, growth: float) -> 
     return z
 
 
-def extension_nodes(length: float, fraction_h0: float, growth: float, h_core: float
-                    ) -> NDArray:
+def extension_nodes(length: float, h0: float, growth: float, h_core: float) -> NDArray:
     """Distances [m] from a joint of the nodes of an extension of ``length`` [m].
 
     The grading of the span continues past the joint (same h_0, growth and h_core), scaled
@@ -170,9 +169,9 @@ def extension_nodes(length: float, fraction_h0: float, growth: float, h_core: fl
     """
     if length <= 0.0:
         return np.zeros(1)
-    c_end = float(_count(length, fraction_h0, growth, h_core))
+    c_end = float(_count(length, h0, growth, h_core))
     m = max(1, math.ceil(c_end - 1e-9))
-    d = _distance(np.arange(m + 1) * c_end / m, fraction_h0, growth, h_core)
+    d = _distance(np.arange(m + 1) * c_end / m, h0, growth, h_core)
     d[-1] = length
     return d
 
@@ -194,8 +193,6 @@ def node_levels(case: Case) -> tuple[NDArray, int, int]:
     if below <= 0.0 and above <= 0.0:
         return z, 0, z.size - 1
     h0, hc = grading_parameters(L, n_el, m.joint_element_fraction, m.growth)
-    if m.joint_element_fraction >= 1.0:
-        h0 = hc = L / n_el
     lo = -extension_nodes(below, h0, m.growth, hc)[::-1] if below > 0 else np.zeros(1)
     hi = L + extension_nodes(above, h0, m.growth, hc) if above > 0 else np.array([L])
     full = np.concatenate([lo[:-1], z, hi[1:]])
