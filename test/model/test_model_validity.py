@@ -12,8 +12,15 @@ import pytest
 from drillriser_ros.commands.static import static_summary
 from drillriser_ros.io.case_file import load_case
 from drillriser_ros.model.analysis import solve_static
-from drillriser_ros.model.limits import (MODEL_VALIDITY_ANGLE, OK, WARN, Limits, SafetyMonitor,
-                                         model_validity_status, model_validity_summary)
+from drillriser_ros.model.limits import (
+    MODEL_VALIDITY_ANGLE,
+    OK,
+    WARN,
+    Limits,
+    SafetyMonitor,
+    model_validity_status,
+    model_validity_summary,
+)
 
 
 @pytest.fixture(scope="module")
