@@ -141,6 +141,9 @@ def _envelope_drawer(result: SimulationResult, stem: str) -> Drawer | None:
     water_depth = result.case.water_depth
     depth = water_depth - result.z
     pipe = "drillstring" if quantity.startswith("ds_") else "riser"
+    if pipe == "riser":  # i10: the riser spans depth [0, L]; beyond are the drillstring's ends
+        span = (depth >= 0) & (depth <= water_depth)
+        depth, env = depth[span], {k: np.asarray(v)[span] for k, v in env.items()}
 
     def draw(ax: Axes) -> None:
         draw_envelope(ax, depth, env, scale=scale, colour=colour, label=pipe)
@@ -252,8 +255,10 @@ def static_figure(path: str | Path, snap: Snapshot, water_depth: float, name: st
         ("effective tension", "effective tension [kN]", 1e-3, lambda p: p.effective_tension),
         ("rotation", "rotation from vertical [deg]", 180.0 / math.pi, lambda p: p.rotation),
     ]
+    span = snap.riser_span  # i10: the riser spans [0, L]; beyond are the drillstring's ends
     for a, (title, xlabel, scale, get) in zip(ax.ravel(), panels, strict=False):
-        draw_profile(a, depth, get(snap.riser), scale=scale, colour=RISER_COLOUR, label="riser")
+        draw_profile(a, depth[span], get(snap.riser)[span], scale=scale, colour=RISER_COLOUR,
+                     label="riser")
         if ds is not None:
             draw_profile(a, depth, get(ds), scale=scale, colour=DS_COLOUR, label="drillstring",
                          style="--")

@@ -79,7 +79,10 @@ def _profile(ax: Axes, stem: str, cases: Sequence[CaseLines], legend: bool) -> N
         if v is None:
             continue
         y = c.depth_m / c.water_depth if relative else c.depth_m
-        ax.plot(np.asarray(v) * scale, y, color=colour, lw=1.3, label=c.label)
+        v = np.asarray(v, float)
+        if quantity.startswith("riser_"):  # i10: the riser spans depth [0, L] only
+            v = np.where((c.depth_m >= 0) & (c.depth_m <= c.water_depth), v, np.nan)
+        ax.plot(v * scale, y, color=colour, lw=1.3, label=c.label)
         drawn = True
     deepest = 1.0 if relative else max(c.water_depth for c in cases)
     ax.set_ylim(deepest * 1.02, -deepest * 0.01)
