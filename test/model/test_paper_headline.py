@@ -36,8 +36,8 @@ def deep():
 
 def test_coupled_riser_deflects_less_than_riser_alone(deep):
     """Paper, Sec. 3 / Fig. 2(c): the drillstring-riser interaction restricts the riser's
-    deflection. Engine: 139 m coupled vs 183 m alone (static), the same in the dynamic
-    envelope. Asserted: coupled at most 90 % of alone, both static and dynamic."""
+    deflection. Engine: 137 m coupled vs 183 m alone (static), the same in the dynamic
+    envelope (paper ends, before the rig ends: 139 m). Asserted: coupled at most 90 % of alone, both static and dynamic."""
     static = {k: v[1].riser.deflection.max() for k, v in deep.items()}
     dynamic = {k: v[2].envelopes["riser_deflection_m"]["max"].max() for k, v in deep.items()}
     assert static[True] < 0.9 * static[False]
@@ -46,7 +46,7 @@ def test_coupled_riser_deflects_less_than_riser_alone(deep):
 
 def test_maximum_deflection_near_a_third_of_the_depth_from_the_mudline(deep):
     """Paper: the maximum deflection sits "around 1/3 sea depth". The engine puts it at
-    z/L = 0.375 (coupled) and 0.395 (alone) above the mudline, i.e. 0.6 L below the
+    z/L = 0.373 (coupled) and 0.399 (alone) above the mudline, i.e. 0.6 L below the
     surface: it agrees only if the paper's 1/3 is measured from the mudline. Asserted:
     0.3 <= z/L <= 0.45 above the mudline."""
     for case, snap, _ in deep.values():
@@ -56,9 +56,9 @@ def test_maximum_deflection_near_a_third_of_the_depth_from_the_mudline(deep):
 
 def test_deep_water_moment_concentrates_near_the_top(deep):
     """Paper: at 1000-2000 m the large bending moments are within the top 10 %. Engine,
-    2000 m coupled: over the top 10 % the static moment peaks at ~3x the largest value in
+    2000 m coupled: over the top 10 % the static moment peaks at ~3.3x the largest value in
     the middle 80 %, and the wave-induced (standard deviation) moment peaks in the top 10 %
-    at ~10x anywhere below. (The overall maximum is at the lower flex joint, k_b x 14 deg:
+    at ~10x anywhere below (9.9 with the rig ends, 27 s run). (The overall maximum is at the lower flex joint, k_b x 14 deg:
     a difference from the paper, see docs/validation.md.) Asserted: 2x and 3x."""
     case, snap, sim = deep[True]
     z, depth = snap.z, case.water_depth
@@ -74,7 +74,8 @@ def test_deep_water_moment_concentrates_near_the_top(deep):
 def test_deep_water_lower_flex_joint_barely_moves(deep):
     """Paper, Fig. 3(h)-(i): the upper flex joint angle follows the wave; at 1000-2000 m the
     lower one stays steady. Engine, coupled 2000 m: the lower joint's range over the window is
-    ~2 % of the upper joint's. Asserted: below 10 %."""
+    ~0.01 % of the upper joint's with the rig ends (the bit excitation now enters 45 m below
+    the joint, in the casing; 1.7 % with the paper's ends). Asserted: below 10 %."""
     sim = deep[True][2]
     window = sim.time >= sim.window_start
     upper = np.ptp(sim.series["upper_flex_joint_deg"][window])
@@ -86,7 +87,7 @@ def test_deep_water_lower_flex_joint_barely_moves(deep):
 def test_shallow_water_moment_spreads_along_the_riser():
     """Paper: at 200 m the bending moment varies considerably along the whole riser, unlike
     deep water. Engine (static, coupled): the middle-80 % maximum is about the top-10 %
-    maximum at 200 m (1.06x) but a third of it at 2000 m. Asserted: > 0.7x at 200 m and
+    maximum at 200 m (1.01x) but 0.30x of it at 2000 m. Asserted: > 0.7x at 200 m and
     a ratio at 2000 m below half the 200 m one."""
     ratios = {}
     for name in ("paper_200m", "paper_2000m"):
