@@ -37,7 +37,8 @@ def deep():
 def test_coupled_riser_deflects_less_than_riser_alone(deep):
     """Paper, Sec. 3 / Fig. 2(c): the drillstring-riser interaction restricts the riser's
     deflection. Engine: 137 m coupled vs 183 m alone (static), the same in the dynamic
-    envelope (paper ends, before the rig ends: 139 m). Asserted: coupled at most 90 % of alone, both static and dynamic."""
+    envelope (paper ends, before the rig ends: 139 m). Asserted: coupled at most 90 % of
+    alone, both static and dynamic."""
     static = {k: v[1].riser.deflection.max() for k, v in deep.items()}
     dynamic = {k: v[2].envelopes["riser_deflection_m"]["max"].max() for k, v in deep.items()}
     assert static[True] < 0.9 * static[False]
@@ -58,8 +59,9 @@ def test_deep_water_moment_concentrates_near_the_top(deep):
     """Paper: at 1000-2000 m the large bending moments are within the top 10 %. Engine,
     2000 m coupled: over the top 10 % the static moment peaks at ~3.3x the largest value in
     the middle 80 %, and the wave-induced (standard deviation) moment peaks in the top 10 %
-    at ~10x anywhere below (9.9 with the rig ends, 27 s run). (The overall maximum is at the lower flex joint, k_b x 14 deg:
-    a difference from the paper, see docs/validation.md.) Asserted: 2x and 3x."""
+    at ~10x anywhere below (9.9 with the rig ends, 27 s run). (The overall maximum is at the
+    lower flex joint, k_b x 14 deg: a difference from the paper, see docs/validation.md.)
+    Asserted: 2x and 3x."""
     case, snap, sim = deep[True]
     z, depth = snap.z, case.water_depth
     top = z >= 0.9 * depth
