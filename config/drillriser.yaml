@@ -51,6 +51,8 @@ drillriser:
       contact:
         force_per_length: 5000.0         # N/m (project default)
         wear_energy_per_length: 10000000.0  # J/m (project default)
+      drillstring:
+        von_mises_fraction: 0.9          # of drill-pipe yield (API RP 7G 0.9, unconfirmed)
       model_validity_angle_deg: 12.8     # small-rotation theory within 1 % (docs/validation.md)
     # operating.* default to the case's values; set them here or live:
     #   operating: {riser_top_tension_ratio: 1.2, drillstring_top_tension_ratio: 1.0,

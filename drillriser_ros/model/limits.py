@@ -50,6 +50,11 @@ DRILLING_VON_MISES_FRACTION = 0.4
 #: Allowed von Mises stress in extreme / connected non-drilling conditions [-].
 #: API RP 16Q (1993): 0.67 sigma_y (unconfirmed).
 NON_DRILLING_VON_MISES_FRACTION = 0.67
+#: Allowed drillstring von Mises stress as a fraction of the drill pipe's yield [-], in every
+#: mode. API RP 7G designs the drill stem to a maximum allowable load of 0.9 x its tensile
+#: yield (recalled, unconfirmed against the text); the riser's 0.4 (API RP 16Q) is not meant
+#: for drill pipe. Bending fatigue (doglegs, rotation through a bent joint) is not checked.
+DRILLSTRING_VON_MISES_FRACTION = 0.9
 #: Weight tolerance factor f_wt [-]. API RP 16Q §3.3 (minimum slip-ring tension).
 WEIGHT_TOLERANCE_FACTOR = 1.05
 #: Buoyancy loss and tolerance factor f_bt [-]. API RP 16Q §3.3.
@@ -108,6 +113,8 @@ class Limits:
     drilling_von_mises_fraction: float = DRILLING_VON_MISES_FRACTION
     #: Allowed von Mises stress / yield when connected, not drilling (extreme) [-].
     non_drilling_von_mises_fraction: float = NON_DRILLING_VON_MISES_FRACTION
+    #: Allowed drillstring von Mises stress / drill-pipe yield [-].
+    drillstring_von_mises_fraction: float = DRILLSTRING_VON_MISES_FRACTION
     #: f_wt, f_bt of the API minimum slip-ring tension [-].
     weight_tolerance_factor: float = WEIGHT_TOLERANCE_FACTOR
     buoyancy_tolerance_factor: float = BUOYANCY_TOLERANCE_FACTOR
@@ -143,7 +150,8 @@ class Limits:
         for name in ("drilling_mean_flex_joint_angle", "drilling_max_flex_joint_angle",
                      "available_rotation", "non_drilling_rotation_fraction",
                      "drilling_von_mises_fraction", "non_drilling_von_mises_fraction",
-                     "tension_reduction_factor", "contact_force_per_length",
+                     "drillstring_von_mises_fraction", "tension_reduction_factor",
+                     "contact_force_per_length",
                      "wear_energy_per_length", "mean_window", "model_validity_angle"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
@@ -535,12 +543,13 @@ class SafetyMonitor:
             vm_ds = ds.von_mises
             i = int(np.argmax(vm_ds))
             ys = self.case.drillstring.yield_strength
-            allowable_ds = lim.von_mises_fraction * ys
+            frac = lim.drillstring_von_mises_fraction
+            allowable_ds = frac * ys
             add("drillstring_von_mises", vm_ds[i], allowable_ds, "Pa", z[i],
                 f"drillstring von Mises {vm_ds[i] / 1e6:.0f} MPa at z = {z[i]:.0f} m "
-                f"({_where_text(z[i], L)}; allowable {lim.von_mises_fraction:g} x yield = "
+                f"({_where_text(z[i], L)}; allowable {frac:g} x yield = "
                 f"{allowable_ds / 1e6:.0f} MPa)",
-                extra=(("yield_strength_Pa", ys), ("yield_fraction", lim.von_mises_fraction),
+                extra=(("yield_strength_Pa", ys), ("yield_fraction", frac),
                        ("median_von_mises_Pa", float(np.median(vm_ds)))))
         else:
             add("drillstring_von_mises", 0.0, 1.0, "Pa", math.nan, "no drillstring modelled")

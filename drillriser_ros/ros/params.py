@@ -116,6 +116,9 @@ SPECS: tuple[ParamSpec, ...] = (
               "contact force per length limit (project default)", 1.0, 1e8),
     ParamSpec("alarms.contact.wear_energy_per_length", lim.WEAR_ENERGY_PER_LENGTH, "J/m",
               "cumulative friction energy per metre limit (project default)", 1.0, 1e15),
+    ParamSpec("alarms.drillstring.von_mises_fraction", lim.DRILLSTRING_VON_MISES_FRACTION, "-",
+              "allowed drillstring von Mises / drill-pipe yield (API RP 7G 0.9, unconfirmed)",
+              0.05, 1.0),
     ParamSpec("alarms.model_validity_angle_deg", lim.MODEL_VALIDITY_ANGLE_DEG, "deg",
               "inclination past which model_validity WARNs (small-rotation error > 1 %)",
               0.1, 90.0),
@@ -193,6 +196,8 @@ def limits_from(p: Mapping[str, Any]) -> lim.Limits:
         warn_fraction=float(p["alarms.warn_fraction"]),
         hysteresis_fraction=float(p["alarms.hysteresis_fraction"]),
         mean_window=float(p["alarms.mean_window"]),
+        drillstring_von_mises_fraction=float(p.get("alarms.drillstring.von_mises_fraction",
+                                                   lim.DRILLSTRING_VON_MISES_FRACTION)),
         model_validity_angle=math.radians(p.get("alarms.model_validity_angle_deg",
                                                 lim.MODEL_VALIDITY_ANGLE_DEG)))
 

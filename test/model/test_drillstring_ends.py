@@ -182,3 +182,26 @@ def test_riser_alone_keeps_the_riser_span():
     s = assemble(case)
     assert s.z[0] == 0.0 and s.z[-1] == 2000.0 and s.riser_first == 0
     assert s.riser_last == s.nodes - 1
+
+
+def test_drillstring_stress_alarm_is_quiet_within_the_api_angles_and_on_beyond():
+    """An alarm you can trust: with a 0.5 m/s current the flex joints stay within the API
+    4 deg (1.5 / 2.6 deg) and the drillstring alarm is OK (293 MPa vs 0.9 x 517 MPa); in the
+    paper's 1.35 m/s case (8.2 / 14.3 deg) it is ERROR with the real bending at the upper
+    flex joint (775 MPa). With the paper's ends the mild case read 260 MPa, so the new ends
+    do not make the alarm noisier."""
+    from drillriser_ros.model.limits import ERROR, OK
+
+    levels = {}
+    for name, over in (("mild", {"environment.current.surface_speed": 0.5,
+                                 "environment.wind.speed": 0.0}), ("paper", {})):
+        tw = Twin(load_case(overrides=over))
+        s = tw.structure
+        mon = SafetyMonitor(tw.case, Limits(), s.tributary)
+        res = {r.name: r for r in mon.evaluate(tw.snapshot(), tw.riser_top_tension,
+                                               s.drillstring_tension.weight,
+                                               s.drillstring.bending_stiffness)}
+        levels[name] = res["drillstring_von_mises"]
+    assert levels["mild"].level == OK and levels["mild"].utilisation < 0.8
+    assert levels["paper"].level == ERROR
+    assert levels["paper"].limit == pytest.approx(0.9 * 517e6)
