@@ -108,3 +108,19 @@ def test_node_operating_parameters_use_newtons_instead_of_the_ratio():
     c = with_overrides(Case(), {"riser.top_tension": 2.0e6})
     assert prm.operating_defaults(c)["operating.riser_top_tension"] == 2.0e6
     assert prm.operating_request(prm.operating_defaults(c))["riser_top_tension"] == 2.0e6
+
+
+def test_summaries_report_both_forms():
+    """summary.json's tensions give the newtons and the ratios (and the hook load)."""
+    from drillriser_ros.commands._common import summary_base
+
+    case = _case(**{"riser.top_tension": 2.0e6, "drillstring.weight_on_bit": 1e3})
+    twin = Twin(case)
+    t = summary_base("static", case, twin)["tensions"]
+    w = twin.structure.riser_tension.submerged_weight_total
+    assert t["riser_top_effective_tension_N"] == pytest.approx(2.0e6)
+    assert t["riser_top_tension_ratio"] == pytest.approx(2.0e6 / w, rel=1e-14)
+    wd = twin.structure.drillstring_tension.submerged_weight_total
+    assert t["drillstring_hook_load_N"] == pytest.approx(1.0 * wd, rel=1e-14)
+    assert t["drillstring_top_effective_tension_N"] == pytest.approx(wd - 1e3, rel=1e-14)
+    assert t["drillstring_top_tension_ratio"] == pytest.approx(1.0, rel=1e-14)
