@@ -11,6 +11,9 @@ riser:
   yield_strength: 552.0e6    # Pa (X80; the paper gives none)
   top_tension_ratio: 1.2     # top tension / total submerged weight
   buoyancy_factor: 0.9       # module uplift / bare joint weight in seawater
+  buoyancy_density: 500.0    # kg/m^3 syntactic foam (the paper gives none; modules add mass)
+  buoyed_hydrodynamic_diameter: 0.5334  # m: the paper's Morison loads use the riser OD
+                             # (Eq. 5); 0 gives the module diameter (docs/model.md)
   upper_joint_stiffness: 5.0e6   # N m/rad
   lower_joint_stiffness: 7.3e6   # N m/rad
 drillstring:
@@ -23,6 +26,9 @@ drillstring:
   weight_on_bit: 0.0         # N (the paper gives no value)
   rpm: 60.0                  # rev/min (the paper gives none)
   bit_amplitude: 0.02        # m
+  end_condition: rig         # on through the BOP stack into the casing and up through the
+                             # diverter to the rotary table (docs/model.md); "paper" clamps
+                             # it vertical at the flex joints (Eq. 12 read literally)
 contact:
   stiffness: 1.8e7           # N/m per m (18000 kN/m, read as per unit length)
   friction: 0.05
