@@ -15,7 +15,6 @@ from ..model.config import (
     apply_overrides,
     case_from_dict,
     case_to_dict,
-    set_dotted,
 )
 from . import safe_yaml
 
