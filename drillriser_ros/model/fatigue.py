@@ -122,9 +122,10 @@ class HotSpots:
         """The per-step inputs of the stresses, flat: riser axial stress, M_x, M_y [n each];
         lower flex joint M_x, M_y; drillstring axial, M_x, M_y at its hot-spot nodes."""
         r = snap.riser
-        ax = r.wall_tension / self.riser.area
+        rn = self.node[self.pipe == "riser"][::self.points]  # the riser's node levels
+        ax = r.wall_tension[rn] / self.riser.area
         lj = self.lower_joint_stiffness * np.arctan(np.asarray(snap.lower_joint, float))
-        parts = [ax, r.moment[:, 0], r.moment[:, 1], lj]
+        parts = [ax, r.moment[rn, 0], r.moment[rn, 1], lj]
         if self.ds_nodes.size:
             d = snap.drillstring
             assert d is not None and self.drillstring is not None
@@ -189,11 +190,13 @@ def hot_spots(case: Case, structure: Structure) -> HotSpots:
     fat = case.fatigue
     p = int(fat.points)
     z = structure.z
-    n = z.size
+    # the riser over its span [0, L] (beyond it the nodes are the rigid stack and housing)
+    riser_nodes = np.arange(structure.nodes)[structure.riser_span]
+    n = riser_nodes.size
     phi = np.arange(p) * 2 * math.pi / p
     pipe = ["riser"] * (n * p) + ["wellhead"] * p
-    zz = [np.repeat(z, p), np.zeros(p)]
-    node = [np.repeat(np.arange(n), p), np.zeros(p, int)]
+    zz = [np.repeat(z[riser_nodes], p), np.zeros(p)]
+    node = [np.repeat(riser_nodes, p), np.full(p, riser_nodes[0], int)]
     ang = [np.tile(phi, n), phi]
     curves = {"riser": sn_curve(fat.riser_curve, fat.riser_environment),
               "wellhead": sn_curve(fat.wellhead_curve, fat.wellhead_environment)}

@@ -38,6 +38,7 @@ from numpy.typing import NDArray
 from .config import Case
 from .fatigue import SECONDS_PER_YEAR
 from .modal import Modes, modal_analysis
+from .sections import riser_section
 from .sn_curves import sn_curve
 from .twin import Twin
 
@@ -48,13 +49,20 @@ FIRST_MODE_COUNT = 40
 def hydrodynamic_diameter(case: Case, z: NDArray) -> NDArray:
     """Hydrodynamic diameter of the riser [m] at heights ``z`` [m] above the mudline.
 
-    The one place VIV screening takes the diameter from. Today the case has one
-    ``riser.hydrodynamic_diameter`` (0: the outer diameter), used by the Morison loads for
-    bare and buoyed joints alike; when the buoyed joints get their own diameter, this
-    function returns it over ``riser.buoyancy_bottom``..``riser.buoyancy_top``.
+    The one place VIV screening takes the diameter from: the bare joints' diameter
+    (``riser.hydrodynamic_diameter``, 0: the outer diameter) and, over
+    ``riser.buoyancy_bottom``..``riser.buoyancy_top`` where modules are fitted, the buoyed
+    joints' (the module diameter, or ``riser.buoyed_hydrodynamic_diameter``), as the Morison
+    loads use them (:func:`drillriser_ros.model.sections.riser_section`).
     """
-    d = case.riser.hydrodynamic_diameter or case.riser.outer_diameter
-    return np.full(np.asarray(z).shape, float(d))
+    zz = np.asarray(z, float)
+    bare = riser_section(case).hydrodynamic_diameter
+    if case.riser.buoyancy_factor <= 0.0:
+        return np.full(zz.shape, float(bare))
+    buoyed = riser_section(case, buoyed=True).hydrodynamic_diameter
+    inside = (zz >= case.riser.buoyancy_bottom) & (zz <= min(case.riser.buoyancy_top,
+                                                              case.water_depth))
+    return np.where(inside, float(buoyed), float(bare))
 
 
 def band_length(a: NDArray, b: NDArray, h: NDArray, lo: float, hi: float) -> NDArray:

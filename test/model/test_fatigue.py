@@ -125,15 +125,16 @@ def test_hot_spot_stress_formula(small) -> None:
     spots = hot_spots(case, twin.structure)
     s = spots.snapshot_stresses(snap)
     sec = twin.structure.riser
-    node = 12
     p = spots.points
-    i90 = node * p + p // 4  # the point at 90 degrees (+y)
+    k = 12  # the 13th riser level of the hot-spot table, node level `node` of the structure
+    node = int(spots.node[k * p])
+    i90 = k * p + p // 4  # the point at 90 degrees (+y)
     expected = case.fatigue.riser_scf * (snap.riser.wall_tension[node] / sec.area
                                          - sec.outer_diameter / 2 / sec.second_moment
                                          * snap.riser.moment[node, 1])
     assert s[i90] == pytest.approx(expected, rel=1e-12)
     # worst point of 8 sees at least cos(22.5 deg) of the full bending stress
-    lvl = s[node * p:(node + 1) * p] / case.fatigue.riser_scf - snap.riser.wall_tension[node] \
+    lvl = s[k * p:(k + 1) * p] / case.fatigue.riser_scf - snap.riser.wall_tension[node] \
         / sec.area
     full = snap.riser.moment_magnitude[node] * sec.outer_diameter / 2 / sec.second_moment
     assert math.cos(math.pi / 8) * full - 1e-6 <= np.abs(lvl).max() <= full + 1e-6
@@ -141,7 +142,11 @@ def test_hot_spot_stress_formula(small) -> None:
     assert set(spots.pipe) == {"riser", "wellhead", "drillstring"}
     assert spots.curves["wellhead"].name == case.fatigue.wellhead_curve
     ds_z = spots.z[spots.pipe == "drillstring"]
-    assert ds_z.min() == 0.0 and ds_z.max() == case.water_depth
+    # the drillstring through both flex joints, its paths below and above them included
+    z_all = twin.structure.z
+    assert ds_z.min() == z_all.min() < 0.0 and ds_z.max() == z_all.max() > case.water_depth
+    riser_z = spots.z[spots.pipe == "riser"]
+    assert riser_z.min() == 0.0 and riser_z.max() == case.water_depth
     assert np.all((ds_z <= case.fatigue.drillstring_region)
                   | (ds_z >= case.water_depth - case.fatigue.drillstring_region))
 

@@ -13,7 +13,9 @@ DEPTH = 300.0
 
 
 def make_case(rows: list[list[float]]):
+    # bare joints (no buoyancy modules): one shedding diameter along the riser
     return case_from_dict({"water_depth": DEPTH, "drillstring": {"enabled": False},
+                           "riser": {"buoyancy_factor": 0.0},
                            "environment": {"wind": {"speed": 0.0},
                                            "current": {"profile": rows}},
                            "viv": {"min_power_in_fraction": 0.1}})
@@ -85,8 +87,21 @@ def test_band_length_of_linear_pieces() -> None:
 
 
 def test_diameter_is_the_hydrodynamic_one() -> None:
-    case = case_from_dict({"riser": {"hydrodynamic_diameter": 1.3}})
+    case = case_from_dict({"riser": {"hydrodynamic_diameter": 1.3, "buoyancy_factor": 0.0}})
     np.testing.assert_array_equal(hydrodynamic_diameter(case, np.array([0.0, 5.0])), 1.3)
+
+
+def test_buoyed_joints_shed_at_the_module_diameter() -> None:
+    """Modules from 100 m to 1800 m: the module diameter there (from the uplift,
+    sections.buoyancy_module), the bare one below and above."""
+    from drillriser_ros.model.sections import buoyancy_module
+
+    case = case_from_dict({"riser": {"buoyancy_bottom": 100.0, "buoyancy_top": 1800.0}})
+    d = hydrodynamic_diameter(case, np.array([50.0, 100.0, 900.0, 1800.0, 1900.0]))
+    module = buoyancy_module(case)
+    assert d[0] == d[4] == case.riser.outer_diameter
+    assert d[1] == d[2] == d[3] > case.riser.outer_diameter
+    assert d[2] == pytest.approx(module[1], rel=1e-12)  # the module's outer diameter
 
 
 def test_screening_damage_rate_of_a_pinned_beam_mode_matches_the_closed_form() -> None:
@@ -101,8 +116,10 @@ def test_screening_damage_rate_of_a_pinned_beam_mode_matches_the_closed_form() -
 
     span, n = 300.0, 3
     base = {"water_depth": span, "gravity": 0.0, "drillstring": {"enabled": False},
-            "riser": {"upper_joint_stiffness": 0.0, "lower_joint_stiffness": 0.0},
-            "mesh": {"elements": 60}, "environment": {"wind": {"speed": 0.0}}}
+            "riser": {"upper_joint_stiffness": 0.0, "lower_joint_stiffness": 0.0,
+                      "buoyancy_factor": 0.0},  # bare joints: one diameter, one mass
+            "mesh": {"elements": 60, "joint_element_fraction": 1.0},  # uniform mesh
+            "environment": {"wind": {"speed": 0.0}}}
     probe = case_from_dict({**base, "environment": {"wind": {"speed": 0.0}, "current": {
         "profile": [[0.0, 0.1, 0.0], [span, 0.1, 0.0]]}}})
     twin = Twin(probe, start_static=True)
