@@ -23,7 +23,10 @@ U0 = 1.2
 
 @pytest.fixture(scope="module")
 def sheared():
+    # bare joints (one shedding diameter) on a uniform mesh (one element length h)
     case = case_from_dict({"water_depth": DEPTH, "drillstring": {"enabled": False},
+                           "riser": {"buoyancy_factor": 0.0},
+                           "mesh": {"joint_element_fraction": 1.0},
                            "environment": {"wind": {"speed": 0.0}, "current": {
                                "profile": [[0.0, U0, 0.0], [DEPTH, 0.0, 0.0]]}}})
     twin = Twin(case, start_static=True)
