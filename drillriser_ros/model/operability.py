@@ -1,0 +1,686 @@
+"""Operability envelope (watch circle), drift-off time and the top-tension advisory (numpy).
+
+For a heading theta (direction of the vessel offset from the well, counter-clockwise from
++x in the ``well`` frame) the *limit offset* of an operating mode is the smallest offset
+magnitude along theta at which any of that mode's quasi-static checks reaches its limit in
+a static solve with the present current (:func:`limit_offset`). The *yellow circle* is the
+drilling limit offset per heading; the *red circle* is the connected-non-drilling limit
+offset less the distance drifted during the disconnect sequence (:func:`watch_circle`).
+Definitions, sources and interpretations: docs/operability.md.
+
+The static solves go through :class:`StaticProbe`, which warm-starts every solve from the
+nearest offset already solved (so a heading sweep and a bisection each cost a few Newton
+iterations per solve). No ROS, file or plotting code here.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .assembly import DISP, DRILLSTRING, RISER, Structure, X, Y
+from .config import Case, ConfigError, _f, from_dict
+from .integrator import StepFailed
+from .limits import MODES, Limits, case_minimum_top_tension, lubinski_buckling_load
+from .postpro import Snapshot, snapshot
+
+#: Name of the pseudo-check reported when no static equilibrium is found at an offset.
+SOLVE_FAILED = "static_solve_failed"
+#: Name reported when no check reaches its limit within the search range.
+NO_LIMIT = "none_within_search_range"
+#: Checks of the quasi-static envelope (see :func:`check_utilisations`).
+CHECKS = ("upper_flex_joint_mean_angle", "lower_flex_joint_mean_angle",
+          "upper_flex_joint_angle", "lower_flex_joint_angle", "riser_von_mises",
+          "riser_effective_tension", "top_tension", "drillstring_compression")
+
+
+@dataclass(frozen=True)
+class Operability:
+    """Settings of the watch circle and the tension advisory (``operability.*`` keys)."""
+
+    #: Duration of the emergency disconnect sequence [s] (EDS; rig-specific, 30-60 s is
+    #: a common range: unconfirmed default).
+    disconnect_time: float = _f(45.0, "s", 0.0, 3600.0, "emergency disconnect duration")
+    #: Drift-off speed used offline for the red circle [m/s] (project default: set it from
+    #: the vessel's drift-off analysis).
+    drift_speed: float = _f(1.0, "m/s", 0.0, 20.0, "offline drift-off speed")
+    #: Lowest drift speed the live red circle uses, whatever the measured rate [m/s].
+    drift_speed_floor: float = _f(0.25, "m/s", 0.0, 20.0, "floor of the live drift speed")
+    #: Time constant of the filter on the live offset rate [s].
+    drift_filter_time: float = _f(10.0, "s", 0.0, 3600.0, "live offset-rate filter time",
+                                  lo_open=True)
+    #: Number of headings of a circle [-] (evenly spaced from 0 deg).
+    headings: int = _f(36, "-", 4, 3600, "headings per circle")
+    #: Width of the final bracket of every limit offset [m].
+    tolerance: float = _f(0.25, "m", 0.001, 100.0, "limit-offset bracket width",
+                          lo_open=True)
+    #: Largest offset searched, as a fraction of the water depth [-].
+    max_offset_fraction: float = _f(0.2, "-", 0.001, 1.0, "search range / water depth")
+    #: Target element length of the circle's own mesh [m]; 0: the case's mesh.
+    element_length: float = _f(0.0, "m", 0.0, 1e4, "mesh of the circle (0: the case's)")
+    #: Least time between two live circles [s].
+    update_period: float = _f(60.0, "s", 0.0, 86400.0, "least time between live circles")
+    #: Live recompute thresholds: surface current speed [m/s], direction [deg], wave
+    #: height [m] changes since the last circle.
+    current_speed_threshold: float = _f(0.1, "m/s", 0.0, 10.0, "current speed change")
+    current_direction_threshold: float = _f(10.0, "deg", 0.0, 180.0,
+                                            "current direction change")
+    wave_height_threshold: float = _f(0.5, "m", 0.0, 30.0, "wave height change")
+    #: Subtract the wave-frequency amplitude of each check (from a short simulation at
+    #: zero offset) from its limit (off by default; see docs/operability.md).
+    dynamic_allowance: bool = False
+    #: Length of that simulation in wave periods [-] (the last half is analysed).
+    dynamic_periods: float = _f(6.0, "-", 1.0, 1000.0, "dynamic-allowance run length")
+    #: Range of the tension advisory's search as top-tension ratios [-].
+    tension_ratio_min: float = _f(1.05, "-", 0.0, 10.0, "advisory: lowest ratio searched",
+                                  lo_open=True)
+    tension_ratio_max: float = _f(4.0, "-", 0.0, 10.0, "advisory: highest ratio searched",
+                                  lo_open=True)
+    #: Relative precision of the advisory's top tension [-].
+    tension_tolerance: float = _f(0.005, "-", 1e-6, 0.5, "advisory: relative precision",
+                                  lo_open=True)
+
+    def __post_init__(self) -> None:
+        if self.tension_ratio_min >= self.tension_ratio_max:
+            raise ConfigError(
+                f"operability.tension_ratio_min = {self.tension_ratio_min:g} must be below "
+                f"operability.tension_ratio_max = {self.tension_ratio_max:g}")
+
+
+def operability_from_dict(data: dict | None) -> Operability:
+    """Validated :class:`Operability` from ``{key: value}`` (errors name ``operability.key``)."""
+    return from_dict(Operability, data, "operability.")
+
+
+# ---------------------------------------------------------------- checks of one static state
+@dataclass(frozen=True)
+class CheckContext:
+    """What the checks need besides a snapshot (all from one structure and one limits set)."""
+
+    #: Riser top effective tension [N] and the API RP 16Q minimum T_min [N].
+    riser_top_tension: float
+    api_minimum_top_tension: float
+    #: Drillstring submerged weight per length [N/m] and EI [N m^2] (None: no drillstring).
+    drillstring_weight: float | None
+    drillstring_bending_stiffness: float | None
+    #: Wave-frequency amplitude per check, subtracted from its limit (same unit as the
+    #: check's value; empty: no dynamic allowance).
+    allowance: dict[str, float] = field(default_factory=dict)
+
+
+def check_context(case: Case, structure: Structure, limits: Limits,
+                  allowance: dict[str, float] | None = None) -> CheckContext:
+    """The :class:`CheckContext` of a built structure."""
+    _, t_min = case_minimum_top_tension(case, limits)
+    w = ei = None
+    if structure.drillstring is not None and structure.drillstring_tension is not None:
+        w = structure.drillstring_tension.weight
+        ei = structure.drillstring.bending_stiffness
+    return CheckContext(structure.riser_tension.top_tension, t_min, w, ei, dict(allowance or {}))
+
+
+def check_utilisations(case: Case, snap: Snapshot, ctx: CheckContext, limits: Limits
+                       ) -> dict[str, float]:
+    """Utilisation of every quasi-static check of ``limits.mode`` at a static state.
+
+    1.0 is at the limit, above 1 beyond it; the definitions are those of
+    :meth:`drillriser_ros.model.limits.SafetyMonitor.evaluate`, with the static angle as
+    the mean angle. With a dynamic allowance a check's limit is reduced by its
+    wave-frequency amplitude (a limit used up entirely gives utilisation inf).
+    """
+    al = ctx.allowance
+
+    def over(value: float, limit: float, name: str) -> float:
+        room = limit - al.get(name, 0.0)
+        return value / room if room > 0 else math.inf
+
+    up, low = snap.upper_joint_angle, snap.lower_joint_angle
+    out = {
+        "upper_flex_joint_mean_angle": up / limits.mean_flex_joint_angle,
+        "lower_flex_joint_mean_angle": low / limits.mean_flex_joint_angle,
+        "upper_flex_joint_angle": over(up, limits.max_flex_joint_angle,
+                                       "upper_flex_joint_angle"),
+        "lower_flex_joint_angle": over(low, limits.max_flex_joint_angle,
+                                       "lower_flex_joint_angle"),
+        "riser_von_mises": over(float(snap.riser.von_mises.max()),
+                                limits.von_mises_fraction * case.riser.yield_strength,
+                                "riser_von_mises"),
+    }
+    te_min = float(snap.riser.effective_tension.min()) - al.get("riser_effective_tension", 0.0)
+    span = max(ctx.riser_top_tension - limits.min_effective_tension, 1e-9)
+    out["riser_effective_tension"] = 1.0 - (te_min - limits.min_effective_tension) / span
+    out["top_tension"] = (ctx.api_minimum_top_tension / ctx.riser_top_tension
+                          if ctx.riser_top_tension > 0 else math.inf)
+    ds = snap.drillstring
+    if ds is not None and ctx.drillstring_weight and ctx.drillstring_bending_stiffness:
+        compression = max(0.0, -float(ds.effective_tension.min()))
+        critical = lubinski_buckling_load(ctx.drillstring_bending_stiffness,
+                                          ctx.drillstring_weight)
+        out["drillstring_compression"] = over(compression, critical, "drillstring_compression")
+    return out
+
+
+def governing(utilisation: dict[str, float]) -> tuple[str, float]:
+    """(name, utilisation) of the check with the highest utilisation."""
+    name = max(utilisation, key=lambda k: utilisation[k])
+    return name, utilisation[name]
+
+
+# ---------------------------------------------------------------- static solves
+def prescribed_at_offset(structure: Structure, offset: NDArray) -> NDArray:
+    """Values of ``structure.prescribed`` for a static vessel offset (east, north) [m].
+
+    Riser top and drillstring top follow the vessel; the wellhead, the bit and the
+    drillstring top slope stay at zero (no wave motion, no bit excitation in statics).
+    """
+    s = structure
+    pos = {int(d): i for i, d in enumerate(s.prescribed)}
+    vals = np.zeros(s.prescribed.size)
+    top = s.nodes - 1
+    pipes = (RISER, DRILLSTRING) if s.pipes == 2 else (RISER,)
+    for pipe in pipes:
+        for comp in (X, Y):
+            vals[pos[int(s.dof(pipe, comp, DISP)[top])]] = offset[comp]
+    return vals
+
+
+class StaticProbe:
+    """Static equilibria of a twin at given vessel offsets, warm-started and cached.
+
+    ``twin`` is a :class:`drillriser_ros.model.twin.Twin` (its ``structure``,
+    ``integrator`` and present current ``sea.current`` are used; its state is not
+    touched). Every solve starts from the solution at the nearest offset solved so far
+    (the last ``keep`` solutions are kept).
+    """
+
+    def __init__(self, twin, keep: int = 48) -> None:
+        self.twin = twin
+        self.keep = keep
+        self.solves = 0
+        self.iterations = 0
+        self.failures = 0
+        self._cache: list[tuple[NDArray, NDArray, Snapshot]] = []
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every solution (after the structure or the current changed)."""
+        self._cache = []
+
+    def _guess(self, offset: NDArray) -> NDArray:
+        if not self._cache:
+            return np.zeros(self.twin.structure.ndof)
+        d = [float(np.hypot(*(o - offset))) for o, _, _ in self._cache]
+        return self._cache[int(np.argmin(d))][1]
+
+    def solve(self, offset: NDArray | Sequence[float]) -> Snapshot:
+        """Snapshot of the static equilibrium at ``offset`` (east, north) [m].
+
+        Raises
+        ------
+        StepFailed
+            If neither the warm start nor a cold start converges.
+        """
+        off = np.asarray(offset, float).reshape(2)
+        tw = self.twin
+        s = tw.structure
+        presc = prescribed_at_offset(s, off)
+        self.solves += 1
+        try:
+            u, forces, its = tw.integrator.static(self._guess(off), presc, tw.sea.current)
+        except (StepFailed, np.linalg.LinAlgError, FloatingPointError):
+            try:
+                u, forces, its = tw.integrator.static(np.zeros(s.ndof), presc, tw.sea.current)
+            except (StepFailed, np.linalg.LinAlgError, FloatingPointError):
+                self.failures += 1
+                raise StepFailed(f"no static equilibrium at offset ({off[0]:.2f}, "
+                                 f"{off[1]:.2f}) m") from None
+        self.iterations += its
+        snap = snapshot(tw.case, s, 0.0, u, forces)
+        self._cache.append((off, u, snap))
+        if len(self._cache) > self.keep:
+            self._cache.pop(0)
+        return snap
+
+
+# ---------------------------------------------------------------- limit offsets
+@dataclass(frozen=True)
+class LimitOffset:
+    """The limit offset of one mode along one heading."""
+
+    #: Heading of the offset [rad], counter-clockwise from +x.
+    heading: float
+    #: Limit offset [m]: the lower end of the final bracket (the largest offset found
+    #: within every limit), 0 when a check fails at zero offset.
+    offset: float
+    #: The check that reaches its limit first (see :data:`CHECKS`, :data:`SOLVE_FAILED`,
+    #: :data:`NO_LIMIT`).
+    governing: str
+    #: Final bracket [m]: within every limit at ``bracket[0]``, beyond at ``bracket[1]``.
+    bracket: tuple[float, float]
+    #: A check already fails at zero offset.
+    at_zero: bool = False
+
+
+Evaluator = Callable[[float], tuple[float, str]]
+
+
+def _search(g: Evaluator, r_max: float, tol: float, guess: float | None,
+            g0: tuple[float, str]) -> tuple[float, str, tuple[float, float], bool]:
+    """Smallest r in [0, r_max] with g(r) >= 0 (g = utilisation - 1 of the governing check).
+
+    Bracketing outward from 0, then bisection until the bracket [lo, hi] (g(lo) < 0 <=
+    g(hi)) is at most ``tol`` wide. The trial points are placed by linear interpolation of
+    g (secant / regula falsi) and straddle the predicted root by +-tol/4 so that a good
+    prediction closes the bracket in two solves; a plain bisection (or, before a bracket
+    exists, a doubling step outward) is taken whenever the prediction is unavailable or
+    does not shrink the bracket enough. ``guess`` (e.g. the neighbouring heading's limit)
+    is the first prediction. Returns (lo, governing check at hi, (lo, hi), failed at 0).
+    """
+    v0, name0 = g0
+    if v0 >= 0.0:
+        return 0.0, name0, (0.0, 0.0), True
+    lo, g_lo = 0.0, v0
+    hi, g_hi, name_hi = math.nan, math.nan, NO_LIMIT
+    pts: list[tuple[float, float]] = [(0.0, v0)]
+    step = max(0.02 * r_max, tol)
+
+    def probe(r: float) -> None:
+        nonlocal lo, g_lo, hi, g_hi, name_hi
+        v, name = g(r)
+        pts.append((r, v))
+        if v >= 0.0:
+            if math.isnan(hi) or r < hi:
+                hi, g_hi, name_hi = r, v, name
+        elif r > lo and (math.isnan(hi) or r < hi):
+            lo, g_lo = r, v
+
+    def straddle(r: float) -> None:
+        top = r_max if math.isnan(hi) else hi
+        for x in (r - tol / 4, r + tol / 4):
+            if lo < x < top:
+                probe(x)
+            if not math.isnan(hi) and hi - lo <= tol:
+                return
+
+    predicted = guess if guess and 0 < guess < r_max else None
+    while math.isnan(hi):
+        if lo >= r_max:
+            return r_max, NO_LIMIT, (r_max, math.inf), False
+        n_before = len(pts)
+        if predicted is not None and lo < predicted < r_max:
+            straddle(predicted)
+        if len(pts) == n_before:  # no usable prediction: step outward
+            probe(min(lo + step, r_max))
+            step *= 2.0
+        predicted = None
+        (r1, v1), (r2, v2) = sorted(pts[-2:])
+        if v2 > v1 and math.isnan(hi):  # rising: extrapolate to the root (at most 4 steps)
+            predicted = min(r2 + (r2 - r1) * (-v2) / (v2 - v1), r2 + 4 * step)
+    while hi - lo > tol:
+        width = hi - lo
+        r = lo + width * (-g_lo) / (g_hi - g_lo) if math.isfinite(g_hi) and g_hi > g_lo \
+            else 0.5 * (lo + hi)
+        straddle(min(max(r, lo + tol / 4), hi - tol / 4))
+        if hi - lo > 0.5 * width and hi - lo > tol:  # slow progress: bisect as well
+            probe(0.5 * (lo + hi))
+    return lo, name_hi, (lo, hi), False
+
+
+@dataclass(frozen=True)
+class WatchCircle:
+    """Limit offsets of both modes per heading and the red circle."""
+
+    #: Headings [rad], counter-clockwise from +x, evenly spaced from 0.
+    headings: NDArray
+    #: Drilling limit offset per heading [m] (the yellow circle) and governing checks.
+    drilling: NDArray
+    drilling_governing: tuple[str, ...]
+    #: Connected-non-drilling limit offset per heading [m] and governing checks.
+    non_drilling: NDArray
+    non_drilling_governing: tuple[str, ...]
+    #: Red circle per heading [m]: non-drilling limit less disconnect_time x drift_speed,
+    #: never below 0.
+    red: NDArray
+    #: Drift speed [m/s] and disconnect time [s] the red circle was made with.
+    drift_speed: float
+    disconnect_time: float
+    #: Surface current velocity (east, north) [m/s] of the solves (mean over the top node).
+    surface_current: tuple[float, float]
+    #: Wave height [m] at the time of the circle (for the live thresholds).
+    wave_height: float
+    #: Utilisation of every check at zero offset, per mode.
+    zero_offset: dict[str, dict[str, float]]
+    #: Static solves, Newton iterations, failures and wall time [s] of the computation.
+    solves: int
+    iterations: int
+    failures: int
+    seconds: float
+    #: Node levels of the mesh used.
+    nodes: int
+    #: Riser top tension of the solves [N].
+    riser_top_tension: float
+    #: Wave-frequency allowance per check used (empty: off).
+    allowance: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def drift_distance(self) -> float:
+        """Distance drifted during the disconnect sequence [m]."""
+        return self.drift_speed * self.disconnect_time
+
+    def along(self, heading: float) -> tuple[float, float]:
+        """(yellow, red) radius [m] at ``heading`` [rad], linear in the heading between
+        the computed headings (periodic)."""
+        h = np.append(self.headings, self.headings[0] + 2 * math.pi)
+        x = math.fmod(heading - self.headings[0], 2 * math.pi)
+        x = x + 2 * math.pi if x < 0 else x
+        x += self.headings[0]
+        y = float(np.interp(x, h, np.append(self.drilling, self.drilling[0])))
+        r = float(np.interp(x, h, np.append(self.red, self.red[0])))
+        return y, r
+
+    def with_drift(self, drift_speed: float) -> WatchCircle:
+        """The same circle with the red circle for another drift speed [m/s]."""
+        red = np.maximum(self.non_drilling - drift_speed * self.disconnect_time, 0.0)
+        return replace(self, red=red, drift_speed=float(drift_speed))
+
+
+def _evaluator(case: Case, probe: StaticProbe, ctxs: dict[str, CheckContext],
+               lims: dict[str, Limits], direction: NDArray, mode: str,
+               memo: dict[float, dict[str, dict[str, float]]]) -> Evaluator:
+    def g(r: float) -> tuple[float, str]:
+        key = round(r, 9)
+        if key not in memo:
+            try:
+                snap = probe.solve(r * direction)
+            except StepFailed:
+                memo[key] = {m: {SOLVE_FAILED: math.inf} for m in MODES}
+            else:
+                memo[key] = {m: check_utilisations(case, snap, ctxs[m], lims[m])
+                             for m in MODES}
+        name, u = governing(memo[key][mode])
+        return u - 1.0, name
+    return g
+
+
+def watch_circle(twin, limits: Limits, settings: Operability, drift_speed: float | None = None,
+                 allowance: dict[str, float] | None = None,
+                 progress: Callable[[int, int], None] | None = None) -> WatchCircle:
+    """Yellow and red circles of ``twin`` at its present current and operating values.
+
+    Parameters
+    ----------
+    twin
+        A :class:`~drillriser_ros.model.twin.Twin` (its state is not changed); its mesh is
+        the one used (build it with ``operability.element_length`` for a coarse circle).
+    limits
+        Alarm limits; both modes are evaluated whatever ``limits.mode``.
+    settings
+        Headings, tolerance, search range, disconnect time.
+    drift_speed
+        Drift speed for the red circle [m/s] (default ``settings.drift_speed``).
+    allowance
+        Wave-frequency amplitude per check (see :func:`dynamic_allowance`).
+    progress
+        Called as ``progress(done_headings, headings)``.
+    """
+    t0 = time.perf_counter()
+    case = twin.case
+    probe = StaticProbe(twin)
+    lims = {m: replace(limits, mode=m) for m in MODES}
+    ctxs = {m: check_context(case, twin.structure, lims[m], allowance) for m in MODES}
+    n = int(settings.headings)
+    headings = np.arange(n) * (2 * math.pi / n)
+    r_max = settings.max_offset_fraction * case.water_depth
+    tol = settings.tolerance
+    zero = probe.solve((0.0, 0.0))
+    zero_u = {m: check_utilisations(case, zero, ctxs[m], lims[m]) for m in MODES}
+    result: dict[str, list[LimitOffset]] = {m: [] for m in MODES}
+    for k, th in enumerate(headings):
+        direction = np.array([math.cos(th), math.sin(th)])
+        memo: dict[float, dict[str, dict[str, float]]] = {0.0: zero_u}
+        for m in MODES:
+            g = _evaluator(case, probe, ctxs, lims, direction, m, memo)
+            done = [x.offset for x in result[m]]
+            guess = None if not done else (done[-1] if len(done) < 2 else
+                                           2 * done[-1] - done[-2])
+            off, name, br, at0 = _search(g, r_max, tol, guess, g(0.0))
+            result[m].append(LimitOffset(float(th), off, name, br, at0))
+        if progress is not None:
+            progress(k + 1, n)
+    drift = settings.drift_speed if drift_speed is None else float(drift_speed)
+    yellow = np.array([x.offset for x in result["drilling"]])
+    nd = np.array([x.offset for x in result["connected_non_drilling"]])
+    red = np.maximum(nd - drift * settings.disconnect_time, 0.0)
+    cur = twin.sea.current[-1]
+    return WatchCircle(headings, yellow, tuple(x.governing for x in result["drilling"]), nd,
+                       tuple(x.governing for x in result["connected_non_drilling"]), red,
+                       drift, settings.disconnect_time, (float(cur[0]), float(cur[1])),
+                       float(twin.inputs.wave_height), zero_u, probe.solves,
+                       probe.iterations, probe.failures, time.perf_counter() - t0,
+                       int(twin.structure.nodes), float(twin.riser_top_tension),
+                       dict(allowance or {}))
+
+
+def limit_offset(twin, limits: Limits, heading: float, settings: Operability,
+                 guess: float | None = None, probe: StaticProbe | None = None) -> LimitOffset:
+    """Limit offset of ``limits.mode`` along one ``heading`` [rad] (see :func:`watch_circle`)."""
+    case = twin.case
+    probe = probe or StaticProbe(twin)
+    lims = {m: replace(limits, mode=m) for m in MODES}
+    ctxs = {m: check_context(case, twin.structure, lims[m]) for m in MODES}
+    direction = np.array([math.cos(heading), math.sin(heading)])
+    memo: dict[float, dict[str, dict[str, float]]] = {}
+    g = _evaluator(case, probe, ctxs, lims, direction, limits.mode, memo)
+    off, name, br, at0 = _search(g, settings.max_offset_fraction * case.water_depth,
+                                 settings.tolerance, guess, g(0.0))
+    return LimitOffset(float(heading), off, name, br, at0)
+
+
+# ---------------------------------------------------------------- drift-off time
+def time_to_reach(distance: float, speed: float) -> float:
+    """Time [s] to cover ``distance`` [m] at ``speed`` [m/s]: 0 when already there, inf at
+    zero speed."""
+    if distance <= 0.0:
+        return 0.0
+    if not speed > 0.0:
+        return math.inf
+    return distance / speed
+
+
+@dataclass(frozen=True)
+class CirclePosition:
+    """Where the vessel is relative to a watch circle."""
+
+    #: Heading [rad] and magnitude [m] of the present offset.
+    heading: float
+    offset: float
+    #: Radii of the yellow and red circles along that heading [m].
+    yellow: float
+    red: float
+    #: Distances to them along the heading [m] (negative beyond).
+    to_yellow: float
+    to_red: float
+    #: Drift speed [m/s] and time to red at that speed [s] (inf when not drifting).
+    drift_speed: float
+    time_to_red: float
+    #: offset / yellow radius [-] (inf for a zero yellow radius and a non-zero offset).
+    yellow_fraction: float
+
+
+def circle_position(circle: WatchCircle, offset: NDArray | Sequence[float],
+                    drift_speed: float) -> CirclePosition:
+    """Heading, distances to the circles and time to red of an offset (east, north) [m].
+
+    The time to red is the distance to the red circle along the present heading over the
+    present drift speed (the speed magnitude: conservative when the drift is not radial).
+    """
+    off = np.asarray(offset, float).reshape(2)
+    mag = float(np.hypot(*off))
+    heading = math.atan2(off[1], off[0]) if mag > 0 else 0.0
+    yellow, red = circle.along(heading)
+    frac = mag / yellow if yellow > 0 else (0.0 if mag == 0 else math.inf)
+    return CirclePosition(heading, mag, yellow, red, yellow - mag, red - mag,
+                          float(drift_speed), time_to_reach(red - mag, drift_speed), frac)
+
+
+class DriftFilter:
+    """First-order filter of the vessel offset rate from offset samples [m/s].
+
+    ``update(t, offset)`` with node time [s] and offset (east, north) [m]; ``speed`` is the
+    magnitude of the filtered rate. Samples with non-increasing time are ignored.
+    """
+
+    def __init__(self, time_constant: float) -> None:
+        self.time_constant = float(time_constant)
+        self._last: tuple[float, NDArray] | None = None
+        self.rate = np.zeros(2)
+
+    def update(self, t: float, offset: NDArray | Sequence[float]) -> None:
+        off = np.asarray(offset, float).reshape(2)
+        if self._last is not None:
+            t0, o0 = self._last
+            dt = t - t0
+            if dt <= 0:
+                return
+            raw = (off - o0) / dt
+            a = 1.0 - math.exp(-dt / max(self.time_constant, 1e-9))
+            self.rate = self.rate + a * (raw - self.rate)
+        self._last = (t, off)
+
+    @property
+    def speed(self) -> float:
+        """Magnitude of the filtered offset rate [m/s]."""
+        return float(np.hypot(*self.rate))
+
+
+# ---------------------------------------------------------------- tension advisory
+@dataclass(frozen=True)
+class TensionAdvice:
+    """The top-tension advisory at one offset and current."""
+
+    #: API RP 16Q §3.3 minimum slip-ring tension and minimum top tension [N] for the mud
+    #: density used.
+    api_slip_ring_minimum: float
+    api_minimum: float
+    #: Mud density [kg/m^3] of the API minimum.
+    mud_density: float
+    #: Smallest top tension keeping both mean flex-joint angles within the drilling limit
+    #: at the offset and current [N] (inf: not reachable up to the searched maximum; the
+    #: searched minimum when even that is enough), its ratio and the joint that sets it.
+    required: float
+    required_ratio: float
+    governing: str
+    #: Top tension in use [N] and its ratio.
+    present: float
+    present_ratio: float
+    #: Static flex-joint angles at the present tension (upper, lower) [rad].
+    angles: tuple[float, float]
+    #: Offset (east, north) [m] of the advice.
+    offset: tuple[float, float]
+    #: Static solves and wall time [s].
+    solves: int
+    seconds: float
+
+    @property
+    def advised(self) -> float:
+        """Top tension to set [N]: the larger of the API minimum and the required one."""
+        return max(self.api_minimum, self.required)
+
+
+def tension_advice(twin, limits: Limits, settings: Operability,
+                   offset: NDArray | Sequence[float], present_ratio: float) -> TensionAdvice:
+    """Bisect the riser top-tension ratio for the mean flex-joint angles at ``offset``.
+
+    The twin's riser top tension is set with ``twin.set_operating`` during the search and
+    put back to ``present_ratio`` afterwards; the twin's state is not used. Angles are
+    assumed to fall as tension rises (checked at both ends of the range: a range where
+    the top of it is not enough reports inf).
+    """
+    t0 = time.perf_counter()
+    case = twin.case
+    drilling = replace(limits, mode="drilling")
+    alpha = drilling.mean_flex_joint_angle
+    off = np.asarray(offset, float).reshape(2)
+    tsr, tmin = case_minimum_top_tension(case, drilling)
+    solves = 0
+
+    def angles_at(ratio: float) -> tuple[float, float, float]:
+        nonlocal solves
+        twin.set_operating(riser_top_tension_ratio=ratio)
+        solves += 1
+        snap = StaticProbe(twin).solve(off)
+        return snap.upper_joint_angle, snap.lower_joint_angle, twin.riser_top_tension
+
+    try:
+        up0, low0, t_present = angles_at(present_ratio)
+
+        def worst(ratio: float) -> tuple[float, str, float]:
+            try:
+                up, low, t = angles_at(ratio)
+            except StepFailed:
+                return math.inf, SOLVE_FAILED, math.nan
+            if up >= low:
+                return up, "upper_flex_joint_mean_angle", t
+            return low, "lower_flex_joint_mean_angle", t
+
+        lo, hi = settings.tension_ratio_min, settings.tension_ratio_max
+        a_hi, name_hi, t_hi = worst(hi)
+        a_lo, name_lo, t_lo = worst(lo)
+        if a_hi > alpha:
+            req, req_ratio, name = math.inf, math.inf, name_hi
+        elif a_lo <= alpha:
+            req, req_ratio, name = t_lo, lo, name_lo
+        else:
+            name = name_hi
+            while hi - lo > settings.tension_tolerance * hi:
+                mid = 0.5 * (lo + hi)
+                a, nm, t = worst(mid)
+                if a <= alpha:
+                    hi, t_hi, name = mid, t, nm
+                else:
+                    lo = mid
+            req, req_ratio = t_hi, hi
+    finally:
+        twin.set_operating(riser_top_tension_ratio=present_ratio)
+    return TensionAdvice(tsr, tmin, case.fluids.mud_density, float(req), float(req_ratio), name,
+                         float(t_present), float(present_ratio), (up0, low0),
+                         (float(off[0]), float(off[1])), solves, time.perf_counter() - t0)
+
+
+# ---------------------------------------------------------------- dynamic allowance
+def dynamic_allowance(case: Case, periods: float) -> dict[str, float]:
+    """Wave-frequency amplitude of each check from a short simulation at zero offset.
+
+    Runs ``periods`` wave periods of ``case`` (vessel offset zero) and takes half the range
+    (max - min) over the last half of the run for the instantaneous flex-joint angles and
+    the riser's largest von Mises stress; tensions are constant in this model (allowance
+    0). Returns ``{check: amplitude}`` in the check's unit (rad, Pa).
+    """
+    from .analysis import simulate
+
+    calm = replace(case, vessel=replace(case.vessel, offset_x=0.0, offset_y=0.0))
+    period = case.environment.wave.period
+    res = simulate(calm, duration=periods * period, window=0.5 * periods * period)
+    k0 = int(np.searchsorted(res.time, res.window_start))
+
+    def half_range(name: str, scale: float = 1.0) -> float:
+        v = res.series[name][k0:] * scale
+        return 0.5 * float(v.max() - v.min()) if v.size else 0.0
+
+    rad = math.pi / 180.0
+    return {"upper_flex_joint_angle": half_range("upper_flex_joint_deg", rad),
+            "lower_flex_joint_angle": half_range("lower_flex_joint_deg", rad),
+            "riser_von_mises": half_range("riser_max_von_mises_Pa")}
+
+
+def circle_case(case: Case, settings: Operability) -> Case:
+    """``case`` with the circle's mesh (``settings.element_length``; 0 keeps the case's)."""
+    if settings.element_length <= 0:
+        return case
+    return replace(case, mesh=replace(case.mesh, element_length=settings.element_length,
+                                      elements=0))
