@@ -61,12 +61,13 @@ def watch_circle_figure(path: str | Path, circle: WatchCircle, title: str) -> Pa
                   f"{circle.drift_speed:g} m/s")
     r_top = max(float(np.max(yellow)), float(np.max(red)), 1.0) * 1.25
     ax.set_ylim(0, r_top)
+    ax.set_rlabel_position(112.5)
     n = circle.headings.size
     dth = 2 * math.pi / n
     for i0, i1, g in sectors(circle.drilling_governing):
         mid = circle.headings[0] + 0.5 * (i0 + i1) * dth
         r = float(circle.drilling[(i0 + i1) // 2 % n])
-        ax.text(mid, min(r * 1.1 + 0.04 * r_top, 0.95 * r_top), SHORT.get(g, g),
+        ax.text(mid, min(r + 0.09 * r_top, 0.95 * r_top), SHORT.get(g, g),
                 ha="center", va="center", fontsize=7, color="0.25")
         if len(circle.drilling_governing) > 1:
             ax.plot([circle.headings[0] + (i0 - 0.5) * dth] * 2, [0, r_top], color="0.85",
