@@ -1,0 +1,68 @@
+"""Speed of one watch circle (prints figures; asserts nothing).
+
+One full circle of 36 headings and both modes (drilling and connected non-drilling) plus
+the tension advisory, on the operational 2000 m case, one core (BLAS threads pinned to 1
+and the process pinned to one CPU where the OS allows), for the case's 10 m mesh and the
+coarse-mesh option (``operability.element_length``). Reports the median of ``--runs``.
+Run: ``.venv/bin/python benchmarks/watch_circle.py``.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import statistics  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from drillriser_ros.io.case_file import load_case  # noqa: E402
+from drillriser_ros.model import operability as op  # noqa: E402
+from drillriser_ros.model.limits import Limits  # noqa: E402
+from drillriser_ros.model.twin import Twin  # noqa: E402
+
+CASE = Path(__file__).resolve().parents[1] / "config" / "cases" / \
+    "deepwater_2000m_operational.yaml"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--runs", type=int, default=3, help="circles per mesh (median reported)")
+    ap.add_argument("--headings", type=int, default=36)
+    ap.add_argument("--coarse", type=float, default=20.0,
+                    help="element length of the coarse option [m]")
+    args = ap.parse_args()
+    if hasattr(os, "sched_setaffinity"):
+        try:
+            os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+        except OSError:
+            pass
+    base = load_case(CASE)
+    for label, el in (("case mesh", 0.0), ("coarse option", args.coarse)):
+        settings = op.Operability(headings=args.headings, element_length=el)
+        case = op.circle_case(base, settings)
+        t0 = time.perf_counter()
+        twin = Twin(case)
+        t_build = time.perf_counter() - t0
+        times, adv = [], []
+        circle = None
+        for _ in range(args.runs):
+            circle = op.watch_circle(twin, Limits(), settings)
+            times.append(circle.seconds)
+            adv.append(op.tension_advice(twin, Limits(), settings, (30.0, 0.0), 2.0).seconds)
+        assert circle is not None
+        med = statistics.median(times)
+        print(f"{label}: {twin.structure.nodes} node levels, {args.headings} headings x 2 modes: "
+              f"circle median {med:.2f} s (runs {', '.join(f'{t:.2f}' for t in times)}), "
+              f"{circle.solves} static solves ({1e3 * med / circle.solves:.1f} ms each, "
+              f"{circle.iterations / circle.solves:.1f} Newton iterations), twin build "
+              f"{t_build:.2f} s, tension advisory median {statistics.median(adv):.2f} s; "
+              f"yellow {circle.drilling.min():.2f}-{circle.drilling.max():.2f} m, red "
+              f"{circle.red.min():.2f}-{circle.red.max():.2f} m")
+
+
+if __name__ == "__main__":
+    main()
