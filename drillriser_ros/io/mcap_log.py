@@ -826,7 +826,8 @@ def twin_topics() -> dict[str, tuple[str, Any]]:
                twin_node.RISER_CLOUD_TOPIC: "sensor_msgs/msg/PointCloud2",
                twin_node.DS_CLOUD_TOPIC: "sensor_msgs/msg/PointCloud2",
                twin_node.MARKER_TOPIC: "visualization_msgs/msg/MarkerArray",
-               twin_node.DIAG_TOPIC: "diagnostic_msgs/msg/DiagnosticArray"}
+               twin_node.DIAG_TOPIC: "diagnostic_msgs/msg/DiagnosticArray",
+               "riser/watch_circle": "visualization_msgs/msg/MarkerArray"}  # issue 12
     for topic, type_name in outputs.items():
         out[topic] = (type_name, twin_node.STATE_QOS)
     return out

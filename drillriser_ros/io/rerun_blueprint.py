@@ -128,7 +128,7 @@ def default_blueprint(water_depth: float, lateral_exaggeration: float,
                                plot_legend=hidden)),
     ]
     layout = rrb.Horizontal(
-        rrb.Tabs(view3d, view_true, active_tab=0),
+        rrb.Tabs(view3d, view_true, _watch_circle_view(), active_tab=0),
         rrb.Vertical(rrb.Horizontal(*profiles),
                      rrb.TextLogView(origin=LOG, name="alarms and input problems"),
                      row_shares=[3.0, 1.0]),
@@ -140,3 +140,9 @@ def default_blueprint(water_depth: float, lateral_exaggeration: float,
                          rrb.TimePanel(state="collapsed", timeline=TIMELINE,
                                        play_state="following"),
                          auto_views=False)
+
+
+def _watch_circle_view() -> Any:  # issue 12: the plan-view panel of the watch circle
+    from .rerun_watch_circle import watch_circle_view
+
+    return watch_circle_view()

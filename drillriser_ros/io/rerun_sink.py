@@ -1093,6 +1093,10 @@ class NodeRerunSink:
             rtf_fn = getattr(node, "real_time_factor", None)
             rtf = float(rtf_fn()) if callable(rtf_fn) else None
             self.sink.submit(node.snapshot, extras_from_twin(twin, rtf))
+        elif kind == "MarkerArray" and topic.endswith("watch_circle"):  # issue 12
+            from .rerun_watch_circle import log_to_sink
+
+            log_to_sink(self.sink, node.twin.time, msg)
         elif kind == "DiagnosticArray":
             alarms, notes = [], []
             for st in msg.status:

@@ -608,12 +608,13 @@ def tension_advice(twin, limits: Limits, settings: Operability,
     off = np.asarray(offset, float).reshape(2)
     tsr, tmin = case_minimum_top_tension(case, drilling)
     solves = 0
+    probe = StaticProbe(twin, keep=1)  # warm start: the last tension's solution
 
     def angles_at(ratio: float) -> tuple[float, float, float]:
         nonlocal solves
         twin.set_operating(riser_top_tension_ratio=ratio)
         solves += 1
-        snap = StaticProbe(twin).solve(off)
+        snap = probe.solve(off)
         return snap.upper_joint_angle, snap.lower_joint_angle, twin.riser_top_tension
 
     try:

@@ -42,6 +42,7 @@ from ..model.postpro import Snapshot
 from ..model.twin import Twin
 from . import conversions as conv
 from . import params as prm
+from . import watch_circle as wc  # issue 12: live watch circle (own module)
 from .diagnostics import Status, Updater, check_status, fmt
 from .inputs import TOPICS, InputSet
 
@@ -222,6 +223,8 @@ class TwinNode(Node):
         self._step_timer = self.create_timer(self.dt, self._on_step_timer)
         self._publish_timer = self.create_timer(1.0 / float(values["publish_rate"]),
                                                 self._on_publish_timer)
+        # ---- watch circle + tension advice, computed in a background process (issue 12)
+        self.watch_circle = wc.attach(self)
         self.get_logger().info(
             f"twin of case '{self.case.name}' ({self.case.water_depth:g} m, "
             f"{self.twin.structure.nodes} node levels, drillstring "
@@ -597,6 +600,8 @@ class TwinNode(Node):
 
     def destroy_node(self) -> None:
         """Close the sinks, then destroy the node."""
+        if getattr(self, "watch_circle", None) is not None:  # issue 12: stop the worker
+            self.watch_circle.close()
         self.close_sinks()
         super().destroy_node()
 

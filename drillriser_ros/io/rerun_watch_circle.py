@@ -1,0 +1,66 @@
+"""The watch circle in Rerun: on the sea surface of the true-scale 3D view and as a polar
+(plan-view) panel, drawn from a ``riser/watch_circle`` MarkerArray.
+
+Works from the message alone (``ns`` ``watch_circle/yellow``, ``/red``, ``/vessel``,
+``/trail``; see :mod:`drillriser_ros.ros.watch_circle_msgs`), so the live node and a
+recording draw the same. The panel is a 2D view with north up (its y is -north, as 2D
+views point y down).
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+#: Entity paths: the circles on the sea surface (true scale) and the plan-view panel.
+SURFACE = "well/true_scale/watch_circle"
+POLAR = "watch_circle"
+COLORS = {"yellow": (230, 184, 0), "red": (214, 39, 40), "trail": (80, 150, 255),
+          "vessel": (180, 180, 180)}
+
+logger = logging.getLogger(__name__)
+
+
+def watch_circle_view() -> Any:
+    """The blueprint view of the plan-view panel."""
+    import rerun.blueprint as rrb
+
+    return rrb.Spatial2DView(origin=POLAR, name="watch circle, plan view [m] (north up)")
+
+
+def log_watch_circle_markers(rec: Any, t: float, msg: Any, timeline: str = "sim_time"
+                             ) -> None:
+    """Log a ``riser/watch_circle`` MarkerArray at model time ``t`` [s] on ``rec``."""
+    import rerun as rr
+
+    rec.set_time(timeline, duration=float(t))
+    for m in msg.markers:
+        name = str(m.ns).rsplit("/", 1)[-1]
+        color = COLORS.get(name, (200, 200, 200))
+        if name == "vessel":
+            p = m.pose.position
+            rec.log(f"{SURFACE}/vessel", rr.Points3D([(p.x, p.y, p.z)], colors=[color],
+                                                     radii=[max(m.scale.x / 2, 0.5)]))
+            rec.log(f"{POLAR}/vessel", rr.Points2D([(p.x, -p.y)], colors=[color],
+                                                   radii=[max(m.scale.x / 2, 0.5)]))
+            continue
+        pts = [(p.x, p.y, p.z) for p in m.points]
+        if len(pts) < 2:
+            rec.log(f"{SURFACE}/{name}", rr.Clear(recursive=False))
+            rec.log(f"{POLAR}/{name}", rr.Clear(recursive=False))
+            continue
+        radius = max(float(m.scale.x) / 2, 0.1)
+        rec.log(f"{SURFACE}/{name}", rr.LineStrips3D([pts], colors=[color], radii=[radius]))
+        rec.log(f"{POLAR}/{name}", rr.LineStrips2D([[(x, -y) for x, y, _ in pts]],
+                                                  colors=[color], radii=[radius]))
+
+
+def log_to_sink(sink: Any, t: float, msg: Any) -> None:
+    """Log to a :class:`~drillriser_ros.io.rerun_sink.RerunSink`'s recording when it has a
+    viewer or file (never raises: visualisation is never fatal)."""
+    if not getattr(sink, "_connected", True) or getattr(sink, "_closed", False):
+        return
+    try:
+        log_watch_circle_markers(sink.rec, t, msg)
+    except Exception as exc:  # noqa: BLE001
+        logger.warning("Rerun: watch circle not drawn (%s: %s)", type(exc).__name__, exc)

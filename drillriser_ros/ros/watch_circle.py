@@ -1,0 +1,532 @@
+"""The live watch circle: a background worker process, its triggers and its diagnostics.
+
+:class:`WatchCircleManager` owns one worker process (``multiprocessing`` *spawn* context,
+``concurrent.futures.ProcessPoolExecutor`` with one worker, niced) that computes the
+circle (:func:`drillriser_ros.model.operability.watch_circle`) and the tension advisory for
+a :class:`CircleJob` (the case, the present sea state and operating values). The node
+calls :meth:`WatchCircleManager.poll` from a timer: it collects a finished result, and
+submits a new job at start and whenever the sea state moved past the thresholds
+(``operability.current_speed_threshold``, ``current_direction_threshold``,
+``wave_height_threshold``) or the operating values changed, at most every
+``operability.update_period`` s; an offset moved by ``operability.offset_threshold``
+re-runs the (fast) tension advisory alone. Nothing here blocks: the engine and the
+publishers never wait for a circle.
+
+No rclpy import here (the worker imports this module); messages are built by
+:mod:`.watch_circle_msgs`; :func:`attach` wires it into a running node.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import os
+import time
+from collections import deque
+from collections.abc import Callable
+from concurrent.futures import Future, ProcessPoolExecutor
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from ..model import operability as op
+from ..model.config import Case
+from ..model.environment import SeaInputs
+from ..model.limits import ERROR, OK, WARN, Limits, level_from_utilisation
+from .diagnostics import Status, fmt
+
+#: Topic of the watch-circle markers.
+TOPIC = "riser/watch_circle"
+#: Diagnostic check names (``"<node>: <name>"``).
+CIRCLE_CHECK = "watch_circle"
+TENSION_CHECK = "tension_advice"
+#: Message of the red-circle ERROR (distinct from the yellow one).
+DISCONNECT = "disconnect point reached"
+#: Niceness added to the worker process (the engine keeps priority on a busy machine).
+WORKER_NICE = 10
+#: Offset trail: one point every TRAIL_PERIOD s, at most TRAIL_POINTS points.
+TRAIL_PERIOD = 2.0
+TRAIL_POINTS = 300
+#: Below this surface current speed the current direction is not compared [m/s].
+CALM_CURRENT = 0.05
+
+
+@dataclass(frozen=True)
+class CircleJob:
+    """Everything the worker needs (picklable)."""
+
+    job_id: int
+    case: Case
+    inputs: SeaInputs
+    #: Operating values: riser and drillstring top tension ratios [-], weight on bit [N].
+    riser_top_tension_ratio: float
+    drillstring_top_tension_ratio: float
+    weight_on_bit: float
+    #: Vessel offset (east, north) [m] of the tension advisory.
+    offset: tuple[float, float]
+    limits: Limits
+    settings: op.Operability
+    #: Compute the circle (False: the tension advisory only).
+    circle: bool = True
+
+
+@dataclass(frozen=True)
+class CircleResult:
+    """What the worker returns."""
+
+    job_id: int
+    circle: op.WatchCircle | None
+    advice: op.TensionAdvice | None
+    #: Empty, or one line describing why the job failed.
+    error: str = ""
+    seconds: float = 0.0
+
+
+# ---------------------------------------------------------------- the worker side
+_TWINS: dict[Any, Any] = {}
+_ALLOWANCE: dict[Any, dict[str, float]] = {}
+
+
+def _init_worker(nice: int) -> None:
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+    if nice and hasattr(os, "nice"):
+        try:
+            os.nice(nice)
+        except OSError:
+            pass
+
+
+def compute_job(job: CircleJob) -> CircleResult:
+    """Run one job (in the worker process; also callable in-process, e.g. by tests).
+
+    The worker keeps one twin per case (built on the circle's mesh) and moves it to the
+    job's inputs and operating values; failures come back as ``error``, never raised.
+    """
+    from ..model.twin import Twin
+
+    t0 = time.perf_counter()
+    try:
+        ccase = op.circle_case(job.case, job.settings)
+        twin = _TWINS.get(ccase)
+        if twin is None:
+            _TWINS.clear()
+            twin = _TWINS[ccase] = Twin(ccase, start_static=False)
+        twin.set_operating(riser_top_tension_ratio=job.riser_top_tension_ratio,
+                           drillstring_top_tension_ratio=job.drillstring_top_tension_ratio,
+                           weight_on_bit=job.weight_on_bit)
+        s = job.inputs
+        twin.set_inputs(current_velocity=s.current_velocity, wind_velocity=s.wind_velocity,
+                        current_profile=np.asarray(s.current_profile, float).reshape(-1, 3),
+                        wave=(s.wave_height, s.wave_period, s.wave_direction))
+        circle = None
+        if job.circle:
+            allowance = None
+            if job.settings.dynamic_allowance:
+                key = (ccase, s, job.riser_top_tension_ratio, job.settings.dynamic_periods)
+                if key not in _ALLOWANCE:
+                    _ALLOWANCE.clear()
+                    live = replace(ccase, environment=replace(
+                        ccase.environment, wave=replace(
+                            ccase.environment.wave, height=s.wave_height,
+                            period=s.wave_period, direction=s.wave_direction)))
+                    _ALLOWANCE[key] = op.dynamic_allowance(live, job.settings.dynamic_periods)
+                allowance = _ALLOWANCE[key]
+            circle = op.watch_circle(twin, job.limits, job.settings, allowance=allowance)
+        advice = op.tension_advice(twin, job.limits, job.settings, job.offset,
+                                   job.riser_top_tension_ratio)
+        return CircleResult(job.job_id, circle, advice, "", time.perf_counter() - t0)
+    except Exception as exc:  # noqa: BLE001 - reported in the diagnostics, never raised
+        text = str(exc).splitlines()[0] if str(exc) else ""
+        return CircleResult(job.job_id, None, None, f"{type(exc).__name__}: {text}",
+                            time.perf_counter() - t0)
+
+
+# ---------------------------------------------------------------- the node side
+def surface_current(current: Any) -> tuple[float, float]:
+    """(speed [m/s], direction of travel [deg]) of a current vector (east, north)."""
+    c = np.asarray(current, float).reshape(2)
+    return float(np.hypot(*c)), float(math.degrees(math.atan2(c[1], c[0])))
+
+
+def angle_difference(a_deg: float, b_deg: float) -> float:
+    """Smallest difference of two directions [deg] (0..180)."""
+    d = abs(a_deg - b_deg) % 360.0
+    return min(d, 360.0 - d)
+
+
+class WatchCircleManager:
+    """Keeps a watch circle current for a running twin (see the module docstring).
+
+    Parameters
+    ----------
+    case, settings, limits
+        The node's case, ``operability.*`` settings and alarm limits.
+    executor_factory
+        Builds the executor (default: one spawned worker process); tests may pass one.
+    """
+
+    def __init__(self, case: Case, settings: op.Operability, limits: Limits,
+                 executor_factory: Callable[[], Any] | None = None,
+                 offset_threshold: float = 5.0) -> None:
+        self.case = case
+        self.settings = settings
+        self.limits = limits
+        self.offset_threshold = float(offset_threshold)
+        self._factory = executor_factory or self._spawn_pool
+        self._pool: Any = None
+        self._pending: Future | None = None
+        self._pending_job: CircleJob | None = None
+        self._job_id = 0
+        #: The latest circle and tension advice, and the job each came from.
+        self.circle: op.WatchCircle | None = None
+        self.advice: op.TensionAdvice | None = None
+        self.circle_job: CircleJob | None = None
+        self.advice_job: CircleJob | None = None
+        self.error = ""
+        self.circles = 0
+        self.last_result_time = math.nan
+        self._last_submit = -math.inf
+        self._circle_time = math.nan
+        self._current0 = np.zeros(2)
+        self._pending_current = np.zeros(2)
+        self.drift = op.DriftFilter(settings.drift_filter_time)
+        self.trail: deque[tuple[float, float]] = deque(maxlen=TRAIL_POINTS)
+        self._trail_t = -math.inf
+        self.offset = np.zeros(2)
+        self._level = OK
+        self.closed = False
+
+    @staticmethod
+    def _spawn_pool() -> ProcessPoolExecutor:
+        ctx = multiprocessing.get_context("spawn")
+        return ProcessPoolExecutor(max_workers=1, mp_context=ctx, initializer=_init_worker,
+                                   initargs=(WORKER_NICE,))
+
+    # ------------------------------------------------------------------ observations
+    def observe(self, t: float, offset: Any) -> None:
+        """Record the vessel offset (east, north) [m] at node time ``t`` [s]."""
+        off = np.asarray(offset, float).reshape(2)
+        if not np.all(np.isfinite(off)):
+            return
+        self.offset = off.copy()
+        self.drift.update(t, off)
+        if t - self._trail_t >= TRAIL_PERIOD:
+            self.trail.append((float(off[0]), float(off[1])))
+            self._trail_t = t
+
+    @property
+    def red_drift_speed(self) -> float:
+        """Drift speed of the live red circle [m/s]: the filtered rate, at least the floor."""
+        return max(self.drift.speed, self.settings.drift_speed_floor)
+
+    def live_circle(self) -> op.WatchCircle | None:
+        """The latest circle with its red circle for the present drift speed."""
+        if self.circle is None:
+            return None
+        return self.circle.with_drift(self.red_drift_speed)
+
+    # ------------------------------------------------------------------ triggers
+    def reason(self, t: float, job: CircleJob, current: Any) -> str:
+        """Why a new circle is due ('' if not): start, sea state or operating change."""
+        last = self.circle_job
+        if self.circle is None or last is None:  # first circle, or retry after a failure
+            retry = min(self.settings.update_period, 10.0)
+            return "" if t - self._circle_time < retry else "start"
+        if t - self._circle_time < self.settings.update_period:
+            return ""
+        s = self.settings
+        v0, d0 = surface_current(self._current0)
+        v1, d1 = surface_current(current)
+        if abs(v1 - v0) > s.current_speed_threshold:
+            return f"current speed {v0:.2f} -> {v1:.2f} m/s"
+        if max(v0, v1) > CALM_CURRENT and angle_difference(d0, d1) > \
+                s.current_direction_threshold:
+            return f"current direction {d0:.0f} -> {d1:.0f} deg"
+        if abs(job.inputs.wave_height - last.inputs.wave_height) > s.wave_height_threshold:
+            return f"wave height {last.inputs.wave_height:.1f} -> {job.inputs.wave_height:.1f} m"
+        if (job.riser_top_tension_ratio, job.drillstring_top_tension_ratio,
+                job.weight_on_bit) != (last.riser_top_tension_ratio,
+                                       last.drillstring_top_tension_ratio, last.weight_on_bit):
+            return "operating values changed"
+        if job.settings != last.settings or job.limits != last.limits:
+            return "settings changed"
+        return ""
+
+    def _advice_due(self, job: CircleJob) -> bool:
+        last = self.advice_job
+        if last is None:
+            return False
+        moved = math.hypot(job.offset[0] - last.offset[0], job.offset[1] - last.offset[1])
+        return moved > self.offset_threshold or (
+            job.riser_top_tension_ratio != last.riser_top_tension_ratio)
+
+    def poll(self, t: float, inputs: SeaInputs, current: Any, operating: dict[str, float]
+             ) -> bool:
+        """Collect a finished result and submit a new job when due; never blocks.
+
+        ``t`` node time [s]; ``inputs`` the twin's sea inputs; ``current`` the present
+        surface current (east, north) [m/s] as the twin sees it (law or table);
+        ``operating`` the riser / drillstring top tension ratios and weight on bit.
+        Returns True when a new result was taken in.
+        """
+        if self.closed:
+            return False
+        got = False
+        if self._pending is not None and self._pending.done():
+            got = self._collect(t)
+        if self._pending is not None:
+            return got
+        job = CircleJob(self._job_id + 1, self.case, inputs,
+                        float(operating["riser_top_tension_ratio"]),
+                        float(operating["drillstring_top_tension_ratio"]),
+                        float(operating["weight_on_bit"]),
+                        (float(self.offset[0]), float(self.offset[1])), self.limits,
+                        self.settings)
+        why = self.reason(t, job, current)
+        if not why and not self._advice_due(job):
+            return got
+        if t - self._last_submit < min(self.settings.update_period, 5.0) and why != "start":
+            return got
+        if not why:
+            job = replace(job, circle=False)
+        self._submit(t, job, current)
+        return got
+
+    def _submit(self, t: float, job: CircleJob, current: Any) -> None:
+        if self._pool is None:
+            self._pool = self._factory()
+        self._job_id = job.job_id
+        self._pending = self._pool.submit(compute_job, job)
+        self._pending_job = job
+        self._pending_current = np.asarray(current, float).reshape(2).copy()
+        self._last_submit = t
+        if job.circle:  # hold further circles for update_period from now
+            self._circle_time = t
+
+    def _collect(self, t: float) -> bool:
+        fut, job = self._pending, self._pending_job
+        self._pending = self._pending_job = None
+        assert fut is not None and job is not None
+        try:
+            res: CircleResult = fut.result()
+        except Exception as exc:  # noqa: BLE001 - a dead worker is reported, then replaced
+            self.error = f"worker failed: {type(exc).__name__}: {exc}"
+            self._restart_pool()
+            return False
+        self.last_result_time = t
+        if res.error:
+            self.error = res.error
+            return False
+        self.error = ""
+        if res.circle is not None:
+            self.circle = res.circle
+            self.circle_job = job
+            self._current0 = self._pending_current
+            self.circles += 1
+        if res.advice is not None:
+            self.advice = res.advice
+            self.advice_job = job
+        return True
+
+    def _restart_pool(self) -> None:
+        pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.shutdown(wait=False, cancel_futures=True)
+
+    def wait(self, timeout: float = 60.0, poll: Callable[[], Any] | None = None) -> bool:
+        """Block until the pending job is done (for tests and tools, never in the node)."""
+        deadline = time.monotonic() + timeout
+        while self._pending is not None and not self._pending.done():
+            if time.monotonic() > deadline:
+                return False
+            time.sleep(0.02)
+        return True
+
+    def close(self) -> None:
+        """Stop the worker process (a running job is abandoned)."""
+        self.closed = True
+        pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.shutdown(wait=False, cancel_futures=True)
+            procs = getattr(pool, "_processes", None) or {}
+            for p in list(procs.values()):
+                p.terminate()
+                p.join(timeout=2.0)
+
+    # ------------------------------------------------------------------ diagnostics
+    def position(self) -> op.CirclePosition | None:
+        """Where the vessel is relative to the live circle (None before the first one)."""
+        circle = self.live_circle()
+        if circle is None:
+            return None
+        return op.circle_position(circle, self.offset, self.drift.speed)
+
+    def statuses(self, make: Callable[[str, int, str, list], Status], now: float
+                 ) -> list[Status]:
+        """``watch_circle`` and ``tension_advice`` statuses; ``make(check, level, message,
+        values)`` builds a Status (e.g. :meth:`Updater.status`)."""
+        return [self._circle_status(make, now), self._tension_status(make)]
+
+    def _circle_status(self, make: Callable, now: float) -> Status:
+        circle = self.live_circle()
+        pos = self.position()
+        if circle is None or pos is None:
+            if self.error:
+                return make(CIRCLE_CHECK, WARN, f"watch circle unavailable: {self.error}",
+                            [("error", self.error)])
+            return make(CIRCLE_CHECK, OK, "computing the first watch circle",
+                        [("offset_m", fmt(float(np.hypot(*self.offset))))])
+        k = int(np.argmin([angle_difference(math.degrees(h), math.degrees(pos.heading))
+                           for h in circle.headings]))
+        kv = [("offset_heading_deg", fmt(math.degrees(pos.heading))),
+              ("offset_m", fmt(pos.offset)),
+              ("yellow_radius_m", fmt(pos.yellow)), ("red_radius_m", fmt(pos.red)),
+              ("distance_to_yellow_m", fmt(pos.to_yellow)),
+              ("distance_to_red_m", fmt(pos.to_red)),
+              ("drift_speed_m_s", fmt(pos.drift_speed)),
+              ("time_to_red_s", fmt(pos.time_to_red)),
+              ("red_drift_speed_m_s", fmt(circle.drift_speed)),
+              ("disconnect_time_s", fmt(circle.disconnect_time)),
+              ("yellow_fraction", fmt(pos.yellow_fraction)),
+              ("yellow_governing", circle.drilling_governing[k]),
+              ("red_governing", circle.non_drilling_governing[k]),
+              ("circle_current_m_s", fmt(float(np.hypot(*circle.surface_current)))),
+              ("circle_age_s", fmt(now - self._circle_time)),
+              ("circle_compute_s", fmt(circle.seconds)),
+              ("circles_computed", str(self.circles))]
+        if self.error:
+            kv.append(("last_error", self.error))
+        where = (f"offset {pos.offset:.1f} m at {math.degrees(pos.heading):.0f} deg")
+        level = level_from_utilisation(pos.yellow_fraction, self._level,
+                                       self.limits.warn_fraction,
+                                       self.limits.hysteresis_fraction)
+        self._level = level
+        if pos.to_red <= 0.0:
+            return make(CIRCLE_CHECK, ERROR, f"{DISCONNECT}: {where} is beyond the red circle "
+                        f"({pos.red:.1f} m)", kv)
+        ttr = (f", {pos.time_to_red:.0f} s to red at {pos.drift_speed:.2f} m/s"
+               if math.isfinite(pos.time_to_red) else "")
+        if level == ERROR:
+            return make(CIRCLE_CHECK, ERROR, f"beyond the yellow circle: {where}, drilling limit "
+                        f"{pos.yellow:.1f} m ({circle.drilling_governing[k]}){ttr}", kv)
+        text = (f"{where}: {pos.to_yellow:.1f} m to yellow, {pos.to_red:.1f} m to red{ttr}")
+        return make(CIRCLE_CHECK, level, ("approaching the yellow circle: " if level == WARN
+                                          else "") + text, kv)
+
+    def _tension_status(self, make: Callable) -> Status:
+        a = self.advice
+        if a is None:
+            return make(TENSION_CHECK, OK, "computing the tension advice", [])
+        kv = [("api_minimum_top_tension_N", fmt(a.api_minimum)),
+              ("api_minimum_slip_ring_tension_N", fmt(a.api_slip_ring_minimum)),
+              ("required_top_tension_N", fmt(a.required)),
+              ("advised_top_tension_N", fmt(a.advised)),
+              ("present_top_tension_N", fmt(a.present)),
+              ("required_top_tension_ratio", fmt(a.required_ratio)),
+              ("governing", a.governing), ("mud_density_kg_m3", fmt(a.mud_density)),
+              ("advice_offset_m", fmt(float(math.hypot(*a.offset)))),
+              ("upper_flex_joint_deg", fmt(math.degrees(a.angles[0]))),
+              ("lower_flex_joint_deg", fmt(math.degrees(a.angles[1])))]
+        kn = 1e-3
+        need = (f"flex joints need {a.required * kn:.0f} kN" if math.isfinite(a.required)
+                else "no tension in range keeps the flex joints within the drilling limit")
+        text = (f"top tension {a.present * kn:.0f} kN; API RP 16Q minimum "
+                f"{a.api_minimum * kn:.0f} kN, {need}")
+        if a.present < a.advised:
+            return make(TENSION_CHECK, WARN, f"raise top tension: {text}", kv)
+        return make(TENSION_CHECK, OK, text, kv)
+
+
+# ---------------------------------------------------------------- node glue
+#: ROS parameters ``operability.*`` of the node (the Operability fields, plus the
+#: advisory's offset threshold).
+def parameter_defaults() -> dict[str, Any]:
+    """{parameter name: default} of the ``operability.*`` node parameters."""
+    import dataclasses
+
+    out = {f"operability.{f.name}": getattr(op.Operability(), f.name)
+           for f in dataclasses.fields(op.Operability)}
+    out["operability.enabled"] = True
+    out["operability.offset_threshold"] = 5.0
+    return out
+
+
+class NodeWatchCircle:
+    """The watch circle of a running :class:`~drillriser_ros.ros.node.TwinNode`.
+
+    Declares the ``operability.*`` parameters, publishes ``riser/watch_circle`` (through
+    the node's ``_publish``, so recorders get it) and adds the two statuses to the node's
+    diagnostics updater; a 1 Hz timer polls the worker. Attach with :func:`attach`.
+    """
+
+    def __init__(self, node: Any) -> None:
+        from visualization_msgs.msg import MarkerArray
+
+        self.node = node
+        for name, default in parameter_defaults().items():
+            if not node.has_parameter(name):
+                node.declare_parameter(name, default)
+        values = {k[len("operability."):]: node.get_parameter(k).value
+                  for k in parameter_defaults()}
+        self.enabled = bool(values.pop("enabled"))
+        threshold = float(values.pop("offset_threshold"))
+        settings = op.operability_from_dict(values)
+        self.manager = WatchCircleManager(node.case, settings, node.limits,
+                                          offset_threshold=threshold)
+        from .node import STATE_QOS
+
+        self.pub = node.create_publisher(MarkerArray, TOPIC, STATE_QOS)
+        node.updater.add(self._statuses)
+        self.timer = node.create_timer(1.0, self._tick) if self.enabled else None
+
+    def _operating(self) -> dict[str, float]:
+        g = self.node.get_parameter
+        return {"riser_top_tension_ratio": float(g("operating.riser_top_tension_ratio").value),
+                "drillstring_top_tension_ratio":
+                    float(g("operating.drillstring_top_tension_ratio").value),
+                "weight_on_bit": float(g("operating.weight_on_bit").value)}
+
+    def _tick(self) -> None:
+        from .watch_circle_msgs import watch_circle_markers
+
+        node = self.node
+        now = node.now()
+        if now <= 0.0:
+            return
+        twin = node.twin
+        snap = node.snapshot
+        m = self.manager
+        m.limits = node.limits
+        m.observe(now, snap.vessel_offset)
+        m.poll(now, twin.inputs, twin.sea.current[-1], self._operating())
+        circle = m.live_circle()
+        if circle is None:
+            return
+        from . import conversions as conv
+
+        hdr = conv.header(node.get_clock().now().to_msg(), node.frame_id)
+        msg = watch_circle_markers(circle, m.offset, list(m.trail), hdr,
+                                   node.case.water_depth)
+        node._publish(self.pub, TOPIC, msg, node._stamp_ns())
+
+    def _statuses(self) -> list[Status]:
+        if not self.enabled:
+            return []
+        return self.manager.statuses(self.node.updater.status, self.node.now())
+
+    def close(self) -> None:
+        """Stop the worker process."""
+        self.manager.close()
+
+
+def attach(node: Any) -> NodeWatchCircle | None:
+    """Attach the live watch circle to ``node`` (None if ``operability.enabled`` is false
+    or the settings are invalid: the node runs on without it and logs why)."""
+    try:
+        wc = NodeWatchCircle(node)
+    except (ValueError, TypeError) as exc:
+        node.get_logger().error(f"watch circle disabled: {exc}")
+        return None
+    return wc
