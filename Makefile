@@ -63,6 +63,7 @@ test: venv
 demo: venv
 	$(BIN)/drillriser simulate config/cases/paper_2000m.yaml --out out/paper_2000m \
 		--rerun out/paper_2000m/paper_2000m.rrd
+	$(BIN)/drillriser watch-circle config/cases/deepwater_2000m_operational.yaml --out out/watch_circle
 	@echo "== live twin: drillriser node + drillriser feed for 60 s on loopback (ROS_DOMAIN_ID=$(ROS_DOMAIN_ID))"
 	@mkdir -p out/live_twin
 	$(BIN)/drillriser node --duration 62 --summary out/live_twin/summary.json \

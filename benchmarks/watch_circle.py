@@ -4,7 +4,10 @@ One full circle of 36 headings and both modes (drilling and connected non-drilli
 the tension advisory, on the operational 2000 m case, one core (BLAS threads pinned to 1
 and the process pinned to one CPU where the OS allows), for the case's 10 m mesh and the
 coarse-mesh option (``operability.element_length``). Reports the median of ``--runs``.
-Run: ``.venv/bin/python benchmarks/watch_circle.py``.
+With ``--node SECONDS`` it also runs the live node (operational case, synthetic feed, wall
+clock) twice, without and with the watch circle (recomputed every 10 s: thresholds 0),
+and prints the step latency of both runs (the circle runs in its own niced process).
+Run: ``.venv/bin/python benchmarks/watch_circle.py [--node 30]``.
 """
 
 from __future__ import annotations
@@ -34,7 +37,12 @@ def main() -> None:
     ap.add_argument("--headings", type=int, default=36)
     ap.add_argument("--coarse", type=float, default=20.0,
                     help="element length of the coarse option [m]")
+    ap.add_argument("--node", type=float, default=0.0, metavar="SECONDS",
+                    help="also run the live node this long without and with the circle")
     args = ap.parse_args()
+    if args.node > 0:
+        for enabled in (False, True):
+            node_run(args.node, enabled)
     if hasattr(os, "sched_setaffinity"):
         try:
             os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
@@ -62,6 +70,51 @@ def main() -> None:
               f"{t_build:.2f} s, tension advisory median {statistics.median(adv):.2f} s; "
               f"yellow {circle.drilling.min():.2f}-{circle.drilling.max():.2f} m, red "
               f"{circle.red.min():.2f}-{circle.red.max():.2f} m")
+
+
+def node_run(seconds: float, enabled: bool) -> None:
+    """Run node + feed for ``seconds`` wall seconds; print step latency percentiles."""
+    import sys
+
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from drillriser_ros.ros.feed import FeedNode
+    from drillriser_ros.ros.node import TwinNode
+
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=int(os.environ.get("ROS_DOMAIN_ID", "42")))
+    params = [Parameter("case_file", value=str(CASE)),
+              Parameter("operability.enabled", value=enabled),
+              Parameter("operability.update_period", value=10.0),
+              Parameter("operability.current_speed_threshold", value=0.0),
+              Parameter("operability.wave_height_threshold", value=0.0)]
+    node = TwinNode(context=ctx, parameter_overrides=params)
+    feed = FeedNode(context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    ex.add_node(feed)
+    t_end = time.monotonic() + seconds
+    try:
+        while time.monotonic() < t_end:
+            ex.spin_once(timeout_sec=0.05)
+        s = node.summary()
+        wc = node.watch_circle
+        circles = wc.manager.circles if wc is not None else 0
+        last = wc.manager.circle.seconds if wc is not None and wc.manager.circle else float("nan")
+        print(f"node {seconds:g} s, watch circle {'on' if enabled else 'off'}: step p50 "
+              f"{s['step_latency_p50_ms']:.1f} ms / p99 {s['step_latency_p99_ms']:.1f} ms, "
+              f"real-time factor {s['real_time_factor']:.3f}, {s['overruns']} overruns, "
+              f"circles computed {circles} (last {last:.1f} s in the worker)")
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        feed.destroy_node()
+        rclpy.shutdown(context=ctx)
 
 
 if __name__ == "__main__":

@@ -66,3 +66,23 @@ def test_bad_settings_end_with_one_line(tmp_path, capsys):
         code, _, err = run_cli(capsys, "watch-circle", CASE, *args, "--out", tmp_path / "x")
         assert code == 2, err
         assert text in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_operability_doc_examples_run(tmp_path, capsys, monkeypatch):
+    """Every ``drillriser`` line of docs/operability.md runs (on the 40 m mesh, 8 headings)."""
+    import re
+    import shlex
+
+    monkeypatch.chdir(ROOT)
+    text = (ROOT / "docs" / "operability.md").read_text(encoding="utf-8")
+    lines = [ln.strip() for b in re.findall(r"```sh\n(.*?)```", text, flags=re.S)
+             for ln in b.splitlines() if ln.strip().startswith("drillriser ")]
+    assert lines
+    for line in lines:
+        argv = shlex.split(line)[1:]
+        i = argv.index("--out")
+        argv[i + 1] = str(tmp_path / argv[i + 1])
+        code, _, err = run_cli(capsys, *argv, *COARSE, "--headings", "8", "--no-figures")
+        assert code == 0, err
+        assert (tmp_path / shlex.split(line)[shlex.split(line).index("--out") + 1] /
+                "watch_circle.csv").is_file()
