@@ -332,6 +332,9 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
         twin.reset(case.time.start_from_static)
     monitor = SafetyMonitor(case, prm.limits_from(params), twin.structure.tributary)
     outputs = _Outputs(logger, case, settings, params, hardware_id, node_name)
+    from .ros.watch_circle import ReplayWatchCircle  # issue 12: the watch circle, in process
+
+    circle = ReplayWatchCircle(case, outputs.limits, params)
     failures = 0
     last_failure = ""
     info = None
@@ -359,11 +362,13 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
         lv, msg = (ERROR, f"model step failed: {last_failure}") if last_failure else (
             OK, f"replay, model t = {twin.time:.1f} s")
         out.append(outputs.updater.status("solver", lv, msg, skv))
+        out += circle.statuses(outputs.updater.status, now)  # issue 12
         return out
 
     k = 0
     snap = twin.snapshot()
     try:
+        circle.tick(0.0, twin, snap, logger, rec.t0_ns)  # issue 12
         outputs.publish(snap, rec.t0_ns, statuses(snap, 0.0), 0.0)
         for k in range(1, total + 1):
             now = (k - 1) * dt
@@ -381,6 +386,7 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
             if k % every == 0:
                 t_model = k * dt
                 stamp = rec.t0_ns + int(round(t_model * 1e9))
+                circle.tick(t_model, twin, snap, logger, stamp)  # issue 12
                 outputs.publish(snap, stamp, statuses(snap, t_model), t_model)
             if progress is not None:
                 progress(k, total)

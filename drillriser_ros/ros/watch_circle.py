@@ -197,6 +197,8 @@ class WatchCircleManager:
         self.offset = np.zeros(2)
         self._level = OK
         self.closed = False
+        #: Put the circle's wall-clock compute time in the status (off for replay).
+        self.report_compute_time = True
 
     @staticmethod
     def _spawn_pool() -> ProcessPoolExecutor:
@@ -394,8 +396,9 @@ class WatchCircleManager:
               ("red_governing", circle.non_drilling_governing[k]),
               ("circle_current_m_s", fmt(float(np.hypot(*circle.surface_current)))),
               ("circle_age_s", fmt(now - self._circle_time)),
-              ("circle_compute_s", fmt(circle.seconds)),
               ("circles_computed", str(self.circles))]
+        if self.report_compute_time:  # wall time: left out where outputs must repeat
+            kv.append(("circle_compute_s", fmt(circle.seconds)))
         if self.error:
             kv.append(("last_error", self.error))
         where = (f"offset {pos.offset:.1f} m at {math.degrees(pos.heading):.0f} deg")
@@ -530,3 +533,65 @@ def attach(node: Any) -> NodeWatchCircle | None:
         node.get_logger().error(f"watch circle disabled: {exc}")
         return None
     return wc
+
+
+class InProcessExecutor:
+    """Runs each job at once in the calling process (deterministic; for replay and tests)."""
+
+    def submit(self, fn: Callable, *args: Any) -> Future:
+        f: Future = Future()
+        f.set_result(fn(*args))
+        return f
+
+    def shutdown(self, wait: bool = True, cancel_futures: bool = False) -> None:
+        """Nothing to stop."""
+
+
+class ReplayWatchCircle:
+    """The watch circle of ``drillriser replay``: the live manager with its jobs run in
+    process at model time, so a replay gives the same circles, statuses and markers on every
+    run. Call :meth:`tick` at each output time; it works at 1 Hz of model time.
+
+    ``params`` are the node parameters of the replay (``operability.*`` keys optional).
+    """
+
+    def __init__(self, case: Case, limits: Limits, params: dict[str, Any]) -> None:
+        values = {k[len("operability."):]: params.get(k, d)
+                  for k, d in parameter_defaults().items()}
+        self.enabled = bool(values.pop("enabled"))
+        threshold = float(values.pop("offset_threshold"))
+        self.case = case
+        self.manager = WatchCircleManager(case, op.operability_from_dict(values), limits,
+                                          executor_factory=InProcessExecutor,
+                                          offset_threshold=threshold)
+        self.manager.report_compute_time = False
+        self._next = -math.inf
+        self.operating = {"riser_top_tension_ratio": case.riser.top_tension_ratio,
+                          "drillstring_top_tension_ratio": case.drillstring.top_tension_ratio,
+                          "weight_on_bit": case.drillstring.weight_on_bit}
+
+    def tick(self, now: float, twin: Any, snap: Any, logger: Any, stamp_ns: int) -> None:
+        """Observe, compute when due, and log ``riser/watch_circle`` at 1 Hz model time."""
+        if not self.enabled or now < self._next - 1e-9:
+            return
+        self._next = now + 1.0
+        m = self.manager
+        m.observe(now, snap.vessel_offset)
+        for _ in range(2):  # submit (done at once), then collect
+            m.poll(now, twin.inputs, twin.sea.current[-1], self.operating)
+        circle = m.live_circle()
+        if circle is None:
+            return
+        from builtin_interfaces.msg import Time
+
+        from . import conversions as conv
+        from .watch_circle_msgs import watch_circle_markers
+
+        sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
+        hdr = conv.header(Time(sec=int(sec), nanosec=int(nsec)), conv.FRAME_ID)
+        logger.log(TOPIC, watch_circle_markers(circle, m.offset, list(m.trail), hdr,
+                                               self.case.water_depth), stamp_ns)
+
+    def statuses(self, make: Callable, now: float) -> list[Status]:
+        """The two statuses (none when disabled)."""
+        return self.manager.statuses(make, now) if self.enabled else []
