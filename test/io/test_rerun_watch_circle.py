@@ -1,0 +1,52 @@
+"""The watch circle in Rerun: the node sink draws a ``riser/watch_circle`` MarkerArray on
+the sea surface (true scale) and in the plan-view panel."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from test_rerun_sink import read_rrd
+
+from drillriser_ros.io.case_file import load_case
+from drillriser_ros.io.rerun_watch_circle import POLAR, SURFACE
+from drillriser_ros.model import operability as op
+from drillriser_ros.model.limits import Limits
+from drillriser_ros.model.twin import Twin
+
+pytestmark = pytest.mark.io
+
+
+def test_node_sink_draws_the_circles(tmp_path):
+    from std_msgs.msg import Header
+
+    from drillriser_ros.io.rerun_sink import NodeRerunSink
+    from drillriser_ros.ros.watch_circle_msgs import watch_circle_markers
+
+    case = load_case(None, {"water_depth": 500.0, "mesh.element_length": 25.0,
+                            "environment.current.surface_speed": 0.3,
+                            "riser.top_tension_ratio": 2.5})
+    twin = Twin(case)
+    circle = op.watch_circle(twin, Limits(), op.Operability(headings=8))
+    msg = watch_circle_markers(circle, (2.0, 1.0), [(0.0, 0.0), (2.0, 1.0)],
+                               Header(frame_id="well"), case.water_depth)
+    node = SimpleNamespace(case=case, twin=twin, snapshot=twin.snapshot())
+    out = tmp_path / "wc.rrd"
+    sink = NodeRerunSink(node, out)
+    sink.on_outputs("riser/watch_circle", msg, 0)
+    sink.close()
+    temporal, _, _ = read_rrd(out)
+    strips = temporal[f"/{SURFACE}/yellow"][-1][1]["LineStrips3D:strips"][0]
+    pts = np.asarray(strips, float)
+    np.testing.assert_allclose(np.hypot(pts[:-1, 0], pts[:-1, 1]), circle.drilling,
+                               rtol=1e-6)  # float32 in Rerun
+    np.testing.assert_allclose(pts[:, 2], case.water_depth)
+    plan = np.asarray(temporal[f"/{POLAR}/red"][-1][1]["LineStrips2D:strips"][0], float)
+    np.testing.assert_allclose(np.hypot(plan[:-1, 0], plan[:-1, 1]), circle.red, rtol=1e-6)
+    red3d = np.asarray(temporal[f"/{SURFACE}/red"][-1][1]["LineStrips3D:strips"][0], float)
+    np.testing.assert_array_equal(plan[:, 0], red3d[:, 0])
+    np.testing.assert_array_equal(plan[:, 1], -red3d[:, 1])  # north up in the panel
+    vessel = temporal[f"/{POLAR}/vessel"][-1][1]["Points2D:positions"][0]
+    assert vessel == pytest.approx([2.0, -1.0])  # north up: y is -north
+    assert f"/{SURFACE}/trail" in temporal
