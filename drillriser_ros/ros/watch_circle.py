@@ -456,6 +456,30 @@ def parameter_defaults() -> dict[str, Any]:
     return out
 
 
+def _descriptor(name: str, default: Any) -> Any:
+    """A read-only ParameterDescriptor with the field's doc, unit and (finite) range."""
+    import dataclasses
+
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+
+    key = name.split(".", 1)[1]
+    meta = {f.name: f.metadata for f in dataclasses.fields(op.Operability)}.get(key) or {}
+    docs = {"enabled": "compute the watch circle and tension advice in a background process",
+            "offset_threshold": "offset change that re-runs the tension advice [m]",
+            "dynamic_allowance": "subtract the wave-frequency amplitude of each check"}
+    text = docs.get(key) or f"{meta.get('doc', key)} [{meta.get('unit', '-')}]"
+    d = ParameterDescriptor(description=f"{text} (read at start; docs/operability.md)",
+                            read_only=True)
+    lo, hi = meta.get("lo", -math.inf), meta.get("hi", math.inf)
+    if math.isfinite(lo) and math.isfinite(hi) and not isinstance(default, bool):
+        if isinstance(default, int):
+            d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+        else:
+            d.floating_point_range = [FloatingPointRange(from_value=float(lo),
+                                                         to_value=float(hi), step=0.0)]
+    return d
+
+
 class NodeWatchCircle:
     """The watch circle of a running :class:`~drillriser_ros.ros.node.TwinNode`.
 
@@ -470,7 +494,7 @@ class NodeWatchCircle:
         self.node = node
         for name, default in parameter_defaults().items():
             if not node.has_parameter(name):
-                node.declare_parameter(name, default)
+                node.declare_parameter(name, default, _descriptor(name, default))
         values = {k[len("operability."):]: node.get_parameter(k).value
                   for k in parameter_defaults()}
         self.enabled = bool(values.pop("enabled"))

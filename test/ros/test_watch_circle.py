@@ -253,3 +253,10 @@ def test_node_publishes_watch_circle_and_diagnostics(make_ros_context):
         ex.shutdown()
         node.destroy_node()
         probe.destroy_node()
+
+
+def test_mcap_logger_declares_the_topic():
+    from drillriser_ros.io.mcap_log import twin_topics
+
+    type_name, _ = twin_topics()[wc.TOPIC]
+    assert type_name == "visualization_msgs/msg/MarkerArray"
