@@ -536,7 +536,11 @@ class NodeWatchCircle:
         hdr = conv.header(node.get_clock().now().to_msg(), node.frame_id)
         msg = watch_circle_markers(circle, m.offset, list(m.trail), hdr,
                                    node.case.water_depth)
-        node._publish(self.pub, TOPIC, msg, node._stamp_ns())
+        publish = getattr(node, "_publish", None)  # the node's publish-and-record path
+        if publish is None:
+            self.pub.publish(msg)
+        else:
+            publish(self.pub, TOPIC, msg, node.get_clock().now().nanoseconds)
 
     def _statuses(self) -> list[Status]:
         if not self.enabled:
