@@ -55,16 +55,19 @@ def main() -> None:
         t0 = time.perf_counter()
         twin = Twin(case)
         t_build = time.perf_counter() - t0
-        times, adv = [], []
+        times, adv, cpu = [], [], []
         circle = None
         for _ in range(args.runs):
+            c0 = time.process_time()
             circle = op.watch_circle(twin, Limits(), settings)
+            cpu.append(time.process_time() - c0)
             times.append(circle.seconds)
             adv.append(op.tension_advice(twin, Limits(), settings, (30.0, 0.0), 2.0).seconds)
         assert circle is not None
         med = statistics.median(times)
         print(f"{label}: {twin.structure.nodes} node levels, {args.headings} headings x 2 modes: "
-              f"circle median {med:.2f} s (runs {', '.join(f'{t:.2f}' for t in times)}), "
+              f"circle median {med:.2f} s wall (runs {', '.join(f'{t:.2f}' for t in times)}; "
+              f"CPU median {statistics.median(cpu):.2f} s), "
               f"{circle.solves} static solves ({1e3 * med / circle.solves:.1f} ms each, "
               f"{circle.iterations / circle.solves:.1f} Newton iterations), twin build "
               f"{t_build:.2f} s, tension advisory median {statistics.median(adv):.2f} s; "
