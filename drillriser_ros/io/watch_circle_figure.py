@@ -68,17 +68,20 @@ def watch_circle_figure(path: str | Path, circle: WatchCircle, title: str) -> Pa
         mid = circle.headings[0] + 0.5 * (i0 + i1) * dth
         r = float(circle.drilling[(i0 + i1) // 2 % n])
         ax.text(mid, min(r + 0.09 * r_top, 0.95 * r_top), SHORT.get(g, g),
-                ha="center", va="center", fontsize=7, color="0.25")
+                ha="center", va="center", fontsize=7, color="0.2",
+                bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none",
+                      "alpha": 0.8})
         if len(circle.drilling_governing) > 1:
             ax.plot([circle.headings[0] + (i0 - 0.5) * dth] * 2, [0, r_top], color="0.85",
                     lw=0.6, zorder=0)
     cx, cy = circle.surface_current
     speed = math.hypot(cx, cy)
-    if speed > 0:
-        ax.annotate("", xy=(math.atan2(cy, cx), 0.9 * r_top), xytext=(0, 0),
-                    arrowprops={"arrowstyle": "->", "color": "tab:blue", "lw": 1.5})
-        ax.text(math.atan2(cy, cx), 0.97 * r_top, f"current {speed:.2f} m/s",
-                color="tab:blue", fontsize=8, ha="center")
+    if speed > 0:  # an arrow in the outer ring along the current's direction of travel
+        d = math.atan2(cy, cx)
+        ax.annotate("", xy=(d, 0.97 * r_top), xytext=(d, 0.82 * r_top),
+                    arrowprops={"arrowstyle": "-|>", "color": "tab:blue", "lw": 1.8})
+        ax.text(d + 0.09, 0.86 * r_top, f"current\n{speed:.2f} m/s", color="tab:blue",
+                fontsize=7, ha="center", va="center")
     ax.set_title(f"{title}: watch circle [m] (heading of the offset, deg CCW from east)",
                  fontsize=9)
     ax.legend(loc="lower left", bbox_to_anchor=(-0.12, -0.14), fontsize=7, frameon=False)
