@@ -205,15 +205,26 @@ class StaticProbe:
         self.iterations = 0
         self.failures = 0
         self._cache: list[tuple[NDArray, NDArray, Snapshot]] = []
+        self._seed: NDArray | None = None
+        #: The first solution found (e.g. to seed the next probe of the same twin).
+        self.first_solution: NDArray | None = None
         self.reset()
 
     def reset(self) -> None:
         """Forget every solution (after the structure or the current changed)."""
         self._cache = []
 
+    def seed(self, u: NDArray | None) -> None:
+        """Start the first solve from ``u`` (a displacement vector of this structure, e.g.
+        an earlier equilibrium); ignored when None, of another size or not finite."""
+        n = self.twin.structure.ndof
+        if u is not None and np.shape(u) == (n,) and np.all(np.isfinite(u)):
+            self._seed = np.asarray(u, float).copy()
+
     def _guess(self, offset: NDArray) -> NDArray:
         if not self._cache:
-            return np.zeros(self.twin.structure.ndof)
+            return self._seed if self._seed is not None else \
+                np.zeros(self.twin.structure.ndof)
         d = [float(np.hypot(*(o - offset))) for o, _, _ in self._cache]
         return self._cache[int(np.argmin(d))][1]
 
@@ -241,6 +252,8 @@ class StaticProbe:
                                  f"{off[1]:.2f}) m") from None
         self.iterations += its
         snap = snapshot(tw.case, s, 0.0, u, forces)
+        if self.first_solution is None:
+            self.first_solution = u
         self._cache.append((off, u, snap))
         if len(self._cache) > self.keep:
             self._cache.pop(0)
@@ -266,38 +279,72 @@ class LimitOffset:
     at_zero: bool = False
 
 
-Evaluator = Callable[[float], tuple[float, str]]
+#: g(r) -> {check: utilisation - 1} at offset r along a heading.
+Evaluator = Callable[[float], dict[str, float]]
+
+
+def _root_estimate(pts: list[tuple[float, dict[str, float]]], lo: float) -> float | None:
+    """Where the first check is predicted to reach its limit beyond ``lo``: per check, the
+    linear extrapolation through its two evaluations at the largest offsets (only checks
+    whose utilisation rises there); the smallest such root, or None."""
+    if len(pts) < 2:
+        return None
+    (r1, a), (r2, b) = sorted(pts, key=lambda p: p[0])[-2:]
+    if r2 <= r1:
+        return None
+    best = None
+    for name, v2 in b.items():
+        v1 = a.get(name, math.nan)
+        if not (math.isfinite(v1) and math.isfinite(v2)) or v2 <= v1:
+            continue
+        root = r2 + (r2 - r1) * (-v2) / (v2 - v1)
+        if root > lo and (best is None or root < best):
+            best = root
+    return best
 
 
 def _search(g: Evaluator, r_max: float, tol: float, guess: float | None,
-            g0: tuple[float, str]) -> tuple[float, str, tuple[float, float], bool]:
-    """Smallest r in [0, r_max] with g(r) >= 0 (g = utilisation - 1 of the governing check).
+            known: Sequence[tuple[float, dict[str, float]]] = ()
+            ) -> tuple[float, str, tuple[float, float], bool]:
+    """Smallest r in [0, r_max] where some check reaches its limit (g(r)[check] >= 0).
 
-    Bracketing outward from 0, then bisection until the bracket [lo, hi] (g(lo) < 0 <=
-    g(hi)) is at most ``tol`` wide. The trial points are placed by linear interpolation of
-    g (secant / regula falsi) and straddle the predicted root by +-tol/4 so that a good
-    prediction closes the bracket in two solves; a plain bisection (or, before a bracket
-    exists, a doubling step outward) is taken whenever the prediction is unavailable or
-    does not shrink the bracket enough. ``guess`` (e.g. the neighbouring heading's limit)
-    is the first prediction. Returns (lo, governing check at hi, (lo, hi), failed at 0).
+    Bracketing outward from 0, then bisection until the bracket [lo, hi] (every check
+    within its limit at lo, one beyond at hi) is at most ``tol`` wide. Trial points are
+    placed by linear interpolation of the checks' utilisations (per check, so a constant
+    check that happens to be the largest does not hide a rising one) and straddle the
+    predicted root by +-tol/4, so that a good prediction closes the bracket in two solves;
+    a plain bisection (or, before a bracket exists, a doubling step outward) is taken
+    whenever no prediction is available or it does not halve the bracket. ``guess`` (e.g.
+    the neighbouring heading's limit) is the first prediction; ``known`` are evaluations
+    (r, g(r)) made already on this heading (e.g. by the other mode's search). Returns (lo,
+    the check beyond its limit at hi, (lo, hi), failed at 0).
     """
-    v0, name0 = g0
+    def worst(vals: dict[str, float]) -> tuple[float, str]:
+        name = max(vals, key=lambda k: vals[k])
+        return vals[name], name
+
+    vals_lo: dict[str, float] = g(0.0)
+    v0, name0 = worst(vals_lo)
     if v0 >= 0.0:
         return 0.0, name0, (0.0, 0.0), True
-    lo, g_lo = 0.0, v0
-    hi, g_hi, name_hi = math.nan, math.nan, NO_LIMIT
-    pts: list[tuple[float, float]] = [(0.0, v0)]
+    lo, hi, name_hi = 0.0, math.nan, NO_LIMIT
+    vals_hi: dict[str, float] = {}
+    pts: list[tuple[float, dict[str, float]]] = [(0.0, vals_lo)]
     step = max(0.02 * r_max, tol)
 
-    def probe(r: float) -> None:
-        nonlocal lo, g_lo, hi, g_hi, name_hi
-        v, name = g(r)
-        pts.append((r, v))
+    def take(r: float, vals: dict[str, float]) -> None:
+        nonlocal lo, hi, name_hi, vals_lo, vals_hi
+        v, name = worst(vals)
         if v >= 0.0:
             if math.isnan(hi) or r < hi:
-                hi, g_hi, name_hi = r, v, name
+                hi, name_hi, vals_hi = r, name, vals
         elif r > lo and (math.isnan(hi) or r < hi):
-            lo, g_lo = r, v
+            lo, vals_lo = r, vals
+        if math.isnan(hi) or r <= hi:
+            pts.append((r, vals))
+
+    def probe(r: float) -> None:
+        take(r, g(r))
 
     def straddle(r: float) -> None:
         top = r_max if math.isnan(hi) else hi
@@ -307,24 +354,30 @@ def _search(g: Evaluator, r_max: float, tol: float, guess: float | None,
             if not math.isnan(hi) and hi - lo <= tol:
                 return
 
+    for r, vals in sorted(known, key=lambda p: p[0]):
+        if 0.0 < r <= r_max:
+            take(r, vals)
     predicted = guess if guess and 0 < guess < r_max else None
+    if predicted is None and math.isnan(hi):
+        predicted = _root_estimate(pts, lo)
     while math.isnan(hi):
         if lo >= r_max:
             return r_max, NO_LIMIT, (r_max, math.inf), False
         n_before = len(pts)
         if predicted is not None and lo < predicted < r_max:
             straddle(predicted)
-        if len(pts) == n_before:  # no usable prediction: step outward
+        if len(pts) == n_before and math.isnan(hi):  # no usable prediction: step outward
             probe(min(lo + step, r_max))
             step *= 2.0
-        predicted = None
-        (r1, v1), (r2, v2) = sorted(pts[-2:])
-        if v2 > v1 and math.isnan(hi):  # rising: extrapolate to the root (at most 4 steps)
-            predicted = min(r2 + (r2 - r1) * (-v2) / (v2 - v1), r2 + 4 * step)
+        est = _root_estimate(pts, lo)
+        predicted = None if est is None else min(est, lo + 4 * step)
     while hi - lo > tol:
         width = hi - lo
-        r = lo + width * (-g_lo) / (g_hi - g_lo) if math.isfinite(g_hi) and g_hi > g_lo \
-            else 0.5 * (lo + hi)
+        a, b = vals_lo.get(name_hi, math.nan), vals_hi.get(name_hi, math.nan)
+        if math.isfinite(a) and math.isfinite(b) and b > a:
+            r = lo + width * (-a) / (b - a)
+        else:
+            r = 0.5 * (lo + hi)
         straddle(min(max(r, lo + tol / 4), hi - tol / 4))
         if hi - lo > 0.5 * width and hi - lo > tol:  # slow progress: bisect as well
             probe(0.5 * (lo + hi))
@@ -392,7 +445,7 @@ class WatchCircle:
 def _evaluator(case: Case, probe: StaticProbe, ctxs: dict[str, CheckContext],
                lims: dict[str, Limits], direction: NDArray, mode: str,
                memo: dict[float, dict[str, dict[str, float]]]) -> Evaluator:
-    def g(r: float) -> tuple[float, str]:
+    def g(r: float) -> dict[str, float]:
         key = round(r, 9)
         if key not in memo:
             try:
@@ -402,14 +455,14 @@ def _evaluator(case: Case, probe: StaticProbe, ctxs: dict[str, CheckContext],
             else:
                 memo[key] = {m: check_utilisations(case, snap, ctxs[m], lims[m])
                              for m in MODES}
-        name, u = governing(memo[key][mode])
-        return u - 1.0, name
+        return {k: u - 1.0 for k, u in memo[key][mode].items()}
     return g
 
 
 def watch_circle(twin, limits: Limits, settings: Operability, drift_speed: float | None = None,
                  allowance: dict[str, float] | None = None,
-                 progress: Callable[[int, int], None] | None = None) -> WatchCircle:
+                 progress: Callable[[int, int], None] | None = None,
+                 probe: StaticProbe | None = None) -> WatchCircle:
     """Yellow and red circles of ``twin`` at its present current and operating values.
 
     Parameters
@@ -427,10 +480,15 @@ def watch_circle(twin, limits: Limits, settings: Operability, drift_speed: float
         Wave-frequency amplitude per check (see :func:`dynamic_allowance`).
     progress
         Called as ``progress(done_headings, headings)``.
+    probe
+        The :class:`StaticProbe` to solve with (default: a new one, seeded with the
+        twin's present displacements, which start the zero-offset solve).
     """
     t0 = time.perf_counter()
     case = twin.case
-    probe = StaticProbe(twin)
+    if probe is None:
+        probe = StaticProbe(twin)
+        probe.seed(twin.state.u)
     lims = {m: replace(limits, mode=m) for m in MODES}
     ctxs = {m: check_context(case, twin.structure, lims[m], allowance) for m in MODES}
     n = int(settings.headings)
@@ -448,7 +506,9 @@ def watch_circle(twin, limits: Limits, settings: Operability, drift_speed: float
             done = [x.offset for x in result[m]]
             guess = None if not done else (done[-1] if len(done) < 2 else
                                            2 * done[-1] - done[-2])
-            off, name, br, at0 = _search(g, r_max, tol, guess, g(0.0))
+            known = [(r, {k: u - 1.0 for k, u in us[m].items()})
+                     for r, us in memo.items() if r > 0.0]
+            off, name, br, at0 = _search(g, r_max, tol, guess, known)
             result[m].append(LimitOffset(float(th), off, name, br, at0))
         if progress is not None:
             progress(k + 1, n)
@@ -477,7 +537,7 @@ def limit_offset(twin, limits: Limits, heading: float, settings: Operability,
     memo: dict[float, dict[str, dict[str, float]]] = {}
     g = _evaluator(case, probe, ctxs, lims, direction, limits.mode, memo)
     off, name, br, at0 = _search(g, settings.max_offset_fraction * case.water_depth,
-                                 settings.tolerance, guess, g(0.0))
+                                 settings.tolerance, guess)
     return LimitOffset(float(heading), off, name, br, at0)
 
 
@@ -593,13 +653,15 @@ class TensionAdvice:
 
 
 def tension_advice(twin, limits: Limits, settings: Operability,
-                   offset: NDArray | Sequence[float], present_ratio: float) -> TensionAdvice:
+                   offset: NDArray | Sequence[float], present_ratio: float,
+                   seed: NDArray | None = None) -> TensionAdvice:
     """Bisect the riser top-tension ratio for the mean flex-joint angles at ``offset``.
 
     The twin's riser top tension is set with ``twin.set_operating`` during the search and
     put back to ``present_ratio`` afterwards; the twin's state is not used. Angles are
     assumed to fall as tension rises (checked at both ends of the range: a range where
-    the top of it is not enough reports inf).
+    the top of it is not enough reports inf). ``seed`` starts the first solve (default:
+    the twin's present displacements).
     """
     t0 = time.perf_counter()
     case = twin.case
@@ -609,6 +671,7 @@ def tension_advice(twin, limits: Limits, settings: Operability,
     tsr, tmin = case_minimum_top_tension(case, drilling)
     solves = 0
     probe = StaticProbe(twin, keep=1)  # warm start: the last tension's solution
+    probe.seed(twin.state.u if seed is None else seed)
 
     def angles_at(ratio: float) -> tuple[float, float, float]:
         nonlocal solves

@@ -86,6 +86,7 @@ class CircleResult:
 # ---------------------------------------------------------------- the worker side
 _TWINS: dict[Any, Any] = {}
 _ALLOWANCE: dict[Any, dict[str, float]] = {}
+_SEEDS: dict[Any, Any] = {}
 
 
 def _init_worker(nice: int) -> None:
@@ -133,9 +134,14 @@ def compute_job(job: CircleJob) -> CircleResult:
                             period=s.wave_period, direction=s.wave_direction)))
                     _ALLOWANCE[key] = op.dynamic_allowance(live, job.settings.dynamic_periods)
                 allowance = _ALLOWANCE[key]
-            circle = op.watch_circle(twin, job.limits, job.settings, allowance=allowance)
+            probe = op.StaticProbe(twin)
+            probe.seed(_SEEDS.get(ccase))  # the last job's zero-offset equilibrium
+            circle = op.watch_circle(twin, job.limits, job.settings, allowance=allowance,
+                                     probe=probe)
+            _SEEDS.clear()
+            _SEEDS[ccase] = probe.first_solution
         advice = op.tension_advice(twin, job.limits, job.settings, job.offset,
-                                   job.riser_top_tension_ratio)
+                                   job.riser_top_tension_ratio, seed=_SEEDS.get(ccase))
         return CircleResult(job.job_id, circle, advice, "", time.perf_counter() - t0)
     except Exception as exc:  # noqa: BLE001 - reported in the diagnostics, never raised
         text = str(exc).splitlines()[0] if str(exc) else ""

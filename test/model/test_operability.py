@@ -24,8 +24,8 @@ def _search(fn, r_max=400.0, tol=0.25, guess=None):
 
     def g(r):
         calls.append(r)
-        return fn(r), "check"
-    return op._search(g, r_max, tol, guess, g(0.0)), calls
+        return {"check": fn(r), "constant": -0.2}
+    return op._search(g, r_max, tol, guess), calls
 
 
 @pytest.mark.parametrize("root", [0.3, 7.0, 37.3, 212.0, 399.9])
@@ -55,7 +55,7 @@ def test_search_with_a_good_guess_takes_few_solves():
     """A guess within the bracket width closes the bracket in two evaluations (+ zero)."""
     (lo, _, (a, b), _), calls = _search(lambda r: r / 50.0 - 1.0, guess=50.05)
     assert a <= 50.0 <= b and b - a <= 0.25
-    assert len(calls) == 3
+    assert len(calls) == 3  # zero and the two points straddling the guess
 
 
 def test_settings_errors_name_the_key():
