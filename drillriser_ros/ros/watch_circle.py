@@ -84,14 +84,8 @@ class CircleResult:
 
 
 # ---------------------------------------------------------------- the worker side
-_TWINS: dict[Any, Any] = {}
-_ALLOWANCE: dict[Any, dict[str, float]] = {}
-_SEEDS: dict[Any, Any] = {}
-
-
 def _init_worker(nice: int) -> None:
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
+    """Lower the worker's priority so the engine keeps its core on a busy machine."""
     if nice and hasattr(os, "nice"):
         try:
             os.nice(nice)
@@ -99,54 +93,75 @@ def _init_worker(nice: int) -> None:
             pass
 
 
-def compute_job(job: CircleJob) -> CircleResult:
-    """Run one job (in the worker process; also callable in-process, e.g. by tests).
+class Worker:
+    """Runs jobs, keeping one twin per case, the last zero-offset equilibrium (the next
+    job's first guess) and the dynamic allowance of the last sea state.
 
-    The worker keeps one twin per case (built on the circle's mesh) and moves it to the
-    job's inputs and operating values; failures come back as ``error``, never raised.
+    A job's result depends on the jobs before it only through these guesses (to the
+    static solver's tolerance), so a sequence of jobs on a fresh worker always gives the
+    same results: replay uses its own worker for that reason.
     """
-    from ..model.twin import Twin
 
-    t0 = time.perf_counter()
-    try:
-        ccase = op.circle_case(job.case, job.settings)
-        twin = _TWINS.get(ccase)
-        if twin is None:
-            _TWINS.clear()
-            twin = _TWINS[ccase] = Twin(ccase, start_static=False)
-        twin.set_operating(riser_top_tension_ratio=job.riser_top_tension_ratio,
-                           drillstring_top_tension_ratio=job.drillstring_top_tension_ratio,
-                           weight_on_bit=job.weight_on_bit)
+    def __init__(self) -> None:
+        self._twins: dict[Any, Any] = {}
+        self._allowance: dict[Any, dict[str, float]] = {}
+        self._seeds: dict[Any, Any] = {}
+
+    def __call__(self, job: CircleJob) -> CircleResult:
+        """Run one job; failures come back as ``error``, never raised."""
+        from ..model.twin import Twin
+
+        t0 = time.perf_counter()
+        try:
+            ccase = op.circle_case(job.case, job.settings)
+            twin = self._twins.get(ccase)
+            if twin is None:
+                self._twins.clear()
+                twin = self._twins[ccase] = Twin(ccase, start_static=False)
+            twin.set_operating(
+                riser_top_tension_ratio=job.riser_top_tension_ratio,
+                drillstring_top_tension_ratio=job.drillstring_top_tension_ratio,
+                weight_on_bit=job.weight_on_bit)
+            s = job.inputs
+            twin.set_inputs(current_velocity=s.current_velocity, wind_velocity=s.wind_velocity,
+                            current_profile=np.asarray(s.current_profile, float).reshape(-1, 3),
+                            wave=(s.wave_height, s.wave_period, s.wave_direction))
+            circle = None
+            if job.circle:
+                probe = op.StaticProbe(twin)
+                probe.seed(self._seeds.get(ccase))  # the last job's zero-offset equilibrium
+                circle = op.watch_circle(twin, job.limits, job.settings,
+                                         allowance=self._dynamic(job, ccase), probe=probe)
+                self._seeds = {ccase: probe.first_solution}
+            advice = op.tension_advice(twin, job.limits, job.settings, job.offset,
+                                       job.riser_top_tension_ratio,
+                                       seed=self._seeds.get(ccase))
+            return CircleResult(job.job_id, circle, advice, "", time.perf_counter() - t0)
+        except Exception as exc:  # noqa: BLE001 - reported in the diagnostics, never raised
+            text = str(exc).splitlines()[0] if str(exc) else ""
+            return CircleResult(job.job_id, None, None, f"{type(exc).__name__}: {text}",
+                                time.perf_counter() - t0)
+
+    def _dynamic(self, job: CircleJob, ccase: Case) -> dict[str, float] | None:
+        if not job.settings.dynamic_allowance:
+            return None
         s = job.inputs
-        twin.set_inputs(current_velocity=s.current_velocity, wind_velocity=s.wind_velocity,
-                        current_profile=np.asarray(s.current_profile, float).reshape(-1, 3),
-                        wave=(s.wave_height, s.wave_period, s.wave_direction))
-        circle = None
-        if job.circle:
-            allowance = None
-            if job.settings.dynamic_allowance:
-                key = (ccase, s, job.riser_top_tension_ratio, job.settings.dynamic_periods)
-                if key not in _ALLOWANCE:
-                    _ALLOWANCE.clear()
-                    live = replace(ccase, environment=replace(
-                        ccase.environment, wave=replace(
-                            ccase.environment.wave, height=s.wave_height,
-                            period=s.wave_period, direction=s.wave_direction)))
-                    _ALLOWANCE[key] = op.dynamic_allowance(live, job.settings.dynamic_periods)
-                allowance = _ALLOWANCE[key]
-            probe = op.StaticProbe(twin)
-            probe.seed(_SEEDS.get(ccase))  # the last job's zero-offset equilibrium
-            circle = op.watch_circle(twin, job.limits, job.settings, allowance=allowance,
-                                     probe=probe)
-            _SEEDS.clear()
-            _SEEDS[ccase] = probe.first_solution
-        advice = op.tension_advice(twin, job.limits, job.settings, job.offset,
-                                   job.riser_top_tension_ratio, seed=_SEEDS.get(ccase))
-        return CircleResult(job.job_id, circle, advice, "", time.perf_counter() - t0)
-    except Exception as exc:  # noqa: BLE001 - reported in the diagnostics, never raised
-        text = str(exc).splitlines()[0] if str(exc) else ""
-        return CircleResult(job.job_id, None, None, f"{type(exc).__name__}: {text}",
-                            time.perf_counter() - t0)
+        key = (ccase, s, job.riser_top_tension_ratio, job.settings.dynamic_periods)
+        if key not in self._allowance:
+            self._allowance.clear()
+            live = replace(ccase, environment=replace(ccase.environment, wave=replace(
+                ccase.environment.wave, height=s.wave_height, period=s.wave_period,
+                direction=s.wave_direction)))
+            self._allowance[key] = op.dynamic_allowance(live, job.settings.dynamic_periods)
+        return self._allowance[key]
+
+
+_WORKER = Worker()
+
+
+def compute_job(job: CircleJob) -> CircleResult:
+    """Run one job on this process's :class:`Worker` (the worker process's entry point)."""
+    return _WORKER(job)
 
 
 # ---------------------------------------------------------------- the node side
@@ -570,11 +585,15 @@ def attach(node: Any) -> NodeWatchCircle | None:
 
 
 class InProcessExecutor:
-    """Runs each job at once in the calling process (deterministic; for replay and tests)."""
+    """Runs each job at once in the calling process on its own :class:`Worker`
+    (deterministic: the results depend only on the jobs it was given; for replay)."""
+
+    def __init__(self) -> None:
+        self.worker = Worker()
 
     def submit(self, fn: Callable, *args: Any) -> Future:
         f: Future = Future()
-        f.set_result(fn(*args))
+        f.set_result(self.worker(*args) if fn is compute_job else fn(*args))
         return f
 
     def shutdown(self, wait: bool = True, cancel_futures: bool = False) -> None:

@@ -195,7 +195,7 @@ def test_spawned_worker_returns_the_in_process_result(case):
         m._submit(0.0, job, _current(job.inputs))
         assert m.wait(120.0)
         assert m._collect(1.0), m.error
-        ref = wc.compute_job(job)
+        ref = wc.Worker()(job)  # a fresh worker, as the spawned one is
         np.testing.assert_array_equal(m.circle.drilling, ref.circle.drilling)
         assert m.advice.required == ref.advice.required
     finally:
