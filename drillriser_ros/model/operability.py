@@ -692,15 +692,28 @@ def tension_advice(twin, limits: Limits, settings: Operability,
                 return up, "upper_flex_joint_mean_angle", t
             return low, "lower_flex_joint_mean_angle", t
 
-        lo, hi = settings.tension_ratio_min, settings.tension_ratio_max
-        a_hi, name_hi, t_hi = worst(hi)
-        a_lo, name_lo, t_lo = worst(lo)
-        if a_hi > alpha:
-            req, req_ratio, name = math.inf, math.inf, name_hi
-        elif a_lo <= alpha:
-            req, req_ratio, name = t_lo, lo, name_lo
-        else:
-            name = name_hi
+        def search() -> tuple[float, float, str]:
+            """(required tension [N], its ratio, governing joint)."""
+            lo, hi = settings.tension_ratio_min, settings.tension_ratio_max
+            name_p = ("upper_flex_joint_mean_angle" if up0 >= low0 else
+                      "lower_flex_joint_mean_angle")
+            inside = lo < present_ratio < hi
+            if inside and max(up0, low0) <= alpha:  # enough now: the answer is below
+                top = (present_ratio, t_present, name_p)
+            else:
+                a, nm, t = worst(hi)
+                if a > alpha:
+                    return math.inf, math.inf, nm
+                top = (hi, t, nm)
+            if inside and max(up0, low0) > alpha:  # not enough now: the answer is above
+                bottom = present_ratio
+            else:
+                a, nm, t = worst(lo)
+                if a <= alpha:
+                    return t, lo, nm
+                bottom = lo
+            hi, t_hi, name = top
+            lo = bottom
             while hi - lo > settings.tension_tolerance * hi:
                 mid = 0.5 * (lo + hi)
                 a, nm, t = worst(mid)
@@ -708,7 +721,9 @@ def tension_advice(twin, limits: Limits, settings: Operability,
                     hi, t_hi, name = mid, t, nm
                 else:
                     lo = mid
-            req, req_ratio = t_hi, hi
+            return t_hi, hi, name
+
+        req, req_ratio, name = search()
     finally:
         twin.set_operating(riser_top_tension_ratio=present_ratio)
     return TensionAdvice(tsr, tmin, case.fluids.mud_density, float(req), float(req_ratio), name,
