@@ -24,6 +24,7 @@ from pathlib import Path  # noqa: E402
 
 from drillriser_ros.io.case_file import load_case  # noqa: E402
 from drillriser_ros.model import operability as op  # noqa: E402
+from drillriser_ros.model import tension_advice as ta  # noqa: E402
 from drillriser_ros.model.limits import Limits  # noqa: E402
 from drillriser_ros.model.twin import Twin  # noqa: E402
 
@@ -62,7 +63,7 @@ def main() -> None:
             circle = op.watch_circle(twin, Limits(), settings)
             cpu.append(time.process_time() - c0)
             times.append(circle.seconds)
-            adv.append(op.tension_advice(twin, Limits(), settings, (30.0, 0.0), 2.0).seconds)
+            adv.append(ta.tension_advice(twin, Limits(), settings, (30.0, 0.0), 2.0).seconds)
         assert circle is not None
         med = statistics.median(times)
         print(f"{label}: {twin.structure.nodes} node levels, {args.headings} headings x 2 modes: "

@@ -21,6 +21,7 @@ from ..errors import UserError
 from ..io.case_file import load_case, parse_overrides
 from ..io.tables import write_csv, write_json
 from ..model import operability as op
+from ..model import tension_advice as ta
 from ..model.limits import MODES, Limits
 from ..model.twin import Twin
 from . import _common
@@ -94,7 +95,7 @@ def circle_summary(circle: op.WatchCircle) -> dict[str, Any]:
     return out
 
 
-def advice_summary(a: op.TensionAdvice) -> dict[str, Any]:
+def advice_summary(a: ta.TensionAdvice) -> dict[str, Any]:
     """Summary entries of the tension advisory."""
     return {"offset_m": list(a.offset), "mud_density_kg_m3": a.mud_density,
             "api_minimum_top_tension_N": a.api_minimum,
@@ -134,7 +135,7 @@ def run(args: argparse.Namespace) -> int:
         circle = op.watch_circle(twin, limits, settings, allowance=allowance,
                                  progress=progress)
         offset = (case.vessel.offset_x, case.vessel.offset_y)
-        advice = op.tension_advice(twin, limits, settings, offset,
+        advice = ta.tension_advice(twin, limits, settings, offset,
                                    case.riser.top_tension_ratio)
     except _common.ENGINE_FAILURES as exc:
         return _common.engine_failure(NAME, exc)

@@ -12,29 +12,40 @@ submits a new job at start and whenever the sea state moved past the thresholds
 re-runs the (fast) tension advisory alone. Nothing here blocks: the engine and the
 publishers never wait for a circle.
 
-No rclpy import here (the worker imports this module); messages are built by
-:mod:`.watch_circle_msgs`; :func:`attach` wires it into a running node.
+The jobs themselves are :mod:`.watch_circle_worker` (what the worker process imports);
+messages are built by :mod:`.watch_circle_msgs`; :func:`attach` wires it all into a
+running node and :class:`ReplayWatchCircle` into ``drillriser replay``. No rclpy import at
+module level.
 """
 
 from __future__ import annotations
 
 import math
 import multiprocessing
-import os
 import time
 from collections import deque
 from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
+from ..model import drift_off as drift
 from ..model import operability as op
+from ..model import tension_advice as ta
 from ..model.config import Case
 from ..model.environment import SeaInputs
 from ..model.limits import ERROR, OK, WARN, Limits, level_from_utilisation
 from .diagnostics import Status, fmt
+from .watch_circle_worker import (
+    WORKER_NICE,
+    CircleJob,
+    CircleResult,
+    Worker,
+    _init_worker,
+    compute_job,
+)
 
 #: Topic of the watch-circle markers.
 TOPIC = "riser/watch_circle"
@@ -43,125 +54,11 @@ CIRCLE_CHECK = "watch_circle"
 TENSION_CHECK = "tension_advice"
 #: Message of the red-circle ERROR (distinct from the yellow one).
 DISCONNECT = "disconnect point reached"
-#: Niceness added to the worker process (the engine keeps priority on a busy machine).
-WORKER_NICE = 10
 #: Offset trail: one point every TRAIL_PERIOD s, at most TRAIL_POINTS points.
 TRAIL_PERIOD = 2.0
 TRAIL_POINTS = 300
 #: Below this surface current speed the current direction is not compared [m/s].
 CALM_CURRENT = 0.05
-
-
-@dataclass(frozen=True)
-class CircleJob:
-    """Everything the worker needs (picklable)."""
-
-    job_id: int
-    case: Case
-    inputs: SeaInputs
-    #: Operating values: riser and drillstring top tension ratios [-], weight on bit [N].
-    riser_top_tension_ratio: float
-    drillstring_top_tension_ratio: float
-    weight_on_bit: float
-    #: Vessel offset (east, north) [m] of the tension advisory.
-    offset: tuple[float, float]
-    limits: Limits
-    settings: op.Operability
-    #: Compute the circle (False: the tension advisory only).
-    circle: bool = True
-
-
-@dataclass(frozen=True)
-class CircleResult:
-    """What the worker returns."""
-
-    job_id: int
-    circle: op.WatchCircle | None
-    advice: op.TensionAdvice | None
-    #: Empty, or one line describing why the job failed.
-    error: str = ""
-    seconds: float = 0.0
-
-
-# ---------------------------------------------------------------- the worker side
-def _init_worker(nice: int) -> None:
-    """Lower the worker's priority so the engine keeps its core on a busy machine."""
-    if nice and hasattr(os, "nice"):
-        try:
-            os.nice(nice)
-        except OSError:
-            pass
-
-
-class Worker:
-    """Runs jobs, keeping one twin per case, the last zero-offset equilibrium (the next
-    job's first guess) and the dynamic allowance of the last sea state.
-
-    A job's result depends on the jobs before it only through these guesses (to the
-    static solver's tolerance), so a sequence of jobs on a fresh worker always gives the
-    same results: replay uses its own worker for that reason.
-    """
-
-    def __init__(self) -> None:
-        self._twins: dict[Any, Any] = {}
-        self._allowance: dict[Any, dict[str, float]] = {}
-        self._seeds: dict[Any, Any] = {}
-
-    def __call__(self, job: CircleJob) -> CircleResult:
-        """Run one job; failures come back as ``error``, never raised."""
-        from ..model.twin import Twin
-
-        t0 = time.perf_counter()
-        try:
-            ccase = op.circle_case(job.case, job.settings)
-            twin = self._twins.get(ccase)
-            if twin is None:
-                self._twins.clear()
-                twin = self._twins[ccase] = Twin(ccase, start_static=False)
-            twin.set_operating(
-                riser_top_tension_ratio=job.riser_top_tension_ratio,
-                drillstring_top_tension_ratio=job.drillstring_top_tension_ratio,
-                weight_on_bit=job.weight_on_bit)
-            s = job.inputs
-            twin.set_inputs(current_velocity=s.current_velocity, wind_velocity=s.wind_velocity,
-                            current_profile=np.asarray(s.current_profile, float).reshape(-1, 3),
-                            wave=(s.wave_height, s.wave_period, s.wave_direction))
-            circle = None
-            if job.circle:
-                probe = op.StaticProbe(twin)
-                probe.seed(self._seeds.get(ccase))  # the last job's zero-offset equilibrium
-                circle = op.watch_circle(twin, job.limits, job.settings,
-                                         allowance=self._dynamic(job, ccase), probe=probe)
-                self._seeds = {ccase: probe.first_solution}
-            advice = op.tension_advice(twin, job.limits, job.settings, job.offset,
-                                       job.riser_top_tension_ratio,
-                                       seed=self._seeds.get(ccase))
-            return CircleResult(job.job_id, circle, advice, "", time.perf_counter() - t0)
-        except Exception as exc:  # noqa: BLE001 - reported in the diagnostics, never raised
-            text = str(exc).splitlines()[0] if str(exc) else ""
-            return CircleResult(job.job_id, None, None, f"{type(exc).__name__}: {text}",
-                                time.perf_counter() - t0)
-
-    def _dynamic(self, job: CircleJob, ccase: Case) -> dict[str, float] | None:
-        if not job.settings.dynamic_allowance:
-            return None
-        s = job.inputs
-        key = (ccase, s, job.riser_top_tension_ratio, job.settings.dynamic_periods)
-        if key not in self._allowance:
-            self._allowance.clear()
-            live = replace(ccase, environment=replace(ccase.environment, wave=replace(
-                ccase.environment.wave, height=s.wave_height, period=s.wave_period,
-                direction=s.wave_direction)))
-            self._allowance[key] = op.dynamic_allowance(live, job.settings.dynamic_periods)
-        return self._allowance[key]
-
-
-_WORKER = Worker()
-
-
-def compute_job(job: CircleJob) -> CircleResult:
-    """Run one job on this process's :class:`Worker` (the worker process's entry point)."""
-    return _WORKER(job)
 
 
 # ---------------------------------------------------------------- the node side
@@ -202,7 +99,7 @@ class WatchCircleManager:
         self._job_id = 0
         #: The latest circle and tension advice, and the job each came from.
         self.circle: op.WatchCircle | None = None
-        self.advice: op.TensionAdvice | None = None
+        self.advice: ta.TensionAdvice | None = None
         self.circle_job: CircleJob | None = None
         self.advice_job: CircleJob | None = None
         self.error = ""
@@ -212,7 +109,7 @@ class WatchCircleManager:
         self._circle_time = math.nan
         self._current0 = np.zeros(2)
         self._pending_current = np.zeros(2)
-        self.drift = op.DriftFilter(settings.drift_filter_time)
+        self.drift = drift.DriftFilter(settings.drift_filter_time)
         self.trail: deque[tuple[float, float]] = deque(maxlen=TRAIL_POINTS)
         self._trail_t = -math.inf
         self.offset = np.zeros(2)
@@ -379,12 +276,12 @@ class WatchCircleManager:
                 p.join(timeout=2.0)
 
     # ------------------------------------------------------------------ diagnostics
-    def position(self) -> op.CirclePosition | None:
+    def position(self) -> drift.CirclePosition | None:
         """Where the vessel is relative to the live circle (None before the first one)."""
         circle = self.live_circle()
         if circle is None:
             return None
-        return op.circle_position(circle, self.offset, self.drift.speed)
+        return drift.circle_position(circle, self.offset, self.drift.speed)
 
     def statuses(self, make: Callable[[str, int, str, list], Status], now: float
                  ) -> list[Status]:

@@ -10,6 +10,7 @@ import pytest
 
 from drillriser_ros.io.case_file import load_case
 from drillriser_ros.model import operability as op
+from drillriser_ros.model import tension_advice as ta
 from drillriser_ros.model.config import ConfigError
 from drillriser_ros.model.limits import Limits, case_minimum_top_tension
 from drillriser_ros.model.sections import pipe_areas
@@ -94,7 +95,7 @@ def test_tension_advice_is_the_smallest_tension(twin):
     limits, settings = Limits(), op.Operability()
     offset = (45.0, 0.0)
     before = twin.riser_top_tension
-    a = op.tension_advice(twin, limits, settings, offset, 2.0)
+    a = ta.tension_advice(twin, limits, settings, offset, 2.0)
     assert twin.riser_top_tension == before
     assert math.isfinite(a.required) and a.governing == "lower_flex_joint_mean_angle"
     alpha = math.radians(2.0)
@@ -123,7 +124,7 @@ def test_api_minimum_follows_the_mud_weight(twin):
     a_i = pipe_areas(case.riser)[3]
     slope = a_i * case.gravity * case.water_depth * 6 / (0.9 * 5)
     assert (t2 - t1) == pytest.approx(300.0 * slope, rel=1e-9)
-    a = op.tension_advice(Twin(load_case(CASE, {"mesh.element_length": 40.0,
+    a = ta.tension_advice(Twin(load_case(CASE, {"mesh.element_length": 40.0,
                                                 "fluids.mud_density": 1500.0})),
                           lim, op.Operability(), (0.0, 0.0), 2.0)
     assert a.api_minimum == pytest.approx(t2) and a.mud_density == 1500.0
@@ -131,7 +132,7 @@ def test_api_minimum_follows_the_mud_weight(twin):
 
 def test_tension_advice_unreachable(twin):
     """An offset no tension in range can cope with reports inf."""
-    a = op.tension_advice(twin, Limits(), op.Operability(tension_ratio_max=2.2), (300.0, 0.0),
+    a = ta.tension_advice(twin, Limits(), op.Operability(tension_ratio_max=2.2), (300.0, 0.0),
                           2.0)
     assert a.required == math.inf and a.advised == math.inf
 

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from drillriser_ros.io.case_file import load_case
+from drillriser_ros.model import drift_off as drift
 from drillriser_ros.model import operability as op
 from drillriser_ros.model.limits import MODES, Limits, SafetyMonitor
 from drillriser_ros.model.twin import Twin
@@ -147,13 +148,13 @@ def test_time_to_red_of_a_constant_drift(current_circle):
     _, circle = current_circle
     speed, th = 0.8, math.radians(30.0)
     e = np.array([math.cos(th), math.sin(th)])
-    filt = op.DriftFilter(time_constant=10.0)
+    filt = drift.DriftFilter(time_constant=10.0)
     for k in range(2001):
         t = 0.1 * k
         filt.update(t, (5.0 + speed * t) * e)
     assert filt.speed == pytest.approx(speed, rel=1e-8)
     offset = (5.0 + speed * 200.0) * e
-    pos = op.circle_position(circle, offset, filt.speed)
+    pos = drift.circle_position(circle, offset, filt.speed)
     _, red = circle.along(th)
     assert pos.heading == pytest.approx(th)
     assert pos.to_red == pytest.approx(red - 165.0)
