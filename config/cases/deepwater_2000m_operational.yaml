@@ -8,8 +8,8 @@
 #     tension of this stack-up and mud (2.20 MN with N = 6, n = 1, R_f = 0.9,
 #     f_wt = 1.05, f_bt = 0.96: model/limits.py);
 #   * buoyancy: modules between 30 m and 1850 m above the mudline (bare joints above the
-#     LMRP and in the top 150 m below the tensioner ring and through the splash zone, as
-#     riser stack-ups commonly have; the lengths are a choice, not a rig's data);
+#     LMRP and in the top 150 m below the tensioner ring and through the splash zone; an
+#     assumption: the lengths are a choice, not a rig's data);
 #   * current: 0.5 m/s tidal part at the surface (+ 0.03 x 5 m/s wind part = 0.65 m/s),
 #     an operating current chosen so that both flex joints are within the drilling mean
 #     limit of 2 deg (API RP 16Q) at zero offset with margin (static: ~0.7 deg / ~0.8 deg).
