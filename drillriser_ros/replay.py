@@ -335,6 +335,9 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
     outputs = _Outputs(logger, case, settings, params, hardware_id, node_name)
     from .ros.fatigue_hooks import ReplayHook  # issue 13: fatigue and VIV monitoring
     fatigue = ReplayHook(case, twin, logger)
+    from .ros.watch_circle import ReplayWatchCircle  # issue 12: the watch circle, in process
+
+    circle = ReplayWatchCircle(case, outputs.limits, params)
     failures = 0
     last_failure = ""
     info = None
@@ -363,11 +366,13 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
             OK, f"replay, model t = {twin.time:.1f} s")
         out.append(outputs.updater.status("solver", lv, msg, skv))
         out.extend(fatigue.statuses(outputs.updater))  # issue 13
+        out += circle.statuses(outputs.updater.status, now)  # issue 12
         return out
 
     k = 0
     snap = twin.snapshot()
     try:
+        circle.tick(0.0, twin, snap, logger, rec.t0_ns)  # issue 12
         outputs.publish(snap, rec.t0_ns, statuses(snap, 0.0), 0.0)
         for k in range(1, total + 1):
             now = (k - 1) * dt
@@ -386,6 +391,7 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
             if k % every == 0:
                 t_model = k * dt
                 stamp = rec.t0_ns + int(round(t_model * 1e9))
+                circle.tick(t_model, twin, snap, logger, stamp)  # issue 12
                 outputs.publish(snap, stamp, statuses(snap, t_model), t_model)
                 fatigue.publish(stamp, t_model)  # issue 13: riser/fatigue
             if progress is not None:

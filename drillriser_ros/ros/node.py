@@ -47,6 +47,7 @@ from ..model.twin import Twin
 from . import conversions as conv
 from . import health
 from . import params as prm
+from . import watch_circle as wc  # issue 12: live watch circle (own module)
 from .diagnostics import Status, Updater, check_status, fmt
 from .engine import EngineRunner, Percentiles
 from .fatigue_hooks import NodeHook as FatigueHook
@@ -207,6 +208,8 @@ class TwinNode(Node):
         self._wake_timer = self.create_timer(self.dt, self.engine.wake)
         self._publish_timer = self.create_timer(1.0 / float(values["publish_rate"]),
                                                 self._on_publish_timer)
+        # ---- watch circle + tension advice, computed in a background process (issue 12)
+        self.watch_circle = wc.attach(self)
         self.get_logger().info(
             f"twin of case '{self.case.name}' ({self.case.water_depth:g} m, "
             f"{twin.structure.nodes} node levels, drillstring "
@@ -461,6 +464,8 @@ class TwinNode(Node):
         self.engine.stop()
         if getattr(self, "fatigue", None) is not None:  # issue 13: save the fatigue state
             self.fatigue.close()
+        if getattr(self, "watch_circle", None) is not None:  # issue 12: stop the worker
+            self.watch_circle.close()
         self.close_sinks()
         super().destroy_node()
 
