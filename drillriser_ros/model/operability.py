@@ -176,17 +176,22 @@ def governing(utilisation: dict[str, float]) -> tuple[str, float]:
 def prescribed_at_offset(structure: Structure, offset: NDArray) -> NDArray:
     """Values of ``structure.prescribed`` for a static vessel offset (east, north) [m].
 
-    Riser top and drillstring top follow the vessel; the wellhead, the bit and the
-    drillstring top slope stay at zero (no wave motion, no bit excitation in statics).
+    What moves with the vessel (as :meth:`Twin._prescribed` has it): the riser at the upper
+    flex joint and the housings above it, and the drillstring's top end; the wellhead, the
+    stack, the bit and the end slopes stay at zero (no wave motion, no bit excitation in
+    statics).
     """
     s = structure
     pos = {int(d): i for i, d in enumerate(s.prescribed)}
     vals = np.zeros(s.prescribed.size)
-    top = s.nodes - 1
-    pipes = (RISER, DRILLSTRING) if s.pipes == 2 else (RISER,)
-    for pipe in pipes:
+    moving = [(RISER, node) for node in range(s.riser_last % s.nodes, s.nodes)]
+    if s.pipes == 2:
+        moving.append((DRILLSTRING, s.nodes - 1))
+    for pipe, node in moving:
         for comp in (X, Y):
-            vals[pos[int(s.dof(pipe, comp, DISP)[top])]] = offset[comp]
+            dof = int(s.dof(pipe, comp, DISP)[node])
+            if dof in pos:
+                vals[pos[dof]] = offset[comp]
     return vals
 
 
