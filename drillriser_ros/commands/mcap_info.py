@@ -88,10 +88,11 @@ def _print(d: dict, full_metadata: bool) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Print the summary; recover with --recover."""
-    from ..io import mcap_read
+    from ..io.mcap import read as mcap_read
+    from ..io.mcap import recovery as mcap_recovery
 
     try:
-        d = mcap_read.info(args.file)
+        d = mcap_recovery.info(args.file)
     except mcap_read.McapReadError as exc:
         raise UserError(str(exc)) from None
     if args.json:
@@ -100,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
         _print(d, args.metadata)
     if args.recover:
         try:
-            r = mcap_read.recover(args.file, args.recover)
+            r = mcap_recovery.recover(args.file, args.recover)
         except ValueError as exc:
             raise UserError(str(exc)) from None
         print(f"recovered:   {r.messages} messages on {r.channels} channels from "

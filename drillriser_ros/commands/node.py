@@ -108,7 +108,7 @@ def output_sinks(args: argparse.Namespace, node: Any) -> list[Any]:
     sinks: list[Any] = []
     if args.mcap:
         from ..io.case_file import dump_case
-        from ..io.mcap_log import twin_logger
+        from ..io.mcap.log import twin_logger
 
         if args.mcap_max_size < 0 or args.mcap_max_duration < 0:
             raise UserError("--mcap-max-size and --mcap-max-duration must be >= 0")
@@ -117,7 +117,7 @@ def output_sinks(args: argparse.Namespace, node: Any) -> list[Any]:
                                  max_file_duration=float(args.mcap_max_duration)))
         print(f"drillriser node: recording to {args.mcap}", flush=True)
     if args.rerun:
-        from ..io.rerun_sink import NodeRerunSink
+        from ..io.rerun import NodeRerunSink
 
         try:
             sinks.append(NodeRerunSink(node, args.rerun))

@@ -98,7 +98,7 @@ def _publish(args: argparse.Namespace) -> int:
 
 def run(args: argparse.Namespace) -> int:
     """Replay IN through the twin into OUT (or onto live topics with --publish)."""
-    from ..io.mcap_read import McapReadError
+    from ..io.mcap.read import McapReadError
     from ..replay import ReplaySettings, load_recording, replay
 
     if args.rate < 0:

@@ -62,7 +62,7 @@ def step_hooks(args: argparse.Namespace, twin: Twin) -> list[StepHook]:
     """
     if not getattr(args, "rerun", None):
         return []
-    from ..io.rerun_sink import RerunUnavailable, SimulateHook
+    from ..io.rerun import RerunUnavailable, SimulateHook
 
     try:
         return [SimulateHook(args.rerun, twin)]

@@ -1,1 +1,2 @@
-"""Readers and writers around the engine: case files, tables, figures, MCAP, Rerun."""
+"""Readers and writers around the engine: case files, tables, figures, progress, and the
+recorders :mod:`.mcap` and :mod:`.rerun`."""

@@ -15,14 +15,7 @@ from typing import Any
 
 import numpy as np
 
-#: Input names, in report order, and the ROS topic each one comes from.
-TOPICS: dict[str, str] = {
-    "vessel_offset": "vessel/offset",
-    "wave": "sea_state/wave",
-    "current": "sea_state/current",
-    "current_profile": "sea_state/current_profile",
-    "wind": "sea_state/wind",
-}
+from ..interface import INPUT_TOPICS as TOPICS  # input name -> topic, in report order
 
 #: Default timeouts [s]: the vessel position is fast, the sea state slow.
 DEFAULT_TIMEOUTS: dict[str, float] = {

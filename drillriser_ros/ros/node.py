@@ -29,11 +29,12 @@ from rcl_interfaces.msg import (
 )
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState, PointCloud2
 from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
 
+from ..interface import DIAG_TOPIC, DS_CLOUD_TOPIC, JOINT_TOPIC, MARKER_TOPIC, RISER_CLOUD_TOPIC
 from ..io.case_file import load_case, parse_overrides
 from ..model.config import Case
 from ..model.integrator import StepFailed, StepInfo
@@ -44,18 +45,10 @@ from . import conversions as conv
 from . import params as prm
 from .diagnostics import Status, Updater, check_status, fmt
 from .inputs import TOPICS, InputSet
+from .qos import STATE_QOS
 
 #: Node name (the params-file key).
 NODE_NAME = "drillriser"
-#: Reliable keep-last QoS of the state topics.
-STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
-                       reliability=ReliabilityPolicy.RELIABLE)
-#: Output topics.
-JOINT_TOPIC = "riser/joint_states"
-RISER_CLOUD_TOPIC = "riser/profile"
-DS_CLOUD_TOPIC = "drillstring/profile"
-MARKER_TOPIC = "riser/markers"
-DIAG_TOPIC = "/diagnostics"
 #: Input message types.
 INPUT_TYPES: dict[str, type] = {"vessel_offset": PointStamped, "wave": Vector3Stamped,
                                 "current": Vector3Stamped,

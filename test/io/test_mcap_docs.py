@@ -8,9 +8,9 @@ from pathlib import Path
 import pytest
 
 from drillriser_ros.cli import main
-from drillriser_ros.io import mcap_read
 from drillriser_ros.io.case_file import dump_case, load_case
-from drillriser_ros.io.mcap_log import McapLogger
+from drillriser_ros.io.mcap import read as mcap_read
+from drillriser_ros.io.mcap.log import McapLogger
 from drillriser_ros.replay import write_synthetic_recording
 
 pytestmark = pytest.mark.io

@@ -19,15 +19,12 @@ from sensor_msgs.msg import Imu, JointState, PointCloud2, PointField
 from std_msgs.msg import ColorRGBA, Float64MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
 
-from drillriser_ros.io import mcap_read
-from drillriser_ros.io.mcap_log import (
-    LATCHED_QOS,
-    McapLogger,
-    parse_qos_yaml,
-    qos_dict,
-    qos_yaml,
-    rclpy_qos,
-)
+from drillriser_ros.interface import LATCHED_QOS
+from drillriser_ros.io.mcap import read as mcap_read
+from drillriser_ros.io.mcap import recovery as mcap_recovery
+from drillriser_ros.io.mcap.log import McapLogger
+from drillriser_ros.io.mcap.qos import parse_qos_yaml, qos_dict, qos_yaml
+from drillriser_ros.ros.qos import rclpy_qos
 
 pytestmark = pytest.mark.io
 
@@ -205,7 +202,7 @@ def test_rclpy_deserialises_the_payloads(logged):
 
 def test_metadata_and_attachment_explain_the_file(logged):
     path, _, _ = logged
-    d = mcap_read.info(path)
+    d = mcap_recovery.info(path)
     assert d["metadata"]["case"]["yaml"].startswith("name: test_case")
     meta = d["metadata"]["drillriser"]
     assert meta["software"] == "drillriser_ros" and meta["version"] and meta["purpose"] == "test"
@@ -317,7 +314,7 @@ def test_compression_choices(tmp_path):
 _WRITER = textwrap.dedent("""
     import sys, time
     from geometry_msgs.msg import PointStamped
-    from drillriser_ros.io.mcap_log import McapLogger
+    from drillriser_ros.io.mcap.log import McapLogger
     log = McapLogger(sys.argv[1])
     T0 = 1_700_000_000_000_000_000
     for i in range(30):

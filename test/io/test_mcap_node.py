@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from drillriser_ros.io import mcap_read
 from drillriser_ros.io.case_file import dump_case
+from drillriser_ros.io.mcap import read as mcap_read
 
 pytestmark = [pytest.mark.io, pytest.mark.ros]
 
@@ -33,7 +33,7 @@ def test_node_records_and_the_recording_replays(private_context, tmp_path):
     from rclpy.qos import qos_profile_sensor_data
 
     from drillriser_ros.cli import main
-    from drillriser_ros.io.mcap_log import twin_logger
+    from drillriser_ros.io.mcap.log import twin_logger
     from drillriser_ros.ros.node import TwinNode
 
     node = TwinNode(context=private_context,

@@ -10,7 +10,8 @@ import textwrap
 import pytest
 
 from drillriser_ros.cli import main
-from drillriser_ros.io import mcap_read
+from drillriser_ros.io.mcap import read as mcap_read
+from drillriser_ros.io.mcap import recovery as mcap_recovery
 
 pytestmark = pytest.mark.io
 
@@ -21,7 +22,7 @@ N_OFFSET = 50
 _WRITER = textwrap.dedent("""
     import sys, time
     from geometry_msgs.msg import PointStamped, Vector3Stamped
-    from drillriser_ros.io.mcap_log import McapLogger
+    from drillriser_ros.io.mcap.log import McapLogger
     log = McapLogger(sys.argv[1], case_yaml="name: killed\\n")
     T0 = 1_700_000_000_000_000_000
     for i in range(50):
@@ -121,9 +122,9 @@ def test_cut_inside_a_record(killed, tmp_path):
     assert s.error is not None and "ends inside" in s.error
     assert s.good_until == last_chunk[0] and s.lost_bytes == end - last_chunk[0]
     assert 0 < len(s.messages) < len(mcap_read.scan(killed).messages)
-    d = mcap_read.info(cut)
+    d = mcap_recovery.info(cut)
     assert d["lost_bytes"] == s.lost_bytes and not d["complete"]
-    r = mcap_read.recover(cut, tmp_path / "cut_rec.mcap")
+    r = mcap_recovery.recover(cut, tmp_path / "cut_rec.mcap")
     assert r.messages == len(s.messages) and mcap_read.scan(r.out).complete
 
 

@@ -2,7 +2,7 @@
 
 import pytest
 
-from drillriser_ros.io import mcap_schemas as ms
+from drillriser_ros.io.mcap import schemas as ms
 
 pytestmark = pytest.mark.io
 
@@ -71,8 +71,8 @@ def test_compiled_cdr_matches_the_schema_driven_encoder():
     from sensor_msgs.msg import CameraInfo, JointState, NavSatFix
     from std_msgs.msg import Bool, Empty, Int8MultiArray, String
 
-    from drillriser_ros.io import mcap_cdr
-    from drillriser_ros.io.mcap_log import cdr_encoder
+    from drillriser_ros.io.mcap import cdr as mcap_cdr
+    from drillriser_ros.io.mcap.cdr import cdr_encoder
 
     ci = CameraInfo()
     ci.d, ci.distortion_model = [1.0, 2.0], "plumb_bob"

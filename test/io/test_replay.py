@@ -11,8 +11,8 @@ import pytest
 import yaml
 
 from drillriser_ros.cli import main
-from drillriser_ros.io import mcap_read
 from drillriser_ros.io.case_file import dump_case, load_case
+from drillriser_ros.io.mcap import read as mcap_read
 from drillriser_ros.replay import (
     ReplaySettings,
     load_recording,
@@ -48,7 +48,7 @@ def write_step_feed(path, duration=DURATION):
     sea state once at the start."""
     from mcap_ros2.writer import Writer
 
-    from drillriser_ros.io.mcap_schemas import definition_text
+    from drillriser_ros.io.mcap.schemas import definition_text
 
     with open(path, "wb") as f:
         w = Writer(f)
@@ -171,7 +171,7 @@ def test_our_own_truncated_recording(tmp_path, capsys):
     case stored in the file, and says what was lost."""
     from geometry_msgs.msg import PointStamped
 
-    from drillriser_ros.io.mcap_log import McapLogger
+    from drillriser_ros.io.mcap.log import McapLogger
 
     src = tmp_path / "rig.mcap"
     with McapLogger(src, case_yaml=dump_case(coarse_case()), handle_signals=False,

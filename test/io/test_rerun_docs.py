@@ -12,7 +12,7 @@ import pytest
 from rerun.chunk import RrdReader
 
 from drillriser_ros.cli import main
-from drillriser_ros.io.rerun_sink import SinkSpec
+from drillriser_ros.io.rerun.spec import SinkSpec
 
 pytestmark = pytest.mark.io
 

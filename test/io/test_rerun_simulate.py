@@ -11,7 +11,7 @@ import pytest
 from rerun.chunk import RrdReader
 
 from drillriser_ros.cli import main
-from drillriser_ros.io import rerun_blueprint as paths
+from drillriser_ros.io.rerun import blueprint as paths
 
 pytestmark = pytest.mark.io
 

@@ -14,18 +14,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drillriser_ros.io import rerun_blueprint as paths
-from drillriser_ros.io.rerun_sink import (
+from drillriser_ros.io.rerun import blueprint as paths
+from drillriser_ros.io.rerun.frame import (
     FrameExtras,
-    RerunSettings,
-    RerunSink,
-    RerunUnavailable,
-    SinkSpec,
     extras_from_twin,
     nice_ceil,
     utilisation_colors,
-    write_rrd,
 )
+from drillriser_ros.io.rerun.hooks import write_rrd
+from drillriser_ros.io.rerun.spec import RerunSettings, RerunUnavailable, SinkSpec
+from drillriser_ros.io.rerun.transport import RerunSink
 from drillriser_ros.model.config import Case, with_overrides
 from drillriser_ros.model.twin import Twin
 
@@ -162,7 +160,8 @@ def test_process_with_dead_viewer_exits(tmp_path):
     """The REFERENCE pitfall: a gRPC sink with no viewer must not hang interpreter exit."""
     script = textwrap.dedent(f"""
         import time
-        from drillriser_ros.io.rerun_sink import RerunSink, RerunSettings
+        from drillriser_ros.io.rerun.spec import RerunSettings
+        from drillriser_ros.io.rerun.transport import RerunSink
         from drillriser_ros.model.config import Case, with_overrides
         from drillriser_ros.model.twin import Twin
         case = with_overrides(Case(), {{"water_depth": 500, "mesh.element_length": 25}})
@@ -320,7 +319,7 @@ def test_node_adapter_frames_and_diagnostics(tmp_path, case, run):
     """The live node's sink protocol, with stand-ins for the node and its messages."""
     from types import SimpleNamespace
 
-    from drillriser_ros.io.rerun_sink import NodeRerunSink
+    from drillriser_ros.io.rerun.hooks import NodeRerunSink
 
     twin = Twin(case)
     twin.step()

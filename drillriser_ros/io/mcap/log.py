@@ -9,7 +9,7 @@
 
 What a file holds
     Schemas ``pkg/msg/Type`` / ``ros2msg`` with the full definition text
-    (:mod:`drillriser_ros.io.mcap_schemas`); channels ``cdr`` with ``offered_qos_profiles``
+    (:mod:`drillriser_ros.io.mcap.schemas`); channels ``cdr`` with ``offered_qos_profiles``
     metadata in the YAML rosbag2 writes; messages with ``log_time`` = receive/publish time [ns]
     and ``publish_time`` = the header stamp when the message has one; metadata ``drillriser``
     (software version, file index, ...) and ``case`` (the case YAML), and the case YAML as
@@ -19,7 +19,7 @@ Crash safety
     Chunks are compressed (zstd by default) and closed at least every ``chunk_interval``
     seconds of log time (and of wall-clock time when the feed is quiet) or when they reach
     ``chunk_size`` bytes, then flushed to the OS. After ``kill -9`` every closed chunk can be
-    read by a linear reader (:mod:`drillriser_ros.io.mcap_read`); only the open chunk (at most
+    read by a linear reader (:mod:`drillriser_ros.io.mcap.read`); only the open chunk (at most
     about a second) and the summary are lost.
 
 Never blocking
@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import atexit
 import collections
-import functools
 import os
 import signal
 import sys
@@ -50,7 +49,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from . import mcap_schemas
+from ... import interface
+from . import schemas
+from .cdr import encode_message
+from .qos import qos_yaml
 
 #: Compression names accepted by :class:`McapLogger`.
 COMPRESSIONS = ("zstd", "lz4", "none")
@@ -65,186 +67,10 @@ POLL_INTERVAL = 0.01
 #: The MCAP profile of ROS 2 recordings.
 PROFILE = "ros2"
 #: RMW_DURATION_INFINITE as rosbag2 writes it: {sec: 9223372036, nsec: 854775807}.
-INFINITE_DURATION = (9223372036, 854775807)
-
-#: QoS of the twin's sensor-like inputs (rclpy ``qos_profile_sensor_data``).
-SENSOR_QOS: dict[str, Any] = {"history": "keep_last", "depth": 5, "reliability": "best_effort",
-                              "durability": "volatile"}
-#: QoS of the twin's state outputs (reliable, keep last 10).
-STATE_QOS: dict[str, Any] = {"history": "keep_last", "depth": 10, "reliability": "reliable",
-                             "durability": "volatile"}
-#: QoS of latched topics (reliable + transient local).
-LATCHED_QOS: dict[str, Any] = {"history": "keep_last", "depth": 1, "reliability": "reliable",
-                               "durability": "transient_local"}
-
-#: The twin's input topics (relative names): logged with :data:`SENSOR_QOS` by default.
-INPUT_TOPIC_NAMES = ("vessel/offset", "sea_state/wave", "sea_state/current",
-                     "sea_state/current_profile", "sea_state/wind")
-
-
-def default_qos(topic: str) -> dict[str, Any]:
-    """QoS assumed for a topic logged without one: sensor data for the twin's inputs (as the
-    node subscribes them), reliable keep-last 10 otherwise."""
-    t = topic.strip("/")
-    if any(t == n or t.endswith("/" + n) for n in INPUT_TOPIC_NAMES):
-        return dict(SENSOR_QOS)
-    return dict(STATE_QOS)
 
 
 class LogError(RuntimeError):
     """A message that cannot be logged (unknown type, unusable stamp, logger closed)."""
-
-
-# ------------------------------------------------------------------ QoS
-def _policy_name(value: Any) -> str:
-    name = getattr(value, "name", value)
-    return str(name).lower()
-
-
-def _duration(value: Any) -> tuple[int, int]:
-    """(sec, nsec) of an rclpy Duration, nanoseconds int, (sec, nsec) or {sec, nsec}.
-
-    0 (rclpy's "unspecified" default) is written as infinite: that is what the RMW reports as
-    the offered QoS of such a publisher, and what ``ros2 bag record`` stores.
-    """
-    if value is None:
-        return INFINITE_DURATION
-    if isinstance(value, Mapping):
-        sec, nsec = int(value["sec"]), int(value["nsec"])
-    elif isinstance(value, tuple):
-        sec, nsec = int(value[0]), int(value[1])
-    else:
-        ns = int(getattr(value, "nanoseconds", value))
-        sec, nsec = divmod(ns, 1_000_000_000)
-    if sec == 0 and nsec == 0:
-        return INFINITE_DURATION
-    return sec, nsec
-
-
-def qos_dict(qos: Any = None) -> dict[str, Any]:
-    """The nine QoS entries rosbag2 records, from an rclpy QoSProfile or a partial mapping.
-
-    Names follow rmw's strings (``keep_last``, ``best_effort``, ``transient_local``,
-    ``automatic``); durations are ``{sec, nsec}``. Missing entries take rclpy's defaults
-    (keep last 10, reliable, volatile, automatic liveliness, infinite durations).
-    """
-    src: Mapping[str, Any]
-    if qos is None:
-        src = {}
-    elif isinstance(qos, Mapping):
-        src = qos
-    else:
-        src = {k: getattr(qos, k) for k in (
-            "history", "depth", "reliability", "durability", "deadline", "lifespan",
-            "liveliness", "liveliness_lease_duration", "avoid_ros_namespace_conventions")}
-    history = _policy_name(src.get("history", "keep_last"))
-    liveliness = _policy_name(src.get("liveliness", "automatic"))
-    if liveliness == "system_default":  # what Fast DDS / rmw resolve it to
-        liveliness = "automatic"
-    out: dict[str, Any] = {
-        "history": history,
-        "depth": int(src.get("depth", 10)),
-        "reliability": _policy_name(src.get("reliability", "reliable")),
-        "durability": _policy_name(src.get("durability", "volatile")),
-    }
-    for key in ("deadline", "lifespan"):
-        sec, nsec = _duration(src.get(key))
-        out[key] = {"sec": sec, "nsec": nsec}
-    out["liveliness"] = liveliness
-    sec, nsec = _duration(src.get("liveliness_lease_duration"))
-    out["liveliness_lease_duration"] = {"sec": sec, "nsec": nsec}
-    out["avoid_ros_namespace_conventions"] = bool(src.get("avoid_ros_namespace_conventions",
-                                                          False))
-    return out
-
-
-def qos_yaml(qos: Any = None) -> str:
-    """``offered_qos_profiles`` text: a YAML list of one profile, as rosbag2 (Jazzy) writes."""
-    d = qos_dict(qos)
-    lines = []
-    first = True
-    for key, value in d.items():
-        lead = "- " if first else "  "
-        first = False
-        if isinstance(value, dict):
-            lines.append(f"{lead}{key}:")
-            lines.append(f"    sec: {value['sec']}")
-            lines.append(f"    nsec: {value['nsec']}")
-        elif isinstance(value, bool):
-            lines.append(f"{lead}{key}: {'true' if value else 'false'}")
-        else:
-            lines.append(f"{lead}{key}: {value}")
-    return "\n".join(lines) + "\n"
-
-
-def parse_qos_yaml(text: str) -> list[dict[str, Any]]:
-    """The profiles of an ``offered_qos_profiles`` text (empty list for empty text).
-
-    Accepts rosbag2's two spellings: policy names (version >= 9) and integers (older).
-    """
-    import yaml
-
-    if not text or not text.strip():
-        return []
-    data = yaml.safe_load(text)
-    if isinstance(data, dict):
-        data = [data]
-    if not isinstance(data, list):
-        raise ValueError("offered_qos_profiles is not a YAML list")
-    ints = {"history": {0: "system_default", 1: "keep_last", 2: "keep_all"},
-            "reliability": {0: "system_default", 1: "reliable", 2: "best_effort"},
-            "durability": {0: "system_default", 1: "transient_local", 2: "volatile"},
-            "liveliness": {0: "system_default", 1: "automatic", 3: "manual_by_topic"}}
-    out = []
-    for item in data:
-        prof = dict(item)
-        for key, table in ints.items():
-            if isinstance(prof.get(key), int):
-                prof[key] = table.get(prof[key], "unknown")
-        out.append(prof)
-    return out
-
-
-def rclpy_qos(profile: Mapping[str, Any]) -> Any:
-    """An rclpy QoSProfile from one parsed profile (infinite durations left unspecified)."""
-    from rclpy.duration import Duration
-    from rclpy.qos import (
-        DurabilityPolicy,
-        HistoryPolicy,
-        LivelinessPolicy,
-        QoSProfile,
-        ReliabilityPolicy,
-    )
-
-    def dur(value: Any) -> Duration:
-        if not isinstance(value, Mapping):
-            return Duration()
-        sec, nsec = int(value.get("sec", 0)), int(value.get("nsec", 0))
-        if (sec, nsec) == INFINITE_DURATION or sec >= 2**31 - 1:
-            return Duration()
-        return Duration(seconds=sec, nanoseconds=nsec)
-
-    def pol(enum: Any, value: Any, default: Any) -> Any:
-        try:
-            return enum[str(value).upper()]
-        except KeyError:
-            return default
-
-    history = pol(HistoryPolicy, profile.get("history", "keep_last"), HistoryPolicy.KEEP_LAST)
-    if history not in (HistoryPolicy.KEEP_LAST, HistoryPolicy.KEEP_ALL):
-        history = HistoryPolicy.KEEP_LAST
-    depth = max(int(profile.get("depth", 10) or 10), 1)
-    return QoSProfile(
-        history=history, depth=depth,
-        reliability=pol(ReliabilityPolicy, profile.get("reliability"),
-                        ReliabilityPolicy.RELIABLE),
-        durability=pol(DurabilityPolicy, profile.get("durability"), DurabilityPolicy.VOLATILE),
-        deadline=dur(profile.get("deadline")), lifespan=dur(profile.get("lifespan")),
-        liveliness=pol(LivelinessPolicy, profile.get("liveliness"),
-                       LivelinessPolicy.SYSTEM_DEFAULT),
-        liveliness_lease_duration=dur(profile.get("liveliness_lease_duration")),
-        avoid_ros_namespace_conventions=bool(profile.get("avoid_ros_namespace_conventions",
-                                                         False)))
 
 
 # ------------------------------------------------------------------ times
@@ -282,73 +108,6 @@ def header_stamp_ns(msg: Any) -> int | None:
     return ns or None
 
 
-# ------------------------------------------------------------------ CDR
-def to_plain(msg: Any) -> Any:
-    """An rclpy message as nested dicts / lists the schema-driven CDR encoder accepts.
-
-    ``byte`` fields (rclpy gives ``bytes`` of length 1) become ints, fixed-size arrays (numpy
-    in rclpy) lists; ``uint8[]`` stays bytes.
-    """
-    fields = getattr(msg, "get_fields_and_field_types", None)
-    if fields is None:
-        return msg
-    out: dict[str, Any] = {}
-    for name, ftype in fields().items():
-        value = getattr(msg, name)
-        if hasattr(value, "get_fields_and_field_types"):
-            out[name] = to_plain(value)
-        elif isinstance(value, list):
-            out[name] = [to_plain(v) for v in value]
-        elif ftype in ("octet", "char") and isinstance(value, (bytes, bytearray)):
-            out[name] = value[0] if len(value) else 0
-        elif ftype in ("octet", "char") and isinstance(value, str):
-            out[name] = ord(value) if value else 0
-        elif hasattr(value, "tolist") and not isinstance(value, (bytes, bytearray)):
-            items = value.tolist()
-            if ftype.startswith(("octet", "sequence<octet", "uint8", "sequence<uint8")):
-                out[name] = bytes(items)
-            else:
-                out[name] = items
-        else:
-            out[name] = value
-    return out
-
-
-@functools.lru_cache(maxsize=128)
-def cdr_encoder(type_name: str) -> Callable[[Any], bytes]:
-    """A function message -> CDR bytes for ``pkg/msg/Type``, driven by the definition text.
-
-    The slow, general path of :func:`encode_message` (see :mod:`.mcap_cdr` for why not
-    ``rclpy.serialization.serialize_message``). The output is exact and zero-padded.
-    """
-    from mcap_ros2._dynamic import serialize_dynamic
-
-    name = mcap_schemas.full_name(type_name)
-    encoders = serialize_dynamic(name, mcap_schemas.definition_text(name))
-    raw = encoders[name]
-
-    def encode(msg: Any) -> bytes:
-        return bytes(raw(to_plain(msg)))
-
-    return encode
-
-
-def encode_message(msg: Any, type_name: str | None = None) -> bytes:
-    """CDR bytes of a message (exact length, zero padding, the same bytes every run).
-
-    rclpy messages go through the compiled encoder of :mod:`.mcap_cdr`; anything else
-    (mappings, classes it does not support) through the schema-driven :func:`cdr_encoder`.
-    """
-    if hasattr(msg, "get_fields_and_field_types"):
-        from . import mcap_cdr
-
-        try:
-            return mcap_cdr.encode(msg)
-        except mcap_cdr.CdrError:
-            pass
-    return cdr_encoder(type_name or mcap_schemas.type_name_of(msg))(msg)
-
-
 # ------------------------------------------------------------------ the logger
 @dataclass
 class _Topic:
@@ -359,7 +118,7 @@ class _Topic:
 
 def software_metadata() -> dict[str, str]:
     """Versions of the software that wrote a file (no times, no host names)."""
-    from .. import __version__
+    from ... import __version__
 
     try:
         from importlib.metadata import version
@@ -489,12 +248,12 @@ class McapLogger:
         The definition text is looked up at once so a missing .msg fails here.
         """
         topic = self.resolve(topic)
-        type_name = (mcap_schemas.full_name(msg_type) if isinstance(msg_type, str)
-                     else mcap_schemas.type_name_of(msg_type))
-        text = mcap_schemas.definition_text(type_name)
-        mcap_schemas.check_definition(type_name, text)
+        type_name = (schemas.full_name(msg_type) if isinstance(msg_type, str)
+                     else schemas.type_name_of(msg_type))
+        text = schemas.definition_text(type_name)
+        schemas.check_definition(type_name, text)
         if qos is None:
-            qos = self._qos_defaults.get(topic, default_qos(topic))
+            qos = self._qos_defaults.get(topic, interface.default_qos(topic))
         self._topics[topic] = _Topic(topic, type_name, qos_yaml(qos))
 
     def declared(self, topic: str) -> bool:
@@ -665,13 +424,13 @@ class McapLogger:
         info = self._topics[topic]
         sid = self._schema_ids.get(info.type_name)
         if sid is None:
-            text = mcap_schemas.definition_text(info.type_name)
+            text = schemas.definition_text(info.type_name)
             sid = self._writer.register_schema(name=info.type_name,
-                                               encoding=mcap_schemas.SCHEMA_ENCODING,
+                                               encoding=schemas.SCHEMA_ENCODING,
                                                data=text.encode("utf-8"))
             self._schema_ids[info.type_name] = sid
         cid = self._writer.register_channel(topic=topic,
-                                            message_encoding=mcap_schemas.MESSAGE_ENCODING,
+                                            message_encoding=schemas.MESSAGE_ENCODING,
                                             schema_id=sid,
                                             metadata={"offered_qos_profiles": info.qos_yaml})
         self._channel_ids[topic] = cid
@@ -810,26 +569,10 @@ def install_signal_handlers() -> bool:
 def twin_topics() -> dict[str, tuple[str, Any]]:
     """{topic: (``pkg/msg/Type``, QoS)} of every topic the live node subscribes or publishes.
 
-    Taken from :mod:`drillriser_ros.ros.node` (inputs: ``qos_profile_sensor_data``; outputs:
-    the node's ``STATE_QOS``), so the channels carry the QoS the node really uses.
+    Read from :mod:`drillriser_ros.interface`, the table the node itself is built from, so the
+    channels carry the QoS the node really uses.
     """
-    from rclpy.qos import qos_profile_sensor_data
-
-    from ..ros import node as twin_node
-    from ..ros.inputs import TOPICS
-
-    out: dict[str, tuple[str, Any]] = {}
-    for name, topic in TOPICS.items():
-        out[topic] = (mcap_schemas.type_name_of(twin_node.INPUT_TYPES[name]),
-                      qos_profile_sensor_data)
-    outputs = {twin_node.JOINT_TOPIC: "sensor_msgs/msg/JointState",
-               twin_node.RISER_CLOUD_TOPIC: "sensor_msgs/msg/PointCloud2",
-               twin_node.DS_CLOUD_TOPIC: "sensor_msgs/msg/PointCloud2",
-               twin_node.MARKER_TOPIC: "visualization_msgs/msg/MarkerArray",
-               twin_node.DIAG_TOPIC: "diagnostic_msgs/msg/DiagnosticArray"}
-    for topic, type_name in outputs.items():
-        out[topic] = (type_name, twin_node.STATE_QOS)
-    return out
+    return {name: (t.type_name, t.qos) for name, t in interface.topics().items()}
 
 
 def twin_logger(path: str | os.PathLike[str], case_yaml: str | None = None,

@@ -86,7 +86,7 @@ def default_blueprint(water_depth: float, lateral_exaggeration: float,
         Factor applied to lateral positions in the 3D view [-] (shown in the view name).
     profile_width
         Width of a depth-profile panel in its own units [m of depth-axis units]; see
-        :class:`drillriser_ros.io.rerun_sink.FrameLogger`.
+        :class:`drillriser_ros.io.rerun.frame.FrameLogger`.
     eye
         (camera position, look target) of the 3D views in display coordinates [m]; None
         lets the viewer fit the camera to the first data.

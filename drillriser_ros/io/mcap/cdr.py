@@ -25,6 +25,8 @@ from collections.abc import Callable
 from itertools import chain
 from typing import Any
 
+from . import schemas
+
 #: Encapsulation header of little-endian plain CDR.
 HEADER = b"\x00\x01\x00\x00"
 
@@ -234,3 +236,68 @@ def encode(msg: Any) -> bytes:
     buf = bytearray(HEADER)
     class_encoder(type(msg))(buf, msg)
     return bytes(buf)
+
+
+# ------------------------------------------------------------------ the general path
+def to_plain(msg: Any) -> Any:
+    """An rclpy message as nested dicts / lists the schema-driven CDR encoder accepts.
+
+    ``byte`` fields (rclpy gives ``bytes`` of length 1) become ints, fixed-size arrays (numpy
+    in rclpy) lists; ``uint8[]`` stays bytes.
+    """
+    fields = getattr(msg, "get_fields_and_field_types", None)
+    if fields is None:
+        return msg
+    out: dict[str, Any] = {}
+    for name, ftype in fields().items():
+        value = getattr(msg, name)
+        if hasattr(value, "get_fields_and_field_types"):
+            out[name] = to_plain(value)
+        elif isinstance(value, list):
+            out[name] = [to_plain(v) for v in value]
+        elif ftype in ("octet", "char") and isinstance(value, (bytes, bytearray)):
+            out[name] = value[0] if len(value) else 0
+        elif ftype in ("octet", "char") and isinstance(value, str):
+            out[name] = ord(value) if value else 0
+        elif hasattr(value, "tolist") and not isinstance(value, (bytes, bytearray)):
+            items = value.tolist()
+            if ftype.startswith(("octet", "sequence<octet", "uint8", "sequence<uint8")):
+                out[name] = bytes(items)
+            else:
+                out[name] = items
+        else:
+            out[name] = value
+    return out
+
+
+@functools.lru_cache(maxsize=128)
+def cdr_encoder(type_name: str) -> Callable[[Any], bytes]:
+    """A function message -> CDR bytes for ``pkg/msg/Type``, driven by the definition text.
+
+    The slow, general path of :func:`encode_message` (see the module docstring for why not
+    ``rclpy.serialization.serialize_message``). The output is exact and zero-padded.
+    """
+    from mcap_ros2._dynamic import serialize_dynamic
+
+    name = schemas.full_name(type_name)
+    encoders = serialize_dynamic(name, schemas.definition_text(name))
+    raw = encoders[name]
+
+    def encode(msg: Any) -> bytes:
+        return bytes(raw(to_plain(msg)))
+
+    return encode
+
+
+def encode_message(msg: Any, type_name: str | None = None) -> bytes:
+    """CDR bytes of a message (exact length, zero padding, the same bytes every run).
+
+    rclpy messages go through the compiled encoder :func:`encode`; anything else
+    (mappings, classes it does not support) through the schema-driven :func:`cdr_encoder`.
+    """
+    if hasattr(msg, "get_fields_and_field_types"):
+        try:
+            return encode(msg)
+        except CdrError:
+            pass
+    return cdr_encoder(type_name or schemas.type_name_of(msg))(msg)

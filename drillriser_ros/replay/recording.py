@@ -1,0 +1,129 @@
+"""A recording's inputs, read robustly: :func:`load_recording` gives a :class:`Recording`.
+
+Reads the five input topics of :data:`drillriser_ros.interface.INPUTS` (under any namespace
+or with a leading ``/``) from any ros2-profile MCAP (ours, or one written by ``ros2 bag
+record``); a truncated file gives what is there. Each sample is decoded with its schema's own
+text (no ROS needed) and converted as the live node converts it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..interface import INPUTS, input_name
+from ..io.mcap import read as mcap_read
+from ..io.mcap import schemas as mcap_schemas
+
+
+def _value(name: str, msg: Any) -> Any:
+    from ..ros import conversions as conv
+
+    if name == "vessel_offset":
+        return conv.offset_from_msg(msg)
+    if name == "wave":
+        return conv.wave_from_msg(msg)
+    if name in ("current", "wind"):
+        return conv.velocity_from_msg(msg)
+    return conv.profile_from_msg(msg)
+
+
+@dataclass(frozen=True)
+class InputEvent:
+    """One recorded input sample."""
+
+    #: Seconds since the first message of the recording [s].
+    t: float
+    name: str
+    #: Decoded value, or None when the message could not be decoded.
+    value: Any
+    raw: mcap_read.RawMessage
+
+
+@dataclass
+class Recording:
+    """The inputs of one recording, in log-time order, and what the file holds besides."""
+
+    path: Path
+    #: Log time of the first message of the file [ns] (model time 0).
+    t0_ns: int
+    #: Log time of the last message of the file [ns].
+    end_ns: int
+    events: list[InputEvent]
+    #: Topics not used, with the reason.
+    ignored: dict[str, str]
+    #: Case YAML stored in the file (our own recordings), else None.
+    case_yaml: str | None
+    #: What could not be read ('' for a complete file).
+    loss_report: str
+    complete: bool
+    #: Channel QoS text per input topic.
+    qos: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def duration(self) -> float:
+        """Span of the recording [s]."""
+        return (self.end_ns - self.t0_ns) / 1e9
+
+    def counts(self) -> dict[str, int]:
+        """{input name: samples}."""
+        out = {n: 0 for n in INPUTS}
+        for e in self.events:
+            out[e.name] += 1
+        return out
+
+
+def load_recording(path: str | Path) -> Recording:
+    """Read the input topics of ``path`` robustly (a truncated file gives what is there).
+
+    Raises
+    ------
+    mcap_read.McapReadError
+        If the file is not MCAP, or holds no message at all.
+    """
+    s = mcap_read.scan(path, topics=lambda t: input_name(t) is not None)
+    msgs = mcap_read.sorted_messages(s)
+    if s.first_ns is None or s.last_ns is None:
+        raise mcap_read.McapReadError(f"{path}: no readable messages"
+                                      + (f" ({s.loss_report()})" if s.loss_report() else ""))
+    t0, end = s.first_ns, s.last_ns
+    ignored: dict[str, str] = {}
+    use: dict[int, str] = {}
+    qos: dict[str, str] = {}
+    for cid, ch in s.channels.items():
+        name = input_name(ch.topic)
+        sch = s.schemas.get(ch.schema_id)
+        if name is None:
+            ignored.setdefault(ch.topic, "not an input topic")
+            continue
+        want = INPUTS[name].type_name
+        have = sch.name if sch else ""
+        try:
+            ok = mcap_schemas.full_name(have) == want
+        except mcap_schemas.SchemaError:
+            ok = False
+        if not ok or ch.message_encoding != "cdr":
+            ignored[ch.topic] = f"type {have or '?'} ({ch.message_encoding}), expected {want}"
+            continue
+        use[cid] = name
+        qos[ch.topic] = ch.metadata.get("offered_qos_profiles", "")
+    decoders: dict[int, Any] = {}
+    events: list[InputEvent] = []
+    for m in msgs:
+        name = use.get(m.channel_id)
+        if name is None:
+            continue
+        dec = decoders.get(m.channel_id)
+        if dec is None:
+            ch = s.channels[m.channel_id]
+            dec = decoders[m.channel_id] = mcap_read.decoder_for(s.schemas[ch.schema_id], ch)
+        try:
+            value = _value(name, dec(m.data))
+        except Exception:  # noqa: BLE001 - a malformed sample is rejected like the node does
+            value = None
+        events.append(InputEvent((m.log_time - t0) / 1e9, name, value, m))
+    case_meta = s.metadata_dict("case")
+    return Recording(Path(path), t0, end, events, ignored,
+                     case_meta.get("yaml") if case_meta else None, s.loss_report(), s.complete,
+                     qos)
