@@ -9,7 +9,9 @@ measured current profile) every 60 s. It is then
 replayed as fast as possible (``--rate 0``) through the twin with the node's outputs at 10 Hz,
 and the speed-up (model seconds per wall-clock second, and per CPU second of this process, which
 is what an idle core would give on a shared machine) is printed, with markers and, with
-``--no-markers-run``, without them. Progress is shown on stderr (on a terminal).
+``--no-markers-run``, without them, with the share of the wall time spent in the engine
+(``Twin.step``), in the model's post-processing (``Twin.snapshot`` and the safety monitor) and
+in the output path (inputs, messages, CDR, MCAP). Progress is shown on stderr (on a terminal).
 """
 
 from __future__ import annotations
@@ -70,6 +72,10 @@ def main(argv: list[str] | None = None) -> int:
                   f"real time ({cpu:.1f} s CPU: {r.model_time / cpu:.2f}x per CPU second, "
                   f"the figure on an idle core); {sum(r.written.values())} messages, "
                   f"{size / 1e6:.1f} MB out")
+            rate = (lambda x: f"{r.model_time / x:.0f}x" if x > 0 else "n/a")
+            print(f"  wall time by part: {r.breakdown()}; each part alone would run at: "
+                  f"engine {rate(r.engine_time)}, snapshot + monitor {rate(r.post_time)}, "
+                  f"output path {rate(r.output_time)} real time")
     return 0
 
 

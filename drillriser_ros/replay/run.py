@@ -32,7 +32,15 @@ from typing import Any
 
 import numpy as np
 
-from ..interface import INPUTS, input_name
+from ..interface import (
+    DIAG_TOPIC,
+    DS_CLOUD_TOPIC,
+    INPUTS,
+    JOINT_TOPIC,
+    MARKER_TOPIC,
+    RISER_CLOUD_TOPIC,
+    input_name,
+)
 from ..io.mcap import read as mcap_read
 from ..model.config import Case
 from ..model.integrator import StepFailed
@@ -78,15 +86,37 @@ class ReplayResult:
     failures: int
     loss_report: str
     ignored: dict[str, str]
+    #: Wall time in ``Twin.step`` (and restoring a failed step) [s]: the engine.
+    engine_time: float = 0.0
+    #: Wall time in ``Twin.snapshot`` and the safety monitor [s]: the model's post-processing.
+    post_time: float = 0.0
 
     @property
     def speedup(self) -> float:
         """Model seconds per wall-clock second [-]."""
         return self.model_time / self.wall_time if self.wall_time > 0 else math.inf
 
+    @property
+    def output_time(self) -> float:
+        """Wall time of everything else [s]: inputs, messages, CDR encoding, MCAP writing."""
+        return max(self.wall_time - self.engine_time - self.post_time, 0.0)
+
+    def breakdown(self) -> str:
+        """One line: where the wall time went (engine / post-processing / output path)."""
+        def share(x: float) -> str:
+            pct = 100.0 * x / self.wall_time if self.wall_time > 0 else 0.0
+            return f"{x:.1f} s ({pct:.0f} %)"
+        return (f"engine {share(self.engine_time)}, snapshot + safety monitor "
+                f"{share(self.post_time)}, output path {share(self.output_time)}")
+
 
 class _Outputs:
-    """The node's outputs for one snapshot, written to the replay's logger."""
+    """The node's outputs for one snapshot, written to the replay's logger.
+
+    Messages are :class:`~drillriser_ros.io.mcap.drafts.Draft` objects built from the
+    snapshot's arrays and encoded straight to CDR (no rclpy objects per point); the bytes are
+    those of the node's rclpy messages.
+    """
 
     def __init__(self, logger: Any, case: Case, settings: ReplaySettings, params: dict,
                  hardware_id: str, node_name: str) -> None:
@@ -104,24 +134,28 @@ class _Outputs:
         self.node_name = node_name
         self.hardware_id = hardware_id
 
-    def publish(self, snap: Any, stamp_ns: int, statuses: list, now: float) -> None:
+    def publish(self, snap: Any, stamp_ns: int, levels: list,
+                statuses: Callable[[], list], now: float) -> None:
+        """Write one publication; ``levels`` (name and level of every status) decide whether
+        ``/diagnostics`` is due, and only then are the full ``statuses()`` built."""
         conv = self.conv
         sec, nsec = divmod(stamp_ns, 1_000_000_000)
         from builtin_interfaces.msg import Time
 
         hdr = conv.header(Time(sec=int(sec), nanosec=int(nsec)), conv.FRAME_ID)
         log = self.logger.log
-        log("riser/joint_states", conv.joint_state(snap, hdr), stamp_ns)
-        log("riser/profile", conv.riser_cloud(snap, hdr, self.allowable), stamp_ns)
+        log(JOINT_TOPIC, conv.joint_state_draft(snap, hdr), stamp_ns)
+        log(RISER_CLOUD_TOPIC, conv.riser_cloud_draft(snap, hdr, self.allowable), stamp_ns)
         if snap.drillstring is not None:
-            log("drillstring/profile", conv.drillstring_cloud(snap, hdr, self.allowable),
+            log(DS_CLOUD_TOPIC, conv.drillstring_cloud_draft(snap, hdr, self.allowable),
                 stamp_ns)
         if self.settings.markers:
-            log("riser/markers", conv.markers(snap, hdr, self.settings.marker_exaggeration,
-                                              self.allowable), stamp_ns)
-        if self.updater.due(now, statuses):
-            log("/diagnostics", conv.diagnostic_array(statuses, hdr), stamp_ns)
-            self.updater.mark_published(now, statuses)
+            log(MARKER_TOPIC, conv.markers_draft(snap, hdr, self.settings.marker_exaggeration,
+                                                 self.allowable), stamp_ns)
+        if self.updater.due(now, levels):
+            full = statuses()
+            log(DIAG_TOPIC, conv.diagnostic_array(full, hdr), stamp_ns)
+            self.updater.mark_published(now, full)
 
 
 def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings | None = None,
@@ -197,7 +231,8 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
 
     from ..model.limits import SafetyMonitor, twin_slip_speeds
 
-    wall0 = time.perf_counter()
+    clock = time.perf_counter
+    wall0 = clock()
     twin = Twin(case)
     i = 0
     if settings.start_from_recording:
@@ -205,42 +240,56 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
         twin.reset(case.time.start_from_static)
     monitor = SafetyMonitor(case, prm.limits_from(params), twin.structure.tributary)
     outputs = _Outputs(logger, case, settings, params, hardware_id, node_name)
+    updater = outputs.updater
     failures = 0
     last_failure = ""
     info = None
+    engine_time = post_time = 0.0
+    st = twin.structure
+    w = ei = None
+    if st.drillstring is not None and st.drillstring_tension is not None:
+        w = st.drillstring_tension.weight
+        ei = st.drillstring.bending_stiffness
 
-    def statuses(snap: Any, now: float) -> list:
-        s = twin.structure
-        w = ei = None
-        if s.drillstring is not None and s.drillstring_tension is not None:
-            w = s.drillstring_tension.weight
-            ei = s.drillstring.bending_stiffness
+    def levels(snap: Any, now: float) -> tuple[list, Callable[[], list]]:
+        """Evaluate the checks (every publication: the alarm hysteresis depends on it);
+        return each status's name and level, and a function building the full statuses
+        (key/values as text) for when /diagnostics is due."""
         results = monitor.evaluate(snap, twin.riser_top_tension, w, ei)
-        out = [check_status(r, node_name, hardware_id) for r in results]
         level, message, kv = inputs.status(now)
-        out.append(outputs.updater.status("inputs", level, message, kv))
-        skv = [("model_time_s", fmt(twin.time)), ("steps", str(k)),
-               ("time_step_s", fmt(dt)), ("failures", str(failures)),
-               ("replay_of", rec.path.name),
-               ("riser_top_tension_N", fmt(twin.riser_top_tension)),
-               ("drillstring_top_tension_N", fmt(twin.drillstring_top_tension))]
-        if info is not None:
-            skv += [("newton_iterations", str(info.iterations)),
-                    ("residual", fmt(info.residual))]
-        if last_failure:
-            skv.append(("last_failure", last_failure))
-        lv, msg = (ERROR, f"model step failed: {last_failure}") if last_failure else (
-            OK, f"replay, model t = {twin.time:.1f} s")
-        out.append(outputs.updater.status("solver", lv, msg, skv))
-        return out
+        failed = last_failure
+        solver = ERROR if failed else OK
+        light = [updater.status(r.name, r.level, "") for r in results]
+        light += [updater.status("inputs", level, ""), updater.status("solver", solver, "")]
+        model_t, steps, it = twin.time, k, info
+
+        def full() -> list:
+            out = [check_status(r, node_name, hardware_id) for r in results]
+            out.append(updater.status("inputs", level, message, kv))
+            skv = [("model_time_s", fmt(model_t)), ("steps", str(steps)),
+                   ("time_step_s", fmt(dt)), ("failures", str(failures)),
+                   ("replay_of", rec.path.name),
+                   ("riser_top_tension_N", fmt(twin.riser_top_tension)),
+                   ("drillstring_top_tension_N", fmt(twin.drillstring_top_tension))]
+            if it is not None:
+                skv += [("newton_iterations", str(it.iterations)),
+                        ("residual", fmt(it.residual))]
+            if failed:
+                skv.append(("last_failure", failed))
+            msg = f"model step failed: {failed}" if failed else \
+                f"replay, model t = {model_t:.1f} s"
+            out.append(updater.status("solver", solver, msg, skv))
+            return out
+        return light, full
 
     k = 0
     snap = twin.snapshot()
     try:
-        outputs.publish(snap, rec.t0_ns, statuses(snap, 0.0), 0.0)
+        outputs.publish(snap, rec.t0_ns, *levels(snap, 0.0), 0.0)
         for k in range(1, total + 1):
             now = (k - 1) * dt
             i = apply(k - 1, now, i)
+            t0 = clock()
             saved = twin.save_state()
             try:
                 info = twin.step(dt)
@@ -249,27 +298,33 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
                 twin.restore_state(saved)
                 failures += 1
                 last_failure = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            t1 = clock()
             snap = twin.snapshot()
             monitor.observe(snap, dt, twin_slip_speeds(twin))
+            t2 = clock()
+            engine_time += t1 - t0
+            post_time += t2 - t1
             if k % every == 0:
                 t_model = k * dt
                 stamp = rec.t0_ns + int(round(t_model * 1e9))
-                outputs.publish(snap, stamp, statuses(snap, t_model), t_model)
+                light, full = levels(snap, t_model)
+                post_time += clock() - t2
+                outputs.publish(snap, stamp, light, full, t_model)
             if progress is not None:
                 progress(k, total)
             if settings.rate > 0:
-                ahead = k * dt / settings.rate - (time.perf_counter() - wall0)
+                ahead = k * dt / settings.rate - (clock() - wall0)
                 if ahead > 0:
                     sleep(ahead)
         apply(total + 1, total * dt, i)  # inputs after the last step boundary
     finally:
         logger.close()
-    wall = time.perf_counter() - wall0
-    written = _count_topics(Path(out))
+    wall = clock() - wall0
+    written = logger.counts()
     rejected = sum(s.rejected for s in inputs.slots.values())
     accepted = sum(s.accepted for s in inputs.slots.values())
     return ReplayResult(Path(out), total, total * dt, wall, written, accepted, rejected,
-                        failures, rec.loss_report, rec.ignored)
+                        failures, rec.loss_report, rec.ignored, engine_time, post_time)
 
 
 def _parse_first(text: str) -> Any:
@@ -281,11 +336,6 @@ def _parse_first(text: str) -> Any:
     except Exception:  # noqa: BLE001 - a foreign writer's odd QoS text: use sensor QoS
         profiles = []
     return profiles[0] if profiles else dict(SENSOR_QOS)
-
-
-def _count_topics(path: Path) -> dict[str, int]:
-    s = mcap_read.scan(path, keep_messages=False)
-    return {t: d["count"] for t, d in s.topics().items()}
 
 
 def payloads(path: str | Path, topics: Iterable[str] | None = None

@@ -1,7 +1,10 @@
 """Pure conversions between engine data and standard ROS 2 messages (no node, no spinning).
 
 Outgoing: :func:`joint_state`, :func:`riser_cloud` / :func:`drillstring_cloud`
-(PointCloud2 packed with numpy), :func:`markers`, :func:`diagnostic_array`.
+(PointCloud2 packed with numpy), :func:`markers`, :func:`diagnostic_array`. Each of the
+first four has a ``*_draft`` twin returning a :class:`~drillriser_ros.io.mcap.drafts.Draft`
+built from arrays (no per-point objects): what a recorder encodes directly
+(:func:`drillriser_ros.io.mcap.cdr.encode`), the rclpy message being ``draft.to_msg()``.
 Incoming: :func:`offset_from_msg`, :func:`wave_from_msg`, :func:`velocity_from_msg`,
 :func:`profile_from_msg` (and :func:`profile_to_msg` for feeds and tests).
 Decoding helpers (:func:`cloud_to_arrays`) serve tests and sinks.
@@ -11,17 +14,19 @@ Frame ``well``: origin at the wellhead (mudline), x east, y north, z up; SI unit
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point, PointStamped, Vector3Stamped
+from geometry_msgs.msg import Point, PointStamped, Pose, Vector3, Vector3Stamped
 from sensor_msgs.msg import JointState, PointCloud2, PointField
 from std_msgs.msg import ColorRGBA, Float64MultiArray, Header, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
 
+from ..io.mcap.drafts import Draft, PackedStructs
 from ..model.postpro import PipeResponse, Snapshot
 from .diagnostics import Status
 
@@ -49,16 +54,9 @@ def header(stamp: TimeMsg | None = None, frame_id: str = FRAME_ID) -> Header:
 
 
 # ---------------------------------------------------------------- JointState
-def joint_state(snap: Snapshot, hdr: Header) -> JointState:
-    """Flex-joint inclinations [rad] and moments [N m] as a JointState.
-
-    ``upper_flex_joint`` / ``lower_flex_joint``: inclination from vertical; ``_x`` / ``_y``:
-    the inclination of the projection on the xz / yz plane (atan of the slope component),
-    signed. effort = joint stiffness x angle [N m].
-    """
-    msg = JointState()
-    msg.header = hdr
-    msg.name = list(JOINT_NAMES)
+def joint_state_draft(snap: Snapshot, hdr: Header) -> Draft:
+    """``riser/joint_states`` as a :class:`~drillriser_ros.io.mcap.drafts.Draft` (see
+    :func:`joint_state`)."""
     pos = []
     eff = []
     for angle, comps, k in ((snap.upper_joint_angle, snap.upper_joint, snap.upper_joint_stiffness),
@@ -66,9 +64,18 @@ def joint_state(snap: Snapshot, hdr: Header) -> JointState:
         ax, ay = math.atan(float(comps[0])), math.atan(float(comps[1]))
         pos += [angle, ax, ay]
         eff += [k * angle, k * ax, k * ay]
-    msg.position = [float(v) for v in pos]
-    msg.effort = [float(v) for v in eff]
-    return msg
+    return Draft(JointState, header=hdr, name=list(JOINT_NAMES),
+                 position=[float(v) for v in pos], effort=[float(v) for v in eff])
+
+
+def joint_state(snap: Snapshot, hdr: Header) -> JointState:
+    """Flex-joint inclinations [rad] and moments [N m] as a JointState.
+
+    ``upper_flex_joint`` / ``lower_flex_joint``: inclination from vertical; ``_x`` / ``_y``:
+    the inclination of the projection on the xz / yz plane (atan of the slope component),
+    signed. effort = joint stiffness x angle [N m].
+    """
+    return joint_state_draft(snap, hdr).to_msg()
 
 
 def joint_state_values(msg: JointState) -> dict[str, tuple[float, float]]:
@@ -78,30 +85,33 @@ def joint_state_values(msg: JointState) -> dict[str, tuple[float, float]]:
 
 
 # ---------------------------------------------------------------- PointCloud2
-def pack_cloud(columns: Mapping[str, np.ndarray], hdr: Header) -> PointCloud2:
-    """An unorganised PointCloud2 (height 1) of FLOAT32 fields, one per column, in order."""
-    names = list(columns)
+@functools.lru_cache(maxsize=16)
+def _point_fields(names: tuple[str, ...]) -> tuple[PointField, ...]:
+    return tuple(PointField(name=name, offset=4 * i, datatype=_FLOAT32, count=1)
+                 for i, name in enumerate(names))
+
+
+def cloud_draft(columns: Mapping[str, np.ndarray], hdr: Header) -> Draft:
+    """An unorganised PointCloud2 (height 1) of FLOAT32 fields, one per column, in order, as a
+    :class:`~drillriser_ros.io.mcap.drafts.Draft`: the data is one ``[n, fields]`` float32
+    array (little endian, point after point), never built point by point."""
+    names = tuple(columns)
     n = len(next(iter(columns.values()))) if columns else 0
-    dtype = np.dtype({"names": names, "formats": ["<f4"] * len(names),
-                      "offsets": [4 * i for i in range(len(names))], "itemsize": 4 * len(names)})
-    rec = np.empty(n, dtype=dtype)
-    for name in names:
+    table = np.empty((n, len(names)), dtype="<f4")
+    for i, name in enumerate(names):
         col = np.asarray(columns[name], dtype=float)
         if col.shape != (n,):
             raise ValueError(f"column {name!r} has shape {col.shape}, expected ({n},)")
-        rec[name] = col
-    msg = PointCloud2()
-    msg.header = hdr
-    msg.height = 1
-    msg.width = n
-    msg.fields = [PointField(name=name, offset=4 * i, datatype=_FLOAT32, count=1)
-                  for i, name in enumerate(names)]
-    msg.is_bigendian = False
-    msg.point_step = 4 * len(names)
-    msg.row_step = msg.point_step * n
-    msg.data = rec.tobytes()
-    msg.is_dense = True
-    return msg
+        table[:, i] = col
+    step = 4 * len(names)
+    return Draft(PointCloud2, header=hdr, height=1, width=n, fields=_point_fields(names),
+                 is_bigendian=False, point_step=step, row_step=step * n, data=table.tobytes(),
+                 is_dense=True)
+
+
+def pack_cloud(columns: Mapping[str, np.ndarray], hdr: Header) -> PointCloud2:
+    """An unorganised PointCloud2 (height 1) of FLOAT32 fields, one per column, in order."""
+    return cloud_draft(columns, hdr).to_msg()
 
 
 _NUMPY_OF = {PointField.INT8: "i1", PointField.UINT8: "u1", PointField.INT16: "i2",
@@ -133,16 +143,26 @@ def pipe_columns(snap: Snapshot, pipe: PipeResponse, allowable_stress: float
             "effective_tension": pipe.effective_tension, "contact_force": snap.contact_force}
 
 
+def riser_cloud_draft(snap: Snapshot, hdr: Header, allowable_stress: float) -> Draft:
+    """``riser/profile`` as a draft (see :func:`riser_cloud`)."""
+    return cloud_draft(pipe_columns(snap, snap.riser, allowable_stress), hdr)
+
+
+def drillstring_cloud_draft(snap: Snapshot, hdr: Header, allowable_stress: float) -> Draft:
+    """``drillstring/profile`` as a draft (see :func:`drillstring_cloud`)."""
+    if snap.drillstring is None:
+        return cloud_draft({name: np.zeros(0) for name in CLOUD_FIELDS}, hdr)
+    return cloud_draft(pipe_columns(snap, snap.drillstring, allowable_stress), hdr)
+
+
 def riser_cloud(snap: Snapshot, hdr: Header, allowable_stress: float) -> PointCloud2:
     """``riser/profile``: one point per node level."""
-    return pack_cloud(pipe_columns(snap, snap.riser, allowable_stress), hdr)
+    return riser_cloud_draft(snap, hdr, allowable_stress).to_msg()
 
 
 def drillstring_cloud(snap: Snapshot, hdr: Header, allowable_stress: float) -> PointCloud2:
     """``drillstring/profile`` (an empty cloud when no drillstring is modelled)."""
-    if snap.drillstring is None:
-        return pack_cloud({name: np.zeros(0) for name in CLOUD_FIELDS}, hdr)
-    return pack_cloud(pipe_columns(snap, snap.drillstring, allowable_stress), hdr)
+    return drillstring_cloud_draft(snap, hdr, allowable_stress).to_msg()
 
 
 # ---------------------------------------------------------------- markers
@@ -154,12 +174,59 @@ def utilisation_colors(u: np.ndarray) -> np.ndarray:
     return np.column_stack([r, g, np.zeros_like(u)])
 
 
-def _color(r: float, g: float, b: float, a: float = 1.0) -> ColorRGBA:
-    return ColorRGBA(r=float(r), g=float(g), b=float(b), a=float(a))
+def _color(r: float, g: float, b: float, a: float = 1.0) -> Draft:
+    return Draft(ColorRGBA, r=float(r), g=float(g), b=float(b), a=float(a))
 
 
-def _points(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> list[Point]:
-    return [Point(x=float(a), y=float(b), z=float(c)) for a, b, c in zip(x, y, z, strict=True)]
+def _vector(x: float, y: float = 0.0, z: float = 0.0) -> Draft:
+    return Draft(Vector3, x=float(x), y=float(y), z=float(z))
+
+
+def _points(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> PackedStructs:
+    return PackedStructs(Point, np.column_stack([x, y, z]))
+
+
+def _marker(hdr: Header, ns: str, mid: int, kind: int, **fields: object) -> Draft:
+    # pose: the default (identity orientation, w = 1); frame_locked False
+    return Draft(Marker, header=hdr, ns=ns, id=mid, type=kind,
+                 action=fields.pop("action", Marker.ADD), **fields)
+
+
+def markers_draft(snap: Snapshot, hdr: Header, exaggeration: float, allowable_stress: float,
+                  ) -> Draft:
+    """``riser/markers`` as a :class:`~drillriser_ros.io.mcap.drafts.Draft` whose points and
+    colours are arrays (:class:`~drillriser_ros.io.mcap.drafts.PackedStructs`); see
+    :func:`markers`."""
+    depth = float(snap.z[-1] - snap.z[0]) or 1.0
+    width = depth / 400.0
+    rx, ry = exaggeration * snap.riser.position[:, 0], exaggeration * snap.riser.position[:, 1]
+    rgb = utilisation_colors(snap.riser.von_mises / allowable_stress)
+    riser = _marker(hdr, "riser", 0, Marker.LINE_STRIP, scale=_vector(width),
+                    points=_points(rx, ry, snap.z),
+                    colors=PackedStructs(ColorRGBA, np.column_stack([rgb, np.ones(len(rgb))])),
+                    color=_color(0.2, 0.8, 0.2))
+    ds_fields: dict[str, object] = {"scale": _vector(width / 3.0),
+                                    "color": _color(0.3, 0.5, 1.0)}
+    if snap.drillstring is not None:
+        ds_fields["points"] = _points(exaggeration * snap.drillstring.position[:, 0],
+                                      exaggeration * snap.drillstring.position[:, 1], snap.z)
+    else:
+        ds_fields["action"] = Marker.DELETE
+    ds = _marker(hdr, "drillstring", 1, Marker.LINE_STRIP, **ds_fields)
+    touching = snap.contact_force > 0
+    contact_fields: dict[str, object] = {"scale": _vector(2.5 * width, 2.5 * width,
+                                                          2.5 * width),
+                                         "color": _color(1.0, 0.5, 0.0)}
+    if np.any(touching):
+        contact_fields["points"] = _points(rx[touching], ry[touching], snap.z[touching])
+    contact = _marker(hdr, "contact", 2, Marker.SPHERE_LIST, **contact_fields)
+    position = Draft(Point, x=float(exaggeration * snap.vessel_offset[0]),
+                     y=float(exaggeration * snap.vessel_offset[1]),
+                     z=float(snap.z[-1] + 0.01 * depth))
+    vessel = _marker(hdr, "vessel", 3, Marker.CUBE, pose=Draft(Pose, position=position),
+                     scale=_vector(0.08 * depth, 0.03 * depth, 0.02 * depth),
+                     color=_color(0.7, 0.7, 0.7, 0.8))
+    return Draft(MarkerArray, markers=[riser, ds, contact, vessel])
 
 
 def markers(snap: Snapshot, hdr: Header, exaggeration: float, allowable_stress: float,
@@ -169,57 +236,7 @@ def markers(snap: Snapshot, hdr: Header, exaggeration: float, allowable_stress: 
 
     Sizes scale with the water depth L so the scene reads at any depth.
     """
-    depth = float(snap.z[-1] - snap.z[0]) or 1.0
-    width = depth / 400.0
-    out = MarkerArray()
-
-    def base(ns: str, mid: int, kind: int) -> Marker:
-        m = Marker()
-        m.header = hdr
-        m.ns = ns
-        m.id = mid
-        m.type = kind
-        m.action = Marker.ADD
-        m.pose.orientation.w = 1.0
-        m.frame_locked = False
-        return m
-
-    riser = base("riser", 0, Marker.LINE_STRIP)
-    riser.scale.x = width
-    rx, ry = exaggeration * snap.riser.position[:, 0], exaggeration * snap.riser.position[:, 1]
-    riser.points = _points(rx, ry, snap.z)
-    riser.colors = [_color(*c) for c in utilisation_colors(snap.riser.von_mises /
-                                                           allowable_stress)]
-    riser.color = _color(0.2, 0.8, 0.2)
-    out.markers.append(riser)
-
-    ds = base("drillstring", 1, Marker.LINE_STRIP)
-    ds.scale.x = width / 3.0
-    ds.color = _color(0.3, 0.5, 1.0)
-    if snap.drillstring is not None:
-        dx = exaggeration * snap.drillstring.position[:, 0]
-        dy = exaggeration * snap.drillstring.position[:, 1]
-        ds.points = _points(dx, dy, snap.z)
-    else:
-        ds.action = Marker.DELETE
-    out.markers.append(ds)
-
-    contact = base("contact", 2, Marker.SPHERE_LIST)
-    contact.scale.x = contact.scale.y = contact.scale.z = 2.5 * width
-    contact.color = _color(1.0, 0.5, 0.0)
-    touching = snap.contact_force > 0
-    if np.any(touching):
-        contact.points = _points(rx[touching], ry[touching], snap.z[touching])
-    out.markers.append(contact)
-
-    vessel = base("vessel", 3, Marker.CUBE)
-    vessel.pose.position.x = float(exaggeration * snap.vessel_offset[0])
-    vessel.pose.position.y = float(exaggeration * snap.vessel_offset[1])
-    vessel.pose.position.z = float(snap.z[-1] + 0.01 * depth)
-    vessel.scale.x, vessel.scale.y, vessel.scale.z = 0.08 * depth, 0.03 * depth, 0.02 * depth
-    vessel.color = _color(0.7, 0.7, 0.7, 0.8)
-    out.markers.append(vessel)
-    return out
+    return markers_draft(snap, hdr, exaggeration, allowable_stress).to_msg()
 
 
 # ---------------------------------------------------------------- diagnostics

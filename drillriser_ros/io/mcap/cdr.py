@@ -7,10 +7,15 @@ of ``mcap_ros2`` is exact but slow (about 15 ms for the riser markers). This mod
 per message class, an encoder from the class's own field table
 (``get_fields_and_field_types()``): plain CDR, little endian, alignment relative to the end of
 the 4-byte encapsulation header, zero padding, no trailing bytes. Primitive sequences are
-packed in one call, and sequences of small all-same-primitive structs (``Point``,
-``ColorRGBA``, ...) in one ``struct.pack``.
+packed in one call, sequences of small all-same-primitive structs (``Point``,
+``ColorRGBA``, ...) in one ``struct.pack``, and such sequences given as one numpy array
+(:class:`~.drafts.PackedStructs`) as one block of bytes.
 
     encode(msg) -> bytes        # compiled on first use per class, cached
+    encode(Draft(Marker, ns="riser", points=PackedStructs(Point, xyz)))   # no rclpy objects
+
+The encoder reads fields by attribute, so a :class:`~.drafts.Draft` (some fields given, the
+rest from a default instance) encodes to exactly the bytes of the equivalent rclpy message.
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ from itertools import chain
 from typing import Any
 
 from . import schemas
+from .drafts import Draft, PackedStructs, default_message, message_class
 
 #: Encapsulation header of little-endian plain CDR.
 HEADER = b"\x00\x01\x00\x00"
@@ -41,6 +47,7 @@ _SEQ = re.compile(r"^sequence<(.+?)(?:,\s*\d+)?>$")
 _ARR = re.compile(r"^(.+)\[(\d+)\]$")
 _STR = re.compile(r"^w?string(?:<=\d+)?$")
 _ZEROS = bytes(8)
+_UNSET = object()
 
 Encoder = Callable[[bytearray, Any], None]
 
@@ -180,7 +187,14 @@ def _sequence(inner: str) -> Encoder:
         def enc_flat(buf: bytearray, v: Any) -> None:
             _align(buf, 4)
             buf += count(len(v))
-            if v:
+            if isinstance(v, PackedStructs):  # one numpy block, no per-element objects
+                if v.msg_class is not cls:
+                    raise CdrError(f"packed {v.msg_class.__name__} where {cls.__name__} "
+                                   "is declared")
+                if len(v):
+                    _align(buf, size)
+                    buf += v.packed()
+            elif v:
                 _align(buf, size)
                 buf += struct.pack(f"<{code * len(v)}", *chain.from_iterable(map(getter, v)))
         return enc_flat
@@ -225,16 +239,37 @@ def class_encoder(cls: type) -> Encoder:
             buf += b"\x00"
         return enc_empty
 
+    # Encoded default of each field, by start offset mod 8 (alignment never exceeds 8, so the
+    # bytes of a default value depend on nothing else): a draft's unset fields cost one copy.
+    defaults: dict[tuple[str, int], bytes] = {}
+
+    def default_bytes(name: str, f: Encoder, k: int) -> bytes:
+        scratch = bytearray(HEADER) + bytes(k)
+        f(scratch, getattr(default_message(cls), name))
+        b = defaults[(name, k)] = bytes(scratch[len(HEADER) + k:])
+        return b
+
     def enc(buf: bytearray, msg: Any) -> None:
+        if type(msg) is Draft:
+            given = msg.given
+            for name, f in parts:
+                v = given.get(name, _UNSET)
+                if v is _UNSET:
+                    k = (len(buf) - len(HEADER)) % 8
+                    b = defaults.get((name, k))
+                    buf += b if b is not None else default_bytes(name, f, k)
+                else:
+                    f(buf, v)
+            return
         for name, f in parts:
             f(buf, getattr(msg, name))
     return enc
 
 
 def encode(msg: Any) -> bytes:
-    """CDR bytes (with encapsulation header) of an rclpy message."""
+    """CDR bytes (with encapsulation header) of an rclpy message or a :class:`Draft`."""
     buf = bytearray(HEADER)
-    class_encoder(type(msg))(buf, msg)
+    class_encoder(message_class(msg))(buf, msg)
     return bytes(buf)
 
 
@@ -299,5 +334,6 @@ def encode_message(msg: Any, type_name: str | None = None) -> bytes:
         try:
             return encode(msg)
         except CdrError:
-            pass
+            if isinstance(msg, Draft):
+                msg = msg.to_msg()
     return cdr_encoder(type_name or schemas.type_name_of(msg))(msg)

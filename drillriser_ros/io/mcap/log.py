@@ -52,6 +52,7 @@ from typing import Any
 from ... import interface
 from . import schemas
 from .cdr import encode_message
+from .drafts import message_class
 from .qos import qos_yaml
 
 #: Compression names accepted by :class:`McapLogger`.
@@ -201,6 +202,7 @@ class McapLogger:
         self._topics: dict[str, _Topic] = {}
         self._queue: collections.deque = collections.deque()
         self._written = 0
+        self._counts: dict[str, int] = {}
         self._dropped = 0
         self._errors = 0
         self._last_error = ""
@@ -294,7 +296,7 @@ class McapLogger:
         if info is None:
             if msg_type is None and isinstance(msg, (bytes, bytearray, memoryview)):
                 raise LogError(f"topic {topic!r}: raw bytes need a declared type")
-            self.add_topic(topic, msg_type or type(msg), None)
+            self.add_topic(topic, msg_type or message_class(msg), None)
             info = self._topics[topic]
         if self.threaded and len(self._queue) >= self.queue_size:
             self._dropped += 1
@@ -330,6 +332,10 @@ class McapLogger:
                 "current_file": str(self._files[-1]) if self._files else "",
                 "errors": self._errors, "last_error": self._last_error,
                 "closed": self._closed}
+
+    def counts(self) -> dict[str, int]:
+        """{recorded topic: messages written} over all files (as the files' statistics)."""
+        return dict(self._counts)
 
     @property
     def files(self) -> list[Path]:
@@ -467,6 +473,7 @@ class McapLogger:
             self._chunk_wall = time.monotonic()
         self._pending += 1
         self._written += 1
+        self._counts[topic] = self._counts.get(topic, 0) + 1
 
     def _run(self) -> None:
         interval_s = self.chunk_interval_ns / 1e9

@@ -72,7 +72,7 @@ def type_name_of(msg: object) -> str:
 
     Generated classes live in modules named ``<pkg>.msg._<type>``.
     """
-    cls = msg if isinstance(msg, type) else type(msg)
+    cls = msg if isinstance(msg, type) else getattr(msg, "msg_class", type(msg))  # or a Draft
     module = getattr(cls, "__module__", "") or ""
     parts = module.split(".")
     if len(parts) < 2 or parts[1] != "msg":

@@ -1,0 +1,135 @@
+"""Vectorised output messages: drafts built from arrays encode to exactly the bytes of the
+rclpy messages, and to exactly the bytes the per-field encoder wrote before (release f0ae72f).
+
+The snapshots are closed-form arrays (no engine), so the recorded hashes depend only on the
+conversions and the CDR encoder, not on the physics.
+"""
+
+from __future__ import annotations
+
+import hashlib
+
+import numpy as np
+import pytest
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Point
+from std_msgs.msg import ColorRGBA
+from visualization_msgs.msg import Marker
+
+from drillriser_ros.io.mcap import schemas
+from drillriser_ros.io.mcap.cdr import cdr_encoder, encode
+from drillriser_ros.io.mcap.drafts import Draft, PackedStructs
+from drillriser_ros.model.postpro import PipeResponse, Snapshot
+from drillriser_ros.ros import conversions as conv
+
+pytestmark = pytest.mark.io
+
+#: sha256 (first 16 hex digits) of ``encode(conv.<output>(...))`` computed with the
+#: per-point, per-field code of release f0ae72f (rclpy Point / ColorRGBA objects,
+#: ``struct.pack`` per sequence) for the snapshots of :func:`_snapshot`.
+RECORDED = {
+    "full/joint_state": "f80d40fb145def25",
+    "full/riser_cloud": "dfabc4ce7ad15c7c",
+    "full/drillstring_cloud": "3b3fd428bda42bce",
+    "full/markers": "45acfb5ae457da16",
+    "no_ds/joint_state": "f80d40fb145def25",
+    "no_ds/riser_cloud": "dfabc4ce7ad15c7c",
+    "no_ds/drillstring_cloud": "bc24422aaed6312f",
+    "no_ds/markers": "dff95ef3f223c247",
+    "no_contact/joint_state": "f80d40fb145def25",
+    "no_contact/riser_cloud": "5be06b4bfe015d9c",
+    "no_contact/drillstring_cloud": "336ecec8dc6429fd",
+    "no_contact/markers": "46b0eab7d57522d5",
+}
+CASES = {"full": {}, "no_ds": {"drillstring": False}, "no_contact": {"contact": False}}
+ALLOWABLE = 4.0e8  # [Pa]
+HDR = conv.header(Time(sec=1_700_000_123, nanosec=400_000_000), "well")
+
+
+def _pipe(z: np.ndarray, scale: float) -> PipeResponse:
+    s = np.sin(np.pi * z / z[-1])
+    pos = scale * np.column_stack([s, 0.3 * s * np.cos(3 * z / z[-1])])
+    slope = np.gradient(pos, z, axis=0)
+    moment = 1e5 * scale * np.column_stack([s, -0.2 * s])
+    te = 1e6 * (1.0 + z / z[-1])
+    vm = 1e8 * (0.2 + 1.2 * s ** 2)  # crosses the 0.8 and 1.0 utilisation bands
+    return PipeResponse(pos, slope, moment, 0.1 * moment, te, 0.9 * te, vm)
+
+
+def _snapshot(drillstring: bool = True, contact: bool = True, n: int = 201,
+              depth: float = 2000.0) -> Snapshot:
+    z = np.linspace(0.0, depth, n)
+    cf = np.where((np.arange(n) % 3 == 0) & contact, 1e3 * (1 + np.arange(n) / n), 0.0)
+    r = _pipe(z, 12.5)
+    d = _pipe(z, 12.0) if drillstring else None
+    return Snapshot(123.4, z, r, d, cf, np.zeros((n, 2)), r.slope[-1].copy(),
+                    r.slope[0].copy(), 2.5e5, 1.3e5, np.array([21.0, -3.5]))
+
+
+def _drafts(snap: Snapshot) -> dict[str, Draft]:
+    return {"joint_state": conv.joint_state_draft(snap, HDR),
+            "riser_cloud": conv.riser_cloud_draft(snap, HDR, ALLOWABLE),
+            "drillstring_cloud": conv.drillstring_cloud_draft(snap, HDR, ALLOWABLE),
+            "markers": conv.markers_draft(snap, HDR, 10.0, ALLOWABLE)}
+
+
+def _sha(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()[:16]
+
+
+@pytest.mark.parametrize("label", list(CASES))
+def test_drafts_encode_to_the_recorded_bytes_of_the_per_field_path(label):
+    """Exact: the draft (arrays), the rclpy message it makes, and the old per-point code all
+    give one byte string; mcap_ros2's schema-driven encoder (independent) agrees."""
+    snap = _snapshot(**CASES[label])
+    for name, draft in _drafts(snap).items():
+        fast = encode(draft)
+        msg = draft.to_msg()
+        assert _sha(fast) == RECORDED[f"{label}/{name}"], name
+        assert encode(msg) == fast, name
+        assert cdr_encoder(schemas.type_name_of(msg))(msg) == fast, name
+
+
+def test_rclpy_reads_packed_markers_back_equal():
+    """rclpy's own deserialiser decodes the packed bytes into the message to_msg() builds
+    (float32 colours compared after the same rounding)."""
+    from rclpy.serialization import deserialize_message
+    from visualization_msgs.msg import MarkerArray
+
+    draft = conv.markers_draft(_snapshot(), HDR, 10.0, ALLOWABLE)
+    back = deserialize_message(encode(draft), MarkerArray)
+    riser = draft.markers[0]
+    got = np.array([[p.x, p.y, p.z] for p in back.markers[0].points])
+    np.testing.assert_array_equal(got, riser.points.array)
+    rgba = np.array([[c.r, c.g, c.b, c.a] for c in back.markers[0].colors])
+    np.testing.assert_array_equal(rgba, riser.colors.array.astype(np.float32))
+    assert [m.ns for m in back.markers] == ["riser", "drillstring", "contact", "vessel"]
+
+
+def test_packed_structs_behave_as_a_sequence_of_messages():
+    xyz = np.arange(12.0).reshape(4, 3)
+    pts = PackedStructs(Point, xyz)
+    assert len(pts) == 4 and pts[1] == Point(x=3.0, y=4.0, z=5.0)
+    assert list(pts)[-1] == Point(x=9.0, y=10.0, z=11.0) and pts[1:3] == list(pts)[1:3]
+    assert pts == [Point(x=a, y=b, z=c) for a, b, c in xyz]
+    m = Draft(Marker, points=pts).to_msg()
+    assert isinstance(m.points, list) and m.points[2] == Point(x=6.0, y=7.0, z=8.0)
+    with pytest.raises(ValueError, match=r"\[n, 3\]"):
+        PackedStructs(Point, np.zeros((2, 4)))
+    with pytest.raises(TypeError, match="all float"):
+        PackedStructs(Marker, np.zeros((2, 3)))
+    with pytest.raises(AttributeError, match="no field"):
+        Draft(Marker, nonsense=1)
+
+
+def test_a_packed_sequence_of_the_wrong_type_is_refused():
+    from drillriser_ros.io.mcap.cdr import CdrError
+
+    m = Draft(Marker, points=PackedStructs(ColorRGBA, np.zeros((2, 4))))
+    with pytest.raises(CdrError, match="ColorRGBA"):
+        encode(m)
+
+
+def test_empty_packed_sequence_matches_an_empty_list():
+    a = Draft(Marker, points=PackedStructs(Point, np.zeros((0, 3))))
+    assert encode(a) == encode(Marker())
