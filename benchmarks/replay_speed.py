@@ -72,10 +72,8 @@ def main(argv: list[str] | None = None) -> int:
                   f"real time ({cpu:.1f} s CPU: {r.model_time / cpu:.2f}x per CPU second, "
                   f"the figure on an idle core); {sum(r.written.values())} messages, "
                   f"{size / 1e6:.1f} MB out")
-            rate = (lambda x: f"{r.model_time / x:.0f}x" if x > 0 else "n/a")
-            print(f"  wall time by part: {r.breakdown()}; each part alone would run at: "
-                  f"engine {rate(r.engine_time)}, snapshot + monitor {rate(r.post_time)}, "
-                  f"output path {rate(r.output_time)} real time")
+            print(f"  wall time by part (and the speed-up of that part alone): "
+                  f"{r.breakdown()}")
     return 0
 
 

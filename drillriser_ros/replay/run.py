@@ -102,10 +102,12 @@ class ReplayResult:
         return max(self.wall_time - self.engine_time - self.post_time, 0.0)
 
     def breakdown(self) -> str:
-        """One line: where the wall time went (engine / post-processing / output path)."""
+        """One line: where the wall time went (engine / post-processing / output path), with
+        each part's share and the speed-up that part alone would give."""
         def share(x: float) -> str:
             pct = 100.0 * x / self.wall_time if self.wall_time > 0 else 0.0
-            return f"{x:.1f} s ({pct:.0f} %)"
+            alone = f"{self.model_time / x:.0f}x" if x > 0 else "n/a"
+            return f"{x:.1f} s ({pct:.0f} %, {alone})"
         return (f"engine {share(self.engine_time)}, snapshot + safety monitor "
                 f"{share(self.post_time)}, output path {share(self.output_time)}")
 
