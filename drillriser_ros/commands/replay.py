@@ -20,6 +20,8 @@ from ..io.progress import ProgressBar
 NAME = "replay"
 HELP = "replay a recording (MCAP) through the twin offline, or onto live topics (--publish)"
 ORDER = 60
+#: Off a terminal, one progress line on stderr every this many seconds [s].
+PROGRESS_LOG_INTERVAL = 10.0
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -130,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
                               compression=args.compression)
     from . import _common
 
-    bar = ProgressBar(case.time.step, label=NAME)
+    bar = ProgressBar(case.time.step, label=NAME, log_interval=PROGRESS_LOG_INTERVAL)
     try:
         result = replay(rec, case, args.out, settings, progress=bar)
     except _common.ENGINE_FAILURES as exc:  # e.g. no static equilibrium at the start
@@ -144,6 +146,7 @@ def run(args: argparse.Namespace) -> int:
           f"{result.wall_time:.1f} s ({result.speedup:.1f}x real time); inputs applied "
           f"{result.inputs_applied}, rejected {result.inputs_rejected}; step failures "
           f"{result.failures}; wrote {args.out}: {outs}")
+    print(f"replay: wall time: {result.breakdown()}", file=sys.stderr)
     if result.loss_report:
         print(f"replay: lost from the input: {result.loss_report}", file=sys.stderr)
     return 1 if result.failures else 0

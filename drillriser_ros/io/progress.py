@@ -7,7 +7,8 @@
 On a terminal the bar is redrawn in place at most ``1 / min_interval`` times per second and
 shows steps done / total, simulated time, the estimated time to completion and the
 real-time factor (simulated seconds per wall-clock second). When the stream is not a
-terminal nothing is drawn; :meth:`ProgressBar.close` still prints one summary line.
+terminal nothing is drawn (or, with ``log_interval``, one plain line every so many seconds);
+:meth:`ProgressBar.close` still prints one summary line.
 """
 
 from __future__ import annotations
@@ -48,11 +49,16 @@ class ProgressBar:
         Shortest interval between redraws [s].
     clock
         Wall clock [s] (``time.perf_counter``; replaceable for tests).
+    log_interval
+        Off a terminal, write the bar's text as a plain line every this many seconds of wall
+        clock (for long runs whose stderr goes to a log); None (default): nothing until
+        :meth:`close`.
     """
 
     def __init__(self, time_step: float, label: str = "", stream: TextIO | None = None,
                  min_interval: float = MIN_REDRAW_INTERVAL,
-                 clock: Callable[[], float] = time.perf_counter) -> None:
+                 clock: Callable[[], float] = time.perf_counter,
+                 log_interval: float | None = None) -> None:
         self.time_step = float(time_step)
         self.label = label
         self.stream = sys.stderr if stream is None else stream
@@ -60,7 +66,9 @@ class ProgressBar:
         self.clock = clock
         isatty = getattr(self.stream, "isatty", None)
         self.tty = bool(isatty()) if callable(isatty) else False
+        self.log_interval = None if log_interval is None else float(log_interval)
         self.start = clock()
+        self._last_log = self.start
         self.done = 0
         self.total = 0
         self._last_draw = -float("inf")
@@ -96,6 +104,12 @@ class ProgressBar:
         """Record that ``done`` of ``total`` steps are finished; redraw if it is time."""
         self.done, self.total = int(done), int(total)
         if not self.tty:
+            if self.log_interval is not None and self.done < self.total:
+                now = self.clock()
+                if now - self._last_log >= self.log_interval:
+                    self._last_log = now
+                    self.stream.write(self.line(now - self.start) + "\n")
+                    self.stream.flush()
             return
         now = self.clock()
         if now - self._last_draw >= self.min_interval or self.done >= self.total:

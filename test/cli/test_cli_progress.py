@@ -86,3 +86,20 @@ def test_failed_run_prints_no_summary():
     assert plain.getvalue() == ""
     assert tty.getvalue().startswith("\r[") and tty.getvalue().endswith("\n")
     assert "steps, " not in tty.getvalue()
+
+
+def test_not_a_terminal_with_log_interval_prints_plain_lines_at_that_interval():
+    """A long run whose stderr goes to a log: one plain line (no carriage return) per
+    ``log_interval`` of wall clock, then the summary."""
+    stream, clock = io.StringIO(), Clock()
+    bar = ProgressBar(0.1, label="replay", stream=stream, clock=clock, log_interval=10.0)
+    for done in range(1, 3601):
+        clock.t += 1 / 64  # exact in binary: 56.25 s of wall clock in all
+        bar(done, 3600)
+    bar.close()
+    lines = stream.getvalue().splitlines()
+    assert "\r" not in stream.getvalue()
+    assert len(lines) == 5 + 1  # at 10, 20, 30, 40, 50 s, then the summary
+    assert lines[0].startswith("replay [") and "640/3600 steps" in lines[0]
+    assert "6.4x real time" in lines[0]
+    assert lines[-1].startswith("replay: 3600 steps, 360.0 s simulated in 56.2 s")
