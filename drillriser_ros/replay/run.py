@@ -86,7 +86,8 @@ class ReplayResult:
     failures: int
     loss_report: str
     ignored: dict[str, str]
-    #: Wall time in ``Twin.step`` (and restoring a failed step) [s]: the engine.
+    #: Wall time building the twin (static start) and in ``Twin.step`` (and restoring a
+    #: failed step) [s]: the engine.
     engine_time: float = 0.0
     #: Wall time in ``Twin.snapshot`` and the safety monitor [s]: the model's post-processing.
     post_time: float = 0.0
@@ -240,13 +241,14 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
     if settings.start_from_recording:
         i = apply(0, 0.0, 0)
         twin.reset(case.time.start_from_static)
+    engine_time = clock() - wall0  # building the twin and its static start count as engine
     monitor = SafetyMonitor(case, prm.limits_from(params), twin.structure.tributary)
     outputs = _Outputs(logger, case, settings, params, hardware_id, node_name)
     updater = outputs.updater
     failures = 0
     last_failure = ""
     info = None
-    engine_time = post_time = 0.0
+    post_time = 0.0
     st = twin.structure
     w = ei = None
     if st.drillstring is not None and st.drillstring_tension is not None:

@@ -200,10 +200,10 @@ def markers_draft(snap: Snapshot, hdr: Header, exaggeration: float, allowable_st
     depth = float(snap.z[-1] - snap.z[0]) or 1.0
     width = depth / 400.0
     rx, ry = exaggeration * snap.riser.position[:, 0], exaggeration * snap.riser.position[:, 1]
-    rgb = utilisation_colors(snap.riser.von_mises / allowable_stress)
+    rgba = np.ones((snap.z.size, 4))
+    rgba[:, :3] = utilisation_colors(snap.riser.von_mises / allowable_stress)
     riser = _marker(hdr, "riser", 0, Marker.LINE_STRIP, scale=_vector(width),
-                    points=_points(rx, ry, snap.z),
-                    colors=PackedStructs(ColorRGBA, np.column_stack([rgb, np.ones(len(rgb))])),
+                    points=_points(rx, ry, snap.z), colors=PackedStructs(ColorRGBA, rgba),
                     color=_color(0.2, 0.8, 0.2))
     ds_fields: dict[str, object] = {"scale": _vector(width / 3.0),
                                     "color": _color(0.3, 0.5, 1.0)}

@@ -133,3 +133,24 @@ def test_a_packed_sequence_of_the_wrong_type_is_refused():
 def test_empty_packed_sequence_matches_an_empty_list():
     a = Draft(Marker, points=PackedStructs(Point, np.zeros((0, 3))))
     assert encode(a) == encode(Marker())
+
+
+def test_a_value_that_does_not_pack_is_converted_as_by_the_per_field_path():
+    """A float given to an integer field of a fixed-size sub-message (Duration) takes the
+    per-field path, which converts it with int() as before."""
+    from builtin_interfaces.msg import Duration
+
+    a = Draft(Marker, lifetime=Draft(Duration, sec=2.0, nanosec=5))
+    assert encode(a) == encode(Marker(lifetime=Duration(sec=2, nanosec=5)))
+
+
+def test_rosbags_decodes_the_packed_markers():
+    """rosbags (an independent CDR decoder, types from the schema text) reads the points."""
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    draft = conv.markers_draft(_snapshot(), HDR, 10.0, ALLOWABLE)
+    back = store.deserialize_cdr(encode(draft), "visualization_msgs/msg/MarkerArray")
+    got = np.array([[p.x, p.y, p.z] for p in back.markers[2].points])
+    np.testing.assert_array_equal(got, draft.markers[2].points.array)
+    assert back.markers[3].pose.position.x == draft.markers[3].pose.position.x

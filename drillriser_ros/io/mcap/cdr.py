@@ -155,8 +155,56 @@ def _field(ftype: str) -> Encoder:
     m = _ARR.match(ftype)
     if m:
         return _array(m.group(1), int(m.group(2)))
-    sub = class_encoder(_class(ftype))
-    return sub
+    return _fixed_struct(ftype) or class_encoder(_class(ftype))
+
+
+def _fixed_layout(ftype: str) -> list[tuple[str, str, int]] | None:
+    """[(attribute path, struct code, size)] of a fixed-size type: a numeric or boolean
+    scalar, or a message made only of such (recursively), e.g. ``Time``, ``Pose``; else None."""
+    if ftype in PRIMITIVES:
+        if ftype in ("octet", "char"):
+            return None
+        code, size = PRIMITIVES[ftype]
+        return [("", code, size)]
+    if _STR.match(ftype) or _SEQ.match(ftype) or _ARR.match(ftype):
+        return None
+    table = _class(ftype).get_fields_and_field_types()
+    if not table:
+        return None
+    out: list[tuple[str, str, int]] = []
+    for name, sub in table.items():
+        inner = _fixed_layout(sub)
+        if inner is None:
+            return None
+        out += [(f"{name}.{p}" if p else name, code, size) for p, code, size in inner]
+    return out
+
+
+def _fixed_struct(ftype: str) -> Encoder | None:
+    """One ``struct.pack`` for a fixed-size message field (``Time``, ``Pose``, ``Vector3``,
+    ``ColorRGBA``...): the padding inside depends only on the start offset mod 8, so the 8
+    possible layouts are compiled once. Values that do not pack (e.g. a float in an integer
+    field) go through the per-field encoder, which converts them as before."""
+    layout = _fixed_layout(ftype)
+    if layout is None or len(layout) < 2:
+        return None
+    getter = operator.attrgetter(*(p for p, _, _ in layout))
+    structs = []
+    for start in range(8):
+        fmt, pos = "<", start
+        for _, code, size in layout:
+            pad = -pos % size
+            fmt += "x" * pad + code
+            pos += pad + size
+        structs.append(struct.Struct(fmt).pack)
+    slow = class_encoder(_class(ftype))
+
+    def enc(buf: bytearray, v: Any) -> None:
+        try:
+            buf += structs[(len(buf) - 4) % 8](*getter(v))
+        except struct.error:
+            slow(buf, v)
+    return enc
 
 
 def _sequence(inner: str) -> Encoder:
@@ -181,6 +229,19 @@ def _sequence(inner: str) -> Encoder:
     cls = _class(inner)
     flat = _flat_struct(cls)
     sub = class_encoder(cls)
+    kinds = set(cls.get_fields_and_field_types().values())
+    if len(kinds) == 1 and _STR.match(next(iter(kinds))) and not next(iter(kinds)).startswith("w"):
+        names = list(cls.get_fields_and_field_types())  # e.g. KeyValue: strings only
+        strings = operator.attrgetter(*names) if len(names) > 1 else (
+            lambda o, _n=names[0]: (getattr(o, _n),))
+
+        def enc_strings(buf: bytearray, v: Any) -> None:
+            _align(buf, 4)
+            buf += count(len(v))
+            for item in v:
+                for text in strings(item):
+                    _string(buf, text)
+        return enc_strings
     if flat is not None:
         code, size, getter = flat
 
