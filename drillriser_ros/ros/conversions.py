@@ -26,7 +26,7 @@ from sensor_msgs.msg import JointState, PointCloud2, PointField
 from std_msgs.msg import ColorRGBA, Float64MultiArray, Header, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
 
-from ..io.mcap.drafts import Draft, PackedStructs
+from ..io.mcap.drafts import Draft, Frozen, PackedStructs
 from ..model.postpro import PipeResponse, Snapshot
 from .diagnostics import Status
 
@@ -42,6 +42,7 @@ CLOUD_FIELDS = ("x", "y", "z", "bending_moment", "von_mises", "utilization",
 PROFILE_LABELS = ("depth", "depth_m,east_m_s,north_m_s")
 
 _FLOAT32 = PointField.FLOAT32
+_JOINT_NAMES = Frozen(JOINT_NAMES)
 
 
 def header(stamp: TimeMsg | None = None, frame_id: str = FRAME_ID) -> Header:
@@ -64,7 +65,7 @@ def joint_state_draft(snap: Snapshot, hdr: Header) -> Draft:
         ax, ay = math.atan(float(comps[0])), math.atan(float(comps[1]))
         pos += [angle, ax, ay]
         eff += [k * angle, k * ax, k * ay]
-    return Draft(JointState, header=hdr, name=list(JOINT_NAMES),
+    return Draft(JointState, header=hdr, name=_JOINT_NAMES,
                  position=[float(v) for v in pos], effort=[float(v) for v in eff])
 
 
@@ -86,9 +87,9 @@ def joint_state_values(msg: JointState) -> dict[str, tuple[float, float]]:
 
 # ---------------------------------------------------------------- PointCloud2
 @functools.lru_cache(maxsize=16)
-def _point_fields(names: tuple[str, ...]) -> tuple[PointField, ...]:
-    return tuple(PointField(name=name, offset=4 * i, datatype=_FLOAT32, count=1)
-                 for i, name in enumerate(names))
+def _point_fields(names: tuple[str, ...]) -> Frozen:
+    return Frozen(tuple(PointField(name=name, offset=4 * i, datatype=_FLOAT32, count=1)
+                        for i, name in enumerate(names)))
 
 
 def cloud_draft(columns: Mapping[str, np.ndarray], hdr: Header) -> Draft:

@@ -31,7 +31,7 @@ from itertools import chain
 from typing import Any
 
 from . import schemas
-from .drafts import Draft, PackedStructs, default_message, message_class
+from .drafts import Draft, Frozen, PackedStructs, default_message, message_class
 
 #: Encapsulation header of little-endian plain CDR.
 HEADER = b"\x00\x01\x00\x00"
@@ -319,6 +319,8 @@ def class_encoder(cls: type) -> Encoder:
                     k = (len(buf) - len(HEADER)) % 8
                     b = defaults.get((name, k))
                     buf += b if b is not None else default_bytes(name, f, k)
+                elif type(v) is Frozen:
+                    buf += v.encoded(f, (len(buf) - len(HEADER)) % 8, HEADER)
                 else:
                     f(buf, v)
             return

@@ -12,7 +12,7 @@ rclpy message, straight from the arrays:
   rclpy messages (made on demand), so code that reads ``marker.points[i].x`` still works.
 * :class:`Draft` — a message given by some of its fields, the others as in a default
   instance of its class; :meth:`Draft.to_msg` makes the rclpy message when a publisher needs
-  one.
+  one. A field value wrapped in :class:`Frozen` (a constant) is encoded once and reused.
 
     pts = PackedStructs(Point, xyz)                 # xyz: [n, 3] [m]
     d = Draft(Marker, header=hdr, ns="riser", points=pts)
@@ -155,7 +155,39 @@ class Draft:
         return f"Draft({self._msg_class.__name__}, {sorted(self._given)})"
 
 
+class Frozen:
+    """A field value that never changes (e.g. a cloud's ``PointField`` list), whose CDR
+    bytes the encoder keeps: like a default, they depend only on the start offset mod 8."""
+
+    __slots__ = ("_bytes", "value")
+
+    def __init__(self, value: Any) -> None:
+        self.value = value
+        self._bytes: dict[tuple[int, int], bytes] = {}
+
+    def encoded(self, encoder: Any, offset: int, header: bytes) -> bytes:
+        """The bytes ``encoder`` writes for the value at ``offset`` (mod 8), cached."""
+        key = (id(encoder), offset)
+        b = self._bytes.get(key)
+        if b is None:
+            scratch = bytearray(header) + bytes(offset)
+            encoder(scratch, self.value)
+            b = self._bytes[key] = bytes(scratch[len(header) + offset:])
+        return b
+
+    def __len__(self) -> int:
+        return len(self.value)
+
+    def __iter__(self) -> Iterator[Any]:
+        return iter(self.value)
+
+    def __repr__(self) -> str:
+        return f"Frozen({self.value!r})"
+
+
 def _materialise(value: Any) -> Any:
+    if isinstance(value, Frozen):
+        return _materialise(value.value)
     if isinstance(value, Draft):
         return value.to_msg()
     if isinstance(value, PackedStructs):
