@@ -9,7 +9,7 @@ measured current profile) every 60 s. It is then
 replayed as fast as possible (``--rate 0``) through the twin with the node's outputs at 10 Hz,
 and the speed-up (model seconds per wall-clock second, and per CPU second of this process, which
 is what an idle core would give on a shared machine) is printed, with markers and, with
-``--no-markers-run``, without them, with the share of the wall time spent in the engine
+``--no-markers-run``, without them, with the share of the CPU time spent in the engine
 (``Twin.step``), in the model's post-processing (``Twin.snapshot`` and the safety monitor) and
 in the output path (inputs, messages, CDR, MCAP). Progress is shown on stderr (on a terminal).
 """
@@ -72,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"real time ({cpu:.1f} s CPU: {r.model_time / cpu:.2f}x per CPU second, "
                   f"the figure on an idle core); {sum(r.written.values())} messages, "
                   f"{size / 1e6:.1f} MB out")
-            print(f"  wall time by part (and the speed-up of that part alone): "
+            print(f"  CPU time by part (share; speed-up of that part alone per CPU second): "
                   f"{r.breakdown()}")
     return 0
 

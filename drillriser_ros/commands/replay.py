@@ -146,7 +146,7 @@ def run(args: argparse.Namespace) -> int:
           f"{result.wall_time:.1f} s ({result.speedup:.1f}x real time); inputs applied "
           f"{result.inputs_applied}, rejected {result.inputs_rejected}; step failures "
           f"{result.failures}; wrote {args.out}: {outs}")
-    print(f"replay: wall time: {result.breakdown()}", file=sys.stderr)
+    print(f"replay: CPU time {result.cpu_time:.1f} s: {result.breakdown()}", file=sys.stderr)
     if result.loss_report:
         print(f"replay: lost from the input: {result.loss_report}", file=sys.stderr)
     return 1 if result.failures else 0

@@ -86,10 +86,13 @@ class ReplayResult:
     failures: int
     loss_report: str
     ignored: dict[str, str]
-    #: Wall time building the twin (static start) and in ``Twin.step`` (and restoring a
-    #: failed step) [s]: the engine.
+    #: CPU time of the replaying thread [s] (on a shared machine, the figure an idle core
+    #: would give as wall time).
+    cpu_time: float = 0.0
+    #: CPU time building the twin (static start) and in ``Twin.step`` (and restoring a failed
+    #: step) [s]: the engine.
     engine_time: float = 0.0
-    #: Wall time in ``Twin.snapshot`` and the safety monitor [s]: the model's post-processing.
+    #: CPU time in ``Twin.snapshot`` and the safety monitor [s]: the model's post-processing.
     post_time: float = 0.0
 
     @property
@@ -99,14 +102,14 @@ class ReplayResult:
 
     @property
     def output_time(self) -> float:
-        """Wall time of everything else [s]: inputs, messages, CDR encoding, MCAP writing."""
-        return max(self.wall_time - self.engine_time - self.post_time, 0.0)
+        """CPU time of everything else [s]: inputs, messages, CDR encoding, MCAP writing."""
+        return max(self.cpu_time - self.engine_time - self.post_time, 0.0)
 
     def breakdown(self) -> str:
-        """One line: where the wall time went (engine / post-processing / output path), with
-        each part's share and the speed-up that part alone would give."""
+        """One line: where the CPU time went (engine / post-processing / output path), with
+        each part's share and the speed-up that part alone would give on an idle core."""
         def share(x: float) -> str:
-            pct = 100.0 * x / self.wall_time if self.wall_time > 0 else 0.0
+            pct = 100.0 * x / self.cpu_time if self.cpu_time > 0 else 0.0
             alone = f"{self.model_time / x:.0f}x" if x > 0 else "n/a"
             return f"{x:.1f} s ({pct:.0f} %, {alone})"
         return (f"engine {share(self.engine_time)}, snapshot + safety monitor "
@@ -234,14 +237,15 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
 
     from ..model.limits import SafetyMonitor, twin_slip_speeds
 
-    clock = time.perf_counter
-    wall0 = clock()
+    clock = time.thread_time  # CPU time of this thread: the parts add up on a loaded machine
+    wall0 = time.perf_counter()
+    cpu0 = clock()
     twin = Twin(case)
     i = 0
     if settings.start_from_recording:
         i = apply(0, 0.0, 0)
         twin.reset(case.time.start_from_static)
-    engine_time = clock() - wall0  # building the twin and its static start count as engine
+    engine_time = clock() - cpu0  # building the twin and its static start count as engine
     monitor = SafetyMonitor(case, prm.limits_from(params), twin.structure.tributary)
     outputs = _Outputs(logger, case, settings, params, hardware_id, node_name)
     updater = outputs.updater
@@ -317,18 +321,19 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
             if progress is not None:
                 progress(k, total)
             if settings.rate > 0:
-                ahead = k * dt / settings.rate - (clock() - wall0)
+                ahead = k * dt / settings.rate - (time.perf_counter() - wall0)
                 if ahead > 0:
                     sleep(ahead)
         apply(total + 1, total * dt, i)  # inputs after the last step boundary
     finally:
         logger.close()
-    wall = clock() - wall0
+    wall = time.perf_counter() - wall0
+    cpu = clock() - cpu0
     written = logger.counts()
     rejected = sum(s.rejected for s in inputs.slots.values())
     accepted = sum(s.accepted for s in inputs.slots.values())
     return ReplayResult(Path(out), total, total * dt, wall, written, accepted, rejected,
-                        failures, rec.loss_report, rec.ignored, engine_time, post_time)
+                        failures, rec.loss_report, rec.ignored, cpu, engine_time, post_time)
 
 
 def _parse_first(text: str) -> Any:
