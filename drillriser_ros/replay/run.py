@@ -42,6 +42,7 @@ from ..interface import (
     input_name,
 )
 from ..io.mcap import read as mcap_read
+from ..io.mcap.drafts import Frozen
 from ..model.config import Case
 from ..model.integrator import StepFailed
 from .recording import Recording
@@ -148,7 +149,8 @@ class _Outputs:
         sec, nsec = divmod(stamp_ns, 1_000_000_000)
         from builtin_interfaces.msg import Time
 
-        hdr = conv.header(Time(sec=int(sec), nanosec=int(nsec)), conv.FRAME_ID)
+        # one header for every message of this publication, encoded once
+        hdr = Frozen(conv.header(Time(sec=int(sec), nanosec=int(nsec)), conv.FRAME_ID))
         log = self.logger.log
         log(JOINT_TOPIC, conv.joint_state_draft(snap, hdr), stamp_ns)
         log(RISER_CLOUD_TOPIC, conv.riser_cloud_draft(snap, hdr, self.allowable), stamp_ns)
@@ -160,7 +162,7 @@ class _Outputs:
                                                  self.allowable), stamp_ns)
         if self.updater.due(now, levels):
             full = statuses()
-            log(DIAG_TOPIC, conv.diagnostic_array(full, hdr), stamp_ns)
+            log(DIAG_TOPIC, conv.diagnostic_array(full, hdr.value), stamp_ns)
             self.updater.mark_published(now, full)
 
 

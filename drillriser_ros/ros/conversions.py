@@ -169,10 +169,12 @@ def drillstring_cloud(snap: Snapshot, hdr: Header, allowable_stress: float) -> P
 # ---------------------------------------------------------------- markers
 def utilisation_colors(u: np.ndarray) -> np.ndarray:
     """RGB [n, 3] in [0, 1]: green at 0, yellow at 0.8, red at and beyond 1.0."""
-    u = np.clip(np.nan_to_num(np.asarray(u, float), nan=1.0), 0.0, 1.0)
-    r = np.clip(u / 0.8, 0.0, 1.0)
-    g = np.where(u <= 0.8, 1.0, np.clip((1.0 - u) / 0.2, 0.0, 1.0))
-    return np.column_stack([r, g, np.zeros_like(u)])
+    u = np.minimum(np.maximum(np.asarray(u, float), 0.0), 1.0)  # NaN stays NaN here
+    u[np.isnan(u)] = 1.0
+    rgb = np.zeros((u.size, 3))
+    np.minimum(u / 0.8, 1.0, out=rgb[:, 0])
+    rgb[:, 1] = np.where(u <= 0.8, 1.0, (1.0 - u) / 0.2)  # in [0, 1) above 0.8
+    return rgb
 
 
 def _color(r: float, g: float, b: float, a: float = 1.0) -> Draft:

@@ -47,7 +47,6 @@ _SEQ = re.compile(r"^sequence<(.+?)(?:,\s*\d+)?>$")
 _ARR = re.compile(r"^(.+)\[(\d+)\]$")
 _STR = re.compile(r"^w?string(?:<=\d+)?$")
 _ZEROS = bytes(8)
-_UNSET = object()
 
 Encoder = Callable[[bytearray, Any], None]
 
@@ -300,27 +299,50 @@ def class_encoder(cls: type) -> Encoder:
             buf += b"\x00"
         return enc_empty
 
-    # Encoded default of each field, by start offset mod 8 (alignment never exceeds 8, so the
-    # bytes of a default value depend on nothing else): a draft's unset fields cost one copy.
-    defaults: dict[tuple[str, int], bytes] = {}
+    # A draft is encoded by a plan per set of given fields: the given fields one by one, and
+    # each run of consecutive unset fields as one block of bytes, the encoded defaults. Like
+    # any value, a default's bytes depend only on the start offset mod 8 (alignment never
+    # exceeds 8), so each block is computed once per offset.
+    plans: dict[tuple[str, ...], list[tuple[str | None, Any]]] = {}
+    blocks: dict[tuple[int, int], bytes] = {}
 
-    def default_bytes(name: str, f: Encoder, k: int) -> bytes:
+    def plan(keys: tuple[str, ...]) -> list[tuple[str | None, Any]]:
+        segs: list[tuple[str | None, Any]] = []
+        run: list[tuple[str, Encoder]] = []
+        for name, f in parts:
+            if name in keys:
+                if run:
+                    segs.append((None, tuple(run)))
+                    run = []
+                segs.append((name, f))
+            else:
+                run.append((name, f))
+        if run:
+            segs.append((None, tuple(run)))
+        plans[keys] = segs
+        return segs
+
+    def block(run: tuple[tuple[str, Encoder], ...], k: int) -> bytes:
         scratch = bytearray(HEADER) + bytes(k)
-        f(scratch, getattr(default_message(cls), name))
-        b = defaults[(name, k)] = bytes(scratch[len(HEADER) + k:])
+        default = default_message(cls)
+        for name, f in run:
+            f(scratch, getattr(default, name))
+        b = blocks[(id(run), k)] = bytes(scratch[len(HEADER) + k:])
         return b
 
     def enc(buf: bytearray, msg: Any) -> None:
         if type(msg) is Draft:
             given = msg.given
-            for name, f in parts:
-                v = given.get(name, _UNSET)
-                if v is _UNSET:
-                    k = (len(buf) - len(HEADER)) % 8
-                    b = defaults.get((name, k))
-                    buf += b if b is not None else default_bytes(name, f, k)
-                elif type(v) is Frozen:
-                    buf += v.encoded(f, (len(buf) - len(HEADER)) % 8, HEADER)
+            keys = tuple(given)
+            for name, f in plans.get(keys) or plan(keys):
+                if name is None:
+                    k = (len(buf) - 4) % 8
+                    b = blocks.get((id(f), k))
+                    buf += b if b is not None else block(f, k)
+                    continue
+                v = given[name]
+                if type(v) is Frozen:
+                    buf += v.encoded(f, (len(buf) - 4) % 8, HEADER)
                 else:
                     f(buf, v)
             return

@@ -175,6 +175,9 @@ class Frozen:
             b = self._bytes[key] = bytes(scratch[len(header) + offset:])
         return b
 
+    def __getattr__(self, name: str) -> Any:  # reads pass through (``header.stamp``)
+        return getattr(self.value, name)
+
     def __len__(self) -> int:
         return len(self.value)
 
