@@ -162,7 +162,7 @@ class _Outputs:
                                                  self.allowable), stamp_ns)
         if self.updater.due(now, levels):
             full = statuses()
-            log(DIAG_TOPIC, conv.diagnostic_array(full, hdr.value), stamp_ns)
+            log(DIAG_TOPIC, conv.diagnostic_array_draft(full, hdr), stamp_ns)
             self.updater.mark_published(now, full)
 
 

@@ -1,8 +1,8 @@
 """Pure conversions between engine data and standard ROS 2 messages (no node, no spinning).
 
 Outgoing: :func:`joint_state`, :func:`riser_cloud` / :func:`drillstring_cloud`
-(PointCloud2 packed with numpy), :func:`markers`, :func:`diagnostic_array`. Each of the
-first four has a ``*_draft`` twin returning a :class:`~drillriser_ros.io.mcap.drafts.Draft`
+(PointCloud2 packed with numpy), :func:`markers`, :func:`diagnostic_array`. Each has a
+``*_draft`` twin returning a :class:`~drillriser_ros.io.mcap.drafts.Draft`
 built from arrays (no per-point objects): what a recorder encodes directly
 (:func:`drillriser_ros.io.mcap.cdr.encode`), the rclpy message being ``draft.to_msg()``.
 Incoming: :func:`offset_from_msg`, :func:`wave_from_msg`, :func:`velocity_from_msg`,
@@ -26,7 +26,7 @@ from sensor_msgs.msg import JointState, PointCloud2, PointField
 from std_msgs.msg import ColorRGBA, Float64MultiArray, Header, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
 
-from ..io.mcap.drafts import Draft, Frozen, PackedStructs
+from ..io.mcap.drafts import Draft, Frozen, PackedStructs, Rows
 from ..model.postpro import PipeResponse, Snapshot
 from .diagnostics import Status
 
@@ -265,6 +265,15 @@ def diagnostic_array(statuses: Iterable[Status], hdr: Header) -> DiagnosticArray
     msg.header = hdr
     msg.status = [diagnostic_status(s) for s in statuses]
     return msg
+
+
+def diagnostic_array_draft(statuses: Iterable[Status], hdr: Header) -> Draft:
+    """``/diagnostics`` as a draft: the key/value pairs stay tuples (see
+    :func:`diagnostic_array`)."""
+    return Draft(DiagnosticArray, header=hdr, status=[
+        Draft(DiagnosticStatus, level=level_byte(s.level), name=s.name, message=s.message,
+              hardware_id=s.hardware_id, values=Rows(KeyValue, s.values))
+        for s in statuses])
 
 
 def status_level(msg: DiagnosticStatus) -> int:

@@ -154,3 +154,23 @@ def test_rosbags_decodes_the_packed_markers():
     got = np.array([[p.x, p.y, p.z] for p in back.markers[2].points])
     np.testing.assert_array_equal(got, draft.markers[2].points.array)
     assert back.markers[3].pose.position.x == draft.markers[3].pose.position.x
+
+
+def test_diagnostics_draft_encodes_like_the_rclpy_message():
+    """/diagnostics with key/value pairs kept as tuples (Rows): the bytes of the rclpy
+    DiagnosticArray, and the same message back from to_msg()."""
+    from diagnostic_msgs.msg import KeyValue
+
+    from drillriser_ros.io.mcap.drafts import Rows
+    from drillriser_ros.ros.diagnostics import Status
+
+    statuses = [Status("drillriser: upper flex joint", 2, "8.1 deg > 4 deg", "rig",
+                       (("value", "0.141"), ("limit", "0.0698"), ("unit", "rad"))),
+                Status("drillriser: inputs", 0, "héllo", "rig", ())]
+    draft = conv.diagnostic_array_draft(statuses, HDR)
+    msg = conv.diagnostic_array(statuses, HDR)
+    assert encode(draft) == encode(msg) == cdr_encoder(schemas.type_name_of(msg))(msg)
+    assert draft.to_msg() == msg
+    rows = Rows(KeyValue, (("a", "1"), ("b", "2")))
+    assert len(rows) == 2 and rows[1] == KeyValue(key="b", value="2")
+    assert list(rows) == [KeyValue(key="a", value="1"), KeyValue(key="b", value="2")]

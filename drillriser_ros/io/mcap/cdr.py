@@ -31,7 +31,7 @@ from itertools import chain
 from typing import Any
 
 from . import schemas
-from .drafts import Draft, Frozen, PackedStructs, default_message, message_class
+from .drafts import Draft, Frozen, PackedStructs, Rows, default_message, message_class
 
 #: Encapsulation header of little-endian plain CDR.
 HEADER = b"\x00\x01\x00\x00"
@@ -237,8 +237,8 @@ def _sequence(inner: str) -> Encoder:
         def enc_strings(buf: bytearray, v: Any) -> None:
             _align(buf, 4)
             buf += count(len(v))
-            for item in v:
-                for text in strings(item):
+            for item in (v.rows if type(v) is Rows else v):
+                for text in (item if type(item) is tuple else strings(item)):
                     _string(buf, text)
         return enc_strings
     if flat is not None:

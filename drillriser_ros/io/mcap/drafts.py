@@ -107,6 +107,30 @@ class PackedStructs(Sequence):
         return f"PackedStructs({self.msg_class.__name__}, {len(self)} elements)"
 
 
+class Rows(Sequence):
+    """A sequence of ``msg_class`` messages given as tuples of field values, in field order
+    (``diagnostic_msgs/KeyValue`` as ``(key, value)`` pairs): CDR writes the values straight
+    from the tuples; indexing or iterating yields the rclpy messages."""
+
+    __slots__ = ("msg_class", "names", "rows")
+
+    def __init__(self, msg_class: type, rows: Sequence[tuple]) -> None:
+        self.msg_class = msg_class
+        self.names = tuple(msg_class.get_fields_and_field_types())
+        self.rows = rows
+
+    def __len__(self) -> int:
+        return len(self.rows)
+
+    def __getitem__(self, index: Any) -> Any:
+        if isinstance(index, slice):
+            return [self[i] for i in range(*index.indices(len(self)))]
+        return self.msg_class(**dict(zip(self.names, self.rows[index], strict=True)))
+
+    def __repr__(self) -> str:
+        return f"Rows({self.msg_class.__name__}, {len(self)} rows)"
+
+
 class Draft:
     """A message of class ``msg_class`` given by some of its fields.
 
@@ -193,10 +217,11 @@ def _materialise(value: Any) -> Any:
         return _materialise(value.value)
     if isinstance(value, Draft):
         return value.to_msg()
-    if isinstance(value, PackedStructs):
+    if isinstance(value, (PackedStructs, Rows)):
         return list(value)
-    if isinstance(value, (list, tuple)) and value and isinstance(value[0], (Draft,
-                                                                            PackedStructs)):
+    if isinstance(value, (list, tuple)) and value and isinstance(value[0], (Draft, Frozen,
+                                                                            PackedStructs,
+                                                                            Rows)):
         return [_materialise(v) for v in value]
     if isinstance(value, tuple):
         return list(value)
