@@ -151,7 +151,9 @@ class _Outputs:
 
         # one header for every message of this publication, encoded once
         hdr = Frozen(conv.header(Time(sec=int(sec), nanosec=int(nsec)), conv.FRAME_ID))
-        log = self.logger.log
+        def log(topic: str, msg: Any, stamp: int) -> None:  # publish time = header stamp
+            self.logger.log(topic, msg, stamp, publish_time=stamp)
+
         log(JOINT_TOPIC, conv.joint_state_draft(snap, hdr), stamp_ns)
         log(RISER_CLOUD_TOPIC, conv.riser_cloud_draft(snap, hdr, self.allowable), stamp_ns)
         if snap.drillstring is not None:

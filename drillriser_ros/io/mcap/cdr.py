@@ -239,7 +239,13 @@ def _sequence(inner: str) -> Encoder:
             buf += count(len(v))
             for item in (v.rows if type(v) is Rows else v):
                 for text in (item if type(item) is tuple else strings(item)):
-                    _string(buf, text)
+                    data = text.encode("utf-8") if isinstance(text, str) else bytes(text)
+                    pad = -(len(buf) - 4) % 4  # _string, inline: the hot loop of diagnostics
+                    if pad:
+                        buf += _ZEROS[:pad]
+                    buf += count(len(data) + 1)
+                    buf += data
+                    buf += b"\x00"
         return enc_strings
     if flat is not None:
         code, size, getter = flat

@@ -307,7 +307,7 @@ class McapLogger:
             pub_ns = None
         else:  # encoded on the writer thread: the caller must not change msg afterwards
             data = msg
-            pub_ns = header_stamp_ns(msg)
+            pub_ns = header_stamp_ns(msg) if publish_time is None else None
         if publish_time is not None:
             pub_ns = to_nanoseconds(publish_time)
         item = (topic, log_ns, log_ns if pub_ns is None else pub_ns, data)
