@@ -177,12 +177,16 @@ def utilisation_colors(u: np.ndarray) -> np.ndarray:
     return rgb
 
 
-def _color(r: float, g: float, b: float, a: float = 1.0) -> Draft:
-    return Draft(ColorRGBA, r=float(r), g=float(g), b=float(b), a=float(a))
+@functools.lru_cache(maxsize=64)
+def _color(r: float, g: float, b: float, a: float = 1.0) -> Frozen:
+    # constants: shared, encoded once (to_msg() still makes a new ColorRGBA each time)
+    return Frozen(Draft(ColorRGBA, r=float(r), g=float(g), b=float(b), a=float(a)))
 
 
-def _vector(x: float, y: float = 0.0, z: float = 0.0) -> Draft:
-    return Draft(Vector3, x=float(x), y=float(y), z=float(z))
+@functools.lru_cache(maxsize=64)
+def _vector(x: float, y: float = 0.0, z: float = 0.0) -> Frozen:
+    # marker sizes depend on the water depth only: the same few values every publication
+    return Frozen(Draft(Vector3, x=float(x), y=float(y), z=float(z)))
 
 
 def _points(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> PackedStructs:
