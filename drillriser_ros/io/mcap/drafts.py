@@ -86,8 +86,14 @@ class PackedStructs(Sequence):
 
     def __iter__(self) -> Iterator[Any]:
         cls, names = self.msg_class, self.names
-        for row in self.array.tolist():
-            yield cls(**dict(zip(names, row, strict=True)))
+        rows = self.array.tolist()
+        if len(names) == 3:  # Point, Vector3: a literal dict is faster than dict(zip(...))
+            a, b, c = names
+            return iter([cls(**{a: x, b: y, c: z}) for x, y, z in rows])
+        if len(names) == 4:  # ColorRGBA, Quaternion
+            a, b, c, d = names
+            return iter([cls(**{a: w, b: x, c: y, d: z}) for w, x, y, z in rows])
+        return iter([cls(**dict(zip(names, row, strict=True))) for row in rows])
 
     def __eq__(self, other: object) -> bool:
         if isinstance(other, PackedStructs):
