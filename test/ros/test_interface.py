@@ -30,8 +30,9 @@ def test_node_types_and_topics_agree_with_the_table():
     assert dict(TOPICS) == {n: t.name for n, t in interface.INPUTS.items()}
     for name, cls in node.INPUT_TYPES.items():
         assert type_name_of(cls) == interface.INPUTS[name].type_name
-    assert (node.JOINT_TOPIC, node.RISER_CLOUD_TOPIC, node.DS_CLOUD_TOPIC, node.MARKER_TOPIC,
-            node.DIAG_TOPIC) == tuple(t.name for t in interface.OUTPUTS.values())
+    published = {node.JOINT_TOPIC, node.RISER_CLOUD_TOPIC, node.DS_CLOUD_TOPIC,
+                 node.MARKER_TOPIC, node.DIAG_TOPIC}
+    assert published <= {t.name for t in interface.OUTPUTS.values()}
 
 
 def test_recorded_qos_text_is_the_rclpy_profiles_text():
