@@ -20,6 +20,8 @@ from ..io.progress import ProgressBar
 NAME = "replay"
 HELP = "replay a recording (MCAP) through the twin offline, or onto live topics (--publish)"
 ORDER = 60
+#: Off a terminal, one progress line on stderr every this many seconds [s].
+PROGRESS_LOG_INTERVAL = 10.0
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -99,7 +101,7 @@ def _publish(args: argparse.Namespace) -> int:
 
 def run(args: argparse.Namespace) -> int:
     """Replay IN through the twin into OUT (or onto live topics with --publish)."""
-    from ..io.mcap_read import McapReadError
+    from ..io.mcap.read import McapReadError
     from ..replay import ReplaySettings, load_recording, replay
 
     if args.rate < 0:
@@ -131,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
                               compression=args.compression)
     from . import _common
 
-    bar = ProgressBar(case.time.step, label=NAME)
+    bar = ProgressBar(case.time.step, label=NAME, log_interval=PROGRESS_LOG_INTERVAL)
     try:
         result = replay(rec, case, args.out, settings, progress=bar)
     except _common.ENGINE_FAILURES as exc:  # e.g. no static equilibrium at the start
@@ -145,6 +147,7 @@ def run(args: argparse.Namespace) -> int:
           f"{result.wall_time:.1f} s ({result.speedup:.1f}x real time); inputs applied "
           f"{result.inputs_applied}, rejected {result.inputs_rejected}; step failures "
           f"{result.failures}; wrote {args.out}: {outs}")
+    print(f"replay: CPU time {result.cpu_time:.1f} s: {result.breakdown()}", file=sys.stderr)
     if result.loss_report:
         print(f"replay: lost from the input: {result.loss_report}", file=sys.stderr)
     return 1 if result.failures else 0

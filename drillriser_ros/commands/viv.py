@@ -66,8 +66,8 @@ def run(args: argparse.Namespace) -> int:
     s = screen(case, modes, twin.sea.current)
     rrd = None
     if args.rerun:
-        from ..io.rerun_sink import RerunUnavailable, require_rerun
-        from ..io.rerun_viv import write_viv_rrd
+        from ..io.rerun.spec import RerunUnavailable, require_rerun
+        from ..io.rerun.viv import write_viv_rrd
 
         try:
             require_rerun()

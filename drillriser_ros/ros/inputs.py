@@ -15,16 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from ..interface import INPUT_TOPICS as TOPICS  # input name -> topic, in report order
 from ..model.plausibility import BREAKING_STEEPNESS, MIN_WAVE_PERIOD, wave_problem
-
-#: Input names, in report order, and the ROS topic each one comes from.
-TOPICS: dict[str, str] = {
-    "vessel_offset": "vessel/offset",
-    "wave": "sea_state/wave",
-    "current": "sea_state/current",
-    "current_profile": "sea_state/current_profile",
-    "wind": "sea_state/wind",
-}
 
 #: Inputs a rig may not have: never receiving one is OK (the case's law is used).
 OPTIONAL: tuple[str, ...] = ("current_profile",)

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drillriser_ros.io import mcap_read
 from drillriser_ros.io.case_file import load_case
+from drillriser_ros.io.mcap import read as mcap_read
 from drillriser_ros.replay import ReplaySettings, load_recording, replay, write_synthetic_recording
 
 pytestmark = pytest.mark.io

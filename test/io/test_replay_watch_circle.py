@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from drillriser_ros.cli import main
-from drillriser_ros.io import mcap_read
+from drillriser_ros.io.mcap import read as mcap_read
 from drillriser_ros.replay import payloads, write_synthetic_recording
 
 pytestmark = pytest.mark.io

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drillriser_ros.io.rerun_viv import VIV_POWER_IN, power_in_strips, write_viv_rrd
+from drillriser_ros.io.rerun.viv import VIV_POWER_IN, power_in_strips, write_viv_rrd
 from drillriser_ros.model import Twin, case_from_dict
 from drillriser_ros.model.viv import screen, screening_modes
 

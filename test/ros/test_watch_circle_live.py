@@ -256,7 +256,7 @@ def test_node_publishes_watch_circle_and_diagnostics(make_ros_context):
 
 
 def test_mcap_logger_declares_the_topic():
-    from drillriser_ros.io.mcap_log import twin_topics
+    from drillriser_ros.io.mcap.log import twin_topics
 
     type_name, _ = twin_topics()[wc.TOPIC]
     assert type_name == "visualization_msgs/msg/MarkerArray"

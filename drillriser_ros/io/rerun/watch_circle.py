@@ -56,7 +56,7 @@ def log_watch_circle_markers(rec: Any, t: float, msg: Any, timeline: str = "sim_
 
 
 def log_to_sink(sink: Any, t: float, msg: Any) -> None:
-    """Log to a :class:`~drillriser_ros.io.rerun_sink.RerunSink`'s recording when it has a
+    """Log to a :class:`~drillriser_ros.io.rerun.transport.RerunSink`'s recording when it has a
     viewer or file (never raises: visualisation is never fatal)."""
     if not getattr(sink, "_connected", True) or getattr(sink, "_closed", False):
         return

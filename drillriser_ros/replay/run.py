@@ -1,0 +1,373 @@
+"""Drive the twin through a recording's inputs and write the node's outputs, offline.
+
+    rec = load_recording("rig.mcap")            # any ros2-profile MCAP with the input topics
+    result = replay(rec, case, "out.mcap", ReplaySettings(rate=0.0))
+
+Inputs (topic, type, meaning; topics may carry a namespace or a leading ``/``):
+
+* ``vessel/offset`` geometry_msgs/PointStamped: riser top offset (x east, y north) [m]
+* ``sea_state/wave`` Vector3Stamped: (x height H [m], y period [s], z direction [deg])
+* ``sea_state/current`` Vector3Stamped: surface current (east, north) [m/s]
+* ``sea_state/current_profile`` std_msgs/Float64MultiArray: rows (depth [m], east, north)
+* ``sea_state/wind`` Vector3Stamped: wind at 10 m (east, north) [m/s]
+
+Timing: model time 0 is the log time of the first message of the recording; each input is
+validated (as the live node does, :class:`~drillriser_ros.ros.inputs.InputSet`) and applied at
+the first step boundary at or after its log time; the engine advances in fixed steps of
+``case.time.step``. Outputs are the live node's topics (``riser/joint_states``,
+``riser/profile``, ``drillstring/profile``, ``riser/markers``, ``/diagnostics``), built with the
+node's conversion functions (:mod:`drillriser_ros.ros.conversions`) at its publish rate and
+stamped with model time (first log time + model seconds), so the same recording, case and
+settings give byte-identical payloads. The inputs are copied into the output file unchanged.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..interface import (
+    DIAG_TOPIC,
+    DS_CLOUD_TOPIC,
+    INPUTS,
+    JOINT_TOPIC,
+    MARKER_TOPIC,
+    RISER_CLOUD_TOPIC,
+    input_name,
+)
+from ..io.mcap import read as mcap_read
+from ..io.mcap.drafts import Frozen
+from ..model.config import Case
+from ..model.integrator import StepFailed
+from .recording import Recording
+
+#: Default output rate [Hz] (the node's ``publish_rate`` default).
+DEFAULT_PUBLISH_RATE = 10.0
+
+
+@dataclass(frozen=True)
+class ReplaySettings:
+    """How to replay."""
+
+    #: Model seconds per wall second; 0: as fast as possible.
+    rate: float = 0.0
+    #: Output rate [Hz] (joint states, profiles, markers, diagnostics check).
+    publish_rate: float = DEFAULT_PUBLISH_RATE
+    #: Publish riser/markers (the heaviest output to encode).
+    markers: bool = True
+    #: Lateral exaggeration of the markers [-] (node default).
+    marker_exaggeration: float = 10.0
+    #: Stop after this much model time [s] (None: the whole recording).
+    duration: float | None = None
+    #: Start from the static equilibrium under the first recorded inputs (else the case's).
+    start_from_recording: bool = True
+    #: Output compression.
+    compression: str = "zstd"
+    #: Node parameters overriding the defaults (``alarms.*``, ``inputs.*``) [SI / deg].
+    parameters: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class ReplayResult:
+    """What a replay did."""
+
+    out: Path
+    steps: int
+    model_time: float
+    wall_time: float
+    written: dict[str, int]
+    inputs_applied: int
+    inputs_rejected: int
+    failures: int
+    loss_report: str
+    ignored: dict[str, str]
+    #: CPU time of the replaying thread [s] (on a shared machine, the figure an idle core
+    #: would give as wall time).
+    cpu_time: float = 0.0
+    #: CPU time building the twin (static start) and in ``Twin.step`` (and restoring a failed
+    #: step) [s]: the engine.
+    engine_time: float = 0.0
+    #: CPU time in ``Twin.snapshot`` and the safety monitor [s]: the model's post-processing.
+    post_time: float = 0.0
+
+    @property
+    def speedup(self) -> float:
+        """Model seconds per wall-clock second [-]."""
+        return self.model_time / self.wall_time if self.wall_time > 0 else math.inf
+
+    @property
+    def output_time(self) -> float:
+        """CPU time of everything else [s]: inputs, messages, CDR encoding, MCAP writing."""
+        return max(self.cpu_time - self.engine_time - self.post_time, 0.0)
+
+    def breakdown(self) -> str:
+        """One line: where the CPU time went (engine / post-processing / output path), with
+        each part's share and the speed-up that part alone would give on an idle core."""
+        def share(x: float) -> str:
+            pct = 100.0 * x / self.cpu_time if self.cpu_time > 0 else 0.0
+            alone = f"{self.model_time / x:.0f}x" if x > 0 else "n/a"
+            return f"{x:.1f} s ({pct:.0f} %, {alone})"
+        return (f"engine {share(self.engine_time)}, snapshot + safety monitor "
+                f"{share(self.post_time)}, output path {share(self.output_time)}")
+
+
+class _Outputs:
+    """The node's outputs for one snapshot, written to the replay's logger.
+
+    Messages are :class:`~drillriser_ros.io.mcap.drafts.Draft` objects built from the
+    snapshot's arrays and encoded straight to CDR (no rclpy objects per point); the bytes are
+    those of the node's rclpy messages.
+    """
+
+    def __init__(self, logger: Any, case: Case, settings: ReplaySettings, params: dict,
+                 hardware_id: str, node_name: str) -> None:
+        from ..ros import conversions as conv
+        from ..ros import params as prm
+        from ..ros.diagnostics import Updater
+
+        self.conv = conv
+        self.logger = logger
+        self.case = case
+        self.settings = settings
+        self.limits = prm.limits_from(params)
+        self.allowable = self.limits.von_mises_fraction * case.riser.yield_strength
+        self.updater = Updater(node_name, hardware_id, float(params["diagnostics_period"]))
+        self.node_name = node_name
+        self.hardware_id = hardware_id
+
+    def publish(self, snap: Any, stamp_ns: int, levels: list,
+                statuses: Callable[[], list], now: float) -> None:
+        """Write one publication; ``levels`` (name and level of every status) decide whether
+        ``/diagnostics`` is due, and only then are the full ``statuses()`` built."""
+        conv = self.conv
+        sec, nsec = divmod(stamp_ns, 1_000_000_000)
+        from builtin_interfaces.msg import Time
+
+        # one header for every message of this publication, encoded once
+        hdr = Frozen(conv.header(Time(sec=int(sec), nanosec=int(nsec)), conv.FRAME_ID))
+        def log(topic: str, msg: Any, stamp: int) -> None:  # publish time = header stamp
+            self.logger.log(topic, msg, stamp, publish_time=stamp)
+
+        log(JOINT_TOPIC, conv.joint_state_draft(snap, hdr), stamp_ns)
+        log(RISER_CLOUD_TOPIC, conv.riser_cloud_draft(snap, hdr, self.allowable), stamp_ns)
+        if snap.drillstring is not None:
+            log(DS_CLOUD_TOPIC, conv.drillstring_cloud_draft(snap, hdr, self.allowable),
+                stamp_ns)
+        if self.settings.markers:
+            log(MARKER_TOPIC, conv.markers_draft(snap, hdr, self.settings.marker_exaggeration,
+                                                 self.allowable), stamp_ns)
+        if self.updater.due(now, levels):
+            full = statuses()
+            log(DIAG_TOPIC, conv.diagnostic_array_draft(full, hdr), stamp_ns)
+            self.updater.mark_published(now, full)
+
+
+def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings | None = None,
+           progress: Callable[[int, int], None] | None = None,
+           sleep: Callable[[float], None] = time.sleep) -> ReplayResult:
+    """Drive a :class:`~drillriser_ros.model.twin.Twin` of ``case`` through ``rec``'s inputs
+    and write the node's outputs (and the inputs) to ``out``.
+
+    ``progress(done_steps, total_steps)`` is called after every step.
+    """
+    from ..io.case_file import dump_case
+    from ..io.mcap.log import McapLogger, twin_topics
+    from ..model.limits import ERROR, OK
+    from ..model.twin import Twin
+    from ..ros import params as prm
+    from ..ros.diagnostics import check_status, fmt
+    from ..ros.inputs import InputSet
+
+    settings = settings or ReplaySettings()
+    if not settings.publish_rate > 0:
+        raise ValueError("publish_rate must be > 0 Hz")
+    dt = case.time.step
+    span = rec.duration if settings.duration is None else min(settings.duration, rec.duration)
+    total = max(int(math.ceil(span / dt - 1e-9)), 0)
+    every = max(int(round(1.0 / (settings.publish_rate * dt))), 1)
+    params = prm.defaults()
+    params.update(settings.parameters)
+    reason = prm.validate(params)
+    if reason:
+        raise ValueError(f"invalid parameters: {reason}")
+    node_name = "drillriser"
+    hardware_id = str(params["hardware_id"])
+
+    inputs = InputSet(prm.bounds_from(params, case.water_depth, case.gravity),
+                      prm.timeouts_from(params),
+                      float(params["inputs.reject_hold"]))
+    events = [e for e in rec.events if e.t <= span + 1e-9]
+    # the step at which each event is applied: first boundary k dt >= t
+    apply_at = [max(int(math.ceil(e.t / dt - 1e-9)), 0) for e in events]
+
+    logger = McapLogger(out, compression=settings.compression, threaded=False,
+                        case_yaml=dump_case(case), attachment_time=rec.t0_ns,
+                        metadata={"replay_of": rec.path.name,
+                                  "replay_publish_rate_hz": f"{settings.publish_rate:g}",
+                                  "replay_markers": str(settings.markers).lower(),
+                                  "replay_time_step_s": f"{dt:g}",
+                                  "replay_source_complete": str(rec.complete).lower(),
+                                  "replay_source_loss": rec.loss_report or "none"})
+    for topic, (type_name, qos) in twin_topics().items():
+        if input_name(topic) is None:
+            logger.add_topic(topic, type_name, qos)
+    for e in events:
+        if not logger.declared(e.raw.topic):
+            logger.add_topic(e.raw.topic, INPUTS[e.name].type_name,
+                             _parse_first(rec.qos.get(e.raw.topic, "")))
+
+    def apply(upto: int, now: float, i: int) -> int:
+        """Offer every event due at step ``upto``; returns the next event index."""
+        while i < len(events) and apply_at[i] <= upto:
+            e = events[i]
+            inputs.offer(e.name, e.value, e.t)
+            logger.log(e.raw.topic, e.raw.data, e.raw.log_time, publish_time=e.raw.publish_time)
+            i += 1
+        new = inputs.take(now)
+        if new:
+            kw: dict[str, Any] = {}
+            for name, key in (("vessel_offset", "vessel_offset"), ("wave", "wave"),
+                              ("current", "current_velocity"), ("wind", "wind_velocity"),
+                              ("current_profile", "current_profile")):
+                if name in new:
+                    kw[key] = new[name]
+            twin.set_inputs(**kw)
+        return i
+
+    from ..model.limits import SafetyMonitor, twin_slip_speeds
+
+    clock = time.thread_time  # CPU time of this thread: the parts add up on a loaded machine
+    wall0 = time.perf_counter()
+    cpu0 = clock()
+    twin = Twin(case)
+    i = 0
+    if settings.start_from_recording:
+        i = apply(0, 0.0, 0)
+        twin.reset(case.time.start_from_static)
+    engine_time = clock() - cpu0  # building the twin and its static start count as engine
+    monitor = SafetyMonitor(case, prm.limits_from(params), twin.structure.tributary)
+    outputs = _Outputs(logger, case, settings, params, hardware_id, node_name)
+    updater = outputs.updater
+    from ..ros.fatigue_hooks import ReplayHook  # issue 13: fatigue and VIV monitoring
+    from ..ros.watch_circle import ReplayWatchCircle  # issue 12: the watch circle, in process
+
+    fatigue = ReplayHook(case, twin, logger)
+    circle = ReplayWatchCircle(case, outputs.limits, params)
+    failures = 0
+    last_failure = ""
+    info = None
+    post_time = 0.0
+    st = twin.structure
+    w = ei = None
+    if st.drillstring is not None and st.drillstring_tension is not None:
+        w = st.drillstring_tension.weight
+        ei = st.drillstring.bending_stiffness
+
+    def levels(snap: Any, now: float) -> tuple[list, Callable[[], list]]:
+        """Evaluate the checks (every publication: the alarm hysteresis depends on it);
+        return each status's name and level, and a function building the full statuses
+        (key/values as text) for when /diagnostics is due."""
+        results = monitor.evaluate(snap, twin.riser_top_tension, w, ei)
+        level, message, kv = inputs.status(now)
+        failed = last_failure
+        solver = ERROR if failed else OK
+        light = [updater.status(r.name, r.level, "") for r in results]
+        light += [updater.status("inputs", level, ""), updater.status("solver", solver, "")]
+        # issue 13 (fatigue, viv) and issue 12 (watch_circle, tension_advice)
+        extra = fatigue.statuses(updater) + circle.statuses(updater.status, now)
+        light += extra
+        model_t, steps, it = twin.time, k, info
+
+        def full() -> list:
+            out = [check_status(r, node_name, hardware_id) for r in results]
+            out.append(updater.status("inputs", level, message, kv))
+            skv = [("model_time_s", fmt(model_t)), ("steps", str(steps)),
+                   ("time_step_s", fmt(dt)), ("failures", str(failures)),
+                   ("replay_of", rec.path.name),
+                   ("riser_top_tension_N", fmt(twin.riser_top_tension)),
+                   ("drillstring_top_tension_N", fmt(twin.drillstring_top_tension))]
+            if it is not None:
+                skv += [("newton_iterations", str(it.iterations)),
+                        ("residual", fmt(it.residual))]
+            if failed:
+                skv.append(("last_failure", failed))
+            msg = f"model step failed: {failed}" if failed else \
+                f"replay, model t = {model_t:.1f} s"
+            out.append(updater.status("solver", solver, msg, skv))
+            out += extra
+            return out
+        return light, full
+
+    k = 0
+    snap = twin.snapshot()
+    try:
+        circle.tick(0.0, twin, snap, logger, rec.t0_ns)  # issue 12
+        outputs.publish(snap, rec.t0_ns, *levels(snap, 0.0), 0.0)
+        for k in range(1, total + 1):
+            now = (k - 1) * dt
+            i = apply(k - 1, now, i)
+            t0 = clock()
+            saved = twin.save_state()
+            try:
+                info = twin.step(dt)
+                last_failure = ""
+            except (StepFailed, np.linalg.LinAlgError, FloatingPointError) as exc:
+                twin.restore_state(saved)
+                failures += 1
+                last_failure = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            t1 = clock()
+            snap = twin.snapshot()
+            monitor.observe(snap, dt, twin_slip_speeds(twin))
+            fatigue.observe(snap, dt)  # issue 13
+            t2 = clock()
+            engine_time += t1 - t0
+            post_time += t2 - t1
+            if k % every == 0:
+                t_model = k * dt
+                stamp = rec.t0_ns + int(round(t_model * 1e9))
+                circle.tick(t_model, twin, snap, logger, stamp)  # issue 12
+                light, full = levels(snap, t_model)
+                post_time += clock() - t2
+                outputs.publish(snap, stamp, light, full, t_model)
+                fatigue.publish(stamp, t_model)  # issue 13: riser/fatigue
+            if progress is not None:
+                progress(k, total)
+            if settings.rate > 0:
+                ahead = k * dt / settings.rate - (time.perf_counter() - wall0)
+                if ahead > 0:
+                    sleep(ahead)
+        apply(total + 1, total * dt, i)  # inputs after the last step boundary
+    finally:
+        logger.close()
+    wall = time.perf_counter() - wall0
+    cpu = clock() - cpu0
+    written = logger.counts()
+    rejected = sum(s.rejected for s in inputs.slots.values())
+    accepted = sum(s.accepted for s in inputs.slots.values())
+    return ReplayResult(Path(out), total, total * dt, wall, written, accepted, rejected,
+                        failures, rec.loss_report, rec.ignored, cpu, engine_time, post_time)
+
+
+def _parse_first(text: str) -> Any:
+    from ..interface import SENSOR_QOS
+    from ..io.mcap.qos import parse_qos_yaml
+
+    try:
+        profiles = parse_qos_yaml(text)
+    except Exception:  # noqa: BLE001 - a foreign writer's odd QoS text: use sensor QoS
+        profiles = []
+    return profiles[0] if profiles else dict(SENSOR_QOS)
+
+
+def payloads(path: str | Path, topics: Iterable[str] | None = None
+             ) -> list[tuple[str, int, bytes]]:
+    """(topic, log time [ns], payload) of every message of ``path`` in file order (for
+    comparing two replays)."""
+    s = mcap_read.scan(path, topics=topics)
+    return [(m.topic, m.log_time, m.data) for m in s.messages]
