@@ -85,6 +85,9 @@ CONVERGED, NOT_CONVERGED, NON_FINITE, SINGULAR = 0, 1, 2, 3
 MAX_BACKTRACKS = 6
 #: Halvings of the robust path's line search.
 MAX_LINE_SEARCH = 12
+#: A Newton correction below this fraction of the largest displacement [m] (+ 1 m) is
+#: round-off: the iteration has converged as far as double precision allows.
+DU_ROUNDOFF = 1e-12
 
 
 @njit(cache=True, nogil=True)
@@ -206,13 +209,17 @@ def newton_kernel(kmp, kmi, kv_, mv_, cT, bw, tr, free, presc, blk_mask, u_star,
     for i in range(n):
         du[i] = 0.0
     dmax = 0.0
+    # a correction at round-off relative to the state ends the iteration: with elements of
+    # 0.2 m at the flex joints the residual's own round-off (eps x |K| x |u|) can exceed
+    # tol x load scale, and iterating further would only refactor on noise
+    du_floor = max(1e-13, DU_ROUNDOFF * (_max_abs(u) + 1.0))
     for it in range(limit + 1):
         scale = fscale + 1.0
         out[0] = it
         out[1] = res / scale
         if not math.isfinite(res):
             return NON_FINITE
-        if it > 0 and (res <= tol * scale or dmax <= 1e-13):
+        if it > 0 and (res <= tol * scale or dmax <= du_floor):
             # history g = a0 M v + K (u + a1 v) - f: g holds the last two terms
             csr_matvec2(kmp, kmi, kv_, mv_, v, v, tmp1, tmp2)
             for i in range(n):
