@@ -240,11 +240,21 @@ class DamageCounter:
     def add_block(self, stresses: NDArray, duration: float) -> NDArray:
         """Count a block of hot-spot stresses [steps, H] [Pa] lasting ``duration`` [s];
         returns the damage it added per hot spot [H]."""
+        counted = self.count_block(stresses)
+        self.commit(counted, duration)
+        return counted[0]
+
+    def count_block(self, stresses: NDArray) -> tuple[NDArray, list[NDArray], float]:
+        """Count a block without changing the counter: (damage added [H], the new residues,
+        closed cycles). :meth:`commit` applies it; the split lets a live monitor count outside
+        the lock its readers take."""
         block = np.asarray(stresses, float)
         if block.ndim != 2 or block.shape[1] != self.spots.count:
             raise ValueError(f"block must be [steps, {self.spots.count}], got {block.shape}")
         ranges: list[NDArray] = []
         counts: list[NDArray] = []
+        residue: list[NDArray] = []
+        cycles = 0.0
         for i in range(self.spots.count):
             rev = turning_points(np.concatenate([self.residue[i], block[:, i]]))
             r_i: NDArray = np.zeros(0)
@@ -261,14 +271,19 @@ class DamageCounter:
                 r_i = np.concatenate([r_i, np.abs(np.diff(res[:cut + 1]))])
                 c_i = np.concatenate([c_i, np.full(cut, 0.5)])
                 res = res[cut:]
-            self.residue[i] = np.asarray(res, float)
+            residue.append(np.asarray(res, float))
             ranges.append(r_i)
             counts.append(c_i)
-            self.cycles += float(c_i.sum())
-        added = self.spots.damage(ranges, counts)
-        self.damage += added
+            cycles += float(c_i.sum())
+        return self.spots.damage(ranges, counts), residue, cycles
+
+    def commit(self, counted: tuple[NDArray, list[NDArray], float], duration: float) -> None:
+        """Apply a block counted by :meth:`count_block` lasting ``duration`` [s]."""
+        added, residue, cycles = counted
+        self.residue = residue
+        self.cycles += cycles
+        self.damage = self.damage + added
         self.duration += float(duration)
-        return added
 
     def residue_damage(self) -> NDArray:
         """Damage of the residue counted as half cycles, per hot spot [-]."""

@@ -196,9 +196,12 @@ class FatigueMonitor:
         if comps.shape[0] == 0:
             return
         stresses = self.spots.stresses(comps)
+        # count outside the lock (0.1-1 s of work): readers (the diagnostics on the executor)
+        # only wait for the commit; the worker is the counter's only writer
+        counted = self.counter.count_block(stresses)
         with self._lock:
-            added = self.counter.add_block(stresses, duration)
-            self._recent.append((duration, added))
+            self.counter.commit(counted, duration)
+            self._recent.append((duration, counted[0]))
             self.blocks += 1
 
     def _work(self) -> None:
