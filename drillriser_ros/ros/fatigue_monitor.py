@@ -258,7 +258,17 @@ class FatigueMonitor:
             return level_table(self.spots, self.counter.damage.copy(), self.counter.duration)
 
     def status(self) -> tuple[int, str, list[tuple[str, str]]]:
-        """(level, message, key/values) of ``drillriser: fatigue``."""
+        """(level, message, key/values) of ``drillriser: fatigue`` (recomputed only when a
+        block was counted or the bookkeeping changed: it is asked for at every publication)."""
+        key = (self.blocks, self.pending, self.skipped, self.save_errors, self.state_event)
+        cached = getattr(self, "_status_cache", None)
+        if cached is not None and cached[0] == key:
+            return cached[1]
+        out = self._status()
+        self._status_cache = (key, out)
+        return out
+
+    def _status(self) -> tuple[int, str, list[tuple[str, str]]]:
         fat = self.case.fatigue
         required = fat.design_life * fat.safety_factor
         acc = self.accumulated()
