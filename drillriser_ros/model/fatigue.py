@@ -285,6 +285,14 @@ class DamageCounter:
         self.damage = self.damage + added
         self.duration += float(duration)
 
+    def close_sequence(self) -> NDArray:
+        """End the stress sequence (the model jumped, e.g. a resync): the residue counts as
+        half cycles and is cleared, so no cycle spans the jump. Returns the damage added."""
+        added = self.residue_damage()
+        self.damage = self.damage + added
+        self.residue = [np.zeros(0) for _ in self.residue]
+        return added
+
     def residue_damage(self) -> NDArray:
         """Damage of the residue counted as half cycles, per hot spot [-]."""
         ranges = [np.abs(np.diff(r)) if r.size > 1 else np.zeros(0) for r in self.residue]

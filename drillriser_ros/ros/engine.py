@@ -191,6 +191,8 @@ class EngineRunner:
         #: Called on the engine thread after every completed step with (snapshot, dt [s])
         #: (fatigue counting); an observer's exception is logged, never raised.
         self.observers: list[Callable[[Snapshot, float], None]] = []
+        #: Called on the engine thread after every successful resync (the state jumped).
+        self.resync_observers: list[Callable[[], None]] = []
         #: Node-clock time [s] up to which the engine has nothing left to do (tests wait on it).
         self.idle_until = -math.inf
         self.latest: Completed = self._complete()
@@ -441,6 +443,11 @@ class EngineRunner:
             self.log.error(f"resync after {why} failed: {exc}")
             return
         c.last_resync = Resync(now, kind, why)
+        for observe in self.resync_observers:
+            try:
+                observe()
+            except Exception as exc:  # noqa: BLE001 - a monitor never stops the engine
+                self.log.error(f"resync observer failed: {type(exc).__name__}: {exc}")
         self.latest = self._complete()
         # (rclpy refuses two severities from one call site: two calls)
         if kind == "first_sample":

@@ -47,6 +47,10 @@ class NodeHook:
         """After every model step."""
         self.fatigue.observe(snap, dt)
 
+    def resync(self) -> None:
+        """After the twin jumped to a static state (engine thread): end the stress sequence."""
+        self.fatigue.discontinuity()
+
     def publish(self, hdr: Any, stamp_ns: int, now: float) -> None:
         """From the publish timer: ``riser/fatigue`` every ``fatigue.publish_period``."""
         period = float(self.node.get_parameter("fatigue.publish_period").value)

@@ -186,14 +186,28 @@ class FatigueMonitor:
             self.save()
         return True
 
+    def discontinuity(self) -> None:
+        """The model state jumped (a resync): count what was buffered and end the stress
+        sequence there, so the jump is not counted as a stress range."""
+        with self._buf_lock:
+            block, duration = self._take()
+        if self._worker is not None:
+            self._queue.put((block, duration, True))
+        else:
+            self._count(block, duration, close=True)
+            self.save()
+
     def _take(self) -> tuple[NDArray, float]:
         block, duration = np.asarray(self._buf), self._buf_time
         self._buf = []
         self._buf_time = 0.0
         return block, duration
 
-    def _count(self, comps: NDArray, duration: float) -> None:
+    def _count(self, comps: NDArray, duration: float, close: bool = False) -> None:
         if comps.shape[0] == 0:
+            if close:
+                with self._lock:
+                    self.counter.close_sequence()
             return
         stresses = self.spots.stresses(comps)
         # count outside the lock (0.1-1 s of work): readers (the diagnostics on the executor)
@@ -201,7 +215,10 @@ class FatigueMonitor:
         counted = self.counter.count_block(stresses)
         with self._lock:
             self.counter.commit(counted, duration)
-            self._recent.append((duration, counted[0]))
+            added = counted[0]
+            if close:
+                added = added + self.counter.close_sequence()
+            self._recent.append((duration, added))
             self.blocks += 1
 
     def _work(self) -> None:

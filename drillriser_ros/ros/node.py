@@ -195,6 +195,7 @@ class TwinNode(Node):
         # ---- fatigue and VIV monitoring (issue 13: ros/fatigue_hooks.py), fed by the engine
         self.fatigue = FatigueHook(self)
         self.engine.observers.append(self.fatigue.observe)
+        self.engine.resync_observers.append(self.fatigue.resync)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
         # a cheap tick at the step period wakes the engine (matters under /clock)

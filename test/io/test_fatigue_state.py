@@ -194,3 +194,35 @@ def test_non_finite_snapshots_are_left_out_and_counted(run) -> None:
     assert mon.observe(bad, case.time.step) is False
     assert mon.skipped == 1 and mon._buf == []
     assert dict(mon.status()[2])["skipped_steps"] == "1"
+
+
+def test_a_resync_ends_the_stress_sequence(run) -> None:
+    """The model jumping (a resync) is no stress range: with a discontinuity between two
+    runs, the damage is that of each run counted on its own (closed cycles, each residue as
+    half cycles), to 1e-12; without it, the jump between them would be counted too."""
+    case, structure, snaps = run
+    first, second = snaps[:20], snaps[20:40]
+    # the second run shifted by a large, constant stress jump: scale its snapshots' state
+    spots = hot_spots(case, structure)
+    comps_a = np.array([spots.components(s) for s in first])
+    comps_b = np.array([spots.components(s) for s in second]) * 3.0
+
+    def alone(comps) -> np.ndarray:
+        c = DamageCounter(spots)
+        c.add_block(spots.stresses(comps), len(comps) * case.time.step)
+        c.close_sequence()
+        return c.damage
+
+    expect = alone(comps_a) + alone(comps_b)
+    mon = FatigueMonitor(case, structure)
+    mon._buf = list(comps_a)
+    mon._buf_time = len(comps_a) * case.time.step
+    mon.discontinuity()
+    mon._buf = list(comps_b)
+    mon._buf_time = len(comps_b) * case.time.step
+    mon.discontinuity()
+    np.testing.assert_allclose(mon.counter.damage, expect, rtol=1e-12, atol=1e-300)
+    joined = DamageCounter(spots)
+    joined.add_block(spots.stresses(np.concatenate([comps_a, comps_b])), 4.0)
+    joined.close_sequence()
+    assert joined.damage.max() > 1.01 * expect.max()  # the jump would have been counted
