@@ -34,11 +34,6 @@ def row_band(matrix: sp.spmatrix, bw: int) -> NDArray:
     return out
 
 
-def lapack_to_column_band(ab: NDArray) -> NDArray:
-    """LAPACK band storage ab[bw + i - j, j] (2 bw + 1 rows) as C[j, bw + i - j]."""
-    return np.ascontiguousarray(ab.T)
-
-
 @njit(cache=True, nogil=True)
 def band_matvec(R: NDArray, bw: int, x: NDArray, out: NDArray) -> None:
     """out = A x for A in row band storage R."""
@@ -79,24 +74,6 @@ def csr_matvec2(indptr: NDArray, indices: NDArray, va: NDArray, vb: NDArray, x: 
             s2 += vb[k] * y[j]
         out_a[i] = s1
         out_b[i] = s2
-
-
-@njit(cache=True, nogil=True)
-def band_matvec2(R: NDArray, S: NDArray, bw: int, x: NDArray, y: NDArray, out_r: NDArray,
-                 out_s: NDArray) -> None:
-    """out_r = A x and out_s = B y in one pass over the rows (A, B in row band storage)."""
-    n = x.shape[0]
-    for i in range(n):
-        lo = max(0, i - bw)
-        hi = min(n, i + bw + 1)
-        s1 = 0.0
-        s2 = 0.0
-        for j in range(lo, hi):
-            q = bw + j - i
-            s1 += R[i, q] * x[j]
-            s2 += S[i, q] * y[j]
-        out_r[i] = s1
-        out_s[i] = s2
 
 
 @njit(cache=True, nogil=True)

@@ -48,8 +48,3 @@ def drag_force(coef: NDArray, w: NDArray) -> tuple[NDArray, NDArray]:
     jac = np.empty((w.shape[0], 2, 2))
     drag_kernel(np.ascontiguousarray(coef, float), w, f, jac)
     return f, jac
-
-
-def inertia_force(coef: NDArray, acc: NDArray) -> NDArray:
-    """Froude-Krylov + added-mass force rho C_m A l a_w [n, 2]; ``coef`` = rho C_m A l [kg]."""
-    return coef[:, None] * acc

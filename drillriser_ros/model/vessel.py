@@ -66,21 +66,30 @@ class TargetSample:
 
     def at(self, t: float) -> tuple[Vec, Vec, Vec]:
         """(position, velocity, acceleration) of the extrapolated target at model time t."""
-        tau = t - self.time
-        if tau <= 0.0:
-            tau = 0.0
-        held = tau > EXTRAPOLATION_HORIZON
-        if held:
-            tau = EXTRAPOLATION_HORIZON
         (px, py), (vx, vy), (ax, ay), (jx, jy) = (self.position, self.velocity,
                                                   self.acceleration, self.jerk)
-        t2 = 0.5 * tau * tau
-        t3 = tau * t2 / 3.0
-        pos = (px + vx * tau + ax * t2 + jx * t3, py + vy * tau + ay * t2 + jy * t3)
-        if held:
-            return pos, (0.0, 0.0), (0.0, 0.0)
-        return pos, (vx + ax * tau + jx * t2, vy + ay * tau + jy * t2), \
-            (ax + jx * tau, ay + jy * tau)
+        rx, ry, rvx, rvy, rax, ray = _extrapolate(t - self.time, px, py, vx, vy, ax, ay, jx, jy)
+        return (rx, ry), (rvx, rvy), (rax, ray)
+
+
+@njit(cache=True, nogil=True)
+def _extrapolate(tau: float, px: float, py: float, vx: float, vy: float, ax: float,
+                 ay: float, jx: float, jy: float
+                 ) -> tuple[float, float, float, float, float, float]:
+    """The target's cubic tau [s] after its sample: (x, y, vx, vy, ax, ay); held (at rest)
+    past ``EXTRAPOLATION_HORIZON``, at the sample before it."""
+    if tau < 0.0:
+        tau = 0.0
+    held = tau > EXTRAPOLATION_HORIZON
+    if held:
+        tau = EXTRAPOLATION_HORIZON
+    t2 = 0.5 * tau * tau
+    t3 = tau * t2 / 3.0
+    rx = px + vx * tau + ax * t2 + jx * t3
+    ry = py + vy * tau + ay * t2 + jy * t3
+    if held:
+        return rx, ry, 0.0, 0.0, 0.0, 0.0
+    return rx, ry, vx + ax * tau + jx * t2, vy + ay * tau + jy * t2, ax + jx * tau, ay + jy * tau
 
 
 def still_target(position: Vec, t: float) -> TargetSample:
@@ -151,23 +160,8 @@ def _follow_kernel(px: float, py: float, vx: float, vy: float, t0: float, tx: fl
     ax = 0.0
     ay = 0.0
     for i in range(n):
-        tau = t + (i + 1) * h - t0
-        if tau < 0.0:
-            tau = 0.0
-        held = tau > EXTRAPOLATION_HORIZON
-        if held:
-            tau = EXTRAPOLATION_HORIZON
-        t2 = 0.5 * tau * tau
-        t3 = tau * t2 / 3.0
-        rx = tx + tvx * tau + tax * t2 + tjx * t3
-        ry = ty + tvy * tau + tay * t2 + tjy * t3
-        if held:
-            rvx = rvy = rax = ray = 0.0
-        else:
-            rvx = tvx + tax * tau + tjx * t2
-            rvy = tvy + tay * tau + tjy * t2
-            rax = tax + tjx * tau
-            ray = tay + tjy * tau
+        rx, ry, rvx, rvy, rax, ray = _extrapolate(t + (i + 1) * h - t0, tx, ty, tvx, tvy,
+                                                  tax, tay, tjx, tjy)
         ex = rx - (px + vx * h)
         ey = ry - (py + vy * h)
         dist = math.sqrt(ex * ex + ey * ey)

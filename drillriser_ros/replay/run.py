@@ -3,22 +3,8 @@
     rec = load_recording("rig.mcap")            # any ros2-profile MCAP with the input topics
     result = replay(rec, case, "out.mcap", ReplaySettings(rate=0.0))
 
-Inputs (topic, type, meaning; topics may carry a namespace or a leading ``/``):
-
-* ``vessel/offset`` geometry_msgs/PointStamped: riser top offset (x east, y north) [m]
-* ``sea_state/wave`` Vector3Stamped: (x height H [m], y period [s], z direction [deg])
-* ``sea_state/current`` Vector3Stamped: surface current (east, north) [m/s]
-* ``sea_state/current_profile`` std_msgs/Float64MultiArray: rows (depth [m], east, north)
-* ``sea_state/wind`` Vector3Stamped: wind at 10 m (east, north) [m/s]
-
-Timing: model time 0 is the log time of the first message of the recording; each input is
-validated (as the live node does, :class:`~drillriser_ros.ros.inputs.InputSet`) and applied at
-the first step boundary at or after its log time; the engine advances in fixed steps of
-``case.time.step``. Outputs are the live node's topics (``riser/joint_states``,
-``riser/profile``, ``drillstring/profile``, ``riser/markers``, ``/diagnostics``), built with the
-node's conversion functions (:mod:`drillriser_ros.ros.conversions`) at its publish rate and
-stamped with model time (first log time + model seconds), so the same recording, case and
-settings give byte-identical payloads. The inputs are copied into the output file unchanged.
+The inputs read, the timing and the outputs written are described in the package docstring
+(:mod:`drillriser_ros.replay`).
 """
 
 from __future__ import annotations
