@@ -87,6 +87,8 @@ def main() -> None:
     print(f"static solve warm-started from the last state (Twin.resync, offset +2 m): median "
           f"{1e3 * statistics.median(warm):.1f} ms")
     riser = Twin(load_case(None, {"drillstring.enabled": False}))
+    riser.step()  # the riser-only kernels' first call (compile or cache load) is not timed
+    riser.resync()
     riser.set_inputs(vessel_offset=(0.075 * case.water_depth, 0.0))
     n_r = int(120.0 / dt)
     t0 = time.perf_counter()

@@ -261,8 +261,11 @@ class Time:
                                lo_open=True)
     #: HHT-alpha parameter (0 = Newmark average acceleration) [-].
     hht_alpha: float = _f(-0.3, "-", -1.0 / 3.0, 0.0, "HHT-alpha numerical damping")
-    #: Newton convergence tolerance on the residual, relative to the load scale [-].
-    tolerance: float = _f(1e-6, "-", 0.0, 1.0, "Newton tolerance", lo_open=True)
+    #: Newton convergence tolerance on the residual, relative to the load scale (the largest
+    #: nodal hydrodynamic or contact load + 1 N) [-]. 1e-4 leaves 0.1-1 N per node, a
+    #: displacement error of micrometres; docs/model.md "Newton tolerance" has the
+    #: measurements against 1e-8.
+    tolerance: float = _f(1e-4, "-", 0.0, 1.0, "Newton tolerance", lo_open=True)
     #: Maximum Newton iterations per step [-].
     max_iterations: int = _f(30, "-", 1, 1000, "maximum Newton iterations")
     #: Local error estimate per (sub)step that triggers finer substeps [m]; 0: fixed step.

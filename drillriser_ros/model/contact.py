@@ -66,10 +66,10 @@ class ContactResult:
     normal: NDArray
     #: Which units are closed (carry a force) [n].
     active: NDArray
-    #: d force / d d  [n, 2, 2] with d = u_riser - u_ds.
-    d_disp: NDArray
-    #: d force / d d_dot [n, 2, 2].
-    d_vel: NDArray
+    #: d force / d d  [n, 2, 2] with d = u_riser - u_ds (None in a time step's result).
+    d_disp: NDArray | None
+    #: d force / d d_dot [n, 2, 2] (None in a time step's result).
+    d_vel: NDArray | None
 
 
 def critical_damping(stiffness: NDArray, mass: NDArray) -> NDArray:

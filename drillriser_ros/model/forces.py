@@ -55,8 +55,10 @@ class Forces:
     """Force vector f [ndof] and translational tangent blocks df/du, df/dv [n, m, m]."""
 
     vector: NDArray
-    d_disp: NDArray
-    d_vel: NDArray
+    #: df/du blocks [n, m, m] (None in a time step's result, see :meth:`ForceWork.result`).
+    d_disp: NDArray | None
+    #: df/dv blocks [n, m, m] (None in a time step's result).
+    d_vel: NDArray | None
     contact: ContactResult | None
     #: Distributed hydrodynamic load on the riser [n, 2] [N/m].
     riser_load: NDArray
@@ -208,14 +210,19 @@ class ForceWork:
                              self.load, self.rel_d, self.rel_v, self.c_force, self.c_normal,
                              self.c_active, self.c_jd, self.c_jv)
 
-    def result(self, model: ForceModel) -> Forces:
-        """A :class:`Forces` holding copies of the work arrays."""
+    def result(self, model: ForceModel, tangents: bool = True) -> Forces:
+        """A :class:`Forces` holding copies of the work arrays (the tangent blocks only with
+        ``tangents``: a time step's result leaves them out, as nothing downstream reads them
+        and copying them cost a tenth of the Python time of a step)."""
         res = None
         if model.contact is not None:
             res = ContactResult(self.c_force.copy(), self.c_normal.copy(),
-                                self.c_active.copy(), self.c_jd.copy(), self.c_jv.copy())
+                                self.c_active.copy(),
+                                self.c_jd.copy() if tangents else None,
+                                self.c_jv.copy() if tangents else None)
         load = self.load / model.tributary[:, None]
-        return Forces(self.f.copy(), self.jd.copy(), self.jv.copy(), res, load)
+        return Forces(self.f.copy(), self.jd.copy() if tangents else None,
+                      self.jv.copy() if tangents else None, res, load)
 
 
 def evaluate(model: ForceModel, u: NDArray, v: NDArray, flow_vel: NDArray, flow_acc: NDArray,

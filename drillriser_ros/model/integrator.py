@@ -29,7 +29,6 @@ from .banded import (
     band_lu,
     band_lu_nopivot,
     band_lu_solve,
-    band_matvec,
     csr_matvec2,
     paired_csr,
     row_band,
@@ -299,6 +298,24 @@ def newton_kernel(kmp, kmi, kv_, mv_, cT, bw, tr, free, presc, blk_mask, u_star,
     return NOT_CONVERGED
 
 
+@njit(cache=True, nogil=True)
+def _predict(u0: NDArray, v0: NDArray, a0: NDArray, dt: float, beta: float, gamma: float,
+             presc: NDArray, presc_u: NDArray, u_star: NDArray, v_star: NDArray,
+             u: NDArray) -> None:
+    """Newmark predictors u* = u + dt v + dt^2 (1/2 - beta) a, v* = v + dt (1 - gamma) a and
+    the initial guess u = u* + beta dt^2 a (a_{n+1} = a_n), prescribed dofs set."""
+    c1 = dt * dt * (0.5 - beta)
+    c2 = dt * (1.0 - gamma)
+    c3 = beta * dt * dt
+    for i in range(u0.shape[0]):
+        us = u0[i] + dt * v0[i] + c1 * a0[i]
+        u_star[i] = us
+        v_star[i] = v0[i] + c2 * a0[i]
+        u[i] = us + c3 * a0[i]
+    for k in range(presc.shape[0]):
+        u[presc[k]] = presc_u[k]
+
+
 class HHTIntegrator:
     """HHT-alpha / Newmark stepping of one structure with one force model."""
 
@@ -336,7 +353,8 @@ class HHTIntegrator:
         self._lu_state = np.zeros(3, dtype=np.int64)
         self._lu_active = np.zeros(n_nodes, dtype=np.bool_)
         self._lu_dt = 0.0
-        self._vec = {name: np.zeros(ndof) for name in ("r", "du", "tmp1", "tmp2", "u_try")}
+        self._vec = {name: np.zeros(ndof) for name in ("r", "du", "tmp1", "tmp2", "u_try",
+                                                         "u_star", "v_star")}
         self._out = np.zeros(2)
         #: Refactor when an iteration reduces the residual by less than this factor.
         self.refactor_ratio = 0.1
@@ -400,18 +418,23 @@ class HHTIntegrator:
         pv = pa = None
         if isinstance(prescribed, tuple):
             prescribed, pv, pa = prescribed
-        u_star = state.u + dt * state.v + dt * dt * (0.5 - beta) * state.a
-        v_star = state.v + dt * (1 - gamma) * state.a
+        n = state.u.shape[0]
+        u_star, v_star = self._vec["u_star"], self._vec["v_star"]
+        u = np.empty(n)
+        # Newmark predictors, and the initial guess a_{n+1} = a_n with prescribed values set
+        pu = np.asarray(prescribed, float)
+        if pu.shape != self._presc.shape:
+            pu = np.ascontiguousarray(np.broadcast_to(pu, self._presc.shape))
+        _predict(state.u, state.v, state.a, dt, beta, gamma, self._presc, pu, u_star, v_star,
+                 u)
         fv, fa = flow(t1)
         if dt != self._lu_dt:
             self._lu_state[0] = 0
             self._lu_dt = dt
         cT = self._constant_band(dt)
-        u = u_star + (beta * dt * dt) * state.a  # initial guess: a_{n+1} = a_n
-        u[self._presc] = prescribed
-        v = np.empty_like(u)
-        a = np.empty_like(u)
-        g = np.empty_like(u)
+        v = np.empty(n)
+        a = np.empty(n)
+        g = np.empty(n)
         has_pv = pv is not None
         if not has_pv:
             pv = pa = np.zeros(self._presc.size)
@@ -438,7 +461,8 @@ class HHTIntegrator:
         if status != CONVERGED:
             raise StepFailed(f"Newton did not converge at t = {t1:.3f} s (residual "
                              f"{rel:.3e} of the load scale after {its} iterations)")
-        return State(t1, u, v, a, g), StepInfo(True, its, rel, w.result(self.model))
+        return State(t1, u, v, a, g), StepInfo(True, its, rel,
+                                             w.result(self.model, tangents=False))
 
     def static(self, u0: NDArray, prescribed: NDArray, flow_vel: NDArray,
                max_iterations: int = 60) -> tuple[NDArray, Forces, int]:
@@ -459,7 +483,8 @@ class HHTIntegrator:
         """r = K u - f(u, 0) on free dofs (into r); returns max|r|."""
         w = self._work
         w.run(self.model, u, zero_v, flow_vel, flow_acc)
-        band_matvec(self._kR, self._bw, u, r)
+        kmp, kmi, kv_, mv_ = self._csr
+        csr_matvec2(kmp, kmi, kv_, kv_, u, u, r, r)
         r -= w.f
         r[~self._free] = 0.0
         return float(np.max(np.abs(r)))
@@ -482,10 +507,16 @@ class HHTIntegrator:
         for it in range(1, max_iterations + 1):
             _assemble_factor(F, cT, self._bw, w.tr, self._block_mask, w.jd, w.jv, 1.0, 0.0,
                              sigma, self._mdiag)
-            if band_lu(F, self._bw, piv) != 0:
-                raise StepFailed("singular stiffness matrix (zero pivot in the banded LU)")
+            upper = self._bw
+            if band_lu_nopivot(F, self._bw, piv) != 0:
+                # a small pivot (a tangent that is not definite): row interchanges
+                _assemble_factor(F, cT, self._bw, w.tr, self._block_mask, w.jd, w.jv, 1.0,
+                                 0.0, sigma, self._mdiag)
+                upper = 2 * self._bw
+                if band_lu(F, self._bw, piv) != 0:
+                    raise StepFailed("singular stiffness matrix (zero pivot in the banded LU)")
             du = -r
-            band_lu_solve(F, self._bw, piv, du)
+            band_lu_solve(F, self._bw, piv, du, upper)
             norm0 = float(np.linalg.norm(r))
             lam = 1.0
             for _ in range(1 if ptc else 30):
@@ -522,14 +553,24 @@ class HHTIntegrator:
 
 def _constrained_column_band(row: NDArray, bw: int, prescribed: NDArray) -> NDArray:
     """Column band C[j, bw + i - j] of a symmetric row-band matrix with the prescribed rows and
-    columns zeroed and a unit diagonal."""
+    columns zeroed and a diagonal of the free rows' scale.
+
+    The prescribed rows' residual and correction are zero, so any nonzero diagonal gives the
+    same solution; a unit diagonal beside free diagonals of 1e10 N/m would sit below
+    :data:`.banded.PIVOT_RATIO` of the largest and send every factorisation without row
+    interchanges back to the pivoting one (which is what the first compiled stepper did).
+    """
     n = row.shape[0]
     col = np.zeros_like(row)
     # symmetric: A[i, j] = A[j, i] = row[j, bw + i - j]
     col[:] = row
+    free = np.ones(n, dtype=bool)
+    free[prescribed] = False
+    diag = np.abs(row[free, bw])
+    scale = float(np.median(diag[diag > 0])) if np.any(diag > 0) else 1.0
     for i in prescribed:
         col[i, :] = 0.0  # column i
         j = np.arange(max(0, i - bw), min(n, i + bw + 1))
         col[j, bw + i - j] = 0.0  # row i
-        col[i, bw] = 1.0
+        col[i, bw] = scale
     return np.ascontiguousarray(col)

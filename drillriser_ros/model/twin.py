@@ -355,7 +355,7 @@ class Twin:
         new, info = self.integrator.step(st, dt, presc,
                                          self._flow_fn(st.t, self._phase, self._elapsed),
                                          robust=robust)
-        if not np.all(np.isfinite(new.u)):
+        if not math.isfinite(float(np.add.reduce(new.u))):  # one pass: any NaN/inf shows
             raise StepFailed(f"non-finite displacement at t = {new.t:.3f} s")
         # Zienkiewicz-Xie local error estimate of Newmark: |beta - 1/6| dt^2 |a1 - a0| [m]
         err = abs(self.integrator.beta - 1.0 / 6.0) * dt * dt * \
