@@ -115,9 +115,9 @@ def run(cell: Cell) -> dict:
     for _ in range(n):
         if cell.target is not None:
             twin.set_inputs(vessel_offset=cell.target(twin.time))
-        info = twin.step()
+        twin.step()
         subs.append(twin.last_substeps)
-        its.append(info.iterations * twin.last_substeps)
+        its.append(twin.last_iterations)
         forces = twin.last_forces
         if forces is not None and forces.contact is not None:
             peak = max(peak, float(forces.contact.normal.max()))

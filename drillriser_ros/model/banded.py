@@ -140,21 +140,30 @@ FAST = {"reassoc", "contract", "nsz", "arcp"}
 PIVOT_RATIO = 1e-10
 
 
-@njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy")
-def band_lu_nopivot(F: NDArray, bw: int, piv: NDArray) -> int:
-    """In-place LU without row interchanges of the matrix in factor storage F.
+def band_shape(bw: int) -> tuple[int, ...]:
+    """The half bandwidth ``bw`` as the length of a tuple, the form :func:`band_lu_nopivot`
+    and :func:`band_solve_nopivot` take it in: numba compiles one specialisation per tuple
+    length, so the band loops have a trip count fixed at compile time and are unrolled and
+    vectorised (1.6 times as fast as a run-time ``bw`` on the 2000 m case, bw = 9)."""
+    return (0,) * int(bw)
 
-    Half the work of :func:`band_lu` (U keeps the bandwidth ``bw``), for the diagonally
-    heavy iteration matrices of implicit dynamics. Returns 0, or j + 1 if the pivot of column
-    j falls below ``PIVOT_RATIO`` of the largest diagonal entry (F is then spoiled: assemble
-    it again and use :func:`band_lu`). ``piv`` is set to the identity so that
-    :func:`band_lu_solve` works on the result.
+
+@njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy")
+def band_lu_nopivot(F: NDArray, band: tuple, piv: NDArray) -> int:
+    """In-place LU without row interchanges of the matrix in factor storage F, half
+    bandwidth ``len(band)`` (see :func:`band_shape`).
+
+    Half the work of :func:`band_lu` (U keeps the bandwidth), for the diagonally heavy
+    iteration matrices of implicit dynamics. Returns 0, or j + 1 if the pivot of column j
+    falls below ``PIVOT_RATIO`` of the largest diagonal entry (F is then spoiled: assemble it
+    again and use :func:`band_lu`). ``piv`` is set to the identity, so :func:`band_lu_solve`
+    (with ``upper`` = bw) works on the result as well as :func:`band_solve_nopivot`.
 
     Written on the flat (C-ordered) storage with explicit offsets and the column's
-    multipliers copied to a small buffer: the rank-one update of the trailing block then
-    runs without index wrap-around checks or aliasing reloads, 1.5 times as fast as the
-    two-dimensional indexing on the 2000 m case (bw = 9).
+    multipliers copied to a small buffer: the rank-one update of the trailing block runs
+    without index wrap-around checks or aliasing reloads.
     """
+    bw = len(band)
     n = F.shape[0]
     width = F.shape[1]
     flat = F.ravel()
@@ -172,19 +181,61 @@ def band_lu_nopivot(F: NDArray, bw: int, piv: NDArray) -> int:
         pivot = flat[d]
         if not abs(pivot) > tiny:
             return j + 1
-        km = min(bw, n - 1 - j)
         inv = 1.0 / pivot
-        for p in range(1, km + 1):
-            x = flat[d + p] * inv
-            flat[d + p] = x
-            mult[p] = x
-        for q in range(1, km + 1):
-            o = (j + q) * width + kv - q  # A[j, j + q]
-            ajc = flat[o]
-            if ajc != 0.0:
-                for p in range(1, km + 1):
-                    flat[o + p] -= mult[p] * ajc
+        if j + bw < n:  # the full band: loops of fixed length
+            for p in range(1, bw + 1):
+                x = flat[d + p] * inv
+                flat[d + p] = x
+                mult[p] = x
+            for q in range(1, bw + 1):
+                o = (j + q) * width + kv - q  # A[j, j + q]
+                ajc = flat[o]
+                if ajc != 0.0:
+                    for p in range(1, bw + 1):
+                        flat[o + p] -= mult[p] * ajc
+        else:  # the last bw columns
+            km = n - 1 - j
+            for p in range(1, km + 1):
+                x = flat[d + p] * inv
+                flat[d + p] = x
+                mult[p] = x
+            for q in range(1, km + 1):
+                o = (j + q) * width + kv - q
+                ajc = flat[o]
+                if ajc != 0.0:
+                    for p in range(1, km + 1):
+                        flat[o + p] -= mult[p] * ajc
     return 0
+
+
+@njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy")
+def band_solve_nopivot(F: NDArray, band: tuple, b: NDArray) -> None:
+    """Solve A x = b in place with the factors of :func:`band_lu_nopivot` (half bandwidth
+    ``len(band)``, fixed at compile time like the factorisation's)."""
+    bw = len(band)
+    n = F.shape[0]
+    width = F.shape[1]
+    flat = F.ravel()
+    kv = 2 * bw
+    for j in range(n - 1):
+        bj = b[j]
+        d = j * width + kv
+        if j + bw < n:
+            for r in range(1, bw + 1):
+                b[j + r] -= flat[d + r] * bj
+        else:
+            for r in range(1, n - j):
+                b[j + r] -= flat[d + r] * bj
+    for j in range(n - 1, -1, -1):
+        d = j * width + kv
+        bj = b[j] / flat[d]
+        b[j] = bj
+        if j >= bw:
+            for r in range(1, bw + 1):
+                b[j - r] -= flat[d - r] * bj
+        else:
+            for r in range(1, j + 1):
+                b[j - r] -= flat[d - r] * bj
 
 
 @njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy")

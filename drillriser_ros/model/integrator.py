@@ -29,6 +29,8 @@ from .banded import (
     band_lu,
     band_lu_nopivot,
     band_lu_solve,
+    band_shape,
+    band_solve_nopivot,
     csr_matvec2,
     paired_csr,
     row_band,
@@ -182,7 +184,7 @@ def _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, op, cv, sigma, mdiag) -> N
 
 
 @njit(cache=True, nogil=True)
-def newton_kernel(kmp, kmi, kv_, mv_, cT, bw, tr, free, presc, blk_mask, u_star, v_star, g_n,
+def newton_kernel(kmp, kmi, kv_, mv_, cT, bw, band, tr, free, presc, blk_mask, u_star, v_star, g_n,
                   pv, pa, has_pv, c_a, gdt, op, alpha, a0, a1, cv, drag_coef, inertia_coef, ck,
                   cgap,
                   cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc, tol, max_it, robust,
@@ -254,7 +256,7 @@ def newton_kernel(kmp, kmi, kv_, mv_, cT, bw, tr, free, presc, blk_mask, u_star,
             _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, op, cv, 0.0, tmp1)
             lu_state[1] += 1
             lu_state[2] = bw
-            if band_lu_nopivot(F, bw, piv) != 0:
+            if band_lu_nopivot(F, band, piv) != 0:
                 # a small pivot: factorise again with row interchanges
                 _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, op, cv, 0.0, tmp1)
                 lu_state[2] = 2 * bw
@@ -267,7 +269,10 @@ def newton_kernel(kmp, kmi, kv_, mv_, cT, bw, tr, free, presc, blk_mask, u_star,
         prev = res
         for i in range(n):
             du[i] = -r[i]
-        band_lu_solve(F, bw, piv, du, lu_state[2])
+        if lu_state[2] == bw:
+            band_solve_nopivot(F, band, du)
+        else:
+            band_lu_solve(F, bw, piv, du, lu_state[2])
         if robust:
             norm0 = _norm2(r)
             lam = 1.0
@@ -335,6 +340,7 @@ class HHTIntegrator:
         self.M = structure.mass
         bw = structure.bandwidth
         self._bw = bw
+        self._band = band_shape(bw)
         self._kR = row_band(self.K, bw)
         self._mR = row_band(self.M, bw)
         self._csr = paired_csr(self.K, self.M)
@@ -348,11 +354,11 @@ class HHTIntegrator:
         self._cache: dict[float, NDArray] = {}
         self._work = ForceWork(model, ndof)
         n_nodes = tr.shape[0]
-        self._F = np.zeros((ndof, 3 * bw + 1))
-        self._piv = np.zeros(ndof, dtype=np.int64)
-        self._lu_state = np.zeros(3, dtype=np.int64)
-        self._lu_active = np.zeros(n_nodes, dtype=np.bool_)
-        self._lu_dt = 0.0
+        self._n_nodes = n_nodes
+        #: LU of the iteration matrix per step length [s]: (factors, pivots, state, closed
+        #: units at factorisation), so substeps of two lengths in one step each keep theirs.
+        self._lu: dict[float, tuple[NDArray, NDArray, NDArray, NDArray]] = {}
+        self._retired_factorizations = 0
         self._vec = {name: np.zeros(ndof) for name in ("r", "du", "tmp1", "tmp2", "u_try",
                                                          "u_star", "v_star")}
         self._out = np.zeros(2)
@@ -367,7 +373,22 @@ class HHTIntegrator:
     @property
     def factorizations(self) -> int:
         """Number of LU factorisations so far (for benchmarks)."""
-        return int(self._lu_state[1])
+        return self._retired_factorizations + sum(int(lu[2][1]) for lu in self._lu.values())
+
+    #: Step lengths whose LU is kept at once (the adaptive substeps use a few powers of two).
+    LU_CACHE = 6
+
+    def _lu_for(self, dt: float) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        lu = self._lu.get(dt)
+        if lu is None:
+            if len(self._lu) >= self.LU_CACHE:
+                old = self._lu.pop(next(iter(self._lu)))
+                self._retired_factorizations += int(old[2][1])
+            n = self.s.ndof
+            lu = (np.zeros((n, 3 * self._bw + 1)), np.zeros(n, dtype=np.int64),
+                  np.zeros(3, dtype=np.int64), np.zeros(self._n_nodes, dtype=np.bool_))
+            self._lu[dt] = lu
+        return lu
 
     def _constant_band(self, dt: float) -> NDArray:
         """Constant part of the iteration matrix in column band storage, constrained."""
@@ -428,9 +449,7 @@ class HHTIntegrator:
         _predict(state.u, state.v, state.a, dt, beta, gamma, self._presc, pu, u_star, v_star,
                  u)
         fv, fa = flow(t1)
-        if dt != self._lu_dt:
-            self._lu_state[0] = 0
-            self._lu_dt = dt
+        F, piv, lu_state, lu_active = self._lu_for(dt)
         cT = self._constant_band(dt)
         v = np.empty(n)
         a = np.empty(n)
@@ -442,19 +461,18 @@ class HHTIntegrator:
         k, gp, cd, mu, v_eps, ss, sm = w.params
         vec = self._vec
         status = newton_kernel(
-            *self._csr, cT, self._bw, w.tr, self._free, self._presc, self._block_mask,
+            *self._csr, cT, self._bw, self._band, w.tr, self._free, self._presc, self._block_mask,
             u_star, v_star, state.g, np.asarray(pv, float), np.asarray(pa, float), has_pv,
             1.0 / (beta * dt * dt), gamma * dt, 1.0 + alpha, alpha, self.a0, self.a1,
             gamma / (beta * dt), self.model.drag_coef, self.model.inertia_coef, k, gp, cd, mu,
             v_eps, ss, sm, np.ascontiguousarray(fv, float), np.ascontiguousarray(fa, float),
             self.tolerance, self.max_iterations, robust, self.refactor_ratio,
-            self.refactor_on_contact_change, self._F, self._piv, self._lu_state,
-            self._lu_active, u, v, a, g, vec["r"], vec["du"], vec["tmp1"], vec["tmp2"],
-            vec["u_try"], w.f, w.jd, w.jv, w.load, w.rel_d, w.rel_v, w.c_force, w.c_normal,
-            w.c_active, w.c_jd, w.c_jv, self._out)
+            self.refactor_on_contact_change, F, piv, lu_state, lu_active, u, v, a, g, vec["r"],
+            vec["du"], vec["tmp1"], vec["tmp2"], vec["u_try"], w.f, w.jd, w.jv, w.load, w.rel_d,
+            w.rel_v, w.c_force, w.c_normal, w.c_active, w.c_jd, w.c_jv, self._out)
         its, rel = int(self._out[0]), float(self._out[1])
         if status == NON_FINITE:
-            self._lu_state[0] = 0
+            lu_state[0] = 0
             raise StepFailed(f"non-finite residual at t = {t1:.3f} s")
         if status == SINGULAR:
             raise StepFailed("singular iteration matrix (zero pivot in the banded LU)")
@@ -508,7 +526,7 @@ class HHTIntegrator:
             _assemble_factor(F, cT, self._bw, w.tr, self._block_mask, w.jd, w.jv, 1.0, 0.0,
                              sigma, self._mdiag)
             upper = self._bw
-            if band_lu_nopivot(F, self._bw, piv) != 0:
+            if band_lu_nopivot(F, self._band, piv) != 0:
                 # a small pivot (a tangent that is not definite): row interchanges
                 _assemble_factor(F, cT, self._bw, w.tr, self._block_mask, w.jd, w.jv, 1.0,
                                  0.0, sigma, self._mdiag)
@@ -516,7 +534,10 @@ class HHTIntegrator:
                 if band_lu(F, self._bw, piv) != 0:
                     raise StepFailed("singular stiffness matrix (zero pivot in the banded LU)")
             du = -r
-            band_lu_solve(F, self._bw, piv, du, upper)
+            if upper == self._bw:
+                band_solve_nopivot(F, self._band, du)
+            else:
+                band_lu_solve(F, self._bw, piv, du, upper)
             norm0 = float(np.linalg.norm(r))
             lam = 1.0
             for _ in range(1 if ptc else 30):

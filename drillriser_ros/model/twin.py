@@ -32,12 +32,20 @@ from .postpro import Snapshot, snapshot
 from .vessel import TargetSample, follow, new_sample, still_target
 from .waves import ramp
 
-#: How many times a failing step is retried with its step halved (1/2, 1/4, ... 1/2^n).
+#: How many times a failing substep is retried with its size halved, beyond the finest
+#: substep the error control may choose (``time.max_substeps``).
 MAX_STEP_HALVINGS = 4
 #: Steps that start directly with robust Newton after one that needed it.
 ROBUST_STICKY_STEPS = 50
-#: Steps with a local error below 1/8 of the tolerance before the substep count is halved.
-CALM_STEPS = 20
+#: Model time [s] of consecutive substeps with a local error below :data:`CALM_FRACTION` of
+#: the tolerance before the substeps are made twice as long again. Two seconds (20 steps)
+#: as the step-level rule before; coarsening after four calm substeps was measured to be
+#: 1.2 times as fast in the rattling cells and wrong where the rattle is intermittent (the
+#: 1000 m bit-driven case of test_adaptive_substeps.py: lower-joint range 0.0139 deg
+#: against 0.0096 deg converged).
+CALM_TIME = 2.0
+#: See :data:`CALM_TIME`.
+CALM_FRACTION = 0.125
 
 
 @dataclass(frozen=True)
@@ -67,8 +75,10 @@ class Twin:
         self._wob: float | None = None
         self._robust_left = 0
         self._substeps = 1
-        self._calm = 0
-        self._step_error = 0.0
+        self._calm = 0.0
+        self._substep_error = 0.0
+        self._last_mark: tuple = ()
+        self.last_iterations = 0
         self._impulse: NDArray | float = 0.0
         self.step_contact_force: NDArray | None = None
         #: Local error estimate of the last step [m] and the substeps it took.
@@ -171,7 +181,7 @@ class Twin:
         self.last_info = None
         self.step_contact_force = None
         self._substeps = 1
-        self._calm = 0
+        self._calm = 0.0
         self._robust_left = 0
         return its
 
@@ -358,9 +368,8 @@ class Twin:
         if not math.isfinite(float(np.add.reduce(new.u))):  # one pass: any NaN/inf shows
             raise StepFailed(f"non-finite displacement at t = {new.t:.3f} s")
         # Zienkiewicz-Xie local error estimate of Newmark: |beta - 1/6| dt^2 |a1 - a0| [m]
-        err = abs(self.integrator.beta - 1.0 / 6.0) * dt * dt * \
+        self._substep_error = abs(self.integrator.beta - 1.0 / 6.0) * dt * dt * \
             max_abs_difference(new.a, st.a, self._error_dofs)
-        self._step_error = max(self._step_error, err)
         self.state = new
         self._offset, self._offset_rate = offset, yd
         self._phase = phase1
@@ -369,74 +378,102 @@ class Twin:
                 self.last_forces.contact is not None:
             # impulse of the contact units over the substep (trapezoidal, as Newmark's
             # average acceleration transmits it) [N s]
-            self._impulse += (0.5 * dt) * (self.last_forces.contact.normal +
-                                           info.forces.contact.normal)
+            self._impulse = self._impulse + (0.5 * dt) * (self.last_forces.contact.normal +
+                                                          info.forces.contact.normal)
         self.last_forces = info.forces
         self.last_info = info
         return info
 
-    def _attempt(self, dt: float, parts: int, saved: TwinState) -> StepInfo:
-        """``parts`` substeps of dt / parts: fast Newton, then robust Newton, then halving."""
-        attempts = [(parts * 2**level, True) for level in range(MAX_STEP_HALVINGS + 1)]
-        if self._robust_left > 0:
-            self._robust_left -= 1
-        else:
-            attempts.insert(0, (parts, False))
-        for n, robust in attempts:
-            self._step_error = 0.0
-            self._impulse = 0.0
+    def _rollback(self, mark: tuple) -> None:
+        """Undo the substeps taken since ``mark`` (see :meth:`_mark`); the state arrays are
+        never modified in place, so references suffice."""
+        (self.state, self._phase, self._offset, self._offset_rate, self._elapsed,
+         self.last_forces, self.last_info, self._impulse) = mark
+
+    def _mark(self) -> tuple:
+        return (self.state, self._phase, self._offset, self._offset_rate, self._elapsed,
+                self.last_forces, self.last_info, self._impulse)
+
+    def _substep(self, h: float, robust_first: bool) -> StepInfo | None:
+        """One substep of h [s]: fast Newton (unless ``robust_first``), then robust Newton;
+        None (state rolled back) if both fail."""
+        mark = self._last_mark = self._mark()
+        for robust in ((True,) if robust_first else (False, True)):
             try:
-                info = None
-                for _ in range(n):
-                    info = self._advance(dt / n, robust)
-                assert info is not None
+                info = self._advance(h, robust)
                 if robust and self._robust_left == 0:
                     self._robust_left = ROBUST_STICKY_STEPS
-                self.last_substeps = n
                 return info
             except (StepFailed, np.linalg.LinAlgError, FloatingPointError, ValueError):
-                self.restore_state(saved)
-        raise StepFailed(f"step of {dt} s failed even in {parts * 2**MAX_STEP_HALVINGS} "
-                         f"substeps at t = {self.state.t:.3f} s")
+                self._rollback(mark)
+        return None
 
     def step(self, dt: float | None = None) -> StepInfo:
         """Advance one step of ``dt`` [s] (default ``case.time.step``).
 
-        The step is taken as ``n`` equal substeps, n adapted so that the local error
-        estimate of every substep stays below ``case.time.error_tolerance`` [m] (a step over
-        the tolerance is redone with twice the substeps, up to ``case.time.max_substeps``;
-        after 20 calm steps n is halved again). This refines the step where the drillstring
-        rattles against the riser and leaves smooth conditions at one substep. A substep
-        that fails is rolled back and retried with robust Newton (full tangent and a line
-        search), then halved (up to ``MAX_STEP_HALVINGS`` times); if it still fails the
-        state is restored and :class:`StepFailed` is raised.
+        The step is taken as substeps of dt / n, n a power of two adapted substep by substep
+        so that the local error estimate of every substep stays below
+        ``case.time.error_tolerance`` [m]: a substep over the tolerance is undone and taken
+        again as two of half the length (down to dt / ``case.time.max_substeps``, rounded
+        down to a power of two), and after :data:`CALM_TIME` of substeps below
+        :data:`CALM_FRACTION` of the tolerance the substeps grow twice as long again; n carries
+        over to the next step. This refines the step where the drillstring rattles against
+        the riser, only for as long as it rattles, and leaves smooth conditions at one
+        substep. A substep that fails is rolled back and retried with robust Newton (full
+        tangent and a line search), then halved (up to ``MAX_STEP_HALVINGS`` times below the
+        finest substep); if it still fails the state of the step's start is restored and
+        :class:`StepFailed` is raised.
         """
         dt = self.case.time.step if dt is None else float(dt)
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"time step must be a positive number of seconds, got {dt!r}")
-        # state arrays are never modified in place, so a shallow record suffices to roll back
-        saved = TwinState(self.state, self._phase, self._offset, self._offset_rate,
-                          self._elapsed)
+        start = self._mark()
         tol = self.case.time.error_tolerance
-        max_sub = self.case.time.max_substeps
-        parts = min(self._substeps, max_sub)
-        while True:
-            info = self._attempt(dt, parts, saved)
-            if tol > 0 and self._step_error > tol and parts < max_sub:
-                self.restore_state(saved)
-                parts = min(2 * parts, max_sub)
-                self._calm = 0
+        finest = 1 << (max(1, self.case.time.max_substeps).bit_length() - 1)
+        units = finest << MAX_STEP_HALVINGS  # positions within the step, in dt / units
+        n = min(self._substeps, finest)
+        robust_first = self._robust_left > 0
+        if robust_first:
+            self._robust_left -= 1
+        self._impulse = 0.0
+        pos = count = iterations = 0
+        worst = 0.0
+        info = None
+        while pos < units:
+            span = units // n
+            sub = self._substep(dt / n, robust_first)
+            if sub is None:  # failed even with robust Newton: halve the substep
+                if n >= units:
+                    self._rollback(start)
+                    raise StepFailed(f"step of {dt} s failed even in {units} substeps at "
+                                     f"t = {self.state.t:.3f} s")
+                n *= 2
+                self._calm = 0.0
                 continue
-            break
-        if tol > 0 and parts > 1 and self._step_error < tol / 8:
-            self._calm += 1
-            if self._calm >= CALM_STEPS:
-                parts //= 2
-                self._calm = 0
-        elif self._step_error >= tol / 8:
-            self._calm = 0
-        self._substeps = parts
-        self.last_error = self._step_error
+            err = self._substep_error
+            iterations += sub.iterations
+            if tol > 0 and err > tol and n < finest:
+                self._rollback(self._last_mark)
+                n *= 2
+                self._calm = 0.0
+                continue
+            info = sub
+            pos += span
+            count += 1
+            worst = max(worst, err)
+            if tol > 0 and n > 1 and err < CALM_FRACTION * tol:
+                self._calm += dt / n
+                if self._calm >= CALM_TIME and pos % (2 * span) == 0:
+                    n //= 2
+                    self._calm = 0.0
+            else:
+                self._calm = 0.0
+        assert info is not None
+        self._substeps = min(n, finest)
+        self.last_substeps = count
+        #: Newton iterations of the last step, over its substeps (undone ones included).
+        self.last_iterations = iterations
+        self.last_error = worst
         #: Contact force per unit averaged over the last step, impulse / step [N] (see
         #: :meth:`snapshot`).
         self.step_contact_force = self._impulse / dt if np.ndim(self._impulse) else None

@@ -18,6 +18,8 @@ from drillriser_ros.model.banded import (
     band_lu,
     band_lu_nopivot,
     band_lu_solve,
+    band_shape,
+    band_solve_nopivot,
     csr_matvec2,
     paired_csr,
 )
@@ -166,21 +168,27 @@ def test_banded_lu_solves_like_numpy(diag):
         assert np.any(piv != np.arange(n))  # interchanges did happen
 
 
-def test_banded_lu_without_pivoting_and_its_fallback():
+@pytest.mark.parametrize("bw", [1, 5, 9])
+def test_banded_lu_without_pivoting_and_its_fallback(bw):
+    """The LU without interchanges and both of its solves against numpy.linalg.solve to 1e-12
+    relative, at the half bandwidths of a single pipe (5), the pipe pair (9) and a chain (1);
+    the matrix is small enough that the end columns (shorter than the band) are a good part."""
     rng = np.random.default_rng(6)
-    n, bw = 300, 9
+    n = 60
     a, f = _banded(n, bw, rng, 30.0)
     b = rng.normal(size=n)
     piv = np.zeros(n, dtype=np.int64)
-    assert band_lu_nopivot(f, bw, piv) == 0
-    x = b.copy()
-    band_lu_solve(f, bw, piv, x, bw)
+    assert band_lu_nopivot(f, band_shape(bw), piv) == 0
     want = np.linalg.solve(a, b)
-    np.testing.assert_allclose(x, want, rtol=0, atol=1e-12 * np.abs(want).max())
+    for solve in (lambda x: band_lu_solve(f, bw, piv, x, bw),
+                  lambda x: band_solve_nopivot(f, band_shape(bw), x)):
+        x = b.copy()
+        solve(x)
+        np.testing.assert_allclose(x, want, rtol=0, atol=1e-12 * np.abs(want).max())
     # a zero leading pivot is refused (the caller then factorises with interchanges)
     _, g = _banded(n, bw, rng, 0.0)
     g[0, 2 * bw] = 0.0
-    assert band_lu_nopivot(g, bw, piv) == 1
+    assert band_lu_nopivot(g, band_shape(bw), piv) == 1
 
 
 def test_csr_pair_product_equals_scipy():
