@@ -77,6 +77,17 @@ def csr_matvec2(indptr: NDArray, indices: NDArray, va: NDArray, vb: NDArray, x: 
 
 
 @njit(cache=True, nogil=True)
+def csr_matvec(indptr: NDArray, indices: NDArray, values: NDArray, x: NDArray,
+               out: NDArray) -> None:
+    """out = A x for A in CSR arrays (one matrix of a :func:`paired_csr` pair)."""
+    for i in range(x.shape[0]):
+        acc = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            acc += values[k] * x[indices[k]]
+        out[i] = acc
+
+
+@njit(cache=True, nogil=True)
 def band_lu(F: NDArray, bw: int, piv: NDArray) -> int:
     """In-place LU with partial pivoting of the matrix in factor storage F (``dgbtf2``).
 

@@ -31,6 +31,7 @@ from .banded import (
     band_lu_solve,
     band_shape,
     band_solve_nopivot,
+    csr_matvec,
     csr_matvec2,
     paired_csr,
     row_band,
@@ -81,7 +82,11 @@ def rayleigh_coefficients(ratio: float, f_low: float, f_high: float) -> tuple[fl
 FlowFn = Callable[[float], tuple[NDArray, NDArray]]
 
 #: Status codes of :func:`newton_kernel`.
-CONVERGED, NOT_CONVERGED, NON_FINITE, SINGULAR = 0, 1, 2, 3
+CONVERGED, NOT_CONVERGED, NON_FINITE, SINGULAR, STALLED = 0, 1, 2, 3, 4
+#: Consecutive static Newton iterations whose line search had to shorten the step before
+#: the static solve gives up on plain Newton (an indefinite tangent: a drillstring in
+#: compression not yet held by the wall) and continues pseudo-transiently.
+STATIC_MAX_CUTS = 4
 #: Backtracking halvings of the fast path when a correction overshoots (a unit closed hard).
 MAX_BACKTRACKS = 6
 #: Halvings of the robust path's line search.
@@ -321,6 +326,101 @@ def _predict(u0: NDArray, v0: NDArray, a0: NDArray, dt: float, beta: float, gamm
         u[presc[k]] = presc_u[k]
 
 
+@njit(cache=True, nogil=True)
+def _static_residual_kernel(kmp, kmi, kv_, free, tr, drag_coef, inertia_coef, ck, cgap, cdamp,
+                            mu, v_eps, ss, sm, u, zero_v, flow_vel, flow_acc, r, f, jd, jv,
+                            load, rel_d, rel_v, cf, cn, ca, cjd, cjv) -> float:
+    """r = K u - f(u, 0) on the free dofs (0 on the prescribed); returns max|r|."""
+    forces_kernel(tr, drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, u, zero_v,
+                  flow_vel, flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
+    csr_matvec(kmp, kmi, kv_, u, r)
+    m = 0.0
+    for i in range(u.shape[0]):
+        ri = (r[i] - f[i]) if free[i] else 0.0
+        r[i] = ri
+        if abs(ri) > m:
+            m = abs(ri)
+    return m
+
+
+@njit(cache=True, nogil=True)
+def static_kernel(kmp, kmi, kv_, cT, bw, band, tr, free, blk_mask, mdiag, drag_coef,
+                  inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc, tol,
+                  max_it, ptc, sigma0, F, piv, u, zero_v, r, r_try, du, u_try, f, jd, jv, load,
+                  rel_d, rel_v, cf, cn, ca, cjd, cjv, out) -> int:
+    """Static equilibrium K u = f(u, 0) from u (in place), see :meth:`HHTIntegrator.static`.
+
+    Plain Newton with a backtracking line search (``ptc`` False; STALLED after
+    :data:`STATIC_MAX_CUTS` shortened steps in a row, or a step shortened below 1e-3), or
+    pseudo-transient continuation on K_t + sigma diag(M) from ``sigma0`` [1/s^2] with switched
+    evolution relaxation. The force work arrays end at the solution. ``out`` [2]: iterations,
+    last max|r| [N]. Returns a status code.
+    """
+    n = u.shape[0]
+    res = _static_residual_kernel(kmp, kmi, kv_, free, tr, drag_coef, inertia_coef, ck, cgap,
+                                  cdamp, mu, v_eps, ss, sm, u, zero_v, flow_vel, flow_acc, r,
+                                  f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
+    sigma = sigma0 if ptc else 0.0
+    cuts = 0
+    for it in range(1, max_it + 1):
+        out[0] = it
+        _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, 1.0, 0.0, sigma, mdiag)
+        upper = bw
+        if band_lu_nopivot(F, band, piv) != 0:
+            _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, 1.0, 0.0, sigma, mdiag)
+            upper = 2 * bw
+            if band_lu(F, bw, piv) != 0:
+                return SINGULAR
+        for i in range(n):
+            du[i] = -r[i]
+        if upper == bw:
+            band_solve_nopivot(F, band, du)
+        else:
+            band_lu_solve(F, bw, piv, du, upper)
+        norm0 = _norm2(r)
+        lam = 1.0
+        res_try = 0.0
+        for _ in range(1 if ptc else 30):
+            for i in range(n):
+                u_try[i] = u[i] + lam * du[i]
+            res_try = _static_residual_kernel(kmp, kmi, kv_, free, tr, drag_coef,
+                                              inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm,
+                                              u_try, zero_v, flow_vel, flow_acc, r_try, f, jd,
+                                              jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
+            if ptc or _norm2(r_try) <= (1.0 - 1e-4 * lam) * norm0 or lam < 1e-3:
+                break
+            lam *= 0.5
+        out[1] = res_try
+        if not ptc and lam < 1e-3:
+            return STALLED
+        if not math.isfinite(res_try):
+            return NON_FINITE
+        for i in range(n):
+            if not math.isfinite(u_try[i]):
+                return NON_FINITE
+        norm1 = _norm2(r_try)
+        if ptc:
+            # switched evolution relaxation: the pseudo step grows as the residual falls
+            sigma = sigma * min(norm1 / max(norm0, 1e-300), 2.0)
+            if sigma < 1e-10:
+                sigma = 0.0
+        step = lam * _max_abs(du)
+        for i in range(n):
+            u[i] = u_try[i]
+            r[i] = r_try[i]
+        res = res_try
+        scale = _max_abs(f) + 1.0
+        small_step = step <= 1e-12 * (_max_abs(u) + 1e-30)
+        if (res <= tol * scale or small_step) and lam == 1.0 and sigma == 0.0:
+            return CONVERGED
+        if not ptc:
+            cuts = cuts + 1 if lam < 1.0 else 0
+            if cuts >= STATIC_MAX_CUTS:
+                return STALLED
+    out[1] = res
+    return NOT_CONVERGED
+
+
 class HHTIntegrator:
     """HHT-alpha / Newmark stepping of one structure with one force model."""
 
@@ -496,73 +596,34 @@ class HHTIntegrator:
         except StepFailed:
             return self._static_solve(u0, prescribed, flow_vel, 40 * max_iterations, ptc=True)
 
-    def _static_residual(self, u: NDArray, flow_vel: NDArray, flow_acc: NDArray,
-                         zero_v: NDArray, r: NDArray) -> float:
-        """r = K u - f(u, 0) on free dofs (into r); returns max|r|."""
-        w = self._work
-        w.run(self.model, u, zero_v, flow_vel, flow_acc)
-        kmp, kmi, kv_, mv_ = self._csr
-        csr_matvec2(kmp, kmi, kv_, kv_, u, u, r, r)
-        r -= w.f
-        r[~self._free] = 0.0
-        return float(np.max(np.abs(r)))
-
     def _static_solve(self, u0: NDArray, prescribed: NDArray, flow_vel: NDArray,
                       max_iterations: int, ptc: bool) -> tuple[NDArray, Forces, int]:
         s = self.s
         w = self._work
         u = np.array(u0, float)
         u[self._presc] = prescribed
-        zero_v = np.zeros_like(u)
+        n = s.ndof
         flow_vel = np.ascontiguousarray(flow_vel, float)
-        acc = np.zeros_like(flow_vel)
-        cT = self._static_band()
-        r = np.empty_like(u)
-        r_try = np.empty_like(u)
-        F, piv = np.empty((s.ndof, 3 * self._bw + 1)), np.zeros(s.ndof, dtype=np.int64)
-        res = self._static_residual(u, flow_vel, acc, zero_v, r)
-        sigma = self.ptc_sigma0 if ptc else 0.0  # [1/s^2]: 1 / (pseudo time step)^2 to start
-        for it in range(1, max_iterations + 1):
-            _assemble_factor(F, cT, self._bw, w.tr, self._block_mask, w.jd, w.jv, 1.0, 0.0,
-                             sigma, self._mdiag)
-            upper = self._bw
-            if band_lu_nopivot(F, self._band, piv) != 0:
-                # a small pivot (a tangent that is not definite): row interchanges
-                _assemble_factor(F, cT, self._bw, w.tr, self._block_mask, w.jd, w.jv, 1.0,
-                                 0.0, sigma, self._mdiag)
-                upper = 2 * self._bw
-                if band_lu(F, self._bw, piv) != 0:
-                    raise StepFailed("singular stiffness matrix (zero pivot in the banded LU)")
-            du = -r
-            if upper == self._bw:
-                band_solve_nopivot(F, self._band, du)
-            else:
-                band_lu_solve(F, self._bw, piv, du, upper)
-            norm0 = float(np.linalg.norm(r))
-            lam = 1.0
-            for _ in range(1 if ptc else 30):
-                u_try = u + lam * du
-                res_try = self._static_residual(u_try, flow_vel, acc, zero_v, r_try)
-                if ptc or np.linalg.norm(r_try) <= (1 - 1e-4 * lam) * norm0 or lam < 1e-3:
-                    break
-                lam *= 0.5
-            if not ptc and lam < 1e-3:
-                raise StepFailed("static Newton stalled in its line search")
-            if not np.all(np.isfinite(u_try)):
-                raise StepFailed("static solve produced non-finite values")
-            norm1 = float(np.linalg.norm(r_try))
-            if ptc:
-                # switched evolution relaxation: the pseudo step grows as the residual falls
-                sigma = sigma * min(norm1 / max(norm0, 1e-300), 2.0)
-                if sigma < 1e-10:
-                    sigma = 0.0
-            u, r, r_try, res = u_try, r_try, r, res_try
-            scale = float(np.max(np.abs(w.f))) + 1.0
-            small_step = float(np.max(np.abs(lam * du))) <= 1e-12 * (
-                float(np.max(np.abs(u))) + 1e-30)
-            if (res <= self.tolerance * scale or small_step) and lam == 1.0 and sigma == 0:
-                return u, w.result(self.model), it
-        raise StepFailed(f"static solve did not converge (residual {res:.3e} N)")
+        k, gp, cd, mu, v_eps, ss, sm = w.params
+        out = np.zeros(2)
+        status = static_kernel(
+            self._csr[0], self._csr[1], self._csr[2], self._static_band(), self._bw,
+            self._band, w.tr, self._free, self._block_mask, self._mdiag, self.model.drag_coef,
+            self.model.inertia_coef, k, gp, cd, mu, v_eps, ss, sm, flow_vel,
+            np.zeros_like(flow_vel), self.tolerance, max_iterations, ptc,
+            self.ptc_sigma0 if ptc else 0.0, np.empty((n, 3 * self._bw + 1)),
+            np.zeros(n, dtype=np.int64), u, np.zeros(n), np.empty(n), np.empty(n),
+            np.empty(n), np.empty(n), w.f, w.jd, w.jv, w.load, w.rel_d, w.rel_v, w.c_force,
+            w.c_normal, w.c_active, w.c_jd, w.c_jv, out)
+        if status == CONVERGED:
+            return u, w.result(self.model), int(out[0])
+        if status == SINGULAR:
+            raise StepFailed("singular stiffness matrix (zero pivot in the banded LU)")
+        if status == NON_FINITE:
+            raise StepFailed("static solve produced non-finite values")
+        if status == STALLED:
+            raise StepFailed("static Newton stalled in its line search")
+        raise StepFailed(f"static solve did not converge (residual {out[1]:.3e} N)")
 
     def _static_band(self) -> NDArray:
         cb = self._cache.get(0.0)

@@ -330,16 +330,15 @@ class Twin:
         if amp:
             w = ramped_sine(amp, self.sea.omega, phase, elapsed, ramp_time)
             top += np.outer(w, self.sea.wave_dir)
-        ds = c.drillstring
-        f_bit = ds.bit_frequency or abs(ds.rpm) / 60.0
-        bit = ramped_sine(ds.bit_amplitude, 2 * math.pi * f_bit, 2 * math.pi * f_bit * t,
-                          elapsed, ramp_time)
-        bit_dir = direction_vector(ds.bit_direction)
         vessel_idx, bit_idx = self._presc_index
         out = np.zeros((3, s.prescribed.size))
         out[:, vessel_idx] = top[:, None, :]
         if bit_idx is not None:
-            out[:, bit_idx] = np.outer(bit, bit_dir)[:, None, :]
+            ds = c.drillstring
+            f_bit = ds.bit_frequency or abs(ds.rpm) / 60.0
+            bit = ramped_sine(ds.bit_amplitude, 2 * math.pi * f_bit, 2 * math.pi * f_bit * t,
+                              elapsed, ramp_time)
+            out[:, bit_idx] = np.outer(bit, direction_vector(ds.bit_direction))[:, None, :]
         return out[0], out[1], out[2]
 
     def _flow_fn(self, t_ref: float, phase_ref: float, elapsed_ref: float):

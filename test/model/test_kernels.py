@@ -20,6 +20,7 @@ from drillriser_ros.model.banded import (
     band_lu_solve,
     band_shape,
     band_solve_nopivot,
+    csr_matvec,
     csr_matvec2,
     paired_csr,
 )
@@ -201,4 +202,7 @@ def test_csr_pair_product_equals_scipy():
     csr_matvec2(ptr, idx, kv, mv, x, y, ox, oy)
     _close(ox, s.stiffness @ x)
     _close(oy, s.mass @ y)
+    one = np.empty(s.ndof)
+    csr_matvec(ptr, idx, kv, x, one)
+    _close(one, s.stiffness @ x)
     assert sp.csr_matrix(s.stiffness).nnz <= idx.size
