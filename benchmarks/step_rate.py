@@ -14,6 +14,8 @@ import argparse
 import statistics
 import time
 
+import numpy as np
+
 from drillriser_ros.io.case_file import load_case
 from drillriser_ros.model import Twin
 from drillriser_ros.model.modal import modal_analysis
@@ -76,6 +78,14 @@ def main() -> None:
           f"p99 {1e3 * lat[int(0.99 * len(lat))]:.2f} ms")
     print(f"static solve (Twin construction incl. assembly): median "
           f"{statistics.median(statics):.3f} s (first {t_static:.3f} s)")
+    # the solve alone, from straight (what Twin construction does after assembling)
+    presc = twin._prescribed0(twin.offset_target.copy())
+    alone = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        twin.integrator.static(np.zeros(twin.structure.ndof), presc, twin.sea.current)
+        alone.append(time.perf_counter() - t0)
+    print(f"static solve alone, from straight: median {1e3 * statistics.median(alone):.1f} ms")
     print(f"modal analysis, 20 modes (incl. static solve): median {statistics.median(modal):.3f} s")
     # warm-started static solves (what resync and the watch circle do)
     warm = []
@@ -89,14 +99,21 @@ def main() -> None:
     riser = Twin(load_case(None, {"drillstring.enabled": False}))
     riser.step()  # the riser-only kernels' first call (compile or cache load) is not timed
     riser.resync()
-    riser.set_inputs(vessel_offset=(0.075 * case.water_depth, 0.0))
+    start = riser.save_state()
     n_r = int(120.0 / dt)
-    t0 = time.perf_counter()
-    for _ in range(n_r):
-        riser.step()
-    wall_r = time.perf_counter() - t0
+    rtf_r = []
+    for _ in range(max(1, args.repeat)):
+        riser.restore_state(start)
+        riser.resync()
+        riser.set_inputs(vessel_offset=(0.075 * case.water_depth, 0.0))
+        t0 = time.perf_counter()
+        for _ in range(n_r):
+            riser.step()
+        rtf_r.append(n_r * dt / (time.perf_counter() - t0))
+        riser.set_inputs(vessel_offset=(0.0, 0.0))
     print(f"riser alone, offset step to 7.5 % of depth (drive through the follower), 120 s: "
-          f"real-time factor {n_r * dt / wall_r:.0f}")
+          f"real-time factor median {statistics.median(rtf_r):.0f} of {len(rtf_r)} runs "
+          f"({', '.join(f'{r:.0f}' for r in sorted(rtf_r))})")
 
 
 if __name__ == "__main__":

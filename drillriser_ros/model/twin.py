@@ -186,8 +186,9 @@ class Twin:
         return its
 
     def _prescribed0(self, offset: NDArray) -> NDArray:
-        zero = np.zeros(2)
-        return self._prescribed(0.0, (offset, zero, zero), 0.0, 0.0)[0]
+        top = np.zeros((3, 2))
+        top[0] = offset
+        return self._prescribed(0.0, top, 0.0, 0.0)[0]
 
     # ------------------------------------------------------------------ inputs
     def set_inputs(self, *, vessel_offset: tuple[float, float] | NDArray | None = None,
@@ -314,9 +315,11 @@ class Twin:
         return t.top_tension if t is not None else 0.0
 
     # ------------------------------------------------------------------ stepping
-    def _prescribed(self, t: float, offset: tuple[NDArray, NDArray, NDArray], phase: float,
+    def _prescribed(self, t: float, offset: NDArray, phase: float,
                     elapsed: float) -> tuple[NDArray, NDArray, NDArray]:
-        """Displacement, velocity and acceleration of the prescribed dofs at time t.
+        """Displacement, velocity and acceleration of the prescribed dofs at time t, for the
+        applied vessel offset's displacement, velocity and acceleration ``offset`` [3, 2]
+        (east, north) [m, m/s, m/s^2].
 
         Given analytically (vessel offset from its filter, vessel wave motion and drill-bit
         motion as ramped sines) so the moving supports do not inject the spurious
@@ -325,11 +328,11 @@ class Twin:
         s = self.structure
         c = self.case
         ramp_time = c.environment.wave.ramp_time
-        top = np.array(offset, float)  # [3, 2]: displacement, velocity, acceleration
+        top = offset
         amp = c.vessel.wave_motion_amplitude
         if amp:
             w = ramped_sine(amp, self.sea.omega, phase, elapsed, ramp_time)
-            top += np.outer(w, self.sea.wave_dir)
+            top = top + np.outer(w, self.sea.wave_dir)
         vessel_idx, bit_idx = self._presc_index
         out = np.zeros((3, s.prescribed.size))
         out[:, vessel_idx] = top[:, None, :]
@@ -358,9 +361,10 @@ class Twin:
                             (float(self._offset_rate[0]), float(self._offset_rate[1])),
                             self._target, st.t, dt, vessel.max_speed, vessel.max_acceleration,
                             vessel.max_wave_acceleration)
-        offset, yd, ydd = np.array(x1), np.array(v1), np.array(a1)
+        top = np.array((x1, v1, a1))  # [3, 2]: displacement, velocity, acceleration
+        offset, yd = top[0].copy(), top[1].copy()
         phase1 = self._phase + self.sea.omega * dt
-        presc = self._prescribed(st.t + dt, (offset, yd, ydd), phase1, self._elapsed + dt)
+        presc = self._prescribed(st.t + dt, top, phase1, self._elapsed + dt)
         new, info = self.integrator.step(st, dt, presc,
                                          self._flow_fn(st.t, self._phase, self._elapsed),
                                          robust=robust)
