@@ -111,7 +111,8 @@ def run(args: argparse.Namespace) -> int:
         "required_life_years": required, "shortest_life_years": life,
         "acceptable": bool(life >= required), "worst": worst,
         "most_damaged": [result.spots.label(int(i)) for i in result.top],
-        "counting": "fatpack 0.7.8 find_rainflow_cycles (4-point), residue as half cycles",
+        "counting": "four-point rainflow (fatigue.rainflow_kernel, equal to fatpack 0.7.8 "
+                    "find_rainflow_cycles), residue as half cycles",
     }
     written.append(write_json(out / "summary.json", summary))
     if not args.no_figures:

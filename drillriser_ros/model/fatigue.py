@@ -19,13 +19,15 @@ components M = EI w'' of the two planes (a positive curvature compresses the fib
 side it bends towards). Only stress *ranges* enter the S-N curves (no mean-stress
 correction, as DNV-RP-C203 prescribes for welded details).
 
-Cycle counting: :func:`fatpack.find_rainflow_cycles` (the four-point rainflow rule, closed
-cycles plus the residue). The turning points handed to it are exact (peak-valley filtering
-without load classes), so ranges are not quantised. Closed cycles count fully; the residue
-counts as half cycles (ASTM E1049-85 section 5.4.4 gives the same counts). Block-wise
-counting keeps only the residue between blocks, which gives exactly the closed cycles of the
-whole history: memory is bounded by the block and the residue (capped at
-:data:`MAX_RESIDUE`; beyond it the oldest ranges are counted as half cycles).
+Cycle counting: the four-point rainflow rule (closed cycles plus the residue), compiled in
+:func:`rainflow_kernel` for the block counter and equal to
+:func:`fatpack.find_rainflow_cycles` (the reference, which :func:`rainflow` still calls). The
+turning points are exact (peak-valley filtering without load classes), so ranges are not
+quantised. Closed cycles count fully; the residue counts as half cycles (ASTM E1049-85
+section 5.4.4 gives the same counts). Block-wise counting keeps only the residue between
+blocks, which gives exactly the closed cycles of the whole history: memory is bounded by the
+block and the residue (capped at :data:`MAX_RESIDUE`; beyond it the oldest ranges are counted
+as half cycles).
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from dataclasses import dataclass
 
 import fatpack
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from .assembly import Structure
@@ -76,6 +79,63 @@ def rainflow(y: NDArray) -> tuple[NDArray, NDArray]:
     halves = np.abs(np.diff(residue)) if residue.size > 1 else np.zeros(0)
     return (np.concatenate([closed, halves]),
             np.concatenate([np.ones(closed.size), np.full(halves.size, 0.5)]))
+
+
+@njit(cache=True, nogil=True)
+def rainflow_kernel(values: NDArray, offsets: NDArray, ranges: NDArray, range_offsets: NDArray,
+                    residue: NDArray, residue_offsets: NDArray, work: NDArray) -> None:
+    """Four-point rainflow counting of many series at once (the hot spots of a block).
+
+    Series i is ``values[offsets[i]:offsets[i + 1]]`` (its residue so far followed by the
+    block). Its turning points (as :func:`turning_points`) go through the four-point rule:
+    with the last four points a, b, c, d on the stack, |c - b| <= |b - a| and |c - b| <=
+    |d - c| closes the cycle (b, c), whose range is written to ``ranges``; what stays on the
+    stack is the new residue. Outputs are flat with offsets [H + 1]; ``ranges``, ``residue``
+    and ``work`` need the length of ``values``. The same cycles and residue as
+    :func:`fatpack.find_rainflow_cycles` on the same turning points (a test holds it to that,
+    ties included); compiled because the library's loop is Python and counted 40 % of an
+    hour's replay.
+    """
+    nr = 0
+    nres = 0
+    range_offsets[0] = 0
+    residue_offsets[0] = 0
+    for i in range(offsets.shape[0] - 1):
+        lo = offsets[i]
+        hi = offsets[i + 1]
+        # turning points into work: repeated values merged, then the slope reversals
+        m = 0
+        for j in range(lo, hi):
+            x = values[j]
+            if m > 0 and x == work[m - 1]:
+                continue
+            if m >= 2 and (work[m - 1] - work[m - 2]) * (x - work[m - 1]) > 0.0:
+                work[m - 1] = x  # still rising (or falling): the last point was no reversal
+            else:
+                work[m] = x
+                m += 1
+        # four-point rule on a stack kept in the residue output
+        base = nres
+        sp = 0
+        for j in range(m):
+            residue[base + sp] = work[j]
+            sp += 1
+            while sp >= 4:
+                a = residue[base + sp - 4]
+                b = residue[base + sp - 3]
+                c = residue[base + sp - 2]
+                d = residue[base + sp - 1]
+                inner = abs(c - b)
+                if inner <= abs(b - a) and inner <= abs(d - c):
+                    ranges[nr] = inner
+                    nr += 1
+                    residue[base + sp - 3] = d
+                    sp -= 2
+                else:
+                    break
+        nres = base + sp
+        range_offsets[i + 1] = nr
+        residue_offsets[i + 1] = nres
 
 
 @dataclass(frozen=True)
@@ -255,17 +315,26 @@ class DamageCounter:
         counts: list[NDArray] = []
         residue: list[NDArray] = []
         cycles = 0.0
-        for i in range(self.spots.count):
-            rev = turning_points(np.concatenate([self.residue[i], block[:, i]]))
-            r_i: NDArray = np.zeros(0)
-            c_i: NDArray = np.zeros(0)
-            if rev.size >= 4:
-                cyc, res = fatpack.find_rainflow_cycles(rev)
-                if cyc.size:
-                    r_i = np.abs(cyc[:, 1] - cyc[:, 0])
-                    c_i = np.ones(r_i.size)
-            else:
-                res = rev
+        h = self.spots.count
+        sizes = np.array([r.size for r in self.residue], dtype=np.int64) + block.shape[0]
+        offsets = np.zeros(h + 1, dtype=np.int64)
+        np.cumsum(sizes, out=offsets[1:])
+        values = np.empty(int(offsets[-1]))
+        for i in range(h):  # series i: its residue, then its column of the block
+            a = offsets[i]
+            k = self.residue[i].size
+            values[a:a + k] = self.residue[i]
+            values[a + k:offsets[i + 1]] = block[:, i]
+        flat_r = np.empty(values.size)
+        flat_res = np.empty(values.size)
+        r_off = np.empty(h + 1, dtype=np.int64)
+        res_off = np.empty(h + 1, dtype=np.int64)
+        rainflow_kernel(values, offsets, flat_r, r_off, flat_res, res_off,
+                        np.empty(values.size))
+        for i in range(h):
+            r_i = flat_r[r_off[i]:r_off[i + 1]]
+            c_i = np.ones(r_i.size)
+            res = flat_res[res_off[i]:res_off[i + 1]].copy()
             if res.size > MAX_RESIDUE:  # count the oldest ranges as half cycles
                 cut = res.size - MAX_RESIDUE
                 r_i = np.concatenate([r_i, np.abs(np.diff(res[:cut + 1]))])

@@ -9,7 +9,13 @@ import numpy as np
 import pytest
 
 from drillriser_ros.model import Case, Twin
-from drillriser_ros.model.fatigue import DamageCounter, hot_spots, rainflow, turning_points
+from drillriser_ros.model.fatigue import (
+    DamageCounter,
+    hot_spots,
+    rainflow,
+    rainflow_kernel,
+    turning_points,
+)
 from drillriser_ros.model.sn_curves import (
     CURVE_NAMES,
     KNEE_CYCLES,
@@ -170,3 +176,28 @@ def test_residue_cap_keeps_memory_bounded_and_the_damage(small) -> None:
     assert np.all(c == 0.5)  # only half cycles, as expected
     assert counter.total_damage()[0] == pytest.approx(
         curve.damage(r, c, spots.thickness["riser"]), rel=1e-12)
+
+
+def test_compiled_rainflow_equals_fatpack_series_by_series() -> None:
+    """The compiled four-point kernel (what the block counter runs) against
+    fatpack.find_rainflow_cycles on the same turning points: identical closed ranges and
+    residue, bit for bit, for 400 series in one call, half of them integer-valued so that ties
+    of ranges and repeated values occur."""
+    import fatpack
+
+    rng = np.random.default_rng(12)
+    series = [rng.integers(-5, 6, size=rng.integers(1, 80)).astype(float) if k % 2
+              else rng.normal(size=rng.integers(1, 80)) for k in range(400)]
+    offsets = np.concatenate([[0], np.cumsum([y.size for y in series])]).astype(np.int64)
+    values = np.concatenate(series)
+    r, s = np.empty(values.size), np.empty(values.size)
+    r_off, s_off = np.empty(len(series) + 1, np.int64), np.empty(len(series) + 1, np.int64)
+    rainflow_kernel(values, offsets, r, r_off, s, s_off, np.empty(values.size))
+    for i, y in enumerate(series):
+        rev = turning_points(y)
+        want_r, want_s = np.zeros(0), rev
+        if rev.size >= 4:
+            cyc, want_s = fatpack.find_rainflow_cycles(rev)
+            want_r = np.abs(cyc[:, 1] - cyc[:, 0]) if cyc.size else np.zeros(0)
+        np.testing.assert_array_equal(r[r_off[i]:r_off[i + 1]], want_r)
+        np.testing.assert_array_equal(s[s_off[i]:s_off[i + 1]], want_s)
