@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from .assembly import DISP, DRILLSTRING, RISER, SLOPE, Structure, X, Y
@@ -128,6 +129,45 @@ def nodal_derivatives(w: NDArray, th: NDArray, z: NDArray) -> tuple[NDArray, NDA
     return curv, third
 
 
+@njit(cache=True, nogil=True)
+def bending_kernel(u: NDArray, dofs: NDArray, z: NDArray, lo: int, hi: int, ei: float,
+                   pos: NDArray, slope: NDArray, moment: NDArray, shear: NDArray) -> None:
+    """Positions, slopes, moments EI w" and shears -EI w"' [n, 2] of one pipe at the nodes:
+    the compiled form of :func:`nodal_derivatives` on both planes (a test holds them equal).
+
+    ``dofs`` [4, n]: displacement and slope dofs of x, then of y; the beam is the node range
+    lo <= i < hi (slopes, moments and shears are zero outside it, positions set everywhere).
+    """
+    n = z.shape[0]
+    for c in range(2):
+        dd = dofs[2 * c]
+        ds = dofs[2 * c + 1]
+        for i in range(n):
+            pos[i, c] = u[dd[i]]
+            slope[i, c] = 0.0
+            moment[i, c] = 0.0
+            shear[i, c] = 0.0
+        for i in range(lo, hi):
+            slope[i, c] = u[ds[i]]
+        for i in range(lo, hi - 1):
+            h = z[i + 1] - z[i]
+            w1 = u[dd[i]]
+            w2 = u[dd[i + 1]]
+            t1 = h * u[ds[i]]
+            t2 = h * u[ds[i + 1]]
+            k0 = (6.0 * (w2 - w1) - 4.0 * t1 - 2.0 * t2) / (h * h)
+            k1 = (6.0 * (w1 - w2) + 2.0 * t1 + 4.0 * t2) / (h * h)
+            d3 = (12.0 * (w1 - w2) + 6.0 * (t1 + t2)) / (h * h * h)
+            moment[i, c] += k0
+            moment[i + 1, c] += k1
+            shear[i, c] += d3
+            shear[i + 1, c] += d3
+        for i in range(lo, hi):
+            f = 0.5 if lo < i < hi - 1 else 1.0
+            moment[i, c] *= f * ei
+            shear[i, c] *= -f * ei
+
+
 def von_mises_outer(axial: NDArray, bending: NDArray, p_in: NDArray, p_out: NDArray,
                     r_in: float, r_out: float) -> NDArray:
     """Largest von Mises stress [Pa] on the outer fibre (both sides of the bending axis).
@@ -148,35 +188,45 @@ def von_mises_outer(axial: NDArray, bending: NDArray, p_in: NDArray, p_out: NDAr
 
 def pipe_response(case: Case, structure: Structure, u: NDArray, pipe: int, section: Section,
                   tension: TensionProfile, p_in_density: float, p_out_density: float,
-                  nodes: slice | None = None) -> PipeResponse:
+                  nodes: slice | None = None, cache: dict | None = None) -> PipeResponse:
     """Engineering response of one pipe from the global displacement vector.
 
     ``nodes`` restricts the beam to a range of node levels (the riser's span): outside it the
     position is the prescribed one (the housings), slope, moment, shear and von Mises stress
-    are zero and the tensions are those at the nearest end of the pipe.
+    are zero and the tensions are those at the nearest end of the pipe. ``cache`` (a dict the
+    caller keeps with ``structure``) holds what depends only on the structure, the tension
+    and the fluids (dof indices, tensions, pressures), so a live twin computes it once.
     """
     z_all = structure.z
     sl = slice(0, z_all.size) if nodes is None else nodes
-    z = z_all[sl]
     n_all = z_all.size
-    pos = np.zeros((n_all, 2))
-    slope = np.zeros((n_all, 2))
-    moment = np.zeros((n_all, 2))
-    shear = np.zeros((n_all, 2))
-    for comp in (X, Y):
-        w_all = u[structure.dof(pipe, comp, DISP)]
-        w = w_all[sl]
-        th = u[structure.dof(pipe, comp, SLOPE)][sl]
-        curv, third = nodal_derivatives(w, th, z)
-        pos[:, comp] = w_all
-        slope[sl, comp] = th
-        moment[sl, comp] = section.bending_stiffness * curv
-        shear[sl, comp] = -section.bending_stiffness * third
-    te = tension(z_all)
-    depth = case.water_depth - z_all
-    p_in = hydrostatic_pressure(p_in_density, case.gravity, depth)
-    p_out = hydrostatic_pressure(p_out_density, case.gravity, depth)
-    tw = true_wall_tension(te, p_in, section.inner_area, p_out, section.outer_area)
+    key = (pipe, section, tension, p_in_density, p_out_density, case.water_depth,
+           case.gravity, sl.start, sl.stop)
+    const = cache.get(key) if cache is not None else None
+    if const is None:
+        dofs = np.ascontiguousarray(np.stack([structure.dof(pipe, comp, kind)
+                                              for comp in (X, Y) for kind in (DISP, SLOPE)]),
+                                    dtype=np.int64)
+        te = tension(z_all)
+        depth = case.water_depth - z_all
+        p_in = hydrostatic_pressure(p_in_density, case.gravity, depth)
+        p_out = hydrostatic_pressure(p_out_density, case.gravity, depth)
+        tw = true_wall_tension(te, p_in, section.inner_area, p_out, section.outer_area)
+        const = (dofs, te, p_in, p_out, tw)
+        if cache is not None:
+            if len(cache) > 8:
+                cache.clear()
+            cache[key] = const
+    dofs, te, p_in, p_out, tw = const
+    pos = np.empty((n_all, 2))
+    slope = np.empty((n_all, 2))
+    moment = np.empty((n_all, 2))
+    shear = np.empty((n_all, 2))
+    lo, hi, _ = sl.indices(n_all)
+    bending_kernel(np.ascontiguousarray(u, dtype=float), dofs, z_all, lo, hi,
+                   float(section.bending_stiffness), pos, slope, moment, shear)
+    te = te.copy()
+    tw = tw.copy()
     m_abs = np.hypot(moment[:, 0], moment[:, 1])
     bending = m_abs * (section.outer_diameter / 2) / section.second_moment
     vm = von_mises_outer(tw / section.area, bending, p_in, p_out, section.inner_diameter / 2,
@@ -189,21 +239,23 @@ def pipe_response(case: Case, structure: Structure, u: NDArray, pipe: int, secti
 
 
 def snapshot(case: Case, structure: Structure, t: float, u: NDArray,
-             forces: Forces | None) -> Snapshot:
+             forces: Forces | None, cache: dict | None = None) -> Snapshot:
     """A :class:`Snapshot` of displacement vector u with the forces evaluated there.
 
     The arrays cover every node level of ``structure`` (the drillstring's extensions beyond
-    the flex joints included); the riser's span is ``Snapshot.riser_span``.
+    the flex joints included); the riser's span is ``Snapshot.riser_span``. ``cache``: see
+    :func:`pipe_response`.
     """
     fl = case.fluids
     span = structure.riser_span
     riser = pipe_response(case, structure, u, RISER, structure.riser, structure.riser_tension,
-                          fl.mud_density, fl.seawater_density, span)
+                          fl.mud_density, fl.seawater_density, span, cache)
     ds = None
     if structure.pipes == 2 and structure.drillstring is not None and \
             structure.drillstring_tension is not None:
         ds = pipe_response(case, structure, u, DRILLSTRING, structure.drillstring,
-                           structure.drillstring_tension, fl.mud_density, fl.mud_density)
+                           structure.drillstring_tension, fl.mud_density, fl.mud_density,
+                           cache=cache)
     n = structure.nodes
     cf = np.zeros(n)
     load = np.zeros((n, 2))

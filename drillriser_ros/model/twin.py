@@ -520,8 +520,11 @@ class Twin:
         is what a step resolves and what wear integrates. Before the first step (and after
         :meth:`resync`) it is the force of the static state.
         """
+        if getattr(self, "_post_structure", None) is not self.structure:
+            self._post_cache: dict = {}
+            self._post_structure = self.structure
         snap = snapshot(self.case, self.structure, self.state.t, self.state.u,
-                        self.last_forces)
+                        self.last_forces, self._post_cache)
         if self.step_contact_force is not None:
             snap = replace(snap, contact_force=self.step_contact_force.copy())
         return snap

@@ -206,3 +206,35 @@ def test_csr_pair_product_equals_scipy():
     csr_matvec(ptr, idx, kv, x, one)
     _close(one, s.stiffness @ x)
     assert sp.csr_matrix(s.stiffness).nnz <= idx.size
+
+
+@pytest.mark.parametrize("span", [None, slice(3, 25)], ids=["whole", "span"])
+def test_bending_kernel_equals_the_numpy_hermite_derivatives(span):
+    """postpro.bending_kernel (what every snapshot runs) against nodal_derivatives, the numpy
+    formula, on a random displacement field of a graded two-pipe mesh, whole and on a span."""
+    from drillriser_ros.model.assembly import DISP, SLOPE, X, Y
+    from drillriser_ros.model.postpro import bending_kernel, nodal_derivatives
+
+    case = with_overrides(Case(), {"water_depth": 300.0, "mesh.elements": 30})
+    s = assemble(case)
+    rng = np.random.default_rng(9)
+    u = rng.normal(size=s.ndof)
+    n = s.z.size
+    sl = slice(0, n) if span is None else span
+    lo, hi, _ = sl.indices(n)
+    ei = 3.3e8
+    for pipe in range(s.pipes):
+        dofs = np.stack([s.dof(pipe, c, k) for c in (X, Y) for k in (DISP, SLOPE)])
+        out = [np.empty((n, 2)) for _ in range(4)]
+        bending_kernel(u, dofs.astype(np.int64), s.z, lo, hi, ei, *out)
+        pos, slope, moment, shear = out
+        for c in (X, Y):
+            w, th = u[s.dof(pipe, c, DISP)], u[s.dof(pipe, c, SLOPE)]
+            curv, third = nodal_derivatives(w[sl], th[sl], s.z[sl])
+            np.testing.assert_array_equal(pos[:, c], w)
+            np.testing.assert_array_equal(slope[sl, c], th[sl])
+            _close(moment[sl, c], ei * curv)
+            _close(shear[sl, c], -ei * third)
+            outside = np.ones(n, bool)
+            outside[sl] = False
+            assert not np.any(moment[outside, c]) and not np.any(slope[outside, c])
