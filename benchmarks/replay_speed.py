@@ -64,13 +64,14 @@ def main(argv: list[str] | None = None) -> int:
                            progress=bar)
             finally:
                 bar.close()
-            cpu = time.process_time() - cpu0
+            cpu = time.process_time() - cpu0 + (r.engine_time if r.engine_process else 0.0)
             size = out.stat().st_size
             print(f"replay {label}: case {case.name} ({case.water_depth:g} m, step "
                   f"{case.time.step:g} s), {r.steps} steps, {r.model_time:.0f} s of model "
                   f"time in {r.wall_time:.1f} s wall clock -> speed-up {r.speedup:.2f}x "
-                  f"real time ({cpu:.1f} s CPU: {r.model_time / cpu:.2f}x per CPU second, "
-                  f"the figure on an idle core); {sum(r.written.values())} messages, "
+                  f"real time ({cpu:.1f} s CPU{' in two processes' if r.engine_process else ''}: "
+                  f"{r.model_time / cpu:.2f}x per CPU second); {sum(r.written.values())} "
+                  "messages, "
                   f"{size / 1e6:.1f} MB out")
             print(f"  CPU time by part (share; speed-up of that part alone per CPU second): "
                   f"{r.breakdown()}")

@@ -47,6 +47,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="leave out riser/markers (the most expensive output)")
     parser.add_argument("--compression", choices=("zstd", "lz4", "none"), default="zstd",
                         help="chunk compression of OUT (default zstd)")
+    parser.add_argument("--in-process", action="store_true",
+                        help="step the twin in this process (default: a second process for "
+                             "replays of 3000 steps or more on two or more cores; same "
+                             "output)")
     parser.add_argument("--publish", action="store_true",
                         help="play IN onto live ROS topics at the recorded rate instead "
                              "(like ros2 bag play; --rate scales the speed)")
@@ -130,7 +134,8 @@ def run(args: argparse.Namespace) -> int:
               file=sys.stderr)
     settings = ReplaySettings(rate=args.rate, publish_rate=args.publish_rate,
                               markers=not args.no_markers, duration=args.duration,
-                              compression=args.compression)
+                              compression=args.compression,
+                              engine_process=False if args.in_process else None)
     from . import _common
 
     bar = ProgressBar(case.time.step, label=NAME, log_interval=PROGRESS_LOG_INTERVAL)

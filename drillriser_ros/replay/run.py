@@ -10,13 +10,12 @@ The inputs read, the timing and the outputs written are described in the package
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 from ..interface import (
     DIAG_TOPIC,
@@ -30,11 +29,13 @@ from ..interface import (
 from ..io.mcap import read as mcap_read
 from ..io.mcap.drafts import Frozen
 from ..model.config import Case
-from ..model.integrator import StepFailed
 from .recording import Recording
 
 #: Default output rate [Hz] (the node's ``publish_rate`` default).
 DEFAULT_PUBLISH_RATE = 10.0
+#: Shortest replay [steps] that gets its own engine process by default (starting one costs
+#: about a second: the imports and the compiled kernels loaded from the cache).
+ENGINE_PROCESS_MIN_STEPS = 3000
 
 
 @dataclass(frozen=True)
@@ -57,6 +58,10 @@ class ReplaySettings:
     compression: str = "zstd"
     #: Node parameters overriding the defaults (``alarms.*``, ``inputs.*``) [SI / deg].
     parameters: dict[str, Any] = field(default_factory=dict)
+    #: Step the twin in a second process while this one checks and writes: True, False, or
+    #: None (automatic: with two or more cores, for replays of at least
+    #: :data:`ENGINE_PROCESS_MIN_STEPS` steps and not paced). The output bytes are the same.
+    engine_process: bool | None = None
 
 
 @dataclass
@@ -81,6 +86,9 @@ class ReplayResult:
     engine_time: float = 0.0
     #: CPU time in ``Twin.snapshot`` and the safety monitor [s]: the model's post-processing.
     post_time: float = 0.0
+    #: The twin stepped in a second process (``engine_time`` is then that process's CPU time,
+    #: snapshots included, and ``cpu_time`` the sum of both processes').
+    engine_process: bool = False
 
     @property
     def speedup(self) -> float:
@@ -99,7 +107,8 @@ class ReplayResult:
             pct = 100.0 * x / self.cpu_time if self.cpu_time > 0 else 0.0
             alone = f"{self.model_time / x:.0f}x" if x > 0 else "n/a"
             return f"{x:.1f} s ({pct:.0f} %, {alone})"
-        return (f"engine {share(self.engine_time)}, snapshot + safety monitor "
+        where = " (its own process, snapshots included)" if self.engine_process else ""
+        return (f"engine{where} {share(self.engine_time)}, snapshot + safety monitor "
                 f"{share(self.post_time)}, output path {share(self.output_time)}")
 
 
@@ -208,35 +217,37 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
             logger.add_topic(e.raw.topic, INPUTS[e.name].type_name,
                              _parse_first(rec.qos.get(e.raw.topic, "")))
 
-    def apply(upto: int, now: float, i: int) -> int:
-        """Offer every event due at step ``upto``; returns the next event index."""
-        while i < len(events) and apply_at[i] <= upto:
-            e = events[i]
-            inputs.offer(e.name, e.value, e.t)
-            logger.log(e.raw.topic, e.raw.data, e.raw.log_time, publish_time=e.raw.publish_time)
-            i += 1
-        new = inputs.take(now)
-        if new:
-            kw: dict[str, Any] = {}
-            for name, key in (("vessel_offset", "vessel_offset"), ("wave", "wave"),
-                              ("current", "current_velocity"), ("wind", "wind_velocity"),
-                              ("current_profile", "current_profile")):
-                if name in new:
-                    kw[key] = new[name]
-            twin.set_inputs(**kw)
-        return i
-
-    from ..model.limits import SafetyMonitor, twin_slip_speeds
+    from ..model.limits import SafetyMonitor
+    from .engine import EngineJob, input_applier, local_engine, process_engine
 
     clock = time.thread_time  # CPU time of this thread: the parts add up on a loaded machine
     wall0 = time.perf_counter()
     cpu0 = clock()
     twin = Twin(case)
+    ev = [(e.name, e.value, e.t) for e in events]
+
+    def log_input(j: int) -> None:
+        raw = events[j].raw
+        logger.log(raw.topic, raw.data, raw.log_time, publish_time=raw.publish_time)
+
+    apply = input_applier(inputs, twin, ev, apply_at, log_input)
     i = 0
     if settings.start_from_recording:
         i = apply(0, 0.0, 0)
         twin.reset(case.time.start_from_static)
-    engine_time = clock() - cpu0  # building the twin and its static start count as engine
+    use_process = settings.engine_process
+    if use_process is None:
+        use_process = (settings.rate <= 0 and total >= ENGINE_PROCESS_MIN_STEPS
+                       and (os.cpu_count() or 1) >= 2)
+    times = {"engine": clock() - cpu0}  # building the twin and its static start: engine
+    if use_process:
+        # this process's twin only follows the inputs (statuses, watch circle, VIV)
+        job = EngineJob(case, ev, apply_at, total, settings.start_from_recording,
+                        (prm.bounds_from(params, case.water_depth, case.gravity),
+                         prm.timeouts_from(params), float(params["inputs.reject_hold"])))
+        steps = process_engine(job, times)
+    else:
+        steps = local_engine(twin, dt, total, clock, times)
     monitor = SafetyMonitor(case, prm.limits_from(params), twin.structure.tributary)
     outputs = _Outputs(logger, case, settings, params, hardware_id, node_name)
     updater = outputs.updater
@@ -247,7 +258,6 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
     circle = ReplayWatchCircle(case, outputs.limits, params)
     failures = 0
     last_failure = ""
-    info = None
     post_time = 0.0
     st = twin.structure
     w = ei = None
@@ -268,17 +278,17 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
         # issue 13 (fatigue, viv) and issue 12 (watch_circle, tension_advice)
         extra = fatigue.statuses(updater) + circle.statuses(updater.status, now)
         light += extra
-        model_t, steps, it = twin.time, k, info
+        model_t, n_steps, it = step.t, k, step
 
         def full() -> list:
             out = [check_status(r, node_name, hardware_id) for r in results]
             out.append(updater.status("inputs", level, message, kv))
-            skv = [("model_time_s", fmt(model_t)), ("steps", str(steps)),
+            skv = [("model_time_s", fmt(model_t)), ("steps", str(n_steps)),
                    ("time_step_s", fmt(dt)), ("failures", str(failures)),
                    ("replay_of", rec.path.name),
                    ("riser_top_tension_N", fmt(twin.riser_top_tension)),
                    ("drillstring_top_tension_N", fmt(twin.drillstring_top_tension))]
-            if it is not None:
+            if it.iterations is not None:
                 skv += [("newton_iterations", str(it.iterations)),
                         ("residual", fmt(it.residual))]
             if failed:
@@ -291,28 +301,23 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
         return light, full
 
     k = 0
-    snap = twin.snapshot()
     try:
+        step = next(steps)
+        snap = step.snap
         circle.tick(0.0, twin, snap, logger, rec.t0_ns)  # issue 12
         outputs.publish(snap, rec.t0_ns, *levels(snap, 0.0), 0.0)
         for k in range(1, total + 1):
             now = (k - 1) * dt
             i = apply(k - 1, now, i)
-            t0 = clock()
-            saved = twin.save_state()
-            try:
-                info = twin.step(dt)
-                last_failure = ""
-            except (StepFailed, np.linalg.LinAlgError, FloatingPointError) as exc:
-                twin.restore_state(saved)
-                failures += 1
-                last_failure = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            step = next(steps)
             t1 = clock()
-            snap = twin.snapshot()
-            monitor.observe(snap, dt, twin_slip_speeds(twin))
+            if step.failure:
+                failures += 1
+            last_failure = step.failure
+            snap = step.snap
+            monitor.observe(snap, dt, step.slip)
             fatigue.observe(snap, dt)  # issue 13
             t2 = clock()
-            engine_time += t1 - t0
             post_time += t2 - t1
             if k % every == 0:
                 t_model = k * dt
@@ -328,16 +333,23 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
                 ahead = k * dt / settings.rate - (time.perf_counter() - wall0)
                 if ahead > 0:
                     sleep(ahead)
+        for _ in steps:  # the engine process's closing message (its CPU time)
+            pass
         apply(total + 1, total * dt, i)  # inputs after the last step boundary
     finally:
+        steps.close()  # an engine process still running is stopped
         logger.close()
     wall = time.perf_counter() - wall0
-    cpu = clock() - cpu0
+    # CPU of this thread, and of the engine process when there is one
+    cpu = clock() - cpu0 + (times["engine"] if use_process else 0.0)
+    engine_time = times["engine"]
+    post_time += times.get("snapshot", 0.0)
     written = logger.counts()
     rejected = sum(s.rejected for s in inputs.slots.values())
     accepted = sum(s.accepted for s in inputs.slots.values())
     return ReplayResult(Path(out), total, total * dt, wall, written, accepted, rejected,
-                        failures, rec.loss_report, rec.ignored, cpu, engine_time, post_time)
+                        failures, rec.loss_report, rec.ignored, cpu, engine_time, post_time,
+                        bool(use_process))
 
 
 def _parse_first(text: str) -> Any:

@@ -322,3 +322,21 @@ def test_publish_plays_onto_live_topics(feed, private_context):
     assert counts["/sea_state/wave"] == 1
     assert len(got) >= counts["/vessel/offset"] // 2
     assert set(got) <= {X0, X1}
+
+
+def test_engine_process_gives_the_same_bytes_as_stepping_in_process(tmp_path):
+    """The replay's engine in a second process (the default for long replays on two cores)
+    writes exactly what stepping in the replay's own process writes: every payload, in order,
+    on a feed with an offset jump and a failed-input-free sea state."""
+    feed = tmp_path / "feed.mcap"
+    write_step_feed(feed, duration=6.0)
+    rec = load_recording(feed)
+    case = coarse_case()
+    outs = {}
+    for flag in (False, True):
+        outs[flag] = tmp_path / f"out_{flag}.mcap"
+        result = replay(rec, case, outs[flag], ReplaySettings(engine_process=flag))
+        assert result.steps == 60 and result.failures == 0
+    a, b = payloads(outs[False]), payloads(outs[True])
+    assert len(a) == len(b) > 0
+    assert a == b

@@ -1,0 +1,196 @@
+"""The replay's engine: the twin stepped through the recorded inputs, in process or in a
+second process.
+
+:func:`local_engine` and :func:`process_engine` yield the same :class:`EngineStep` sequence for
+the same recording, case and settings (a test holds their outputs byte-equal): the first is
+the initial state (k = 0), then one per step. The replay's main loop applies the same inputs
+to its own twin (for the input statuses, the watch circle and the VIV screening, which read
+the inputs and the current) and consumes the steps; with :func:`process_engine` the stepping
+and the snapshots run on the other core while the main process checks, encodes and writes
+(docs/mcap.md, "Replaying").
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..model.config import Case
+from ..model.integrator import StepFailed
+from ..model.postpro import Snapshot
+
+#: Steps sent per message from the engine process (fewer, larger pickles). The pipe blocks the
+#: engine when the writer falls behind, which bounds the memory.
+BATCH = 16
+
+
+@dataclass(frozen=True)
+class EngineStep:
+    """What one step of the replay's engine gives the writer."""
+
+    #: Step number (0: the initial state).
+    k: int
+    #: Model time after the step [s] (the twin's clock).
+    t: float
+    snap: Snapshot
+    #: Drillstring sliding speed per node [m/s] (None without a drillstring).
+    slip: NDArray | None
+    #: Newton iterations and residual of the last successful step (None before one).
+    iterations: int | None
+    residual: float | None
+    #: The failure message of this step ("" when it succeeded).
+    failure: str
+
+
+@dataclass(frozen=True)
+class EngineJob:
+    """Everything the engine process needs to repeat the replay's stepping."""
+
+    case: Case
+    #: (input name, value, time [s]) of every recorded input, and the step each applies at.
+    events: list[tuple[str, Any, float]]
+    apply_at: list[int]
+    total: int
+    start_from_recording: bool
+    #: :class:`~drillriser_ros.ros.inputs.InputSet` arguments (bounds, timeouts, reject hold).
+    input_args: tuple
+
+
+def input_applier(inputs: Any, twin: Any, events: list[tuple[str, Any, float]],
+                  apply_at: list[int], log: Callable[[int], None] | None = None
+                  ) -> Callable[[int, float, int], int]:
+    """``apply(upto, now, i)``: offer every event due at step ``upto`` to ``inputs``, hand what
+    the input slots release to ``twin.set_inputs``; returns the next event index. ``log(j)``
+    is told each event offered (the writer records the input messages)."""
+    keys = (("vessel_offset", "vessel_offset"), ("wave", "wave"),
+            ("current", "current_velocity"), ("wind", "wind_velocity"),
+            ("current_profile", "current_profile"))
+
+    def apply(upto: int, now: float, i: int) -> int:
+        while i < len(events) and apply_at[i] <= upto:
+            name, value, t = events[i]
+            inputs.offer(name, value, t)
+            if log is not None:
+                log(i)
+            i += 1
+        new = inputs.take(now)
+        if new:
+            kw = {key: new[name] for name, key in keys if name in new}
+            twin.set_inputs(**kw)
+        return i
+    return apply
+
+
+def local_engine(twin: Any, dt: float, total: int, clock: Callable[[], float],
+                 times: dict[str, float]) -> Iterator[EngineStep]:
+    """Step ``twin`` in this process; the caller has applied the inputs of step k - 1 before
+    asking for step k. ``times['engine']`` and ``times['snapshot']`` get the CPU time of the
+    steps and of the snapshots [s]."""
+    from ..model.limits import twin_slip_speeds
+
+    times.setdefault("snapshot", 0.0)
+    yield EngineStep(0, twin.time, twin.snapshot(), None, None, None, "")
+    its: int | None = None
+    res: float | None = None
+    for k in range(1, total + 1):
+        t0 = clock()
+        info, failure = _step(twin, dt)
+        if info is not None:
+            its, res = info.iterations, info.residual
+        t1 = clock()
+        snap = twin.snapshot()
+        slip = twin_slip_speeds(twin)
+        times["engine"] += t1 - t0
+        times["snapshot"] += clock() - t1
+        yield EngineStep(k, twin.time, snap, slip, its, res, failure)
+
+
+def _step(twin: Any, dt: float) -> tuple[Any, str]:
+    """One step: (its StepInfo, ""), or (None, the message) with the state restored."""
+    saved = twin.save_state()
+    try:
+        return twin.step(dt), ""
+    except (StepFailed, np.linalg.LinAlgError, FloatingPointError) as exc:
+        twin.restore_state(saved)
+        return None, str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+
+
+def _worker(job: EngineJob, conn: Any) -> None:
+    """The engine process: the replay's stepping, sent back in batches; finally the CPU
+    time [s] (or the error text, prefixed with "error: ")."""
+    try:
+        from ..model.limits import twin_slip_speeds
+        from ..model.twin import Twin
+        from ..ros.inputs import InputSet
+
+        cpu0 = time.process_time()
+        dt = job.case.time.step
+        twin = Twin(job.case)
+        inputs = InputSet(*job.input_args)
+        apply = input_applier(inputs, twin, job.events, job.apply_at)
+        i = 0
+        if job.start_from_recording:
+            i = apply(0, 0.0, 0)
+            twin.reset(job.case.time.start_from_static)
+        batch = [EngineStep(0, twin.time, twin.snapshot(), None, None, None, "")]
+        its: int | None = None
+        res: float | None = None
+        for k in range(1, job.total + 1):
+            i = apply(k - 1, (k - 1) * dt, i)
+            info, failure = _step(twin, dt)
+            if info is not None:
+                its, res = info.iterations, info.residual
+            batch.append(EngineStep(k, twin.time, twin.snapshot(), twin_slip_speeds(twin),
+                                    its, res, failure))
+            if len(batch) >= BATCH:
+                conn.send(batch)
+                batch = []
+        if batch:
+            conn.send(batch)
+        conn.send(time.process_time() - cpu0)
+    except Exception as exc:  # noqa: BLE001 - reported to the writer, which raises it
+        conn.send(f"error: {type(exc).__name__}: {exc}")
+    finally:
+        conn.close()
+
+
+def process_engine(job: EngineJob, times: dict[str, float]) -> Iterator[EngineStep]:
+    """Run the stepping of ``job`` in a second process (spawned, so no state is shared) and
+    yield its steps in order; ``times['engine']`` gets that process's CPU time [s] at the end.
+
+    Raises
+    ------
+    RuntimeError
+        If the engine process fails or dies.
+    """
+    ctx = mp.get_context("spawn")
+    recv, send = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=_worker, args=(job, send), name="drillriser-replay-engine",
+                       daemon=True)
+    proc.start()
+    send.close()
+    try:
+        while True:
+            try:
+                item = recv.recv()
+            except EOFError as exc:
+                raise RuntimeError("the replay's engine process ended without its results "
+                                   f"(exit code {proc.exitcode})") from exc
+            if isinstance(item, list):
+                yield from item
+            elif isinstance(item, str):
+                raise RuntimeError(f"the replay's engine process failed: {item[7:]}")
+            else:
+                times["engine"] += float(item)
+                return
+    finally:
+        recv.close()
+        proc.join(timeout=5.0)
+        if proc.is_alive():
+            proc.terminate()
