@@ -270,7 +270,8 @@ class Time:
     max_iterations: int = _f(30, "-", 1, 1000, "maximum Newton iterations")
     #: Local error estimate per (sub)step that triggers finer substeps [m]; 0: fixed step.
     error_tolerance: float = _f(2e-3, "m", 0.0, 10.0, "adaptive substep error tolerance")
-    #: Most substeps one step may be split into [-].
+    #: Most substeps one step may be split into by the error control [-] (rounded down to a
+    #: power of two; a failing substep may be halved up to four times more).
     max_substeps: int = _f(16, "-", 1, 1024, "maximum substeps per step")
     #: Start the time-domain run from the static equilibrium (else from rest, Eq. 10).
     start_from_static: bool = True
