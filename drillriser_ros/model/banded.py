@@ -4,7 +4,8 @@ Every global matrix of the structure is banded with half bandwidth ``bw`` (see
 :mod:`.assembly`). Two storages are used, both C-ordered so the inner loops run over
 contiguous memory:
 
-* **row band** ``R[i, bw + j - i] = A[i, j]`` (shape ``(n, 2 bw + 1)``), for products;
+* **row band** ``R[i, bw + j - i] = A[i, j]`` (shape ``(n, 2 bw + 1)``), from which the
+  constant part of the iteration matrix is built;
 * **factor storage** ``F[j, 2 bw + i - j] = A[i, j]`` (shape ``(n, 3 bw + 1)``): LAPACK's
   ``dgbtrf`` band layout transposed (column j contiguous), with ``bw`` extra rows above for the
   fill-in that row interchanges bring into U.
@@ -32,19 +33,6 @@ def row_band(matrix: sp.spmatrix, bw: int) -> NDArray:
     out = np.zeros((matrix.shape[0], 2 * bw + 1))
     np.add.at(out, (coo.row, bw + off), coo.data)
     return out
-
-
-@njit(cache=True, nogil=True)
-def band_matvec(R: NDArray, bw: int, x: NDArray, out: NDArray) -> None:
-    """out = A x for A in row band storage R."""
-    n = x.shape[0]
-    for i in range(n):
-        lo = max(0, i - bw)
-        hi = min(n, i + bw + 1)
-        s = 0.0
-        for j in range(lo, hi):
-            s += R[i, bw + j - i] * x[j]
-        out[i] = s
 
 
 def paired_csr(a: sp.spmatrix, b: sp.spmatrix) -> tuple[NDArray, NDArray, NDArray, NDArray]:

@@ -107,33 +107,13 @@ class Snapshot:
         return self.lower_joint_stiffness * self.lower_joint_angle
 
 
-def nodal_derivatives(w: NDArray, th: NDArray, z: NDArray) -> tuple[NDArray, NDArray]:
-    """Second and third derivative of the Hermite interpolant at the nodes.
-
-    Interior values are the average of the two adjacent elements' end values.
-    """
-    h = np.diff(z)
-    w1, w2, t1, t2 = w[:-1], w[1:], h * th[:-1], h * th[1:]
-    # Hermite second derivative at xi = 0 and 1 and (constant) third derivative
-    k0 = (6.0 * (w2 - w1) - 4.0 * t1 - 2.0 * t2) / h**2
-    k1 = (6.0 * (w1 - w2) + 2.0 * t1 + 4.0 * t2) / h**2
-    d3 = (12.0 * (w1 - w2) + 6.0 * (t1 + t2)) / h**3
-    curv = np.zeros_like(z)
-    third = np.zeros_like(z)
-    curv[:-1] += k0
-    curv[1:] += k1
-    curv[1:-1] *= 0.5
-    third[:-1] += d3
-    third[1:] += d3
-    third[1:-1] *= 0.5
-    return curv, third
-
-
 @njit(cache=True, nogil=True)
 def bending_kernel(u: NDArray, dofs: NDArray, z: NDArray, lo: int, hi: int, ei: float,
                    pos: NDArray, slope: NDArray, moment: NDArray, shear: NDArray) -> None:
     """Positions, slopes, moments EI w" and shears -EI w"' [n, 2] of one pipe at the nodes:
-    the compiled form of :func:`nodal_derivatives` on both planes (a test holds them equal).
+    the Hermite interpolant's second and third derivatives at the nodes, interior values the
+    average of the two adjacent elements' end values (``test/model/numpy_reference.py`` keeps
+    the numpy formula this must equal).
 
     ``dofs`` [4, n]: displacement and slope dofs of x, then of y; the beam is the node range
     lo <= i < hi (slopes, moments and shears are zero outside it, positions set everywhere).

@@ -108,3 +108,26 @@ def hht_residual(K, M, f, u, v, a, g_n, alpha, a0, a1, free):
     r = M @ (a + op * a0 * v) + op * (K @ (u + a1 * v) - f) - alpha * g_n
     r[~free] = 0.0
     return r
+
+
+def nodal_derivatives(w: np.ndarray, th: np.ndarray, z: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """Second and third derivative of the Hermite interpolant at the nodes.
+
+    Interior values are the average of the two adjacent elements' end values.
+    """
+    h = np.diff(z)
+    w1, w2, t1, t2 = w[:-1], w[1:], h * th[:-1], h * th[1:]
+    # Hermite second derivative at xi = 0 and 1 and (constant) third derivative
+    k0 = (6.0 * (w2 - w1) - 4.0 * t1 - 2.0 * t2) / h**2
+    k1 = (6.0 * (w1 - w2) + 2.0 * t1 + 4.0 * t2) / h**2
+    d3 = (12.0 * (w1 - w2) + 6.0 * (t1 + t2)) / h**3
+    curv = np.zeros_like(z)
+    third = np.zeros_like(z)
+    curv[:-1] += k0
+    curv[1:] += k1
+    curv[1:-1] *= 0.5
+    third[:-1] += d3
+    third[1:] += d3
+    third[1:-1] *= 0.5
+    return curv, third

@@ -210,10 +210,10 @@ def test_csr_pair_product_equals_scipy():
 
 @pytest.mark.parametrize("span", [None, slice(3, 25)], ids=["whole", "span"])
 def test_bending_kernel_equals_the_numpy_hermite_derivatives(span):
-    """postpro.bending_kernel (what every snapshot runs) against nodal_derivatives, the numpy
-    formula, on a random displacement field of a graded two-pipe mesh, whole and on a span."""
+    """postpro.bending_kernel (what every snapshot runs) against ref.nodal_derivatives, the
+    numpy formula, on a random displacement field of a two-pipe mesh, whole and on a span."""
     from drillriser_ros.model.assembly import DISP, SLOPE, X, Y
-    from drillriser_ros.model.postpro import bending_kernel, nodal_derivatives
+    from drillriser_ros.model.postpro import bending_kernel
 
     case = with_overrides(Case(), {"water_depth": 300.0, "mesh.elements": 30})
     s = assemble(case)
@@ -230,7 +230,7 @@ def test_bending_kernel_equals_the_numpy_hermite_derivatives(span):
         pos, slope, moment, shear = out
         for c in (X, Y):
             w, th = u[s.dof(pipe, c, DISP)], u[s.dof(pipe, c, SLOPE)]
-            curv, third = nodal_derivatives(w[sl], th[sl], s.z[sl])
+            curv, third = ref.nodal_derivatives(w[sl], th[sl], s.z[sl])
             np.testing.assert_array_equal(pos[:, c], w)
             np.testing.assert_array_equal(slope[sl, c], th[sl])
             _close(moment[sl, c], ei * curv)
