@@ -107,7 +107,9 @@ def modal_analysis(case: Case, count: int = 20, twin: Twin | None = None,
 
 
 def _normal_tangent(twin: Twin, i: int) -> NDArray:
-    """Friction-free contact tangent K n n^T + (N / delta) t t^T of unit i [2, 2]."""
+    """Friction-free contact tangent K n n^T + (N / delta) t t^T of unit i [2, 2], with N the
+    normal force the force model carries in the state (so the unit's own gap, a flex-joint
+    bore's included, and the rounded switch are those of the dynamics)."""
     s = twin.structure
     u = twin.state.u
     tr = s.translational()[i]
@@ -116,5 +118,6 @@ def _normal_tangent(twin: Twin, i: int) -> NDArray:
     nvec = d / delta
     tvec = np.array([-nvec[1], nvec[0]])
     kk = twin.forces_model.contact.stiffness[i]
-    nf = kk * (delta - s.gap)
+    assert twin.last_forces is not None and twin.last_forces.contact is not None
+    nf = float(twin.last_forces.contact.normal[i])
     return kk * np.outer(nvec, nvec) + nf / delta * np.outer(tvec, tvec)
