@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from .config import Case
@@ -80,8 +81,25 @@ class SeaField:
         a_w = du_w/dt = -(omega^2 H / 2) cosh(kz)/sinh(kd) sin(phase).
         """
         amp_u = self.omega * self.inputs.wave_height / 2 * wave_scale
-        u = amp_u * math.cos(phase) * self.attenuation
-        a = -amp_u * self.omega * math.sin(phase) * self.attenuation
-        vel = self.current + u[:, None] * self.wave_dir[None, :]
-        acc = a[:, None] * self.wave_dir[None, :]
+        n = self.attenuation.shape[0]
+        vel, acc = np.empty((n, 2)), np.empty((n, 2))
+        _flow_kernel(np.ascontiguousarray(self.current, float),
+                     np.ascontiguousarray(self.attenuation, float), float(self.wave_dir[0]),
+                     float(self.wave_dir[1]), amp_u * math.cos(phase),
+                     -amp_u * self.omega * math.sin(phase), vel, acc)
         return vel, acc
+
+
+@njit(cache=True, nogil=True)
+def _flow_kernel(current: NDArray, attenuation: NDArray, dx: float, dy: float, cu: float,
+                 ca: float, vel: NDArray, acc: NDArray) -> None:
+    """vel = current + cu att d, acc = ca att d at every node (d the wave direction): the
+    step's flow in one pass instead of six numpy temporaries (the same operations in the same
+    order, so the same numbers)."""
+    for i in range(attenuation.shape[0]):
+        u = cu * attenuation[i]
+        a = ca * attenuation[i]
+        vel[i, 0] = current[i, 0] + u * dx
+        vel[i, 1] = current[i, 1] + u * dy
+        acc[i, 0] = a * dx
+        acc[i, 1] = a * dy
