@@ -535,12 +535,13 @@ class ReplayWatchCircle:
         from builtin_interfaces.msg import Time
 
         from . import conversions as conv
-        from .watch_circle_msgs import watch_circle_markers
+        from .watch_circle_msgs import watch_circle_markers_draft
 
         sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
         hdr = conv.header(Time(sec=int(sec), nanosec=int(nsec)), conv.FRAME_ID)
-        logger.log(TOPIC, watch_circle_markers(circle, m.offset, list(m.trail), hdr,
-                                               self.case.water_depth), stamp_ns)
+        # a draft: points as arrays, encoded straight to CDR (the message's bytes)
+        logger.log(TOPIC, watch_circle_markers_draft(circle, m.offset, list(m.trail), hdr,
+                                                     self.case.water_depth), stamp_ns)
 
     def statuses(self, make: Callable, now: float) -> list[Status]:
         """The two statuses (none when disabled)."""

@@ -11,12 +11,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
-from geometry_msgs.msg import Point
+from geometry_msgs.msg import Point, Pose, Vector3
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
+from ..io.mcap.drafts import Draft, PackedStructs
 from ..model.operability import WatchCircle
 
 NS = "watch_circle"
@@ -38,6 +40,44 @@ def circle_points(headings: np.ndarray, radii: np.ndarray) -> np.ndarray:
     return np.vstack([np.c_[x, y], [[x[0], y[0]]]])
 
 
+def watch_circle_markers_draft(circle: WatchCircle, offset: Sequence[float],
+                               trail: Sequence[Sequence[float]], hdr: Any,
+                               sea_surface_z: float) -> Draft:
+    """:func:`watch_circle_markers` as a :class:`~drillriser_ros.io.mcap.drafts.Draft` whose
+    points are arrays (what the replay encodes straight to CDR; the bytes are those of the
+    message)."""
+    r_max = float(max(np.max(circle.drilling), np.max(circle.red), 1.0))
+    width = max(0.005 * r_max, 0.2)
+
+    def base(name: str, mid: int, kind: int, color: tuple, **fields: Any) -> Draft:
+        # pose: the default (identity orientation, w = 1); frame_locked False
+        return Draft(Marker, header=hdr, ns=f"{NS}/{name}", id=mid, type=kind,
+                     action=fields.pop("action", Marker.ADD), color=_color_draft(color),
+                     **fields)
+
+    def pts(xy: np.ndarray) -> PackedStructs:
+        xyz = np.empty((xy.shape[0], 3))
+        xyz[:, :2] = xy
+        xyz[:, 2] = float(sea_surface_z)
+        return PackedStructs(Point, xyz)
+
+    markers = [base(name, mid, Marker.LINE_STRIP, color, scale=_vector(width),
+                    points=pts(circle_points(circle.headings, np.asarray(radii, float))))
+               for mid, name, radii, color in ((0, "yellow", circle.drilling, YELLOW),
+                                               (1, "red", circle.red, RED))]
+    position = Draft(Point, x=float(offset[0]), y=float(offset[1]), z=float(sea_surface_z))
+    markers.append(base("vessel", 2, Marker.CYLINDER, VESSEL,
+                        pose=Draft(Pose, position=position),
+                        scale=_vector(8 * width, 8 * width, 2 * width)))
+    if len(trail) >= 2:
+        markers.append(base("trail", 3, Marker.LINE_STRIP, TRAIL, scale=_vector(0.5 * width),
+                            points=pts(np.asarray(trail, float).reshape(-1, 2))))
+    else:
+        markers.append(base("trail", 3, Marker.LINE_STRIP, TRAIL, scale=_vector(0.5 * width),
+                            action=Marker.DELETE))
+    return Draft(MarkerArray, markers=markers)
+
+
 def watch_circle_markers(circle: WatchCircle, offset: Sequence[float],
                          trail: Sequence[Sequence[float]], hdr: Header, sea_surface_z: float
                          ) -> MarkerArray:
@@ -46,45 +86,15 @@ def watch_circle_markers(circle: WatchCircle, offset: Sequence[float],
     ``sea_surface_z`` is the height of the sea surface above the wellhead [m] (the water
     depth); line widths scale with the circle (0.5 % of the largest radius, at least 0.2 m).
     """
-    r_max = float(max(np.max(circle.drilling), np.max(circle.red), 1.0))
-    width = max(0.005 * r_max, 0.2)
-    out = MarkerArray()
+    return watch_circle_markers_draft(circle, offset, trail, hdr, sea_surface_z).to_msg()
 
-    def base(name: str, mid: int, kind: int, color: tuple) -> Marker:
-        m = Marker()
-        m.header = hdr
-        m.ns = f"{NS}/{name}"
-        m.id = mid
-        m.type = kind
-        m.action = Marker.ADD
-        m.pose.orientation.w = 1.0
-        m.frame_locked = False
-        m.color = _color(color)
-        return m
 
-    def pts(xy: np.ndarray) -> list[Point]:
-        return [Point(x=float(a), y=float(b), z=float(sea_surface_z)) for a, b in xy]
+def _color_draft(c: tuple[float, float, float, float]) -> Draft:
+    return Draft(ColorRGBA, r=float(c[0]), g=float(c[1]), b=float(c[2]), a=float(c[3]))
 
-    for mid, name, radii, color in ((0, "yellow", circle.drilling, YELLOW),
-                                    (1, "red", circle.red, RED)):
-        m = base(name, mid, Marker.LINE_STRIP, color)
-        m.scale.x = width
-        m.points = pts(circle_points(circle.headings, np.asarray(radii, float)))
-        out.markers.append(m)
-    v = base("vessel", 2, Marker.CYLINDER, VESSEL)
-    v.pose.position.x, v.pose.position.y = float(offset[0]), float(offset[1])
-    v.pose.position.z = float(sea_surface_z)
-    v.scale.x = v.scale.y = 8 * width
-    v.scale.z = 2 * width
-    out.markers.append(v)
-    t = base("trail", 3, Marker.LINE_STRIP, TRAIL)
-    t.scale.x = 0.5 * width
-    if len(trail) >= 2:
-        t.points = pts(np.asarray(trail, float).reshape(-1, 2))
-    else:
-        t.action = Marker.DELETE
-    out.markers.append(t)
-    return out
+
+def _vector(x: float, y: float = 0.0, z: float = 0.0) -> Draft:
+    return Draft(Vector3, x=float(x), y=float(y), z=float(z))
 
 
 def polar_radius(msg_points: Sequence[Point]) -> np.ndarray:

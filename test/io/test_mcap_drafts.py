@@ -174,3 +174,25 @@ def test_diagnostics_draft_encodes_like_the_rclpy_message():
     rows = Rows(KeyValue, (("a", "1"), ("b", "2")))
     assert len(rows) == 2 and rows[1] == KeyValue(key="b", value="2")
     assert list(rows) == [KeyValue(key="a", value="1"), KeyValue(key="b", value="2")]
+
+
+@pytest.mark.parametrize("trail", [0, 1, 3])
+def test_watch_circle_draft_encodes_like_the_rclpy_message(trail):
+    """riser/watch_circle as a draft (what the replay writes): the bytes of the MarkerArray
+    the node publishes, with no trail (DELETE), one point (DELETE) and three; mcap_ros2's
+    schema-driven encoder agrees."""
+    from drillriser_ros.ros.watch_circle_msgs import (
+        watch_circle_markers,
+        watch_circle_markers_draft,
+    )
+
+    class Circle:
+        headings = np.linspace(0.0, 2 * np.pi, 36, endpoint=False)
+        drilling = 50.0 + 10.0 * np.sin(headings)
+        red = 250.0 + 30.0 * np.cos(headings)
+
+    points = [(0.0, 0.0), (1.5, 2.5), (3.0, 4.0)][:trail]
+    draft = watch_circle_markers_draft(Circle, (3.0, 4.0), points, HDR, 2000.0)
+    msg = watch_circle_markers(Circle, (3.0, 4.0), points, HDR, 2000.0)
+    assert encode(draft) == encode(msg) == cdr_encoder(schemas.type_name_of(msg))(msg)
+    assert draft.to_msg() == msg
