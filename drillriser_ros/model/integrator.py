@@ -189,6 +189,28 @@ def _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, op, cv, sigma, mdiag) -> N
 
 
 @njit(cache=True, nogil=True)
+def _factorise(F, cT, bw, band, tr, blk_mask, jd, jv, op, cv, sigma, mdiag, piv) -> int:
+    """Assemble (:func:`_assemble_factor`) and factorise the iteration matrix: without row
+    interchanges, or with them when a pivot is small. Returns the superdiagonals of U for
+    :func:`_solve` (bw or 2 bw), or 0 if the matrix is singular."""
+    _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, op, cv, sigma, mdiag)
+    if band_lu_nopivot(F, band, piv) == 0:
+        return bw
+    # a small pivot: factorise again with row interchanges
+    _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, op, cv, sigma, mdiag)
+    return 2 * bw if band_lu(F, bw, piv) == 0 else 0
+
+
+@njit(cache=True, nogil=True)
+def _solve(F, bw, band, piv, b, upper) -> None:
+    """b <- A^-1 b with the factors of :func:`_factorise` (``upper`` as it returned)."""
+    if upper == bw:
+        band_solve_nopivot(F, band, b)
+    else:
+        band_lu_solve(F, bw, piv, b, upper)
+
+
+@njit(cache=True, nogil=True)
 def newton_kernel(kmp, kmi, kv_, mv_, cT, bw, band, tr, free, presc, blk_mask, u_star, v_star, g_n,
                   pv, pa, has_pv, c_a, gdt, op, alpha, a0, a1, cv, drag_coef, inertia_coef, ck,
                   cgap,
@@ -258,26 +280,19 @@ def newton_kernel(kmp, kmi, kv_, mv_, cT, bw, band, tr, free, presc, blk_mask, u
             else:
                 need = res > refactor_ratio * prev
         if need:
-            _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, op, cv, 0.0, tmp1)
             lu_state[1] += 1
-            lu_state[2] = bw
-            if band_lu_nopivot(F, band, piv) != 0:
-                # a small pivot: factorise again with row interchanges
-                _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, op, cv, 0.0, tmp1)
-                lu_state[2] = 2 * bw
-                if band_lu(F, bw, piv) != 0:
-                    lu_state[0] = 0
-                    return SINGULAR
+            lu_state[2] = _factorise(F, cT, bw, band, tr, blk_mask, jd, jv, op, cv, 0.0, tmp1,
+                                     piv)
+            if lu_state[2] == 0:
+                lu_state[0] = 0
+                return SINGULAR
             lu_state[0] = 1
             for p in range(ca.shape[0]):
                 lu_active[p] = ca[p]
         prev = res
         for i in range(n):
             du[i] = -r[i]
-        if lu_state[2] == bw:
-            band_solve_nopivot(F, band, du)
-        else:
-            band_lu_solve(F, bw, piv, du, lu_state[2])
+        _solve(F, bw, band, piv, du, lu_state[2])
         if robust:
             norm0 = _norm2(r)
             lam = 1.0
@@ -364,19 +379,12 @@ def static_kernel(kmp, kmi, kv_, cT, bw, band, tr, free, blk_mask, mdiag, drag_c
     cuts = 0
     for it in range(1, max_it + 1):
         out[0] = it
-        _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, 1.0, 0.0, sigma, mdiag)
-        upper = bw
-        if band_lu_nopivot(F, band, piv) != 0:
-            _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, 1.0, 0.0, sigma, mdiag)
-            upper = 2 * bw
-            if band_lu(F, bw, piv) != 0:
-                return SINGULAR
+        upper = _factorise(F, cT, bw, band, tr, blk_mask, jd, jv, 1.0, 0.0, sigma, mdiag, piv)
+        if upper == 0:
+            return SINGULAR
         for i in range(n):
             du[i] = -r[i]
-        if upper == bw:
-            band_solve_nopivot(F, band, du)
-        else:
-            band_lu_solve(F, bw, piv, du, upper)
+        _solve(F, bw, band, piv, du, upper)
         norm0 = _norm2(r)
         lam = 1.0
         res_try = 0.0

@@ -77,7 +77,6 @@ class Twin:
         self._substeps = 1
         self._calm = 0.0
         self._substep_error = 0.0
-        self._last_mark: tuple = ()
         self.last_iterations = 0
         self._impulse: NDArray | float = 0.0
         self.step_contact_force: NDArray | None = None
@@ -397,10 +396,10 @@ class Twin:
         return (self.state, self._phase, self._offset, self._offset_rate, self._elapsed,
                 self.last_forces, self.last_info, self._impulse)
 
-    def _substep(self, h: float, robust_first: bool) -> StepInfo | None:
-        """One substep of h [s]: fast Newton (unless ``robust_first``), then robust Newton;
-        None (state rolled back) if both fail."""
-        mark = self._last_mark = self._mark()
+    def _substep(self, h: float, robust_first: bool, mark: tuple) -> StepInfo | None:
+        """One substep of h [s] from the state ``mark`` (:meth:`_mark`, taken now): fast
+        Newton (unless ``robust_first``), then robust Newton; None (rolled back to ``mark``)
+        if both fail."""
         for robust in ((True,) if robust_first else (False, True)):
             try:
                 info = self._advance(h, robust)
@@ -444,7 +443,8 @@ class Twin:
         info = None
         while pos < units:
             span = units // n
-            sub = self._substep(dt / n, robust_first)
+            mark = self._mark()
+            sub = self._substep(dt / n, robust_first, mark)
             if sub is None:  # failed even with robust Newton: halve the substep
                 if n >= units:
                     self._rollback(start)
@@ -456,7 +456,7 @@ class Twin:
             err = self._substep_error
             iterations += sub.iterations
             if tol > 0 and err > tol and n < finest:
-                self._rollback(self._last_mark)
+                self._rollback(mark)
                 n *= 2
                 self._calm = 0.0
                 continue

@@ -125,7 +125,6 @@ def _worker(job: EngineJob, conn: Any) -> None:
     """The engine process: the replay's stepping, sent back in batches; finally the CPU
     time [s] (or the error text, prefixed with "error: ")."""
     try:
-        from ..model.limits import twin_slip_speeds
         from ..model.twin import Twin
         from ..ros.inputs import InputSet
 
@@ -138,16 +137,12 @@ def _worker(job: EngineJob, conn: Any) -> None:
         if job.start_from_recording:
             i = apply(0, 0.0, 0)
             twin.reset(job.case.time.start_from_static)
-        batch = [EngineStep(0, twin.time, twin.snapshot(), None, None, None, "")]
-        its: int | None = None
-        res: float | None = None
+        # the same stepping as in process; the inputs of step k - 1 go in before step k
+        steps = local_engine(twin, dt, job.total, time.process_time, {"engine": 0.0})
+        batch = [next(steps)]
         for k in range(1, job.total + 1):
             i = apply(k - 1, (k - 1) * dt, i)
-            info, failure = _step(twin, dt)
-            if info is not None:
-                its, res = info.iterations, info.residual
-            batch.append(EngineStep(k, twin.time, twin.snapshot(), twin_slip_speeds(twin),
-                                    its, res, failure))
+            batch.append(next(steps))
             if len(batch) >= BATCH:
                 conn.send(batch)
                 batch = []

@@ -194,9 +194,9 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
     node_name = "drillriser"
     hardware_id = str(params["hardware_id"])
 
-    inputs = InputSet(prm.bounds_from(params, case.water_depth, case.gravity),
-                      prm.timeouts_from(params),
-                      float(params["inputs.reject_hold"]))
+    input_args = (prm.bounds_from(params, case.water_depth, case.gravity),
+                  prm.timeouts_from(params), float(params["inputs.reject_hold"]))
+    inputs = InputSet(*input_args)
     events = [e for e in rec.events if e.t <= span + 1e-9]
     # the step at which each event is applied: first boundary k dt >= t
     apply_at = [max(int(math.ceil(e.t / dt - 1e-9)), 0) for e in events]
@@ -231,20 +231,19 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
         logger.log(raw.topic, raw.data, raw.log_time, publish_time=raw.publish_time)
 
     apply = input_applier(inputs, twin, ev, apply_at, log_input)
-    i = 0
-    if settings.start_from_recording:
-        i = apply(0, 0.0, 0)
-        twin.reset(case.time.start_from_static)
     use_process = settings.engine_process
     if use_process is None:
         use_process = (settings.rate <= 0 and total >= ENGINE_PROCESS_MIN_STEPS
                        and (os.cpu_count() or 1) >= 2)
+    i = 0
+    if settings.start_from_recording:
+        i = apply(0, 0.0, 0)
+        if not use_process:  # the engine process makes its own static start
+            twin.reset(case.time.start_from_static)
     times = {"engine": clock() - cpu0}  # building the twin and its static start: engine
     if use_process:
         # this process's twin only follows the inputs (statuses, watch circle, VIV)
-        job = EngineJob(case, ev, apply_at, total, settings.start_from_recording,
-                        (prm.bounds_from(params, case.water_depth, case.gravity),
-                         prm.timeouts_from(params), float(params["inputs.reject_hold"])))
+        job = EngineJob(case, ev, apply_at, total, settings.start_from_recording, input_args)
         steps = process_engine(job, times)
     else:
         steps = local_engine(twin, dt, total, clock, times)
