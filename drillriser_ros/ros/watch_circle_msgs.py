@@ -14,12 +14,13 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from geometry_msgs.msg import Point, Pose, Vector3
-from std_msgs.msg import ColorRGBA, Header
+from geometry_msgs.msg import Point, Pose
+from std_msgs.msg import Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ..io.mcap.drafts import Draft, PackedStructs
 from ..model.operability import WatchCircle
+from .conversions import _color, _vector
 
 NS = "watch_circle"
 #: Colours (r, g, b, a) of the circles, vessel and trail.
@@ -27,10 +28,6 @@ YELLOW = (1.0, 0.85, 0.0, 1.0)
 RED = (0.9, 0.1, 0.1, 1.0)
 VESSEL = (0.7, 0.7, 0.7, 0.9)
 TRAIL = (0.3, 0.6, 1.0, 0.8)
-
-
-def _color(c: tuple[float, float, float, float]) -> ColorRGBA:
-    return ColorRGBA(r=float(c[0]), g=float(c[1]), b=float(c[2]), a=float(c[3]))
 
 
 def circle_points(headings: np.ndarray, radii: np.ndarray) -> np.ndarray:
@@ -52,7 +49,7 @@ def watch_circle_markers_draft(circle: WatchCircle, offset: Sequence[float],
     def base(name: str, mid: int, kind: int, color: tuple, **fields: Any) -> Draft:
         # pose: the default (identity orientation, w = 1); frame_locked False
         return Draft(Marker, header=hdr, ns=f"{NS}/{name}", id=mid, type=kind,
-                     action=fields.pop("action", Marker.ADD), color=_color_draft(color),
+                     action=fields.pop("action", Marker.ADD), color=_color(*color),
                      **fields)
 
     def pts(xy: np.ndarray) -> PackedStructs:
@@ -87,14 +84,6 @@ def watch_circle_markers(circle: WatchCircle, offset: Sequence[float],
     depth); line widths scale with the circle (0.5 % of the largest radius, at least 0.2 m).
     """
     return watch_circle_markers_draft(circle, offset, trail, hdr, sea_surface_z).to_msg()
-
-
-def _color_draft(c: tuple[float, float, float, float]) -> Draft:
-    return Draft(ColorRGBA, r=float(c[0]), g=float(c[1]), b=float(c[2]), a=float(c[3]))
-
-
-def _vector(x: float, y: float = 0.0, z: float = 0.0) -> Draft:
-    return Draft(Vector3, x=float(x), y=float(y), z=float(z))
 
 
 def polar_radius(msg_points: Sequence[Point]) -> np.ndarray:
