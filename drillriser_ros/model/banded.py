@@ -148,34 +148,27 @@ def band_shape(bw: int) -> tuple[int, ...]:
 
 
 @njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy")
-def band_lu_nopivot(F: NDArray, band: tuple, piv: NDArray) -> int:
-    """In-place LU without row interchanges of the matrix in factor storage F, half
-    bandwidth ``len(band)`` (see :func:`band_shape`).
+def band_max_diagonal(F: NDArray, bw: int) -> float:
+    """Largest |A[j, j]| of the matrix in factor storage F (half bandwidth bw)."""
+    ref = 0.0
+    for j in range(F.shape[0]):
+        a = abs(F[j, 2 * bw])
+        if a > ref:
+            ref = a
+    return ref
 
-    Half the work of :func:`band_lu` (U keeps the bandwidth), for the diagonally heavy
-    iteration matrices of implicit dynamics. Returns 0, or j + 1 if the pivot of column j
-    falls below ``PIVOT_RATIO`` of the largest diagonal entry (F is then spoiled: assemble it
-    again and use :func:`band_lu`). ``piv`` is set to the identity, so :func:`band_lu_solve`
-    (with ``upper`` = bw) works on the result as well as :func:`band_solve_nopivot`.
 
-    Written on the flat (C-ordered) storage with explicit offsets and the column's
-    multipliers copied to a small buffer: the rank-one update of the trailing block runs
-    without index wrap-around checks or aliasing reloads.
-    """
+@njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy", inline="always")
+def _eliminate_from(F: NDArray, band: tuple, start: int, tiny: float) -> int:
+    """Columns ``start``.. of the LU without row interchanges (the body of
+    :func:`band_lu_nopivot`); 0, or j + 1 at a pivot not above ``tiny``."""
     bw = len(band)
     n = F.shape[0]
     width = F.shape[1]
     flat = F.ravel()
     kv = 2 * bw
-    ref = 0.0
-    for j in range(n):
-        a = abs(flat[j * width + kv])
-        if a > ref:
-            ref = a
-    tiny = PIVOT_RATIO * ref
     mult = np.empty(bw + 1)
-    for j in range(n):
-        piv[j] = j
+    for j in range(start, n):
         d = j * width + kv  # the diagonal A[j, j]
         pivot = flat[d]
         if not abs(pivot) > tiny:
@@ -205,6 +198,61 @@ def band_lu_nopivot(F: NDArray, band: tuple, piv: NDArray) -> int:
                     for p in range(1, km + 1):
                         flat[o + p] -= mult[p] * ajc
     return 0
+
+
+@njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy")
+def band_lu_nopivot(F: NDArray, band: tuple, piv: NDArray) -> int:
+    """In-place LU without row interchanges of the matrix in factor storage F, half
+    bandwidth ``len(band)`` (see :func:`band_shape`).
+
+    Half the work of :func:`band_lu` (U keeps the bandwidth), for the diagonally heavy
+    iteration matrices of implicit dynamics. Returns 0, or j + 1 if the pivot of column j
+    falls below ``PIVOT_RATIO`` of the largest diagonal entry (F is then spoiled: assemble it
+    again and use :func:`band_lu`). ``piv`` is set to the identity, so :func:`band_lu_solve`
+    (with ``upper`` = bw) works on the result as well as :func:`band_solve_nopivot`.
+
+    Written on the flat (C-ordered) storage with explicit offsets and the column's
+    multipliers copied to a small buffer: the rank-one update of the trailing block runs
+    without index wrap-around checks or aliasing reloads.
+    """
+    for j in range(F.shape[0]):
+        piv[j] = j
+    return _eliminate_from(F, band, 0, PIVOT_RATIO * band_max_diagonal(F, len(band)))
+
+
+@njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy")
+def band_lu_nopivot_from(F: NDArray, band: tuple, start: int, ref: float) -> int:
+    """Refactorise from column ``start`` a matrix whose leading block (rows and columns below
+    ``start``) has not changed since F was factorised by :func:`band_lu_nopivot`.
+
+    On entry F holds the old factors in the columns below ``start`` and in the rows below
+    ``start`` of the later columns (U's entries there depend on the leading block only), and
+    the *new* matrix's entries in rows and columns from ``start`` on. The trailing block is
+    first given the Schur-complement updates of the last ``bw`` eliminated columns, then
+    eliminated as usual: the result equals a full factorisation of the new matrix to
+    round-off, at a cost proportional to n - start. ``ref`` is the largest diagonal entry of
+    the last full factorisation (the pivot test's scale, :func:`band_max_diagonal`). Returns
+    0, or j + 1 at a small pivot (F is then spoiled, as with :func:`band_lu_nopivot`).
+    """
+    bw = len(band)
+    n = F.shape[0]
+    width = F.shape[1]
+    flat = F.ravel()
+    kv = 2 * bw
+    for k in range(max(0, start - bw), start):
+        d = k * width + kv
+        for q in range(start - k, bw + 1):  # columns c = k + q >= start
+            c = k + q
+            if c >= n:
+                break
+            o = c * width + kv - q  # U[k, c]
+            ukc = flat[o]
+            if ukc != 0.0:
+                for p in range(start - k, bw + 1):  # rows k + p >= start
+                    if k + p >= n:
+                        break
+                    flat[o + p] -= flat[d + p] * ukc
+    return _eliminate_from(F, band, start, PIVOT_RATIO * ref)
 
 
 @njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy")

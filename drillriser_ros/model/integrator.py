@@ -28,7 +28,9 @@ from .assembly import Structure
 from .banded import (
     band_lu,
     band_lu_nopivot,
+    band_lu_nopivot_from,
     band_lu_solve,
+    band_max_diagonal,
     band_shape,
     band_solve_nopivot,
     csr_matvec,
@@ -127,14 +129,19 @@ def _norm2(x: NDArray) -> float:
 
 
 @njit(cache=True, nogil=True)
-def _residual(uu, vv, aa, kuf, r, tmp1, tmp2, u_star, v_star, g_n, presc, pv, pa, has_pv,
-              c_a, gdt, op, alpha, a0, a1, kmp, kmi, kv_, mv_, free, tr, drag_coef,
-              inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc, f, jd, jv,
-              load, rel_d, rel_v, cf, cn, ca, cjd, cjv) -> float:
+def _residual(uu, vv, aa, kuf, r, tmp1, tmp2, u0, base, keff, first, u_star, v_star, g_n,
+              presc, pv, pa, has_pv, c_a, gdt, op, alpha, a0, a1, kmp, kmi, kv_, mv_, free, tr,
+              drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc,
+              f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv) -> float:
     """Residual r(u) of the HHT equation at displacement uu; returns max|f| (the load scale).
 
-    Fills vv, aa from the Newmark relations (prescribed dofs from pv, pa when given),
-    kuf = K (u + a1 v) - f and r = M (a + op a0 v) + op kuf - alpha g_n (zero on prescribed).
+    Fills vv, aa from the Newmark relations (prescribed dofs from pv, pa when given) and
+    r = M (a + op a0 v) + op (K (u + a1 v) - f) - alpha g_n (zero on prescribed dofs).
+
+    The linear part is affine in u with the constant iteration matrix ``keff`` (CSR values on
+    K's pattern, (c_a + op a0 gdt c_a) M + op (1 + a1 gdt c_a) K): the ``first`` call of a
+    step evaluates it at u0 = uu with two products and keeps it in ``base``; later calls add
+    keff (uu - u0), one product.
     """
     n = uu.shape[0]
     for i in range(n):
@@ -147,17 +154,27 @@ def _residual(uu, vv, aa, kuf, r, tmp1, tmp2, u_star, v_star, g_n, presc, pv, pa
             aa[presc[k]] = pa[k]
     forces_kernel(tr, drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, uu, vv,
                   flow_vel, flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
-    opa0 = op * a0
-    for i in range(n):
-        tmp1[i] = uu[i] + a1 * vv[i]
-        tmp2[i] = aa[i] + opa0 * vv[i]
-    # kuf <- K (u + a1 v), r <- M (a + op a0 v)
-    csr_matvec2(kmp, kmi, kv_, mv_, tmp1, tmp2, kuf, r)
+    if first:
+        opa0 = op * a0
+        for i in range(n):
+            tmp1[i] = uu[i] + a1 * vv[i]
+            tmp2[i] = aa[i] + opa0 * vv[i]
+        # kuf <- K (u + a1 v), r <- M (a + op a0 v)
+        csr_matvec2(kmp, kmi, kv_, mv_, tmp1, tmp2, kuf, r)
+        for i in range(n):
+            base[i] = r[i] + op * kuf[i]
+            r[i] = base[i]
+            u0[i] = uu[i]
+    else:
+        for i in range(n):
+            tmp1[i] = uu[i] - u0[i]
+        csr_matvec(kmp, kmi, keff, tmp1, r)
+        for i in range(n):
+            r[i] += base[i]
     fmax = 0.0
     for i in range(n):
         fi = f[i]
-        kuf[i] -= fi
-        r[i] = (r[i] + op * kuf[i] - alpha * g_n[i]) if free[i] else 0.0
+        r[i] = (r[i] - op * fi - alpha * g_n[i]) if free[i] else 0.0
         if abs(fi) > fmax:
             fmax = abs(fi)
     return fmax
@@ -211,22 +228,146 @@ def _solve(F, bw, band, piv, b, upper) -> None:
 
 
 @njit(cache=True, nogil=True)
-def newton_kernel(kmp, kmi, kv_, mv_, cT, bw, band, tr, free, presc, blk_mask, u_star, v_star, g_n,
-                  pv, pa, has_pv, c_a, gdt, op, alpha, a0, a1, cv, drag_coef, inertia_coef, ck,
-                  cgap,
-                  cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc, tol, max_it, robust,
-                  refactor_ratio, refactor_on_contact_change, F, piv, lu_state, lu_active,
-                  u, v, a, g, r, du, tmp1, tmp2, u_try, f, jd, jv, load, rel_d, rel_v, cf, cn,
-                  ca, cjd, cjv, out) -> int:
+def _reverse(b) -> None:
+    n = b.shape[0]
+    for i in range(n // 2):
+        t = b[i]
+        b[i] = b[n - 1 - i]
+        b[n - 1 - i] = t
+
+
+@njit(cache=True, nogil=True)
+def _solve_directed(F, bw, band, piv, b, upper, direction) -> None:
+    """:func:`_solve` for factors of the matrix in the dof order ``direction`` (0: as
+    numbered, 1: reversed; see :func:`_refactor`)."""
+    if direction == 1:
+        _reverse(b)
+    _solve(F, bw, band, piv, b, upper)
+    if direction == 1:
+        _reverse(b)
+
+
+@njit(cache=True, nogil=True)
+def _assemble_trailing(F, cT, bw, tr, blk_mask, jd, jv, op, cv, start) -> None:
+    """:func:`_assemble_factor` restricted to rows and columns from ``start`` on (the per-node
+    blocks of the nodes whose translational dofs all lie there); the rest of F is kept."""
+    n = F.shape[0]
+    width = cT.shape[1]
+    for j in range(start, n):
+        for q in range(max(0, start - j + bw), width):  # rows j - bw + q >= start
+            F[j, bw + q] = cT[j, q]
+    kv = 2 * bw
+    m = tr.shape[1]
+    for p in range(tr.shape[0]):
+        lo = tr[p, 0]
+        for a in range(1, m):
+            lo = min(lo, tr[p, a])
+        if lo < start:
+            continue
+        for a in range(m):
+            i = tr[p, a]
+            for b in range(m):
+                msk = blk_mask[p, a, b]
+                if msk != 0.0:
+                    j = tr[p, b]
+                    F[j, kv + i - j] += -op * (jd[p, a, b] + cv * jv[p, a, b]) * msk
+
+
+#: Weight of the latest contact change in the running mean of the refactorisation length of
+#: either dof order (:func:`_refactor`).
+ORDER_WEIGHT = 0.1
+#: The other dof order is taken (with a full factorisation) when its running mean length is
+#: shorter by more than this fraction of the matrix.
+ORDER_MARGIN = 0.2
+
+
+@njit(cache=True, nogil=True)
+def _refactor(F, cT, cT_rev, bw, band, tr, tr_rev, blk_mask, jd, jv, op, cv, piv, lu_state,
+              lu_f, ca, lu_active, partial) -> int:
+    """Factorise the iteration matrix of a step, reusing what the last factorisation allows.
+
+    When the factors in F are valid (without row interchanges) and only some contact units
+    changed state since, the leading block of the matrix up to the first changed node is
+    the same up to the drag tangents (modified Newton tolerates those being older), so only
+    the trailing block is assembled and factorised again (:func:`band_lu_nopivot_from`).
+    The factors are kept in one of two dof orders, as numbered (bottom to top) or reversed, so
+    a rattle near either end refactorises a short trailing block: the order is the one whose
+    running mean length over the recent contact changes is shorter. Otherwise (no valid
+    factors, no contact change, the other order is due, or ``partial`` False) a full
+    factorisation, as :func:`_factorise`.
+
+    ``lu_state`` [6]: (factors valid, factorisations, upper, order, partial factorisations,
+    dofs refactorised by them in all); ``lu_f`` [3]: (largest diagonal of the last full
+    factorisation, mean length as numbered, mean length reversed, as fractions of n).
+    Returns ``upper`` (bw or 2 bw), or 0 if the matrix is singular.
+    """
+    n = F.shape[0]
+    m = tr.shape[1]
+    order = lu_state[3]
+    start = 0
+    first = -1
+    last = -1
+    for p in range(ca.shape[0]):
+        if ca[p] != lu_active[p]:
+            if first < 0:
+                first = p
+            last = p
+    if first >= 0:
+        s_num = tr[first, 0]
+        s_rev = tr_rev[last, m - 1]
+        for a in range(m):
+            s_num = min(s_num, tr[first, a])
+            s_rev = min(s_rev, tr_rev[last, a])
+        w = ORDER_WEIGHT
+        lu_f[1] = (1.0 - w) * lu_f[1] + w * (n - s_num) / n
+        lu_f[2] = (1.0 - w) * lu_f[2] + w * (n - s_rev) / n
+        if partial and lu_state[0] == 1 and lu_state[2] == bw:
+            start = s_num if order == 0 else s_rev
+    if order == 0 and lu_f[2] < lu_f[1] - ORDER_MARGIN:
+        order = 1
+        start = 0
+    elif order == 1 and lu_f[1] < lu_f[2] - ORDER_MARGIN:
+        order = 0
+        start = 0
+    lu_state[3] = order
+    cTo = cT_rev if order == 1 else cT
+    tro = tr_rev if order == 1 else tr
+    if start > 0:
+        lu_state[4] += 1
+        lu_state[5] += n - start
+        _assemble_trailing(F, cTo, bw, tro, blk_mask, jd, jv, op, cv, start)
+        if band_lu_nopivot_from(F, band, start, lu_f[0]) == 0:
+            return bw
+    else:
+        _assemble_factor(F, cTo, bw, tro, blk_mask, jd, jv, op, cv, 0.0, lu_f)
+        lu_f[0] = band_max_diagonal(F, bw)
+        if band_lu_nopivot(F, band, piv) == 0:
+            return bw
+    # a small pivot: factorise again with row interchanges
+    _assemble_factor(F, cTo, bw, tro, blk_mask, jd, jv, op, cv, 0.0, lu_f)
+    return 2 * bw if band_lu(F, bw, piv) == 0 else 0
+
+
+@njit(cache=True, nogil=True)
+def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, free, presc,
+                  blk_mask, u_star, v_star, g_n, pv, pa, has_pv, c_a, gdt, op, alpha, a0, a1, cv,
+                  drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel,
+                  flow_acc, tol, max_it, robust, refactor_ratio, refactor_on_contact_change,
+                  partial, F, piv, lu_state, lu_f, lu_active, u, v, a, g, r, du, tmp1, tmp2,
+                  u_try, u0, base, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv,
+                  out) -> int:
     """Newton iteration of one HHT step on u (in: initial guess with prescribed values set;
     out: the solution). v, a, g get the velocity, acceleration and history g = C v + K u - f.
 
-    ``lu_state`` [3]: (factors in F are valid, factorisations so far, superdiagonals of U:
-    bw without row interchanges, 2 bw with); ``out`` [2]: (iterations, residual / load
-    scale). Returns a status code (CONVERGED ...).
+    The factors (F, piv, ``lu_state``, ``lu_f``, ``lu_active``) are those of
+    :func:`_refactor`, kept between steps of one length; ``partial`` allows refactorising
+    only a trailing block. ``keff``: the constant iteration matrix on K's CSR pattern
+    (:func:`_residual`). ``out`` [2]: (iterations, residual / load scale). Returns a status
+    code (CONVERGED ...).
     """
     n = u.shape[0]
-    fscale = _residual(u, v, a, g, r, tmp1, tmp2, u_star, v_star, g_n, presc, pv, pa, has_pv,
+    fscale = _residual(u, v, a, g, r, tmp1, tmp2, u0, base, keff, True, u_star, v_star, g_n,
+                       presc, pv, pa, has_pv,
                        c_a, gdt, op, alpha, a0, a1, kmp, kmi, kv_, mv_, free, tr, drag_coef,
                        inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc, f,
                        jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
@@ -248,10 +389,12 @@ def newton_kernel(kmp, kmi, kv_, mv_, cT, bw, band, tr, free, presc, blk_mask, u
         if not math.isfinite(res):
             return NON_FINITE
         if it > 0 and (res <= tol * scale or dmax <= du_floor):
-            # history g = a0 M v + K (u + a1 v) - f: g holds the last two terms
-            csr_matvec2(kmp, kmi, kv_, mv_, v, v, tmp1, tmp2)
+            # history g = a0 M v + K (u + a1 v) - f
             for i in range(n):
-                g[i] += a0 * tmp2[i]
+                tmp1[i] = u[i] + a1 * v[i]
+            csr_matvec2(kmp, kmi, kv_, mv_, tmp1, v, g, tmp2)
+            for i in range(n):
+                g[i] += a0 * tmp2[i] - f[i]
             return CONVERGED
         if it == limit:
             break
@@ -261,7 +404,8 @@ def newton_kernel(kmp, kmi, kv_, mv_, cT, bw, band, tr, free, presc, blk_mask, u
             for i in range(n):
                 du[i] *= 0.5
                 u[i] -= du[i]
-            fscale = _residual(u, v, a, g, r, tmp1, tmp2, u_star, v_star, g_n, presc, pv, pa,
+            fscale = _residual(u, v, a, g, r, tmp1, tmp2, u0, base, keff, False, u_star,
+                               v_star, g_n, presc, pv, pa,
                                has_pv, c_a, gdt, op, alpha, a0, a1, kmp, kmi, kv_, mv_, free, tr,
                                drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm,
                                flow_vel, flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca,
@@ -281,8 +425,10 @@ def newton_kernel(kmp, kmi, kv_, mv_, cT, bw, band, tr, free, presc, blk_mask, u
                 need = res > refactor_ratio * prev
         if need:
             lu_state[1] += 1
-            lu_state[2] = _factorise(F, cT, bw, band, tr, blk_mask, jd, jv, op, cv, 0.0, tmp1,
-                                     piv)
+            if robust:
+                lu_state[0] = 0  # full Newton: the whole tangent, every iteration
+            lu_state[2] = _refactor(F, cT, cT_rev, bw, band, tr, tr_rev, blk_mask, jd, jv, op,
+                                    cv, piv, lu_state, lu_f, ca, lu_active, partial)
             if lu_state[2] == 0:
                 lu_state[0] = 0
                 return SINGULAR
@@ -292,14 +438,15 @@ def newton_kernel(kmp, kmi, kv_, mv_, cT, bw, band, tr, free, presc, blk_mask, u
         prev = res
         for i in range(n):
             du[i] = -r[i]
-        _solve(F, bw, band, piv, du, lu_state[2])
+        _solve_directed(F, bw, band, piv, du, lu_state[2], lu_state[3])
         if robust:
             norm0 = _norm2(r)
             lam = 1.0
             for _ in range(MAX_LINE_SEARCH):
                 for i in range(n):
                     u_try[i] = u[i] + lam * du[i]
-                fscale = _residual(u_try, v, a, g, r, tmp1, tmp2, u_star, v_star, g_n, presc,
+                fscale = _residual(u_try, v, a, g, r, tmp1, tmp2, u0, base, keff, False,
+                                   u_star, v_star, g_n, presc,
                                    pv, pa, has_pv, c_a, gdt, op, alpha, a0, a1, kmp, kmi, kv_, mv_,
                                    free, tr, drag_coef, inertia_coef, ck, cgap, cdamp, mu,
                                    v_eps, ss, sm, flow_vel, flow_acc, f, jd, jv, load, rel_d,
@@ -313,7 +460,8 @@ def newton_kernel(kmp, kmi, kv_, mv_, cT, bw, band, tr, free, presc, blk_mask, u
         else:
             for i in range(n):
                 u[i] += du[i]
-            fscale = _residual(u, v, a, g, r, tmp1, tmp2, u_star, v_star, g_n, presc, pv, pa,
+            fscale = _residual(u, v, a, g, r, tmp1, tmp2, u0, base, keff, False, u_star,
+                               v_star, g_n, presc, pv, pa,
                                has_pv, c_a, gdt, op, alpha, a0, a1, kmp, kmi, kv_, mv_, free, tr,
                                drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm,
                                flow_vel, flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca,
@@ -459,16 +607,18 @@ class HHTIntegrator:
         self._free = np.ascontiguousarray(structure.free)
         self._presc = np.ascontiguousarray(structure.prescribed, dtype=np.int64)
         self._mdiag = np.where(structure.free, self.M.diagonal(), 0.0)
-        self._cache: dict[float, NDArray] = {}
+        self._cache: dict[float, tuple[NDArray, NDArray, NDArray]] = {}
         self._work = ForceWork(model, ndof)
+        self._tr_rev = np.ascontiguousarray(ndof - 1 - self._work.tr)
         n_nodes = tr.shape[0]
         self._n_nodes = n_nodes
-        #: LU of the iteration matrix per step length [s]: (factors, pivots, state, closed
-        #: units at factorisation), so substeps of two lengths in one step each keep theirs.
-        self._lu: dict[float, tuple[NDArray, NDArray, NDArray, NDArray]] = {}
+        #: LU of the iteration matrix per step length [s]: (factors, pivots, state, scales,
+        #: closed units at factorisation; see :func:`_refactor`), so substeps of two lengths in
+        #: one step each keep theirs.
+        self._lu: dict[float, tuple[NDArray, NDArray, NDArray, NDArray, NDArray]] = {}
         self._retired_factorizations = 0
         self._vec = {name: np.zeros(ndof) for name in ("r", "du", "tmp1", "tmp2", "u_try",
-                                                         "u_star", "v_star")}
+                                                         "u_star", "v_star", "u0", "base")}
         self._out = np.zeros(2)
         #: Refactor when an iteration reduces the residual by less than this factor.
         self.refactor_ratio = 0.1
@@ -477,6 +627,9 @@ class HHTIntegrator:
         #: Refactor at the start of a step whenever the set of closed contact units changed.
         self.refactor_on_contact_change = structure.pipes == 2 and model.contact is not None \
             and model.contact.smoothing == 0.0
+        #: Refactorise only the trailing block behind the first contact unit that changed
+        #: state (:func:`_refactor`); False: always the whole matrix (for tests and timing).
+        self.partial_refactor = True
 
     @property
     def factorizations(self) -> int:
@@ -486,7 +639,7 @@ class HHTIntegrator:
     #: Step lengths whose LU is kept at once (the adaptive substeps use a few powers of two).
     LU_CACHE = 6
 
-    def _lu_for(self, dt: float) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    def _lu_for(self, dt: float) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray]:
         lu = self._lu.get(dt)
         if lu is None:
             if len(self._lu) >= self.LU_CACHE:
@@ -494,19 +647,23 @@ class HHTIntegrator:
                 self._retired_factorizations += int(old[2][1])
             n = self.s.ndof
             lu = (np.zeros((n, 3 * self._bw + 1)), np.zeros(n, dtype=np.int64),
-                  np.zeros(3, dtype=np.int64), np.zeros(self._n_nodes, dtype=np.bool_))
+                  np.zeros(6, dtype=np.int64), np.array([0.0, 1.0, 1.0]),
+                  np.zeros(self._n_nodes, dtype=np.bool_))
             self._lu[dt] = lu
         return lu
 
-    def _constant_band(self, dt: float) -> NDArray:
-        """Constant part of the iteration matrix in column band storage, constrained."""
+    def _constant_band(self, dt: float) -> tuple[NDArray, NDArray, NDArray]:
+        """Constant part of the iteration matrix: in column band storage, constrained, in the
+        dof order as numbered and reversed; and unconstrained as CSR values on K's pattern."""
         cb = self._cache.get(dt)
         if cb is None:
             cv = self.gamma / (self.beta * dt)
             cm = 1.0 / (self.beta * dt * dt)
             op = 1.0 + self.alpha
             row = op * (1 + cv * self.a1) * self._kR + (cm + op * cv * self.a0) * self._mR
-            cb = _constrained_column_band(row, self._bw, self.s.prescribed)
+            band = _constrained_column_band(row, self._bw, self.s.prescribed)
+            keff = op * (1 + cv * self.a1) * self._csr[2] + (cm + op * cv * self.a0) * self._csr[3]
+            cb = (band, np.ascontiguousarray(band[::-1, ::-1]), keff)
             if len(self._cache) > 8:
                 self._cache.clear()
             self._cache[dt] = cb
@@ -557,8 +714,8 @@ class HHTIntegrator:
         _predict(state.u, state.v, state.a, dt, beta, gamma, self._presc, pu, u_star, v_star,
                  u)
         fv, fa = flow(t1)
-        F, piv, lu_state, lu_active = self._lu_for(dt)
-        cT = self._constant_band(dt)
+        F, piv, lu_state, lu_f, lu_active = self._lu_for(dt)
+        cT, cT_rev, keff = self._constant_band(dt)
         v = np.empty(n)
         a = np.empty(n)
         g = np.empty(n)
@@ -569,15 +726,17 @@ class HHTIntegrator:
         k, gp, cd, mu, v_eps, ss, sm = w.params
         vec = self._vec
         status = newton_kernel(
-            *self._csr, cT, self._bw, self._band, w.tr, self._free, self._presc, self._block_mask,
+            *self._csr, keff, cT, cT_rev, self._bw, self._band, w.tr, self._tr_rev, self._free,
+            self._presc, self._block_mask,
             u_star, v_star, state.g, np.asarray(pv, float), np.asarray(pa, float), has_pv,
             1.0 / (beta * dt * dt), gamma * dt, 1.0 + alpha, alpha, self.a0, self.a1,
             gamma / (beta * dt), self.model.drag_coef, self.model.inertia_coef, k, gp, cd, mu,
             v_eps, ss, sm, np.ascontiguousarray(fv, float), np.ascontiguousarray(fa, float),
             self.tolerance, self.max_iterations, robust, self.refactor_ratio,
-            self.refactor_on_contact_change, F, piv, lu_state, lu_active, u, v, a, g, vec["r"],
-            vec["du"], vec["tmp1"], vec["tmp2"], vec["u_try"], w.f, w.jd, w.jv, w.load, w.rel_d,
-            w.rel_v, w.c_force, w.c_normal, w.c_active, w.c_jd, w.c_jv, self._out)
+            self.refactor_on_contact_change, self.partial_refactor, F, piv, lu_state, lu_f,
+            lu_active, u, v, a, g, vec["r"], vec["du"], vec["tmp1"], vec["tmp2"], vec["u_try"],
+            vec["u0"], vec["base"], w.f, w.jd, w.jv, w.load, w.rel_d, w.rel_v, w.c_force,
+            w.c_normal, w.c_active, w.c_jd, w.c_jv, self._out)
         its, rel = int(self._out[0]), float(self._out[1])
         if status == NON_FINITE:
             lu_state[0] = 0

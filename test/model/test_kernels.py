@@ -17,7 +17,9 @@ from drillriser_ros.model.assembly import assemble
 from drillriser_ros.model.banded import (
     band_lu,
     band_lu_nopivot,
+    band_lu_nopivot_from,
     band_lu_solve,
+    band_max_diagonal,
     band_shape,
     band_solve_nopivot,
     csr_matvec,
@@ -105,7 +107,9 @@ def test_forces_kernel_equals_numpy():
 
 
 def test_hht_residual_kernel_equals_numpy():
-    """One residual evaluation of the Newton kernel against the HHT formula with numpy."""
+    """Residual evaluations of the Newton kernel against the HHT formula with numpy: the first
+    of a step (two products, the linear part kept) and a later one at another displacement
+    (the kept part plus one product with the constant iteration matrix)."""
     case, s, model, u, v, fv, fa = _coupled_state()
     rng = np.random.default_rng(9)
     n = s.ndof
@@ -113,28 +117,32 @@ def test_hht_residual_kernel_equals_numpy():
     alpha, a0, a1, dt = -0.3, 0.01, 0.002, 0.1
     beta, gamma = (1 - alpha) ** 2 / 4, 0.5 - alpha
     c_a, gdt = 1 / (beta * dt * dt), gamma * dt
+    op, cv = 1 + alpha, gamma / (beta * dt)
     presc = s.prescribed.astype(np.int64)
     pv, pa = rng.normal(size=(2, presc.size))
-    uu = u.copy()
-    vv, aa, kuf, r, t1, t2 = (np.empty(n) for _ in range(6))
+    vv, aa, kuf, r, t1, t2, u0, base = (np.empty(n) for _ in range(8))
     work = ForceWork(model, n)
     kmp, kmi, kv_, mv_ = paired_csr(s.stiffness, s.mass)
+    keff = op * (1 + cv * a1) * kv_ + (c_a + op * cv * a0) * mv_
     k, g, cd, mu, v_eps, ss, sm = work.params
-    fmax = _residual(uu, vv, aa, kuf, r, t1, t2, u_star, v_star, g_n, presc, pv, pa, True, c_a,
-                     gdt, 1 + alpha, alpha, a0, a1, kmp, kmi, kv_, mv_, s.free, work.tr,
-                     model.drag_coef, model.inertia_coef, k, g, cd, mu, v_eps, ss, sm, fv, fa,
-                     work.f, work.jd, work.jv, work.load, work.rel_d, work.rel_v, work.c_force,
-                     work.c_normal, work.c_active, work.c_jd, work.c_jv)
-    a_ref = (u - u_star) * c_a
-    v_ref = v_star + gdt * a_ref
-    v_ref[presc], a_ref[presc] = pv, pa
-    f, _, _, _ = ref.forces(model, u, v_ref, fv, fa, n)
-    r_ref = ref.hht_residual(s.stiffness, s.mass, f, u, v_ref, a_ref, g_n, alpha, a0, a1,
-                             s.free)
-    _close(vv, v_ref)
-    _close(aa, a_ref)
-    _close(r, r_ref)
-    assert fmax == pytest.approx(np.max(np.abs(f)), rel=1e-15)
+    step = 1e-3 * rng.normal(size=n) * s.free  # a Newton correction: prescribed dofs stay
+    for first, uu in ((True, u.copy()), (False, u + step)):
+        fmax = _residual(uu, vv, aa, kuf, r, t1, t2, u0, base, keff, first, u_star, v_star,
+                         g_n, presc, pv, pa, True, c_a, gdt, op, alpha, a0, a1, kmp, kmi, kv_,
+                         mv_, s.free, work.tr, model.drag_coef, model.inertia_coef, k, g, cd,
+                         mu, v_eps, ss, sm, fv, fa, work.f, work.jd, work.jv, work.load,
+                         work.rel_d, work.rel_v, work.c_force, work.c_normal, work.c_active,
+                         work.c_jd, work.c_jv)
+        a_ref = (uu - u_star) * c_a
+        v_ref = v_star + gdt * a_ref
+        v_ref[presc], a_ref[presc] = pv, pa
+        f, _, _, _ = ref.forces(model, uu, v_ref, fv, fa, n)
+        r_ref = ref.hht_residual(s.stiffness, s.mass, f, uu, v_ref, a_ref, g_n, alpha, a0, a1,
+                                 s.free)
+        _close(vv, v_ref)
+        _close(aa, a_ref)
+        _close(r, r_ref)
+        assert fmax == pytest.approx(np.max(np.abs(f)), rel=1e-15)
 
 
 def _banded(n: int, bw: int, rng, diag: float) -> tuple[np.ndarray, np.ndarray]:
@@ -190,6 +198,41 @@ def test_banded_lu_without_pivoting_and_its_fallback(bw):
     _, g = _banded(n, bw, rng, 0.0)
     g[0, 2 * bw] = 0.0
     assert band_lu_nopivot(g, band_shape(bw), piv) == 1
+
+
+@pytest.mark.parametrize("bw", [1, 5, 9])
+@pytest.mark.parametrize("start", [1, 25, 59])
+def test_banded_lu_refactorised_from_a_column_equals_a_full_factorisation(bw, start):
+    """Refactorising only the trailing block after the matrix changed there (rows and columns
+    from ``start`` on) gives the factors of a full factorisation of the new matrix to
+    round-off, and its solve matches numpy (near the end the Schur updates of the last bw
+    columns are cut short by the matrix's edge)."""
+    rng = np.random.default_rng(11)
+    n = 60
+    a, f = _banded(n, bw, rng, 30.0)
+    piv = np.zeros(n, dtype=np.int64)
+    ref_diag = band_max_diagonal(f, bw)
+    assert band_lu_nopivot(f, band_shape(bw), piv) == 0
+    b_mat = a.copy()
+    tail = b_mat[start:, start:]
+    mask = np.abs(np.subtract.outer(np.arange(n - start), np.arange(n - start))) <= bw
+    tail += rng.normal(size=tail.shape) * mask
+    _, fb = _banded(n, bw, np.random.default_rng(0), 0.0)
+    for j in range(n):  # factor storage of the new matrix
+        for i in range(max(0, j - bw), min(n, j + bw + 1)):
+            fb[j, 2 * bw + i - j] = b_mat[i, j]
+    g = f.copy()
+    for j in range(start, n):  # the new entries in rows and columns from start on
+        for i in range(max(start, j - bw), min(n, j + bw + 1)):
+            g[j, 2 * bw + i - j] = fb[j, 2 * bw + i - j]
+    assert band_lu_nopivot_from(g, band_shape(bw), start, ref_diag) == 0
+    full = fb.copy()
+    assert band_lu_nopivot(full, band_shape(bw), piv) == 0
+    np.testing.assert_allclose(g[:, bw:], full[:, bw:], rtol=1e-12, atol=1e-12)
+    x = rng.normal(size=n)
+    want = np.linalg.solve(b_mat, x)
+    band_solve_nopivot(g, band_shape(bw), x)
+    np.testing.assert_allclose(x, want, rtol=0, atol=1e-12 * np.abs(want).max())
 
 
 def test_csr_pair_product_equals_scipy():

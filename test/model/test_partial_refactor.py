@@ -1,0 +1,60 @@
+"""Refactorising only behind the first contact unit that changed state gives the same motion.
+
+The Newton iteration of a step keeps its LU between steps and, when contact units open or
+close, refactorises only the trailing block of the iteration matrix behind the first changed
+unit, in the dof order (bottom-up or top-down) where that block is shorter
+(``integrator._refactor``). Modified Newton then runs on factors whose leading block holds
+older drag tangents; the converged steps must not notice. Paper 2000 m case in a rattling
+cell (0.5 m/s current, offset target stepped to 5 % of the depth), 12 s of model time, with
+and without it: flex-joint angles within 1e-4 deg, displacements within 1e-6 of their
+largest value, the step-averaged contact force within 0.5 % of its peak, and the Newton
+iterations within 10 % (the count of work, not a time).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from drillriser_ros.io.case_file import load_case
+from drillriser_ros.model import Twin
+
+DURATION = 12.0
+
+
+def _run(partial: bool) -> dict:
+    case = load_case("config/cases/paper_2000m.yaml", {"environment.current.surface_speed": 0.5,
+                                                       "environment.current.wind_factor": 0.0})
+    twin = Twin(case)
+    twin.integrator.partial_refactor = partial
+    twin.set_inputs(vessel_offset=(0.05 * case.water_depth, 0.0))
+    upper, lower, contact, u = [], [], [], []
+    its = 0
+    for _ in range(int(round(DURATION / case.time.step))):
+        twin.step()
+        its += twin.last_iterations
+        snap = twin.snapshot()
+        upper.append(math.degrees(snap.upper_joint_angle))
+        lower.append(math.degrees(snap.lower_joint_angle))
+        contact.append(snap.contact_force.copy())
+        u.append(twin.state.u.copy())
+    lus = [lu[2] for lu in twin.integrator._lu.values()]
+    return {"upper": np.array(upper), "lower": np.array(lower), "contact": np.array(contact),
+            "u": np.array(u), "its": its, "partial": sum(int(s[4]) for s in lus),
+            "factorisations": twin.integrator.factorizations}
+
+
+def test_partial_refactorisation_gives_the_same_motion():
+    part, full = _run(True), _run(False)
+    print(f"partial: {part['partial']} of {part['factorisations']} LU, {part['its']} its; "
+          f"full: {full['factorisations']} LU, {full['its']} its")
+    assert part["partial"] > 0.2 * part["factorisations"]  # the cell does exercise it
+    assert full["partial"] == 0
+    for key in ("upper", "lower"):
+        assert np.abs(part[key] - full[key]).max() <= 1e-4
+    assert np.abs(part["u"] - full["u"]).max() <= 1e-6 * np.abs(full["u"]).max()
+    peak = full["contact"].max()
+    assert peak > 0.0
+    assert np.abs(part["contact"] - full["contact"]).max() <= 5e-3 * peak
+    assert abs(part["its"] - full["its"]) <= 0.1 * full["its"]
