@@ -32,6 +32,7 @@ as half cycles).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -168,6 +169,19 @@ class HotSpots:
         """Number of hot spots H."""
         return int(self.z.size)
 
+    @functools.cached_property
+    def group_index(self) -> NDArray:
+        """Index in :data:`GROUPS` of each hot spot's group [H] (-1: none of them)."""
+        out = np.full(self.count, -1, dtype=np.int64)
+        for gi, g in enumerate(GROUPS):
+            out[self.pipe == g] = gi
+        return out
+
+    @functools.cached_property
+    def riser_levels(self) -> NDArray:
+        """Node indices of the riser's hot-spot levels (one per level, in order)."""
+        return self.node[self.pipe == "riser"][::self.points]
+
     def group(self, name: str) -> NDArray:
         """Indices of the hot spots of one group."""
         return np.nonzero(self.pipe == name)[0]
@@ -182,7 +196,7 @@ class HotSpots:
         """The per-step inputs of the stresses, flat: riser axial stress, M_x, M_y [n each];
         lower flex joint M_x, M_y; drillstring axial, M_x, M_y at its hot-spot nodes."""
         r = snap.riser
-        rn = self.node[self.pipe == "riser"][::self.points]  # the riser's node levels
+        rn = self.riser_levels
         ax = r.wall_tension[rn] / self.riser.area
         lj = self.lower_joint_stiffness * np.arctan(np.asarray(snap.lower_joint, float))
         parts = [ax, r.moment[rn, 0], r.moment[rn, 1], lj]
@@ -227,18 +241,22 @@ class HotSpots:
     # ------------------------------------------------------------------ damage
     def damage(self, ranges: list[NDArray], counts: list[NDArray]) -> NDArray:
         """Miner's sum per hot spot from per-spot ranges [Pa] and counts [H]."""
-        out = np.zeros(self.count)
         sizes = np.array([r.size for r in ranges])
         if not sizes.any():
-            return out
-        spot = np.repeat(np.arange(self.count), sizes)
-        r_all = np.concatenate(ranges)
-        c_all = np.concatenate(counts)
-        for g in GROUPS:
+            return np.zeros(self.count)
+        return self.damage_flat(np.repeat(np.arange(self.count), sizes),
+                                np.concatenate(ranges), np.concatenate(counts))
+
+    def damage_flat(self, spot: NDArray, r_all: NDArray, c_all: NDArray) -> NDArray:
+        """:meth:`damage` of ranges [Pa] and counts given flat, with the hot spot of each
+        (in hot-spot order: the sums are those of :meth:`damage`, bit for bit)."""
+        out = np.zeros(self.count)
+        group = self.group_index[spot]
+        for gi, g in enumerate(GROUPS):
             curve = self.curves.get(g)
             if curve is None:
                 continue
-            sel = self.pipe[spot] == g
+            sel = group == gi
             if sel.any():
                 n = curve.cycles(r_all[sel], self.thickness.get(g, 0.0))
                 out += np.bincount(spot[sel], weights=c_all[sel] / n, minlength=self.count)
@@ -320,17 +338,27 @@ class DamageCounter:
         offsets = np.zeros(h + 1, dtype=np.int64)
         np.cumsum(sizes, out=offsets[1:])
         values = np.empty(int(offsets[-1]))
-        for i in range(h):  # series i: its residue, then its column of the block
-            a = offsets[i]
-            k = self.residue[i].size
-            values[a:a + k] = self.residue[i]
-            values[a + k:offsets[i + 1]] = block[:, i]
+        # series i: its residue, then its column of the block (placed with index arrays)
+        res_sizes = sizes - block.shape[0]
+        if res_sizes.any():
+            res_start = offsets[:-1]
+            first = np.repeat(res_start - (np.cumsum(res_sizes) - res_sizes), res_sizes)
+            values[first + np.arange(first.size)] = np.concatenate(self.residue)
+        at = (offsets[:-1] + res_sizes)[:, None] + np.arange(block.shape[0])[None, :]
+        values[at] = block.T
         flat_r = np.empty(values.size)
         flat_res = np.empty(values.size)
         r_off = np.empty(h + 1, dtype=np.int64)
         res_off = np.empty(h + 1, dtype=np.int64)
         rainflow_kernel(values, offsets, flat_r, r_off, flat_res, res_off,
                         np.empty(values.size))
+        if int(np.max(np.diff(res_off))) <= MAX_RESIDUE:  # no residue to cut: all at once
+            n_r = int(r_off[-1])
+            kept = flat_res[:int(res_off[-1])].copy()
+            residue = np.split(kept, res_off[1:-1])
+            spot = np.repeat(np.arange(h), np.diff(r_off))
+            return (self.spots.damage_flat(spot, flat_r[:n_r], np.ones(n_r)), residue,
+                    float(n_r))
         for i in range(h):
             r_i = flat_r[r_off[i]:r_off[i + 1]]
             c_i = np.ones(r_i.size)

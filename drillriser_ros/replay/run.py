@@ -274,9 +274,10 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
         solver = ERROR if failed else OK
         light = [updater.status(r.name, r.level, "") for r in results]
         light += [updater.status("inputs", level, ""), updater.status("solver", solver, "")]
-        # issue 13 (fatigue, viv) and issue 12 (watch_circle, tension_advice)
-        extra = fatigue.statuses(updater) + circle.statuses(updater.status, now)
-        light += extra
+        # issue 13 (fatigue, viv: cached, full) and issue 12 (watch_circle, tension_advice:
+        # levels only here, the text when /diagnostics is due)
+        extra = fatigue.statuses(updater)
+        light += extra + circle.levels(updater.status, now)
         model_t, n_steps, it = step.t, k, step
 
         def full() -> list:
@@ -295,7 +296,7 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
             msg = f"model step failed: {failed}" if failed else \
                 f"replay, model t = {model_t:.1f} s"
             out.append(updater.status("solver", solver, msg, skv))
-            out += extra
+            out += extra + circle.details(updater.status, now)
             return out
         return light, full
 

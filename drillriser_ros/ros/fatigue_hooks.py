@@ -10,7 +10,13 @@ from typing import Any
 
 from ..model.config import Case, with_overrides
 from ..model.postpro import Snapshot
-from .fatigue_monitor import FATIGUE_TOPIC, FatigueMonitor, VivMonitor, fatigue_cloud
+from .fatigue_monitor import (
+    FATIGUE_TOPIC,
+    FatigueMonitor,
+    VivMonitor,
+    fatigue_cloud,
+    fatigue_columns,
+)
 
 
 class NodeHook:
@@ -103,6 +109,8 @@ class ReplayHook:
         self.fatigue = FatigueMonitor(case, twin.structure, state_path)
         self.viv = VivMonitor(case, background=False, current=twin.sea.current)
         self._last_publish = -math.inf
+        self._statuses: tuple | None = None
+        self._columns: tuple | None = None
         logger.add_topic(FATIGUE_TOPIC, "sensor_msgs/msg/PointCloud2", STATE_QOS)
 
     def observe(self, snap: Snapshot, dt: float) -> None:
@@ -110,9 +118,31 @@ class ReplayHook:
         self.fatigue.observe(snap, dt)
 
     def statuses(self, updater: Any) -> list:
-        """The ``fatigue`` and ``viv`` statuses."""
-        return [updater.status("fatigue", *self.fatigue.status()),
-                updater.status("viv", *self.viv.status(self.twin.sea.current))]
+        """The ``fatigue`` and ``viv`` statuses (asked for at every publication: the
+        monitors cache their results, and the statuses are rebuilt only when one changed)."""
+        fat = self.fatigue.status()
+        viv = self.viv.status(self.twin.sea.current)
+        cached = self._statuses
+        if cached is not None and cached[0] is fat and cached[1] is viv and \
+                cached[2] == updater.status:
+            return list(cached[3])
+        out = [updater.status("fatigue", *fat), updater.status("viv", *viv)]
+        self._statuses = (fat, viv, updater.status, out)
+        return list(out)
+
+    def columns(self) -> dict:
+        """The columns of ``riser/fatigue`` (:func:`fatigue_columns`), recomputed only when
+        a block was counted or the VIV screening changed."""
+        rate = self.viv.damage_rate()
+        c = self.fatigue.counter
+        key = (self.fatigue.blocks, c.duration, c.damage, rate)
+        cached = self._columns
+        if cached is not None and cached[0][:2] == key[:2] and cached[0][2] is key[2] and \
+                cached[0][3] is key[3]:
+            return cached[1]
+        cols = fatigue_columns(self.fatigue, rate)
+        self._columns = (key, cols)
+        return cols
 
     def publish(self, stamp_ns: int, now: float, period: float = 1.0) -> None:
         """Write ``riser/fatigue`` at ``stamp_ns`` (model time ``now`` [s]) every ``period``."""
@@ -125,8 +155,8 @@ class ReplayHook:
 
         sec, nsec = divmod(stamp_ns, 1_000_000_000)
         hdr = conv.header(Time(sec=int(sec), nanosec=int(nsec)), conv.FRAME_ID)
-        self.logger.log(FATIGUE_TOPIC, fatigue_cloud(self.fatigue, self.viv.damage_rate(), hdr),
-                        stamp_ns)
+        # a draft: the bytes of fatigue_cloud()'s message, without building it
+        self.logger.log(FATIGUE_TOPIC, conv.cloud_draft(self.columns(), hdr), stamp_ns)
 
     def close(self) -> None:
         """Count the partial block and save the state."""

@@ -389,7 +389,19 @@ class VivMonitor:
         return None if s is None else s.damage_rate
 
     def status(self, current: NDArray) -> tuple[int, str, list[tuple[str, str]]]:
-        """(level, message, key/values) of ``drillriser: viv``."""
+        """(level, message, key/values) of ``drillriser: viv`` (rebuilt only when the
+        screening changed: a new current gives a new screening)."""
+        s = None if self.error else self.update(current)
+        key = (s, self.modes, self.error)
+        cached = getattr(self, "_status_cache", None)
+        if s is not None and cached is not None and all(
+                a is b for a, b in zip(cached[0], key, strict=True)):
+            return cached[1]
+        out = self._status(current)
+        self._status_cache = (key, out)
+        return out
+
+    def _status(self, current: NDArray) -> tuple[int, str, list[tuple[str, str]]]:
         if self.error:
             return WARN, f"modal analysis failed, no VIV screening: {self.error}", []
         s = self.update(current)

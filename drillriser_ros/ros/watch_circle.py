@@ -117,6 +117,11 @@ class WatchCircleManager:
         self.closed = False
         #: Put the circle's wall-clock compute time in the status (off for replay).
         self.report_compute_time = True
+        # (inputs, (live circle, position, heading index)) of the last evaluation, and
+        # (advice, make, status) of the last tension status: both are asked for at every
+        # publication while their inputs change at 1 Hz at most
+        self._eval_cache: tuple | None = None
+        self._tension_cache: tuple | None = None
 
     @staticmethod
     def _spawn_pool() -> ProcessPoolExecutor:
@@ -278,28 +283,59 @@ class WatchCircleManager:
     # ------------------------------------------------------------------ diagnostics
     def position(self) -> drift.CirclePosition | None:
         """Where the vessel is relative to the live circle (None before the first one)."""
-        circle = self.live_circle()
-        if circle is None:
+        ev = self._evaluate()
+        return None if ev is None else ev[1]
+
+    def _evaluate(self) -> tuple[op.WatchCircle, drift.CirclePosition, int] | None:
+        """(live circle, position, index of the nearest heading), recomputed only when the
+        circle, the offset or the drift speed changed (None before the first circle)."""
+        if self.circle is None:
             return None
-        return drift.circle_position(circle, self.offset, self.drift.speed)
+        speed = self.drift.speed
+        key = (float(self.offset[0]), float(self.offset[1]), speed,
+               self.settings.drift_speed_floor)
+        cached = self._eval_cache
+        if cached is not None and cached[0] is self.circle and cached[1] == key:
+            return cached[2]
+        circle = self.live_circle()
+        assert circle is not None
+        pos = drift.circle_position(circle, self.offset, speed)
+        k = int(np.argmin([angle_difference(math.degrees(h), math.degrees(pos.heading))
+                           for h in circle.headings]))
+        self._eval_cache = (self.circle, key, (circle, pos, k))
+        return circle, pos, k
 
     def statuses(self, make: Callable[[str, int, str, list], Status], now: float
                  ) -> list[Status]:
         """``watch_circle`` and ``tension_advice`` statuses; ``make(check, level, message,
         values)`` builds a Status (e.g. :meth:`Updater.status`)."""
-        return [self._circle_status(make, now), self._tension_status(make)]
+        return [self.circle_status(make, now, self.circle_level()),
+                self.tension_status(make)]
 
-    def _circle_status(self, make: Callable, now: float) -> Status:
-        circle = self.live_circle()
-        pos = self.position()
-        if circle is None or pos is None:
+    def circle_level(self) -> int:
+        """The ``watch_circle`` level now. It advances the alarm hysteresis: call it once
+        per publication, then :meth:`circle_status` with its value for the text."""
+        ev = self._evaluate()
+        if ev is None:
+            return WARN if self.error else OK
+        pos = ev[1]
+        level = level_from_utilisation(pos.yellow_fraction, self._level,
+                                       self.limits.warn_fraction,
+                                       self.limits.hysteresis_fraction)
+        self._level = level
+        return ERROR if pos.to_red <= 0.0 else level
+
+    def circle_status(self, make: Callable, now: float, level: int) -> Status:
+        """The ``watch_circle`` status at ``level`` (from :meth:`circle_level`), with its
+        message and key/values; ``now`` node time [s] (for the circle's age)."""
+        ev = self._evaluate()
+        if ev is None:
             if self.error:
                 return make(CIRCLE_CHECK, WARN, f"watch circle unavailable: {self.error}",
                             [("error", self.error)])
             return make(CIRCLE_CHECK, OK, "computing the first watch circle",
                         [("offset_m", fmt(float(np.hypot(*self.offset))))])
-        k = int(np.argmin([angle_difference(math.degrees(h), math.degrees(pos.heading))
-                           for h in circle.headings]))
+        circle, pos, k = ev
         kv = [("offset_heading_deg", fmt(math.degrees(pos.heading))),
               ("offset_m", fmt(pos.offset)),
               ("yellow_radius_m", fmt(pos.yellow)), ("red_radius_m", fmt(pos.red)),
@@ -320,10 +356,6 @@ class WatchCircleManager:
         if self.error:
             kv.append(("last_error", self.error))
         where = (f"offset {pos.offset:.1f} m at {math.degrees(pos.heading):.0f} deg")
-        level = level_from_utilisation(pos.yellow_fraction, self._level,
-                                       self.limits.warn_fraction,
-                                       self.limits.hysteresis_fraction)
-        self._level = level
         if pos.to_red <= 0.0:
             return make(CIRCLE_CHECK, ERROR, f"{DISCONNECT}: {where} is beyond the red circle "
                         f"({pos.red:.1f} m)", kv)
@@ -336,7 +368,16 @@ class WatchCircleManager:
         return make(CIRCLE_CHECK, level, ("approaching the yellow circle: " if level == WARN
                                           else "") + text, kv)
 
-    def _tension_status(self, make: Callable) -> Status:
+    def tension_status(self, make: Callable) -> Status:
+        """The ``tension_advice`` status (rebuilt only when the advice changed)."""
+        cached = self._tension_cache
+        if cached is not None and cached[0] is self.advice and cached[1] == make:
+            return cached[2]
+        st = self._tension_status_of(make)
+        self._tension_cache = (self.advice, make, st)
+        return st
+
+    def _tension_status_of(self, make: Callable) -> Status:
         a = self.advice
         if a is None:
             return make(TENSION_CHECK, OK, "computing the tension advice", [])
@@ -516,6 +557,7 @@ class ReplayWatchCircle:
                                           offset_threshold=threshold)
         self.manager.report_compute_time = False
         self._next = -math.inf
+        self._level_now = OK
         self.operating = {"riser_top_tension_ratio": case.riser.top_tension_ratio,
                           "drillstring_top_tension_ratio": case.drillstring.top_tension_ratio,
                           "weight_on_bit": case.drillstring.weight_on_bit}
@@ -546,3 +588,20 @@ class ReplayWatchCircle:
     def statuses(self, make: Callable, now: float) -> list[Status]:
         """The two statuses (none when disabled)."""
         return self.manager.statuses(make, now) if self.enabled else []
+
+    def levels(self, make: Callable, now: float) -> list[Status]:
+        """The two statuses with their levels only (no ``watch_circle`` text): what decides
+        whether ``/diagnostics`` is due at every publication. Advances the hysteresis, like
+        :meth:`statuses`; :meth:`details` then gives the full statuses of the same state."""
+        if not self.enabled:
+            return []
+        m = self.manager
+        self._level_now = m.circle_level()
+        return [make(CIRCLE_CHECK, self._level_now, ""), m.tension_status(make)]
+
+    def details(self, make: Callable, now: float) -> list[Status]:
+        """The full statuses of the last :meth:`levels` (when ``/diagnostics`` is due)."""
+        if not self.enabled:
+            return []
+        m = self.manager
+        return [m.circle_status(make, now, self._level_now), m.tension_status(make)]

@@ -201,3 +201,32 @@ def test_compiled_rainflow_equals_fatpack_series_by_series() -> None:
             want_r = np.abs(cyc[:, 1] - cyc[:, 0]) if cyc.size else np.zeros(0)
         np.testing.assert_array_equal(r[r_off[i]:r_off[i + 1]], want_r)
         np.testing.assert_array_equal(s[s_off[i]:s_off[i + 1]], want_s)
+
+
+def test_vectorised_block_count_equals_counting_series_by_series(small) -> None:
+    """count_block places and counts every hot spot's series with index arrays; the damage,
+    residues and cycles are those of counting each series on its own with the same kernel
+    and summing with :meth:`HotSpots.damage` (bit for bit: same elements, same order)."""
+    case, twin = small
+    spots = hot_spots(case, twin.structure)
+    rng = np.random.default_rng(11)
+    counter = DamageCounter(spots)
+    for _ in range(3):  # residues carried from block to block
+        block = np.cumsum(rng.normal(size=(60, spots.count)), axis=0) * 1e6
+        block[:, 1] = 5e6  # a constant series: no turning points
+        damage, residue, cycles = counter.count_block(block)
+        ranges, counts, res_ref = [], [], []
+        for i in range(spots.count):
+            series = np.concatenate([counter.residue[i], block[:, i]])
+            n = series.size
+            r, r_off = np.empty(n), np.zeros(2, np.int64)
+            res, res_off = np.empty(n), np.zeros(2, np.int64)
+            rainflow_kernel(series, np.array([0, n], np.int64), r, r_off, res, res_off,
+                            np.empty(n))
+            ranges.append(r[:r_off[1]])
+            counts.append(np.ones(r_off[1]))
+            res_ref.append(res[:res_off[1]])
+        assert np.array_equal(damage, spots.damage(ranges, counts))
+        assert all(np.array_equal(a, b) for a, b in zip(residue, res_ref, strict=True))
+        assert cycles == sum(c.size for c in counts)
+        counter.commit((damage, residue, cycles), 6.0)
