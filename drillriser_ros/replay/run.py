@@ -18,16 +18,10 @@ from pathlib import Path
 from typing import Any
 
 from ..interface import (
-    DIAG_TOPIC,
-    DS_CLOUD_TOPIC,
     INPUTS,
-    JOINT_TOPIC,
-    MARKER_TOPIC,
-    RISER_CLOUD_TOPIC,
     input_name,
 )
 from ..io.mcap import read as mcap_read
-from ..io.mcap.drafts import Frozen
 from ..model.config import Case
 from .recording import Recording
 
@@ -112,57 +106,6 @@ class ReplayResult:
                 f"{share(self.post_time)}, output path {share(self.output_time)}")
 
 
-class _Outputs:
-    """The node's outputs for one snapshot, written to the replay's logger.
-
-    Messages are :class:`~drillriser_ros.io.mcap.drafts.Draft` objects built from the
-    snapshot's arrays and encoded straight to CDR (no rclpy objects per point); the bytes are
-    those of the node's rclpy messages.
-    """
-
-    def __init__(self, logger: Any, case: Case, settings: ReplaySettings, params: dict,
-                 hardware_id: str, node_name: str) -> None:
-        from ..ros import conversions as conv
-        from ..ros import params as prm
-        from ..ros.diagnostics import Updater
-
-        self.conv = conv
-        self.logger = logger
-        self.case = case
-        self.settings = settings
-        self.limits = prm.limits_from(params)
-        self.allowable = self.limits.von_mises_fraction * case.riser.yield_strength
-        self.updater = Updater(node_name, hardware_id, float(params["diagnostics_period"]))
-        self.node_name = node_name
-        self.hardware_id = hardware_id
-
-    def publish(self, snap: Any, stamp_ns: int, levels: list,
-                statuses: Callable[[], list], now: float) -> None:
-        """Write one publication; ``levels`` (name and level of every status) decide whether
-        ``/diagnostics`` is due, and only then are the full ``statuses()`` built."""
-        conv = self.conv
-        sec, nsec = divmod(stamp_ns, 1_000_000_000)
-        from builtin_interfaces.msg import Time
-
-        # one header for every message of this publication, encoded once
-        hdr = Frozen(conv.header(Time(sec=int(sec), nanosec=int(nsec)), conv.FRAME_ID))
-        def log(topic: str, msg: Any, stamp: int) -> None:  # publish time = header stamp
-            self.logger.log(topic, msg, stamp, publish_time=stamp)
-
-        log(JOINT_TOPIC, conv.joint_state_draft(snap, hdr), stamp_ns)
-        log(RISER_CLOUD_TOPIC, conv.riser_cloud_draft(snap, hdr, self.allowable), stamp_ns)
-        if snap.drillstring is not None:
-            log(DS_CLOUD_TOPIC, conv.drillstring_cloud_draft(snap, hdr, self.allowable),
-                stamp_ns)
-        if self.settings.markers:
-            log(MARKER_TOPIC, conv.markers_draft(snap, hdr, self.settings.marker_exaggeration,
-                                                 self.allowable), stamp_ns)
-        if self.updater.due(now, levels):
-            full = statuses()
-            log(DIAG_TOPIC, conv.diagnostic_array_draft(full, hdr), stamp_ns)
-            self.updater.mark_published(now, full)
-
-
 def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings | None = None,
            progress: Callable[[int, int], None] | None = None,
            sleep: Callable[[float], None] = time.sleep) -> ReplayResult:
@@ -219,6 +162,7 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
 
     from ..model.limits import SafetyMonitor
     from .engine import EngineJob, input_applier, local_engine, process_engine
+    from .outputs import Outputs
 
     clock = time.thread_time  # CPU time of this thread: the parts add up on a loaded machine
     wall0 = time.perf_counter()
@@ -248,7 +192,7 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
     else:
         steps = local_engine(twin, dt, total, clock, times)
     monitor = SafetyMonitor(case, prm.limits_from(params), twin.structure.tributary)
-    outputs = _Outputs(logger, case, settings, params, hardware_id, node_name)
+    outputs = Outputs(logger, case, settings, params, hardware_id, node_name)
     updater = outputs.updater
     from ..ros.fatigue_hooks import ReplayHook  # issue 13: fatigue and VIV monitoring
     from ..ros.watch_circle import ReplayWatchCircle  # issue 12: the watch circle, in process

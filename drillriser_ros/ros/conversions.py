@@ -26,7 +26,7 @@ from sensor_msgs.msg import JointState, PointCloud2, PointField
 from std_msgs.msg import ColorRGBA, Float64MultiArray, Header, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
 
-from ..io.mcap.drafts import Draft, Frozen, PackedStructs, Rows
+from ..io.mcap.drafts import Draft, Frozen, Mark, PackedStructs, Rows
 from ..model.postpro import PipeResponse, Snapshot
 from .diagnostics import Status
 
@@ -55,9 +55,9 @@ def header(stamp: TimeMsg | None = None, frame_id: str = FRAME_ID) -> Header:
 
 
 # ---------------------------------------------------------------- JointState
-def joint_state_draft(snap: Snapshot, hdr: Header) -> Draft:
-    """``riser/joint_states`` as a :class:`~drillriser_ros.io.mcap.drafts.Draft` (see
-    :func:`joint_state`)."""
+def joint_state_fields(snap: Snapshot) -> dict[str, list[float]]:
+    """The fields of ``riser/joint_states`` that change: ``position`` [rad] and ``effort``
+    [N m] in :data:`JOINT_NAMES` order (see :func:`joint_state`)."""
     pos = []
     eff = []
     for angle, comps, k in ((snap.upper_joint_angle, snap.upper_joint, snap.upper_joint_stiffness),
@@ -65,8 +65,17 @@ def joint_state_draft(snap: Snapshot, hdr: Header) -> Draft:
         ax, ay = math.atan(float(comps[0])), math.atan(float(comps[1]))
         pos += [angle, ax, ay]
         eff += [k * angle, k * ax, k * ay]
-    return Draft(JointState, header=hdr, name=_JOINT_NAMES,
-                 position=[float(v) for v in pos], effort=[float(v) for v in eff])
+    return {"position": [float(v) for v in pos], "effort": [float(v) for v in eff]}
+
+
+def joint_state_draft(snap: Snapshot, hdr: Header, marked: bool = False) -> Draft:
+    """``riser/joint_states`` as a :class:`~drillriser_ros.io.mcap.drafts.Draft` (see
+    :func:`joint_state`); ``marked``: the header and the values as
+    :class:`~drillriser_ros.io.mcap.drafts.Mark` fields (for a template)."""
+    fields: dict = {"header": hdr, **joint_state_fields(snap)}
+    if marked:
+        fields = {k: Mark(k, v) for k, v in fields.items()}
+    return Draft(JointState, name=_JOINT_NAMES, **fields)
 
 
 def joint_state(snap: Snapshot, hdr: Header) -> JointState:
@@ -92,10 +101,9 @@ def _point_fields(names: tuple[str, ...]) -> Frozen:
                         for i, name in enumerate(names)))
 
 
-def cloud_draft(columns: Mapping[str, np.ndarray], hdr: Header) -> Draft:
-    """An unorganised PointCloud2 (height 1) of FLOAT32 fields, one per column, in order, as a
-    :class:`~drillriser_ros.io.mcap.drafts.Draft`: the data is one ``[n, fields]`` float32
-    array (little endian, point after point), never built point by point."""
+def cloud_data(columns: Mapping[str, np.ndarray]) -> tuple[int, bytes]:
+    """(points, data) of the PointCloud2 of ``columns`` (:func:`cloud_draft`): one
+    ``[n, fields]`` float32 table, little endian, point after point."""
     names = tuple(columns)
     n = len(next(iter(columns.values()))) if columns else 0
     table = np.empty((n, len(names)), dtype="<f4")
@@ -104,9 +112,22 @@ def cloud_draft(columns: Mapping[str, np.ndarray], hdr: Header) -> Draft:
         if col.shape != (n,):
             raise ValueError(f"column {name!r} has shape {col.shape}, expected ({n},)")
         table[:, i] = col
+    return n, table.tobytes()
+
+
+def cloud_draft(columns: Mapping[str, np.ndarray], hdr: Header, marked: bool = False
+                ) -> Draft:
+    """An unorganised PointCloud2 (height 1) of FLOAT32 fields, one per column, in order, as a
+    :class:`~drillriser_ros.io.mcap.drafts.Draft`: the data is one ``[n, fields]`` float32
+    array (little endian, point after point), never built point by point. ``marked``: the
+    header and the data as :class:`~drillriser_ros.io.mcap.drafts.Mark` fields."""
+    names = tuple(columns)
+    n, data = cloud_data(columns)
     step = 4 * len(names)
-    return Draft(PointCloud2, header=hdr, height=1, width=n, fields=_point_fields(names),
-                 is_bigendian=False, point_step=step, row_step=step * n, data=table.tobytes(),
+    h: object = Mark("header", hdr) if marked else hdr
+    d: object = Mark("data", data) if marked else data
+    return Draft(PointCloud2, header=h, height=1, width=n, fields=_point_fields(names),
+                 is_bigendian=False, point_step=step, row_step=step * n, data=d,
                  is_dense=True)
 
 
@@ -199,38 +220,61 @@ def _marker(hdr: Header, ns: str, mid: int, kind: int, **fields: object) -> Draf
                  action=fields.pop("action", Marker.ADD), **fields)
 
 
-def markers_draft(snap: Snapshot, hdr: Header, exaggeration: float, allowable_stress: float,
-                  ) -> Draft:
-    """``riser/markers`` as a :class:`~drillriser_ros.io.mcap.drafts.Draft` whose points and
-    colours are arrays (:class:`~drillriser_ros.io.mcap.drafts.PackedStructs`); see
-    :func:`markers`."""
+def markers_values(snap: Snapshot, exaggeration: float, allowable_stress: float
+                   ) -> tuple[tuple, dict[str, object]]:
+    """The parts of ``riser/markers`` that change (see :func:`markers`) and a key of what
+    else the message depends on (its layout and constants): ``(key, values)``."""
     depth = float(snap.z[-1] - snap.z[0]) or 1.0
-    width = depth / 400.0
     rx, ry = exaggeration * snap.riser.position[:, 0], exaggeration * snap.riser.position[:, 1]
     rgba = np.ones((snap.z.size, 4))
     rgba[:, :3] = utilisation_colors(snap.riser.von_mises / allowable_stress)
-    riser = _marker(hdr, "riser", 0, Marker.LINE_STRIP, scale=_vector(width),
-                    points=_points(rx, ry, snap.z), colors=PackedStructs(ColorRGBA, rgba),
-                    color=_color(0.2, 0.8, 0.2))
-    ds_fields: dict[str, object] = {"scale": _vector(width / 3.0),
-                                    "color": _color(0.3, 0.5, 1.0)}
-    if snap.drillstring is not None:
-        ds_fields["points"] = _points(exaggeration * snap.drillstring.position[:, 0],
-                                      exaggeration * snap.drillstring.position[:, 1], snap.z)
-    else:
-        ds_fields["action"] = Marker.DELETE
-    ds = _marker(hdr, "drillstring", 1, Marker.LINE_STRIP, **ds_fields)
+    values: dict[str, object] = {"riser_points": _points(rx, ry, snap.z),
+                                 "riser_colors": PackedStructs(ColorRGBA, rgba)}
+    ds = snap.drillstring
+    if ds is not None:
+        values["drillstring_points"] = _points(exaggeration * ds.position[:, 0],
+                                               exaggeration * ds.position[:, 1], snap.z)
     touching = snap.contact_force > 0
-    contact_fields: dict[str, object] = {"scale": _vector(2.5 * width, 2.5 * width,
-                                                          2.5 * width),
-                                         "color": _color(1.0, 0.5, 0.0)}
-    if np.any(touching):
-        contact_fields["points"] = _points(rx[touching], ry[touching], snap.z[touching])
-    contact = _marker(hdr, "contact", 2, Marker.SPHERE_LIST, **contact_fields)
+    n_touching = int(np.count_nonzero(touching))
+    if n_touching:
+        values["contact_points"] = _points(rx[touching], ry[touching], snap.z[touching])
     position = Draft(Point, x=float(exaggeration * snap.vessel_offset[0]),
                      y=float(exaggeration * snap.vessel_offset[1]),
                      z=float(snap.z[-1] + 0.01 * depth))
-    vessel = _marker(hdr, "vessel", 3, Marker.CUBE, pose=Draft(Pose, position=position),
+    values["vessel_pose"] = Draft(Pose, position=position)
+    key = (depth, snap.z.size, ds is not None, n_touching)
+    return key, values
+
+
+def markers_draft(snap: Snapshot, hdr: Header, exaggeration: float, allowable_stress: float,
+                  marked: bool = False) -> Draft:
+    """``riser/markers`` as a :class:`~drillriser_ros.io.mcap.drafts.Draft` whose points and
+    colours are arrays (:class:`~drillriser_ros.io.mcap.drafts.PackedStructs`); see
+    :func:`markers`. ``marked``: the header and :func:`markers_values` as
+    :class:`~drillriser_ros.io.mcap.drafts.Mark` fields (for a template)."""
+    (depth, *_), values = markers_values(snap, exaggeration, allowable_stress)
+    values["header"] = hdr
+    if marked:
+        values = {k: Mark(k, v) for k, v in values.items()}
+    hdr_ = values["header"]
+    width = depth / 400.0
+    riser = _marker(hdr_, "riser", 0, Marker.LINE_STRIP, scale=_vector(width),
+                    points=values["riser_points"], colors=values["riser_colors"],
+                    color=_color(0.2, 0.8, 0.2))
+    ds_fields: dict[str, object] = {"scale": _vector(width / 3.0),
+                                    "color": _color(0.3, 0.5, 1.0)}
+    if "drillstring_points" in values:
+        ds_fields["points"] = values["drillstring_points"]
+    else:
+        ds_fields["action"] = Marker.DELETE
+    ds = _marker(hdr_, "drillstring", 1, Marker.LINE_STRIP, **ds_fields)
+    contact_fields: dict[str, object] = {"scale": _vector(2.5 * width, 2.5 * width,
+                                                          2.5 * width),
+                                         "color": _color(1.0, 0.5, 0.0)}
+    if "contact_points" in values:
+        contact_fields["points"] = values["contact_points"]
+    contact = _marker(hdr_, "contact", 2, Marker.SPHERE_LIST, **contact_fields)
+    vessel = _marker(hdr_, "vessel", 3, Marker.CUBE, pose=values["vessel_pose"],
                      scale=_vector(0.08 * depth, 0.03 * depth, 0.02 * depth),
                      color=_color(0.7, 0.7, 0.7, 0.8))
     return Draft(MarkerArray, markers=[riser, ds, contact, vessel])

@@ -196,3 +196,76 @@ def test_watch_circle_draft_encodes_like_the_rclpy_message(trail):
     msg = watch_circle_markers(Circle, (3.0, 4.0), points, HDR, 2000.0)
     assert encode(draft) == encode(msg) == cdr_encoder(schemas.type_name_of(msg))(msg)
     assert draft.to_msg() == msg
+
+
+def test_a_template_renders_the_bytes_of_encoding_the_whole_message():
+    """Marked fields replaced in place give the bytes of the message with the new values; a
+    value of another encoded size is refused (the caller makes a new template)."""
+    from sensor_msgs.msg import JointState
+
+    from drillriser_ros.io.mcap.cdr import LayoutChanged, Template
+    from drillriser_ros.io.mcap.drafts import Mark
+
+    def draft(hdr, pos, marked):
+        m = (lambda k, v: Mark(k, v)) if marked else (lambda k, v: v)
+        return Draft(JointState, header=m("header", hdr), name=["a", "bb", "ccc"],
+                     position=m("position", pos), effort=[1.0, 2.0, 3.0])
+
+    t = Template(draft(HDR, [0.0, 0.0, 0.0], True))
+    assert t.names == {"header", "position"}
+    assert t.base == encode(draft(HDR, [0.0, 0.0, 0.0], False))
+    hdr = conv.header(Time(sec=7, nanosec=999_999_999), "well")
+    pos = [0.1, -2.5e-3, 3.0]
+    assert t.render({"header": hdr, "position": pos}) == encode(draft(hdr, pos, False).to_msg())
+    with pytest.raises(LayoutChanged, match="position"):
+        t.render({"header": hdr, "position": [1.0]})
+    with pytest.raises(LayoutChanged, match="header"):
+        t.render({"header": conv.header(Time(sec=7), "other"), "position": pos})
+
+
+def test_replay_outputs_from_templates_are_the_bytes_of_the_messages():
+    """The replay's publications (templates per layout: contact points come and go, the
+    drillstring too) are byte for byte the rclpy messages of the node's conversions."""
+    import dataclasses
+
+    from drillriser_ros.interface import (
+        DS_CLOUD_TOPIC,
+        JOINT_TOPIC,
+        MARKER_TOPIC,
+        RISER_CLOUD_TOPIC,
+    )
+    from drillriser_ros.model.config import Case
+    from drillriser_ros.replay import ReplaySettings
+    from drillriser_ros.replay.outputs import Outputs
+    from drillriser_ros.ros import params as prm
+
+    class Logger:
+        def __init__(self):
+            self.data = {}
+
+        def log(self, topic, data, stamp, publish_time=None):
+            self.data[topic] = data
+
+    logger = Logger()
+    out = Outputs(logger, Case(), ReplaySettings(), prm.defaults(), "riser", "drillriser")
+    out.allowable = ALLOWABLE
+    labels = ["full", "full", "no_contact", "full", "no_ds", "no_contact", "full"]
+    for i, label in enumerate(labels):
+        snap = _snapshot(**CASES[label])
+        scale = 1.0 + 0.1 * i  # new values in the same layout
+        snap = dataclasses.replace(
+            snap, vessel_offset=scale * snap.vessel_offset,
+            riser=dataclasses.replace(snap.riser, position=scale * snap.riser.position,
+                                      von_mises=scale * snap.riser.von_mises))
+        stamp = 1_700_000_000_000_000_000 + 100_000_000 * i
+        out.publish(snap, stamp, [], list, 0.1 * i)
+        sec, nsec = divmod(stamp, 1_000_000_000)
+        hdr = conv.header(Time(sec=sec, nanosec=nsec), "well")
+        want = {JOINT_TOPIC: conv.joint_state(snap, hdr),
+                RISER_CLOUD_TOPIC: conv.riser_cloud(snap, hdr, ALLOWABLE),
+                MARKER_TOPIC: conv.markers(snap, hdr, 10.0, ALLOWABLE)}
+        if snap.drillstring is not None:
+            want[DS_CLOUD_TOPIC] = conv.drillstring_cloud(snap, hdr, ALLOWABLE)
+        for topic, msg in want.items():
+            assert logger.data.pop(topic) == encode(msg), (i, topic)
+    assert out.templates.made == 4 + 1 + 1  # full: 4 topics; no contact, no drillstring: markers

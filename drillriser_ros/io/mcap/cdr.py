@@ -31,7 +31,7 @@ from itertools import chain
 from typing import Any
 
 from . import schemas
-from .drafts import Draft, Frozen, PackedStructs, Rows, default_message, message_class
+from .drafts import Draft, Frozen, Mark, PackedStructs, Rows, default_message, message_class
 
 #: Encapsulation header of little-endian plain CDR.
 HEADER = b"\x00\x01\x00\x00"
@@ -349,6 +349,11 @@ def class_encoder(cls: type) -> Encoder:
                 v = given[name]
                 if type(v) is Frozen:
                     buf += v.encoded(f, (len(buf) - 4) % 8, HEADER)
+                elif type(v) is Mark:
+                    start = len(buf)
+                    f(buf, v.value)
+                    if _spans is not None:
+                        _spans.append((v.name, start, len(buf), f))
                 else:
                     f(buf, v)
             return
@@ -362,6 +367,74 @@ def encode(msg: Any) -> bytes:
     buf = bytearray(HEADER)
     class_encoder(message_class(msg))(buf, msg)
     return bytes(buf)
+
+
+# where the Mark fields of the draft being encoded by Template went (None: not recording)
+_spans: list[tuple[str, int, int, Encoder]] | None = None
+
+
+class LayoutChanged(ValueError):
+    """A value given to :meth:`Template.render` encodes to a different size than the one
+    the template was made with: the caller needs a new template."""
+
+
+class Template:
+    """The CDR bytes of a draft whose :class:`~.drafts.Mark` fields change from message to
+    message with their sizes kept (stamps, arrays of a fixed length).
+
+    The draft is encoded once, recording the byte range of every marked field;
+    :meth:`render` copies those bytes and encodes each marked field's new value into its
+    range. Each value is encoded at the same offset as before (mod 8, which fixes its
+    padding), so the bytes are those of encoding the whole message with the new values —
+    provided the unmarked fields are the template's: the caller keys its templates on them.
+
+        t = Template(Draft(JointState, header=Mark("header", hdr), name=names,
+                           position=Mark("position", pos)))
+        t.render({"header": hdr2, "position": pos2}) == encode(<the same draft with hdr2, pos2>)
+    """
+
+    def __init__(self, msg: Any) -> None:
+        global _spans
+        outer, _spans = _spans, []
+        try:
+            #: The bytes of the message the template was made from.
+            self.base = encode(msg)
+            spans = _spans
+        finally:
+            _spans = outer
+        self.spans = tuple(spans)
+        #: The names of the marked fields (a name may mark several fields).
+        self.names = frozenset(name for name, *_ in spans)
+        # the unmarked bytes before each marked field, and after the last
+        ends = [4] + [end for _, _, end, _ in spans]
+        self._gaps = [self.base[a:start] for a, (_, start, _, _) in zip(ends, spans,
+                                                                         strict=False)]
+        self._tail = self.base[ends[-1]:]
+
+    def render(self, values: dict[str, Any]) -> bytes:
+        """The message's bytes with each marked field set to ``values[name]``.
+
+        Raises
+        ------
+        LayoutChanged
+            If a value's encoding has another size than the template's.
+        """
+        parts = [HEADER]
+        done: dict[tuple[str, int], bytes] = {}
+        for gap, (name, start, end, f) in zip(self._gaps, self.spans, strict=True):
+            k = (start - 4) % 8
+            seg = done.get((name, k))
+            if seg is None:
+                scratch = bytearray(HEADER) + bytes(k)
+                f(scratch, values[name])
+                seg = done[(name, k)] = bytes(scratch[4 + k:])
+            if len(seg) != end - start:
+                raise LayoutChanged(f"{name}: {len(seg)} bytes where the template has "
+                                    f"{end - start}")
+            parts.append(gap)
+            parts.append(seg)
+        parts.append(self._tail)
+        return b"".join(parts)
 
 
 # ------------------------------------------------------------------ the general path

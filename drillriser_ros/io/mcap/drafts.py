@@ -218,14 +218,40 @@ class Frozen:
         return f"Frozen({self.value!r})"
 
 
+class Mark:
+    """A field value that changes from message to message while its encoded size does not
+    (a header stamp, a fixed number of points): :class:`~.cdr.Template` records where its
+    bytes lie so later messages of the same layout are written by replacing them in place.
+    Otherwise it encodes as ``value``."""
+
+    __slots__ = ("name", "value")
+
+    def __init__(self, name: str, value: Any) -> None:
+        self.name = name
+        self.value = value
+
+    def __getattr__(self, name: str) -> Any:  # reads pass through (``header.stamp``)
+        return getattr(self.value, name)
+
+    def __len__(self) -> int:
+        return len(self.value)
+
+    def __iter__(self) -> Iterator[Any]:
+        return iter(self.value)
+
+    def __repr__(self) -> str:
+        return f"Mark({self.name!r}, {self.value!r})"
+
+
 def _materialise(value: Any) -> Any:
-    if isinstance(value, Frozen):
+    if isinstance(value, (Frozen, Mark)):
         return _materialise(value.value)
     if isinstance(value, Draft):
         return value.to_msg()
     if isinstance(value, (PackedStructs, Rows)):
         return list(value)
     if isinstance(value, (list, tuple)) and value and isinstance(value[0], (Draft, Frozen,
+                                                                            Mark,
                                                                             PackedStructs,
                                                                             Rows)):
         return [_materialise(v) for v in value]
