@@ -208,16 +208,26 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
         w = st.drillstring_tension.weight
         ei = st.drillstring.bending_stiffness
 
+    light_statuses: dict[tuple[str, int], Any] = {}
+
+    def light_status(check: str, level: int) -> Any:
+        """A status with its name and level only (what decides whether /diagnostics is
+        due), shared between publications."""
+        st = light_statuses.get((check, level))
+        if st is None:
+            st = light_statuses[(check, level)] = updater.status(check, level, "")
+        return st
+
     def levels(snap: Any, now: float) -> tuple[list, Callable[[], list]]:
         """Evaluate the checks (every publication: the alarm hysteresis depends on it);
         return each status's name and level, and a function building the full statuses
         (key/values as text) for when /diagnostics is due."""
         results = monitor.evaluate(snap, twin.riser_top_tension, w, ei)
-        level, message, kv = inputs.status(now)
+        level = inputs.level(now)
         failed = last_failure
         solver = ERROR if failed else OK
-        light = [updater.status(r.name, r.level, "") for r in results]
-        light += [updater.status("inputs", level, ""), updater.status("solver", solver, "")]
+        light = [light_status(r.name, r.level) for r in results]
+        light += [light_status("inputs", level), light_status("solver", solver)]
         # issue 13 (fatigue, viv: cached, full) and issue 12 (watch_circle, tension_advice:
         # levels only here, the text when /diagnostics is due)
         extra = fatigue.statuses(updater)
@@ -226,7 +236,7 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
 
         def full() -> list:
             out = [check_status(r, node_name, hardware_id) for r in results]
-            out.append(updater.status("inputs", level, message, kv))
+            out.append(updater.status("inputs", *inputs.status(now)))
             skv = [("model_time_s", fmt(model_t)), ("steps", str(n_steps)),
                    ("time_step_s", fmt(dt)), ("failures", str(failures)),
                    ("replay_of", rec.path.name),

@@ -438,6 +438,20 @@ class InputSet:
                 slot.pending = False
         return out
 
+    def level(self, now: float) -> int:
+        """The level of :meth:`status` alone (0 OK / 1 WARN / 3 STALE), without its text."""
+        recent = never = False
+        for n, s in self.slots.items():
+            if s.stale(now):
+                return 3
+            if s.received is None and n not in OPTIONAL:
+                if self.started is not None and now - self.started > s.timeout:
+                    return 3
+                never = True
+            if s.last_reject is not None and now - s.last_reject <= self.reject_hold:
+                recent = True
+        return 1 if recent or never else 0
+
     def status(self, now: float) -> tuple[int, str, list[tuple[str, str]]]:
         """(level 0 OK / 1 WARN / 3 STALE, message, key-values) of the ``inputs`` check."""
         stale = [n for n, s in self.slots.items() if s.stale(now)]

@@ -162,3 +162,28 @@ def test_live_time_step_obeys_the_offline_minimum():
     assert prm.validate(p) is None
     p["inputs.frames"] = ["vessel_ref 1 2"]
     assert "NAME X_M Y_M YAW_DEG" in prm.validate(p)
+
+
+def test_the_level_alone_is_the_level_of_the_full_status(inputs):
+    """The replay asks for InputSet.level at every publication and the full status only
+    when /diagnostics is due: both give one level in every state (never received, fresh,
+    rejected recently, stale, never received past the timeout)."""
+    seen = set()
+
+    def check(now: float) -> None:
+        level = inputs.level(now)
+        assert level == inputs.status(now)[0], now
+        seen.add(level)
+
+    check(NOW)  # nothing received yet
+    inputs.started = NOW
+    check(NOW + 1.0)
+    for name, value in (("vessel_offset", (3.0, -1.0)), ("wave", (2.0, 9.0, 30.0)),
+                        ("current", (0.5, 0.1)), ("wind", (5.0, 1.0))):
+        assert inputs.offer(name, value, NOW + 1.0)
+    check(NOW + 1.5)
+    assert not inputs.offer("wave", (30.0, 1e-6, 0.0), NOW + 2.0)  # rejected
+    check(NOW + 2.1)
+    for dt in (5.0, 30.0, 120.0, 1e4):  # offsets go stale before the sea state
+        check(NOW + dt)
+    assert seen == {0, 1, 3}

@@ -237,15 +237,17 @@ def _sequence(inner: str) -> Encoder:
         def enc_strings(buf: bytearray, v: Any) -> None:
             _align(buf, 4)
             buf += count(len(v))
+            # the hot loop of diagnostics: every string starts 4-aligned (after the count,
+            # then after the padding of the one before), so the parts are joined once
+            parts = []
+            pad = b""
             for item in (v.rows if type(v) is Rows else v):
                 for text in (item if type(item) is tuple else strings(item)):
                     data = text.encode("utf-8") if isinstance(text, str) else bytes(text)
-                    pad = -(len(buf) - 4) % 4  # _string, inline: the hot loop of diagnostics
-                    if pad:
-                        buf += _ZEROS[:pad]
-                    buf += count(len(data) + 1)
-                    buf += data
-                    buf += b"\x00"
+                    n = len(data) + 1
+                    parts += (pad, count(n), data, b"\x00")
+                    pad = _ZEROS[:-n % 4]
+            buf += b"".join(parts)
         return enc_strings
     if flat is not None:
         code, size, getter = flat
