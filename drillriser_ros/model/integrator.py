@@ -348,14 +348,59 @@ def _refactor(F, cT, cT_rev, bw, band, tr, tr_rev, blk_mask, jd, jv, op, cv, piv
     return 2 * bw if band_lu(F, bw, piv) == 0 else 0
 
 
+#: Newton iterations of a step in which :func:`_contact_step_limit` applies (later ones take
+#: the full correction, so units taking turns cannot stall the iteration).
+STEP_LIMIT_ITERATIONS = 4
+
+
+@njit(cache=True, nogil=True)
+def _contact_step_limit(u, du, tr, cgap, sm) -> float:
+    """Largest fraction (at most 1) of the correction du that takes no contact unit across its
+    rounded switch in one go: a unit that would close from open (delta < G - s) to beyond
+    the middle of the rounding's lower half (delta* = G - s/2), or open from beyond it to
+    fully open, stops at delta*; from there the next correction may go on.
+
+    With the spring 18 times a node's inertia term at the substeps a rattle takes, Newton's
+    correction with the unit's status of the last iterate lands it metres deep or well clear,
+    and the next one back: the iteration flips the unit to and fro."""
+    lam = 1.0
+    if tr.shape[1] < 4 or sm <= 0.0:
+        return lam
+    for p in range(tr.shape[0]):
+        g = cgap[p]
+        dx = u[tr[p, 0]] - u[tr[p, 2]]
+        dy = u[tr[p, 1]] - u[tr[p, 3]]
+        ex = du[tr[p, 0]] - du[tr[p, 2]]
+        ey = du[tr[p, 1]] - du[tr[p, 3]]
+        d0 = math.sqrt(dx * dx + dy * dy)
+        x1 = dx + ex
+        y1 = dy + ey
+        d1 = math.sqrt(x1 * x1 + y1 * y1)
+        lo = g - sm
+        mid = g - 0.5 * sm
+        closing = d0 < lo and d1 > mid
+        opening = d0 > mid * (1.0 + 1e-9) and d1 < lo
+        if not (closing or opening):
+            continue
+        # |d + t e| = mid: the root on the way
+        qa = ex * ex + ey * ey
+        qb = 2.0 * (dx * ex + dy * ey)
+        qc = d0 * d0 - mid * mid
+        root = math.sqrt(max(qb * qb - 4.0 * qa * qc, 0.0))
+        t = (-qb + root) / (2.0 * qa) if closing else (-qb - root) / (2.0 * qa)
+        if 0.0 < t < lam:
+            lam = t
+    return lam
+
+
 @njit(cache=True, nogil=True)
 def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, free, presc,
                   blk_mask, u_star, v_star, g_n, pv, pa, has_pv, c_a, gdt, op, alpha, a0, a1, cv,
                   drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel,
                   flow_acc, tol, max_it, robust, refactor_ratio, refactor_on_contact_change,
-                  partial, F, piv, lu_state, lu_f, lu_active, u, v, a, g, r, du, tmp1, tmp2,
-                  u_try, u0, base, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv,
-                  out) -> int:
+                  limit_steps, partial, F, piv, lu_state, lu_f, lu_active, u, v, a, g, r, du,
+                  tmp1, tmp2, u_try, u0, base, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd,
+                  cjv, out) -> int:
     """Newton iteration of one HHT step on u (in: initial guess with prescribed values set;
     out: the solution). v, a, g get the velocity, acceleration and history g = C v + K u - f.
 
@@ -415,13 +460,12 @@ def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, fr
             continue
         need = robust or lu_state[0] == 0
         if not need:
-            if it == 0:
-                if refactor_on_contact_change:
-                    for p in range(ca.shape[0]):
-                        if ca[p] != lu_active[p]:
-                            need = True
-                            break
-            else:
+            if refactor_on_contact_change:
+                for p in range(ca.shape[0]):
+                    if ca[p] != lu_active[p]:
+                        need = True
+                        break
+            if it > 0 and not need:
                 need = res > refactor_ratio * prev
         if need:
             lu_state[1] += 1
@@ -458,7 +502,10 @@ def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, fr
                 du[i] *= lam
                 u[i] = u_try[i]
         else:
+            lam = _contact_step_limit(u, du, tr, cgap, sm) \
+                if limit_steps and it < STEP_LIMIT_ITERATIONS else 1.0
             for i in range(n):
+                du[i] *= lam
                 u[i] += du[i]
             fscale = _residual(u, v, a, g, r, tmp1, tmp2, u0, base, keff, False, u_star,
                                v_star, g_n, presc, pv, pa,
@@ -624,9 +671,12 @@ class HHTIntegrator:
         self.refactor_ratio = 0.1
         #: First pseudo-transient shift of the static fallback [1/s^2].
         self.ptc_sigma0 = 1.0
-        #: Refactor at the start of a step whenever the set of closed contact units changed.
-        self.refactor_on_contact_change = structure.pipes == 2 and model.contact is not None \
-            and model.contact.smoothing == 0.0
+        contact = structure.pipes == 2 and model.contact is not None
+        #: Refactorise whenever the set of closed contact units differs from the factors'.
+        self.refactor_on_contact_change = contact
+        #: Stop a correction where it would take a unit across its switch
+        #: (:func:`_contact_step_limit`), in the first iterations of a step.
+        self.limit_contact_steps = contact
         #: Refactorise only the trailing block behind the first contact unit that changed
         #: state (:func:`_refactor`); False: always the whole matrix (for tests and timing).
         self.partial_refactor = True
@@ -733,7 +783,8 @@ class HHTIntegrator:
             gamma / (beta * dt), self.model.drag_coef, self.model.inertia_coef, k, gp, cd, mu,
             v_eps, ss, sm, np.ascontiguousarray(fv, float), np.ascontiguousarray(fa, float),
             self.tolerance, self.max_iterations, robust, self.refactor_ratio,
-            self.refactor_on_contact_change, self.partial_refactor, F, piv, lu_state, lu_f,
+            self.refactor_on_contact_change, self.limit_contact_steps, self.partial_refactor, F,
+            piv, lu_state, lu_f,
             lu_active, u, v, a, g, vec["r"], vec["du"], vec["tmp1"], vec["tmp2"], vec["u_try"],
             vec["u0"], vec["base"], w.f, w.jd, w.jv, w.load, w.rel_d, w.rel_v, w.c_force,
             w.c_normal, w.c_active, w.c_jd, w.c_jv, self._out)
