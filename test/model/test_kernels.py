@@ -281,3 +281,31 @@ def test_bending_kernel_equals_the_numpy_hermite_derivatives(span):
             outside = np.ones(n, bool)
             outside[sl] = False
             assert not np.any(moment[outside, c]) and not np.any(slope[outside, c])
+
+
+def test_contact_step_limit_stops_a_correction_at_the_middle_of_the_rounding():
+    """A correction that would close a unit from open to beyond G - s/2, or open it from
+    there to fully open, is cut so the unit lands at delta = G - s/2 exactly; a correction
+    inside the switch, or from open to open, is taken whole."""
+    from drillriser_ros.model.integrator import _contact_step_limit
+
+    tr = np.array([[0, 1, 2, 3]], dtype=np.int64)
+    gap, sm = np.array([0.1]), 0.002
+    mid = gap[0] - sm / 2
+    u = np.array([0.0, 0.0, -0.09, 0.0])  # d = u_riser - u_ds = (0.09, 0): open
+    for du, cut in ((np.array([0.0, 0.0, -0.05, 0.01]), True),   # closes deep
+                    (np.array([0.0, 0.0, -0.005, 0.0]), False),  # stays open
+                    (np.array([0.0, 0.0, -0.0085, 0.0]), False)):  # only into the rounding
+        lam = _contact_step_limit(u, du, tr, gap, sm)
+        if cut:
+            d = (u[:2] - u[2:]) + lam * (du[:2] - du[2:])
+            assert 0 < lam < 1 and np.hypot(*d) == pytest.approx(mid, rel=1e-12)
+        else:
+            assert lam == 1.0
+    u_in = np.array([0.0, 0.0, -0.1005, 0.0])  # inside the switch, beyond the middle
+    du = np.array([0.0, 0.0, 0.03, 0.0])  # opens it fully
+    lam = _contact_step_limit(u_in, du, tr, gap, sm)
+    d = (u_in[:2] - u_in[2:]) + lam * (du[:2] - du[2:])
+    assert np.hypot(*d) == pytest.approx(mid, rel=1e-12)
+    u_mid = np.array([0.0, 0.0, -mid, 0.0])  # from the middle the next correction goes on
+    assert _contact_step_limit(u_mid, du, tr, gap, sm) == 1.0
