@@ -379,7 +379,7 @@ def _contact_step_limit(u, du, tr, cgap, sm) -> float:
         lo = g - sm
         mid = g - 0.5 * sm
         closing = d0 < lo and d1 > mid
-        opening = d0 > mid * (1.0 + 1e-9) and d1 < lo
+        opening = d0 > mid + 0.1 * sm and d1 < lo  # (not from delta* itself)
         if not (closing or opening):
             continue
         # |d + t e| = mid: the root on the way
@@ -427,6 +427,7 @@ def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, fr
     # 0.2 m at the flex joints the residual's own round-off (eps x |K| x |u|) can exceed
     # tol x load scale, and iterating further would only refactor on noise
     du_floor = max(1e-13, DU_ROUNDOFF * (_max_abs(u) + 1.0))
+    cut = 1.0
     for it in range(limit + 1):
         scale = fscale + 1.0
         out[0] = it
@@ -480,6 +481,7 @@ def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, fr
             for p in range(ca.shape[0]):
                 lu_active[p] = ca[p]
         prev = res
+        cut = 1.0
         for i in range(n):
             du[i] = -r[i]
         _solve_directed(F, bw, band, piv, du, lu_state[2], lu_state[3])
@@ -507,6 +509,7 @@ def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, fr
             for i in range(n):
                 du[i] *= lam
                 u[i] += du[i]
+            cut = lam
             fscale = _residual(u, v, a, g, r, tmp1, tmp2, u0, base, keff, False, u_star,
                                v_star, g_n, presc, pv, pa,
                                has_pv, c_a, gdt, op, alpha, a0, a1, kmp, kmi, kv_, mv_, free, tr,
@@ -514,7 +517,8 @@ def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, fr
                                flow_vel, flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca,
                                cjd, cjv)
         res = _max_abs(r)
-        dmax = _max_abs(du)
+        # the size of the whole correction: a cut one must not pass for round-off
+        dmax = _max_abs(du) / cut
     return NOT_CONVERGED
 
 
