@@ -379,7 +379,7 @@ def _contact_step_limit(u, du, tr, cgap, sm) -> float:
         lo = g - sm
         mid = g - 0.5 * sm
         closing = d0 < lo and d1 > mid
-        opening = d0 > mid + 0.1 * sm and d1 < lo  # (not from delta* itself)
+        opening = d0 > mid * (1.0 + 1e-9) and d1 < lo
         if not (closing or opening):
             continue
         # |d + t e| = mid: the root on the way
