@@ -193,9 +193,21 @@ def _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, op, cv, sigma, mdiag) -> N
     if sigma != 0.0:
         for j in range(n):
             F[j, 2 * bw] += sigma * mdiag[j]
+    _add_node_blocks(F, bw, tr, blk_mask, jd, jv, op, cv, 0)
+
+
+@njit(cache=True, nogil=True)
+def _add_node_blocks(F, bw, tr, blk_mask, jd, jv, op, cv, start) -> None:
+    """F += -op (jd + cv jv) (free x free) for the nodes whose translational dofs all lie at
+    or after dof ``start``."""
     kv = 2 * bw
+    m = tr.shape[1]
     for p in range(tr.shape[0]):
-        m = tr.shape[1]
+        lo = tr[p, 0]
+        for a in range(1, m):
+            lo = min(lo, tr[p, a])
+        if lo < start:
+            continue
         for a in range(m):
             i = tr[p, a]
             for b in range(m):
@@ -256,21 +268,7 @@ def _assemble_trailing(F, cT, bw, tr, blk_mask, jd, jv, op, cv, start) -> None:
     for j in range(start, n):
         for q in range(max(0, start - j + bw), width):  # rows j - bw + q >= start
             F[j, bw + q] = cT[j, q]
-    kv = 2 * bw
-    m = tr.shape[1]
-    for p in range(tr.shape[0]):
-        lo = tr[p, 0]
-        for a in range(1, m):
-            lo = min(lo, tr[p, a])
-        if lo < start:
-            continue
-        for a in range(m):
-            i = tr[p, a]
-            for b in range(m):
-                msk = blk_mask[p, a, b]
-                if msk != 0.0:
-                    j = tr[p, b]
-                    F[j, kv + i - j] += -op * (jd[p, a, b] + cv * jv[p, a, b]) * msk
+    _add_node_blocks(F, bw, tr, blk_mask, jd, jv, op, cv, start)
 
 
 #: Weight of the latest contact change in the running mean of the refactorisation length of
