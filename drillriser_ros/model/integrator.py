@@ -337,6 +337,7 @@ def _refactor(F, cT, cT_rev, bw, band, tr, tr_rev, blk_mask, jd, jv, op, cv, piv
         if band_lu_nopivot_from(F, band, start, lu_f[0]) == 0:
             return bw
     else:
+        # (no pseudo-transient shift, so the diagonal-mass argument is not read)
         _assemble_factor(F, cTo, bw, tro, blk_mask, jd, jv, op, cv, 0.0, lu_f)
         lu_f[0] = band_max_diagonal(F, bw)
         if band_lu_nopivot(F, band, piv) == 0:
