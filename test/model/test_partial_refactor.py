@@ -8,7 +8,8 @@ older drag tangents; the converged steps must not notice. Paper 2000 m case in a
 cell (0.5 m/s current, offset target stepped to 5 % of the depth), 12 s of model time, with
 and without it: flex-joint angles within 1e-4 deg, displacements within 1e-6 of their
 largest value, the step-averaged contact force within 0.5 % of its peak, and the Newton
-iterations within 10 % (the count of work, not a time).
+iterations within 10 % (the count of work, not a time); and every substep of both runs ends
+with its residual within the Newton tolerance.
 """
 
 from __future__ import annotations
@@ -29,6 +30,15 @@ def _run(partial: bool) -> dict:
     twin = Twin(case)
     twin.integrator.partial_refactor = partial
     twin.set_inputs(vessel_offset=(0.05 * case.water_depth, 0.0))
+    accepted: list[float] = []  # residual / load scale of every converged substep
+    step = twin.integrator.step
+
+    def recording_step(*args, **kwargs):
+        state, info = step(*args, **kwargs)
+        accepted.append(info.residual)
+        return state, info
+
+    twin.integrator.step = recording_step
     upper, lower, contact, u = [], [], [], []
     its = 0
     for _ in range(int(round(DURATION / case.time.step))):
@@ -42,7 +52,8 @@ def _run(partial: bool) -> dict:
     lus = [lu[2] for lu in twin.integrator._lu.values()]
     return {"upper": np.array(upper), "lower": np.array(lower), "contact": np.array(contact),
             "u": np.array(u), "its": its, "partial": sum(int(s[4]) for s in lus),
-            "factorisations": twin.integrator.factorizations}
+            "factorisations": twin.integrator.factorizations, "accepted": np.array(accepted),
+            "tol": case.time.tolerance}
 
 
 def test_partial_refactorisation_gives_the_same_motion():
@@ -58,3 +69,7 @@ def test_partial_refactorisation_gives_the_same_motion():
     assert peak > 0.0
     assert np.abs(part["contact"] - full["contact"]).max() <= 5e-3 * peak
     assert abs(part["its"] - full["its"]) <= 0.1 * full["its"]
+    # no substep passes on the round-off stop with its residual above the tolerance (a
+    # correction cut by the contact step limit, or stale factors, must not end the iteration)
+    for run in (part, full):
+        assert run["accepted"].max() <= run["tol"] * (1 + 1e-9)
