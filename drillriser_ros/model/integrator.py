@@ -434,12 +434,11 @@ def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, fr
         if not math.isfinite(res):
             return NON_FINITE
         if it > 0 and (res <= tol * scale or dmax <= du_floor):
-            # history g = a0 M v + K (u + a1 v) - f
+            # history g = a0 M v + K (u + a1 v) - f, from the last residual (free rows, the
+            # only ones the next step reads): (1 + alpha) g = r - M a + alpha g_n
+            csr_matvec(kmp, kmi, mv_, a, tmp2)
             for i in range(n):
-                tmp1[i] = u[i] + a1 * v[i]
-            csr_matvec2(kmp, kmi, kv_, mv_, tmp1, v, g, tmp2)
-            for i in range(n):
-                g[i] += a0 * tmp2[i] - f[i]
+                g[i] = (r[i] - tmp2[i] + alpha * g_n[i]) / op if free[i] else 0.0
             return CONVERGED
         if it == limit:
             break

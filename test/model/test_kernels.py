@@ -309,3 +309,23 @@ def test_contact_step_limit_stops_a_correction_at_the_middle_of_the_rounding():
     assert np.hypot(*d) == pytest.approx(mid, rel=1e-12)
     u_mid = np.array([0.0, 0.0, -mid, 0.0])  # from the middle the next correction goes on
     assert _contact_step_limit(u_mid, du, tr, gap, sm) == 1.0
+
+
+def test_step_history_equals_its_definition():
+    """The history vector a converged step leaves, formed from its last residual as
+    ((r - M a) + alpha g_n) / (1 + alpha), equals g = a0 M v + K (u + a1 v) - f on the free
+    rows (the only ones the next step reads), to round-off, through offset-step substeps with
+    contact."""
+    from drillriser_ros.io.case_file import load_case
+    from drillriser_ros.model import Twin
+
+    twin = Twin(load_case("config/cases/paper_2000m.yaml", {"mesh.element_length": 50.0}))
+    twin.set_inputs(vessel_offset=(60.0, 0.0))
+    integ = twin.integrator
+    free = twin.structure.free
+    for _ in range(30):
+        twin.step()
+        st = twin.state
+        want = integ.history(st.u, st.v, twin.last_forces.vector)
+        scale = np.abs(integ.K @ st.u).max()
+        np.testing.assert_allclose(st.g[free], want[free], rtol=0, atol=1e-11 * scale)
