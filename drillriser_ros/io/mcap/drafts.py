@@ -185,11 +185,26 @@ class Draft:
         return f"Draft({self._msg_class.__name__}, {sorted(self._given)})"
 
 
-class Frozen:
+class _Wrapped:
+    """A field value in a wrapper the encoder recognises; reads pass through to ``value``."""
+
+    __slots__ = ("value",)
+
+    def __getattr__(self, name: str) -> Any:  # reads pass through (``header.stamp``)
+        return getattr(self.value, name)
+
+    def __len__(self) -> int:
+        return len(self.value)
+
+    def __iter__(self) -> Iterator[Any]:
+        return iter(self.value)
+
+
+class Frozen(_Wrapped):
     """A field value that never changes (e.g. a cloud's ``PointField`` list), whose CDR
     bytes the encoder keeps: like a default, they depend only on the start offset mod 8."""
 
-    __slots__ = ("_bytes", "value")
+    __slots__ = ("_bytes",)
 
     def __init__(self, value: Any) -> None:
         self.value = value
@@ -205,39 +220,21 @@ class Frozen:
             b = self._bytes[key] = bytes(scratch[len(header) + offset:])
         return b
 
-    def __getattr__(self, name: str) -> Any:  # reads pass through (``header.stamp``)
-        return getattr(self.value, name)
-
-    def __len__(self) -> int:
-        return len(self.value)
-
-    def __iter__(self) -> Iterator[Any]:
-        return iter(self.value)
-
     def __repr__(self) -> str:
         return f"Frozen({self.value!r})"
 
 
-class Mark:
+class Mark(_Wrapped):
     """A field value that changes from message to message while its encoded size does not
     (a header stamp, a fixed number of points): :class:`~.cdr.Template` records where its
     bytes lie so later messages of the same layout are written by replacing them in place.
     Otherwise it encodes as ``value``."""
 
-    __slots__ = ("name", "value")
+    __slots__ = ("name",)
 
     def __init__(self, name: str, value: Any) -> None:
         self.name = name
         self.value = value
-
-    def __getattr__(self, name: str) -> Any:  # reads pass through (``header.stamp``)
-        return getattr(self.value, name)
-
-    def __len__(self) -> int:
-        return len(self.value)
-
-    def __iter__(self) -> Iterator[Any]:
-        return iter(self.value)
 
     def __repr__(self) -> str:
         return f"Mark({self.name!r}, {self.value!r})"
