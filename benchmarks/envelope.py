@@ -16,9 +16,12 @@ cell moves the vessel, and ``step()`` at the case's time step. Cells:
 
 Per cell: real-time factor (simulated / wall seconds, and simulated / CPU seconds of this
 process, which a loaded machine disturbs less), substeps per step, Newton iterations and LU
-factorisations per step (summed over substeps), peak contact force and the largest flex-joint
-angles. Then the minimum and the median real-time factor, and the first-call compile time of
-the kernels with an empty numba cache (a fresh subprocess). Run:
+factorisations per step (summed over substeps), how many of those were partial ("part") and
+the mean fraction of the matrix a partial one redid ("share"), the instantaneous peak contact
+force and the flex-joint angles at the end. The counts do not depend on the machine's load;
+compare those when the real-time factors are noisy. Then the minimum and the median
+real-time factor, and the first-call compile time of the kernels with an empty numba cache
+(a fresh subprocess). Run:
 ``.venv/bin/python benchmarks/envelope.py [--quick]``.
 """
 
@@ -111,6 +114,7 @@ def run(cell: Cell) -> dict:
     subs, its = [], []
     peak = up = lo = 0.0
     f0 = twin.integrator.factorizations
+    p0, d0 = twin.integrator.partial_factorizations
     c0, w0 = time.process_time(), time.perf_counter()
     for _ in range(n):
         if cell.target is not None:
@@ -122,11 +126,14 @@ def run(cell: Cell) -> dict:
         if forces is not None and forces.contact is not None:
             peak = max(peak, float(forces.contact.normal.max()))
     wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+    p1, d1 = twin.integrator.partial_factorizations
     snap = twin.snapshot()
     up, lo = math.degrees(snap.upper_joint_angle), math.degrees(snap.lower_joint_angle)
     return {"rtf": n * dt / wall, "rtf_cpu": n * dt / cpu, "sub": float(np.mean(subs)),
             "sub_max": int(max(subs)), "its": float(np.mean(its)),
-            "lu": (twin.integrator.factorizations - f0) / n, "peak_kN": peak / 1e3,
+            "lu": (twin.integrator.factorizations - f0) / n, "partial": (p1 - p0) / n,
+            "partial_share": (d1 - d0) / max(p1 - p0, 1) / twin.structure.ndof,
+            "peak_kN": peak / 1e3,
             "upper_deg": up, "lower_deg": lo, "offset_m": float(twin.applied_offset[0])}
 
 
@@ -155,9 +162,10 @@ def main() -> None:
         cold, warm = compile_time()
         print(f"first Twin + step in a fresh process: {cold:.1f} s with an empty numba cache "
               f"(compiles the kernels), {warm:.1f} s with the cache warm")
-    Twin(load_case(f"{CASES}/paper_200m.yaml", {}))  # kernels loaded before timing
+    Twin(load_case(f"{CASES}/paper_200m.yaml", {})).step()  # kernels loaded before timing
     head = (f"{'cell':44s} {'RTF':>6s} {'RTFcpu':>7s} {'sub':>5s} {'max':>4s} {'its':>5s} "
-            f"{'LU':>5s} {'peak kN':>8s} {'upper':>6s} {'lower':>6s}")
+            f"{'LU':>5s} {'part':>5s} {'share':>5s} {'peak kN':>8s} {'upper':>6s} "
+            f"{'lower':>6s}")
     print(head)
     print("-" * len(head))
     rtf, rtf_cpu = [], []
@@ -166,7 +174,8 @@ def main() -> None:
         rtf.append(r["rtf"])
         rtf_cpu.append(r["rtf_cpu"])
         print(f"{cell.name:44s} {r['rtf']:6.0f} {r['rtf_cpu']:7.0f} {r['sub']:5.2f} "
-              f"{r['sub_max']:4d} {r['its']:5.2f} {r['lu']:5.2f} {r['peak_kN']:8.1f} "
+              f"{r['sub_max']:4d} {r['its']:5.2f} {r['lu']:5.2f} {r['partial']:5.2f} "
+              f"{r['partial_share']:5.2f} {r['peak_kN']:8.1f} "
               f"{r['upper_deg']:6.2f} {r['lower_deg']:6.2f}", flush=True)
     print(f"real-time factor over {len(rtf)} cells: minimum {min(rtf):.0f}, median "
           f"{statistics.median(rtf):.0f} (CPU-time based: minimum {min(rtf_cpu):.0f}, median "

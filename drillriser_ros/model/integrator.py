@@ -666,6 +666,7 @@ class HHTIntegrator:
         #: one step each keep theirs.
         self._lu: dict[float, tuple[NDArray, NDArray, NDArray, NDArray, NDArray]] = {}
         self._retired_factorizations = 0
+        self._retired_partial = [0, 0]
         self._vec = {name: np.zeros(ndof) for name in ("r", "du", "tmp1", "tmp2", "u_try",
                                                          "u_star", "v_star", "u0", "base")}
         self._out = np.zeros(2)
@@ -688,6 +689,14 @@ class HHTIntegrator:
         """Number of LU factorisations so far (for benchmarks)."""
         return self._retired_factorizations + sum(int(lu[2][1]) for lu in self._lu.values())
 
+    @property
+    def partial_factorizations(self) -> tuple[int, int]:
+        """(how many of :attr:`factorizations` were partial, the dofs they redid in all)
+        (for benchmarks; see :func:`_refactor`)."""
+        count = self._retired_partial[0] + sum(int(lu[2][4]) for lu in self._lu.values())
+        dofs = self._retired_partial[1] + sum(int(lu[2][5]) for lu in self._lu.values())
+        return count, dofs
+
     #: Step lengths whose LU is kept at once (the adaptive substeps use a few powers of two).
     LU_CACHE = 6
 
@@ -697,6 +706,8 @@ class HHTIntegrator:
             if len(self._lu) >= self.LU_CACHE:
                 old = self._lu.pop(next(iter(self._lu)))
                 self._retired_factorizations += int(old[2][1])
+                self._retired_partial[0] += int(old[2][4])
+                self._retired_partial[1] += int(old[2][5])
             n = self.s.ndof
             lu = (np.zeros((n, 3 * self._bw + 1)), np.zeros(n, dtype=np.int64),
                   np.zeros(6, dtype=np.int64), np.array([0.0, 1.0, 1.0]),
