@@ -54,10 +54,13 @@ class Outputs:
 
     def __init__(self, logger: Any, case: Case, settings: Any, params: dict,
                  hardware_id: str, node_name: str) -> None:
+        from builtin_interfaces.msg import Time
+
         from ..ros import conversions as conv
         from ..ros import params as prm
         from ..ros.diagnostics import Updater
 
+        self._time = Time
         self.conv = conv
         self.logger = logger
         self.case = case
@@ -75,9 +78,7 @@ class Outputs:
         ``/diagnostics`` is due, and only then are the full ``statuses()`` built."""
         conv = self.conv
         sec, nsec = divmod(stamp_ns, 1_000_000_000)
-        from builtin_interfaces.msg import Time
-
-        hdr = conv.header(Time(sec=int(sec), nanosec=int(nsec)), conv.FRAME_ID)
+        hdr = conv.header(self._time(sec=int(sec), nanosec=int(nsec)), conv.FRAME_ID)
         log = self.logger.log  # publish time = header stamp
         tpl = self.templates.bytes
         allowable = self.allowable

@@ -92,6 +92,8 @@ class FatigueMonitor:
         self.state_message = "no state file (damage not persisted)"
         self.save_errors = 0
         self.last_save_error = ""
+        #: (counters, status) of the last :meth:`status`.
+        self._status_cache: tuple | None = None
         if self.state_path is not None:
             self._load()
         if threaded:
@@ -278,7 +280,7 @@ class FatigueMonitor:
         """(level, message, key/values) of ``drillriser: fatigue`` (recomputed only when a
         block was counted or the bookkeeping changed: it is asked for at every publication)."""
         key = (self.blocks, self.pending, self.skipped, self.save_errors, self.state_event)
-        cached = getattr(self, "_status_cache", None)
+        cached = self._status_cache
         if cached is not None and cached[0] == key:
             return cached[1]
         out = self._status()
@@ -347,6 +349,8 @@ class VivMonitor:
         self._current: NDArray | None = None
         self._lock = threading.Lock()
         self._thread: threading.Thread | None = None
+        #: ((screening, modes, error), status) of the last :meth:`status`.
+        self._status_cache: tuple | None = None
         if background:
             self._thread = threading.Thread(target=self._compute, args=(current,),
                                             name="drillriser-viv-modes", daemon=True)
@@ -393,7 +397,7 @@ class VivMonitor:
         screening changed: a new current gives a new screening)."""
         s = None if self.error else self.update(current)
         key = (s, self.modes, self.error)
-        cached = getattr(self, "_status_cache", None)
+        cached = self._status_cache
         if s is not None and cached is not None and all(
                 a is b for a, b in zip(cached[0], key, strict=True)):
             return cached[1]

@@ -487,5 +487,4 @@ class InputSet:
         unused = [n for n in OPTIONAL if self.slots[n].received is None]
         if unused:
             parts.append("case law for: " + ", ".join(unused))
-        level = 3 if stale or never_stale else (1 if recent or never else 0)
-        return level, "; ".join(parts), kv
+        return self.level(now), "; ".join(parts), kv
