@@ -8,7 +8,8 @@ contiguous memory:
   constant part of the iteration matrix is built;
 * **factor storage** ``F[j, 2 bw + i - j] = A[i, j]`` (shape ``(n, 3 bw + 1)``): LAPACK's
   ``dgbtrf`` band layout transposed (column j contiguous), with ``bw`` extra rows above for the
-  fill-in that row interchanges bring into U.
+  fill-in that row interchanges bring into U. Factors without row interchanges need no
+  fill-in rows; they keep the reciprocal pivots in ``F[:, 0]`` for the solves.
 
 The LU is LAPACK's unblocked ``dgbtf2`` algorithm (partial pivoting by rows), written out so
 the whole Newton iteration runs in one compiled call without allocating. Kernels release the
@@ -174,6 +175,7 @@ def _eliminate_from(F: NDArray, band: tuple, start: int, tiny: float) -> int:
         if not abs(pivot) > tiny:
             return j + 1
         inv = 1.0 / pivot
+        flat[j * width] = inv  # kept for the solves (the column's unused fill-in row)
         if j + bw < n:  # the full band: loops of fixed length
             for p in range(1, bw + 1):
                 x = flat[d + p] * inv
@@ -256,33 +258,42 @@ def band_lu_nopivot_from(F: NDArray, band: tuple, start: int, ref: float) -> int
 
 
 @njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy")
-def band_solve_nopivot(F: NDArray, band: tuple, b: NDArray) -> None:
+def band_solve_nopivot(F, band: tuple, b: NDArray) -> None:
     """Solve A x = b in place with the factors of :func:`band_lu_nopivot` (half bandwidth
-    ``len(band)``, fixed at compile time like the factorisation's)."""
+    ``len(band)``, fixed at compile time like the factorisation's).
+
+    Both substitutions are row-oriented (each unknown one short dot product with the ones
+    before it) and multiply by the reciprocal pivots the factorisation keeps in ``F[:, 0]``:
+    the substitutions are a chain of dependent updates, and a division in that chain and
+    the store-to-load round trips of the column-oriented form cost 1.3 times as much.
+    """
     bw = len(band)
     n = F.shape[0]
     width = F.shape[1]
     flat = F.ravel()
     kv = 2 * bw
-    for j in range(n - 1):
-        bj = b[j]
-        d = j * width + kv
-        if j + bw < n:
-            for r in range(1, bw + 1):
-                b[j + r] -= flat[d + r] * bj
-        else:
-            for r in range(1, n - j):
-                b[j + r] -= flat[d + r] * bj
-    for j in range(n - 1, -1, -1):
-        d = j * width + kv
-        bj = b[j] / flat[d]
-        b[j] = bj
-        if j >= bw:
-            for r in range(1, bw + 1):
-                b[j - r] -= flat[d - r] * bj
-        else:
-            for r in range(1, j + 1):
-                b[j - r] -= flat[d - r] * bj
+    # L y = b: y[i] = b[i] - sum_p L[i, i - p] y[i - p], L[i, c] at F[c, kv + i - c]
+    for i in range(1, min(bw, n)):
+        s = b[i]
+        for p in range(1, i + 1):
+            s -= flat[(i - p) * width + kv + p] * b[i - p]
+        b[i] = s
+    for i in range(bw, n):
+        s = 0.0
+        for p in range(bw, 0, -1):
+            s += flat[(i - p) * width + kv + p] * b[i - p]
+        b[i] -= s
+    # U x = y: x[i] = (y[i] - sum_q U[i, i + q] x[i + q]) / U[i, i], U[i, c] at F[c, kv + i - c]
+    for i in range(n - 1, max(n - 1 - bw, -1), -1):
+        s = b[i]
+        for q in range(1, n - i):
+            s -= flat[(i + q) * width + kv - q] * b[i + q]
+        b[i] = s * flat[i * width]
+    for i in range(n - 1 - bw, -1, -1):
+        s = 0.0
+        for q in range(bw, 0, -1):
+            s += flat[(i + q) * width + kv - q] * b[i + q]
+        b[i] = (b[i] - s) * flat[i * width]
 
 
 @njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy")

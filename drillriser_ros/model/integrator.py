@@ -154,6 +154,7 @@ def _residual(uu, vv, aa, kuf, r, tmp1, tmp2, u0, base, keff, first, u_star, v_s
             aa[presc[k]] = pa[k]
     forces_kernel(tr, drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, uu, vv,
                   flow_vel, flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
+    fmax = 0.0
     if first:
         opa0 = op * a0
         for i in range(n):
@@ -162,19 +163,24 @@ def _residual(uu, vv, aa, kuf, r, tmp1, tmp2, u0, base, keff, first, u_star, v_s
         # kuf <- K (u + a1 v), r <- M (a + op a0 v)
         csr_matvec2(kmp, kmi, kv_, mv_, tmp1, tmp2, kuf, r)
         for i in range(n):
-            base[i] = r[i] + op * kuf[i]
-            r[i] = base[i]
+            bi = r[i] + op * kuf[i]
+            base[i] = bi
             u0[i] = uu[i]
-    else:
-        for i in range(n):
-            tmp1[i] = uu[i] - u0[i]
-        csr_matvec(kmp, kmi, keff, tmp1, r)
-        for i in range(n):
-            r[i] += base[i]
-    fmax = 0.0
+            fi = f[i]
+            r[i] = (bi - op * fi - alpha * g_n[i]) if free[i] else 0.0
+            if abs(fi) > fmax:
+                fmax = abs(fi)
+        return fmax
     for i in range(n):
+        tmp1[i] = uu[i] - u0[i]
+    # r <- keff (u - u0) + base - op f - alpha g_n, in one pass (the sums in the order of
+    # csr_matvec)
+    for i in range(n):
+        acc = 0.0
+        for k in range(kmp[i], kmp[i + 1]):
+            acc += keff[k] * tmp1[kmi[k]]
         fi = f[i]
-        r[i] = (r[i] - op * fi - alpha * g_n[i]) if free[i] else 0.0
+        r[i] = ((acc + base[i]) - op * fi - alpha * g_n[i]) if free[i] else 0.0
         if abs(fi) > fmax:
             fmax = abs(fi)
     return fmax
@@ -277,11 +283,17 @@ ORDER_WEIGHT = 0.1
 #: The other dof order is taken (with a full factorisation) when its running mean length is
 #: shorter by more than this fraction of the matrix.
 ORDER_MARGIN = 0.2
+#: With no contact unit opened or closed since the factorisation, a slow iteration
+#: refactorises behind the first closed unit whose tangent dF/dd + cv dF/dd_dot moved by more
+#: than this fraction of its node's smallest constant diagonal (the rounded spring's tangent
+#: grows with the penetration); a full factorisation only if none did. docs/model.md,
+#: "Partial refactorisation".
+TANGENT_CHANGE = 0.2
 
 
 @njit(cache=True, nogil=True)
 def _refactor(F, cT, cT_rev, bw, band, tr, tr_rev, blk_mask, jd, jv, op, cv, piv, lu_state,
-              lu_f, ca, lu_active, partial) -> int:
+              lu_f, ca, lu_active, partial, cjd, cjv, lu_cj) -> int:
     """Factorise the iteration matrix of a step, reusing what the last factorisation allows.
 
     When the factors in F are valid (without row interchanges) and only some contact units
@@ -310,6 +322,23 @@ def _refactor(F, cT, cT_rev, bw, band, tr, tr_rev, blk_mask, jd, jv, op, cv, piv
             if first < 0:
                 first = p
             last = p
+    if first < 0 and TANGENT_CHANGE > 0.0:
+        for p in range(ca.shape[0]):
+            if not ca[p]:
+                continue
+            dmin = math.inf
+            for a in range(m):
+                dmin = min(dmin, abs(cT[tr[p, a], bw]))
+            cut = TANGENT_CHANGE * dmin
+            moved = False
+            for a in range(2):
+                for b in range(2):
+                    if abs(cjd[p, a, b] + cv * cjv[p, a, b] - lu_cj[p, a, b]) > cut:
+                        moved = True
+            if moved:
+                if first < 0:
+                    first = p
+                last = p
     if first >= 0:
         s_num = tr[first, 0]
         s_rev = tr_rev[last, m - 1]
@@ -328,6 +357,14 @@ def _refactor(F, cT, cT_rev, bw, band, tr, tr_rev, blk_mask, jd, jv, op, cv, piv
         order = 0
         start = 0
     lu_state[3] = order
+    for p in range(ca.shape[0]):
+        lo = tr[p, 0] if order == 0 else tr_rev[p, 0]
+        for a in range(1, m):
+            lo = min(lo, tr[p, a] if order == 0 else tr_rev[p, a])
+        if lo >= start:
+            for a in range(2):
+                for b in range(2):
+                    lu_cj[p, a, b] = cjd[p, a, b] + cv * cjv[p, a, b]
     cTo = cT_rev if order == 1 else cT
     tro = tr_rev if order == 1 else tr
     if start > 0:
@@ -397,7 +434,7 @@ def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, fr
                   blk_mask, u_star, v_star, g_n, pv, pa, has_pv, c_a, gdt, op, alpha, a0, a1, cv,
                   drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel,
                   flow_acc, tol, max_it, robust, refactor_ratio, refactor_on_contact_change,
-                  limit_steps, partial, F, piv, lu_state, lu_f, lu_active, u, v, a, g, r, du,
+                  limit_steps, partial, F, piv, lu_state, lu_f, lu_active, lu_cj, u, v, a, g, r, du,
                   tmp1, tmp2, u_try, u0, base, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd,
                   cjv, out) -> int:
     """Newton iteration of one HHT step on u (in: initial guess with prescribed values set;
@@ -471,7 +508,8 @@ def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, fr
             if robust:
                 lu_state[0] = 0  # full Newton: the whole tangent, every iteration
             lu_state[2] = _refactor(F, cT, cT_rev, bw, band, tr, tr_rev, blk_mask, jd, jv, op,
-                                    cv, piv, lu_state, lu_f, ca, lu_active, partial)
+                                    cv, piv, lu_state, lu_f, ca, lu_active, partial, cjd,
+                                    cjv, lu_cj)
             if lu_state[2] == 0:
                 lu_state[0] = 0
                 return SINGULAR
@@ -711,7 +749,7 @@ class HHTIntegrator:
             n = self.s.ndof
             lu = (np.zeros((n, 3 * self._bw + 1)), np.zeros(n, dtype=np.int64),
                   np.zeros(6, dtype=np.int64), np.array([0.0, 1.0, 1.0]),
-                  np.zeros(self._n_nodes, dtype=np.bool_))
+                  np.zeros(self._n_nodes, dtype=np.bool_), np.zeros((self._n_nodes, 2, 2)))
             self._lu[dt] = lu
         return lu
 
@@ -777,7 +815,7 @@ class HHTIntegrator:
         _predict(state.u, state.v, state.a, dt, beta, gamma, self._presc, pu, u_star, v_star,
                  u)
         fv, fa = flow(t1)
-        F, piv, lu_state, lu_f, lu_active = self._lu_for(dt)
+        F, piv, lu_state, lu_f, lu_active, lu_cj = self._lu_for(dt)
         cT, cT_rev, keff = self._constant_band(dt)
         v = np.empty(n)
         a = np.empty(n)
@@ -797,10 +835,9 @@ class HHTIntegrator:
             v_eps, ss, sm, np.ascontiguousarray(fv, float), np.ascontiguousarray(fa, float),
             self.tolerance, self.max_iterations, robust, self.refactor_ratio,
             self.refactor_on_contact_change, self.limit_contact_steps, self.partial_refactor, F,
-            piv, lu_state, lu_f,
-            lu_active, u, v, a, g, vec["r"], vec["du"], vec["tmp1"], vec["tmp2"], vec["u_try"],
-            vec["u0"], vec["base"], w.f, w.jd, w.jv, w.load, w.rel_d, w.rel_v, w.c_force,
-            w.c_normal, w.c_active, w.c_jd, w.c_jv, self._out)
+            piv, lu_state, lu_f, lu_active, lu_cj, u, v, a, g, vec["r"], vec["du"], vec["tmp1"],
+            vec["tmp2"], vec["u_try"], vec["u0"], vec["base"], w.f, w.jd, w.jv, w.load, w.rel_d,
+            w.rel_v, w.c_force, w.c_normal, w.c_active, w.c_jd, w.c_jv, self._out)
         its, rel = int(self._out[0]), float(self._out[1])
         if status == NON_FINITE:
             lu_state[0] = 0

@@ -14,11 +14,12 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from .assembly import DISP, DRILLSTRING, RISER, Structure, X, Y, assemble
 from .config import Case
-from .environment import SeaField, SeaInputs, direction_vector
+from .environment import SeaField, SeaInputs
 from .forces import ForceModel, Forces, evaluate, force_model
 from .integrator import (
     HHTIntegrator,
@@ -324,23 +325,28 @@ class Twin:
         motion as ramped sines) so the moving supports do not inject the spurious
         acceleration noise that Newmark's relations produce for a prescribed history.
         """
-        s = self.structure
         c = self.case
         ramp_time = c.environment.wave.ramp_time
-        top = offset
         amp = c.vessel.wave_motion_amplitude
-        if amp:
-            w = ramped_sine(amp, self.sea.omega, phase, elapsed, ramp_time)
-            top = top + np.outer(w, self.sea.wave_dir)
+        wave = ramped_sine(amp, self.sea.omega, phase, elapsed, ramp_time) if amp else \
+            (0.0, 0.0, 0.0)
         vessel_idx, bit_idx = self._presc_index
-        out = np.zeros((3, s.prescribed.size))
-        out[:, vessel_idx] = top[:, None, :]
-        if bit_idx is not None:
+        bit = (0.0, 0.0, 0.0)
+        bx = by = 0.0
+        if bit_idx is None:
+            bit_idx = _NO_INDEX
+        else:
             ds = c.drillstring
             f_bit = ds.bit_frequency or abs(ds.rpm) / 60.0
             bit = ramped_sine(ds.bit_amplitude, 2 * math.pi * f_bit, 2 * math.pi * f_bit * t,
                               elapsed, ramp_time)
-            out[:, bit_idx] = np.outer(bit, direction_vector(ds.bit_direction))[:, None, :]
+            r = math.radians(ds.bit_direction)
+            bx, by = math.cos(r), math.sin(r)
+        wd = self.sea.wave_dir
+        out = np.zeros((3, self.structure.prescribed.size))
+        _fill_prescribed(out, vessel_idx, np.asarray(offset, float), wave[0], wave[1],
+                         wave[2], float(wd[0]), float(wd[1]), bit_idx, bit[0], bit[1], bit[2],
+                         bx, by)
         return out[0], out[1], out[2]
 
     def _flow_fn(self, t_ref: float, phase_ref: float, elapsed_ref: float):
@@ -528,6 +534,31 @@ class Twin:
         if self.step_contact_force is not None:
             snap = replace(snap, contact_force=self.step_contact_force.copy())
         return snap
+
+
+#: An empty [0, 2] index array (no drill-bit dofs).
+_NO_INDEX = np.zeros((0, 2), dtype=np.int64)
+
+
+@njit(cache=True, nogil=True)
+def _fill_prescribed(out: NDArray, vessel_idx: NDArray, top: NDArray, wx: float, wv: float,
+                     wa: float, dx: float, dy: float, bit_idx: NDArray, bx: float, bv: float,
+                     ba: float, ex: float, ey: float) -> None:
+    """Fill ``out`` [3, m] (displacement, velocity, acceleration of the prescribed dofs) at
+    the positions ``vessel_idx`` [k, 2] (x, y) with the applied offset ``top`` [3, 2] plus the
+    vessel's wave motion (wx, wv, wa) along the wave direction (dx, dy), and at ``bit_idx``
+    with the drill-bit motion (bx, bv, ba) along (ex, ey); the rest stays as it is."""
+    w = (wx, wv, wa)
+    b = (bx, bv, ba)
+    for q in range(3):
+        px = top[q, 0] + w[q] * dx
+        py = top[q, 1] + w[q] * dy
+        for k in range(vessel_idx.shape[0]):
+            out[q, vessel_idx[k, 0]] = px
+            out[q, vessel_idx[k, 1]] = py
+        for k in range(bit_idx.shape[0]):
+            out[q, bit_idx[k, 0]] = b[q] * ex
+            out[q, bit_idx[k, 1]] = b[q] * ey
 
 
 def ramped_sine(amplitude: float, omega: float, phase: float, elapsed: float,
