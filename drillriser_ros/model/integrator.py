@@ -302,9 +302,12 @@ def _refactor(F, cT, cT_rev, bw, band, tr, tr_rev, blk_mask, jd, jv, op, cv, piv
     the trailing block is assembled and factorised again (:func:`band_lu_nopivot_from`).
     The factors are kept in one of two dof orders, as numbered (bottom to top) or reversed, so
     a rattle near either end refactorises a short trailing block: the order is the one whose
-    running mean length over the recent contact changes is shorter. Otherwise (no valid
-    factors, no contact change, the other order is due, or ``partial`` False) a full
-    factorisation, as :func:`_factorise`.
+    running mean length over the recent contact changes is shorter. With no unit changed
+    (a slow iteration), the same behind the first closed unit whose contact tangent
+    dF/dd + cv dF/dd_dot moved by more than :data:`TANGENT_CHANGE` of its node's smallest
+    constant diagonal since the factors took it (``lu_cj`` [units, 2, 2], updated here for
+    the refactorised nodes). Otherwise (no valid factors, nothing changed, the other order
+    is due, or ``partial`` False) a full factorisation, as :func:`_factorise`.
 
     ``lu_state`` [6]: (factors valid, factorisations, upper, order, partial factorisations,
     dofs refactorised by them in all); ``lu_f`` [3]: (largest diagonal of the last full
@@ -440,7 +443,7 @@ def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, fr
     """Newton iteration of one HHT step on u (in: initial guess with prescribed values set;
     out: the solution). v, a, g get the velocity, acceleration and history g = C v + K u - f.
 
-    The factors (F, piv, ``lu_state``, ``lu_f``, ``lu_active``) are those of
+    The factors (F, piv, ``lu_state``, ``lu_f``, ``lu_active``, ``lu_cj``) are those of
     :func:`_refactor`, kept between steps of one length; ``partial`` allows refactorising
     only a trailing block. ``keff``: the constant iteration matrix on K's CSR pattern
     (:func:`_residual`). ``out`` [2]: (iterations, residual / load scale). Returns a status

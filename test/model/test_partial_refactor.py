@@ -1,15 +1,17 @@
-"""Refactorising only behind the first contact unit that changed state gives the same motion.
+"""Refactorising only behind the first contact unit that changed gives the same motion.
 
 The Newton iteration of a step keeps its LU between steps and, when contact units open or
 close, refactorises only the trailing block of the iteration matrix behind the first changed
 unit, in the dof order (bottom-up or top-down) where that block is shorter
-(``integrator._refactor``). Modified Newton then runs on factors whose leading block holds
-older drag tangents; the converged steps must not notice. Paper 2000 m case in a rattling
-cell (0.5 m/s current, offset target stepped to 5 % of the depth), 12 s of model time, with
-and without it: flex-joint angles within 1e-4 deg, displacements within 1e-6 of their
-largest value, the step-averaged contact force within 0.5 % of its peak, and the Newton
-iterations within 10 % (the count of work, not a time); and every substep of both runs ends
-with its residual within the Newton tolerance.
+(``integrator._refactor``); a slow iteration with no unit changed does the same behind the
+first closed unit whose tangent moved by more than ``TANGENT_CHANGE`` of its node's constant
+diagonal, so in a rattling cell nearly every refactorisation is partial. Modified Newton then
+runs on factors whose leading block holds older drag and contact tangents; the converged
+steps must not notice. Paper 2000 m case in a rattling cell (0.5 m/s current, offset target
+stepped to 5 % of the depth), 12 s of model time, with and without it: flex-joint angles
+within 1e-4 deg, displacements within 1e-6 of their largest value, the step-averaged contact
+force within 0.5 % of its peak, and the Newton iterations within 10 % (the count of work,
+not a time); and every substep of both runs ends with its residual within the Newton tolerance.
 """
 
 from __future__ import annotations
@@ -60,7 +62,8 @@ def test_partial_refactorisation_gives_the_same_motion():
     part, full = _run(True), _run(False)
     print(f"partial: {part['partial']} of {part['factorisations']} LU, {part['its']} its; "
           f"full: {full['factorisations']} LU, {full['its']} its")
-    assert part["partial"] > 0.2 * part["factorisations"]  # the cell does exercise it
+    # the cell does exercise it: nearly every refactorisation is partial
+    assert part["partial"] > 0.9 * part["factorisations"]
     assert full["partial"] == 0
     for key in ("upper", "lower"):
         assert np.abs(part[key] - full[key]).max() <= 1e-4
