@@ -71,6 +71,26 @@ class StepInfo:
     forces: Forces
 
 
+@dataclass(frozen=True)
+class SubstepSlots:
+    """Per substep length dt / 2^k (k < levels) of one step length dt [s]: the LU slot of
+    :func:`_refactor` (factors, pivots, state, scales, closed units and contact tangents at
+    factorisation) and the constant iteration matrix (column band as numbered and reversed,
+    CSR values), stacked along the first axis."""
+
+    dt: float
+    levels: int
+    factors: NDArray
+    pivots: NDArray
+    lu_state: NDArray
+    lu_scales: NDArray
+    lu_active: NDArray
+    lu_tangent: NDArray
+    band: NDArray
+    band_rev: NDArray
+    keff: NDArray
+
+
 class StepFailed(RuntimeError):
     """Newton did not converge or produced non-finite values."""
 
@@ -705,7 +725,12 @@ class HHTIntegrator:
         #: LU of the iteration matrix per step length [s]: (factors, pivots, state, scales,
         #: closed units at factorisation; see :func:`_refactor`), so substeps of two lengths in
         #: one step each keep theirs.
-        self._lu: dict[float, tuple[NDArray, NDArray, NDArray, NDArray, NDArray]] = {}
+        self._lu: dict[float, tuple[NDArray, ...]] = {}
+        #: The substep lengths of one step length as stacked arrays (:meth:`substep_slots`);
+        #: their slices are the per-length LU and constant band the Python path uses too.
+        self._slots: SubstepSlots | None = None
+        self._slot_lu: dict[float, tuple[NDArray, ...]] = {}
+        self._slot_cb: dict[float, tuple[NDArray, NDArray, NDArray]] = {}
         self._retired_factorizations = 0
         self._retired_partial = [0, 0]
         self._vec = {name: np.zeros(ndof) for name in ("r", "du", "tmp1", "tmp2", "u_try",
@@ -725,30 +750,94 @@ class HHTIntegrator:
         #: state (:func:`_refactor`); False: always the whole matrix (for tests and timing).
         self.partial_refactor = True
 
+    def _lu_states(self) -> list[NDArray]:
+        states = [lu[2] for lu in self._lu.values()]
+        if self._slots is not None:
+            states += list(self._slots.lu_state)
+        return states
+
     @property
     def factorizations(self) -> int:
         """Number of LU factorisations so far (for benchmarks)."""
-        return self._retired_factorizations + sum(int(lu[2][1]) for lu in self._lu.values())
+        return self._retired_factorizations + sum(int(st[1]) for st in self._lu_states())
 
     @property
     def partial_factorizations(self) -> tuple[int, int]:
         """(how many of :attr:`factorizations` were partial, the dofs they redid in all)
         (for benchmarks; see :func:`_refactor`)."""
-        count = self._retired_partial[0] + sum(int(lu[2][4]) for lu in self._lu.values())
-        dofs = self._retired_partial[1] + sum(int(lu[2][5]) for lu in self._lu.values())
+        states = self._lu_states()
+        count = self._retired_partial[0] + sum(int(st[4]) for st in states)
+        dofs = self._retired_partial[1] + sum(int(st[5]) for st in states)
         return count, dofs
+
+    def _retire(self, lu_state: NDArray) -> None:
+        self._retired_factorizations += int(lu_state[1])
+        self._retired_partial[0] += int(lu_state[4])
+        self._retired_partial[1] += int(lu_state[5])
+
+    def substep_slots(self, dt: float, levels: int) -> SubstepSlots:
+        """LU slots and constant iteration-matrix parts for the substep lengths dt / 2^k,
+        k < ``levels``, stacked for :func:`stepper.substep_loop`; their slices are also the
+        caches :meth:`step` uses for those lengths, so both paths share the factors."""
+        sl = self._slots
+        if sl is not None and sl.dt == dt and sl.levels >= levels:
+            return sl
+        if sl is not None:
+            for st in sl.lu_state:
+                self._retire(st)
+        n, m, units = self.s.ndof, 3 * self._bw + 1, self._n_nodes
+        bands = [self._constant_band(dt / (1 << k)) for k in range(levels)]
+        sl = SubstepSlots(
+            dt, levels, np.zeros((levels, n, m)), np.zeros((levels, n), dtype=np.int64),
+            np.zeros((levels, 6), dtype=np.int64), np.tile([0.0, 1.0, 1.0], (levels, 1)),
+            np.zeros((levels, units), dtype=np.bool_), np.zeros((levels, units, 2, 2)),
+            np.ascontiguousarray(np.stack([b[0] for b in bands])),
+            np.ascontiguousarray(np.stack([b[1] for b in bands])),
+            np.ascontiguousarray(np.stack([b[2] for b in bands])))
+        self._slots = sl
+        self._slot_lu = {}
+        self._slot_cb = {}
+        for k in range(levels):
+            h = dt / (1 << k)
+            views = (sl.factors[k], sl.pivots[k], sl.lu_state[k], sl.lu_scales[k],
+                     sl.lu_active[k], sl.lu_tangent[k])
+            old = self._lu.pop(h, None)
+            if old is not None:  # the Python path's factors of this length carry over
+                for dst, src in zip(views, old, strict=True):
+                    dst[...] = src
+            self._slot_lu[h] = views
+            self._slot_cb[h] = (sl.band[k], sl.band_rev[k], sl.keff[k])
+        return sl
+
+    def substep_arguments(self, slots: SubstepSlots) -> tuple:
+        """The integrator's leading arguments of :func:`stepper.substep_loop` (constants,
+        LU slots, work arrays) for the substep lengths of ``slots``."""
+        w = self._work
+        k, gp, cd, mu, v_eps, ss, sm = w.params
+        vec = self._vec
+        return (*self._csr, self._bw, self._band, w.tr, self._tr_rev, self._free, self._presc,
+                self._block_mask, self.beta, self.gamma, self.alpha, self.a0, self.a1,
+                self.tolerance, self.max_iterations, self.refactor_ratio,
+                self.refactor_on_contact_change, self.limit_contact_steps,
+                self.partial_refactor, self.model.drag_coef, self.model.inertia_coef, k, gp,
+                cd, mu, v_eps, ss, sm, slots.factors, slots.pivots, slots.lu_state,
+                slots.lu_scales, slots.lu_active, slots.lu_tangent, slots.band,
+                slots.band_rev, slots.keff, vec["r"], vec["du"], vec["tmp1"], vec["tmp2"],
+                vec["u_try"], vec["u0"], vec["base"], vec["u_star"], vec["v_star"], w.f, w.jd,
+                w.jv, w.load, w.rel_d, w.rel_v, w.c_force, w.c_normal, w.c_active, w.c_jd,
+                w.c_jv, self._out)
 
     #: Step lengths whose LU is kept at once (the adaptive substeps use a few powers of two).
     LU_CACHE = 6
 
-    def _lu_for(self, dt: float) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray]:
+    def _lu_for(self, dt: float) -> tuple[NDArray, ...]:
+        lu = self._slot_lu.get(dt)
+        if lu is not None:
+            return lu
         lu = self._lu.get(dt)
         if lu is None:
             if len(self._lu) >= self.LU_CACHE:
-                old = self._lu.pop(next(iter(self._lu)))
-                self._retired_factorizations += int(old[2][1])
-                self._retired_partial[0] += int(old[2][4])
-                self._retired_partial[1] += int(old[2][5])
+                self._retire(self._lu.pop(next(iter(self._lu)))[2])
             n = self.s.ndof
             lu = (np.zeros((n, 3 * self._bw + 1)), np.zeros(n, dtype=np.int64),
                   np.zeros(6, dtype=np.int64), np.array([0.0, 1.0, 1.0]),
@@ -759,7 +848,9 @@ class HHTIntegrator:
     def _constant_band(self, dt: float) -> tuple[NDArray, NDArray, NDArray]:
         """Constant part of the iteration matrix: in column band storage, constrained, in the
         dof order as numbered and reversed; and unconstrained as CSR values on K's pattern."""
-        cb = self._cache.get(dt)
+        cb = self._slot_cb.get(dt)
+        if cb is None:
+            cb = self._cache.get(dt)
         if cb is None:
             cv = self.gamma / (self.beta * dt)
             cm = 1.0 / (self.beta * dt * dt)

@@ -14,11 +14,11 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from .assembly import DISP, DRILLSTRING, RISER, Structure, X, Y, assemble
 from .config import Case
+from .contact import ContactResult
 from .environment import SeaField, SeaInputs
 from .forces import ForceModel, Forces, evaluate, force_model
 from .integrator import (
@@ -30,6 +30,7 @@ from .integrator import (
     rayleigh_coefficients,
 )
 from .postpro import Snapshot, snapshot
+from .stepper import NEWTON_FAILED, _fill_prescribed, substep_loop
 from .vessel import TargetSample, follow, new_sample, still_target
 from .waves import ramp
 
@@ -76,6 +77,12 @@ class Twin:
         self._wob: float | None = None
         self._robust_left = 0
         self._substeps = 1
+        #: Take the substeps of a step in one compiled call while their fast Newton
+        #: converges (:func:`stepper.substep_loop`; the same numbers as the Python loop,
+        #: which takes over at the first substep that needs robust Newton). False: always
+        #: the Python loop (for tests that look at each substep).
+        self.compiled_substeps = True
+        self._loop_work: dict | None = None
         self._calm = 0.0
         self._substep_error = 0.0
         self.last_iterations = 0
@@ -95,6 +102,7 @@ class Twin:
     # ------------------------------------------------------------------ set-up
     def _build(self) -> None:
         c = self.case
+        self._loop_work = None  # sized by the structure (Twin._compiled_substeps)
         self.structure: Structure = assemble(c, self._ttr_riser, self._ttr_ds, self._wob,
                                              self._tt_riser, self._tt_ds)
         s = self.structure
@@ -447,10 +455,15 @@ class Twin:
         pos = count = iterations = 0
         worst = 0.0
         info = None
+        resume_robust = False
+        if self.compiled_substeps and not robust_first:
+            pos, n, count, iterations, worst, info, resume_robust = \
+                self._compiled_substeps(dt, n, finest, units, tol)
         while pos < units:
             span = units // n
             mark = self._mark()
-            sub = self._substep(dt / n, robust_first, mark)
+            sub = self._substep(dt / n, robust_first or resume_robust, mark)
+            resume_robust = False
             if sub is None:  # failed even with robust Newton: halve the substep
                 if n >= units:
                     self._rollback(start)
@@ -487,6 +500,90 @@ class Twin:
         #: :meth:`snapshot`).
         self.step_contact_force = self._impulse / dt if np.ndim(self._impulse) else None
         return info
+
+    def _compiled_substeps(self, dt: float, n: int, finest: int, units: int,
+                           tol: float) -> tuple[int, int, int, int, float, StepInfo | None,
+                                                bool]:
+        """The substeps of a step from its start in :func:`stepper.substep_loop`, until the
+        step is done or a fast Newton fails; the twin's state is left at the last accepted
+        substep. Returns (position, n, accepted substeps, iterations, largest error [m], the
+        last accepted substep's info or None, whether a fast Newton failed)."""
+        c = self.case
+        s = self.structure
+        levels = finest.bit_length()
+        slots = self.integrator.substep_slots(dt, levels)
+        wk = self._loop_work
+        if wk is None:
+            ndof, units_n = s.ndof, self.forces_model.translational.shape[0]
+            wk = self._loop_work = {
+                "sb": np.zeros((2, 4, ndof)), "pv": np.zeros((3, s.prescribed.size)),
+                "top": np.zeros((3, 2)), "flow_vel": np.zeros((units_n, 2)),
+                "flow_acc": np.zeros((units_n, 2)), "acc_f": np.zeros(ndof),
+                "acc_load": np.zeros((units_n, 2)), "acc_cf": np.zeros((units_n, 2)),
+                "acc_cn": np.zeros(units_n), "acc_ca": np.zeros(units_n, dtype=np.bool_),
+                "clock": np.zeros(8), "target": np.zeros(9), "ires": np.zeros(7, np.int64),
+                "fres": np.zeros(2)}
+        st = self.state
+        sb = wk["sb"]
+        sb[0, 0], sb[0, 1], sb[0, 2], sb[0, 3] = st.u, st.v, st.a, st.g
+        contact = self.last_forces is not None and self.last_forces.contact is not None
+        n_units = self.forces_model.translational.shape[0]
+        impulse = np.zeros(n_units)
+        prev_normal = self.last_forces.contact.normal.copy() if contact else np.zeros(n_units)
+        clock = wk["clock"]
+        clock[:] = (st.t, self._phase, self._elapsed, self._offset[0], self._offset[1],
+                    self._offset_rate[0], self._offset_rate[1], self._calm)
+        tg = self._target
+        wk["target"][:] = (tg.time, *tg.position, *tg.velocity, *tg.acceleration, *tg.jerk)
+        vessel = c.vessel
+        vessel_idx, bit_idx = self._presc_index
+        bit_amp = bit_omega = bx = by = 0.0
+        if bit_idx is None:
+            bit_idx = _NO_INDEX
+        else:
+            ds = c.drillstring
+            f_bit = ds.bit_frequency or abs(ds.rpm) / 60.0
+            bit_amp, bit_omega = float(ds.bit_amplitude), 2 * math.pi * f_bit
+            r = math.radians(ds.bit_direction)
+            bx, by = math.cos(r), math.sin(r)
+        sea = self.sea
+        ires, fres = wk["ires"], wk["fres"]
+        ires[6] = 0
+        substep_loop(
+            *self.integrator.substep_arguments(slots), contact, sb, wk["pv"], wk["top"],
+            wk["flow_vel"], wk["flow_acc"], self._error_dofs, wk["acc_f"], wk["acc_load"],
+            wk["acc_cf"], wk["acc_cn"], wk["acc_ca"], impulse, prev_normal,
+            np.ascontiguousarray(sea.current, float),
+            np.ascontiguousarray(sea.attenuation, float), float(sea.wave_dir[0]),
+            float(sea.wave_dir[1]), float(sea.omega), float(sea.inputs.wave_height),
+            float(c.environment.wave.ramp_time), float(vessel.wave_motion_amplitude),
+            vessel_idx, bit_idx, bit_amp, bit_omega, bx, by, wk["target"],
+            float(vessel.max_speed), float(vessel.max_acceleration),
+            float(vessel.max_wave_acceleration), clock, float(dt), n, finest, units,
+            float(tol), CALM_TIME, CALM_FRACTION, ires, fres)
+        pos, n, count, iterations, status, last_its, cur = (int(x) for x in ires)
+        info = None
+        if count:
+            k = cur
+            self.state = State(float(clock[0]), sb[k, 0].copy(), sb[k, 1].copy(),
+                               sb[k, 2].copy(), sb[k, 3].copy())
+            self._phase, self._elapsed = float(clock[1]), float(clock[2])
+            self._offset = clock[3:5].copy()
+            self._offset_rate = clock[5:7].copy()
+            model = self.forces_model
+            res = None
+            if model.contact is not None:
+                res = ContactResult(wk["acc_cf"].copy(), wk["acc_cn"].copy(),
+                                    wk["acc_ca"].copy(), None, None)
+            forces = Forces(wk["acc_f"].copy(), None, None, res,
+                            wk["acc_load"] / model.tributary[:, None])
+            info = StepInfo(True, last_its, float(fres[1]), forces)
+            self.last_forces = forces
+            self.last_info = info
+            if contact:
+                self._impulse = impulse
+        self._calm = float(clock[7])
+        return pos, n, count, iterations, float(fres[0]), info, status == NEWTON_FAILED
 
     @property
     def time(self) -> float:
@@ -538,27 +635,6 @@ class Twin:
 
 #: An empty [0, 2] index array (no drill-bit dofs).
 _NO_INDEX = np.zeros((0, 2), dtype=np.int64)
-
-
-@njit(cache=True, nogil=True)
-def _fill_prescribed(out: NDArray, vessel_idx: NDArray, top: NDArray, wx: float, wv: float,
-                     wa: float, dx: float, dy: float, bit_idx: NDArray, bx: float, bv: float,
-                     ba: float, ex: float, ey: float) -> None:
-    """Fill ``out`` [3, m] (displacement, velocity, acceleration of the prescribed dofs) at
-    the positions ``vessel_idx`` [k, 2] (x, y) with the applied offset ``top`` [3, 2] plus the
-    vessel's wave motion (wx, wv, wa) along the wave direction (dx, dy), and at ``bit_idx``
-    with the drill-bit motion (bx, bv, ba) along (ex, ey); the rest stays as it is."""
-    w = (wx, wv, wa)
-    b = (bx, bv, ba)
-    for q in range(3):
-        px = top[q, 0] + w[q] * dx
-        py = top[q, 1] + w[q] * dy
-        for k in range(vessel_idx.shape[0]):
-            out[q, vessel_idx[k, 0]] = px
-            out[q, vessel_idx[k, 1]] = py
-        for k in range(bit_idx.shape[0]):
-            out[q, bit_idx[k, 0]] = b[q] * ex
-            out[q, bit_idx[k, 1]] = b[q] * ey
 
 
 def ramped_sine(amplitude: float, omega: float, phase: float, elapsed: float,

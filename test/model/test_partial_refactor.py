@@ -41,6 +41,7 @@ def _run(partial: bool) -> dict:
         return state, info
 
     twin.integrator.step = recording_step
+    twin.compiled_substeps = False  # every substep through integrator.step, recorded
     upper, lower, contact, u = [], [], [], []
     its = 0
     for _ in range(int(round(DURATION / case.time.step))):
