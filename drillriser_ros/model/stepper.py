@@ -21,6 +21,7 @@ from numba import njit
 from .environment import _flow_kernel
 from .integrator import CONVERGED, NON_FINITE, _predict, max_abs_difference, newton_kernel
 from .vessel import REST_TOLERANCE, _follow_kernel
+from .waves import ramp
 
 #: :func:`substep_loop` status: every substep of the step done.
 DONE = 0
@@ -32,8 +33,11 @@ NEWTON_FAILED = 1
 @njit(cache=True, nogil=True)
 def ramped_sine(amplitude: float, omega: float, phase: float, elapsed: float,
                 ramp_time: float) -> tuple[float, float, float]:
-    """x = A r(t) sin(phase) with the cosine ramp r, and its first two time derivatives
-    (compiled twin of :func:`twin.ramped_sine`, the same arithmetic)."""
+    """x = A r(t) sin(phase) with the cosine ramp r, and its first two time derivatives.
+
+    ``omega`` [rad/s] is d(phase)/dt; ``elapsed`` [s] the ramp clock. (The vessel's wave
+    motion and the drill-bit excitation, in the Python and the compiled substep loop.)
+    """
     if amplitude == 0.0:
         return 0.0, 0.0, 0.0
     sn, cs = math.sin(phase), math.cos(phase)
@@ -51,19 +55,12 @@ def ramped_sine(amplitude: float, omega: float, phase: float, elapsed: float,
 
 
 @njit(cache=True, nogil=True)
-def ramp(t: float, duration: float) -> float:
-    """Cosine ramp from 0 at t = 0 to 1 at t = duration (compiled twin of :func:`waves.ramp`)."""
-    if duration <= 0 or t >= duration:
-        return 1.0
-    if t <= 0:
-        return 0.0
-    return 0.5 * (1 - math.cos(math.pi * t / duration))
-
-
-@njit(cache=True, nogil=True)
 def _fill_prescribed(out, vessel_idx, top, wx, wv, wa, dx, dy, bit_idx, bx, bv, ba, ex,
                      ey) -> None:
-    """As :func:`twin._fill_prescribed`, on a zeroed ``out``."""
+    """Fill ``out`` [3, m] (displacement, velocity, acceleration of the prescribed dofs): zero,
+    then at the positions ``vessel_idx`` [k, 2] (x, y) the applied offset ``top`` [3, 2] plus
+    the vessel's wave motion (wx, wv, wa) along the wave direction (dx, dy), and at
+    ``bit_idx`` the drill-bit motion (bx, bv, ba) along (ex, ey)."""
     for q in range(3):
         for j in range(out.shape[1]):
             out[q, j] = 0.0

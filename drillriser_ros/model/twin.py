@@ -30,7 +30,7 @@ from .integrator import (
     rayleigh_coefficients,
 )
 from .postpro import Snapshot, snapshot
-from .stepper import NEWTON_FAILED, _fill_prescribed, substep_loop
+from .stepper import NEWTON_FAILED, _fill_prescribed, ramped_sine, substep_loop
 from .vessel import TargetSample, follow, new_sample, still_target
 from .waves import ramp
 
@@ -338,24 +338,27 @@ class Twin:
         amp = c.vessel.wave_motion_amplitude
         wave = ramped_sine(amp, self.sea.omega, phase, elapsed, ramp_time) if amp else \
             (0.0, 0.0, 0.0)
-        vessel_idx, bit_idx = self._presc_index
-        bit = (0.0, 0.0, 0.0)
-        bx = by = 0.0
-        if bit_idx is None:
-            bit_idx = _NO_INDEX
-        else:
-            ds = c.drillstring
-            f_bit = ds.bit_frequency or abs(ds.rpm) / 60.0
-            bit = ramped_sine(ds.bit_amplitude, 2 * math.pi * f_bit, 2 * math.pi * f_bit * t,
-                              elapsed, ramp_time)
-            r = math.radians(ds.bit_direction)
-            bx, by = math.cos(r), math.sin(r)
+        vessel_idx = self._presc_index[0]
+        bit_idx, bit_amp, bit_omega, bx, by = self._bit_motion()
+        bit = ramped_sine(bit_amp, bit_omega, bit_omega * t, elapsed, ramp_time)
         wd = self.sea.wave_dir
         out = np.zeros((3, self.structure.prescribed.size))
         _fill_prescribed(out, vessel_idx, np.asarray(offset, float), wave[0], wave[1],
                          wave[2], float(wd[0]), float(wd[1]), bit_idx, bit[0], bit[1], bit[2],
                          bx, by)
         return out[0], out[1], out[2]
+
+    def _bit_motion(self) -> tuple[NDArray, float, float, float, float]:
+        """Positions in ``prescribed`` of the drill-bit dofs [k, 2] (none without a
+        drillstring), the bit's lateral amplitude [m] and angular frequency [rad/s], and
+        its direction (east, north)."""
+        bit_idx = self._presc_index[1]
+        if bit_idx is None:
+            return _NO_INDEX, 0.0, 0.0, 0.0, 0.0
+        ds = self.case.drillstring
+        f_bit = ds.bit_frequency or abs(ds.rpm) / 60.0
+        r = math.radians(ds.bit_direction)
+        return bit_idx, float(ds.bit_amplitude), 2 * math.pi * f_bit, math.cos(r), math.sin(r)
 
     def _flow_fn(self, t_ref: float, phase_ref: float, elapsed_ref: float):
         """Flow at time t for a wave phase and ramp clock known at t_ref."""
@@ -536,16 +539,8 @@ class Twin:
         tg = self._target
         wk["target"][:] = (tg.time, *tg.position, *tg.velocity, *tg.acceleration, *tg.jerk)
         vessel = c.vessel
-        vessel_idx, bit_idx = self._presc_index
-        bit_amp = bit_omega = bx = by = 0.0
-        if bit_idx is None:
-            bit_idx = _NO_INDEX
-        else:
-            ds = c.drillstring
-            f_bit = ds.bit_frequency or abs(ds.rpm) / 60.0
-            bit_amp, bit_omega = float(ds.bit_amplitude), 2 * math.pi * f_bit
-            r = math.radians(ds.bit_direction)
-            bx, by = math.cos(r), math.sin(r)
+        vessel_idx = self._presc_index[0]
+        bit_idx, bit_amp, bit_omega, bx, by = self._bit_motion()
         sea = self.sea
         ires, fres = wk["ires"], wk["fres"]
         ires[6] = 0
@@ -561,7 +556,7 @@ class Twin:
             float(vessel.max_speed), float(vessel.max_acceleration),
             float(vessel.max_wave_acceleration), clock, float(dt), n, finest, units,
             float(tol), CALM_TIME, CALM_FRACTION, ires, fres)
-        pos, n, count, iterations, status, last_its, cur = (int(x) for x in ires)
+        pos, n, count, iterations, status, last_its, cur = ires.tolist()
         info = None
         if count:
             k = cur
@@ -635,28 +630,6 @@ class Twin:
 
 #: An empty [0, 2] index array (no drill-bit dofs).
 _NO_INDEX = np.zeros((0, 2), dtype=np.int64)
-
-
-def ramped_sine(amplitude: float, omega: float, phase: float, elapsed: float,
-                ramp_time: float) -> tuple[float, float, float]:
-    """x = A r(t) sin(phase) with the cosine ramp r, and its first two time derivatives.
-
-    ``omega`` [rad/s] is d(phase)/dt; ``elapsed`` [s] the ramp clock.
-    """
-    if amplitude == 0.0:
-        return 0.0, 0.0, 0.0
-    sn, cs = math.sin(phase), math.cos(phase)
-    if ramp_time > 0 and elapsed < ramp_time:
-        q = math.pi / ramp_time
-        r = 0.5 * (1 - math.cos(q * elapsed)) if elapsed > 0 else 0.0
-        r1 = 0.5 * q * math.sin(q * elapsed) if elapsed > 0 else 0.0
-        r2 = 0.5 * q * q * math.cos(q * elapsed) if elapsed > 0 else 0.0
-    else:
-        r, r1, r2 = 1.0, 0.0, 0.0
-    x = amplitude * r * sn
-    v = amplitude * (r1 * sn + r * omega * cs)
-    a = amplitude * (r2 * sn + 2 * r1 * omega * cs - r * omega * omega * sn)
-    return x, v, a
 
 
 def _pair(value: tuple[float, float] | NDArray, name: str) -> tuple[float, float]:

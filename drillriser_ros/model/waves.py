@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 
@@ -38,8 +39,10 @@ def depth_attenuation(k: float, z: NDArray, depth: float) -> NDArray:
     return (np.exp(k * (z - depth)) + np.exp(-k * (z + depth))) / (1 - np.exp(-2 * k * depth))
 
 
+@njit(cache=True, nogil=True)
 def ramp(t: float, duration: float) -> float:
-    """Cosine ramp from 0 at t = 0 to 1 at t = duration [-]."""
+    """Cosine ramp from 0 at t = 0 to 1 at t = duration [-] (compiled: the time stepper's
+    substep loop calls it too)."""
     if duration <= 0 or t >= duration:
         return 1.0
     if t <= 0:
