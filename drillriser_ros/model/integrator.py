@@ -74,7 +74,7 @@ class StepInfo:
 @dataclass(frozen=True)
 class SubstepSlots:
     """Per substep length dt / 2^k (k < levels) of one step length dt [s]: the LU slot of
-    :func:`_refactor` (factors, pivots, state, scales, closed units and contact tangents at
+    :func:`_refactor` (factors, pivots, state, scales, closed units and node blocks at
     factorisation) and the constant iteration matrix (column band as numbered and reversed,
     CSR values), stacked along the first axis."""
 
@@ -85,7 +85,7 @@ class SubstepSlots:
     lu_state: NDArray
     lu_scales: NDArray
     lu_active: NDArray
-    lu_tangent: NDArray
+    lu_blocks: NDArray
     band: NDArray
     band_rev: NDArray
     keff: NDArray
@@ -207,6 +207,33 @@ def _residual(uu, vv, aa, kuf, r, tmp1, tmp2, u0, base, keff, first, u_star, v_s
 
 
 @njit(cache=True, nogil=True)
+def _residual_lin(uu, vv, aa, r, lin, u_star, v_star, g_n, presc, pv, pa, has_pv, c_a, gdt,
+                  op, alpha, free, tr, drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss,
+                  sm, flow_vel, flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd,
+                  cjv) -> float:
+    """:func:`_residual` with its linear part M (a + op a0 v) + op K (u + a1 v) given
+    (``lin``, kept up to date by the fast Newton with :func:`_linear_increment`)."""
+    n = uu.shape[0]
+    for i in range(n):
+        ai = (uu[i] - u_star[i]) * c_a
+        aa[i] = ai
+        vv[i] = v_star[i] + gdt * ai
+    if has_pv:
+        for k in range(presc.shape[0]):
+            vv[presc[k]] = pv[k]
+            aa[presc[k]] = pa[k]
+    forces_kernel(tr, drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, uu, vv,
+                  flow_vel, flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
+    fmax = 0.0
+    for i in range(n):
+        fi = f[i]
+        r[i] = (lin[i] - op * fi - alpha * g_n[i]) if free[i] else 0.0
+        if abs(fi) > fmax:
+            fmax = abs(fi)
+    return fmax
+
+
+@njit(cache=True, nogil=True)
 def _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, op, cv, sigma, mdiag) -> None:
     """F = constant band + per-node blocks -op (jd + cv jv) (free x free) (+ sigma diag(M))."""
     n = F.shape[0]
@@ -313,7 +340,7 @@ TANGENT_CHANGE = 0.2
 
 @njit(cache=True, nogil=True)
 def _refactor(F, cT, cT_rev, bw, band, tr, tr_rev, blk_mask, jd, jv, op, cv, piv, lu_state,
-              lu_f, ca, lu_active, partial, cjd, cjv, lu_cj) -> int:
+              lu_f, ca, lu_active, partial, cjd, cjv, lu_blk) -> int:
     """Factorise the iteration matrix of a step, reusing what the last factorisation allows.
 
     When the factors in F are valid (without row interchanges) and only some contact units
@@ -325,9 +352,10 @@ def _refactor(F, cT, cT_rev, bw, band, tr, tr_rev, blk_mask, jd, jv, op, cv, piv
     running mean length over the recent contact changes is shorter. With no unit changed
     (a slow iteration), the same behind the first closed unit whose contact tangent
     dF/dd + cv dF/dd_dot moved by more than :data:`TANGENT_CHANGE` of its node's smallest
-    constant diagonal since the factors took it (``lu_cj`` [units, 2, 2], updated here for
-    the refactorised nodes). Otherwise (no valid factors, nothing changed, the other order
-    is due, or ``partial`` False) a full factorisation, as :func:`_factorise`.
+    constant diagonal since the factors took it (``lu_blk`` [units, m, m]: the node blocks
+    jd + cv jv the factors hold, updated here for the refactorised nodes). Otherwise (no
+    valid factors, nothing changed, the other order is due, or ``partial`` False) a full
+    factorisation, as :func:`_factorise`.
 
     ``lu_state`` [6]: (factors valid, factorisations, upper, order, partial factorisations,
     dofs refactorised by them in all); ``lu_f`` [3]: (largest diagonal of the last full
@@ -345,7 +373,7 @@ def _refactor(F, cT, cT_rev, bw, band, tr, tr_rev, blk_mask, jd, jv, op, cv, piv
             if first < 0:
                 first = p
             last = p
-    if first < 0 and TANGENT_CHANGE > 0.0:
+    if first < 0 and TANGENT_CHANGE > 0.0 and m == 4:
         for p in range(ca.shape[0]):
             if not ca[p]:
                 continue
@@ -356,7 +384,9 @@ def _refactor(F, cT, cT_rev, bw, band, tr, tr_rev, blk_mask, jd, jv, op, cv, piv
             moved = False
             for a in range(2):
                 for b in range(2):
-                    if abs(cjd[p, a, b] + cv * cjv[p, a, b] - lu_cj[p, a, b]) > cut:
+                    # the drillstring's block of the node is -(dF/dd + cv dF/dd_dot)
+                    if blk_mask[p, 2 + a, 2 + b] != 0.0 and abs(
+                            cjd[p, a, b] + cv * cjv[p, a, b] + lu_blk[p, 2 + a, 2 + b]) > cut:
                         moved = True
             if moved:
                 if first < 0:
@@ -380,31 +410,61 @@ def _refactor(F, cT, cT_rev, bw, band, tr, tr_rev, blk_mask, jd, jv, op, cv, piv
         order = 0
         start = 0
     lu_state[3] = order
-    for p in range(ca.shape[0]):
-        lo = tr[p, 0] if order == 0 else tr_rev[p, 0]
-        for a in range(1, m):
-            lo = min(lo, tr[p, a] if order == 0 else tr_rev[p, a])
-        if lo >= start:
-            for a in range(2):
-                for b in range(2):
-                    lu_cj[p, a, b] = cjd[p, a, b] + cv * cjv[p, a, b]
     cTo = cT_rev if order == 1 else cT
     tro = tr_rev if order == 1 else tr
     if start > 0:
         lu_state[4] += 1
         lu_state[5] += n - start
         _assemble_trailing(F, cTo, bw, tro, blk_mask, jd, jv, op, cv, start)
+        _record_blocks(lu_blk, tro, blk_mask, jd, jv, cv, start)
         if band_lu_nopivot_from(F, band, start, lu_f[0]) == 0:
             return bw
     else:
         # (no pseudo-transient shift, so the diagonal-mass argument is not read)
         _assemble_factor(F, cTo, bw, tro, blk_mask, jd, jv, op, cv, 0.0, lu_f)
+        _record_blocks(lu_blk, tro, blk_mask, jd, jv, cv, 0)
         lu_f[0] = band_max_diagonal(F, bw)
         if band_lu_nopivot(F, band, piv) == 0:
             return bw
     # a small pivot: factorise again with row interchanges
     _assemble_factor(F, cTo, bw, tro, blk_mask, jd, jv, op, cv, 0.0, lu_f)
+    _record_blocks(lu_blk, tro, blk_mask, jd, jv, cv, 0)
     return 2 * bw if band_lu(F, bw, piv) == 0 else 0
+
+
+@njit(cache=True, nogil=True)
+def _record_blocks(lu_blk, tr, blk_mask, jd, jv, cv, start) -> None:
+    """lu_blk[p] = (jd + cv jv) (free x free) for the nodes :func:`_add_node_blocks` just
+    assembled (all their dofs at or after ``start`` in the numbering ``tr``): the matrix the
+    factors hold is the constant band minus op times these blocks."""
+    m = tr.shape[1]
+    for p in range(tr.shape[0]):
+        lo = tr[p, 0]
+        for a in range(1, m):
+            lo = min(lo, tr[p, a])
+        if lo < start:
+            continue
+        for a in range(m):
+            for b in range(m):
+                lu_blk[p, a, b] = (jd[p, a, b] + cv * jv[p, a, b]) * blk_mask[p, a, b]
+
+
+@njit(cache=True, nogil=True)
+def _linear_increment(kdu, r, lam, du, tr, lu_blk, op, free) -> None:
+    """kdu = K_eff du on the free rows, for du = lam s with s = -A^-1 r from the factors of
+    A = K_eff - op J (J the node blocks they hold, ``lu_blk``): A s = -r, so
+    K_eff du = -lam r + op J du, node blocks instead of the CSR product."""
+    n = kdu.shape[0]
+    for i in range(n):
+        kdu[i] = -lam * r[i] if free[i] else 0.0
+    m = tr.shape[1]
+    for p in range(tr.shape[0]):
+        for a in range(m):
+            i = tr[p, a]
+            acc = 0.0
+            for b in range(m):
+                acc += lu_blk[p, a, b] * du[tr[p, b]]
+            kdu[i] += op * acc
 
 
 #: Newton iterations of a step in which :func:`_contact_step_limit` applies (later ones take
@@ -457,17 +517,18 @@ def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, fr
                   blk_mask, u_star, v_star, g_n, pv, pa, has_pv, c_a, gdt, op, alpha, a0, a1, cv,
                   drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel,
                   flow_acc, tol, max_it, robust, refactor_ratio, refactor_on_contact_change,
-                  limit_steps, partial, F, piv, lu_state, lu_f, lu_active, lu_cj, u, v, a, g, r, du,
-                  tmp1, tmp2, u_try, u0, base, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd,
-                  cjv, out) -> int:
+                  limit_steps, partial, F, piv, lu_state, lu_f, lu_active, lu_blk, u, v, a, g, r,
+                  du, tmp1, tmp2, u_try, u0, base, lin, kdu, f, jd, jv, load, rel_d, rel_v, cf, cn,
+                  ca, cjd, cjv, out) -> int:
     """Newton iteration of one HHT step on u (in: initial guess with prescribed values set;
     out: the solution). v, a, g get the velocity, acceleration and history g = C v + K u - f.
 
-    The factors (F, piv, ``lu_state``, ``lu_f``, ``lu_active``, ``lu_cj``) are those of
+    The factors (F, piv, ``lu_state``, ``lu_f``, ``lu_active``, ``lu_blk``) are those of
     :func:`_refactor`, kept between steps of one length; ``partial`` allows refactorising
     only a trailing block. ``keff``: the constant iteration matrix on K's CSR pattern
-    (:func:`_residual`). ``out`` [2]: (iterations, residual / load scale). Returns a status
-    code (CONVERGED ...).
+    (:func:`_residual`); the fast path keeps the residual's linear part in ``lin`` and moves
+    it with each correction by :func:`_linear_increment` (``kdu``: work). ``out`` [2]:
+    (iterations, residual / load scale). Returns a status code (CONVERGED ...).
     """
     n = u.shape[0]
     fscale = _residual(u, v, a, g, r, tmp1, tmp2, u0, base, keff, True, u_star, v_star, g_n,
@@ -475,6 +536,8 @@ def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, fr
                        c_a, gdt, op, alpha, a0, a1, kmp, kmi, kv_, mv_, free, tr, drag_coef,
                        inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc, f,
                        jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
+    for i in range(n):
+        lin[i] = base[i]
     res = _max_abs(r)
     prev = math.inf
     backtracks = 0
@@ -508,12 +571,12 @@ def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, fr
             for i in range(n):
                 du[i] *= 0.5
                 u[i] -= du[i]
-            fscale = _residual(u, v, a, g, r, tmp1, tmp2, u0, base, keff, False, u_star,
-                               v_star, g_n, presc, pv, pa,
-                               has_pv, c_a, gdt, op, alpha, a0, a1, kmp, kmi, kv_, mv_, free, tr,
-                               drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm,
-                               flow_vel, flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca,
-                               cjd, cjv)
+                kdu[i] *= 0.5
+                lin[i] -= kdu[i]
+            fscale = _residual_lin(u, v, a, r, lin, u_star, v_star, g_n, presc, pv, pa, has_pv,
+                                   c_a, gdt, op, alpha, free, tr, drag_coef, inertia_coef, ck,
+                                   cgap, cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc, f, jd, jv,
+                                   load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
             res = _max_abs(r)
             dmax = _max_abs(du)
             continue
@@ -532,7 +595,7 @@ def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, fr
                 lu_state[0] = 0  # full Newton: the whole tangent, every iteration
             lu_state[2] = _refactor(F, cT, cT_rev, bw, band, tr, tr_rev, blk_mask, jd, jv, op,
                                     cv, piv, lu_state, lu_f, ca, lu_active, partial, cjd,
-                                    cjv, lu_cj)
+                                    cjv, lu_blk)
             if lu_state[2] == 0:
                 lu_state[0] = 0
                 return SINGULAR
@@ -569,12 +632,14 @@ def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, fr
                 du[i] *= lam
                 u[i] += du[i]
             cut = lam
-            fscale = _residual(u, v, a, g, r, tmp1, tmp2, u0, base, keff, False, u_star,
-                               v_star, g_n, presc, pv, pa,
-                               has_pv, c_a, gdt, op, alpha, a0, a1, kmp, kmi, kv_, mv_, free, tr,
-                               drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm,
-                               flow_vel, flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca,
-                               cjd, cjv)
+            # the linear part moves by K_eff du, from the factors (before r is overwritten)
+            _linear_increment(kdu, r, lam, du, tr, lu_blk, op, free)
+            for i in range(n):
+                lin[i] += kdu[i]
+            fscale = _residual_lin(u, v, a, r, lin, u_star, v_star, g_n, presc, pv, pa, has_pv,
+                                   c_a, gdt, op, alpha, free, tr, drag_coef, inertia_coef, ck,
+                                   cgap, cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc, f, jd, jv,
+                                   load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
         res = _max_abs(r)
         # the size of the whole correction: a cut one must not pass for round-off
         dmax = _max_abs(du) / cut
@@ -722,6 +787,7 @@ class HHTIntegrator:
         self._tr_rev = np.ascontiguousarray(ndof - 1 - self._work.tr)
         n_nodes = tr.shape[0]
         self._n_nodes = n_nodes
+        self._m = tr.shape[1]
         #: LU of the iteration matrix per step length [s]: (factors, pivots, state, scales,
         #: closed units at factorisation; see :func:`_refactor`), so substeps of two lengths in
         #: one step each keep theirs.
@@ -734,7 +800,8 @@ class HHTIntegrator:
         self._retired_factorizations = 0
         self._retired_partial = [0, 0]
         self._vec = {name: np.zeros(ndof) for name in ("r", "du", "tmp1", "tmp2", "u_try",
-                                                         "u_star", "v_star", "u0", "base")}
+                                                         "u_star", "v_star", "u0", "base",
+                                                         "lin", "kdu")}
         self._out = np.zeros(2)
         #: Refactor when an iteration reduces the residual by less than this factor.
         self.refactor_ratio = 0.1
@@ -785,12 +852,12 @@ class HHTIntegrator:
         if sl is not None:
             for st in sl.lu_state:
                 self._retire(st)
-        n, m, units = self.s.ndof, 3 * self._bw + 1, self._n_nodes
+        n, m, units, mb = self.s.ndof, 3 * self._bw + 1, self._n_nodes, self._m
         bands = [self._constant_band(dt / (1 << k)) for k in range(levels)]
         sl = SubstepSlots(
             dt, levels, np.zeros((levels, n, m)), np.zeros((levels, n), dtype=np.int64),
             np.zeros((levels, 6), dtype=np.int64), np.tile([0.0, 1.0, 1.0], (levels, 1)),
-            np.zeros((levels, units), dtype=np.bool_), np.zeros((levels, units, 2, 2)),
+            np.zeros((levels, units), dtype=np.bool_), np.zeros((levels, units, mb, mb)),
             np.ascontiguousarray(np.stack([b[0] for b in bands])),
             np.ascontiguousarray(np.stack([b[1] for b in bands])),
             np.ascontiguousarray(np.stack([b[2] for b in bands])))
@@ -800,7 +867,7 @@ class HHTIntegrator:
         for k in range(levels):
             h = dt / (1 << k)
             views = (sl.factors[k], sl.pivots[k], sl.lu_state[k], sl.lu_scales[k],
-                     sl.lu_active[k], sl.lu_tangent[k])
+                     sl.lu_active[k], sl.lu_blocks[k])
             old = self._lu.pop(h, None)
             if old is not None:  # the Python path's factors of this length carry over
                 for dst, src in zip(views, old, strict=True):
@@ -821,9 +888,10 @@ class HHTIntegrator:
                 self.refactor_on_contact_change, self.limit_contact_steps,
                 self.partial_refactor, self.model.drag_coef, self.model.inertia_coef, k, gp,
                 cd, mu, v_eps, ss, sm, slots.factors, slots.pivots, slots.lu_state,
-                slots.lu_scales, slots.lu_active, slots.lu_tangent, slots.band,
+                slots.lu_scales, slots.lu_active, slots.lu_blocks, slots.band,
                 slots.band_rev, slots.keff, vec["r"], vec["du"], vec["tmp1"], vec["tmp2"],
-                vec["u_try"], vec["u0"], vec["base"], vec["u_star"], vec["v_star"], w.f, w.jd,
+                vec["u_try"], vec["u0"], vec["base"], vec["lin"], vec["kdu"], vec["u_star"],
+                vec["v_star"], w.f, w.jd,
                 w.jv, w.load, w.rel_d, w.rel_v, w.c_force, w.c_normal, w.c_active, w.c_jd,
                 w.c_jv, self._out)
 
@@ -841,7 +909,8 @@ class HHTIntegrator:
             n = self.s.ndof
             lu = (np.zeros((n, 3 * self._bw + 1)), np.zeros(n, dtype=np.int64),
                   np.zeros(6, dtype=np.int64), np.array([0.0, 1.0, 1.0]),
-                  np.zeros(self._n_nodes, dtype=np.bool_), np.zeros((self._n_nodes, 2, 2)))
+                  np.zeros(self._n_nodes, dtype=np.bool_),
+                  np.zeros((self._n_nodes, self._m, self._m)))
             self._lu[dt] = lu
         return lu
 
@@ -909,7 +978,7 @@ class HHTIntegrator:
         _predict(state.u, state.v, state.a, dt, beta, gamma, self._presc, pu, u_star, v_star,
                  u)
         fv, fa = flow(t1)
-        F, piv, lu_state, lu_f, lu_active, lu_cj = self._lu_for(dt)
+        F, piv, lu_state, lu_f, lu_active, lu_blk = self._lu_for(dt)
         cT, cT_rev, keff = self._constant_band(dt)
         v = np.empty(n)
         a = np.empty(n)
@@ -929,9 +998,10 @@ class HHTIntegrator:
             v_eps, ss, sm, np.ascontiguousarray(fv, float), np.ascontiguousarray(fa, float),
             self.tolerance, self.max_iterations, robust, self.refactor_ratio,
             self.refactor_on_contact_change, self.limit_contact_steps, self.partial_refactor, F,
-            piv, lu_state, lu_f, lu_active, lu_cj, u, v, a, g, vec["r"], vec["du"], vec["tmp1"],
-            vec["tmp2"], vec["u_try"], vec["u0"], vec["base"], w.f, w.jd, w.jv, w.load, w.rel_d,
-            w.rel_v, w.c_force, w.c_normal, w.c_active, w.c_jd, w.c_jv, self._out)
+            piv, lu_state, lu_f, lu_active, lu_blk, u, v, a, g, vec["r"], vec["du"],
+            vec["tmp1"], vec["tmp2"], vec["u_try"], vec["u0"], vec["base"], vec["lin"],
+            vec["kdu"], w.f, w.jd, w.jv, w.load, w.rel_d, w.rel_v, w.c_force, w.c_normal,
+            w.c_active, w.c_jd, w.c_jv, self._out)
         its, rel = int(self._out[0]), float(self._out[1])
         if status == NON_FINITE:
             lu_state[0] = 0

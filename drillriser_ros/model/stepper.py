@@ -83,8 +83,8 @@ def substep_loop(
         kmp, kmi, kv_, mv_, bw, band, tr, tr_rev, free, presc, blk_mask, beta, gamma, alpha,
         ra0, ra1, newton_tol, max_it, refactor_ratio, on_contact_change, limit_steps, partial,
         drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, F3, piv3, st3, f3, act3,
-        cj3, cT3, cTr3, keff3, r, du, tmp1, tmp2, u_try, u0b, base, u_star, v_star, f, jd, jv,
-        load, rel_d, rel_v, cf, cn, ca, cjd, cjv, out,
+        blk3, cT3, cTr3, keff3, r, du, tmp1, tmp2, u_try, u0b, base, lin, kdu, u_star, v_star,
+        f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv, out,
         # the twin
         contact, sb, pv, top, flow_vel, flow_acc, error_dofs, acc_f, acc_load, acc_cf, acc_cn,
         acc_ca, impulse, prev_normal, current, attenuation, wave_dx, wave_dy, omega,
@@ -167,9 +167,9 @@ def substep_loop(
             gamma * h, 1.0 + alpha, alpha, ra0, ra1, gamma / (beta * h), drag_coef,
             inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc, newton_tol,
             max_it, False, refactor_ratio, on_contact_change, limit_steps, partial, F3[k],
-            piv3[k], st3[k], f3[k], act3[k], cj3[k], dst[0], dst[1], dst[2], dst[3], r, du,
-            tmp1, tmp2, u_try, u0b, base, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv,
-            out)
+            piv3[k], st3[k], f3[k], act3[k], blk3[k], dst[0], dst[1], dst[2], dst[3], r, du,
+            tmp1, tmp2, u_try, u0b, base, lin, kdu, f, jd, jv, load, rel_d, rel_v, cf, cn, ca,
+            cjd, cjv, out)
         if code == NON_FINITE:
             st3[k, 0] = 0
         finite = True

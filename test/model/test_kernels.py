@@ -315,7 +315,13 @@ def test_step_history_equals_its_definition():
     """The history vector a converged step leaves, formed from its last residual as
     ((r - M a) + alpha g_n) / (1 + alpha), equals g = a0 M v + K (u + a1 v) - f on the free
     rows (the only ones the next step reads), to round-off, through offset-step substeps with
-    contact."""
+    contact.
+
+    The fast Newton moves the residual's linear part by K_eff du = -lam r + op J du from the
+    factors (``_linear_increment``), so r carries the banded solve's backward error: up to
+    2.5e-11 of |K u| measured here (1.6e-11 with the CSR product per iteration). 1e-10 of
+    |K u| is 2e-5 N, five times below the smallest Newton tolerance (1e-4 of a load scale of
+    at least 1 N), so this also bounds the error of the residual the convergence test reads."""
     from drillriser_ros.io.case_file import load_case
     from drillriser_ros.model import Twin
 
@@ -328,4 +334,4 @@ def test_step_history_equals_its_definition():
         st = twin.state
         want = integ.history(st.u, st.v, twin.last_forces.vector)
         scale = np.abs(integ.K @ st.u).max()
-        np.testing.assert_allclose(st.g[free], want[free], rtol=0, atol=1e-11 * scale)
+        np.testing.assert_allclose(st.g[free], want[free], rtol=0, atol=1e-10 * scale)
