@@ -20,7 +20,7 @@ from numba import njit
 
 from .environment import _flow_kernel
 from .integrator import CONVERGED, NON_FINITE, _predict, max_abs_difference, newton_kernel
-from .vessel import REST_TOLERANCE, _follow_kernel
+from .vessel import follow_kernel
 from .waves import ramp
 
 #: :func:`substep_loop` status: every substep of the step done.
@@ -113,8 +113,6 @@ def substep_loop(
     ox, oy, orx, ory, calm = clock[3], clock[4], clock[5], clock[6], clock[7]
     t0, tx, ty, tvx, tvy = target[0], target[1], target[2], target[3], target[4]
     tax, tay, tjx, tjy = target[5], target[6], target[7], target[8]
-    still = tvx == 0.0 and tvy == 0.0 and tax == 0.0 and tay == 0.0 and tjx == 0.0 and \
-        tjy == 0.0
     cbeta = abs(beta - 1.0 / 6.0)
     pos = 0
     n = n0
@@ -131,13 +129,8 @@ def substep_loop(
         while (1 << k) < n:
             k += 1
         # the vessel follower (vessel.follow)
-        if still and abs(ox - tx) + abs(oy - ty) <= REST_TOLERANCE and \
-                abs(orx) + abs(ory) <= REST_TOLERANCE:
-            px, py, vx, vy, ax, ay = tx, ty, 0.0, 0.0, 0.0, 0.0
-        else:
-            px, py, vx, vy, ax, ay = _follow_kernel(ox, oy, orx, ory, t0, tx, ty, tvx, tvy,
-                                                    tax, tay, tjx, tjy, t, h, vmax, amax,
-                                                    awave)
+        px, py, vx, vy, ax, ay = follow_kernel(ox, oy, orx, ory, t0, tx, ty, tvx, tvy, tax,
+                                               tay, tjx, tjy, t, h, vmax, amax, awave)
         top[0, 0], top[0, 1] = px, py
         top[1, 0], top[1, 1] = vx, vy
         top[2, 0], top[2, 1] = ax, ay

@@ -216,11 +216,22 @@ def follow(x: Vec, v: Vec, target: TargetSample, t: float, dt: float, max_speed:
     """
     (tx, ty), (tvx, tvy), (tax, tay), (tjx, tjy) = (target.position, target.velocity,
                                                     target.acceleration, target.jerk)
-    if tvx == tvy == tax == tay == tjx == tjy == 0.0 and \
-            abs(x[0] - tx) + abs(x[1] - ty) <= REST_TOLERANCE and \
-            abs(v[0]) + abs(v[1]) <= REST_TOLERANCE:
-        return (tx, ty), (0.0, 0.0), (0.0, 0.0)  # at rest on a still target
-    px, py, vx, vy, ax, ay = _follow_kernel(
+    px, py, vx, vy, ax, ay = follow_kernel(
         float(x[0]), float(x[1]), float(v[0]), float(v[1]), target.time, tx, ty, tvx, tvy, tax,
         tay, tjx, tjy, t, dt, max_speed, max_acceleration, max_wave_acceleration)
     return (px, py), (vx, vy), (ax, ay)
+
+
+@njit(cache=True, nogil=True)
+def follow_kernel(px: float, py: float, vx: float, vy: float, t0: float, tx: float,
+                  ty: float, tvx: float, tvy: float, tax: float, tay: float, tjx: float,
+                  tjy: float, t: float, dt: float, vmax: float, amax: float,
+                  awave: float) -> tuple[float, float, float, float, float, float]:
+    """:func:`follow` on plain floats (the target as Taylor coefficients about its sample time
+    t0): at rest on a still target it stays there exactly, else :func:`_follow_kernel`."""
+    if tvx == 0.0 and tvy == 0.0 and tax == 0.0 and tay == 0.0 and tjx == 0.0 and \
+            tjy == 0.0 and abs(px - tx) + abs(py - ty) <= REST_TOLERANCE and \
+            abs(vx) + abs(vy) <= REST_TOLERANCE:
+        return tx, ty, 0.0, 0.0, 0.0, 0.0  # at rest on a still target
+    return _follow_kernel(px, py, vx, vy, t0, tx, ty, tvx, tvy, tax, tay, tjx, tjy, t, dt,
+                          vmax, amax, awave)
