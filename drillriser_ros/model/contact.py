@@ -48,11 +48,16 @@ class ContactUnits:
     damping: float | NDArray = 0.0
 
     def arrays(self) -> tuple[NDArray, NDArray, NDArray]:
-        """(stiffness, gap, damping) as float arrays of one value per unit, for the kernel."""
+        """(stiffness, gap, damping) as float arrays of one value per unit, for the kernel.
+
+        Always fresh, writable, contiguous copies: a read-only view (what broadcasting an
+        array of the right length gives) is another type to numba, and every kernel that
+        takes it would be compiled a second time (a 20 s stall of the first step of a case
+        whose arrays happen to differ)."""
         n = np.asarray(self.stiffness).size
-        k = np.ascontiguousarray(np.broadcast_to(np.asarray(self.stiffness, float), (n,)))
-        g = np.ascontiguousarray(np.broadcast_to(np.asarray(self.gap, float), (n,)))
-        c = np.ascontiguousarray(np.broadcast_to(np.asarray(self.damping, float), (n,)))
+        k = np.array(np.broadcast_to(np.asarray(self.stiffness, float), (n,)))
+        g = np.array(np.broadcast_to(np.asarray(self.gap, float), (n,)))
+        c = np.array(np.broadcast_to(np.asarray(self.damping, float), (n,)))
         return k, g, c
 
 

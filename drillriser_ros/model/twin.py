@@ -11,6 +11,7 @@ No file, plot or ROS code lives here: callers render the results.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -626,6 +627,21 @@ class Twin:
         if self.step_contact_force is not None:
             snap = replace(snap, contact_force=self.step_contact_force.copy())
         return snap
+
+
+def warm_up_kernels(case: Case) -> float:
+    """Compile, or load from numba's on-disk cache, the stepping kernels for ``case``: one
+    step of a throwaway twin (straight start, so nothing else is solved). Returns the time it
+    took [s]. A live node calls it before its engine starts, so its first step costs what
+    every step costs (with an empty cache the kernels compile for about 20 s, and loading
+    them from the cache takes about a second, both holding the GIL)."""
+    t0 = time.perf_counter()
+    twin = Twin(case, start_static=False)
+    try:
+        twin.step()
+    except StepFailed:
+        pass  # the kernels are compiled all the same
+    return time.perf_counter() - t0
 
 
 #: An empty [0, 2] index array (no drill-bit dofs).

@@ -44,7 +44,7 @@ from ..model.integrator import StepFailed
 from ..model.limits import SafetyMonitor, twin_slip_speeds
 from ..model.plausibility import wellhead_tension_status
 from ..model.postpro import Snapshot
-from ..model.twin import Twin
+from ..model.twin import Twin, warm_up_kernels
 from . import conversions as conv
 from . import health
 from . import params as prm
@@ -160,6 +160,10 @@ class TwinNode(Node):
             self.get_logger().error(f"static start failed ({exc}); starting straight at rest")
             twin = Twin(self.case, start_static=False)
             start_failure = f"static start failed: {exc}"
+        # the stepping kernels compile (an empty numba cache) or load now, not in the engine
+        # thread's first step, where they would hold the GIL and the engine back
+        ready = warm_up_kernels(self.case)
+        self.get_logger().info(f"engine kernels ready in {ready:.1f} s")
         self.limits = prm.limits_from(values)
         monitor = SafetyMonitor(self.case, self.limits, twin.structure.tributary)
         inputs = InputSet(prm.bounds_from(values, self.case.water_depth, self.case.gravity),
