@@ -186,7 +186,13 @@ def test_parameters_refused_and_accepted_over_the_service(harness_factory):
     assert not crossed.successful and "hysteresis" in crossed.reason
     assert remote(Parameter("alarms.hysteresis_fraction", value=0.05))[0].successful
     assert not remote(Parameter("alarms.top_tension.tensioners_out", value=6))[0].successful
-    h.advance(1.0)
+    # the engine thread applies the change before its next step and /diagnostics carries it
+    # from the next evaluation: wait for that (bounded) instead of a fixed second of /clock
+    def limit_deg() -> float:
+        st = h.status("lower_flex_joint_angle")
+        return float(_kv(st)["limit_deg"]) if st is not None else math.nan
+
+    h.advance(4.0, until=lambda: limit_deg() == pytest.approx(10.8))
     kv = _kv(h.status("lower_flex_joint_angle"))
     assert float(kv["limit_deg"]) == pytest.approx(10.8)
 
