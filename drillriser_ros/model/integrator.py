@@ -149,6 +149,25 @@ def _norm2(x: NDArray) -> float:
 
 
 @njit(cache=True, nogil=True)
+def _state_and_forces(uu, vv, aa, u_star, v_star, presc, pv, pa, has_pv, c_a, gdt, tr,
+                      drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel,
+                      flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv) -> None:
+    """vv, aa at displacement uu from the Newmark relations (prescribed dofs from pv, pa when
+    given), and the forces and their tangents there (:func:`forces_kernel`): what every
+    residual evaluation starts with."""
+    for i in range(uu.shape[0]):
+        ai = (uu[i] - u_star[i]) * c_a
+        aa[i] = ai
+        vv[i] = v_star[i] + gdt * ai
+    if has_pv:
+        for k in range(presc.shape[0]):
+            vv[presc[k]] = pv[k]
+            aa[presc[k]] = pa[k]
+    forces_kernel(tr, drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, uu, vv,
+                  flow_vel, flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
+
+
+@njit(cache=True, nogil=True)
 def _residual(uu, vv, aa, kuf, r, tmp1, tmp2, u0, base, keff, first, u_star, v_star, g_n,
               presc, pv, pa, has_pv, c_a, gdt, op, alpha, a0, a1, kmp, kmi, kv_, mv_, free, tr,
               drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc,
@@ -164,16 +183,9 @@ def _residual(uu, vv, aa, kuf, r, tmp1, tmp2, u0, base, keff, first, u_star, v_s
     keff (uu - u0), one product.
     """
     n = uu.shape[0]
-    for i in range(n):
-        ai = (uu[i] - u_star[i]) * c_a
-        aa[i] = ai
-        vv[i] = v_star[i] + gdt * ai
-    if has_pv:
-        for k in range(presc.shape[0]):
-            vv[presc[k]] = pv[k]
-            aa[presc[k]] = pa[k]
-    forces_kernel(tr, drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, uu, vv,
-                  flow_vel, flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
+    _state_and_forces(uu, vv, aa, u_star, v_star, presc, pv, pa, has_pv, c_a, gdt, tr,
+                      drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel,
+                      flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
     fmax = 0.0
     if first:
         opa0 = op * a0
@@ -214,16 +226,9 @@ def _residual_lin(uu, vv, aa, r, lin, u_star, v_star, g_n, presc, pv, pa, has_pv
     """:func:`_residual` with its linear part M (a + op a0 v) + op K (u + a1 v) given
     (``lin``, kept up to date by the fast Newton with :func:`_linear_increment`)."""
     n = uu.shape[0]
-    for i in range(n):
-        ai = (uu[i] - u_star[i]) * c_a
-        aa[i] = ai
-        vv[i] = v_star[i] + gdt * ai
-    if has_pv:
-        for k in range(presc.shape[0]):
-            vv[presc[k]] = pv[k]
-            aa[presc[k]] = pa[k]
-    forces_kernel(tr, drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, uu, vv,
-                  flow_vel, flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
+    _state_and_forces(uu, vv, aa, u_star, v_star, presc, pv, pa, has_pv, c_a, gdt, tr,
+                      drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel,
+                      flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
     fmax = 0.0
     for i in range(n):
         fi = f[i]
