@@ -239,8 +239,9 @@ def _residual_lin(uu, vv, aa, r, lin, u_star, v_star, g_n, presc, pv, pa, has_pv
 
 
 @njit(cache=True, nogil=True)
-def _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, op, cv, sigma, mdiag) -> None:
-    """F = constant band + per-node blocks -op (jd + cv jv) (free x free) (+ sigma diag(M))."""
+def _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, op, cv, sigma, mdiag, record) -> None:
+    """F = constant band + per-node blocks -op (jd + cv jv) (free x free) (+ sigma diag(M));
+    the blocks into ``record`` (see :func:`_add_node_blocks`)."""
     n = F.shape[0]
     width = cT.shape[1]
     for j in range(n):
@@ -251,15 +252,18 @@ def _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, op, cv, sigma, mdiag) -> N
     if sigma != 0.0:
         for j in range(n):
             F[j, 2 * bw] += sigma * mdiag[j]
-    _add_node_blocks(F, bw, tr, blk_mask, jd, jv, op, cv, 0)
+    _add_node_blocks(F, bw, tr, blk_mask, jd, jv, op, cv, 0, record)
 
 
 @njit(cache=True, nogil=True)
-def _add_node_blocks(F, bw, tr, blk_mask, jd, jv, op, cv, start) -> None:
-    """F += -op (jd + cv jv) (free x free) for the nodes whose translational dofs all lie at
-    or after dof ``start``."""
+def _add_node_blocks(F, bw, tr, blk_mask, jd, jv, op, cv, start, record) -> None:
+    """F += -op B_p, B_p = (jd + cv jv) (free x free), for the nodes whose translational dofs
+    all lie at or after dof ``start``; with a ``record`` [units, m, m] (empty: none) the
+    blocks B_p go there too, so what the factors hold is known exactly (the fast Newton's
+    :func:`_linear_increment` reads them)."""
     kv = 2 * bw
     m = tr.shape[1]
+    keep = record.shape[0] > 0
     for p in range(tr.shape[0]):
         lo = tr[p, 0]
         for a in range(1, m):
@@ -270,9 +274,12 @@ def _add_node_blocks(F, bw, tr, blk_mask, jd, jv, op, cv, start) -> None:
             i = tr[p, a]
             for b in range(m):
                 msk = blk_mask[p, a, b]
+                blk = (jd[p, a, b] + cv * jv[p, a, b]) * msk
+                if keep:
+                    record[p, a, b] = blk
                 if msk != 0.0:
                     j = tr[p, b]
-                    F[j, kv + i - j] += -op * (jd[p, a, b] + cv * jv[p, a, b]) * msk
+                    F[j, kv + i - j] += -op * blk
 
 
 @njit(cache=True, nogil=True)
@@ -280,11 +287,12 @@ def _factorise(F, cT, bw, band, tr, blk_mask, jd, jv, op, cv, sigma, mdiag, piv)
     """Assemble (:func:`_assemble_factor`) and factorise the iteration matrix: without row
     interchanges, or with them when a pivot is small. Returns the superdiagonals of U for
     :func:`_solve` (bw or 2 bw), or 0 if the matrix is singular."""
-    _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, op, cv, sigma, mdiag)
+    none = np.zeros((0, tr.shape[1], tr.shape[1]))
+    _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, op, cv, sigma, mdiag, none)
     if band_lu_nopivot(F, band, piv) == 0:
         return bw
     # a small pivot: factorise again with row interchanges
-    _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, op, cv, sigma, mdiag)
+    _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, op, cv, sigma, mdiag, none)
     return 2 * bw if band_lu(F, bw, piv) == 0 else 0
 
 
@@ -318,7 +326,7 @@ def _solve_directed(F, bw, band, piv, b, upper, direction) -> None:
 
 
 @njit(cache=True, nogil=True)
-def _assemble_trailing(F, cT, bw, tr, blk_mask, jd, jv, op, cv, start) -> None:
+def _assemble_trailing(F, cT, bw, tr, blk_mask, jd, jv, op, cv, start, record) -> None:
     """:func:`_assemble_factor` restricted to rows and columns from ``start`` on (the per-node
     blocks of the nodes whose translational dofs all lie there); the rest of F is kept."""
     n = F.shape[0]
@@ -326,7 +334,7 @@ def _assemble_trailing(F, cT, bw, tr, blk_mask, jd, jv, op, cv, start) -> None:
     for j in range(start, n):
         for q in range(max(0, start - j + bw), width):  # rows j - bw + q >= start
             F[j, bw + q] = cT[j, q]
-    _add_node_blocks(F, bw, tr, blk_mask, jd, jv, op, cv, start)
+    _add_node_blocks(F, bw, tr, blk_mask, jd, jv, op, cv, start, record)
 
 
 #: Weight of the latest contact change in the running mean of the refactorisation length of
@@ -420,38 +428,18 @@ def _refactor(F, cT, cT_rev, bw, band, tr, tr_rev, blk_mask, jd, jv, op, cv, piv
     if start > 0:
         lu_state[4] += 1
         lu_state[5] += n - start
-        _assemble_trailing(F, cTo, bw, tro, blk_mask, jd, jv, op, cv, start)
-        _record_blocks(lu_blk, tro, blk_mask, jd, jv, cv, start)
+        _assemble_trailing(F, cTo, bw, tro, blk_mask, jd, jv, op, cv, start, lu_blk)
         if band_lu_nopivot_from(F, band, start, lu_f[0]) == 0:
             return bw
     else:
         # (no pseudo-transient shift, so the diagonal-mass argument is not read)
-        _assemble_factor(F, cTo, bw, tro, blk_mask, jd, jv, op, cv, 0.0, lu_f)
-        _record_blocks(lu_blk, tro, blk_mask, jd, jv, cv, 0)
+        _assemble_factor(F, cTo, bw, tro, blk_mask, jd, jv, op, cv, 0.0, lu_f, lu_blk)
         lu_f[0] = band_max_diagonal(F, bw)
         if band_lu_nopivot(F, band, piv) == 0:
             return bw
     # a small pivot: factorise again with row interchanges
-    _assemble_factor(F, cTo, bw, tro, blk_mask, jd, jv, op, cv, 0.0, lu_f)
-    _record_blocks(lu_blk, tro, blk_mask, jd, jv, cv, 0)
+    _assemble_factor(F, cTo, bw, tro, blk_mask, jd, jv, op, cv, 0.0, lu_f, lu_blk)
     return 2 * bw if band_lu(F, bw, piv) == 0 else 0
-
-
-@njit(cache=True, nogil=True)
-def _record_blocks(lu_blk, tr, blk_mask, jd, jv, cv, start) -> None:
-    """lu_blk[p] = (jd + cv jv) (free x free) for the nodes :func:`_add_node_blocks` just
-    assembled (all their dofs at or after ``start`` in the numbering ``tr``): the matrix the
-    factors hold is the constant band minus op times these blocks."""
-    m = tr.shape[1]
-    for p in range(tr.shape[0]):
-        lo = tr[p, 0]
-        for a in range(1, m):
-            lo = min(lo, tr[p, a])
-        if lo < start:
-            continue
-        for a in range(m):
-            for b in range(m):
-                lu_blk[p, a, b] = (jd[p, a, b] + cv * jv[p, a, b]) * blk_mask[p, a, b]
 
 
 @njit(cache=True, nogil=True)
