@@ -22,10 +22,12 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from .config import Case
@@ -296,30 +298,59 @@ def level_from_utilisation(u: float, previous: int, warn_fraction: float = WARN_
     return OK
 
 
-@dataclass(frozen=True)
 class CheckResult:
-    """One evaluated alarm check."""
+    """One evaluated alarm check.
 
-    #: Check name, e.g. ``"lower_flex_joint_angle"``.
-    name: str
-    #: Level after hysteresis: OK, WARN or ERROR.
-    level: int
-    #: Value, limit and margin (limit - value for "max" checks, value - limit for "min").
-    value: float
-    limit: float
-    margin: float
-    #: Utilisation (1.0 = at the limit) [-].
-    utilisation: float
-    #: Unit of value / limit / margin, e.g. ``"rad"``, ``"Pa"``, ``"N"``.
-    unit: str
-    #: Node height of the governing value above the mudline [m] (NaN if not a node).
-    z: float
-    #: Depth of that node below the sea surface [m].
-    depth: float
-    #: One line for an operator.
-    message: str
-    #: Further (key, value) pairs, SI units in the key names.
-    extra: tuple[tuple[str, float], ...] = ()
+    ``message`` and ``extra`` may be given as functions of no arguments: they are then
+    called the first time they are read (a live twin or a replay evaluates the checks at
+    every publication for the hysteresis, and reads the text only when ``/diagnostics`` is
+    due). Such a function must not depend on state that changes afterwards.
+    """
+
+    __slots__ = ("name", "level", "value", "limit", "margin", "utilisation", "unit", "z",
+                 "depth", "_message", "_extra")
+
+    def __init__(self, name: str, level: int, value: float, limit: float, margin: float,
+                 utilisation: float, unit: str, z: float, depth: float,
+                 message: str | Callable[[], str],
+                 extra: tuple[tuple[str, float], ...] | Callable[
+                     [], tuple[tuple[str, float], ...]] = ()) -> None:
+        #: Check name, e.g. ``"lower_flex_joint_angle"``.
+        self.name = name
+        #: Level after hysteresis: OK, WARN or ERROR.
+        self.level = level
+        #: Value, limit and margin (limit - value for "max" checks, value - limit for "min").
+        self.value = value
+        self.limit = limit
+        self.margin = margin
+        #: Utilisation (1.0 = at the limit) [-].
+        self.utilisation = utilisation
+        #: Unit of value / limit / margin, e.g. ``"rad"``, ``"Pa"``, ``"N"``.
+        self.unit = unit
+        #: Node height of the governing value above the mudline [m] (NaN if not a node).
+        self.z = z
+        #: Depth of that node below the sea surface [m].
+        self.depth = depth
+        self._message = message
+        self._extra = extra
+
+    @property
+    def message(self) -> str:
+        """One line for an operator."""
+        if callable(self._message):
+            self._message = self._message()
+        return self._message
+
+    @property
+    def extra(self) -> tuple[tuple[str, float], ...]:
+        """Further (key, value) pairs, SI units in the key names."""
+        if callable(self._extra):
+            self._extra = tuple(self._extra())
+        return self._extra
+
+    def __repr__(self) -> str:
+        return (f"CheckResult({self.name!r}, level={self.level}, value={self.value!r}, "
+                f"limit={self.limit!r}, unit={self.unit!r}, message={self.message!r})")
 
 
 @dataclass
@@ -364,8 +395,8 @@ def model_validity_status(snap: Snapshot, limits: Limits, previous: int = OK) ->
     pipes = [("riser", snap.riser.rotation[snap.riser_span], snap.z[snap.riser_span])]
     if snap.drillstring is not None:
         pipes.append(("drillstring", snap.drillstring.rotation, snap.z))
-    worst = max(pipes, key=lambda p: float(np.max(p[1])))
-    name, rot, zz = worst
+    peaks = [float(np.max(p[1])) for p in pipes]
+    name, rot, zz = pipes[int(np.argmax(peaks))]
     i = int(np.argmax(rot))
     value = float(rot[i])
     u = value / limit
@@ -374,18 +405,22 @@ def model_validity_status(snap: Snapshot, limits: Limits, previous: int = OK) ->
     else:
         level = OK
     deg = math.degrees
-    depth = snap.z[snap.riser_last % snap.z.size] - float(zz[i])
-    msg = (f"{name} inclined {deg(value):.1f} deg at z = {zz[i]:.0f} m: beyond the "
-           f"{deg(limit):.1f} deg where small-rotation beam theory errs by "
-           f"{100 * MODEL_VALIDITY_ERROR:.0f} % (results less accurate)" if level == WARN else
-           f"largest inclination {deg(value):.1f} deg ({name}, z = {zz[i]:.0f} m) within the "
-           f"small-rotation theory ({deg(limit):.1f} deg)")
-    extra = [("riser_max_inclination_rad", float(np.max(pipes[0][1])))]
+    z_at = float(zz[i])
+    depth = snap.z[snap.riser_last % snap.z.size] - z_at
+
+    def msg() -> str:  # made when read
+        if level == WARN:
+            return (f"{name} inclined {deg(value):.1f} deg at z = {z_at:.0f} m: beyond the "
+                    f"{deg(limit):.1f} deg where small-rotation beam theory errs by "
+                    f"{100 * MODEL_VALIDITY_ERROR:.0f} % (results less accurate)")
+        return (f"largest inclination {deg(value):.1f} deg ({name}, z = {z_at:.0f} m) within "
+                f"the small-rotation theory ({deg(limit):.1f} deg)")
+    extra = [("riser_max_inclination_rad", peaks[0])]
     if len(pipes) > 1:
-        extra.append(("drillstring_max_inclination_rad", float(np.max(pipes[1][1]))))
+        extra.append(("drillstring_max_inclination_rad", peaks[1]))
     extra.append(("error_fraction", MODEL_VALIDITY_ERROR))
     return CheckResult("model_validity", level, value, limit, limit - value, u, "rad",
-                       float(zz[i]), float(depth), msg, tuple(extra))
+                       z_at, float(depth), msg, tuple(extra))
 
 
 def model_validity_summary(riser_inclination: float, drillstring_inclination: float | None,
@@ -467,9 +502,10 @@ class SafetyMonitor:
         out: list[CheckResult] = []
         mean_upper, mean_lower = self.mean_joint_angles()
 
-        def add(name: str, value: float, limit: float, unit: str, zz: float, message: str,
-                kind: str = "max", utilisation: float | None = None,
-                extra: tuple[tuple[str, float], ...] = ()) -> None:
+        def add(name: str, value: float, limit: float, unit: str, zz: float,
+                message: Callable[[], str], kind: str = "max",
+                utilisation: float | None = None,
+                extra: tuple[tuple[str, float], ...] | Callable[[], tuple] = ()) -> None:
             if utilisation is None:
                 utilisation = value / limit if kind == "max" else (
                     limit / value if value > 0 else math.inf)
@@ -481,44 +517,49 @@ class SafetyMonitor:
                                    float(utilisation), unit, float(zz), float(L - zz),
                                    message, extra))
 
+        # The texts are made only when read (``/diagnostics`` is due): each function gets
+        # the numbers it prints bound now, so a later step cannot change them.
         deg = math.degrees
         for joint, angle, mean, zz in (("upper", snap.upper_joint_angle, mean_upper, L),
                                        ("lower", snap.lower_joint_angle, mean_lower, 0.0)):
             add(f"{joint}_flex_joint_angle", angle, lim.max_flex_joint_angle, "rad", zz,
-                f"{joint} flex joint {deg(angle):.2f} deg (max {deg(lim.max_flex_joint_angle):.2f}"
-                f" deg, {lim.mode})")
+                lambda j=joint, a=angle: f"{j} flex joint {deg(a):.2f} deg (max "
+                f"{deg(lim.max_flex_joint_angle):.2f} deg, {lim.mode})")
             m = 0.0 if math.isnan(mean) else mean
             add(f"{joint}_flex_joint_mean_angle", m, lim.mean_flex_joint_angle, "rad", zz,
-                f"{joint} flex joint mean {deg(m):.2f} deg over {lim.mean_window:g} s (limit "
-                f"{deg(lim.mean_flex_joint_angle):.2f} deg, {lim.mode})",
+                lambda j=joint, m=m: f"{j} flex joint mean {deg(m):.2f} deg over "
+                f"{lim.mean_window:g} s (limit {deg(lim.mean_flex_joint_angle):.2f} deg, "
+                f"{lim.mode})",
                 extra=(("window_s", lim.mean_window),))
 
         vm = snap.riser.von_mises
         i = int(np.argmax(vm))
         allowable = lim.von_mises_fraction * self.case.riser.yield_strength
+        ys = self.case.riser.yield_strength
         add("riser_von_mises", vm[i], allowable, "Pa", z[i],
-            f"riser von Mises {vm[i] / 1e6:.0f} MPa at z = {z[i]:.0f} m (allowable "
-            f"{lim.von_mises_fraction:g} x yield = {allowable / 1e6:.0f} MPa)",
-            extra=(("yield_strength_Pa", self.case.riser.yield_strength),
-                   ("yield_fraction", lim.von_mises_fraction)))
+            lambda v=float(vm[i]), zz=float(z[i]): f"riser von Mises {v / 1e6:.0f} MPa at "
+            f"z = {zz:.0f} m (allowable {lim.von_mises_fraction:g} x yield = "
+            f"{allowable / 1e6:.0f} MPa)",
+            extra=(("yield_strength_Pa", ys), ("yield_fraction", lim.von_mises_fraction)))
 
         # the riser's own span: beyond it the arrays describe the housings
         span = snap.riser_span
-        te = np.full(z.size, np.inf)
-        te[span] = snap.riser.effective_tension[span]
-        i = int(np.argmin(te))
+        te_span = snap.riser.effective_tension[span]
+        i = span.start + int(np.argmin(te_span))
+        te_min = float(te_span[i - span.start])
         # utilisation 1 - (Te_min - limit) / (T_top - limit): 0 for uniform tension, 1 at limit
         t_span = max(riser_top_tension - lim.min_effective_tension, 1e-9)
-        u = 1.0 - (te[i] - lim.min_effective_tension) / t_span
-        add("riser_effective_tension", te[i], lim.min_effective_tension, "N", z[i],
-            f"riser minimum effective tension {te[i] / 1e3:.0f} kN at z = {z[i]:.0f} m "
-            f"(must stay > {lim.min_effective_tension / 1e3:g} kN)", kind="min", utilisation=u,
-            extra=(("top_tension_N", riser_top_tension),))
+        u = 1.0 - (te_min - lim.min_effective_tension) / t_span
+        add("riser_effective_tension", te_min, lim.min_effective_tension, "N", z[i],
+            lambda t=te_min, zz=float(z[i]): f"riser minimum effective tension {t / 1e3:.0f} "
+            f"kN at z = {zz:.0f} m (must stay > {lim.min_effective_tension / 1e3:g} kN)",
+            kind="min", utilisation=u, extra=(("top_tension_N", riser_top_tension),))
 
-        add("top_tension", riser_top_tension, self.top_tension_min, "N", L,
-            f"top tension {riser_top_tension / 1e3:.0f} kN vs API RP 16Q minimum "
-            f"{self.top_tension_min / 1e3:.0f} kN (N = {lim.tensioners}, n = "
-            f"{lim.tensioners_out}, R_f = {lim.tension_reduction_factor:g})", kind="min",
+        t_min = self.top_tension_min
+        add("top_tension", riser_top_tension, t_min, "N", L,
+            lambda t=riser_top_tension: f"top tension {t / 1e3:.0f} kN vs API RP 16Q minimum "
+            f"{t_min / 1e3:.0f} kN (N = {lim.tensioners}, n = {lim.tensioners_out}, R_f = "
+            f"{lim.tension_reduction_factor:g})", kind="min",
             extra=(("slip_ring_tension_min_N", self.t_slip_ring_min),
                    ("tensioners", float(lim.tensioners)),
                    ("tensioners_out", float(lim.tensioners_out)),
@@ -530,60 +571,77 @@ class SafetyMonitor:
             i = int(np.argmin(te_ds))
             compression = max(0.0, -float(te_ds[i]))
             critical = lubinski_buckling_load(drillstring_bending_stiffness, drillstring_weight)
-            comp_len = float(np.sum(self.tributary[te_ds < 0]))
+            tributary = self.tributary
             add("drillstring_compression", compression, critical, "N", z[i],
-                f"drillstring compression {compression / 1e3:.1f} kN at z = {z[i]:.0f} m vs "
-                f"Lubinski buckling load {critical / 1e3:.1f} kN",
-                extra=(("min_effective_tension_N", float(te_ds[i])),
-                       ("compressed_length_m", comp_len)))
+                lambda c=compression, zz=float(z[i]): f"drillstring compression {c / 1e3:.1f} "
+                f"kN at z = {zz:.0f} m vs Lubinski buckling load {critical / 1e3:.1f} kN",
+                extra=lambda t=float(te_ds[i]): (
+                    ("min_effective_tension_N", t),
+                    ("compressed_length_m", float(np.sum(tributary[te_ds < 0])))))
         else:
-            add("drillstring_compression", 0.0, 1.0, "N", math.nan, "no drillstring modelled")
+            add("drillstring_compression", 0.0, 1.0, "N", math.nan,
+                lambda: "no drillstring modelled")
 
         if ds is not None:
             vm_ds = ds.von_mises
             i = int(np.argmax(vm_ds))
-            ys = self.case.drillstring.yield_strength
+            ys_ds = self.case.drillstring.yield_strength
             frac = lim.drillstring_von_mises_fraction
-            allowable_ds = frac * ys
+            allowable_ds = frac * ys_ds
             add("drillstring_von_mises", vm_ds[i], allowable_ds, "Pa", z[i],
-                f"drillstring von Mises {vm_ds[i] / 1e6:.0f} MPa at z = {z[i]:.0f} m "
-                f"({_where_text(z[i], L)}; allowable {frac:g} x yield = "
-                f"{allowable_ds / 1e6:.0f} MPa)",
-                extra=(("yield_strength_Pa", ys), ("yield_fraction", frac),
-                       ("median_von_mises_Pa", float(np.median(vm_ds)))))
+                lambda v=float(vm_ds[i]), zz=float(z[i]): f"drillstring von Mises "
+                f"{v / 1e6:.0f} MPa at z = {zz:.0f} m ({_where_text(zz, L)}; allowable "
+                f"{frac:g} x yield = {allowable_ds / 1e6:.0f} MPa)",
+                extra=lambda: (("yield_strength_Pa", ys_ds), ("yield_fraction", frac),
+                               ("median_von_mises_Pa", float(np.median(vm_ds)))))
         else:
-            add("drillstring_von_mises", 0.0, 1.0, "Pa", math.nan, "no drillstring modelled")
+            add("drillstring_von_mises", 0.0, 1.0, "Pa", math.nan,
+                lambda: "no drillstring modelled")
 
         cf = snap.contact_force
         per_len = cf / self.tributary
         i = int(np.argmax(per_len))
         touching = cf > 0
-        joints = flex_joint_bores(snap, self.tributary, self.wear)
-        add("contact", per_len[i], lim.contact_force_per_length, "N/m",
-            z[i] if touching.any() else math.nan,
-            f"contact {per_len[i] / 1e3:.2f} kN/m at z = {z[i]:.0f} m "
-            f"({_where_text(z[i], L)}), {float(np.sum(self.tributary[touching])):.0f} m in "
-            f"contact; flex-joint bores: lower "
-            f"{joints['lower_flex_joint_contact_force_N'] / 1e3:.1f} kN, upper "
-            f"{joints['upper_flex_joint_contact_force_N'] / 1e3:.1f} kN"
-            if touching.any() else "no riser-drillstring contact",
-            extra=(("length_in_contact_m", float(np.sum(self.tributary[touching]))),
-                   ("contact_nodes", float(np.count_nonzero(touching))),
-                   ("max_contact_force_N", float(cf.max(initial=0.0))),
-                   ("total_contact_force_N", float(cf.sum())),
-                   ("lower_flex_joint_contact_force_N",
-                    joints["lower_flex_joint_contact_force_N"]),
-                   ("upper_flex_joint_contact_force_N",
-                    joints["upper_flex_joint_contact_force_N"])))
+        any_touch = bool(touching.any())
+        tributary = self.tributary
+        wear = self.wear.copy()  # the texts read this step's wear, not a later one's
 
-        j = int(np.argmax(self.wear))
-        add("contact_wear", self.wear[j], lim.wear_energy_per_length, "J/m",
-            z[j] if self.wear[j] > 0 else math.nan,
-            f"wear indicator {self.wear[j] / 1e3:.1f} kJ/m (cumulative mu N slip per metre) at "
-            f"z = {z[j]:.0f} m ({_where_text(z[j], L)})",
-            extra=(("total_wear_energy_J", float(np.sum(self.wear * self.tributary))),
-                   ("lower_flex_joint_wear_J_per_m", joints["lower_flex_joint_wear_J_per_m"]),
-                   ("upper_flex_joint_wear_J_per_m", joints["upper_flex_joint_wear_J_per_m"])))
+        def contact_text(f: float = float(per_len[i]), zz: float = float(z[i])) -> str:
+            if not any_touch:
+                return "no riser-drillstring contact"
+            joints = flex_joint_bores(snap, tributary, wear)
+            return (f"contact {f / 1e3:.2f} kN/m at z = {zz:.0f} m ({_where_text(zz, L)}), "
+                    f"{float(np.sum(tributary[touching])):.0f} m in contact; flex-joint "
+                    f"bores: lower {joints['lower_flex_joint_contact_force_N'] / 1e3:.1f} kN, "
+                    f"upper {joints['upper_flex_joint_contact_force_N'] / 1e3:.1f} kN")
+
+        def contact_extra() -> tuple:
+            joints = flex_joint_bores(snap, tributary, wear)
+            return (("length_in_contact_m", float(np.sum(tributary[touching]))),
+                    ("contact_nodes", float(np.count_nonzero(touching))),
+                    ("max_contact_force_N", float(cf.max(initial=0.0))),
+                    ("total_contact_force_N", float(cf.sum())),
+                    ("lower_flex_joint_contact_force_N",
+                     joints["lower_flex_joint_contact_force_N"]),
+                    ("upper_flex_joint_contact_force_N",
+                     joints["upper_flex_joint_contact_force_N"]))
+
+        add("contact", per_len[i], lim.contact_force_per_length, "N/m",
+            z[i] if any_touch else math.nan, contact_text, extra=contact_extra)
+
+        j = int(np.argmax(wear))
+
+        def wear_extra() -> tuple:
+            joints = flex_joint_bores(snap, tributary, wear)
+            return (("total_wear_energy_J", float(np.sum(wear * tributary))),
+                    ("lower_flex_joint_wear_J_per_m", joints["lower_flex_joint_wear_J_per_m"]),
+                    ("upper_flex_joint_wear_J_per_m", joints["upper_flex_joint_wear_J_per_m"]))
+
+        add("contact_wear", wear[j], lim.wear_energy_per_length, "J/m",
+            z[j] if wear[j] > 0 else math.nan,
+            lambda w=float(wear[j]), zz=float(z[j]): f"wear indicator {w / 1e3:.1f} kJ/m "
+            f"(cumulative mu N slip per metre) at z = {zz:.0f} m ({_where_text(zz, L)})",
+            extra=wear_extra)
 
         out.append(model_validity_status(snap, lim, self.levels["model_validity"]))
         self.levels["model_validity"] = out[-1].level
@@ -631,8 +689,26 @@ def twin_slip_speeds(twin: Any) -> NDArray | None:
     units = twin.forces_model.contact
     if s.pipes != 2 or units is None:
         return None
-    tr = s.translational()
-    u, v = twin.state.u, twin.state.v
-    d = u[tr[:, 0:2]] - u[tr[:, 2:4]]
-    dd = v[tr[:, 0:2]] - v[tr[:, 2:4]]
-    return slip_speed(d, dd, units.surface_speed)
+    out = np.empty(s.nodes)
+    slip_speed_kernel(twin.state.u, twin.state.v, s.dofs_per_node, float(units.surface_speed),
+                      out)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def slip_speed_kernel(u: NDArray, v: NDArray, dofs_per_node: int, surface_speed: float,
+                      out: NDArray) -> None:
+    """:func:`slip_speed` per node of the pipe-in-pipe displacement and velocity vectors
+    ``u``, ``v`` (riser x, y at dofs 0, 2 of each node, drillstring x, y at 4, 6) into
+    ``out`` [m/s]: the same operations in the same order (a test holds them equal)."""
+    for i in range(out.shape[0]):
+        b = i * dofs_per_node
+        dx = u[b] - u[b + 4]
+        dy = u[b + 2] - u[b + 6]
+        vx = v[b] - v[b + 4]
+        vy = v[b + 2] - v[b + 6]
+        delta = math.hypot(dx, dy)
+        safe = delta if delta > 0 else 1.0
+        tx = -dy / safe
+        ty = dx / safe
+        out[i] = abs(-(tx * vx + ty * vy) - surface_speed)

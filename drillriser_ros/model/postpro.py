@@ -148,6 +148,36 @@ def bending_kernel(u: NDArray, dofs: NDArray, z: NDArray, lo: int, hi: int, ei: 
             shear[i, c] *= -f * ei
 
 
+@njit(cache=True, nogil=True)
+def von_mises_kernel(moment: NDArray, r_out: float, second_moment: float, axial: NDArray,
+                     hoop: NDArray, radial: NDArray, lo: int, hi: int, out: NDArray) -> None:
+    """:func:`von_mises_outer` of the bending stress |M| r_out / I (``r_out`` [m], ``I``
+    [m^4]) from the moments [n, 2] on the node range lo <= i < hi, zero outside it, into
+    ``out`` [n] [Pa]; ``axial``, ``hoop``, ``radial`` [Pa] per node. The same operations in
+    the same order as the numpy form, so the same numbers to the bit (a test holds them
+    equal)."""
+    n = out.shape[0]
+    for i in range(n):
+        out[i] = 0.0
+    for i in range(lo, hi):
+        bending = math.hypot(moment[i, 0], moment[i, 1]) * r_out / second_moment
+        h = hoop[i]
+        r = radial[i]
+        best = 0.0
+        for sign in (1.0, -1.0):
+            sz = axial[i] + sign * bending
+            vm = math.sqrt(0.5 * ((sz - h) ** 2 + (h - r) ** 2 + (r - sz) ** 2))
+            if vm > best:
+                best = vm
+        out[i] = best
+
+
+def hoop_stress_outer(p_in: NDArray, p_out: NDArray, r_in: float, r_out: float) -> NDArray:
+    """Hoop stress at the outer fibre from Lame's thick-wall solution [Pa]."""
+    ri2, ro2 = r_in**2, r_out**2
+    return (2 * p_in * ri2 - p_out * (ro2 + ri2)) / (ro2 - ri2)
+
+
 def von_mises_outer(axial: NDArray, bending: NDArray, p_in: NDArray, p_out: NDArray,
                     r_in: float, r_out: float) -> NDArray:
     """Largest von Mises stress [Pa] on the outer fibre (both sides of the bending axis).
@@ -155,8 +185,7 @@ def von_mises_outer(axial: NDArray, bending: NDArray, p_in: NDArray, p_out: NDAr
     Axial stress = axial +/- bending; hoop stress from Lame's thick-wall solution at r_out;
     radial stress -p_out; shear from torsion neglected.
     """
-    ri2, ro2 = r_in**2, r_out**2
-    hoop = (2 * p_in * ri2 - p_out * (ro2 + ri2)) / (ro2 - ri2)
+    hoop = hoop_stress_outer(p_in, p_out, r_in, r_out)
     radial = -p_out
     out = np.zeros_like(axial)
     for sign in (1.0, -1.0):
@@ -192,39 +221,38 @@ def pipe_response(case: Case, structure: Structure, u: NDArray, pipe: int, secti
         p_in = hydrostatic_pressure(p_in_density, case.gravity, depth)
         p_out = hydrostatic_pressure(p_out_density, case.gravity, depth)
         tw = true_wall_tension(te, p_in, section.inner_area, p_out, section.outer_area)
-        const = (dofs, te, p_in, p_out, tw)
+        axial = np.ascontiguousarray(tw / section.area)
+        hoop = hoop_stress_outer(p_in, p_out, section.inner_diameter / 2,
+                                 section.outer_diameter / 2)
+        radial = np.ascontiguousarray(-p_out)
+        const = (dofs, te, tw, axial, hoop, radial)
         if cache is not None:
             if len(cache) > 8:
                 cache.clear()
             cache[key] = const
-    dofs, te, p_in, p_out, tw = const
+    dofs, te, tw, axial, hoop, radial = const
     pos = np.empty((n_all, 2))
     slope = np.empty((n_all, 2))
     moment = np.empty((n_all, 2))
     shear = np.empty((n_all, 2))
+    vm = np.empty(n_all)
     lo, hi, _ = sl.indices(n_all)
     bending_kernel(np.ascontiguousarray(u, dtype=float), dofs, z_all, lo, hi,
                    float(section.bending_stiffness), pos, slope, moment, shear)
-    te = te.copy()
-    tw = tw.copy()
-    m_abs = np.hypot(moment[:, 0], moment[:, 1])
-    bending = m_abs * (section.outer_diameter / 2) / section.second_moment
-    vm = von_mises_outer(tw / section.area, bending, p_in, p_out, section.inner_diameter / 2,
-                         section.outer_diameter / 2)
-    if nodes is not None:
-        outside = np.ones(n_all, bool)
-        outside[sl] = False
-        vm[outside] = 0.0
-    return PipeResponse(pos, slope, moment, shear, te, tw, vm)
+    von_mises_kernel(moment, float(section.outer_diameter / 2),
+                     float(section.second_moment), axial, hoop, radial, lo, hi, vm)
+    return PipeResponse(pos, slope, moment, shear, te.copy(), tw.copy(), vm)
 
 
 def snapshot(case: Case, structure: Structure, t: float, u: NDArray,
-             forces: Forces | None, cache: dict | None = None) -> Snapshot:
+             forces: Forces | None, cache: dict | None = None,
+             contact_force: NDArray | None = None) -> Snapshot:
     """A :class:`Snapshot` of displacement vector u with the forces evaluated there.
 
     The arrays cover every node level of ``structure`` (the drillstring's extensions beyond
     the flex joints included); the riser's span is ``Snapshot.riser_span``. ``cache``: see
-    :func:`pipe_response`.
+    :func:`pipe_response`. ``contact_force`` [N] per node replaces the contact force of
+    ``forces`` (copied).
     """
     fl = case.fluids
     span = structure.riser_span
@@ -241,8 +269,10 @@ def snapshot(case: Case, structure: Structure, t: float, u: NDArray,
     load = np.zeros((n, 2))
     if forces is not None:
         load = forces.riser_load
-        if forces.contact is not None:
+        if forces.contact is not None and contact_force is None:
             cf = forces.contact.normal.copy()
+    if contact_force is not None:
+        cf = contact_force.copy()
     i0, i1 = span.start, span.stop - 1
     return Snapshot(t, structure.z, riser, ds, cf, load, riser.slope[i1].copy(),
                     riser.slope[i0].copy(), case.riser.upper_joint_stiffness,

@@ -622,11 +622,8 @@ class Twin:
         if getattr(self, "_post_structure", None) is not self.structure:
             self._post_cache: dict = {}
             self._post_structure = self.structure
-        snap = snapshot(self.case, self.structure, self.state.t, self.state.u,
-                        self.last_forces, self._post_cache)
-        if self.step_contact_force is not None:
-            snap = replace(snap, contact_force=self.step_contact_force.copy())
-        return snap
+        return snapshot(self.case, self.structure, self.state.t, self.state.u,
+                        self.last_forces, self._post_cache, self.step_contact_force)
 
 
 def warm_up_kernels(case: Case) -> float:

@@ -23,11 +23,14 @@ from numpy.typing import NDArray
 
 from ..model.config import Case
 from ..model.integrator import StepFailed
-from ..model.postpro import Snapshot
+from ..model.postpro import PipeResponse, Snapshot
 
-#: Steps sent per message from the engine process (fewer, larger pickles). The pipe blocks the
-#: engine when the writer falls behind, which bounds the memory.
+#: Steps sent per message from the engine process (fewer, larger messages). The pipe blocks
+#: the engine when the writer falls behind, which bounds the memory.
 BATCH = 16
+
+#: The arrays of a pipe's response that change from step to step (the tensions do not).
+_PIPE_VARYING = ("position", "slope", "moment", "shear", "von_mises")
 
 
 @dataclass(frozen=True)
@@ -139,15 +142,12 @@ def _worker(job: EngineJob, conn: Any) -> None:
             twin.reset(job.case.time.start_from_static)
         # the same stepping as in process; the inputs of step k - 1 go in before step k
         steps = local_engine(twin, dt, job.total, time.process_time, {"engine": 0.0})
-        batch = [next(steps)]
+        packer = Packer(conn)
+        packer.add(next(steps))
         for k in range(1, job.total + 1):
             i = apply(k - 1, (k - 1) * dt, i)
-            batch.append(next(steps))
-            if len(batch) >= BATCH:
-                conn.send(batch)
-                batch = []
-        if batch:
-            conn.send(batch)
+            packer.add(next(steps))
+        packer.flush()
         conn.send(time.process_time() - cpu0)
     except Exception as exc:  # noqa: BLE001 - reported to the writer, which raises it
         conn.send(f"error: {type(exc).__name__}: {exc}")
@@ -170,10 +170,13 @@ def process_engine(job: EngineJob, times: dict[str, float]) -> Iterator[EngineSt
                        daemon=True)
     proc.start()
     send.close()
+    unpack = Unpacker()
     try:
         while True:
             try:
                 item = recv.recv()
+                if isinstance(item, tuple):  # a batch: its steps' numbers, then their arrays
+                    item = unpack(item, recv.recv_bytes())
             except EOFError as exc:
                 raise RuntimeError("the replay's engine process ended without its results "
                                    f"(exit code {proc.exitcode})") from exc
@@ -189,3 +192,132 @@ def process_engine(job: EngineJob, times: dict[str, float]) -> Iterator[EngineSt
         proc.join(timeout=5.0)
         if proc.is_alive():
             proc.terminate()
+
+
+def _varying(snap: Snapshot, slip: NDArray | None) -> list[NDArray]:
+    """The arrays of a step that change from step to step, in the order they are packed."""
+    out = [getattr(snap.riser, f) for f in _PIPE_VARYING]
+    if snap.drillstring is not None:
+        out += [getattr(snap.drillstring, f) for f in _PIPE_VARYING]
+    out += [snap.contact_force, snap.riser_load, snap.upper_joint, snap.lower_joint,
+            snap.vessel_offset]
+    if slip is not None:
+        out.append(slip)
+    return out
+
+
+def _same_layout(a: EngineStep, b: EngineStep) -> bool:
+    """Whether step ``b`` has ``a``'s constants (node heights, tensions, joint stiffnesses,
+    riser span) and array shapes, so it can travel as its varying arrays alone."""
+    sa, sb = a.snap, b.snap
+    if (sa.drillstring is None) != (sb.drillstring is None) or \
+            (a.slip is None) != (b.slip is None):
+        return False
+    if (sa.upper_joint_stiffness, sa.lower_joint_stiffness, sa.riser_first, sa.riser_last) != \
+            (sb.upper_joint_stiffness, sb.lower_joint_stiffness, sb.riser_first, sb.riser_last):
+        return False
+    pipes = [(sa.riser, sb.riser)]
+    if sa.drillstring is not None:
+        pipes.append((sa.drillstring, sb.drillstring))
+    if not np.array_equal(sa.z, sb.z) or not all(
+            np.array_equal(pa.effective_tension, pb.effective_tension)
+            and np.array_equal(pa.wall_tension, pb.wall_tension) for pa, pb in pipes):
+        return False
+    return all(x.shape == y.shape and x.dtype == y.dtype
+               for x, y in zip(_varying(sa, a.slip), _varying(sb, b.slip)))
+
+
+class Packer:
+    """The engine process's side of the pipe: steps go in batches of :data:`BATCH`, each as
+    a small pickled tuple (per step: its number, clocks, Newton figures, failure text, and
+    the full step when its layout is new) and then one float64 buffer of every other step's
+    varying arrays, sent as raw bytes. Pickling every step's dataclasses whole cost more
+    than the snapshots themselves (docs/mcap.md, "Replaying")."""
+
+    def __init__(self, conn: Any) -> None:
+        self.conn = conn
+        self.layout: EngineStep | None = None
+        self.heads: list[tuple] = []
+        self.rows: list[list[NDArray]] = []
+
+    def add(self, step: EngineStep) -> None:
+        """Queue one step; sends a batch when :data:`BATCH` are queued."""
+        head = (step.k, step.t, step.snap.t, step.iterations, step.residual, step.failure)
+        if self.layout is None or not _same_layout(self.layout, step):
+            self.layout = step
+            self.heads.append(head + (step,))
+        else:
+            self.heads.append(head + (None,))
+            self.rows.append(_varying(step.snap, step.slip))
+        if len(self.heads) >= BATCH:
+            self.flush()
+
+    def flush(self) -> None:
+        """Send what is queued."""
+        if not self.heads:
+            return
+        data = np.concatenate([a.ravel() for row in self.rows for a in row]) if self.rows \
+            else np.zeros(0)
+        self.conn.send(tuple(self.heads))
+        self.conn.send_bytes(memoryview(np.ascontiguousarray(data, dtype=np.float64)))
+        self.heads = []
+        self.rows = []
+
+
+class Unpacker:
+    """The writer's side: rebuilds the :class:`EngineStep` sequence from :class:`Packer`'s
+    batches. The constants of a layout (node heights, tensions) are shared by its steps and
+    read-only; every step's varying arrays are views of its batch's buffer (read-only too)."""
+
+    def __init__(self) -> None:
+        self.layout: EngineStep | None = None
+        self.shapes: list[tuple[int, int, tuple[int, ...]]] = []
+        self.width = 0
+
+    def __call__(self, heads: tuple, raw: bytes) -> list[EngineStep]:
+        flat = np.frombuffer(raw, dtype=np.float64)
+        at = 0
+        out = []
+        for k, t, snap_t, its, res, failure, whole in heads:
+            if whole is not None:
+                self._new_layout(whole)
+                out.append(whole)
+                continue
+            arrays = [flat[at + a:at + b].reshape(shape) for a, b, shape in self.shapes]
+            at += self.width
+            out.append(self._step(k, t, snap_t, its, res, failure, arrays))
+        return out
+
+    def _new_layout(self, step: EngineStep) -> None:
+        self.layout = step
+        self.shapes = []  # (start, stop, shape) of each array in a step's row
+        at = 0
+        for a in _varying(step.snap, step.slip):
+            self.shapes.append((at, at + a.size, a.shape))
+            at += a.size
+        self.width = at
+        for pipe in (step.snap.riser, step.snap.drillstring):
+            if pipe is not None:
+                pipe.effective_tension.setflags(write=False)
+                pipe.wall_tension.setflags(write=False)
+        step.snap.z.setflags(write=False)
+
+    def _step(self, k: int, t: float, snap_t: float, its: int | None, res: float | None,
+              failure: str, arrays: list[NDArray]) -> EngineStep:
+        ref = self.layout.snap  # type: ignore[union-attr]
+        n = len(_PIPE_VARYING)
+
+        def pipe(p: PipeResponse, a: list[NDArray]) -> PipeResponse:
+            return PipeResponse(a[0], a[1], a[2], a[3], p.effective_tension, p.wall_tension,
+                                a[4])
+        riser = pipe(ref.riser, arrays[:n])
+        rest = arrays[n:]
+        ds = None
+        if ref.drillstring is not None:
+            ds = pipe(ref.drillstring, rest[:n])
+            rest = rest[n:]
+        slip = rest[5] if len(rest) > 5 else None
+        snap = Snapshot(snap_t, ref.z, riser, ds, rest[0], rest[1], rest[2], rest[3],
+                        ref.upper_joint_stiffness, ref.lower_joint_stiffness, rest[4],
+                        ref.riser_first, ref.riser_last)
+        return EngineStep(k, t, snap, slip, its, res, failure)

@@ -340,3 +340,66 @@ def test_engine_process_gives_the_same_bytes_as_stepping_in_process(tmp_path):
     a, b = payloads(outs[False]), payloads(outs[True])
     assert len(a) == len(b) > 0
     assert a == b
+
+
+class _Pipe:
+    """What Packer sends, kept in order (a stand-in for the pipe's writing end)."""
+
+    def __init__(self):
+        self.items = []
+
+    def send(self, obj):
+        import pickle
+
+        self.items.append(pickle.loads(pickle.dumps(obj)))  # as the pipe would copy it
+
+    def send_bytes(self, view):
+        self.items.append(bytes(view))
+
+
+@pytest.mark.parametrize("drillstring", [True, False], ids=["pipe-in-pipe", "riser-alone"])
+def test_packed_engine_steps_rebuild_every_field_exactly(drillstring):
+    """The engine process's packed batches (replay.engine.Packer / Unpacker) give back every
+    step the engine made: each array equal to the bit, the constants shared and read-only,
+    the varying arrays read-only views; across batches and a change of layout (the first
+    step has no sliding speeds)."""
+    import dataclasses
+
+    from drillriser_ros.model.twin import Twin
+    from drillriser_ros.replay.engine import BATCH, Packer, Unpacker, local_engine
+
+    twin = Twin(coarse_case(**{"drillstring.enabled": drillstring}))
+    twin.set_inputs(vessel_offset=(12.0, -3.0))
+    made = list(local_engine(twin, 0.1, BATCH + 5, time.process_time, {"engine": 0.0}))
+    pipe = _Pipe()
+    packer = Packer(pipe)
+    for step in made:
+        packer.add(step)
+    packer.flush()
+    unpack, got = Unpacker(), []
+    items = iter(pipe.items)
+    for heads in items:
+        got += unpack(heads, next(items))
+    assert len(pipe.items) == 4  # two batches: a tuple and a buffer each
+
+    def fields(x, path=""):
+        if dataclasses.is_dataclass(x):
+            for f in dataclasses.fields(x):
+                yield from fields(getattr(x, f.name), f"{path}.{f.name}")
+        else:
+            yield path, x
+
+    assert len(got) == len(made)
+    for a, b in zip(made, got):
+        pairs = list(zip(fields(a), fields(b)))
+        assert len(pairs) == len(list(fields(a)))
+        for (path, x), (_, y) in pairs:
+            if isinstance(x, np.ndarray):
+                assert x.dtype == y.dtype and x.shape == y.shape, path
+                np.testing.assert_array_equal(x, y, err_msg=path)
+                if b.k > 1:
+                    assert not y.flags.writeable, path
+            else:
+                assert x == y, path
+    assert (got[-1].slip is None) == (not drillstring)
+    assert got[-1].snap.z is got[2].snap.z  # the constants travel once per layout

@@ -283,6 +283,49 @@ def test_bending_kernel_equals_the_numpy_hermite_derivatives(span):
             assert not np.any(moment[outside, c]) and not np.any(slope[outside, c])
 
 
+@pytest.mark.parametrize("span", [None, slice(3, 25)], ids=["whole", "span"])
+def test_von_mises_kernel_equals_the_numpy_form_to_the_bit(span):
+    """postpro.von_mises_kernel (what every snapshot runs) gives postpro.von_mises_outer's
+    numbers exactly (the same operations in the same order), zero outside the span."""
+    from drillriser_ros.model.postpro import hoop_stress_outer, von_mises_kernel, von_mises_outer
+
+    rng = np.random.default_rng(11)
+    n = 40
+    moment = rng.normal(scale=2e6, size=(n, 2))
+    axial = rng.normal(scale=5e7, size=n)
+    p_in, p_out = rng.uniform(0, 3e7, size=n), rng.uniform(0, 2e7, size=n)
+    r_in, r_out, second = 0.2445, 0.2667, 2.1e-3
+    sl = slice(0, n) if span is None else span
+    lo, hi, _ = sl.indices(n)
+    out = np.empty(n)
+    von_mises_kernel(moment, r_out, second, axial, hoop_stress_outer(p_in, p_out, r_in, r_out),
+                     -p_out, lo, hi, out)
+    bending = np.hypot(moment[:, 0], moment[:, 1]) * r_out / second
+    want = von_mises_outer(axial, bending, p_in, p_out, r_in, r_out)
+    np.testing.assert_array_equal(out[sl], want[sl])
+    outside = np.ones(n, bool)
+    outside[sl] = False
+    assert not np.any(out[outside])
+
+
+def test_slip_speed_kernel_equals_the_numpy_form_to_the_bit():
+    """limits.slip_speed_kernel (what every replayed and live step runs) gives
+    limits.slip_speed's numbers exactly from the global vectors, a node at zero relative
+    displacement included."""
+    from drillriser_ros.model.limits import slip_speed, slip_speed_kernel
+
+    case = with_overrides(Case(), {"water_depth": 300.0, "mesh.elements": 30})
+    s = assemble(case)
+    rng = np.random.default_rng(12)
+    u, v = rng.normal(size=s.ndof), rng.normal(size=s.ndof)
+    tr = s.translational()
+    u[tr[4, 2:4]] = u[tr[4, 0:2]]  # node 4: the strings concentric
+    out = np.empty(s.nodes)
+    slip_speed_kernel(u, v, s.dofs_per_node, 0.37, out)
+    want = slip_speed(u[tr[:, 0:2]] - u[tr[:, 2:4]], v[tr[:, 0:2]] - v[tr[:, 2:4]], 0.37)
+    np.testing.assert_array_equal(out, want)
+
+
 def test_contact_step_limit_stops_a_correction_at_the_middle_of_the_rounding():
     """A correction that would close a unit from open to beyond G - s/2, or open it from
     there to fully open, is cut so the unit lands at delta = G - s/2 exactly; a correction
