@@ -224,7 +224,7 @@ def _same_layout(a: EngineStep, b: EngineStep) -> bool:
             and np.array_equal(pa.wall_tension, pb.wall_tension) for pa, pb in pipes):
         return False
     return all(x.shape == y.shape and x.dtype == y.dtype
-               for x, y in zip(_varying(sa, a.slip), _varying(sb, b.slip)))
+               for x, y in zip(_varying(sa, a.slip), _varying(sb, b.slip), strict=True))
 
 
 class Packer:

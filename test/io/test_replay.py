@@ -390,10 +390,8 @@ def test_packed_engine_steps_rebuild_every_field_exactly(drillstring):
             yield path, x
 
     assert len(got) == len(made)
-    for a, b in zip(made, got):
-        pairs = list(zip(fields(a), fields(b)))
-        assert len(pairs) == len(list(fields(a)))
-        for (path, x), (_, y) in pairs:
+    for a, b in zip(made, got, strict=True):
+        for (path, x), (_, y) in zip(fields(a), fields(b), strict=True):
             if isinstance(x, np.ndarray):
                 assert x.dtype == y.dtype and x.shape == y.shape, path
                 np.testing.assert_array_equal(x, y, err_msg=path)
