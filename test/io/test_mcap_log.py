@@ -311,6 +311,32 @@ def test_compression_choices(tmp_path):
         McapLogger(tmp_path / "x.mcap", compression="gzip")
 
 
+def test_zstd_chunks_are_compressed_at_the_stated_level(logged):
+    """Every zstd chunk of a log is zstd level ``ZSTD_LEVEL`` (1) of its records: mcap 1.6.0's
+    Writer still calls ``mcap.writer.zstandard.compress`` (so the level shim takes effect),
+    and recompressing each chunk's records at that level gives its bytes exactly."""
+    import mcap.writer as mw
+    import zstandard
+    from mcap.records import Chunk
+    from mcap.stream_reader import StreamReader
+
+    from drillriser_ros.io.mcap.log import ZSTD_LEVEL
+
+    assert ZSTD_LEVEL == 1 and getattr(mw.zstandard, "level", None) == ZSTD_LEVEL
+    path, _, _ = logged
+    chunks = 0
+    with open(path, "rb") as f:
+        for record in StreamReader(f, emit_chunks=True).records:
+            if isinstance(record, Chunk):
+                assert record.compression == "zstd"
+                raw = zstandard.ZstdDecompressor().decompress(
+                    record.data, max_output_size=record.uncompressed_size)
+                assert zstandard.compress(raw, ZSTD_LEVEL) == record.data
+                assert zstandard.compress(raw, 3) != record.data  # the level is visible
+                chunks += 1
+    assert chunks > 0
+
+
 _WRITER = textwrap.dedent("""
     import sys, time
     from geometry_msgs.msg import PointStamped

@@ -70,6 +70,42 @@ PROFILE = "ros2"
 #: RMW_DURATION_INFINITE as rosbag2 writes it: {sec: 9223372036, nsec: 854775807}.
 
 
+#: zstd level of the chunks [-]. On the twin's float-heavy messages level 1 compresses 2.2x
+#: faster than zstd's default 3 for files about 6 % larger (docs/mcap.md, "Compression").
+ZSTD_LEVEL = 1
+
+
+class _ZstdAtLevel:
+    """Stands in for the ``zstandard`` module inside ``mcap.writer``: its ``Writer`` (mcap
+    1.6.0) compresses each chunk with ``zstandard.compress(data)``, at zstd's default level,
+    and has no setting for the level. Every other name is the module's own."""
+
+    def __init__(self, module: Any, level: int) -> None:
+        self._module = module
+        self.level = level
+
+    def compress(self, data: bytes) -> bytes:
+        """``data`` compressed as one zstd frame at :attr:`level`."""
+        return self._module.compress(data, self.level)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._module, name)
+
+
+def use_zstd_level(level: int = ZSTD_LEVEL) -> bool:
+    """Make ``mcap.writer`` compress its zstd chunks at ``level`` (every writer of this
+    process). Returns False, changing nothing, when ``mcap.writer`` no longer calls a module
+    named ``zstandard`` (a test holds that it does with the pinned mcap)."""
+    import mcap.writer as mw
+
+    current = getattr(mw, "zstandard", None)
+    if current is None or not callable(getattr(current, "compress", None)):
+        return False
+    module = current._module if isinstance(current, _ZstdAtLevel) else current
+    mw.zstandard = _ZstdAtLevel(module, int(level))
+    return True
+
+
 class LogError(RuntimeError):
     """A message that cannot be logged (unknown type, unusable stamp, logger closed)."""
 
@@ -389,6 +425,8 @@ class McapLogger:
         self._stream = open(path, "wb")  # noqa: SIM115 - closed in _finish_file
         comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4,
                 "none": CompressionType.NONE}[self.compression]
+        if comp == CompressionType.ZSTD:
+            use_zstd_level()
         self._writer = Writer(self._stream, chunk_size=self.chunk_size, compression=comp)
         meta = software_metadata()
         self._writer.start(profile=PROFILE,
