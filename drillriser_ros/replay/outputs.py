@@ -32,14 +32,15 @@ class Templates:
         self.made = 0
 
     def bytes(self, topic: str, key: Any, draft: Callable[[], Draft],
-              values: dict[str, Any]) -> bytes:
+              values: dict[str, Any], cache: dict | None = None) -> bytes:
         """The bytes of ``topic``'s message: rendered from the template of ``key`` with
         ``values``, or, for a new layout, encoded from ``draft()`` (the message with its
-        changing fields marked), which becomes the template."""
+        changing fields marked), which becomes the template. ``cache``: see
+        :meth:`~drillriser_ros.io.mcap.cdr.Template.render`."""
         t = self._by_key.get((topic, key))
         if t is not None:
             try:
-                return t.render(values)
+                return t.render(values, cache)
             except LayoutChanged:
                 pass
         if len(self._by_key) >= MAX_TEMPLATES:
@@ -80,7 +81,10 @@ class Outputs:
         sec, nsec = divmod(stamp_ns, 1_000_000_000)
         hdr = conv.header(self._time(sec=int(sec), nanosec=int(nsec)), conv.FRAME_ID)
         log = self.logger.log  # publish time = header stamp
-        tpl = self.templates.bytes
+        shared: dict = {}  # the header's encodings, shared by this publication's messages
+
+        def tpl(topic: str, key: Any, draft: Callable[[], Draft], values: dict) -> bytes:
+            return self.templates.bytes(topic, key, draft, values, shared)
         allowable = self.allowable
 
         values: dict[str, Any] = conv.joint_state_fields(snap)

@@ -210,8 +210,12 @@ def _vector(x: float, y: float = 0.0, z: float = 0.0) -> Frozen:
     return Frozen(Draft(Vector3, x=float(x), y=float(y), z=float(z)))
 
 
-def _points(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> PackedStructs:
-    return PackedStructs(Point, np.column_stack([x, y, z]))
+def _exaggerated(position: np.ndarray, z: np.ndarray, exaggeration: float) -> np.ndarray:
+    """[n, 3] points: the lateral position [n, 2] x ``exaggeration``, then z [m]."""
+    out = np.empty((z.size, 3))
+    np.multiply(exaggeration, position, out=out[:, :2])
+    out[:, 2] = z
+    return out
 
 
 def _marker(hdr: Header, ns: str, mid: int, kind: int, **fields: object) -> Draft:
@@ -225,19 +229,19 @@ def markers_values(snap: Snapshot, exaggeration: float, allowable_stress: float
     """The parts of ``riser/markers`` that change (see :func:`markers`) and a key of what
     else the message depends on (its layout and constants): ``(key, values)``."""
     depth = float(snap.z[-1] - snap.z[0]) or 1.0
-    rx, ry = exaggeration * snap.riser.position[:, 0], exaggeration * snap.riser.position[:, 1]
+    riser = _exaggerated(snap.riser.position, snap.z, exaggeration)
     rgba = np.ones((snap.z.size, 4))
     rgba[:, :3] = utilisation_colors(snap.riser.von_mises / allowable_stress)
-    values: dict[str, object] = {"riser_points": _points(rx, ry, snap.z),
+    values: dict[str, object] = {"riser_points": PackedStructs(Point, riser),
                                  "riser_colors": PackedStructs(ColorRGBA, rgba)}
     ds = snap.drillstring
     if ds is not None:
-        values["drillstring_points"] = _points(exaggeration * ds.position[:, 0],
-                                               exaggeration * ds.position[:, 1], snap.z)
+        values["drillstring_points"] = PackedStructs(
+            Point, _exaggerated(ds.position, snap.z, exaggeration))
     touching = snap.contact_force > 0
     n_touching = int(np.count_nonzero(touching))
     if n_touching:
-        values["contact_points"] = _points(rx[touching], ry[touching], snap.z[touching])
+        values["contact_points"] = PackedStructs(Point, riser[touching])
     position = Draft(Point, x=float(exaggeration * snap.vessel_offset[0]),
                      y=float(exaggeration * snap.vessel_offset[1]),
                      z=float(snap.z[-1] + 0.01 * depth))

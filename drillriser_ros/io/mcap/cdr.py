@@ -30,6 +30,8 @@ from collections.abc import Callable
 from itertools import chain
 from typing import Any
 
+import numpy as np
+
 from . import schemas
 from .drafts import Draft, Frozen, Mark, PackedStructs, Rows, default_message, message_class
 
@@ -355,7 +357,7 @@ def class_encoder(cls: type) -> Encoder:
                     start = len(buf)
                     f(buf, v.value)
                     if _spans is not None:
-                        _spans.append((v.name, start, len(buf), f))
+                        _spans.append((v.name, start, len(buf), f, _block_size(v.value)))
                 else:
                     f(buf, v)
             return
@@ -371,8 +373,21 @@ def encode(msg: Any) -> bytes:
     return bytes(buf)
 
 
-# where the Mark fields of the draft being encoded by Template went (None: not recording)
-_spans: list[tuple[str, int, int, Encoder]] | None = None
+# where the Mark fields of the draft being encoded by Template went (None: not recording):
+# (name, start, end, encoder, size of the trailing data block or -1)
+_spans: list[tuple[str, int, int, Encoder, int]] | None = None
+
+
+def _block_size(value: Any) -> int:
+    """For a value a sequence field encodes as its count then one block of raw bytes at the
+    end of its span (``PackedStructs``, ``bytes`` of a ``uint8[]``): the block's size; else
+    -1. A later value with a block of the same size has the same count, so only the block's
+    bytes change (:meth:`Template.render` writes them in place)."""
+    if type(value) is PackedStructs:
+        return value.array.size * np.dtype(value.dtype).itemsize
+    if type(value) is bytes:
+        return len(value)
+    return -1
 
 
 class LayoutChanged(ValueError):
@@ -407,36 +422,48 @@ class Template:
         self.spans = tuple(spans)
         #: The names of the marked fields (a name may mark several fields).
         self.names = frozenset(name for name, *_ in spans)
-        # the unmarked bytes before each marked field, and after the last
-        ends = [4] + [end for _, _, end, _ in spans]
-        self._gaps = [self.base[a:start] for a, (_, start, _, _) in zip(ends, spans,
-                                                                         strict=False)]
-        self._tail = self.base[ends[-1]:]
 
-    def render(self, values: dict[str, Any]) -> bytes:
+    def render(self, values: dict[str, Any], cache: dict | None = None) -> bytes:
         """The message's bytes with each marked field set to ``values[name]``.
+
+        A block value (``PackedStructs``, ``bytes``) of the template's size is copied into
+        its place; any other value is encoded at its field's offset (mod 8, which fixes its
+        padding) once per offset and copied in. ``cache`` (a dict the caller keeps, e.g. for
+        the messages of one publication) shares those encodings between renders: an entry is
+        used only for the very same value object.
 
         Raises
         ------
         LayoutChanged
             If a value's encoding has another size than the template's.
         """
-        parts = [HEADER]
-        done: dict[tuple[str, int], bytes] = {}
-        for gap, (name, start, end, f) in zip(self._gaps, self.spans, strict=True):
+        buf = bytearray(self.base)
+        done: dict[tuple[str, int], tuple[Any, bytes]] = {} if cache is None else cache
+        for name, start, end, f, block in self.spans:
+            v = values[name]
+            if block >= 0:
+                kind = type(v)
+                data = v.packed() if kind is PackedStructs else (v if kind is bytes else None)
+                if data is not None:
+                    if len(data) != block:
+                        raise LayoutChanged(f"{name}: a block of {len(data)} bytes where the "
+                                            f"template has {block}")
+                    buf[end - block:end] = data
+                    continue
             k = (start - 4) % 8
-            seg = done.get((name, k))
-            if seg is None:
+            hit = done.get((name, k))
+            if hit is not None and hit[0] is v:
+                seg = hit[1]
+            else:
                 scratch = bytearray(HEADER) + bytes(k)
-                f(scratch, values[name])
-                seg = done[(name, k)] = bytes(scratch[4 + k:])
+                f(scratch, v)
+                seg = bytes(scratch[4 + k:])
+                done[(name, k)] = (v, seg)
             if len(seg) != end - start:
                 raise LayoutChanged(f"{name}: {len(seg)} bytes where the template has "
                                     f"{end - start}")
-            parts.append(gap)
-            parts.append(seg)
-        parts.append(self._tail)
-        return b"".join(parts)
+            buf[start:end] = seg
+        return bytes(buf)
 
 
 # ------------------------------------------------------------------ the general path
