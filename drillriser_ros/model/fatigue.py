@@ -139,6 +139,26 @@ def rainflow_kernel(values: NDArray, offsets: NDArray, ranges: NDArray, range_of
         residue_offsets[i + 1] = nres
 
 
+@njit(cache=True, nogil=True)
+def section_stresses(c: NDArray, axial: int, mx: int, my: int, levels: int, cos: NDArray,
+                     sin: NDArray, fibre: float, scf: float, out: NDArray, col: int) -> None:
+    """Hot-spot stresses [Pa] of ``levels`` section levels into ``out[:, col:]`` (level by
+    level, the points of ``cos`` / ``sin`` within a level): ``scf`` (axial - ``fibre``
+    (M_x cos + M_y sin)), with the axial stress, M_x and M_y of level i in the columns
+    ``axial + i``, ``mx + i``, ``my + i`` of the components ``c`` [steps, nc] and ``fibre`` =
+    r_out / I [1/m^3]. The numpy broadcast's operations in its order (a test holds the
+    numbers equal)."""
+    points = cos.shape[0]
+    for s in range(c.shape[0]):
+        for i in range(levels):
+            a = c[s, axial + i]
+            x = c[s, mx + i]
+            y = c[s, my + i]
+            base = col + i * points
+            for p in range(points):
+                out[s, base + p] = scf * (a - fibre * (x * cos[p] + y * sin[p]))
+
+
 @dataclass(frozen=True)
 class HotSpots:
     """The hot spots of a structure: where, which curve, and how to get their stress."""
@@ -208,30 +228,31 @@ class HotSpots:
         return np.concatenate(parts)
 
     def stresses(self, comp: NDArray) -> NDArray:
-        """Hot-spot stresses [Pa] from components ([nc] or [steps, nc]): [H] or [steps, H]."""
-        c = np.atleast_2d(np.asarray(comp, float))
+        """Hot-spot stresses [Pa] from components ([nc] or [steps, nc]): [H] or [steps, H].
+
+        Axial stress minus the bending stress r_out / I (M_x cos phi + M_y sin phi) at each
+        point phi of the circumference, times the group's SCF (:func:`section_stresses`).
+        """
+        c = np.ascontiguousarray(np.atleast_2d(np.asarray(comp, float)))
         n = self.group("riser").size // self.points
         phi = np.arange(self.points) * 2 * math.pi / self.points
         cos, sin = np.cos(phi), np.sin(phi)
         rs = self.riser.outer_diameter / 2 / self.riser.second_moment
-        ax, mx, my = c[:, :n], c[:, n:2 * n], c[:, 2 * n:3 * n]
-        riser = self.scf["riser"] * (ax[:, :, None] - rs * (mx[:, :, None] * cos
-                                                             + my[:, :, None] * sin))
-        ljx, ljy = c[:, 3 * n], c[:, 3 * n + 1]
-        wh = self.scf["wellhead"] * (ax[:, 0, None] - rs * (ljx[:, None] * cos
-                                                           + ljy[:, None] * sin))
-        parts = [riser.reshape(c.shape[0], -1), wh]
         m = self.ds_nodes.size
+        out = np.empty((c.shape[0], self.count))
+        p = self.points
+        # riser levels, then the wellhead (the lowest level's axial stress, the lower flex
+        # joint's moment), then the drillstring hot-spot levels
+        section_stresses(c, 0, n, 2 * n, n, cos, sin, rs, self.scf["riser"], out, 0)
+        section_stresses(c, 0, 3 * n, 3 * n + 1, 1, cos, sin, rs, self.scf["wellhead"], out,
+                         n * p)
         if m:
             assert self.drillstring is not None
             o = 3 * n + 2
-            dax, dmx, dmy = c[:, o:o + m], c[:, o + m:o + 2 * m], c[:, o + 2 * m:o + 3 * m]
             ds = self.drillstring
             rd = ds.outer_diameter / 2 / ds.second_moment
-            dss = self.scf["drillstring"] * (dax[:, :, None] - rd * (dmx[:, :, None] * cos
-                                                                      + dmy[:, :, None] * sin))
-            parts.append(dss.reshape(c.shape[0], -1))
-        out = np.concatenate(parts, axis=1)
+            section_stresses(c, o, o + m, o + 2 * m, m, cos, sin, rd, self.scf["drillstring"],
+                             out, (n + 1) * p)
         return out[0] if np.ndim(comp) == 1 else out
 
     def snapshot_stresses(self, snap: Snapshot) -> NDArray:
@@ -355,7 +376,8 @@ class DamageCounter:
         if int(np.max(np.diff(res_off))) <= MAX_RESIDUE:  # no residue to cut: all at once
             n_r = int(r_off[-1])
             kept = flat_res[:int(res_off[-1])].copy()
-            residue = np.split(kept, res_off[1:-1])
+            bounds = res_off.tolist()  # views of kept, as np.split gives, 20x faster
+            residue = [kept[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
             spot = np.repeat(np.arange(h), np.diff(r_off))
             return (self.spots.damage_flat(spot, flat_r[:n_r], np.ones(n_r)), residue,
                     float(n_r))

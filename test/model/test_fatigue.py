@@ -230,3 +230,40 @@ def test_vectorised_block_count_equals_counting_series_by_series(small) -> None:
         assert all(np.array_equal(a, b) for a, b in zip(residue, res_ref, strict=True))
         assert cycles == sum(c.size for c in counts)
         counter.commit((damage, residue, cycles), 6.0)
+
+
+def test_hot_spot_stresses_equal_the_numpy_broadcast_to_the_bit() -> None:
+    """HotSpots.stresses (compiled, section_stresses) gives the numbers of the numpy
+    broadcast it replaced, scf (axial - r/I (M_x cos phi + M_y sin phi)) per level and point,
+    exactly: riser levels, the wellhead, the drillstring levels, for one step and a block."""
+    from drillriser_ros.model import with_overrides
+    from drillriser_ros.model.fatigue import hot_spots
+
+    case = with_overrides(Case(), {"water_depth": 500.0, "mesh.element_length": 25.0})
+    twin = Twin(case)
+    spots = hot_spots(case, twin.structure)
+    rng = np.random.default_rng(5)
+    comp = spots.components(twin.snapshot())
+    block = comp[None, :] * (1.0 + 0.3 * rng.normal(size=(7, comp.size)))
+    n = spots.group("riser").size // spots.points
+    m = spots.ds_nodes.size
+    assert m > 0
+    phi = np.arange(spots.points) * 2 * math.pi / spots.points
+    cos, sin = np.cos(phi), np.sin(phi)
+
+    def section(ax, mx, my, section_, scf):
+        r = section_.outer_diameter / 2 / section_.second_moment
+        return scf * (ax[:, :, None] - r * (mx[:, :, None] * cos + my[:, :, None] * sin))
+
+    c = block
+    o = 3 * n + 2
+    want = np.concatenate([
+        section(c[:, :n], c[:, n:2 * n], c[:, 2 * n:3 * n], spots.riser,
+                spots.scf["riser"]).reshape(7, -1),
+        section(c[:, :1], c[:, 3 * n:3 * n + 1], c[:, 3 * n + 1:3 * n + 2], spots.riser,
+                spots.scf["wellhead"]).reshape(7, -1),
+        section(c[:, o:o + m], c[:, o + m:o + 2 * m], c[:, o + 2 * m:o + 3 * m],
+                spots.drillstring, spots.scf["drillstring"]).reshape(7, -1)], axis=1)
+    assert want.shape == (7, spots.count)
+    np.testing.assert_array_equal(spots.stresses(block), want)
+    np.testing.assert_array_equal(spots.stresses(block[2]), want[2])
