@@ -348,6 +348,12 @@ class CheckResult:
             self._extra = tuple(self._extra())
         return self._extra
 
+    def __reduce__(self) -> tuple:
+        # pickled (a sweep's worker, a process) with its texts made: functions do not pickle
+        return (CheckResult, (self.name, self.level, self.value, self.limit, self.margin,
+                              self.utilisation, self.unit, self.z, self.depth, self.message,
+                              self.extra))
+
     def __repr__(self) -> str:
         return (f"CheckResult({self.name!r}, level={self.level}, value={self.value!r}, "
                 f"limit={self.limit!r}, unit={self.unit!r}, message={self.message!r})")

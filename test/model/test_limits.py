@@ -119,6 +119,33 @@ def _evaluate(mon: SafetyMonitor, twin, snap):
                                              s.drillstring.bending_stiffness)}
 
 
+def test_check_texts_are_made_when_read_from_the_numbers_of_their_evaluation(coarse):
+    """SafetyMonitor.evaluate defers each check's message and key/values until read; what
+    they print is the evaluation's state, not a later one's (more wear observed after the
+    evaluation does not change them), and a result pickles with its texts."""
+    import pickle
+
+    twin, snap = coarse
+    mon = SafetyMonitor(twin.case, Limits(), twin.structure.tributary)
+    slip = np.full(snap.z.size, 0.5)
+    for _ in range(10):
+        mon.observe(snap, 0.2, slip)
+    first = _evaluate(mon, twin, snap)  # its texts not read yet
+    for _ in range(10):  # as much wear again after the evaluation
+        mon.observe(snap, 0.2, slip)
+    later = _evaluate(mon, twin, snap)
+    # read only now, after the later evaluation: still the first one's numbers
+    wear_first = dict(first["contact_wear"].extra)["total_wear_energy_J"]
+    wear_later = dict(later["contact_wear"].extra)["total_wear_energy_J"]
+    assert wear_first > 0 and wear_later == pytest.approx(2 * wear_first)
+    assert f"{first['contact_wear'].value / 1e3:.1f} kJ/m" in first["contact_wear"].message
+    assert f"{later['contact_wear'].value / 1e3:.1f} kJ/m" in later["contact_wear"].message
+    back = pickle.loads(pickle.dumps(first["riser_von_mises"]))
+    assert back.message == first["riser_von_mises"].message and "MPa" in back.message
+    assert back.extra == first["riser_von_mises"].extra and back.level == \
+        first["riser_von_mises"].level
+
+
 def test_monitor_checks_match_the_snapshot(coarse):
     twin, snap = coarse
     mon = SafetyMonitor(twin.case, Limits(), twin.structure.tributary)
