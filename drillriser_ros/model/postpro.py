@@ -225,6 +225,10 @@ def pipe_response(case: Case, structure: Structure, u: NDArray, pipe: int, secti
         hoop = hoop_stress_outer(p_in, p_out, section.inner_diameter / 2,
                                  section.outer_diameter / 2)
         radial = np.ascontiguousarray(-p_out)
+        # the tensions are handed out as they are, read-only (they depend only on the
+        # structure, the tension and the fluids: every snapshot of a twin shares them)
+        te.setflags(write=False)
+        tw.setflags(write=False)
         const = (dofs, te, tw, axial, hoop, radial)
         if cache is not None:
             if len(cache) > 8:
@@ -241,7 +245,7 @@ def pipe_response(case: Case, structure: Structure, u: NDArray, pipe: int, secti
                    float(section.bending_stiffness), pos, slope, moment, shear)
     von_mises_kernel(moment, float(section.outer_diameter / 2),
                      float(section.second_moment), axial, hoop, radial, lo, hi, vm)
-    return PipeResponse(pos, slope, moment, shear, te.copy(), tw.copy(), vm)
+    return PipeResponse(pos, slope, moment, shear, te, tw, vm)
 
 
 def snapshot(case: Case, structure: Structure, t: float, u: NDArray,

@@ -219,12 +219,18 @@ def _same_layout(a: EngineStep, b: EngineStep) -> bool:
     pipes = [(sa.riser, sb.riser)]
     if sa.drillstring is not None:
         pipes.append((sa.drillstring, sb.drillstring))
-    if not np.array_equal(sa.z, sb.z) or not all(
-            np.array_equal(pa.effective_tension, pb.effective_tension)
-            and np.array_equal(pa.wall_tension, pb.wall_tension) for pa, pb in pipes):
+    # a twin's snapshots share these arrays (read-only) until its structure changes: the
+    # identity test settles nearly every step, the comparison the rest
+    if not _same(sa.z, sb.z) or not all(
+            _same(pa.effective_tension, pb.effective_tension)
+            and _same(pa.wall_tension, pb.wall_tension) for pa, pb in pipes):
         return False
     return all(x.shape == y.shape and x.dtype == y.dtype
                for x, y in zip(_varying(sa, a.slip), _varying(sb, b.slip), strict=True))
+
+
+def _same(a: NDArray, b: NDArray) -> bool:
+    return a is b or np.array_equal(a, b)
 
 
 class Packer:
