@@ -151,11 +151,13 @@ def bending_kernel(u: NDArray, dofs: NDArray, z: NDArray, lo: int, hi: int, ei: 
 @njit(cache=True, nogil=True)
 def von_mises_kernel(moment: NDArray, r_out: float, second_moment: float, axial: NDArray,
                      hoop: NDArray, radial: NDArray, lo: int, hi: int, out: NDArray) -> None:
-    """:func:`von_mises_outer` of the bending stress |M| r_out / I (``r_out`` [m], ``I``
-    [m^4]) from the moments [n, 2] on the node range lo <= i < hi, zero outside it, into
-    ``out`` [n] [Pa]; ``axial``, ``hoop``, ``radial`` [Pa] per node. The same operations in
-    the same order as the numpy form, so the same numbers to the bit (a test holds them
-    equal)."""
+    """Largest von Mises stress [Pa] on the outer fibre (both sides of the bending axis) of
+    the bending stress |M| r_out / I (``r_out`` [m], ``I`` [m^4]) from the moments [n, 2] on
+    the node range lo <= i < hi, zero outside it, into ``out`` [n]. Axial stress = axial +/-
+    bending; hoop stress from Lame's thick-wall solution at r_out (:func:`hoop_stress_outer`);
+    radial stress -p_out; shear from torsion neglected. ``axial``, ``hoop``, ``radial`` [Pa]
+    per node. The numpy form in test/model/numpy_reference.py gives the same numbers to the
+    bit (a test holds them equal)."""
     n = out.shape[0]
     for i in range(n):
         out[i] = 0.0
@@ -176,23 +178,6 @@ def hoop_stress_outer(p_in: NDArray, p_out: NDArray, r_in: float, r_out: float) 
     """Hoop stress at the outer fibre from Lame's thick-wall solution [Pa]."""
     ri2, ro2 = r_in**2, r_out**2
     return (2 * p_in * ri2 - p_out * (ro2 + ri2)) / (ro2 - ri2)
-
-
-def von_mises_outer(axial: NDArray, bending: NDArray, p_in: NDArray, p_out: NDArray,
-                    r_in: float, r_out: float) -> NDArray:
-    """Largest von Mises stress [Pa] on the outer fibre (both sides of the bending axis).
-
-    Axial stress = axial +/- bending; hoop stress from Lame's thick-wall solution at r_out;
-    radial stress -p_out; shear from torsion neglected.
-    """
-    hoop = hoop_stress_outer(p_in, p_out, r_in, r_out)
-    radial = -p_out
-    out = np.zeros_like(axial)
-    for sign in (1.0, -1.0):
-        sz = axial + sign * bending
-        vm = np.sqrt(0.5 * ((sz - hoop) ** 2 + (hoop - radial) ** 2 + (radial - sz) ** 2))
-        out = np.maximum(out, vm)
-    return out
 
 
 def pipe_response(case: Case, structure: Structure, u: NDArray, pipe: int, section: Section,

@@ -131,3 +131,18 @@ def nodal_derivatives(w: np.ndarray, th: np.ndarray, z: np.ndarray
     third[1:] += d3
     third[1:-1] *= 0.5
     return curv, third
+
+
+def von_mises_outer(axial, bending, p_in, p_out, r_in, r_out):
+    """Largest von Mises stress on the outer fibre (both sides of the bending axis): axial
+    stress = axial +/- bending, Lame's hoop stress at r_out, radial stress -p_out (the numpy
+    form of postpro.von_mises_kernel)."""
+    ri2, ro2 = r_in**2, r_out**2
+    hoop = (2 * p_in * ri2 - p_out * (ro2 + ri2)) / (ro2 - ri2)
+    radial = -p_out
+    out = np.zeros_like(axial)
+    for sign in (1.0, -1.0):
+        sz = axial + sign * bending
+        vm = np.sqrt(0.5 * ((sz - hoop) ** 2 + (hoop - radial) ** 2 + (radial - sz) ** 2))
+        out = np.maximum(out, vm)
+    return out

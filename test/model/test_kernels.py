@@ -285,9 +285,10 @@ def test_bending_kernel_equals_the_numpy_hermite_derivatives(span):
 
 @pytest.mark.parametrize("span", [None, slice(3, 25)], ids=["whole", "span"])
 def test_von_mises_kernel_equals_the_numpy_form_to_the_bit(span):
-    """postpro.von_mises_kernel (what every snapshot runs) gives postpro.von_mises_outer's
-    numbers exactly (the same operations in the same order), zero outside the span."""
-    from drillriser_ros.model.postpro import hoop_stress_outer, von_mises_kernel, von_mises_outer
+    """postpro.von_mises_kernel (what every snapshot runs) gives the numpy form's numbers
+    (ref.von_mises_outer, the package's formula before the kernel) exactly, zero outside the
+    span."""
+    from drillriser_ros.model.postpro import hoop_stress_outer, von_mises_kernel
 
     rng = np.random.default_rng(11)
     n = 40
@@ -301,7 +302,7 @@ def test_von_mises_kernel_equals_the_numpy_form_to_the_bit(span):
     von_mises_kernel(moment, r_out, second, axial, hoop_stress_outer(p_in, p_out, r_in, r_out),
                      -p_out, lo, hi, out)
     bending = np.hypot(moment[:, 0], moment[:, 1]) * r_out / second
-    want = von_mises_outer(axial, bending, p_in, p_out, r_in, r_out)
+    want = ref.von_mises_outer(axial, bending, p_in, p_out, r_in, r_out)
     np.testing.assert_array_equal(out[sl], want[sl])
     outside = np.ones(n, bool)
     outside[sl] = False
