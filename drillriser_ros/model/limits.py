@@ -20,6 +20,7 @@ in and turns the results into diagnostics.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections import deque
 from collections.abc import Callable
@@ -505,6 +506,7 @@ class SafetyMonitor:
         lim = self.limits
         L = self.case.water_depth
         z = snap.z
+        tributary = self.tributary
         out: list[CheckResult] = []
         mean_upper, mean_lower = self.mean_joint_angles()
 
@@ -540,8 +542,8 @@ class SafetyMonitor:
 
         vm = snap.riser.von_mises
         i = int(np.argmax(vm))
-        allowable = lim.von_mises_fraction * self.case.riser.yield_strength
         ys = self.case.riser.yield_strength
+        allowable = lim.von_mises_fraction * ys
         add("riser_von_mises", vm[i], allowable, "Pa", z[i],
             lambda v=float(vm[i]), zz=float(z[i]): f"riser von Mises {v / 1e6:.0f} MPa at "
             f"z = {zz:.0f} m (allowable {lim.von_mises_fraction:g} x yield = "
@@ -577,7 +579,6 @@ class SafetyMonitor:
             i = int(np.argmin(te_ds))
             compression = max(0.0, -float(te_ds[i]))
             critical = lubinski_buckling_load(drillstring_bending_stiffness, drillstring_weight)
-            tributary = self.tributary
             add("drillstring_compression", compression, critical, "N", z[i],
                 lambda c=compression, zz=float(z[i]): f"drillstring compression {c / 1e3:.1f} "
                 f"kN at z = {zz:.0f} m vs Lubinski buckling load {critical / 1e3:.1f} kN",
@@ -609,28 +610,33 @@ class SafetyMonitor:
         i = int(np.argmax(per_len))
         touching = cf > 0
         any_touch = bool(touching.any())
-        tributary = self.tributary
         wear = self.wear.copy()  # the texts read this step's wear, not a later one's
+
+        @functools.cache
+        def joints() -> dict[str, float]:  # for the texts of both contact checks, once
+            return flex_joint_bores(snap, tributary, wear)
+
+        @functools.cache
+        def length_in_contact() -> float:
+            return float(np.sum(tributary[touching]))
 
         def contact_text(f: float = float(per_len[i]), zz: float = float(z[i])) -> str:
             if not any_touch:
                 return "no riser-drillstring contact"
-            joints = flex_joint_bores(snap, tributary, wear)
+            jb = joints()
             return (f"contact {f / 1e3:.2f} kN/m at z = {zz:.0f} m ({_where_text(zz, L)}), "
-                    f"{float(np.sum(tributary[touching])):.0f} m in contact; flex-joint "
-                    f"bores: lower {joints['lower_flex_joint_contact_force_N'] / 1e3:.1f} kN, "
-                    f"upper {joints['upper_flex_joint_contact_force_N'] / 1e3:.1f} kN")
+                    f"{length_in_contact():.0f} m in contact; flex-joint bores: lower "
+                    f"{jb['lower_flex_joint_contact_force_N'] / 1e3:.1f} kN, upper "
+                    f"{jb['upper_flex_joint_contact_force_N'] / 1e3:.1f} kN")
 
         def contact_extra() -> tuple:
-            joints = flex_joint_bores(snap, tributary, wear)
-            return (("length_in_contact_m", float(np.sum(tributary[touching]))),
+            jb = joints()
+            return (("length_in_contact_m", length_in_contact()),
                     ("contact_nodes", float(np.count_nonzero(touching))),
                     ("max_contact_force_N", float(cf.max(initial=0.0))),
                     ("total_contact_force_N", float(cf.sum())),
-                    ("lower_flex_joint_contact_force_N",
-                     joints["lower_flex_joint_contact_force_N"]),
-                    ("upper_flex_joint_contact_force_N",
-                     joints["upper_flex_joint_contact_force_N"]))
+                    ("lower_flex_joint_contact_force_N", jb["lower_flex_joint_contact_force_N"]),
+                    ("upper_flex_joint_contact_force_N", jb["upper_flex_joint_contact_force_N"]))
 
         add("contact", per_len[i], lim.contact_force_per_length, "N/m",
             z[i] if any_touch else math.nan, contact_text, extra=contact_extra)
@@ -638,10 +644,10 @@ class SafetyMonitor:
         j = int(np.argmax(wear))
 
         def wear_extra() -> tuple:
-            joints = flex_joint_bores(snap, tributary, wear)
+            jb = joints()
             return (("total_wear_energy_J", float(np.sum(wear * tributary))),
-                    ("lower_flex_joint_wear_J_per_m", joints["lower_flex_joint_wear_J_per_m"]),
-                    ("upper_flex_joint_wear_J_per_m", joints["upper_flex_joint_wear_J_per_m"]))
+                    ("lower_flex_joint_wear_J_per_m", jb["lower_flex_joint_wear_J_per_m"]),
+                    ("upper_flex_joint_wear_J_per_m", jb["upper_flex_joint_wear_J_per_m"]))
 
         add("contact_wear", wear[j], lim.wear_energy_per_length, "J/m",
             z[j] if wear[j] > 0 else math.nan,
@@ -696,23 +702,25 @@ def twin_slip_speeds(twin: Any) -> NDArray | None:
     if s.pipes != 2 or units is None:
         return None
     out = np.empty(s.nodes)
-    slip_speed_kernel(twin.state.u, twin.state.v, s.dofs_per_node, float(units.surface_speed),
-                      out)
+    slip_speed_kernel(twin.state.u, twin.state.v, s.translational(),
+                      float(units.surface_speed), out)
     return out
 
 
 @njit(cache=True, nogil=True)
-def slip_speed_kernel(u: NDArray, v: NDArray, dofs_per_node: int, surface_speed: float,
+def slip_speed_kernel(u: NDArray, v: NDArray, translational: NDArray, surface_speed: float,
                       out: NDArray) -> None:
     """:func:`slip_speed` per node of the pipe-in-pipe displacement and velocity vectors
-    ``u``, ``v`` (riser x, y at dofs 0, 2 of each node, drillstring x, y at 4, 6) into
-    ``out`` [m/s]: the same operations in the same order (a test holds them equal)."""
+    ``u``, ``v`` into ``out`` [m/s], with ``translational`` the structure's per-node riser x,
+    y and drillstring x, y dofs [n, 4] (``Structure.translational()``): the same operations
+    in the same order (a test holds them equal)."""
     for i in range(out.shape[0]):
-        b = i * dofs_per_node
-        dx = u[b] - u[b + 4]
-        dy = u[b + 2] - u[b + 6]
-        vx = v[b] - v[b + 4]
-        vy = v[b + 2] - v[b + 6]
+        rx, ry, dx_, dy_ = (translational[i, 0], translational[i, 1], translational[i, 2],
+                            translational[i, 3])
+        dx = u[rx] - u[dx_]
+        dy = u[ry] - u[dy_]
+        vx = v[rx] - v[dx_]
+        vy = v[ry] - v[dy_]
         delta = math.hypot(dx, dy)
         safe = delta if delta > 0 else 1.0
         tx = -dy / safe

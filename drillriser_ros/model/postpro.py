@@ -206,10 +206,10 @@ def pipe_response(case: Case, structure: Structure, u: NDArray, pipe: int, secti
         p_in = hydrostatic_pressure(p_in_density, case.gravity, depth)
         p_out = hydrostatic_pressure(p_out_density, case.gravity, depth)
         tw = true_wall_tension(te, p_in, section.inner_area, p_out, section.outer_area)
-        axial = np.ascontiguousarray(tw / section.area)
+        axial = tw / section.area
         hoop = hoop_stress_outer(p_in, p_out, section.inner_diameter / 2,
                                  section.outer_diameter / 2)
-        radial = np.ascontiguousarray(-p_out)
+        radial = -p_out
         # the tensions are handed out as they are, read-only (they depend only on the
         # structure, the tension and the fluids: every snapshot of a twin shares them)
         te.setflags(write=False)
@@ -258,8 +258,8 @@ def snapshot(case: Case, structure: Structure, t: float, u: NDArray,
     load = np.zeros((n, 2))
     if forces is not None:
         load = forces.riser_load
-        if forces.contact is not None and contact_force is None:
-            cf = forces.contact.normal.copy()
+        if contact_force is None and forces.contact is not None:
+            contact_force = forces.contact.normal
     if contact_force is not None:
         cf = contact_force.copy()
     i0, i1 = span.start, span.stop - 1

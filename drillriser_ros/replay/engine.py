@@ -29,8 +29,10 @@ from ..model.postpro import PipeResponse, Snapshot
 #: the engine when the writer falls behind, which bounds the memory.
 BATCH = 16
 
-#: The arrays of a pipe's response that change from step to step (the tensions do not).
+#: The arrays of a pipe's response that change from step to step (the tensions do not), and
+#: the snapshot's own: the order they are packed in (:func:`_varying`, :class:`Unpacker`).
 _PIPE_VARYING = ("position", "slope", "moment", "shear", "von_mises")
+_SNAP_VARYING = ("contact_force", "riser_load", "upper_joint", "lower_joint", "vessel_offset")
 
 
 @dataclass(frozen=True)
@@ -199,8 +201,7 @@ def _varying(snap: Snapshot, slip: NDArray | None) -> list[NDArray]:
     out = [getattr(snap.riser, f) for f in _PIPE_VARYING]
     if snap.drillstring is not None:
         out += [getattr(snap.drillstring, f) for f in _PIPE_VARYING]
-    out += [snap.contact_force, snap.riser_load, snap.upper_joint, snap.lower_joint,
-            snap.vessel_offset]
+    out += [getattr(snap, f) for f in _SNAP_VARYING]
     if slip is not None:
         out.append(slip)
     return out
@@ -265,7 +266,7 @@ class Packer:
         data = np.concatenate([a.ravel() for row in self.rows for a in row]) if self.rows \
             else np.zeros(0)
         self.conn.send(tuple(self.heads))
-        self.conn.send_bytes(memoryview(np.ascontiguousarray(data, dtype=np.float64)))
+        self.conn.send_bytes(memoryview(data))  # float64, contiguous
         self.heads = []
         self.rows = []
 
@@ -311,19 +312,19 @@ class Unpacker:
     def _step(self, k: int, t: float, snap_t: float, its: int | None, res: float | None,
               failure: str, arrays: list[NDArray]) -> EngineStep:
         ref = self.layout.snap  # type: ignore[union-attr]
-        n = len(_PIPE_VARYING)
+        # in _varying's order; each zip takes its names' count (names first: it stops there)
+        parts = iter(arrays)
 
-        def pipe(p: PipeResponse, a: list[NDArray]) -> PipeResponse:
-            return PipeResponse(a[0], a[1], a[2], a[3], p.effective_tension, p.wall_tension,
-                                a[4])
-        riser = pipe(ref.riser, arrays[:n])
-        rest = arrays[n:]
-        ds = None
-        if ref.drillstring is not None:
-            ds = pipe(ref.drillstring, rest[:n])
-            rest = rest[n:]
-        slip = rest[5] if len(rest) > 5 else None
-        snap = Snapshot(snap_t, ref.z, riser, ds, rest[0], rest[1], rest[2], rest[3],
-                        ref.upper_joint_stiffness, ref.lower_joint_stiffness, rest[4],
-                        ref.riser_first, ref.riser_last)
+        def pipe(p: PipeResponse) -> PipeResponse:
+            return PipeResponse(**dict(zip(_PIPE_VARYING, parts, strict=False)),
+                                effective_tension=p.effective_tension,
+                                wall_tension=p.wall_tension)
+        riser = pipe(ref.riser)
+        ds = None if ref.drillstring is None else pipe(ref.drillstring)
+        own = dict(zip(_SNAP_VARYING, parts, strict=False))
+        slip = next(parts, None)
+        snap = Snapshot(t=snap_t, z=ref.z, riser=riser, drillstring=ds,
+                        upper_joint_stiffness=ref.upper_joint_stiffness,
+                        lower_joint_stiffness=ref.lower_joint_stiffness,
+                        riser_first=ref.riser_first, riser_last=ref.riser_last, **own)
         return EngineStep(k, t, snap, slip, its, res, failure)

@@ -322,7 +322,7 @@ def test_slip_speed_kernel_equals_the_numpy_form_to_the_bit():
     tr = s.translational()
     u[tr[4, 2:4]] = u[tr[4, 0:2]]  # node 4: the strings concentric
     out = np.empty(s.nodes)
-    slip_speed_kernel(u, v, s.dofs_per_node, 0.37, out)
+    slip_speed_kernel(u, v, tr, 0.37, out)
     want = slip_speed(u[tr[:, 0:2]] - u[tr[:, 2:4]], v[tr[:, 0:2]] - v[tr[:, 2:4]], 0.37)
     np.testing.assert_array_equal(out, want)
 

@@ -30,8 +30,6 @@ from collections.abc import Callable
 from itertools import chain
 from typing import Any
 
-import numpy as np
-
 from . import schemas
 from .drafts import Draft, Frozen, Mark, PackedStructs, Rows, default_message, message_class
 
@@ -384,7 +382,7 @@ def _block_size(value: Any) -> int:
     -1. A later value with a block of the same size has the same count, so only the block's
     bytes change (:meth:`Template.render` writes them in place)."""
     if type(value) is PackedStructs:
-        return value.array.size * np.dtype(value.dtype).itemsize
+        return len(value.packed())
     if type(value) is bytes:
         return len(value)
     return -1
