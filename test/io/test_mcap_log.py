@@ -312,17 +312,15 @@ def test_compression_choices(tmp_path):
 
 
 def test_zstd_chunks_are_compressed_at_the_stated_level(logged):
-    """Every zstd chunk of a log is zstd level ``ZSTD_LEVEL`` (1) of its records: mcap 1.6.0's
-    Writer still calls ``mcap.writer.zstandard.compress`` (so the level shim takes effect),
-    and recompressing each chunk's records at that level gives its bytes exactly."""
-    import mcap.writer as mw
+    """Every zstd chunk of a log is zstd level ``ZSTD_LEVEL`` (1) of its records:
+    recompressing each chunk's records at that level gives its bytes exactly."""
     import zstandard
     from mcap.records import Chunk
     from mcap.stream_reader import StreamReader
 
     from drillriser_ros.io.mcap.log import ZSTD_LEVEL
 
-    assert ZSTD_LEVEL == 1 and getattr(mw.zstandard, "level", None) == ZSTD_LEVEL
+    assert ZSTD_LEVEL == 1
     path, _, _ = logged
     chunks = 0
     with open(path, "rb") as f:

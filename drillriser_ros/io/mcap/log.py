@@ -54,6 +54,7 @@ from . import schemas
 from .cdr import encode_message
 from .drafts import message_class
 from .qos import qos_yaml
+from .writer import ChunkedWriter
 
 #: Compression names accepted by :class:`McapLogger`.
 COMPRESSIONS = ("zstd", "lz4", "none")
@@ -73,37 +74,6 @@ PROFILE = "ros2"
 #: zstd level of the chunks [-]. On the twin's float-heavy messages level 1 compresses 2.2x
 #: faster than zstd's default 3 for files about 6 % larger (docs/mcap.md, "Compression").
 ZSTD_LEVEL = 1
-
-
-class _ZstdAtLevel:
-    """Stands in for the ``zstandard`` module inside ``mcap.writer``: its ``Writer`` (mcap
-    1.6.0) compresses each chunk with ``zstandard.compress(data)``, at zstd's default level,
-    and has no setting for the level. Every other name is the module's own."""
-
-    def __init__(self, module: Any, level: int) -> None:
-        self._module = module
-        self.level = level
-
-    def compress(self, data: bytes) -> bytes:
-        """``data`` compressed as one zstd frame at :attr:`level`."""
-        return self._module.compress(data, self.level)
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._module, name)
-
-
-def use_zstd_level(level: int = ZSTD_LEVEL) -> bool:
-    """Make ``mcap.writer`` compress its zstd chunks at ``level`` (every writer of this
-    process). Returns False, changing nothing, when ``mcap.writer`` no longer calls a module
-    named ``zstandard`` (a test holds that it does with the pinned mcap)."""
-    import mcap.writer as mw
-
-    current = getattr(mw, "zstandard", None)
-    if current is None or not callable(getattr(current, "compress", None)):
-        return False
-    module = current._module if isinstance(current, _ZstdAtLevel) else current
-    mw.zstandard = _ZstdAtLevel(module, int(level))
-    return True
 
 
 class LogError(RuntimeError):
@@ -419,19 +389,13 @@ class McapLogger:
         return self.path.with_name(f"{self.path.stem}_{index:04d}{self.path.suffix or '.mcap'}")
 
     def _open_next(self) -> None:
-        from mcap.writer import CompressionType, Writer
-
         path = self._file_path(len(self._files))
         self._stream = open(path, "wb")  # noqa: SIM115 - closed in _finish_file
-        comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4,
-                "none": CompressionType.NONE}[self.compression]
-        if comp == CompressionType.ZSTD:
-            use_zstd_level()
-        self._writer = Writer(self._stream, chunk_size=self.chunk_size, compression=comp)
+        self._writer = ChunkedWriter(self._stream, chunk_size=self.chunk_size,
+                                     compression=self.compression, zstd_level=ZSTD_LEVEL)
         meta = software_metadata()
         self._writer.start(profile=PROFILE,
-                           library=f"drillriser_ros/{meta['version']} "
-                                   f"mcap-python/{meta['mcap_python']}")
+                           library=f"drillriser_ros/{meta['version']}")
         meta.update({k: str(v) for k, v in self.extra_metadata.items()})
         meta["file_index"] = str(len(self._files))
         if self.case_yaml is not None:
@@ -501,9 +465,10 @@ class McapLogger:
                 log_ns - self._chunk_start_ns >= self.chunk_interval_ns
                 or log_ns < self._chunk_start_ns - self.chunk_interval_ns):
             self._close_chunk()
-        cid = self._channel(topic)
-        self._writer.add_message(channel_id=cid, log_time=log_ns, data=data,
-                                 publish_time=pub_ns)
+        cid = self._channel_ids.get(topic)
+        if cid is None:
+            cid = self._channel(topic)
+        self._writer.add_message(cid, log_ns, data, pub_ns)
         if self._file_start_ns is None:
             self._file_start_ns = log_ns
         if self._chunk_start_ns is None:
