@@ -13,6 +13,8 @@ and the snapshots run on the other core while the main process checks, encodes a
 from __future__ import annotations
 
 import multiprocessing as mp
+import queue
+import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -28,6 +30,10 @@ from ..model.postpro import PipeResponse, Snapshot
 #: Steps sent per message from the engine process (fewer, larger messages). The pipe blocks
 #: the engine when the writer falls behind, which bounds the memory.
 BATCH = 16
+
+#: Most batches the writer holds read ahead of the engine process (:func:`process_engine`):
+#: 96 batches of 16 steps, about 64 MB for the paper's 2000 m case (42 kB per step).
+QUEUED_BATCHES = 96
 
 #: The arrays of a pipe's response that change from step to step (the tensions do not), and
 #: the snapshot's own: the order they are packed in (:func:`_varying`, :class:`Unpacker`).
@@ -157,9 +163,17 @@ def _worker(job: EngineJob, conn: Any) -> None:
         conn.close()
 
 
-def process_engine(job: EngineJob, times: dict[str, float]) -> Iterator[EngineStep]:
+def process_engine(job: EngineJob, times: dict[str, float],
+                   queued_batches: int | None = None) -> Iterator[EngineStep]:
     """Run the stepping of ``job`` in a second process (spawned, so no state is shared) and
     yield its steps in order; ``times['engine']`` gets that process's CPU time [s] at the end.
+
+    A thread of this process reads the pipe as fast as the engine sends, into a queue of at
+    most ``queued_batches`` batches (default :data:`QUEUED_BATCHES`), so the engine can run
+    ahead while the caller is slower (a calm stretch of the feed, few substeps) and the caller
+    can catch up while the engine is slower (an offset step, more substeps): the two even out
+    over that many steps instead of over the pipe's few. When the queue is full the engine
+    waits: the memory stays bounded.
 
     Raises
     ------
@@ -172,28 +186,58 @@ def process_engine(job: EngineJob, times: dict[str, float]) -> Iterator[EngineSt
                        daemon=True)
     proc.start()
     send.close()
+    batches: queue.Queue = queue.Queue(maxsize=max(int(queued_batches or QUEUED_BATCHES), 1))
+    stop = threading.Event()
+    reader = threading.Thread(target=_drain, args=(recv, batches, stop),
+                              name="drillriser-replay-engine-pipe", daemon=True)
+    reader.start()
     unpack = Unpacker()
+    done = False
     try:
         while True:
-            try:
-                item = recv.recv()
-                if isinstance(item, tuple):  # a batch: its steps' numbers, then their arrays
-                    item = unpack(item, recv.recv_bytes())
-            except EOFError as exc:
+            item = batches.get()
+            if isinstance(item, EOFError):
                 raise RuntimeError("the replay's engine process ended without its results "
-                                   f"(exit code {proc.exitcode})") from exc
-            if isinstance(item, list):
-                yield from item
+                                   f"(exit code {proc.exitcode})") from item
+            if isinstance(item, tuple):  # a batch: its steps' numbers, then their arrays
+                yield from unpack(*item)
             elif isinstance(item, str):
                 raise RuntimeError(f"the replay's engine process failed: {item[7:]}")
             else:
                 times["engine"] += float(item)
+                done = True
                 return
     finally:
+        stop.set()
+        if not done and proc.is_alive():
+            proc.terminate()  # stopped early: its remaining steps are not wanted
+        reader.join(timeout=5.0)
         recv.close()
         proc.join(timeout=5.0)
         if proc.is_alive():
             proc.terminate()
+
+
+def _drain(recv: Any, batches: queue.Queue, stop: threading.Event) -> None:
+    """The pipe reader of :func:`process_engine`: each batch as (heads, raw bytes), then
+    the engine's closing message (its CPU time, or its error text), or the EOFError of a
+    pipe that closed first; returns after either, or once ``stop`` is set."""
+    while not stop.is_set():
+        try:
+            item = recv.recv()
+            if isinstance(item, tuple):
+                item = (item, recv.recv_bytes())
+        except (EOFError, OSError) as exc:
+            item = exc if isinstance(exc, EOFError) else EOFError(str(exc))
+        while True:
+            try:
+                batches.put(item, timeout=0.1)
+                break
+            except queue.Full:
+                if stop.is_set():
+                    return
+        if not isinstance(item, tuple):
+            return
 
 
 def _varying(snap: Snapshot, slip: NDArray | None) -> list[NDArray]:

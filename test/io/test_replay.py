@@ -401,3 +401,101 @@ def test_packed_engine_steps_rebuild_every_field_exactly(drillstring):
                 assert x == y, path
     assert (got[-1].slip is None) == (not drillstring)
     assert got[-1].snap.z is got[2].snap.z  # the constants travel once per layout
+
+
+class _FakeRecv:
+    """A pipe's reading end that yields ``batches`` batches (heads, bytes), then ``last``."""
+
+    def __init__(self, batches, last):
+        self.items = []
+        for i in range(batches):
+            self.items += [(i,), bytes([i])]
+        self.items.append(last)
+        self.read = 0
+
+    def recv(self):
+        if self.read >= len(self.items):
+            raise EOFError
+        item = self.items[self.read]
+        self.read += 1
+        if isinstance(item, BaseException):
+            raise item
+        return item
+
+    def recv_bytes(self):
+        return self.recv()
+
+
+def test_pipe_reader_reads_ahead_up_to_its_bound_then_waits_for_the_writer():
+    """The replay's pipe reader (replay.engine._drain) takes the engine's batches as they
+    come into a bounded queue, so the engine can run ahead of a slower writer by that many
+    batches and no further; it hands on the closing message and stops after it."""
+    import queue
+    import threading
+
+    from drillriser_ros.replay.engine import _drain
+
+    recv = _FakeRecv(10, 1.5)
+    q = queue.Queue(maxsize=4)
+    stop = threading.Event()
+    t = threading.Thread(target=_drain, args=(recv, q, stop), daemon=True)
+    t.start()
+    deadline = time.monotonic() + 10.0
+    while not q.full() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    time.sleep(0.2)
+    assert q.qsize() == 4 and recv.read == 2 * 5  # the fifth batch waits for room
+    got = [q.get() for _ in range(11)]
+    t.join(5.0)
+    assert not t.is_alive()
+    assert got[:10] == [((i,), bytes([i])) for i in range(10)] and got[10] == 1.5
+
+
+def test_pipe_reader_reports_a_pipe_closed_early_and_stops_when_told():
+    import queue
+    import threading
+
+    from drillriser_ros.replay.engine import _drain
+
+    q = queue.Queue()
+    _drain(_FakeRecv(2, EOFError()), q, threading.Event())
+    items = [q.get_nowait() for _ in range(3)]
+    assert isinstance(items[2], EOFError) and q.empty()
+    # told to stop while the queue is full: returns instead of waiting for room
+    full = queue.Queue(maxsize=1)
+    stop = threading.Event()
+    t = threading.Thread(target=_drain, args=(_FakeRecv(5, 1.0), full, stop), daemon=True)
+    t.start()
+    time.sleep(0.3)
+    stop.set()
+    t.join(5.0)
+    assert not t.is_alive() and full.qsize() == 1
+
+
+def test_closing_the_engine_early_stops_its_process(tmp_path):
+    """A replay stopped after its first step (an error in the writer, Ctrl-C) leaves no
+    engine process behind, though the engine was running ahead."""
+    import math
+    import multiprocessing as mp
+
+    from drillriser_ros.replay.engine import EngineJob, process_engine
+    from drillriser_ros.ros import params as prm
+
+    feed = tmp_path / "feed.mcap"
+    write_step_feed(feed, duration=30.0)
+    rec = load_recording(feed)
+    case = coarse_case()
+    dt = case.time.step
+    params = prm.defaults()
+    args = (prm.bounds_from(params, case.water_depth, case.gravity), prm.timeouts_from(params),
+            float(params["inputs.reject_hold"]))
+    job = EngineJob(case, [(e.name, e.value, e.t) for e in rec.events],
+                    [max(int(math.ceil(e.t / dt - 1e-9)), 0) for e in rec.events],
+                    int(round(rec.duration / dt)), True, args)
+    times = {"engine": 0.0}
+    steps = process_engine(job, times, queued_batches=2)
+    first = next(steps)
+    assert first.k == 0
+    steps.close()
+    assert not [p for p in mp.active_children() if p.name == "drillriser-replay-engine"]
+    assert times["engine"] == 0.0  # no closing message was waited for
