@@ -12,6 +12,7 @@ and the snapshots run on the other core while the main process checks, encodes a
 
 from __future__ import annotations
 
+import collections
 import multiprocessing as mp
 import queue
 import threading
@@ -165,8 +166,10 @@ def _worker(job: EngineJob, conn: Any) -> None:
 
 def process_engine(job: EngineJob, times: dict[str, float],
                    queued_batches: int | None = None) -> Iterator[EngineStep]:
-    """Run the stepping of ``job`` in a second process (spawned, so no state is shared) and
-    yield its steps in order; ``times['engine']`` gets that process's CPU time [s] at the end.
+    """Start the stepping of ``job`` in a second process (spawned, so no state is shared) at
+    once, and return an iterator of its steps in order (``close()`` stops the process, also
+    before the first step was taken); ``times['engine']`` gets that process's CPU time [s]
+    at the end. Starting it before the caller's own set-up lets the two overlap.
 
     A thread of this process reads the pipe as fast as the engine sends, into a queue of at
     most ``queued_batches`` batches (default :data:`QUEUED_BATCHES`), so the engine can run
@@ -175,47 +178,74 @@ def process_engine(job: EngineJob, times: dict[str, float],
     over that many steps instead of over the pipe's few. When the queue is full the engine
     waits: the memory stays bounded.
 
-    Raises
-    ------
-    RuntimeError
-        If the engine process fails or dies.
+    Iterating raises RuntimeError if the engine process fails or dies.
     """
-    ctx = mp.get_context("spawn")
-    recv, send = ctx.Pipe(duplex=False)
-    proc = ctx.Process(target=_worker, args=(job, send), name="drillriser-replay-engine",
-                       daemon=True)
-    proc.start()
-    send.close()
-    batches: queue.Queue = queue.Queue(maxsize=max(int(queued_batches or QUEUED_BATCHES), 1))
-    stop = threading.Event()
-    reader = threading.Thread(target=_drain, args=(recv, batches, stop),
-                              name="drillriser-replay-engine-pipe", daemon=True)
-    reader.start()
-    unpack = Unpacker()
-    done = False
-    try:
-        while True:
-            item = batches.get()
-            if isinstance(item, EOFError):
-                raise RuntimeError("the replay's engine process ended without its results "
-                                   f"(exit code {proc.exitcode})") from item
-            if isinstance(item, tuple):  # a batch: its steps' numbers, then their arrays
-                yield from unpack(*item)
-            elif isinstance(item, str):
-                raise RuntimeError(f"the replay's engine process failed: {item[7:]}")
-            else:
-                times["engine"] += float(item)
-                done = True
-                return
-    finally:
-        stop.set()
-        if not done and proc.is_alive():
-            proc.terminate()  # stopped early: its remaining steps are not wanted
-        reader.join(timeout=5.0)
-        recv.close()
-        proc.join(timeout=5.0)
-        if proc.is_alive():
-            proc.terminate()
+    return _ProcessSteps(job, times, queued_batches or QUEUED_BATCHES)
+
+
+class _ProcessSteps:
+    """The iterator :func:`process_engine` returns."""
+
+    def __init__(self, job: EngineJob, times: dict[str, float], queued_batches: int) -> None:
+        ctx = mp.get_context("spawn")
+        self._recv, send = ctx.Pipe(duplex=False)
+        self._proc = ctx.Process(target=_worker, args=(job, send),
+                                 name="drillriser-replay-engine", daemon=True)
+        self._proc.start()
+        send.close()
+        self._times = times
+        self._batches: queue.Queue = queue.Queue(maxsize=max(int(queued_batches), 1))
+        self._stop = threading.Event()
+        self._reader = threading.Thread(target=_drain,
+                                        args=(self._recv, self._batches, self._stop),
+                                        name="drillriser-replay-engine-pipe", daemon=True)
+        self._reader.start()
+        self._unpack = Unpacker()
+        self._ready: collections.deque[EngineStep] = collections.deque()
+        self._done = False  # the closing message came
+        self._closed = False
+
+    def __iter__(self) -> _ProcessSteps:
+        return self
+
+    def __next__(self) -> EngineStep:
+        while not self._ready:
+            if self._closed:
+                raise StopIteration
+            try:
+                self._take(self._batches.get())
+            except BaseException:
+                self.close()
+                raise
+        return self._ready.popleft()
+
+    def _take(self, item: Any) -> None:
+        if isinstance(item, EOFError):
+            raise RuntimeError("the replay's engine process ended without its results "
+                               f"(exit code {self._proc.exitcode})") from item
+        if isinstance(item, tuple):  # a batch: its steps' numbers, then their arrays
+            self._ready.extend(self._unpack(*item))
+        elif isinstance(item, str):
+            raise RuntimeError(f"the replay's engine process failed: {item[7:]}")
+        else:
+            self._times["engine"] += float(item)
+            self._done = True
+            self.close()
+
+    def close(self) -> None:
+        """Stop the reader and the process (idempotent); steps not yet taken are dropped."""
+        if self._closed:
+            return
+        self._closed = True
+        self._ready.clear()
+        self._stop.set()
+        if not self._done and self._proc.is_alive():
+            self._proc.terminate()  # stopped early: its remaining steps are not wanted
+        self._reader.join(timeout=5.0)
+        self._recv.close()
+        self._proc.join(timeout=5.0)
+        if self._proc.is_alive():
+            self._proc.terminate()
 
 
 def _drain(recv: Any, batches: queue.Queue, stop: threading.Event) -> None:

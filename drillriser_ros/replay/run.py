@@ -144,166 +144,177 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
     # the step at which each event is applied: first boundary k dt >= t
     apply_at = [max(int(math.ceil(e.t / dt - 1e-9)), 0) for e in events]
 
-    logger = McapLogger(out, compression=settings.compression, threaded=False,
-                        case_yaml=dump_case(case), attachment_time=rec.t0_ns,
-                        metadata={"replay_of": rec.path.name,
-                                  "replay_publish_rate_hz": f"{settings.publish_rate:g}",
-                                  "replay_markers": str(settings.markers).lower(),
-                                  "replay_time_step_s": f"{dt:g}",
-                                  "replay_source_complete": str(rec.complete).lower(),
-                                  "replay_source_loss": rec.loss_report or "none"})
-    for topic, (type_name, qos) in twin_topics().items():
-        if input_name(topic) is None:
-            logger.add_topic(topic, type_name, qos)
-    for e in events:
-        if not logger.declared(e.raw.topic):
-            logger.add_topic(e.raw.topic, INPUTS[e.name].type_name,
-                             _parse_first(rec.qos.get(e.raw.topic, "")))
-
-    from ..model.limits import SafetyMonitor
-    from .engine import EngineJob, input_applier, local_engine, process_engine
-    from .outputs import Outputs
-
-    clock = time.thread_time  # CPU time of this thread: the parts add up on a loaded machine
-    wall0 = time.perf_counter()
-    cpu0 = clock()
-    twin = Twin(case)
-    ev = [(e.name, e.value, e.t) for e in events]
-
-    def log_input(j: int) -> None:
-        raw = events[j].raw
-        logger.log(raw.topic, raw.data, raw.log_time, publish_time=raw.publish_time)
-
-    apply = input_applier(inputs, twin, ev, apply_at, log_input)
     use_process = settings.engine_process
     if use_process is None:
         use_process = (settings.rate <= 0 and total >= ENGINE_PROCESS_MIN_STEPS
                        and (os.cpu_count() or 1) >= 2)
-    i = 0
-    if settings.start_from_recording:
-        i = apply(0, 0.0, 0)
-        if not use_process:  # the engine process makes its own static start
-            twin.reset(case.time.start_from_static)
-    times = {"engine": clock() - cpu0}  # building the twin and its static start: engine
+    from .engine import EngineJob, input_applier, local_engine, process_engine
+
+    ev = [(e.name, e.value, e.t) for e in events]
+    times = {"engine": 0.0}
+    clock = time.thread_time  # CPU time of this thread: the parts add up on a loaded machine
+    wall0 = time.perf_counter()
+    cpu0 = clock()
+    steps: Any = None
     if use_process:
-        # this process's twin only follows the inputs (statuses, watch circle, VIV)
-        job = EngineJob(case, ev, apply_at, total, settings.start_from_recording, input_args)
-        steps = process_engine(job, times)
-    else:
-        steps = local_engine(twin, dt, total, clock, times)
-    monitor = SafetyMonitor(case, prm.limits_from(params), twin.structure.tributary)
-    outputs = Outputs(logger, case, settings, params, hardware_id, node_name)
-    updater = outputs.updater
-    from ..ros.fatigue_hooks import ReplayHook  # issue 13: fatigue and VIV monitoring
-    from ..ros.watch_circle import ReplayWatchCircle  # issue 12: the watch circle, in process
-
-    fatigue = ReplayHook(case, twin, logger)
-    circle = ReplayWatchCircle(case, outputs.limits, params)
-    failures = 0
-    last_failure = ""
-    post_time = 0.0
-    st = twin.structure
-    w = ei = None
-    if st.drillstring is not None and st.drillstring_tension is not None:
-        w = st.drillstring_tension.weight
-        ei = st.drillstring.bending_stiffness
-
-    light_statuses: dict[tuple[str, int], Any] = {}
-
-    def light_status(check: str, level: int) -> Any:
-        """A status with its name and level only (what decides whether /diagnostics is
-        due), shared between publications."""
-        st = light_statuses.get((check, level))
-        if st is None:
-            st = light_statuses[(check, level)] = updater.status(check, level, "")
-        return st
-
-    def levels(snap: Any, now: float) -> tuple[list, Callable[[], list]]:
-        """Evaluate the checks (every publication: the alarm hysteresis depends on it);
-        return each status's name and level, and a function building the full statuses
-        (key/values as text) for when /diagnostics is due."""
-        results = monitor.evaluate(snap, twin.riser_top_tension, w, ei)
-        level = inputs.level(now)
-        failed = last_failure
-        solver = ERROR if failed else OK
-        light = [light_status(r.name, r.level) for r in results]
-        light += [light_status("inputs", level), light_status("solver", solver)]
-        # issue 13 (fatigue, viv: cached, full) and issue 12 (watch_circle, tension_advice:
-        # levels only here, the text when /diagnostics is due)
-        extra = fatigue.statuses(updater)
-        light += extra + circle.levels(updater.status, now)
-        model_t, n_steps, it = step.t, k, step
-
-        def full() -> list:
-            out = [check_status(r, node_name, hardware_id) for r in results]
-            out.append(updater.status("inputs", *inputs.status(now)))
-            skv = [("model_time_s", fmt(model_t)), ("steps", str(n_steps)),
-                   ("time_step_s", fmt(dt)), ("failures", str(failures)),
-                   ("replay_of", rec.path.name),
-                   ("riser_top_tension_N", fmt(twin.riser_top_tension)),
-                   ("drillstring_top_tension_N", fmt(twin.drillstring_top_tension))]
-            if it.iterations is not None:
-                skv += [("newton_iterations", str(it.iterations)),
-                        ("residual", fmt(it.residual))]
-            if failed:
-                skv.append(("last_failure", failed))
-            msg = f"model step failed: {failed}" if failed else \
-                f"replay, model t = {model_t:.1f} s"
-            out.append(updater.status("solver", solver, msg, skv))
-            out += extra + circle.details(updater.status, now)
-            return out
-        return light, full
-
-    k = 0
+        # started first, so its start (a second or so: imports, kernels, the static start)
+        # overlaps this process's set-up; this process's twin only follows the inputs (for
+        # the input statuses, the watch circle and VIV)
+        steps = process_engine(EngineJob(case, ev, apply_at, total,
+                                         settings.start_from_recording, input_args), times)
     try:
-        step = next(steps)
-        snap = step.snap
-        circle.tick(0.0, twin, snap, logger, rec.t0_ns)  # issue 12
-        outputs.publish(snap, rec.t0_ns, *levels(snap, 0.0), 0.0)
-        for k in range(1, total + 1):
-            now = (k - 1) * dt
-            i = apply(k - 1, now, i)
+        logger = McapLogger(out, compression=settings.compression, threaded=False,
+                            case_yaml=dump_case(case), attachment_time=rec.t0_ns,
+                            metadata={"replay_of": rec.path.name,
+                                      "replay_publish_rate_hz": f"{settings.publish_rate:g}",
+                                      "replay_markers": str(settings.markers).lower(),
+                                      "replay_time_step_s": f"{dt:g}",
+                                      "replay_source_complete": str(rec.complete).lower(),
+                                      "replay_source_loss": rec.loss_report or "none"})
+        for topic, (type_name, qos) in twin_topics().items():
+            if input_name(topic) is None:
+                logger.add_topic(topic, type_name, qos)
+        for e in events:
+            if not logger.declared(e.raw.topic):
+                logger.add_topic(e.raw.topic, INPUTS[e.name].type_name,
+                                 _parse_first(rec.qos.get(e.raw.topic, "")))
+
+        from ..model.limits import SafetyMonitor
+        from .outputs import Outputs
+
+        t_twin = clock()
+        twin = Twin(case)
+
+        def log_input(j: int) -> None:
+            raw = events[j].raw
+            logger.log(raw.topic, raw.data, raw.log_time, publish_time=raw.publish_time)
+
+        apply = input_applier(inputs, twin, ev, apply_at, log_input)
+        i = 0
+        if settings.start_from_recording:
+            i = apply(0, 0.0, 0)
+            if not use_process:  # the engine process makes its own static start
+                twin.reset(case.time.start_from_static)
+        times["engine"] += clock() - t_twin  # building the twin and its static start: engine
+        if not use_process:
+            steps = local_engine(twin, dt, total, clock, times)
+        monitor = SafetyMonitor(case, prm.limits_from(params), twin.structure.tributary)
+        outputs = Outputs(logger, case, settings, params, hardware_id, node_name)
+        updater = outputs.updater
+        from ..ros.fatigue_hooks import ReplayHook  # issue 13: fatigue and VIV monitoring
+        from ..ros.watch_circle import ReplayWatchCircle  # issue 12: the watch circle, in process
+
+        fatigue = ReplayHook(case, twin, logger)
+        circle = ReplayWatchCircle(case, outputs.limits, params)
+        failures = 0
+        last_failure = ""
+        post_time = 0.0
+        st = twin.structure
+        w = ei = None
+        if st.drillstring is not None and st.drillstring_tension is not None:
+            w = st.drillstring_tension.weight
+            ei = st.drillstring.bending_stiffness
+
+        light_statuses: dict[tuple[str, int], Any] = {}
+
+        def light_status(check: str, level: int) -> Any:
+            """A status with its name and level only (what decides whether /diagnostics is
+            due), shared between publications."""
+            st = light_statuses.get((check, level))
+            if st is None:
+                st = light_statuses[(check, level)] = updater.status(check, level, "")
+            return st
+
+        def levels(snap: Any, now: float) -> tuple[list, Callable[[], list]]:
+            """Evaluate the checks (every publication: the alarm hysteresis depends on it);
+            return each status's name and level, and a function building the full statuses
+            (key/values as text) for when /diagnostics is due."""
+            results = monitor.evaluate(snap, twin.riser_top_tension, w, ei)
+            level = inputs.level(now)
+            failed = last_failure
+            solver = ERROR if failed else OK
+            light = [light_status(r.name, r.level) for r in results]
+            light += [light_status("inputs", level), light_status("solver", solver)]
+            # issue 13 (fatigue, viv: cached, full) and issue 12 (watch_circle, tension_advice:
+            # levels only here, the text when /diagnostics is due)
+            extra = fatigue.statuses(updater)
+            light += extra + circle.levels(updater.status, now)
+            model_t, n_steps, it = step.t, k, step
+
+            def full() -> list:
+                out = [check_status(r, node_name, hardware_id) for r in results]
+                out.append(updater.status("inputs", *inputs.status(now)))
+                skv = [("model_time_s", fmt(model_t)), ("steps", str(n_steps)),
+                       ("time_step_s", fmt(dt)), ("failures", str(failures)),
+                       ("replay_of", rec.path.name),
+                       ("riser_top_tension_N", fmt(twin.riser_top_tension)),
+                       ("drillstring_top_tension_N", fmt(twin.drillstring_top_tension))]
+                if it.iterations is not None:
+                    skv += [("newton_iterations", str(it.iterations)),
+                            ("residual", fmt(it.residual))]
+                if failed:
+                    skv.append(("last_failure", failed))
+                msg = f"model step failed: {failed}" if failed else \
+                    f"replay, model t = {model_t:.1f} s"
+                out.append(updater.status("solver", solver, msg, skv))
+                out += extra + circle.details(updater.status, now)
+                return out
+            return light, full
+
+        k = 0
+        try:
             step = next(steps)
-            t1 = clock()
-            if step.failure:
-                failures += 1
-            last_failure = step.failure
             snap = step.snap
-            monitor.observe(snap, dt, step.slip)
-            fatigue.observe(snap, dt)  # issue 13
-            t2 = clock()
-            post_time += t2 - t1
-            if k % every == 0:
-                t_model = k * dt
-                stamp = rec.t0_ns + int(round(t_model * 1e9))
-                circle.tick(t_model, twin, snap, logger, stamp)  # issue 12
-                light, full = levels(snap, t_model)
-                post_time += clock() - t2
-                outputs.publish(snap, stamp, light, full, t_model)
-                fatigue.publish(stamp, t_model)  # issue 13: riser/fatigue
-            if progress is not None:
-                progress(k, total)
-            if settings.rate > 0:
-                ahead = k * dt / settings.rate - (time.perf_counter() - wall0)
-                if ahead > 0:
-                    sleep(ahead)
-        for _ in steps:  # the engine process's closing message (its CPU time)
-            pass
-        apply(total + 1, total * dt, i)  # inputs after the last step boundary
-    finally:
-        steps.close()  # an engine process still running is stopped
-        logger.close()
-    wall = time.perf_counter() - wall0
-    # CPU of this thread, and of the engine process when there is one
-    cpu = clock() - cpu0 + (times["engine"] if use_process else 0.0)
-    engine_time = times["engine"]
-    post_time += times.get("snapshot", 0.0)
-    written = logger.counts()
-    rejected = sum(s.rejected for s in inputs.slots.values())
-    accepted = sum(s.accepted for s in inputs.slots.values())
-    return ReplayResult(Path(out), total, total * dt, wall, written, accepted, rejected,
-                        failures, rec.loss_report, rec.ignored, cpu, engine_time, post_time,
-                        bool(use_process))
+            circle.tick(0.0, twin, snap, logger, rec.t0_ns)  # issue 12
+            outputs.publish(snap, rec.t0_ns, *levels(snap, 0.0), 0.0)
+            for k in range(1, total + 1):
+                now = (k - 1) * dt
+                i = apply(k - 1, now, i)
+                step = next(steps)
+                t1 = clock()
+                if step.failure:
+                    failures += 1
+                last_failure = step.failure
+                snap = step.snap
+                monitor.observe(snap, dt, step.slip)
+                fatigue.observe(snap, dt)  # issue 13
+                t2 = clock()
+                post_time += t2 - t1
+                if k % every == 0:
+                    t_model = k * dt
+                    stamp = rec.t0_ns + int(round(t_model * 1e9))
+                    circle.tick(t_model, twin, snap, logger, stamp)  # issue 12
+                    light, full = levels(snap, t_model)
+                    post_time += clock() - t2
+                    outputs.publish(snap, stamp, light, full, t_model)
+                    fatigue.publish(stamp, t_model)  # issue 13: riser/fatigue
+                if progress is not None:
+                    progress(k, total)
+                if settings.rate > 0:
+                    ahead = k * dt / settings.rate - (time.perf_counter() - wall0)
+                    if ahead > 0:
+                        sleep(ahead)
+            for _ in steps:  # the engine process's closing message (its CPU time)
+                pass
+            apply(total + 1, total * dt, i)  # inputs after the last step boundary
+        finally:
+            steps.close()  # an engine process still running is stopped
+            logger.close()
+        wall = time.perf_counter() - wall0
+        # CPU of this thread, and of the engine process when there is one
+        cpu = clock() - cpu0 + (times["engine"] if use_process else 0.0)
+        engine_time = times["engine"]
+        post_time += times.get("snapshot", 0.0)
+        written = logger.counts()
+        rejected = sum(s.rejected for s in inputs.slots.values())
+        accepted = sum(s.accepted for s in inputs.slots.values())
+        return ReplayResult(Path(out), total, total * dt, wall, written, accepted, rejected,
+                            failures, rec.loss_report, rec.ignored, cpu, engine_time, post_time,
+                            bool(use_process))
+    except BaseException:
+        if steps is not None:
+            steps.close()  # e.g. the output cannot be opened: stop the engine process
+        raise
 
 
 def _parse_first(text: str) -> Any:

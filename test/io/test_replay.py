@@ -473,8 +473,9 @@ def test_pipe_reader_reports_a_pipe_closed_early_and_stops_when_told():
 
 
 def test_closing_the_engine_early_stops_its_process(tmp_path):
-    """A replay stopped after its first step (an error in the writer, Ctrl-C) leaves no
-    engine process behind, though the engine was running ahead."""
+    """A replay stopped after its first step (an error in the writer, Ctrl-C), or before it
+    (the output cannot be opened), leaves no engine process behind, though the engine was
+    running ahead."""
     import math
     import multiprocessing as mp
 
@@ -499,3 +500,21 @@ def test_closing_the_engine_early_stops_its_process(tmp_path):
     steps.close()
     assert not [p for p in mp.active_children() if p.name == "drillriser-replay-engine"]
     assert times["engine"] == 0.0  # no closing message was waited for
+    with pytest.raises(StopIteration):
+        next(steps)
+    # started (at once, so it overlaps the replay's own set-up) and closed before any step
+    process_engine(job, times).close()
+    assert not [p for p in mp.active_children() if p.name == "drillriser-replay-engine"]
+
+
+def test_a_replay_whose_output_cannot_be_opened_leaves_no_engine_process(tmp_path):
+    import multiprocessing as mp
+
+    feed = tmp_path / "feed.mcap"
+    write_step_feed(feed, duration=6.0)
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    with pytest.raises(OSError):
+        replay(load_recording(feed), coarse_case(), blocker / "out.mcap",
+               ReplaySettings(engine_process=True))
+    assert not [p for p in mp.active_children() if p.name == "drillriser-replay-engine"]
