@@ -107,3 +107,26 @@ def test_bad_settings_are_refused():
         ChunkedWriter(io.BytesIO(), compression="gzip")
     with pytest.raises(ValueError, match="chunk_size"):
         ChunkedWriter(io.BytesIO(), chunk_size=0)
+
+
+class _FailingStream(io.BytesIO):
+    def __init__(self, fail_after: int):
+        super().__init__()
+        self.fail_after = fail_after
+
+    def write(self, data):
+        if self.tell() + len(data) > self.fail_after:
+            raise OSError(28, "No space left on device")
+        return super().write(data)
+
+
+def test_a_failed_chunk_write_is_raised_not_lost():
+    """A disk that fills up while a chunk is written: the caller gets the error."""
+    w = ChunkedWriter(_FailingStream(5000), chunk_size=1000, compression="none")
+    w.start("ros2", "test")
+    sid = w.register_schema("a", "ros2msg", b"")
+    cid = w.register_channel("/a", "cdr", sid, {})
+    with pytest.raises(OSError, match="No space left"):
+        for i in range(100):
+            w.add_message(cid, i, bytes(300), i)
+        w.finish()
