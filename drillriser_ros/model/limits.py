@@ -20,7 +20,6 @@ in and turns the results into diagnostics.
 
 from __future__ import annotations
 
-import functools
 import math
 from collections import deque
 from collections.abc import Callable
@@ -402,9 +401,9 @@ def model_validity_status(snap: Snapshot, limits: Limits, previous: int = OK) ->
     pipes = [("riser", snap.riser.rotation[snap.riser_span], snap.z[snap.riser_span])]
     if snap.drillstring is not None:
         pipes.append(("drillstring", snap.drillstring.rotation, snap.z))
-    peaks = [float(np.max(p[1])) for p in pipes]
-    name, rot, zz = pipes[int(np.argmax(peaks))]
-    i = int(np.argmax(rot))
+    peaks = [float(p[1].max()) for p in pipes]
+    name, rot, zz = pipes[_first_largest(peaks)]
+    i = int(rot.argmax())
     value = float(rot[i])
     u = value / limit
     if math.isnan(u) or u > 1.0 or (previous >= WARN and u >= 1.0 - limits.hysteresis_fraction):
@@ -428,6 +427,19 @@ def model_validity_status(snap: Snapshot, limits: Limits, previous: int = OK) ->
     extra.append(("error_fraction", MODEL_VALIDITY_ERROR))
     return CheckResult("model_validity", level, value, limit, limit - value, u, "rad",
                        z_at, float(depth), msg, tuple(extra))
+
+
+def _first_largest(values: list[float]) -> int:
+    """Index of the largest value, the first of equals; a NaN counts as largest (as
+    ``np.argmax``)."""
+    best = 0
+    for k in range(1, len(values)):
+        if values[best] != values[best]:  # NaN
+            break
+        v = values[k]
+        if v != v or v > values[best]:
+            best = k
+    return best
 
 
 def model_validity_summary(riser_inclination: float, drillstring_inclination: float | None,
@@ -483,7 +495,7 @@ class SafetyMonitor:
         """Accumulate one step of ``dt`` [s] ending at ``snap``; ``slip`` speed per node [m/s]."""
         self._windows["upper"].add(snap.t, dt, snap.upper_joint)
         self._windows["lower"].add(snap.t, dt, snap.lower_joint)
-        if slip is not None and np.any(snap.contact_force > 0):
+        if slip is not None and (snap.contact_force > 0).any():
             self.wear += wear_energy_increment(snap.contact_force, slip,
                                                self.case.contact.friction, dt, self.tributary)
 
@@ -541,7 +553,7 @@ class SafetyMonitor:
                 extra=(("window_s", lim.mean_window),))
 
         vm = snap.riser.von_mises
-        i = int(np.argmax(vm))
+        i = int(vm.argmax())
         ys = self.case.riser.yield_strength
         allowable = lim.von_mises_fraction * ys
         add("riser_von_mises", vm[i], allowable, "Pa", z[i],
@@ -553,7 +565,7 @@ class SafetyMonitor:
         # the riser's own span: beyond it the arrays describe the housings
         span = snap.riser_span
         te_span = snap.riser.effective_tension[span]
-        i = span.start + int(np.argmin(te_span))
+        i = span.start + int(te_span.argmin())
         te_min = float(te_span[i - span.start])
         # utilisation 1 - (Te_min - limit) / (T_top - limit): 0 for uniform tension, 1 at limit
         t_span = max(riser_top_tension - lim.min_effective_tension, 1e-9)
@@ -576,7 +588,7 @@ class SafetyMonitor:
         ds = snap.drillstring
         if ds is not None and drillstring_weight and drillstring_bending_stiffness:
             te_ds = ds.effective_tension
-            i = int(np.argmin(te_ds))
+            i = int(te_ds.argmin())
             compression = max(0.0, -float(te_ds[i]))
             critical = lubinski_buckling_load(drillstring_bending_stiffness, drillstring_weight)
             add("drillstring_compression", compression, critical, "N", z[i],
@@ -591,7 +603,7 @@ class SafetyMonitor:
 
         if ds is not None:
             vm_ds = ds.von_mises
-            i = int(np.argmax(vm_ds))
+            i = int(vm_ds.argmax())
             ys_ds = self.case.drillstring.yield_strength
             frac = lim.drillstring_von_mises_fraction
             allowable_ds = frac * ys_ds
@@ -607,18 +619,22 @@ class SafetyMonitor:
 
         cf = snap.contact_force
         per_len = cf / self.tributary
-        i = int(np.argmax(per_len))
+        i = int(per_len.argmax())
         touching = cf > 0
         any_touch = bool(touching.any())
         wear = self.wear.copy()  # the texts read this step's wear, not a later one's
 
-        @functools.cache
-        def joints() -> dict[str, float]:  # for the texts of both contact checks, once
-            return flex_joint_bores(snap, tributary, wear)
+        memo: dict[str, Any] = {}  # for the texts of both contact checks, made once
 
-        @functools.cache
+        def joints() -> dict[str, float]:
+            if "joints" not in memo:
+                memo["joints"] = flex_joint_bores(snap, tributary, wear)
+            return memo["joints"]
+
         def length_in_contact() -> float:
-            return float(np.sum(tributary[touching]))
+            if "length" not in memo:
+                memo["length"] = float(np.sum(tributary[touching]))
+            return memo["length"]
 
         def contact_text(f: float = float(per_len[i]), zz: float = float(z[i])) -> str:
             if not any_touch:
@@ -641,7 +657,7 @@ class SafetyMonitor:
         add("contact", per_len[i], lim.contact_force_per_length, "N/m",
             z[i] if any_touch else math.nan, contact_text, extra=contact_extra)
 
-        j = int(np.argmax(wear))
+        j = int(wear.argmax())
 
         def wear_extra() -> tuple:
             jb = joints()

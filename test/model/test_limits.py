@@ -213,3 +213,16 @@ def test_effective_tension_at_zero_is_an_error(coarse):
     slack = dataclasses.replace(snap.riser, effective_tension=te - te.min() - 1.0)
     r = _evaluate(mon, twin, dataclasses.replace(snap, riser=slack))["riser_effective_tension"]
     assert r.value < 0 and r.level == ERROR
+
+
+def test_first_largest_is_numpy_argmax_nan_and_ties_included():
+    """The model-validity check picks the pipe with the larger inclination as np.argmax
+    would: the first of equals, a NaN (a diverged state) counted as the largest."""
+    import itertools
+
+    from drillriser_ros.model.limits import _first_largest
+
+    values = [0.0, 1.0, 2.0, float("nan"), -1.0]
+    for n in (1, 2, 3):
+        for combo in itertools.product(values, repeat=n):
+            assert _first_largest(list(combo)) == int(np.argmax(combo)), combo
