@@ -22,6 +22,8 @@ import numpy as np
 from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped, Pose, Vector3, Vector3Stamped
+from numba import njit
+from numpy.typing import NDArray
 from sensor_msgs.msg import JointState, PointCloud2, PointField
 from std_msgs.msg import ColorRGBA, Float64MultiArray, Header, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
@@ -224,29 +226,93 @@ def _marker(hdr: Header, ns: str, mid: int, kind: int, **fields: object) -> Draf
                  action=fields.pop("action", Marker.ADD), **fields)
 
 
+@njit(cache=True, nogil=True)
+def _marker_arrays(riser_position: NDArray, ds_position: NDArray, z: NDArray,
+                   von_mises: NDArray, allowable: float, exaggeration: float,
+                   contact_force: NDArray, riser: NDArray, ds: NDArray, rgba: NDArray,
+                   contact: NDArray) -> int:
+    """The arrays of :func:`markers_values` in one pass: ``riser`` and ``ds`` [n, 3] points
+    (lateral position x ``exaggeration``, z), ``rgba`` [n, 4] the riser's
+    :func:`utilisation_colors` (alpha 1), ``contact`` the riser points where
+    ``contact_force`` > 0, in order; returns their number. ``ds_position`` may have no rows
+    (no drillstring). The operations are numpy's in the same order (maximum, minimum, the
+    NaN rule), so the values are the same to the bit for every von Mises stress (>= +0, or
+    NaN; a -0.0, which the stress never is, colours as +0.0)."""
+    n = z.shape[0]
+    with_ds = ds_position.shape[0] > 0
+    touching = 0
+    for i in range(n):
+        zi = z[i]
+        x = exaggeration * riser_position[i, 0]
+        y = exaggeration * riser_position[i, 1]
+        riser[i, 0] = x
+        riser[i, 1] = y
+        riser[i, 2] = zi
+        if with_ds:
+            ds[i, 0] = exaggeration * ds_position[i, 0]
+            ds[i, 1] = exaggeration * ds_position[i, 1]
+            ds[i, 2] = zi
+        u = von_mises[i] / allowable
+        if u != u:
+            u = 1.0
+        else:  # np.maximum(u, 0), then np.minimum(., 1)
+            u = u if u > 0.0 else 0.0
+            u = u if u < 1.0 else 1.0
+        r = u / 0.8
+        rgba[i, 0] = r if r < 1.0 else 1.0
+        rgba[i, 1] = 1.0 if u <= 0.8 else (1.0 - u) / 0.2
+        rgba[i, 2] = 0.0
+        rgba[i, 3] = 1.0
+        if contact_force[i] > 0.0:
+            contact[touching, 0] = x
+            contact[touching, 1] = y
+            contact[touching, 2] = zi
+            touching += 1
+    return touching
+
+
+_NO_POINTS = np.zeros((0, 2))
+
+
+def warm_up_kernels() -> float:
+    """Compile, or load from numba's cache, the compiled pass of the markers (the node calls
+    it at start, so its first publication costs what every one costs). Returns the time it
+    took [s]."""
+    import time
+
+    t0 = time.perf_counter()
+    one = np.zeros((1, 2))
+    _marker_arrays(one, one, np.zeros(1), np.zeros(1), 1.0, 1.0, np.zeros(1),
+                   np.empty((1, 3)), np.empty((1, 3)), np.empty((1, 4)), np.empty((1, 3)))
+    return time.perf_counter() - t0
+
+
 def markers_values(snap: Snapshot, exaggeration: float, allowable_stress: float
                    ) -> tuple[tuple, dict[str, object]]:
     """The parts of ``riser/markers`` that change (see :func:`markers`) and a key of what
     else the message depends on (its layout and constants): ``(key, values)``."""
     depth = float(snap.z[-1] - snap.z[0]) or 1.0
-    riser = _exaggerated(snap.riser.position, snap.z, exaggeration)
-    rgba = np.ones((snap.z.size, 4))
-    rgba[:, :3] = utilisation_colors(snap.riser.von_mises / allowable_stress)
+    n = snap.z.size
+    ds = snap.drillstring
+    riser = np.empty((n, 3))
+    ds_points = np.empty((n if ds is not None else 0, 3))
+    rgba = np.empty((n, 4))
+    contact = np.empty((n, 3))
+    n_touching = _marker_arrays(snap.riser.position, _NO_POINTS if ds is None else ds.position,
+                                snap.z, snap.riser.von_mises, float(allowable_stress),
+                                float(exaggeration), snap.contact_force, riser, ds_points,
+                                rgba, contact)
     values: dict[str, object] = {"riser_points": PackedStructs(Point, riser),
                                  "riser_colors": PackedStructs(ColorRGBA, rgba)}
-    ds = snap.drillstring
     if ds is not None:
-        values["drillstring_points"] = PackedStructs(
-            Point, _exaggerated(ds.position, snap.z, exaggeration))
-    touching = snap.contact_force > 0
-    n_touching = int(np.count_nonzero(touching))
+        values["drillstring_points"] = PackedStructs(Point, ds_points)
     if n_touching:
-        values["contact_points"] = PackedStructs(Point, riser[touching])
+        values["contact_points"] = PackedStructs(Point, contact[:n_touching])
     position = Draft(Point, x=float(exaggeration * snap.vessel_offset[0]),
                      y=float(exaggeration * snap.vessel_offset[1]),
                      z=float(snap.z[-1] + 0.01 * depth))
     values["vessel_pose"] = Draft(Pose, position=position)
-    key = (depth, snap.z.size, ds is not None, n_touching)
+    key = (depth, n, ds is not None, n_touching)
     return key, values
 
 

@@ -162,3 +162,32 @@ def test_input_decoding_and_profile_round_trip():
     broken.layout.dim[1].size = 2
     with pytest.raises(ValueError):
         conv.profile_from_msg(broken)
+
+
+@pytest.mark.parametrize("with_drillstring", [True, False])
+def test_marker_kernel_equals_the_numpy_form_to_the_bit(with_drillstring):
+    """riser/markers' points, colours and contact points from the compiled pass are the
+    numpy operations' values exactly: utilisations of 0, below 0, past 1, at 0.8 and 1, NaN
+    and infinite included."""
+    rng = np.random.default_rng(3)
+    n = 64
+    pos = rng.normal(size=(n, 2))
+    ds_pos = rng.normal(size=(n, 2)) if with_drillstring else np.zeros((0, 2))
+    z = np.linspace(0.0, 2000.0, n)
+    allow = 3.7e8
+    vm = rng.uniform(-0.2, 1.5, n) * allow
+    vm[:6] = [np.nan, 0.0, -1.0, 0.8 * allow, allow, np.inf]
+    cf = np.where(rng.random(n) < 0.4, rng.uniform(0, 1e4, n), 0.0)
+    riser, ds, rgba, contact = (np.empty((n, 3)), np.empty((ds_pos.shape[0], 3)),
+                                np.empty((n, 4)), np.empty((n, 3)))
+    k = conv._marker_arrays(pos, ds_pos, z, vm, allow, 10.0, cf, riser, ds, rgba, contact)
+    ref = conv._exaggerated(pos, z, 10.0)
+    np.testing.assert_array_equal(riser, ref)
+    assert riser.tobytes() == ref.tobytes()
+    if with_drillstring:
+        assert ds.tobytes() == conv._exaggerated(ds_pos, z, 10.0).tobytes()
+    colours = np.ones((n, 4))
+    colours[:, :3] = conv.utilisation_colors(vm / allow)
+    assert rgba.astype("<f4").tobytes() == colours.astype("<f4").tobytes()
+    assert k == int(np.count_nonzero(cf > 0))
+    assert contact[:k].tobytes() == ref[cf > 0].tobytes()
