@@ -197,6 +197,7 @@ class McapLogger:
         self.chunk_interval_ns = int(round(chunk_interval * 1e9))
         self.max_file_size = int(max_file_size)
         self.max_file_duration_ns = int(round(max_file_duration * 1e9))
+        self._rotating = self.max_file_size > 0 or self.max_file_duration_ns > 0
         self.queue_size = int(queue_size)
         self.case_yaml = case_yaml
         self.extra_metadata = dict(metadata or {})
@@ -204,6 +205,7 @@ class McapLogger:
         self.clock = clock
         self.attachment_time = attachment_time
         self.namespace = namespace
+        self._resolved: dict[str, str] = {}
         self._qos_defaults = {self.resolve(t): q for t, q in (qos or {}).items()}
         self._topics: dict[str, _Topic] = {}
         self._queue: collections.deque = collections.deque()
@@ -245,10 +247,16 @@ class McapLogger:
 
     def resolve(self, topic: str) -> str:
         """The recorded name of ``topic`` (relative names resolved in :attr:`namespace`)."""
-        if self.namespace is None or topic.startswith("/"):
-            return topic
-        ns = self.namespace.strip("/")
-        return f"/{ns}/{topic}" if ns else f"/{topic}"
+        name = self._resolved.get(topic)
+        if name is None:
+            if self.namespace is None or topic.startswith("/"):
+                name = topic
+            else:
+                ns = self.namespace.strip("/")
+                name = f"/{ns}/{topic}" if ns else f"/{topic}"
+            if len(self._resolved) < 1024:  # names seen (bounded: topics are few)
+                self._resolved[topic] = name
+        return name
 
     def add_topic(self, topic: str, msg_type: str | type, qos: Any = None) -> None:
         """Declare a topic's message type (``pkg/msg/Type`` or class) and QoS before logging.
@@ -307,15 +315,20 @@ class McapLogger:
         if self.threaded and len(self._queue) >= self.queue_size:
             self._dropped += 1
             return False
-        log_ns = self.clock() if stamp is None else to_nanoseconds(stamp)
-        if isinstance(msg, (bytes, bytearray, memoryview)):
-            data: Any = bytes(msg)
+        log_ns = stamp if type(stamp) is int else (
+            self.clock() if stamp is None else to_nanoseconds(stamp))
+        if type(msg) is bytes:
+            data: Any = msg
+            pub_ns = None
+        elif isinstance(msg, (bytes, bytearray, memoryview)):
+            data = bytes(msg)
             pub_ns = None
         else:  # encoded on the writer thread: the caller must not change msg afterwards
             data = msg
             pub_ns = header_stamp_ns(msg) if publish_time is None else None
         if publish_time is not None:
-            pub_ns = to_nanoseconds(publish_time)
+            pub_ns = publish_time if type(publish_time) is int else \
+                to_nanoseconds(publish_time)
         item = (topic, log_ns, log_ns if pub_ns is None else pub_ns, data)
         if self.threaded:
             self._queue.append(item)
@@ -452,9 +465,9 @@ class McapLogger:
 
     def _write(self, item: tuple[str, int, int, Any]) -> None:
         topic, log_ns, pub_ns, data = item
-        if not isinstance(data, bytes):
+        if type(data) is not bytes:
             data = encode_message(data, self._topics[topic].type_name)
-        if self._file_start_ns is not None and self.rotating:
+        if self._rotating and self._file_start_ns is not None:
             too_long = (self.max_file_duration_ns > 0
                         and log_ns - self._file_start_ns >= self.max_file_duration_ns)
             too_big = self.max_file_size > 0 and self._stream.tell() >= self.max_file_size
