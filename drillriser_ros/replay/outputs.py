@@ -96,11 +96,10 @@ class Outputs:
         if snap.drillstring is not None:
             pipes.append((DS_CLOUD_TOPIC, snap.drillstring))
         for topic, pipe in pipes:
-            cols = conv.pipe_columns(snap, pipe, allowable)
-            n, data = conv.cloud_data(cols)
-            log(topic, tpl(topic, (tuple(cols), n),
-                           lambda c=cols: conv.cloud_draft(c, hdr, marked=True),
-                           {"header": hdr, "data": data}), stamp_ns, publish_time=stamp_ns)
+            n, data = conv.pipe_cloud_data(snap, pipe, allowable)
+            log(topic, tpl(topic, n, lambda p=pipe: conv.cloud_draft(
+                conv.pipe_columns(snap, p, allowable), hdr, marked=True),
+                {"header": hdr, "data": data}), stamp_ns, publish_time=stamp_ns)
         if self.settings.markers:
             ex = self.settings.marker_exaggeration
             key, values = conv.markers_values(snap, ex, allowable)

@@ -167,6 +167,35 @@ def pipe_columns(snap: Snapshot, pipe: PipeResponse, allowable_stress: float
             "effective_tension": pipe.effective_tension, "contact_force": snap.contact_force}
 
 
+@njit(cache=True, nogil=True)
+def _cloud_table(position: NDArray, z: NDArray, moment: NDArray, von_mises: NDArray,
+                 allowable: float, tension: NDArray, contact_force: NDArray,
+                 out: NDArray) -> None:
+    """:func:`pipe_columns` into the float32 table ``out`` [n, 8] of :func:`cloud_data` in
+    one pass (``moment`` the moment magnitude [N m]); each value rounded to float32 as numpy
+    rounds it, so the bytes are the same."""
+    for i in range(z.shape[0]):
+        out[i, 0] = position[i, 0]
+        out[i, 1] = position[i, 1]
+        out[i, 2] = z[i]
+        out[i, 3] = moment[i]
+        out[i, 4] = von_mises[i]
+        out[i, 5] = von_mises[i] / allowable
+        out[i, 6] = tension[i]
+        out[i, 7] = contact_force[i]
+
+
+def pipe_cloud_data(snap: Snapshot, pipe: PipeResponse, allowable_stress: float
+                    ) -> tuple[int, bytes]:
+    """``cloud_data(pipe_columns(snap, pipe, allowable_stress))`` (the same points and bytes)
+    in one compiled pass: what the replay writes at every publication."""
+    n = snap.z.size
+    table = np.empty((n, len(CLOUD_FIELDS)), dtype="<f4")
+    _cloud_table(pipe.position, snap.z, pipe.moment_magnitude, pipe.von_mises,
+                 float(allowable_stress), pipe.effective_tension, snap.contact_force, table)
+    return n, table.tobytes()
+
+
 def riser_cloud_draft(snap: Snapshot, hdr: Header, allowable_stress: float) -> Draft:
     """``riser/profile`` as a draft (see :func:`riser_cloud`)."""
     return cloud_draft(pipe_columns(snap, snap.riser, allowable_stress), hdr)
@@ -274,16 +303,17 @@ def _marker_arrays(riser_position: NDArray, ds_position: NDArray, z: NDArray,
 _NO_POINTS = np.zeros((0, 2))
 
 
-def warm_up_kernels() -> float:
-    """Compile, or load from numba's cache, the compiled pass of the markers (the node calls
-    it at start, so its first publication costs what every one costs). Returns the time it
-    took [s]."""
+def warm_up_kernels(snap: Snapshot) -> float:
+    """Compile, or load from numba's cache, the compiled passes of the markers and clouds for
+    the array types of ``snap`` (a node's first snapshot; the node calls it at start, so its
+    first publication costs what every one costs). Returns the time it took [s]."""
     import time
 
     t0 = time.perf_counter()
-    one = np.zeros((1, 2))
-    _marker_arrays(one, one, np.zeros(1), np.zeros(1), 1.0, 1.0, np.zeros(1),
-                   np.empty((1, 3)), np.empty((1, 3)), np.empty((1, 4)), np.empty((1, 3)))
+    markers_values(snap, 1.0, 1.0)
+    for pipe in (snap.riser, snap.drillstring):
+        if pipe is not None:
+            pipe_cloud_data(snap, pipe, 1.0)
     return time.perf_counter() - t0
 
 

@@ -162,7 +162,7 @@ class TwinNode(Node):
             start_failure = f"static start failed: {exc}"
         # the stepping kernels compile (an empty numba cache) or load now, not in the engine
         # thread's first step, where they would hold the GIL and the engine back
-        ready = warm_up_kernels(self.case) + conv.warm_up_kernels()
+        ready = warm_up_kernels(self.case) + conv.warm_up_kernels(twin.snapshot())
         self.get_logger().info(f"engine kernels ready in {ready:.1f} s")
         self.limits = prm.limits_from(values)
         monitor = SafetyMonitor(self.case, self.limits, twin.structure.tributary)

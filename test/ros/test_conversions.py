@@ -191,3 +191,24 @@ def test_marker_kernel_equals_the_numpy_form_to_the_bit(with_drillstring):
     assert rgba.astype("<f4").tobytes() == colours.astype("<f4").tobytes()
     assert k == int(np.count_nonzero(cf > 0))
     assert contact[:k].tobytes() == ref[cf > 0].tobytes()
+
+
+def test_cloud_kernel_gives_the_bytes_of_the_numpy_table(static):
+    """The replay's compiled profile cloud (pipe_cloud_data) is the numpy table's bytes, for
+    both pipes of a real snapshot and with NaN, inf, huge and tiny values (float32 rounding,
+    overflow and underflow as numpy does them)."""
+    import dataclasses
+
+    twin, snap = static
+    allowable = 0.4 * twin.case.riser.yield_strength
+    for pipe in (snap.riser, snap.drillstring):
+        assert conv.pipe_cloud_data(snap, pipe, allowable) == \
+            conv.cloud_data(conv.pipe_columns(snap, pipe, allowable))
+    odd = snap.riser.von_mises.copy()
+    odd[:5] = [np.nan, np.inf, 1e300, 1e-300, 3.4028235e38]
+    pos = snap.riser.position.copy()
+    pos[0] = [np.nan, -1e-46]
+    pipe = dataclasses.replace(snap.riser, von_mises=odd, position=pos)
+    with np.errstate(over="ignore"):  # 1e300 to float32 overflows to inf, as it should
+        expected = conv.cloud_data(conv.pipe_columns(snap, pipe, allowable))
+    assert conv.pipe_cloud_data(snap, pipe, allowable) == expected
