@@ -155,6 +155,7 @@ def test_two_replays_give_identical_payloads(feed, baseline, tmp_path):
     a, b = payloads(baseline), payloads(out)
     assert len(a) == len(b) > 0
     assert a == b
+    assert out.read_bytes() == baseline.read_bytes()  # the whole file: chunks, indexes, summary
 
 
 def test_replay_output_decodes_with_rosbags_and_mcap_ros2(baseline):
@@ -340,6 +341,7 @@ def test_engine_process_gives_the_same_bytes_as_stepping_in_process(tmp_path):
     a, b = payloads(outs[False]), payloads(outs[True])
     assert len(a) == len(b) > 0
     assert a == b
+    assert outs[False].read_bytes() == outs[True].read_bytes()
 
 
 class _Pipe:
