@@ -718,7 +718,8 @@ def twin_slip_speeds(twin: Any) -> NDArray | None:
     if s.pipes != 2 or units is None:
         return None
     out = np.empty(s.nodes)
-    slip_speed_kernel(twin.state.u, twin.state.v, s.translational(),
+    # the force model's copy of s.translational(), made once (not at every step)
+    slip_speed_kernel(twin.state.u, twin.state.v, twin.forces_model.translational,
                       float(units.surface_speed), out)
     return out
 

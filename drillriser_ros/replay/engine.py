@@ -281,9 +281,11 @@ def _varying(snap: Snapshot, slip: NDArray | None) -> list[NDArray]:
     return out
 
 
-def _same_layout(a: EngineStep, b: EngineStep) -> bool:
+def _same_layout(a: EngineStep, b: EngineStep, shapes: list[tuple], row: list[NDArray]
+                 ) -> bool:
     """Whether step ``b`` has ``a``'s constants (node heights, tensions, joint stiffnesses,
-    riser span) and array shapes, so it can travel as its varying arrays alone."""
+    riser span) and array shapes (``shapes``: ``a``'s varying arrays' shapes and dtypes;
+    ``row``: ``b``'s varying arrays), so it can travel as its varying arrays alone."""
     sa, sb = a.snap, b.snap
     if (sa.drillstring is None) != (sb.drillstring is None) or \
             (a.slip is None) != (b.slip is None):
@@ -300,8 +302,9 @@ def _same_layout(a: EngineStep, b: EngineStep) -> bool:
             _same(pa.effective_tension, pb.effective_tension)
             and _same(pa.wall_tension, pb.wall_tension) for pa, pb in pipes):
         return False
-    return all(x.shape == y.shape and x.dtype == y.dtype
-               for x, y in zip(_varying(sa, a.slip), _varying(sb, b.slip), strict=True))
+    return len(row) == len(shapes) and all(
+        x.shape == shape and x.dtype == dtype
+        for x, (shape, dtype) in zip(row, shapes, strict=True))
 
 
 def _same(a: NDArray, b: NDArray) -> bool:
@@ -318,18 +321,21 @@ class Packer:
     def __init__(self, conn: Any) -> None:
         self.conn = conn
         self.layout: EngineStep | None = None
+        self.shapes: list[tuple] = []  # the layout's varying arrays' shapes and dtypes
         self.heads: list[tuple] = []
         self.rows: list[list[NDArray]] = []
 
     def add(self, step: EngineStep) -> None:
         """Queue one step; sends a batch when :data:`BATCH` are queued."""
         head = (step.k, step.t, step.snap.t, step.iterations, step.residual, step.failure)
-        if self.layout is None or not _same_layout(self.layout, step):
+        row = _varying(step.snap, step.slip)
+        if self.layout is None or not _same_layout(self.layout, step, self.shapes, row):
             self.layout = step
+            self.shapes = [(x.shape, x.dtype) for x in row]
             self.heads.append(head + (step,))
         else:
             self.heads.append(head + (None,))
-            self.rows.append(_varying(step.snap, step.slip))
+            self.rows.append(row)
         if len(self.heads) >= BATCH:
             self.flush()
 
