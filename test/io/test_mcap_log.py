@@ -312,7 +312,7 @@ def test_compression_choices(tmp_path):
 
 
 def test_zstd_chunks_are_compressed_at_the_stated_level(logged):
-    """Every zstd chunk of a log is zstd level ``ZSTD_LEVEL`` (1) of its records:
+    """Every zstd chunk of a log is zstd level ``ZSTD_LEVEL`` (-1) of its records:
     recompressing each chunk's records at that level gives its bytes exactly."""
     import zstandard
     from mcap.records import Chunk
@@ -320,7 +320,7 @@ def test_zstd_chunks_are_compressed_at_the_stated_level(logged):
 
     from drillriser_ros.io.mcap.log import ZSTD_LEVEL
 
-    assert ZSTD_LEVEL == 1
+    assert ZSTD_LEVEL == -1
     path, _, _ = logged
     chunks = 0
     with open(path, "rb") as f:

@@ -71,9 +71,10 @@ PROFILE = "ros2"
 #: RMW_DURATION_INFINITE as rosbag2 writes it: {sec: 9223372036, nsec: 854775807}.
 
 
-#: zstd level of the chunks [-]. On the twin's float-heavy messages level 1 compresses 2.2x
-#: faster than zstd's default 3 for files about 6 % larger (docs/mcap.md, "Compression").
-ZSTD_LEVEL = 1
+#: zstd level of the chunks [-]: -1, the first of zstd's fast levels. On 231 MB of a replay's
+#: chunks it compresses 2.5x faster than zstd's default 3 (level 1: 1.8x) for files 4.5 %
+#: larger (level 1: 2.2 %); docs/mcap.md, "Compression".
+ZSTD_LEVEL = -1
 
 
 class LogError(RuntimeError):
