@@ -338,11 +338,10 @@ def markers_values(snap: Snapshot, exaggeration: float, allowable_stress: float
         values["drillstring_points"] = PackedStructs(Point, ds_points)
     if n_touching:
         values["contact_points"] = PackedStructs(Point, contact[:n_touching])
-    position = Draft(Point, x=float(exaggeration * snap.vessel_offset[0]),
-                     y=float(exaggeration * snap.vessel_offset[1]),
-                     z=float(snap.z[-1] + 0.01 * depth))
-    values["vessel_pose"] = Draft(Pose, position=position)
-    key = (depth, n, ds is not None, n_touching)
+    # the vessel box's position: x, y change, its height is the layout's (the key's)
+    values["vessel_x"] = float(exaggeration * snap.vessel_offset[0])
+    values["vessel_y"] = float(exaggeration * snap.vessel_offset[1])
+    key = (depth, n, ds is not None, n_touching, float(snap.z[-1] + 0.01 * depth))
     return key, values
 
 
@@ -352,7 +351,7 @@ def markers_draft(snap: Snapshot, hdr: Header, exaggeration: float, allowable_st
     colours are arrays (:class:`~drillriser_ros.io.mcap.drafts.PackedStructs`); see
     :func:`markers`. ``marked``: the header and :func:`markers_values` as
     :class:`~drillriser_ros.io.mcap.drafts.Mark` fields (for a template)."""
-    (depth, *_), values = markers_values(snap, exaggeration, allowable_stress)
+    (depth, *_, vessel_z), values = markers_values(snap, exaggeration, allowable_stress)
     values["header"] = hdr
     if marked:
         values = {k: Mark(k, v) for k, v in values.items()}
@@ -374,7 +373,8 @@ def markers_draft(snap: Snapshot, hdr: Header, exaggeration: float, allowable_st
     if "contact_points" in values:
         contact_fields["points"] = values["contact_points"]
     contact = _marker(hdr_, "contact", 2, Marker.SPHERE_LIST, **contact_fields)
-    vessel = _marker(hdr_, "vessel", 3, Marker.CUBE, pose=values["vessel_pose"],
+    position = Draft(Point, x=values["vessel_x"], y=values["vessel_y"], z=vessel_z)
+    vessel = _marker(hdr_, "vessel", 3, Marker.CUBE, pose=Draft(Pose, position=position),
                      scale=_vector(0.08 * depth, 0.03 * depth, 0.02 * depth),
                      color=_color(0.7, 0.7, 0.7, 0.8))
     return Draft(MarkerArray, markers=[riser, ds, contact, vessel])
