@@ -28,12 +28,12 @@ from ..model.config import Case
 from ..model.integrator import StepFailed
 from ..model.postpro import PipeResponse, Snapshot
 
-#: Steps sent per message from the engine process (fewer, larger messages). The pipe blocks
-#: the engine when the writer falls behind, which bounds the memory.
+#: Steps sent per message from the engine process (fewer, larger messages).
 BATCH = 16
 
 #: Most batches the writer holds read ahead of the engine process (:func:`process_engine`):
-#: 96 batches of 16 steps, about 64 MB for the paper's 2000 m case (42 kB per step).
+#: 96 batches of 16 steps, about 64 MB for the paper's 2000 m case (42 kB per step). With
+#: the queue full the engine waits on the pipe, which bounds the memory.
 QUEUED_BATCHES = 96
 
 #: The arrays of a pipe's response that change from step to step (the tensions do not), and

@@ -244,7 +244,7 @@ class McapLogger:
     @property
     def rotating(self) -> bool:
         """Whether the log is split into numbered files."""
-        return self.max_file_size > 0 or self.max_file_duration_ns > 0
+        return self._rotating
 
     def resolve(self, topic: str) -> str:
         """The recorded name of ``topic`` (relative names resolved in :attr:`namespace`)."""
