@@ -11,11 +11,10 @@ from __future__ import annotations
 import io
 import random
 
+import mcap.writer as mcap_writer  # a dependency: the reference writer
 import pytest
 
 from drillriser_ros.io.mcap.writer import ChunkedWriter
-
-mcap_writer = pytest.importorskip("mcap.writer")
 
 
 def _calls(seed: int, messages: int) -> list[tuple]:
