@@ -12,6 +12,9 @@ is what an idle core would give on a shared machine) is printed, with markers an
 ``--no-markers-run``, without them, with the share of the CPU time spent in the engine
 (``Twin.step``), in the model's post-processing (``Twin.snapshot`` and the safety monitor) and
 in the output path (inputs, messages, CDR, MCAP). Progress is shown on stderr (on a terminal).
+With ``--engine-alone`` the engine process first steps the same feed with nothing else
+running: the machine's speed at the time, to read the replay's figures against (a shared VM's
+speed swings by more than a change of the code).
 """
 
 from __future__ import annotations
@@ -36,6 +39,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--with-current-profile", action="store_true",
                     help="also send sea_state/current_profile with each sea state (the "
                          "engine then takes more substeps; see docs/mcap.md)")
+    ap.add_argument("--engine-alone", action="store_true",
+                    help="first step the feed in the engine process alone, its steps read "
+                         "and dropped: the machine's speed at the time, as a reference for "
+                         "the replay's figures (the replay cannot be faster than this)")
     ap.add_argument("--set", dest="overrides", action="append", default=[],
                     metavar="KEY=VALUE", help="case override (default: the paper case)")
     args = ap.parse_args(argv)
@@ -52,6 +59,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"feed: {n} messages over {duration:.0f} s written in "
               f"{time.perf_counter() - t:.2f} s ({feed.stat().st_size} bytes)")
         rec = load_recording(feed)
+        if args.engine_alone:
+            _engine_alone(rec, case)
         runs = [("with markers", True)]
         if args.no_markers_run:
             runs.append(("without markers", False))
@@ -76,6 +85,31 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  CPU time by part (share; speed-up of that part alone per CPU second): "
                   f"{r.breakdown()}")
     return 0
+
+
+def _engine_alone(rec: object, case: object) -> None:
+    """The replay's engine process on ``rec``'s inputs with nothing else running: its CPU
+    time and the wall-clock time until its last step was read."""
+    import math
+
+    from drillriser_ros.replay.engine import EngineJob, process_engine
+    from drillriser_ros.ros import params as prm
+
+    dt = case.time.step
+    total = int(math.ceil(rec.duration / dt - 1e-9))
+    params = prm.defaults()
+    args = (prm.bounds_from(params, case.water_depth, case.gravity),
+            prm.timeouts_from(params), float(params["inputs.reject_hold"]))
+    job = EngineJob(case, [(e.name, e.value, e.t) for e in rec.events],
+                    [max(int(math.ceil(e.t / dt - 1e-9)), 0) for e in rec.events], total, True,
+                    args)
+    times = {"engine": 0.0}
+    t0 = time.perf_counter()
+    n = sum(1 for _ in process_engine(job, times))
+    wall = time.perf_counter() - t0
+    print(f"engine alone: {n - 1} steps, {total * dt:.0f} s of model time in {wall:.1f} s "
+          f"wall clock ({total * dt / wall:.1f}x); engine process {times['engine']:.1f} s CPU "
+          "(the reference for this machine's speed now)")
 
 
 if __name__ == "__main__":
