@@ -241,14 +241,6 @@ def _vector(x: float, y: float = 0.0, z: float = 0.0) -> Frozen:
     return Frozen(Draft(Vector3, x=float(x), y=float(y), z=float(z)))
 
 
-def _exaggerated(position: np.ndarray, z: np.ndarray, exaggeration: float) -> np.ndarray:
-    """[n, 3] points: the lateral position [n, 2] x ``exaggeration``, then z [m]."""
-    out = np.empty((z.size, 3))
-    np.multiply(exaggeration, position, out=out[:, :2])
-    out[:, 2] = z
-    return out
-
-
 def _marker(hdr: Header, ns: str, mid: int, kind: int, **fields: object) -> Draft:
     # pose: the default (identity orientation, w = 1); frame_locked False
     return Draft(Marker, header=hdr, ns=ns, id=mid, type=kind,

@@ -164,6 +164,14 @@ def test_input_decoding_and_profile_round_trip():
         conv.profile_from_msg(broken)
 
 
+def _exaggerated(position, z, exaggeration):
+    """The numpy form of the markers' points: lateral position x exaggeration, then z."""
+    out = np.empty((z.size, 3))
+    np.multiply(exaggeration, position, out=out[:, :2])
+    out[:, 2] = z
+    return out
+
+
 @pytest.mark.parametrize("with_drillstring", [True, False])
 def test_marker_kernel_equals_the_numpy_form_to_the_bit(with_drillstring):
     """riser/markers' points, colours and contact points from the compiled pass are the
@@ -181,11 +189,11 @@ def test_marker_kernel_equals_the_numpy_form_to_the_bit(with_drillstring):
     riser, ds, rgba, contact = (np.empty((n, 3)), np.empty((ds_pos.shape[0], 3)),
                                 np.empty((n, 4)), np.empty((n, 3)))
     k = conv._marker_arrays(pos, ds_pos, z, vm, allow, 10.0, cf, riser, ds, rgba, contact)
-    ref = conv._exaggerated(pos, z, 10.0)
+    ref = _exaggerated(pos, z, 10.0)
     np.testing.assert_array_equal(riser, ref)
     assert riser.tobytes() == ref.tobytes()
     if with_drillstring:
-        assert ds.tobytes() == conv._exaggerated(ds_pos, z, 10.0).tobytes()
+        assert ds.tobytes() == _exaggerated(ds_pos, z, 10.0).tobytes()
     colours = np.ones((n, 4))
     colours[:, :3] = conv.utilisation_colors(vm / allow)
     assert rgba.astype("<f4").tobytes() == colours.astype("<f4").tobytes()

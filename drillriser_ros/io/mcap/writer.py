@@ -113,7 +113,7 @@ class ChunkedWriter:
         self._chunk_start = 0
         self._chunk_end = 0
         self._chunk_messages = 0
-        # statistics
+        # statistics (of the chunks written; the open chunk's added when it closes)
         self._message_count = 0
         self._start_time = 0
         self._end_time = 0
@@ -167,13 +167,6 @@ class ChunkedWriter:
                     sequence: int = 0) -> None:
         """One message [times in ns] into the open chunk; ``data`` is kept by reference
         until the chunk closes (it must not change)."""
-        if self._message_count == 0:
-            self._start_time = log_time
-        elif log_time < self._start_time:
-            self._start_time = log_time
-        if log_time > self._end_time:
-            self._end_time = log_time
-        self._message_count += 1
         counts = self._channel_counts
         counts[channel_id] = counts.get(channel_id, 0) + 1
         if self._chunk_messages == 0:
@@ -202,6 +195,11 @@ class ChunkedWriter:
         if self._chunk_messages == 0:
             return
         self._chunk_count += 1
+        # the file's statistics follow from its chunks' (every message is in one)
+        if self._message_count == 0 or self._chunk_start < self._start_time:
+            self._start_time = self._chunk_start
+        self._end_time = max(self._end_time, self._chunk_end)
+        self._message_count += self._chunk_messages
         raw = b"".join(self._parts)
         packed = self._compress(raw)
         comp = _text(self._compression)
