@@ -40,8 +40,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drillriser_ros.engine import Twin
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model import Twin
 
 CASES = "config/cases"
 
@@ -141,7 +141,7 @@ def compile_time() -> float:
     """Seconds for import + Twin + first step with an empty numba cache (fresh process)."""
     code = ("import time; t0 = time.perf_counter()\n"
             "from drillriser_ros.io.case_file import load_case\n"
-            "from drillriser_ros.model import Twin\n"
+            "from drillriser_ros.engine import Twin\n"
             "tw = Twin(load_case('config/cases/paper_2000m.yaml', {'mesh.element_length': 50}))\n"
             "tw.step(); print(time.perf_counter() - t0)\n")
     with tempfile.TemporaryDirectory() as cache:

@@ -18,10 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
+from drillriser_ros.assessments.viv import screen, screening_modes
+from drillriser_ros.engine import Twin
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model import Twin
-from drillriser_ros.model.viv import screen, screening_modes
-from drillriser_ros.ros.fatigue_monitor import FatigueMonitor
+from drillriser_ros.monitors.fatigue import FatigueMonitor
 
 
 def main() -> None:

@@ -116,7 +116,7 @@ class _OffsetOverride:
 # ---------------------------------------------------------------------- the node process
 def _burning_twin(burn_s: float):
     """A twin factory whose steps spend ``burn_s`` extra wall seconds holding the GIL."""
-    from drillriser_ros.model.twin import Twin
+    from drillriser_ros.engine.twin import Twin
 
     if burn_s <= 0:
         return None

@@ -92,8 +92,8 @@ def _engine_alone(rec: object, case: object) -> None:
     time and the wall-clock time until its last step was read."""
     import math
 
+    from drillriser_ros.monitors import params as prm
     from drillriser_ros.replay.engine import EngineJob, process_engine
-    from drillriser_ros.ros import params as prm
 
     dt = case.time.step
     total = int(math.ceil(rec.duration / dt - 1e-9))

@@ -16,9 +16,9 @@ import time
 
 import numpy as np
 
+from drillriser_ros.engine import Twin
+from drillriser_ros.engine.modal import modal_analysis
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model import Twin
-from drillriser_ros.model.modal import modal_analysis
 
 
 def main() -> None:

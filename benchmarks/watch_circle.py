@@ -22,11 +22,11 @@ import statistics  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
+from drillriser_ros.assessments import operability as op  # noqa: E402
+from drillriser_ros.assessments import tension_advice as ta  # noqa: E402
+from drillriser_ros.assessments.limits import Limits  # noqa: E402
+from drillriser_ros.engine.twin import Twin  # noqa: E402
 from drillriser_ros.io.case_file import load_case  # noqa: E402
-from drillriser_ros.model import operability as op  # noqa: E402
-from drillriser_ros.model import tension_advice as ta  # noqa: E402
-from drillriser_ros.model.limits import Limits  # noqa: E402
-from drillriser_ros.model.twin import Twin  # noqa: E402
 
 CASE = Path(__file__).resolve().parents[1] / "config" / "cases" / \
     "deepwater_2000m_operational.yaml"

@@ -3,10 +3,10 @@
 numba invalidates a cached kernel only when the file that defines it changes, not when a
 kernel it calls from another file does (numba/numba#1833; numba's documentation, "Cache
 invalidation fails to recognize changes in functions defined in a different file"): after an
-edit of ``model/banded.py`` alone, a cached Newton kernel of ``model/integrator.py`` would go
+edit of ``engine/banded.py`` alone, a cached Newton kernel of ``engine/integrator.py`` would go
 on running the old solves, silently. The engine's kernels call across files (stepper ->
 integrator -> banded, forces -> contact and morison), so the cache lives in a directory named
-by a hash of every source file of ``drillriser_ros/model`` and the numba version: any change
+by a hash of every source file of ``drillriser_ros/engine`` and the numba version: any change
 there starts a fresh cache (one compile, about 20 s), a checkout that goes back finds its old
 one. The directory is ``$XDG_CACHE_HOME/drillriser_ros/numba/<hash>`` (``~/.cache`` without
 ``XDG_CACHE_HOME``); the :data:`KEEP` most recently used are kept. ``NUMBA_CACHE_DIR`` set by
@@ -49,7 +49,7 @@ def configure() -> str | None:
         return None
     root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / \
         "drillriser_ros" / "numba"
-    target = root / source_key(Path(__file__).parent / "model", _numba_version())
+    target = root / source_key(Path(__file__).parent / "engine", _numba_version())
     try:
         target.mkdir(parents=True, exist_ok=True)
         os.utime(target)

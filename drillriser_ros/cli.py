@@ -13,8 +13,8 @@ import sys
 from collections.abc import Sequence
 
 from . import __version__, commands
+from .case.schema import ConfigError
 from .errors import UserError
-from .model.config import ConfigError
 
 __all__ = ["UserError", "build_parser", "main"]
 

@@ -1,7 +1,7 @@
 """The numba cache directory follows the engine's sources (``drillriser_ros._kernel_cache``).
 
 numba does not notice when a kernel calls into another file that changed (numba#1833), so
-the package keys the cache directory by a hash of ``drillriser_ros/model/*.py``: a change of
+the package keys the cache directory by a hash of ``drillriser_ros/engine/*.py``: a change of
 any byte there gives another directory, the same sources the same one; ``NUMBA_CACHE_DIR``
 set by the user wins; only the most recent directories are kept.
 """
@@ -43,7 +43,7 @@ def test_configure_makes_the_directory_and_keeps_the_recent_ones(tmp_path: Path,
     target = kc.configure()
     assert target is not None and Path(target).is_dir()
     assert os.environ["NUMBA_CACHE_DIR"] == target
-    assert Path(target).name == kc.source_key(Path(drillriser_ros.__file__).parent / "model",
+    assert Path(target).name == kc.source_key(Path(drillriser_ros.__file__).parent / "engine",
                                               kc._numba_version())
     kept = sorted(p.name for p in root.iterdir())
     assert len(kept) == kc.KEEP and Path(target).name in kept

@@ -18,12 +18,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import __version__
+from ..case.schema import Case, case_to_dict
+from ..engine.integrator import StepFailed
+from ..engine.sections import Section
+from ..engine.twin import Twin
 from ..errors import UserError
 from ..io.case_file import load_case, parse_overrides
-from ..model.config import Case, case_to_dict
-from ..model.integrator import StepFailed
-from ..model.sections import Section
-from ..model.twin import Twin
 
 #: Exceptions that mean "the engine could not solve this case" (exit code 1, one line).
 ENGINE_FAILURES: tuple[type[BaseException], ...] = (StepFailed, np.linalg.LinAlgError,

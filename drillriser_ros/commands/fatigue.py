@@ -1,6 +1,6 @@
 """``drillriser fatigue CASE.yaml --out DIR``: fatigue damage of the hot spots.
 
-A time-domain run (:func:`drillriser_ros.model.fatigue_run.fatigue_analysis`) whose hot-spot
+A time-domain run (:func:`drillriser_ros.assessments.fatigue_run.fatigue_analysis`) whose hot-spot
 stresses are rainflow counted (fatpack) on the DNV-RP-C203 curves of ``fatigue.*``. Writes
 ``DIR/fatigue.csv`` (one row per node level and pipe, worst point of the circumference),
 ``DIR/stress_history.csv`` (the three most damaged hot spots, stress in Pa, to recount),
@@ -15,11 +15,11 @@ from typing import Any
 
 import numpy as np
 
+from ..assessments.fatigue_run import FatigueResult, fatigue_analysis
+from ..engine.twin import Twin
 from ..errors import UserError
 from ..io.progress import ProgressBar
 from ..io.tables import write_csv, write_json
-from ..model.fatigue_run import FatigueResult, fatigue_analysis
-from ..model.twin import Twin
 from . import _common
 
 NAME = "fatigue"

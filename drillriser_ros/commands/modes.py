@@ -1,7 +1,7 @@
 """``drillriser modes CASE.yaml --out DIR``: natural frequencies and mode shapes.
 
 Modal analysis about the static equilibrium (closed contacts enter as springs, see
-:mod:`drillriser_ros.model.modal`). Writes ``DIR/modes.csv``, ``DIR/mode_shapes.csv``,
+:mod:`drillriser_ros.engine.modal`). Writes ``DIR/modes.csv``, ``DIR/mode_shapes.csv``,
 ``DIR/summary.json`` and ``DIR/figures/mode_shapes.png`` (first six shapes).
 """
 
@@ -12,10 +12,10 @@ from typing import Any
 
 from numpy.typing import NDArray
 
+from ..engine.modal import Modes, modal_analysis
+from ..engine.twin import Twin
 from ..errors import UserError
 from ..io.tables import write_csv, write_json
-from ..model.modal import Modes, modal_analysis
-from ..model.twin import Twin
 from . import _common
 
 NAME = "modes"

@@ -62,9 +62,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _case(args: argparse.Namespace, stored_yaml: str | None):
+    from ..case.checks import case_from_dict
+    from ..case.schema import ConfigError, set_dotted
     from ..io import safe_yaml
     from ..io.case_file import load_case, parse_overrides
-    from ..model.config import ConfigError, case_from_dict, set_dotted
 
     overrides = parse_overrides(args.overrides)
     if args.case is not None or stored_yaml is None:
@@ -83,7 +84,7 @@ def _case(args: argparse.Namespace, stored_yaml: str | None):
 def _publish(args: argparse.Namespace) -> int:
     import rclpy
 
-    from ..replay import publish
+    from ..ros.playback import publish
 
     rate = args.rate if args.rate > 0 else 1.0
     rclpy.init(args=list(args.ros_args) or None)

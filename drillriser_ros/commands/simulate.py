@@ -1,6 +1,6 @@
 """``drillriser simulate CASE.yaml --out DIR``: the paper's time-domain analysis.
 
-Runs :func:`drillriser_ros.model.analysis.simulate` for ``time.duration_periods`` wave periods
+Runs :func:`drillriser_ros.engine.analysis.simulate` for ``time.duration_periods`` wave periods
 and takes envelopes over the last ``time.window_periods`` (paper: 100 and 20; override with
 ``--duration-periods`` / ``--window-periods``). Writes ``DIR/envelope.csv``,
 ``DIR/timeseries.csv``, ``DIR/summary.json`` and figures in ``DIR/figures/``; with
@@ -19,13 +19,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..assessments.limits import model_validity_summary
+from ..case.checks import with_overrides
+from ..case.schema import Case
+from ..engine.analysis import SERIES, SimulationResult, simulate
+from ..engine.twin import Twin
 from ..errors import UserError
 from ..io.progress import ProgressBar
 from ..io.tables import write_csv, write_json
-from ..model.analysis import SERIES, SimulationResult, simulate
-from ..model.config import Case, with_overrides
-from ..model.limits import model_validity_summary
-from ..model.twin import Twin
 from . import _common
 
 NAME = "simulate"

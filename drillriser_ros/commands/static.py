@@ -13,11 +13,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..assessments.limits import model_validity_summary
+from ..case.schema import Case
+from ..engine.analysis import quantities, solve_static
+from ..engine.postpro import PipeResponse, Snapshot
 from ..io.tables import write_csv, write_json
-from ..model.analysis import quantities, solve_static
-from ..model.config import Case
-from ..model.limits import model_validity_summary
-from ..model.postpro import PipeResponse, Snapshot
 from . import _common
 
 NAME = "static"

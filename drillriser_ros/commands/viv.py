@@ -1,7 +1,7 @@
 """``drillriser viv CASE.yaml --out DIR``: vortex-induced vibration screening.
 
 Modes about the static equilibrium (enough of them to pass the highest shedding frequency)
-screened against the case's current profile (:mod:`drillriser_ros.model.viv`). Writes
+screened against the case's current profile (:mod:`drillriser_ros.assessments.viv`). Writes
 ``DIR/viv.csv`` (one row per riser cross-flow mode), ``DIR/viv_profile.csv`` (current,
 diameter, shedding frequency and VIV damage rate along the depth), ``DIR/summary.json`` and
 ``DIR/figures/viv.png``.
@@ -14,10 +14,10 @@ from typing import Any
 
 import numpy as np
 
+from ..assessments.viv import VivScreening, screen, screening_modes
+from ..engine.twin import Twin
 from ..errors import UserError
 from ..io.tables import write_csv, write_json
-from ..model.twin import Twin
-from ..model.viv import VivScreening, screen, screening_modes
 from . import _common
 
 NAME = "viv"

@@ -2,7 +2,7 @@
 
 Writes ``DIR/watch_circle.csv`` (one row per heading), ``DIR/summary.json`` and, unless
 ``--no-figures``, ``DIR/figures/watch_circle.png``. ``--set operability.KEY=VALUE`` sets
-the circle's own settings (:class:`~drillriser_ros.model.operability.Operability`); every
+the circle's own settings (:class:`~drillriser_ros.assessments.operability.Operability`); every
 other ``--set`` key overrides the case. Definitions: docs/operability.md.
 """
 
@@ -17,13 +17,13 @@ from typing import Any
 
 import numpy as np
 
+from ..assessments import operability as op
+from ..assessments import tension_advice as ta
+from ..assessments.limits import MODES, Limits
+from ..engine.twin import Twin
 from ..errors import UserError
 from ..io.case_file import load_case, parse_overrides
 from ..io.tables import write_csv, write_json
-from ..model import operability as op
-from ..model import tension_advice as ta
-from ..model.limits import MODES, Limits
-from ..model.twin import Twin
 from . import _common
 
 NAME = "watch-circle"

@@ -9,13 +9,9 @@ from typing import Any
 
 import yaml
 
-from ..model.config import (
-    Case,
-    ConfigError,
-    apply_overrides,
-    case_from_dict,
-    case_to_dict,
-)
+from ..case.checks import case_from_dict
+from ..case.schema import Case, ConfigError, apply_overrides, case_to_dict
+from ..engine.plausibility import check_physics
 from . import safe_yaml
 
 #: Directory of the case files shipped with the package (source tree or installed share/).
@@ -88,11 +84,15 @@ def read_case_mapping(path: str | Path) -> dict[str, Any]:
 
 def load_case(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None
               ) -> Case:
-    """Validated case from a YAML file (default: the paper's 2000 m case) plus overrides."""
+    """Validated case from a YAML file (default: the paper's 2000 m case) plus overrides:
+    the schema's ranges, :mod:`~drillriser_ros.case.checks` and the physical plausibility of
+    :func:`~drillriser_ros.engine.plausibility.check_physics`."""
     data = read_case_mapping(default_case_path() if path is None else path)
     apply_overrides(data, overrides or {})  # i10: one top-tension form replaces the other
     try:
-        return case_from_dict(data)
+        case = case_from_dict(data)
+        check_physics(case)
+        return case
     except ConfigError as exc:
         where = f"{path}: " if path is not None else ""
         raise ConfigError(f"{where}{exc}") from None

@@ -11,8 +11,8 @@ import numpy as np
 from .figures import DS_COLOUR, RISER_COLOUR, depth_axis, new_figure, save
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
-    from ..model.fatigue_run import FatigueResult
-    from ..model.viv import VivScreening
+    from ..assessments.fatigue_run import FatigueResult
+    from ..assessments.viv import VivScreening
 
 #: Colour of the wellhead hot spot.
 WELLHEAD_COLOUR = "tab:red"

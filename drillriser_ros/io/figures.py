@@ -24,9 +24,9 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from ..model.analysis import SimulationResult
-    from ..model.modal import Modes
-    from ..model.postpro import Snapshot
+    from ..engine.analysis import SimulationResult
+    from ..engine.modal import Modes
+    from ..engine.postpro import Snapshot
 
 #: Colours: riser, drillstring, riser-alone model (matplotlib's tab10 entries).
 RISER_COLOUR = "tab:blue"

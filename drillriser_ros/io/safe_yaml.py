@@ -13,7 +13,7 @@ case file never needs and what a hostile file uses to hurt the reader:
 * files larger than :data:`MAX_FILE_BYTES`, and anything that is not a regular file (a FIFO
   or ``/dev/zero`` would block or never end).
 
-Every refusal is a :class:`~drillriser_ros.model.config.ConfigError` of one line that names
+Every refusal is a :class:`~drillriser_ros.case.schema.ConfigError` of one line that names
 the file (or the text's origin) and the reason, so the CLI ends with exit code 2.
 """
 
@@ -26,7 +26,7 @@ from typing import Any
 
 import yaml
 
-from ..model.config import ConfigError
+from ..case.schema import ConfigError
 
 #: Largest YAML file read [bytes] (1 MiB: the shipped case files are about 1 KB; a measured
 #: current profile of 10 000 rows is about 400 KB).

@@ -3,7 +3,7 @@
 CSV files are plain comma-separated text with one header line; floats are written with
 Python's shortest round-trip representation, so a value read back equals the one written.
 JSON is strict (RFC 8259): NaN is written as ``null`` and infinities as the strings
-``"inf"`` / ``"-inf"`` (which :func:`drillriser_ros.model.config.case_from_dict` reads back).
+``"inf"`` / ``"-inf"`` (which :func:`drillriser_ros.case.checks.case_from_dict` reads back).
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ import numpy as np
 from . import figures
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
-    from ..model.operability import WatchCircle
+    from ..assessments.operability import WatchCircle
 
 #: Colours of the circles (yellow and red of a DP watch circle).
 YELLOW = "#e6b800"

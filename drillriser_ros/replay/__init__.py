@@ -12,23 +12,23 @@ Inputs (topic, type, meaning; topics may carry a namespace or a leading ``/``):
 * ``sea_state/wind`` Vector3Stamped: wind at 10 m (east, north) [m/s]
 
 Timing: model time 0 is the log time of the first message of the recording; each input is
-validated (as the live node does, :class:`~drillriser_ros.ros.inputs.InputSet`) and applied at
+validated (as the live node does, :class:`~drillriser_ros.monitors.inputs.InputSet`) and applied at
 the first step boundary at or after its log time; the engine advances in fixed steps of
 ``case.time.step``. Outputs are the live node's topics (``riser/joint_states``,
 ``riser/profile``, ``drillstring/profile``, ``riser/markers``, ``/diagnostics``), built with the
-node's conversion functions (:mod:`drillriser_ros.ros.conversions`) at its publish rate and
+node's conversion functions (:mod:`drillriser_ros.messages.conversions`) at its publish rate and
 stamped with model time (first log time + model seconds), so the same recording, case and
 settings give byte-identical payloads. The inputs are copied into the output file unchanged.
 
 Modules: :mod:`.recording` (reading a recording's inputs), :mod:`.run` (the offline replay),
-:mod:`.playback` (onto live ROS topics, like ``ros2 bag play``), :mod:`.synthetic` (a rig
-feed written by another writer, for tests and benchmarks).
+:mod:`.hooks` (the monitors in a replay), :mod:`.synthetic` (a rig feed written by another
+writer, for tests and benchmarks). Playback onto live ROS topics (like ``ros2 bag play``) is
+:mod:`drillriser_ros.ros.playback`.
 """
 
-from .playback import publish
 from .recording import InputEvent, Recording, load_recording
 from .run import DEFAULT_PUBLISH_RATE, ReplayResult, ReplaySettings, payloads, replay
 from .synthetic import write_synthetic_recording
 
 __all__ = ["DEFAULT_PUBLISH_RATE", "InputEvent", "Recording", "ReplayResult", "ReplaySettings",
-           "load_recording", "payloads", "publish", "replay", "write_synthetic_recording"]
+           "load_recording", "payloads", "replay", "write_synthetic_recording"]

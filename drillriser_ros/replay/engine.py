@@ -24,9 +24,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..model.config import Case
-from ..model.integrator import StepFailed
-from ..model.postpro import PipeResponse, Snapshot
+from ..case.schema import Case
+from ..engine.integrator import StepFailed
+from ..engine.postpro import PipeResponse, Snapshot
 
 #: Steps sent per message from the engine process (fewer, larger messages).
 BATCH = 16
@@ -70,7 +70,7 @@ class EngineJob:
     apply_at: list[int]
     total: int
     start_from_recording: bool
-    #: :class:`~drillriser_ros.ros.inputs.InputSet` arguments (bounds, timeouts, reject hold).
+    #: :class:`~drillriser_ros.monitors.inputs.InputSet` arguments (bounds, timeouts, reject hold).
     input_args: tuple
 
 
@@ -104,7 +104,7 @@ def local_engine(twin: Any, dt: float, total: int, clock: Callable[[], float],
     """Step ``twin`` in this process; the caller has applied the inputs of step k - 1 before
     asking for step k. ``times['engine']`` and ``times['snapshot']`` get the CPU time of the
     steps and of the snapshots [s]."""
-    from ..model.limits import twin_slip_speeds
+    from ..engine.slip import twin_slip_speeds
 
     times.setdefault("snapshot", 0.0)
     yield EngineStep(0, twin.time, twin.snapshot(), None, None, None, "")
@@ -137,8 +137,8 @@ def _worker(job: EngineJob, conn: Any) -> None:
     """The engine process: the replay's stepping, sent back in batches; finally the CPU
     time [s] (or the error text, prefixed with "error: ")."""
     try:
-        from ..model.twin import Twin
-        from ..ros.inputs import InputSet
+        from ..engine.twin import Twin
+        from ..monitors.inputs import InputSet
 
         cpu0 = time.process_time()
         dt = job.case.time.step

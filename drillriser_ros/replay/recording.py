@@ -18,7 +18,7 @@ from ..io.mcap import schemas as mcap_schemas
 
 
 def _value(name: str, msg: Any) -> Any:
-    from ..ros import conversions as conv
+    from ..messages import conversions as conv
 
     if name == "vessel_offset":
         return conv.offset_from_msg(msg)

@@ -17,12 +17,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..case.schema import Case
 from ..interface import (
     INPUTS,
     input_name,
 )
 from ..io.mcap import read as mcap_read
-from ..model.config import Case
 from .recording import Recording
 
 #: Default output rate [Hz] (the node's ``publish_rate`` default).
@@ -109,18 +109,18 @@ class ReplayResult:
 def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings | None = None,
            progress: Callable[[int, int], None] | None = None,
            sleep: Callable[[float], None] = time.sleep) -> ReplayResult:
-    """Drive a :class:`~drillriser_ros.model.twin.Twin` of ``case`` through ``rec``'s inputs
+    """Drive a :class:`~drillriser_ros.engine.twin.Twin` of ``case`` through ``rec``'s inputs
     and write the node's outputs (and the inputs) to ``out``.
 
     ``progress(done_steps, total_steps)`` is called after every step.
     """
+    from ..assessments.limits import ERROR, OK
+    from ..engine.twin import Twin
     from ..io.case_file import dump_case
     from ..io.mcap.log import McapLogger, twin_topics
-    from ..model.limits import ERROR, OK
-    from ..model.twin import Twin
-    from ..ros import params as prm
-    from ..ros.diagnostics import check_status, fmt
-    from ..ros.inputs import InputSet
+    from ..monitors import params as prm
+    from ..monitors.diagnostics import check_status, fmt
+    from ..monitors.inputs import InputSet
 
     settings = settings or ReplaySettings()
     if not settings.publish_rate > 0:
@@ -179,7 +179,7 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
                 logger.add_topic(e.raw.topic, INPUTS[e.name].type_name,
                                  _parse_first(rec.qos.get(e.raw.topic, "")))
 
-        from ..model.limits import SafetyMonitor
+        from ..monitors.safety import SafetyMonitor
         from .outputs import Outputs
 
         t_twin = clock()
@@ -201,8 +201,7 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
         monitor = SafetyMonitor(case, prm.limits_from(params), twin.structure.tributary)
         outputs = Outputs(logger, case, settings, params, hardware_id, node_name)
         updater = outputs.updater
-        from ..ros.fatigue_hooks import ReplayHook  # issue 13: fatigue and VIV monitoring
-        from ..ros.watch_circle import ReplayWatchCircle  # issue 12: the watch circle, in process
+        from .hooks import ReplayHook, ReplayWatchCircle
 
         fatigue = ReplayHook(case, twin, logger)
         circle = ReplayWatchCircle(case, outputs.limits, params)

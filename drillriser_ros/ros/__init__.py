@@ -1,5 +1,3 @@
-"""ROS 2 layer of the twin: the live node, its feed, message conversions and diagnostics.
-
-Importing this package does not import rclpy; :mod:`.node`, :mod:`.feed` and
-:mod:`.conversions` do.
-"""
+"""The rclpy layer: the live node, its hooks, QoS profiles, the demo feed, playback of
+recordings onto live topics and the loopback DDS profile. Everything it runs is in
+:mod:`drillriser_ros.monitors` and :mod:`drillriser_ros.messages`."""

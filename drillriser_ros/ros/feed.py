@@ -24,7 +24,7 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 
-from . import conversions as conv
+from ..messages import conversions as conv
 
 
 @dataclass(frozen=True)

@@ -37,22 +37,23 @@ from sensor_msgs.msg import JointState, PointCloud2
 from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
 
+from ..case.schema import Case
+from ..engine.integrator import StepFailed
+from ..engine.plausibility import wellhead_tension_status
+from ..engine.postpro import Snapshot
+from ..engine.slip import twin_slip_speeds
+from ..engine.twin import Twin, warm_up_kernels
 from ..interface import DIAG_TOPIC, DS_CLOUD_TOPIC, JOINT_TOPIC, MARKER_TOPIC, RISER_CLOUD_TOPIC
 from ..io.case_file import load_case, parse_overrides
-from ..model.config import Case
-from ..model.integrator import StepFailed
-from ..model.limits import SafetyMonitor, twin_slip_speeds
-from ..model.plausibility import wellhead_tension_status
-from ..model.postpro import Snapshot
-from ..model.twin import Twin, warm_up_kernels
-from . import conversions as conv
-from . import health
-from . import params as prm
-from . import watch_circle as wc  # issue 12: live watch circle (own module)
-from .diagnostics import Status, Updater, check_status, fmt
-from .engine import EngineRunner, Percentiles
-from .fatigue_hooks import NodeHook as FatigueHook
-from .inputs import TOPICS, InputSet
+from ..messages import conversions as conv
+from ..monitors import health
+from ..monitors import params as prm
+from ..monitors.diagnostics import Status, Updater, check_status, fmt
+from ..monitors.inputs import TOPICS, InputSet
+from ..monitors.runner import EngineRunner, Percentiles
+from ..monitors.safety import SafetyMonitor
+from .hooks import NodeHook as FatigueHook
+from .hooks import attach as attach_watch_circle
 from .qos import STATE_QOS
 
 #: Node name (the params-file key).
@@ -207,7 +208,7 @@ class TwinNode(Node):
         self._publish_timer = self.create_timer(1.0 / float(values["publish_rate"]),
                                                 self._on_publish_timer)
         # ---- watch circle + tension advice, computed in a background process (issue 12)
-        self.watch_circle = wc.attach(self)
+        self.watch_circle = attach_watch_circle(self)
         self.get_logger().info(
             f"twin of case '{self.case.name}' ({self.case.water_depth:g} m, "
             f"{twin.structure.nodes} node levels, drillstring "
@@ -462,7 +463,7 @@ class TwinNode(Node):
         self.engine.stop()
         if getattr(self, "fatigue", None) is not None:  # issue 13: save the fatigue state
             self.fatigue.close()
-        if getattr(self, "watch_circle", None) is not None:  # issue 12: stop the worker
+        if getattr(self, "watch_circle", None) is not None:  # stop the worker process
             self.watch_circle.close()
         self.close_sinks()
         super().destroy_node()

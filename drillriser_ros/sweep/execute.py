@@ -18,11 +18,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..model.analysis import quantities, simulate, solve_static
-from ..model.config import Case, ConfigError
-from ..model.modal import modal_analysis
-from ..model.postpro import Snapshot, envelope
-from ..model.twin import Twin
+from ..case.schema import Case, ConfigError
+from ..engine.analysis import quantities, simulate, solve_static
+from ..engine.modal import modal_analysis
+from ..engine.postpro import Snapshot, envelope
+from ..engine.twin import Twin
 from .spec import Analysis, Outputs, validated
 
 #: Envelope statistics kept per quantity (column suffixes).

@@ -11,9 +11,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ..case.schema import ConfigError
 from ..io import safe_yaml
 from ..io.case_file import CASES_DIR, default_case_path, read_case_mapping
-from ..model.config import ConfigError
 from .execute import Task
 from .spec import (
     CASE_FILE_KEY,

@@ -47,8 +47,9 @@ from itertools import product
 from pathlib import PurePath
 from typing import Any, get_type_hints
 
-from ..model.analysis import DS_QUANTITIES, NODE_QUANTITIES, SERIES
-from ..model.config import Case, ConfigError, case_from_dict, case_to_dict, set_dotted
+from ..case.checks import case_from_dict
+from ..case.schema import Case, ConfigError, case_to_dict, set_dotted
+from ..engine.analysis import DS_QUANTITIES, NODE_QUANTITIES, SERIES
 
 #: Version of the per-case result layout; part of every case id, so that a change of layout
 #: makes ``--resume`` recompute instead of mixing old and new files.

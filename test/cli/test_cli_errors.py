@@ -11,7 +11,7 @@ import pytest
 from cli_helpers import CASE, COARSE, ROOT, run_cli
 
 from drillriser_ros.commands import simulate as simulate_cmd
-from drillriser_ros.model.integrator import StepFailed
+from drillriser_ros.engine.integrator import StepFailed
 
 BAD = {
     "missing file": (["static", "no/such/case.yaml"], "does not exist"),

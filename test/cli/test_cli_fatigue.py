@@ -9,9 +9,9 @@ import math
 import numpy as np
 from cli_helpers import CASE, COARSE, assert_png, run_cli
 
+from drillriser_ros.assessments.fatigue import SECONDS_PER_YEAR, rainflow
+from drillriser_ros.assessments.sn_curves import sn_curve
 from drillriser_ros.io.tables import read_csv
-from drillriser_ros.model.fatigue import SECONDS_PER_YEAR, rainflow
-from drillriser_ros.model.sn_curves import sn_curve
 
 SHORT = ["--duration", "30", "--skip", "5"]
 

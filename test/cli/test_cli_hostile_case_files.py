@@ -113,7 +113,7 @@ def test_sweep_and_params_files_use_the_strict_reader(tmp_path, capsys):
     assert code == 2 and "duplicate key 'name'" in stderr and str(sweep) in stderr
     params = tmp_path / "params.yaml"
     params.write_text(_bomb(["drillriser", "ros__parameters", "hardware_id"]))
-    from drillriser_ros.model.config import ConfigError
+    from drillriser_ros.case.schema import ConfigError
 
     with pytest.raises(ConfigError, match=f"params file {params}: anchors"):
         safe_yaml.check_params_files(["--params-file", str(params)])

@@ -7,9 +7,9 @@ import json
 import numpy as np
 from cli_helpers import CASE, COARSE, assert_png, run_cli
 
+from drillriser_ros.engine.modal import modal_analysis
 from drillriser_ros.io.case_file import load_case
 from drillriser_ros.io.tables import read_csv
-from drillriser_ros.model.modal import modal_analysis
 
 
 def test_modes_outputs_match_engine(tmp_path, capsys):

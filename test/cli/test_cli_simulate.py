@@ -11,9 +11,9 @@ import pytest
 from cli_helpers import CASE, SHORT, assert_png, run_cli
 
 from drillriser_ros.cli import main
+from drillriser_ros.engine.analysis import SERIES, simulate
 from drillriser_ros.io.case_file import load_case
 from drillriser_ros.io.tables import read_csv
-from drillriser_ros.model.analysis import SERIES, simulate
 
 FIGURES = ["riser_deflection", "riser_moment", "riser_von_mises", "ds_deflection", "ds_moment",
            "ds_von_mises", "riser_rotation", "flex_joints", "responses", "compare_riser_alone"]

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from cli_helpers import CASE, COARSE, assert_png, run_cli
 
+from drillriser_ros.engine.analysis import solve_static
 from drillriser_ros.io.case_file import load_case, parse_overrides
 from drillriser_ros.io.tables import read_csv
-from drillriser_ros.model.analysis import solve_static
 
 REQUIRED = ["z_m", "depth_m", "riser_x_m", "riser_y_m", "riser_effective_tension_N",
             "riser_wall_tension_N", "riser_load_x_N_per_m", "riser_load_y_N_per_m",

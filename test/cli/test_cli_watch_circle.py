@@ -7,11 +7,11 @@ import json
 import numpy as np
 from cli_helpers import ROOT, assert_png, run_cli
 
+from drillriser_ros.assessments import operability as op
+from drillriser_ros.assessments.limits import Limits
+from drillriser_ros.engine.twin import Twin
 from drillriser_ros.io.case_file import load_case
 from drillriser_ros.io.tables import read_csv
-from drillriser_ros.model import operability as op
-from drillriser_ros.model.limits import Limits
-from drillriser_ros.model.twin import Twin
 
 CASE = ROOT / "config" / "cases" / "deepwater_2000m_operational.yaml"
 COARSE = ["--set", "mesh.element_length=40"]

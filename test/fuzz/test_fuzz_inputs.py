@@ -25,11 +25,12 @@ import numpy as np
 import pytest
 import yaml
 
+from drillriser_ros.case import checks as pl
+from drillriser_ros.case.schema import Case, ConfigError, case_to_dict, field_info
+from drillriser_ros.engine import plausibility as phys
 from drillriser_ros.io.case_file import load_case, parse_overrides
-from drillriser_ros.model import plausibility as pl
-from drillriser_ros.model.config import Case, ConfigError, case_to_dict, field_info
-from drillriser_ros.ros import conversions as conv
-from drillriser_ros.ros.inputs import InputBounds, InputSet, parse_frames
+from drillriser_ros.messages import conversions as conv
+from drillriser_ros.monitors.inputs import InputBounds, InputSet, parse_frames
 
 SEED = int(os.environ.get("DRILLRISER_FUZZ_SEED", "20261215"))
 CASES = int(os.environ.get("DRILLRISER_FUZZ_CASES", "300"))
@@ -155,8 +156,8 @@ def _check_case(case: Case) -> None:
     assert pl.mesh_nodes(case) <= pl.MAX_MESH_NODES
     assert case.time.step >= pl.MIN_TIME_STEP
     w = case.environment.wave
-    assert pl.wave_problem(w.height, w.period, case.water_depth, case.gravity) is None
-    assert pl.tension_problem(case) is None
+    assert phys.wave_problem(w.height, w.period, case.water_depth, case.gravity) is None
+    assert phys.tension_problem(case) is None
     for f in (case.water_depth, case.riser.top_tension_ratio, w.height, w.period):
         assert math.isfinite(f)
 
@@ -268,7 +269,7 @@ def test_random_input_messages_are_accepted_within_bounds_or_rejected_in_one_lin
         elif name == "wave":
             h, t, _ = v
             assert bounds.min_wave_period <= t <= bounds.max_wave_period
-            assert pl.wave_problem(h, t, 2000.0, 9.81) is None
+            assert phys.wave_problem(h, t, 2000.0, 9.81) is None
         elif name == "current_profile":
             assert np.all(np.isfinite(v)) and v.shape[1:] == (3,)
         else:

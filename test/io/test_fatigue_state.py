@@ -10,11 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from drillriser_ros.assessments.fatigue import DamageCounter, hot_spots
+from drillriser_ros.assessments.limits import OK, WARN
+from drillriser_ros.case import case_from_dict
+from drillriser_ros.engine import Twin
 from drillriser_ros.io.fatigue_state import CorruptStateFile, load_state, save_state
-from drillriser_ros.model import Twin, case_from_dict
-from drillriser_ros.model.fatigue import DamageCounter, hot_spots
-from drillriser_ros.model.limits import OK, WARN
-from drillriser_ros.ros.fatigue_monitor import FatigueMonitor, VivMonitor, fatigue_columns
+from drillriser_ros.monitors.fatigue import FatigueMonitor, VivMonitor, fatigue_columns
 
 STEPS = 150
 
@@ -147,7 +148,7 @@ def test_state_of_another_layout_is_kept_aside(run, tmp_path: Path) -> None:
 
 
 def _plain(case) -> dict:
-    from drillriser_ros.model import case_to_dict
+    from drillriser_ros.case import case_to_dict
 
     return case_to_dict(case)
 

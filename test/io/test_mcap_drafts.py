@@ -16,11 +16,11 @@ from geometry_msgs.msg import Point
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker
 
+from drillriser_ros.engine.postpro import PipeResponse, Snapshot
 from drillriser_ros.io.mcap import schemas
 from drillriser_ros.io.mcap.cdr import cdr_encoder, encode
 from drillriser_ros.io.mcap.drafts import Draft, PackedStructs
-from drillriser_ros.model.postpro import PipeResponse, Snapshot
-from drillriser_ros.ros import conversions as conv
+from drillriser_ros.messages import conversions as conv
 
 pytestmark = pytest.mark.io
 
@@ -162,7 +162,7 @@ def test_diagnostics_draft_encodes_like_the_rclpy_message():
     from diagnostic_msgs.msg import KeyValue
 
     from drillriser_ros.io.mcap.drafts import Rows
-    from drillriser_ros.ros.diagnostics import Status
+    from drillriser_ros.monitors.diagnostics import Status
 
     statuses = [Status("drillriser: upper flex joint", 2, "8.1 deg > 4 deg", "rig",
                        (("value", "0.141"), ("limit", "0.0698"), ("unit", "rad"))),
@@ -181,7 +181,7 @@ def test_watch_circle_draft_encodes_like_the_rclpy_message(trail):
     """riser/watch_circle as a draft (what the replay writes): the bytes of the MarkerArray
     the node publishes, with no trail (DELETE), one point (DELETE) and three; mcap_ros2's
     schema-driven encoder agrees."""
-    from drillriser_ros.ros.watch_circle_msgs import (
+    from drillriser_ros.messages.watch_circle import (
         watch_circle_markers,
         watch_circle_markers_draft,
     )
@@ -228,16 +228,16 @@ def test_replay_outputs_from_templates_are_the_bytes_of_the_messages():
     drillstring too) are byte for byte the rclpy messages of the node's conversions."""
     import dataclasses
 
+    from drillriser_ros.case.schema import Case
     from drillriser_ros.interface import (
         DS_CLOUD_TOPIC,
         JOINT_TOPIC,
         MARKER_TOPIC,
         RISER_CLOUD_TOPIC,
     )
-    from drillriser_ros.model.config import Case
+    from drillriser_ros.monitors import params as prm
     from drillriser_ros.replay import ReplaySettings
     from drillriser_ros.replay.outputs import Outputs
-    from drillriser_ros.ros import params as prm
 
     class Logger:
         def __init__(self):

@@ -91,7 +91,7 @@ def _top_x(out):
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import PointCloud2
 
-    from drillriser_ros.ros.conversions import cloud_to_arrays
+    from drillriser_ros.messages.conversions import cloud_to_arrays
 
     s = mcap_read.scan(out, topics=["/riser/profile"])
     rows = []
@@ -133,7 +133,7 @@ def test_inputs_applied_at_their_recorded_times(baseline):
     # then the top follows the bounded offset follower (a 5 m jump in one sample is no vessel
     # motion: a drive to X1 at vessel.max_acceleration) started at T_JUMP exactly, stepped at
     # the case's time step; float32 cloud -> 1e-5 m
-    from drillriser_ros.model.vessel import follow, still_target
+    from drillriser_ros.engine.vessel import follow, still_target
 
     vessel, dt = coarse_case().vessel, coarse_case().time.step
     target = still_target((X1, 0.0), T_JUMP)
@@ -289,7 +289,7 @@ def test_publish_plays_onto_live_topics(feed, private_context):
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import qos_profile_sensor_data
 
-    from drillriser_ros.replay import publish
+    from drillriser_ros.ros.playback import publish
 
     # loopback only: test/conftest.py sets LOCALHOST and selects config/dds/loopback_only.xml
     assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
@@ -367,7 +367,7 @@ def test_packed_engine_steps_rebuild_every_field_exactly(drillstring):
     step has no sliding speeds)."""
     import dataclasses
 
-    from drillriser_ros.model.twin import Twin
+    from drillriser_ros.engine.twin import Twin
     from drillriser_ros.replay.engine import BATCH, Packer, Unpacker, local_engine
 
     twin = Twin(coarse_case(**{"drillstring.enabled": drillstring}))
@@ -481,8 +481,8 @@ def test_closing_the_engine_early_stops_its_process(tmp_path):
     import math
     import multiprocessing as mp
 
+    from drillriser_ros.monitors import params as prm
     from drillriser_ros.replay.engine import EngineJob, process_engine
-    from drillriser_ros.ros import params as prm
 
     feed = tmp_path / "feed.mcap"
     write_step_feed(feed, duration=30.0)

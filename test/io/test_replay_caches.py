@@ -11,12 +11,12 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from drillriser_ros.assessments.limits import ERROR, OK, WARN
+from drillriser_ros.engine.twin import Twin
 from drillriser_ros.io.case_file import load_case
 from drillriser_ros.io.mcap.cdr import encode
-from drillriser_ros.model.limits import ERROR, OK, WARN
-from drillriser_ros.model.twin import Twin
-from drillriser_ros.ros import params as prm
-from drillriser_ros.ros.diagnostics import Updater
+from drillriser_ros.monitors import params as prm
+from drillriser_ros.monitors.diagnostics import Updater
 
 pytestmark = pytest.mark.io
 
@@ -43,7 +43,7 @@ class _Logger:
 
 
 def test_watch_circle_levels_then_details_equal_the_full_statuses(twin) -> None:
-    from drillriser_ros.ros.watch_circle import ReplayWatchCircle
+    from drillriser_ros.replay.hooks import ReplayWatchCircle
 
     params = prm.defaults()
     limits = prm.limits_from(params)
@@ -70,7 +70,7 @@ def test_watch_circle_levels_then_details_equal_the_full_statuses(twin) -> None:
 
 
 def test_viv_and_fatigue_statuses_are_cached_and_fresh(twin) -> None:
-    from drillriser_ros.ros.fatigue_hooks import ReplayHook
+    from drillriser_ros.replay.hooks import ReplayHook
 
     hook = ReplayHook(twin.case, twin, _Logger())
     up = Updater("drillriser", "riser")
@@ -88,9 +88,9 @@ def test_viv_and_fatigue_statuses_are_cached_and_fresh(twin) -> None:
 def test_fatigue_cloud_draft_from_cached_columns_has_the_message_bytes(twin) -> None:
     from builtin_interfaces.msg import Time
 
-    from drillriser_ros.ros import conversions as conv
-    from drillriser_ros.ros.fatigue_hooks import ReplayHook
-    from drillriser_ros.ros.fatigue_monitor import fatigue_cloud, fatigue_columns
+    from drillriser_ros.messages import conversions as conv
+    from drillriser_ros.monitors.fatigue import fatigue_columns
+    from drillriser_ros.replay.hooks import ReplayHook
 
     log = _Logger()
     hook = ReplayHook(twin.case, twin, log)
@@ -108,5 +108,5 @@ def test_fatigue_cloud_draft_from_cached_columns_has_the_message_bytes(twin) -> 
     topic, draft, stamp = log.logged[-1]
     sec, nsec = divmod(stamp, 1_000_000_000)
     hdr = conv.header(Time(sec=sec, nanosec=nsec), conv.FRAME_ID)
-    msg = fatigue_cloud(hook.fatigue, hook.viv.damage_rate(), hdr)
+    msg = conv.pack_cloud(fatigue_columns(hook.fatigue, hook.viv.damage_rate()), hdr)
     assert encode(draft) == encode(msg)

@@ -48,7 +48,7 @@ def test_replay_accumulates_damage_and_reports_statuses(runs) -> None:
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import PointCloud2
 
-    from drillriser_ros.ros.conversions import cloud_to_arrays
+    from drillriser_ros.messages.conversions import cloud_to_arrays
 
     msgs = _messages(runs[0], "/riser/fatigue")
     first = cloud_to_arrays(deserialize_message(msgs[1].data, PointCloud2))

@@ -14,6 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from drillriser_ros.case.checks import with_overrides
+from drillriser_ros.case.schema import Case
+from drillriser_ros.engine.twin import Twin
 from drillriser_ros.io.rerun import blueprint as paths
 from drillriser_ros.io.rerun.frame import (
     FrameExtras,
@@ -24,8 +27,6 @@ from drillriser_ros.io.rerun.frame import (
 from drillriser_ros.io.rerun.hooks import write_rrd
 from drillriser_ros.io.rerun.spec import RerunSettings, RerunUnavailable, SinkSpec
 from drillriser_ros.io.rerun.transport import RerunSink
-from drillriser_ros.model.config import Case, with_overrides
-from drillriser_ros.model.twin import Twin
 
 pytestmark = pytest.mark.io
 
@@ -162,8 +163,8 @@ def test_process_with_dead_viewer_exits(tmp_path):
         import time
         from drillriser_ros.io.rerun.spec import RerunSettings
         from drillriser_ros.io.rerun.transport import RerunSink
-        from drillriser_ros.model.config import Case, with_overrides
-        from drillriser_ros.model.twin import Twin
+        from drillriser_ros.case import Case, with_overrides
+        from drillriser_ros.engine.twin import Twin
         case = with_overrides(Case(), {{"water_depth": 500, "mesh.element_length": 25}})
         twin = Twin(case)
         sink = RerunSink("rerun+http://127.0.0.1:{free_port()}/proxy", case)

@@ -11,9 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from drillriser_ros.assessments.viv import screen, screening_modes
+from drillriser_ros.case import case_from_dict
+from drillriser_ros.engine import Twin
 from drillriser_ros.io.rerun.viv import VIV_POWER_IN, power_in_strips, write_viv_rrd
-from drillriser_ros.model import Twin, case_from_dict
-from drillriser_ros.model.viv import screen, screening_modes
 
 pytestmark = pytest.mark.io
 

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from test_rerun_sink import read_rrd
 
+from drillriser_ros.assessments import operability as op
+from drillriser_ros.assessments.limits import Limits
+from drillriser_ros.engine.twin import Twin
 from drillriser_ros.io.case_file import load_case
 from drillriser_ros.io.rerun.watch_circle import POLAR, SURFACE
-from drillriser_ros.model import operability as op
-from drillriser_ros.model.limits import Limits
-from drillriser_ros.model.twin import Twin
 
 pytestmark = pytest.mark.io
 
@@ -22,7 +22,7 @@ def test_node_sink_draws_the_circles(tmp_path):
     from std_msgs.msg import Header
 
     from drillriser_ros.io.rerun.hooks import NodeRerunSink
-    from drillriser_ros.ros.watch_circle_msgs import watch_circle_markers
+    from drillriser_ros.messages.watch_circle import watch_circle_markers
 
     case = load_case(None, {"water_depth": 500.0, "mesh.element_length": 25.0,
                             "environment.current.surface_speed": 0.3,

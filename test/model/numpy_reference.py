@@ -1,6 +1,6 @@
 """Plain numpy formulas the compiled kernels must equal (kept in the tests, not the package).
 
-Each function computes, vectorised over nodes, what a numba kernel of drillriser_ros.model
+Each function computes, vectorised over nodes, what a numba kernel of drillriser_ros.engine
 computes in loops: the kernels are checked against these to round-off.
 """
 

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from drillriser_ros.model import Case, with_overrides
-from drillriser_ros.model.assembly import DISP, RISER, X, assemble
-from drillriser_ros.model.forces import force_model
-from drillriser_ros.model.sections import pipe_areas, riser_section
+from drillriser_ros.case import Case, with_overrides
+from drillriser_ros.engine.assembly import DISP, RISER, X, assemble
+from drillriser_ros.engine.forces import force_model
+from drillriser_ros.engine.sections import pipe_areas, riser_section
 
 #: Hand numbers of the paper's riser (Table 1) with 500 kg/m^3 foam, B_f = 0.9.
 RHO_S, RHO_W, RHO_F, RHO_MUD = 7850.0, 1050.0, 500.0, 1200.0
@@ -137,7 +137,7 @@ def test_drag_and_inertia_scale_with_the_module_diameter():
 
 
 def test_foam_heavier_than_seawater_is_refused():
-    from drillriser_ros.model import ConfigError
+    from drillriser_ros.case import ConfigError
     with pytest.raises(ConfigError, match="riser.buoyancy_density"):
         with_overrides(Case(), {"riser.buoyancy_density": 1100.0})
     # without modules any density is accepted

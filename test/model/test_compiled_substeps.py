@@ -16,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from drillriser_ros.engine import Twin
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model import Twin
 
 RATTLE = {"environment.current.surface_speed": 0.5, "environment.current.wind_factor": 0.0}
 

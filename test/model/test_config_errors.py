@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from drillriser_ros.model import Case, ConfigError, case_from_dict, case_to_dict, with_overrides
-from drillriser_ros.model.config import field_info
+from drillriser_ros.case import Case, ConfigError, case_from_dict, case_to_dict, with_overrides
+from drillriser_ros.case.schema import field_info
 
 
 @pytest.mark.parametrize("overrides, key", [

@@ -8,17 +8,19 @@ import math
 import numpy as np
 import pytest
 
-from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model import Twin, with_overrides
-from drillriser_ros.model.analysis import solve_static
-from drillriser_ros.model.assembly import DISP, DRILLSTRING, RISER, SLOPE, X, Y, assemble
-from drillriser_ros.model.ends import (
+from drillriser_ros.assessments.limits import Limits
+from drillriser_ros.case import with_overrides
+from drillriser_ros.engine import Twin
+from drillriser_ros.engine.analysis import solve_static
+from drillriser_ros.engine.assembly import DISP, DRILLSTRING, RISER, SLOPE, X, Y, assemble
+from drillriser_ros.engine.ends import (
     contact_gaps,
     drillstring_path,
     grading_parameters,
     node_levels,
 )
-from drillriser_ros.model.limits import Limits, SafetyMonitor, flex_joint_bores
+from drillriser_ros.io.case_file import load_case
+from drillriser_ros.monitors.safety import SafetyMonitor, flex_joint_bores
 
 
 @pytest.fixture(scope="module")
@@ -190,7 +192,7 @@ def test_drillstring_stress_alarm_is_quiet_within_the_api_angles_and_on_beyond()
     paper's 1.35 m/s case (8.2 / 14.3 deg) it is ERROR with the real bending at the upper
     flex joint (775 MPa). With the paper's ends the mild case read 260 MPa, so the new ends
     do not make the alarm noisier."""
-    from drillriser_ros.model.limits import ERROR, OK
+    from drillriser_ros.assessments.limits import ERROR, OK
 
     levels = {}
     for name, over in (("mild", {"environment.current.surface_speed": 0.5,

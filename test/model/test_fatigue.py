@@ -8,21 +8,22 @@ import math
 import numpy as np
 import pytest
 
-from drillriser_ros.model import Case, Twin
-from drillriser_ros.model.fatigue import (
+from drillriser_ros.assessments.fatigue import (
     DamageCounter,
     hot_spots,
     rainflow,
     rainflow_kernel,
     turning_points,
 )
-from drillriser_ros.model.sn_curves import (
+from drillriser_ros.assessments.sn_curves import (
     CURVE_NAMES,
     KNEE_CYCLES,
     REFERENCE_THICKNESS,
     all_curves,
     sn_curve,
 )
+from drillriser_ros.case import Case
+from drillriser_ros.engine import Twin
 
 
 def test_table_has_the_issue_curves_in_both_environments() -> None:
@@ -159,7 +160,7 @@ def test_hot_spot_stress_formula(small) -> None:
 
 def test_residue_cap_keeps_memory_bounded_and_the_damage(small) -> None:
     # a growing oscillation closes no cycle: without the cap the residue would hold it all
-    from drillriser_ros.model.fatigue import MAX_RESIDUE
+    from drillriser_ros.assessments.fatigue import MAX_RESIDUE
 
     case, twin = small
     spots = hot_spots(case, twin.structure)
@@ -236,8 +237,8 @@ def test_hot_spot_stresses_equal_the_numpy_broadcast_to_the_bit() -> None:
     """HotSpots.stresses (compiled, section_stresses) gives the numbers of the numpy
     broadcast it replaced, scf (axial - r/I (M_x cos phi + M_y sin phi)) per level and point,
     exactly: riser levels, the wellhead, the drillstring levels, for one step and a block."""
-    from drillriser_ros.model import with_overrides
-    from drillriser_ros.model.fatigue import hot_spots
+    from drillriser_ros.assessments.fatigue import hot_spots
+    from drillriser_ros.case import with_overrides
 
     case = with_overrides(Case(), {"water_depth": 500.0, "mesh.element_length": 25.0})
     twin = Twin(case)

@@ -11,11 +11,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drillriser_ros.model import Case, Twin, with_overrides
-from drillriser_ros.model.assembly import assemble
-from drillriser_ros.model.contact import ContactUnits, contact_forces
-from drillriser_ros.model.forces import evaluate, force_model
-from drillriser_ros.model.morison import drag_force
+from drillriser_ros.case import Case, with_overrides
+from drillriser_ros.engine import Twin
+from drillriser_ros.engine.assembly import assemble
+from drillriser_ros.engine.contact import ContactUnits, contact_forces
+from drillriser_ros.engine.forces import evaluate, force_model
+from drillriser_ros.engine.morison import drag_force
 
 #: Central differences with a relative step 1e-6: truncation ~ step^2 ~ 1e-12 relative and
 #: round-off ~ 1e-16 / 1e-6 = 1e-10 relative, so 1e-6 relative to the tangent's magnitude

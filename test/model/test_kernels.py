@@ -12,9 +12,9 @@ import numpy_reference as ref
 import pytest
 import scipy.sparse as sp
 
-from drillriser_ros.model import Case, with_overrides
-from drillriser_ros.model.assembly import assemble
-from drillriser_ros.model.banded import (
+from drillriser_ros.case import Case, with_overrides
+from drillriser_ros.engine.assembly import assemble
+from drillriser_ros.engine.banded import (
     band_lu,
     band_lu_nopivot,
     band_lu_nopivot_from,
@@ -26,10 +26,10 @@ from drillriser_ros.model.banded import (
     csr_matvec2,
     paired_csr,
 )
-from drillriser_ros.model.contact import contact_kernel
-from drillriser_ros.model.forces import ForceWork, force_model
-from drillriser_ros.model.integrator import _residual
-from drillriser_ros.model.morison import drag_kernel
+from drillriser_ros.engine.contact import contact_kernel
+from drillriser_ros.engine.forces import ForceWork, force_model
+from drillriser_ros.engine.integrator import _residual
+from drillriser_ros.engine.morison import drag_kernel
 
 RTOL = 1e-12
 GAP = 0.173
@@ -255,8 +255,8 @@ def test_csr_pair_product_equals_scipy():
 def test_bending_kernel_equals_the_numpy_hermite_derivatives(span):
     """postpro.bending_kernel (what every snapshot runs) against ref.nodal_derivatives, the
     numpy formula, on a random displacement field of a two-pipe mesh, whole and on a span."""
-    from drillriser_ros.model.assembly import DISP, SLOPE, X, Y
-    from drillriser_ros.model.postpro import bending_kernel
+    from drillriser_ros.engine.assembly import DISP, SLOPE, X, Y
+    from drillriser_ros.engine.postpro import bending_kernel
 
     case = with_overrides(Case(), {"water_depth": 300.0, "mesh.elements": 30})
     s = assemble(case)
@@ -288,7 +288,7 @@ def test_von_mises_kernel_equals_the_numpy_form_to_the_bit(span):
     """postpro.von_mises_kernel (what every snapshot runs) gives the numpy form's numbers
     (ref.von_mises_outer, the package's formula before the kernel) exactly, zero outside the
     span."""
-    from drillriser_ros.model.postpro import hoop_stress_outer, von_mises_kernel
+    from drillriser_ros.engine.postpro import hoop_stress_outer, von_mises_kernel
 
     rng = np.random.default_rng(11)
     n = 40
@@ -313,7 +313,8 @@ def test_slip_speed_kernel_equals_the_numpy_form_to_the_bit():
     """limits.slip_speed_kernel (what every replayed and live step runs) gives
     limits.slip_speed's numbers exactly from the global vectors, a node at zero relative
     displacement included."""
-    from drillriser_ros.model.limits import slip_speed, slip_speed_kernel
+    from drillriser_ros.assessments.limits import slip_speed
+    from drillriser_ros.engine.slip import slip_speed_kernel
 
     case = with_overrides(Case(), {"water_depth": 300.0, "mesh.elements": 30})
     s = assemble(case)
@@ -331,7 +332,7 @@ def test_contact_step_limit_stops_a_correction_at_the_middle_of_the_rounding():
     """A correction that would close a unit from open to beyond G - s/2, or open it from
     there to fully open, is cut so the unit lands at delta = G - s/2 exactly; a correction
     inside the switch, or from open to open, is taken whole."""
-    from drillriser_ros.model.integrator import _contact_step_limit
+    from drillriser_ros.engine.integrator import _contact_step_limit
 
     tr = np.array([[0, 1, 2, 3]], dtype=np.int64)
     gap, sm = np.array([0.1]), 0.002
@@ -366,8 +367,8 @@ def test_step_history_equals_its_definition():
     2.5e-11 of |K u| measured here (1.6e-11 with the CSR product per iteration). 1e-10 of
     |K u| is 2e-5 N, five times below the smallest Newton tolerance (1e-4 of a load scale of
     at least 1 N), so this also bounds the error of the residual the convergence test reads."""
+    from drillriser_ros.engine import Twin
     from drillriser_ros.io.case_file import load_case
-    from drillriser_ros.model import Twin
 
     twin = Twin(load_case("config/cases/paper_2000m.yaml", {"mesh.element_length": 50.0}))
     twin.set_inputs(vessel_offset=(60.0, 0.0))

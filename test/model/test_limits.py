@@ -8,10 +8,11 @@ import math
 import numpy as np
 import pytest
 
+from drillriser_ros.assessments import limits as lim
+from drillriser_ros.assessments.limits import ERROR, OK, WARN, Limits
+from drillriser_ros.engine.analysis import solve_static
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model import limits as lim
-from drillriser_ros.model.analysis import solve_static
-from drillriser_ros.model.limits import ERROR, OK, WARN, Limits, SafetyMonitor
+from drillriser_ros.monitors.safety import SafetyMonitor
 
 
 def test_minimum_top_tension_paper_2000m_by_hand():
@@ -220,7 +221,7 @@ def test_first_largest_is_numpy_argmax_nan_and_ties_included():
     would: the first of equals, a NaN (a diverged state) counted as the largest."""
     import itertools
 
-    from drillriser_ros.model.limits import _first_largest
+    from drillriser_ros.monitors.safety import _first_largest
 
     values = [0.0, 1.0, 2.0, float("nan"), -1.0]
     for n in (1, 2, 3):

@@ -10,9 +10,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drillriser_ros.model import Case, Twin, with_overrides
-from drillriser_ros.model.assembly import DISP, DRILLSTRING, RISER, X, Y
-from drillriser_ros.model.forces import evaluate
+from drillriser_ros.case import Case, with_overrides
+from drillriser_ros.engine import Twin
+from drillriser_ros.engine.assembly import DISP, DRILLSTRING, RISER, X, Y
+from drillriser_ros.engine.forces import evaluate
 
 #: Symmetry tolerance, relative to the largest value of each quantity. The Newton tolerance
 #: is tightened to 1e-10 so that differences in the iteration paths of the two solves stay

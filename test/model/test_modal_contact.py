@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from drillriser_ros.engine import Twin
+from drillriser_ros.engine.modal import _normal_tangent
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model import Twin
-from drillriser_ros.model.modal import _normal_tangent
 
 
 def test_contact_tangent_uses_each_units_normal_force() -> None:

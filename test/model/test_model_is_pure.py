@@ -1,4 +1,5 @@
-"""drillriser_ros.model imports numpy and scipy only (STYLE.md rule 1)."""
+"""drillriser_ros.engine (and the case it runs) imports numpy, scipy and numba only (STYLE.md
+rule 1)."""
 
 from __future__ import annotations
 
@@ -16,10 +17,11 @@ class Block(importlib.abc.MetaPathFinder):
         return None
 sys.meta_path.insert(0, Block())
 import pkgutil, importlib
-import drillriser_ros.model as m
+import drillriser_ros.engine as m
 for info in pkgutil.iter_modules(m.__path__):
-    importlib.import_module('drillriser_ros.model.' + info.name)
-from drillriser_ros.model import Case, Twin
+    importlib.import_module('drillriser_ros.engine.' + info.name)
+from drillriser_ros.case import Case
+from drillriser_ros.engine import Twin
 twin = Twin(Case(water_depth=300.0))
 twin.step()
 print('ok', sorted(k for k in sys.modules if k.split('.')[0] in {BLOCKED!r}))

@@ -9,18 +9,17 @@ import math
 import numpy as np
 import pytest
 
-from drillriser_ros.commands.static import static_summary
-from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model.analysis import solve_static
-from drillriser_ros.model.limits import (
+from drillriser_ros.assessments.limits import (
     MODEL_VALIDITY_ANGLE,
     OK,
     WARN,
     Limits,
-    SafetyMonitor,
-    model_validity_status,
     model_validity_summary,
 )
+from drillriser_ros.commands.static import static_summary
+from drillriser_ros.engine.analysis import solve_static
+from drillriser_ros.io.case_file import load_case
+from drillriser_ros.monitors.safety import SafetyMonitor, model_validity_status
 
 
 @pytest.fixture(scope="module")

@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from drillriser_ros.engine import Twin
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model import Twin
 
 CASE = "config/cases/paper_2000m.yaml"
 

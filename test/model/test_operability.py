@@ -8,13 +8,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from drillriser_ros.assessments import operability as op
+from drillriser_ros.assessments import tension_advice as ta
+from drillriser_ros.assessments.limits import Limits, case_minimum_top_tension
+from drillriser_ros.case.schema import ConfigError
+from drillriser_ros.engine.sections import pipe_areas
+from drillriser_ros.engine.twin import Twin
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model import operability as op
-from drillriser_ros.model import tension_advice as ta
-from drillriser_ros.model.config import ConfigError
-from drillriser_ros.model.limits import Limits, case_minimum_top_tension
-from drillriser_ros.model.sections import pipe_areas
-from drillriser_ros.model.twin import Twin
 
 CASE = Path(__file__).resolve().parents[2] / "config" / "cases" / \
     "deepwater_2000m_operational.yaml"

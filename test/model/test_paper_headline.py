@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from drillriser_ros.case import with_overrides
+from drillriser_ros.engine.analysis import simulate, solve_static
 from drillriser_ros.io.case_file import CASES_DIR, load_case
-from drillriser_ros.model import with_overrides
-from drillriser_ros.model.analysis import simulate, solve_static
 
 #: Dynamic run [s]: 3 wave periods (the 27 s ramp), the last period analysed. Long enough
 #: for the wave-frequency part of the moment and joint angles to show, short enough to stay

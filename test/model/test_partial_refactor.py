@@ -20,8 +20,8 @@ import math
 
 import numpy as np
 
+from drillriser_ros.engine import Twin
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model import Twin
 
 DURATION = 12.0
 

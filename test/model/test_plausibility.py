@@ -8,18 +8,20 @@ import math
 import pytest
 from scipy.optimize import brentq
 
-from drillriser_ros.model import plausibility as pl
-from drillriser_ros.model.config import Case, ConfigError, case_from_dict, with_overrides
-from drillriser_ros.model.tension import riser_tension
+from drillriser_ros.case import checks as pl
+from drillriser_ros.case.checks import case_from_dict, with_overrides
+from drillriser_ros.case.schema import Case, ConfigError
+from drillriser_ros.engine import plausibility as phys
+from drillriser_ros.engine.tension import riser_tension
 
 
 def test_deep_water_breaking_height_is_one_seventh_of_g_t2_over_2pi():
     # deep water: L = g T^2 / (2 pi) = 126.47 m at 9 s (REFERENCE.md: 126.5 m); tanh(kd) = 1
     # to 1e-15 at d = 2000 m, so the finite-depth L equals it to 1e-9 relative.
     L = 9.81 * 81.0 / (2 * math.pi)
-    assert pl.wavelength(9.0, 2000.0, 9.81) == pytest.approx(L, rel=1e-9)
-    assert pl.wave_problem(L / 7 * (1 - 1e-9), 9.0, 2000.0, 9.81) is None
-    assert "breaking" in pl.wave_problem(L / 7 * (1 + 1e-6), 9.0, 2000.0, 9.81)
+    assert phys.wavelength(9.0, 2000.0, 9.81) == pytest.approx(L, rel=1e-9)
+    assert phys.wave_problem(L / 7 * (1 - 1e-9), 9.0, 2000.0, 9.81) is None
+    assert "breaking" in phys.wave_problem(L / 7 * (1 + 1e-6), 9.0, 2000.0, 9.81)
 
 
 def test_finite_depth_wavelength_against_an_independent_root_find():
@@ -29,11 +31,38 @@ def test_finite_depth_wavelength_against_an_independent_root_find():
     g, T, d = 9.81, 15.0, 50.0
     w = 2 * math.pi / T
     k = brentq(lambda k: g * k * math.tanh(k * d) - w * w, 1e-6, 10.0, xtol=1e-15)
-    assert pl.wavelength(T, d, g) == pytest.approx(2 * math.pi / k, rel=1e-10)
-    h_max = pl.BREAKING_STEEPNESS * 2 * math.pi / k
-    assert h_max < pl.BREAKING_STEEPNESS * g * T**2 / (2 * math.pi)  # shorter than deep water
-    assert pl.wave_problem(0.999 * h_max, T, d, g) is None
-    assert pl.wave_problem(1.001 * h_max, T, d, g) is not None
+    assert phys.wavelength(T, d, g) == pytest.approx(2 * math.pi / k, rel=1e-10)
+    h_max = phys.BREAKING_STEEPNESS * 2 * math.pi / k
+    assert h_max < phys.BREAKING_STEEPNESS * g * T**2 / (2 * math.pi)  # shorter than deep water
+    assert phys.wave_problem(0.999 * h_max, T, d, g) is None
+    assert phys.wave_problem(1.001 * h_max, T, d, g) is not None
+
+
+def checked(data):
+    """A case as the loader and every Twin take it: schema, case checks, physics."""
+    case = case_from_dict(data)
+    phys.check_physics(case)
+    return case
+
+
+def checked_overrides(case, overrides):
+    out = with_overrides(case, overrides)
+    phys.check_physics(out)
+    return out
+
+
+def test_physics_is_checked_by_the_loader_and_the_twin(tmp_path):
+    """A wave past the breaking limit passes the schema, and is refused where a case enters
+    the program: the case-file loader and the engine."""
+    from drillriser_ros.engine.twin import Twin
+    from drillriser_ros.io.case_file import load_case
+
+    steep = {"environment.wave.height": 30.0, "environment.wave.period": 9.0}
+    case = with_overrides(Case(), steep)  # the schema has nothing against it
+    with pytest.raises(ConfigError, match="breaking limit"):
+        Twin(case)
+    with pytest.raises(ConfigError, match="breaking limit"):
+        load_case(None, steep)
 
 
 @pytest.mark.parametrize("h,t,words", [
@@ -44,14 +73,14 @@ def test_finite_depth_wavelength_against_an_independent_root_find():
 ])
 def test_implausible_waves_refused_offline_with_the_key(h, t, words):
     with pytest.raises(ConfigError, match=words) as err:
-        case_from_dict({"environment": {"wave": {"height": h, "period": t}}})
+        checked({"environment": {"wave": {"height": h, "period": t}}})
     assert "environment.wave." in str(err.value)
 
 
 def test_paper_waves_and_no_gravity_are_plausible():
     for depth in (200.0, 1000.0, 2000.0):  # the paper's 3 m / 9 s wave at every depth
-        case_from_dict({"water_depth": depth})
-    case_from_dict({"gravity": 0.0, "environment": {"wave": {"height": 30.0}}})  # no waves
+        checked({"water_depth": depth})
+    checked({"gravity": 0.0, "environment": {"wave": {"height": 30.0}}})  # no waves
 
 
 def test_riser_compression_at_the_wellhead_is_refused_offline():
@@ -59,24 +88,24 @@ def test_riser_compression_at_the_wellhead_is_refused_offline():
     # the wellhead tension is linear in the ratio, zero at ratio 1 for the uniformly buoyed
     # riser: T_e(0) = (ratio - 1) W_total (W_total from model/tension.py)
     w_total = riser_tension(case).submerged_weight_total
-    assert pl.riser_wellhead_tension(case, 0.5) == pytest.approx(-0.5 * w_total, rel=1e-12)
+    assert phys.riser_wellhead_tension(case, 0.5) == pytest.approx(-0.5 * w_total, rel=1e-12)
     for ratio in (1e-300, 0.5, 0.999):
         with pytest.raises(ConfigError, match="riser.top_tension_ratio") as err:
-            with_overrides(case, {"riser.top_tension_ratio": ratio})
+            checked_overrides(case, {"riser.top_tension_ratio": ratio})
         assert "compression at the wellhead" in str(err.value)
-    with_overrides(case, {"riser.top_tension_ratio": 1.0})  # exactly zero: not compression
+    checked_overrides(case, {"riser.top_tension_ratio": 1.0})  # exactly zero: not compression
 
 
 def test_a_hook_that_pushes_is_refused():
     with pytest.raises(ConfigError, match="drillstring.top_tension_ratio"):
-        case_from_dict({"drillstring": {"weight_on_bit": 3e6}})
+        checked({"drillstring": {"weight_on_bit": 3e6}})
 
 
 def test_live_tension_setting_warns_instead():
     case = Case()
-    level, msg, kv = pl.wellhead_tension_status(case, 1.2, 1.0, 0.0)
+    level, msg, kv = phys.wellhead_tension_status(case, 1.2, 1.0, 0.0)
     assert level == 0 and "in tension" in msg
-    level, msg, kv = pl.wellhead_tension_status(case, 0.8, 1.0, 0.0)
+    level, msg, kv = phys.wellhead_tension_status(case, 0.8, 1.0, 0.0)
     assert level == 1 and "operating.riser_top_tension_ratio" in msg
     assert float(dict(kv)["riser_wellhead_tension_N"]) < 0
 
@@ -102,7 +131,7 @@ def test_mesh_bound_is_exact():
 
 
 def test_run_budget_refuses_before_allocating():
-    from drillriser_ros.model.analysis import simulate
+    from drillriser_ros.engine.analysis import simulate
 
     case = case_from_dict({"time": {"step": 0.001}})  # 900 000 steps, 180 000 analysed
     with pytest.raises(ConfigError, match="MiB"):

@@ -2,8 +2,8 @@
 
 import numpy as np
 
+from drillriser_ros.engine.twin import Twin
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model.twin import Twin
 
 CASE = "config/cases/paper_2000m.yaml"
 COARSE = {"mesh.element_length": 25.0}

@@ -6,17 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from drillriser_ros.case import Case, ConfigError, case_from_dict, case_to_dict, with_overrides
+from drillriser_ros.engine import Twin
+from drillriser_ros.engine.assembly import assemble
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model import (
-    Case,
-    ConfigError,
-    Twin,
-    case_from_dict,
-    case_to_dict,
-    with_overrides,
-)
-from drillriser_ros.model.assembly import assemble
-from drillriser_ros.ros import params as prm
+from drillriser_ros.monitors import params as prm
 
 COARSE = {"water_depth": 500.0, "mesh.element_length": 25.0}
 

@@ -13,14 +13,9 @@ import math
 import numpy as np
 import pytest
 
+from drillriser_ros.engine import Twin
+from drillriser_ros.engine.vessel import EXTRAPOLATION_HORIZON, follow, new_sample, still_target
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model import Twin
-from drillriser_ros.model.vessel import (
-    EXTRAPOLATION_HORIZON,
-    follow,
-    new_sample,
-    still_target,
-)
 
 V_MAX, A_MAX, A_WAVE = 2.5, 0.1, 2.0  # the config defaults [m/s], [m/s^2], [m/s^2]
 #: Amplitude and phase criteria of the issue.

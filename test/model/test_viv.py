@@ -6,8 +6,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drillriser_ros.model import Twin, case_from_dict
-from drillriser_ros.model.viv import band_length, hydrodynamic_diameter, screen, screening_modes
+from drillriser_ros.assessments.viv import (
+    band_length,
+    hydrodynamic_diameter,
+    screen,
+    screening_modes,
+)
+from drillriser_ros.case import case_from_dict
+from drillriser_ros.engine import Twin
 
 DEPTH = 300.0
 
@@ -94,7 +100,7 @@ def test_diameter_is_the_hydrodynamic_one() -> None:
 def test_buoyed_joints_shed_at_the_module_diameter() -> None:
     """Modules from 100 m to 1800 m: the module diameter there (from the uplift,
     sections.buoyancy_module), the bare one below and above."""
-    from drillriser_ros.model.sections import buoyancy_module
+    from drillriser_ros.engine.sections import buoyancy_module
 
     case = case_from_dict({"riser": {"buoyancy_bottom": 100.0, "buoyancy_top": 1800.0}})
     d = hydrodynamic_diameter(case, np.array([50.0, 100.0, 900.0, 1800.0, 1900.0]))
@@ -111,8 +117,8 @@ def test_screening_damage_rate_of_a_pinned_beam_mode_matches_the_closed_form() -
     alone (f_2 / f_3 = 0.44, f_4 / f_3 = 1.78 lie outside the +-20 % band)."""
     import math
 
-    from drillriser_ros.model.fatigue import SECONDS_PER_YEAR
-    from drillriser_ros.model.sn_curves import sn_curve
+    from drillriser_ros.assessments.fatigue import SECONDS_PER_YEAR
+    from drillriser_ros.assessments.sn_curves import sn_curve
 
     span, n = 300.0, 3
     base = {"water_depth": span, "gravity": 0.0, "drillstring": {"enabled": False},

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import math
 
-from drillriser_ros.model import Case
-from drillriser_ros.model.sections import drillstring_section, pipe_areas, riser_section
+from drillriser_ros.case import Case
+from drillriser_ros.engine.sections import drillstring_section, pipe_areas, riser_section
 
 
 def test_effective_weights_sum_to_total_weight_in_seawater() -> None:

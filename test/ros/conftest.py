@@ -45,7 +45,8 @@ class Harness:
         from sensor_msgs.msg import JointState, PointCloud2
         from std_msgs.msg import Float64MultiArray
 
-        from drillriser_ros.ros.node import STATE_QOS, TwinNode
+        from drillriser_ros.ros.node import TwinNode
+        from drillriser_ros.ros.qos import STATE_QOS
 
         params = [Parameter("case_file", value=str(COARSE_CASE)),
                   Parameter("use_sim_time", value=True), *(overrides or [])]
@@ -136,7 +137,7 @@ class Harness:
         """Publish one input sample (offset x, y; wave H, T, dir; current/wind x, y)."""
         from geometry_msgs.msg import PointStamped, Vector3Stamped
 
-        from drillriser_ros.ros.conversions import header, profile_to_msg
+        from drillriser_ros.messages.conversions import header, profile_to_msg
 
         if self.node.get_clock().now().nanoseconds == 0:  # no /clock yet: the node checks
             self.publish_clock()  # stamps against its clock, so start the clock first
@@ -194,7 +195,7 @@ class Harness:
         return None
 
     def level(self, check: str) -> int | None:
-        from drillriser_ros.ros.conversions import status_level
+        from drillriser_ros.messages.conversions import status_level
 
         s = self.status(check)
         return None if s is None else status_level(s)

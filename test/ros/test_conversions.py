@@ -14,11 +14,12 @@ from sensor_msgs.msg import JointState, PointCloud2, PointField
 from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import Marker, MarkerArray
 
+from drillriser_ros.assessments.limits import Limits
+from drillriser_ros.engine.analysis import solve_static
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model.analysis import solve_static
-from drillriser_ros.model.limits import Limits, SafetyMonitor
-from drillriser_ros.ros import conversions as conv
-from drillriser_ros.ros.diagnostics import Status, check_status
+from drillriser_ros.messages import conversions as conv
+from drillriser_ros.monitors.diagnostics import Status, check_status
+from drillriser_ros.monitors.safety import SafetyMonitor
 
 #: PointCloud2 fields are FLOAT32: relative resolution 6e-8, so 1e-6 relative plus a small
 #: absolute floor for values near zero.

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from drillriser_ros.ros.diagnostics import Updater
+from drillriser_ros.monitors.diagnostics import Updater
 
 
 def test_publishes_on_period_and_on_level_change():

@@ -7,12 +7,13 @@ from pathlib import Path
 
 import pytest
 
+from drillriser_ros.assessments.limits import Limits
+from drillriser_ros.engine.integrator import StepFailed
+from drillriser_ros.engine.twin import Twin
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model.integrator import StepFailed
-from drillriser_ros.model.limits import Limits, SafetyMonitor
-from drillriser_ros.model.twin import Twin
-from drillriser_ros.ros.engine import EngineRunner, RunnerSettings
-from drillriser_ros.ros.inputs import InputBounds, InputSet
+from drillriser_ros.monitors.inputs import InputBounds, InputSet
+from drillriser_ros.monitors.runner import EngineRunner, RunnerSettings
+from drillriser_ros.monitors.safety import SafetyMonitor
 
 COARSE_CASE = Path(__file__).resolve().parent / "cases" / "coarse_500m.yaml"
 DT = 0.2

@@ -7,7 +7,7 @@ import math
 import pytest
 from rclpy.parameter import Parameter
 
-from drillriser_ros.model.limits import STALE
+from drillriser_ros.assessments.limits import STALE
 from drillriser_ros.ros.feed import FeedNode, FeedScenario
 
 pytestmark = pytest.mark.ros

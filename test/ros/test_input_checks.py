@@ -9,8 +9,8 @@ from types import SimpleNamespace as Ns
 import numpy as np
 import pytest
 
-from drillriser_ros.ros import conversions as conv
-from drillriser_ros.ros.inputs import (
+from drillriser_ros.messages import conversions as conv
+from drillriser_ros.monitors.inputs import (
     FrameOffset,
     InputBounds,
     InputSet,
@@ -153,7 +153,7 @@ def test_good_profile_layouts_pass():
 
 
 def test_live_time_step_obeys_the_offline_minimum():
-    from drillriser_ros.ros import params as prm
+    from drillriser_ros.monitors import params as prm
 
     p = prm.defaults()
     p["time_step"] = 1e-9

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from drillriser_ros.ros.inputs import InputBounds, InputSet
+from drillriser_ros.monitors.inputs import InputBounds, InputSet
 
 
 @pytest.fixture

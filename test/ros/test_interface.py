@@ -13,8 +13,8 @@ from drillriser_ros import interface
 from drillriser_ros.io.mcap.log import twin_topics
 from drillriser_ros.io.mcap.qos import qos_yaml
 from drillriser_ros.io.mcap.schemas import type_name_of
+from drillriser_ros.monitors.inputs import TOPICS
 from drillriser_ros.ros import node
-from drillriser_ros.ros.inputs import TOPICS
 from drillriser_ros.ros.qos import SENSOR_QOS, STATE_QOS, rclpy_qos
 
 
@@ -23,7 +23,6 @@ def test_plain_qos_becomes_the_profiles_the_node_used_before():
     assert SENSOR_QOS == qos_profile_sensor_data
     assert STATE_QOS == QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
                                    reliability=ReliabilityPolicy.RELIABLE)
-    assert node.STATE_QOS == STATE_QOS
 
 
 def test_node_types_and_topics_agree_with_the_table():

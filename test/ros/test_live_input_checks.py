@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from drillriser_ros.model.limits import OK, WARN
+from drillriser_ros.assessments.limits import OK, WARN
 
 pytestmark = pytest.mark.ros
 

@@ -12,13 +12,13 @@ from pathlib import Path
 import pytest
 from rclpy.parameter import Parameter
 
+from drillriser_ros.assessments.limits import ERROR, OK, STALE, WARN
+from drillriser_ros.case.checks import with_overrides
+from drillriser_ros.engine.analysis import solve_static
+from drillriser_ros.engine.integrator import StepFailed
+from drillriser_ros.engine.twin import Twin
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model.analysis import solve_static
-from drillriser_ros.model.config import with_overrides
-from drillriser_ros.model.integrator import StepFailed
-from drillriser_ros.model.limits import ERROR, OK, STALE, WARN
-from drillriser_ros.model.twin import Twin
-from drillriser_ros.ros.conversions import JOINT_NAMES, cloud_to_arrays
+from drillriser_ros.messages.conversions import JOINT_NAMES, cloud_to_arrays
 
 pytestmark = pytest.mark.ros
 

@@ -27,8 +27,8 @@ def test_node_counts_fatigue_persists_it_and_continues_after_a_restart(harness_f
                                                                         tmp_path):
     from sensor_msgs.msg import PointCloud2
 
-    from drillriser_ros.ros.conversions import cloud_to_arrays
-    from drillriser_ros.ros.node import STATE_QOS
+    from drillriser_ros.messages.conversions import cloud_to_arrays
+    from drillriser_ros.ros.qos import STATE_QOS
 
     state = tmp_path / "fatigue.json"
     h = harness_factory(overrides=_node_params(state))

@@ -19,12 +19,12 @@ import numpy as np
 import pytest
 from rclpy.parameter import Parameter
 
+from drillriser_ros.assessments.limits import ERROR, OK, STALE, WARN
+from drillriser_ros.case.checks import with_overrides
+from drillriser_ros.engine.analysis import solve_static
+from drillriser_ros.engine.integrator import StepFailed
+from drillriser_ros.engine.twin import Twin
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model.analysis import solve_static
-from drillriser_ros.model.config import with_overrides
-from drillriser_ros.model.integrator import StepFailed
-from drillriser_ros.model.limits import ERROR, OK, STALE, WARN
-from drillriser_ros.model.twin import Twin
 
 COARSE_CASE = Path(__file__).resolve().parent / "cases" / "coarse_500m.yaml"
 #: Wall-clock bound of the waits here (a safety net, never asserted on).

@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from drillriser_ros.model.limits import Limits
-from drillriser_ros.ros import params as prm
+from drillriser_ros.assessments.limits import Limits
+from drillriser_ros.monitors import params as prm
 
 ROOT = Path(__file__).resolve().parents[2]
 

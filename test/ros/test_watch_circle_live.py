@@ -17,12 +17,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from drillriser_ros.assessments import operability as op
+from drillriser_ros.assessments.limits import ERROR, OK, WARN, Limits
+from drillriser_ros.engine.environment import SeaInputs
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model import operability as op
-from drillriser_ros.model.environment import SeaInputs
-from drillriser_ros.model.limits import ERROR, OK, WARN, Limits
-from drillriser_ros.ros import watch_circle as wc
-from drillriser_ros.ros.diagnostics import Updater
+from drillriser_ros.monitors import watch_circle as wc
+from drillriser_ros.monitors.diagnostics import Updater
 
 CASE_FILE = Path(__file__).resolve().parents[2] / "config" / "cases" / \
     "deepwater_2000m_operational.yaml"
@@ -163,7 +163,7 @@ def test_markers_are_the_circles_on_the_sea_surface(case):
     from std_msgs.msg import Header
     from visualization_msgs.msg import Marker
 
-    from drillriser_ros.ros.watch_circle_msgs import polar_radius, watch_circle_markers
+    from drillriser_ros.messages.watch_circle import polar_radius, watch_circle_markers
 
     m, _ = _manager(case)
     sea = _sea(case)
@@ -218,7 +218,8 @@ def test_node_publishes_watch_circle_and_diagnostics(make_ros_context):
     from rclpy.parameter import Parameter
     from visualization_msgs.msg import MarkerArray
 
-    from drillriser_ros.ros.node import STATE_QOS, TwinNode
+    from drillriser_ros.ros.node import TwinNode
+    from drillriser_ros.ros.qos import STATE_QOS
 
     ctx = make_ros_context(DOMAIN_ID)
     node = TwinNode(context=ctx, parameter_overrides=[

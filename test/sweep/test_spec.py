@@ -6,7 +6,7 @@ import re
 
 import pytest
 
-from drillriser_ros.model.config import ConfigError
+from drillriser_ros.case.schema import ConfigError
 from drillriser_ros.sweep.spec import (
     CASE_FILE_KEY,
     count_cases,

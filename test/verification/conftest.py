@@ -15,9 +15,9 @@ from collections.abc import Callable
 
 import pytest
 
-from drillriser_ros.model import Case, with_overrides
-from drillriser_ros.model.assembly import Structure, assemble
-from drillriser_ros.model.sections import pipe_areas
+from drillriser_ros.case import Case, with_overrides
+from drillriser_ros.engine.assembly import Structure, assemble
+from drillriser_ros.engine.sections import pipe_areas
 
 #: The closed-form check of the engine issue: T = 2 MN, q = 300 N/m, L = 500 m, EI = 2.146e8.
 UNIFORM_TENSION_N = 2.0e6

@@ -22,8 +22,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from drillriser_ros.engine.analysis import simulate
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model.analysis import simulate
 
 pytestmark = pytest.mark.verification
 
@@ -65,7 +65,7 @@ def test_smooth_deep_water_keeps_one_substep() -> None:
     ends (the default) the wave, once ramped up (t ~ 20 s), makes the drillstring bear on the
     upper flex-joint bore and a few steps need two substeps (measured over 30 s: mean 1.10,
     max 2, error estimate at most 1.5 mm). Asserted: max 1 / max 2 and mean <= 1.25."""
-    from drillriser_ros.model import Twin
+    from drillriser_ros.engine import Twin
 
     for overrides, most, mean in ((PAPER_ENDS, 1, 1.0), ({}, 2, 1.25)):
         twin = Twin(load_case(overrides=overrides))

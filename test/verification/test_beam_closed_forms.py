@@ -1,6 +1,6 @@
 """Hermite beam elements against closed forms: cantilevers, element matrices, shape functions.
 
-These tests work at the element level (:mod:`drillriser_ros.model.beam`), assembling a single
+These tests work at the element level (:mod:`drillriser_ros.engine.beam`), assembling a single
 bending plane by hand, so that the element matrices are checked independently of the riser
 assembly.
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drillriser_ros.model import beam
+from drillriser_ros.engine import beam
 
 pytestmark = pytest.mark.verification
 

@@ -21,7 +21,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from drillriser_ros.model.contact import (
+from drillriser_ros.engine.contact import (
     ContactUnits,
     contact_forces,
     critical_damping,

@@ -16,8 +16,8 @@ import math
 import numpy as np
 import pytest
 
+from drillriser_ros.engine import Twin
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model import Twin
 
 pytestmark = pytest.mark.verification
 

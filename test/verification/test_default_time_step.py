@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from drillriser_ros.engine.analysis import simulate
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model.analysis import simulate
 
 #: Relative tolerance of the criterion.
 REL = 0.01

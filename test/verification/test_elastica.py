@@ -31,10 +31,10 @@ import pytest
 from scipy.integrate import solve_bvp
 from scipy.optimize import brentq
 
+from drillriser_ros.assessments.limits import MODEL_VALIDITY_ANGLE, MODEL_VALIDITY_ERROR
+from drillriser_ros.case import with_overrides
+from drillriser_ros.engine.analysis import solve_static
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model import with_overrides
-from drillriser_ros.model.analysis import solve_static
-from drillriser_ros.model.limits import MODEL_VALIDITY_ANGLE, MODEL_VALIDITY_ERROR
 
 pytestmark = pytest.mark.verification
 

@@ -9,9 +9,9 @@ import pytest
 import scipy.linalg as sla
 from scipy import optimize, special
 
-from drillriser_ros.model import Case, with_overrides
-from drillriser_ros.model.assembly import assemble
-from drillriser_ros.model.modal import modal_analysis
+from drillriser_ros.case import Case, with_overrides
+from drillriser_ros.engine.assembly import assemble
+from drillriser_ros.engine.modal import modal_analysis
 
 pytestmark = pytest.mark.verification
 

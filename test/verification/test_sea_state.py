@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from drillriser_ros.model import Case, with_overrides
-from drillriser_ros.model.current import friction_depth, law_profile, table_profile
-from drillriser_ros.model.environment import SeaField
-from drillriser_ros.model.waves import depth_attenuation, ramp, wave_number
+from drillriser_ros.case import Case, with_overrides
+from drillriser_ros.engine.current import friction_depth, law_profile, table_profile
+from drillriser_ros.engine.environment import SeaField
+from drillriser_ros.engine.waves import depth_attenuation, ramp, wave_number
 
 pytestmark = pytest.mark.verification
 

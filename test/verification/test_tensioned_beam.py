@@ -10,11 +10,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drillriser_ros.model import Case, analysis, postpro, with_overrides
-from drillriser_ros.model.assembly import DISP, RISER, X, Y
-from drillriser_ros.model.current import table_profile
-from drillriser_ros.model.forces import force_model
-from drillriser_ros.model.integrator import HHTIntegrator
+from drillriser_ros.case import Case, with_overrides
+from drillriser_ros.engine import analysis, postpro
+from drillriser_ros.engine.assembly import DISP, RISER, X, Y
+from drillriser_ros.engine.current import table_profile
+from drillriser_ros.engine.forces import force_model
+from drillriser_ros.engine.integrator import HHTIntegrator
 
 pytestmark = pytest.mark.verification
 

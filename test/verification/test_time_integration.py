@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from drillriser_ros.model import Case, Twin, with_overrides
-from drillriser_ros.model.assembly import DISP, RISER, SLOPE, X, Y, assemble
-from drillriser_ros.model.forces import force_model
-from drillriser_ros.model.integrator import HHTIntegrator, State
+from drillriser_ros.case import Case, with_overrides
+from drillriser_ros.engine import Twin
+from drillriser_ros.engine.assembly import DISP, RISER, SLOPE, X, Y, assemble
+from drillriser_ros.engine.forces import force_model
+from drillriser_ros.engine.integrator import HHTIntegrator, State
 
 pytestmark = pytest.mark.verification
 

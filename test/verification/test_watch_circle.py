@@ -14,11 +14,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from drillriser_ros.assessments import drift_off as drift
+from drillriser_ros.assessments import operability as op
+from drillriser_ros.assessments.limits import MODES, Limits
+from drillriser_ros.engine.twin import Twin
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.model import drift_off as drift
-from drillriser_ros.model import operability as op
-from drillriser_ros.model.limits import MODES, Limits, SafetyMonitor
-from drillriser_ros.model.twin import Twin
+from drillriser_ros.monitors.safety import SafetyMonitor
 
 pytestmark = pytest.mark.verification
 

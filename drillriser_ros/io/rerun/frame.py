@@ -39,9 +39,9 @@ from .spec import RerunSettings, require_rerun
 if TYPE_CHECKING:  # pragma: no cover - typing only
     import rerun as rr
 
-    from ...model.config import Case
-    from ...model.postpro import Snapshot
-    from ...model.twin import Twin
+    from ...case.schema import Case
+    from ...engine.postpro import Snapshot
+    from ...engine.twin import Twin
 
 
 # ---------------------------------------------------------------- display geometry
@@ -347,7 +347,7 @@ class FrameLogger:
             if cur.shape == (z.size, 2):
                 return cur
         if self._case_current is None or self._case_current[0] != z.size:
-            from ...model.environment import SeaField
+            from ...engine.environment import SeaField
 
             self._case_current = (z.size, np.array(SeaField(self.case, z).current, float))
         return self._case_current[1]

@@ -16,10 +16,10 @@ from .spec import APP_ID, RerunSettings, SinkSpec, require_rerun
 from .transport import RerunSink
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
-    from ...model.analysis import SimulationResult
-    from ...model.config import Case
-    from ...model.postpro import Snapshot
-    from ...model.twin import Twin
+    from ...case.schema import Case
+    from ...engine.analysis import SimulationResult
+    from ...engine.postpro import Snapshot
+    from ...engine.twin import Twin
 
 
 # ---------------------------------------------------------------- integration helpers
@@ -119,7 +119,7 @@ def write_rrd(result_or_snapshots: SimulationResult | Iterable[Snapshot], path: 
     Parameters
     ----------
     result_or_snapshots
-        A :class:`~drillriser_ros.model.analysis.SimulationResult` (its ``kept`` snapshots,
+        A :class:`~drillriser_ros.engine.analysis.SimulationResult` (its ``kept`` snapshots,
         or its ``final`` one when none were kept) or an iterable of snapshots.
     path
         Output file (parents created).

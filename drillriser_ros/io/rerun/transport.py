@@ -28,9 +28,9 @@ from .frame import FrameExtras, FrameLogger, Message, extras_from_twin
 from .spec import APP_ID, RerunSettings, RerunUnavailable, SinkSpec, require_rerun
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
-    from ...model.config import Case
-    from ...model.postpro import Snapshot
-    from ...model.twin import Twin
+    from ...case.schema import Case
+    from ...engine.postpro import Snapshot
+    from ...engine.twin import Twin
 
 logger = logging.getLogger(__name__)
 

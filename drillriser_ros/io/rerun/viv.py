@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
-    from ...model.viv import VivScreening
+    from ...assessments.viv import VivScreening
 
 #: Entity of the power-in regions (children ``mode_<k>``), in the ``well`` frame.
 VIV_POWER_IN = "well/viv_power_in"

@@ -2,7 +2,7 @@
 (plan-view) panel, drawn from a ``riser/watch_circle`` MarkerArray.
 
 Works from the message alone (``ns`` ``watch_circle/yellow``, ``/red``, ``/vessel``,
-``/trail``; see :mod:`drillriser_ros.ros.watch_circle_msgs`), so the live node and a
+``/trail``; see :mod:`drillriser_ros.messages.watch_circle`), so the live node and a
 recording draw the same. The panel is a 2D view with north up (its y is -north, as 2D
 views point y down).
 """

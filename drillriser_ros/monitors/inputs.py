@@ -1,0 +1,490 @@
+"""Live inputs of the twin: validation, latest-sample slots and staleness (no ROS imports).
+
+Each input keeps only its latest good sample (bounded memory whatever the message rate).
+A sample that is NaN, infinite or out of range is rejected and counted and never reaches
+the model; an input older than its timeout is *stale*: the model holds the last good value
+(the measured current profile instead falls back to the case's current law).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..engine.plausibility import BREAKING_STEEPNESS, MIN_WAVE_PERIOD, wave_problem
+from ..interface import INPUT_TOPICS as TOPICS  # input name -> topic, in report order
+
+#: Inputs a rig may not have: never receiving one is OK (the case's law is used).
+OPTIONAL: tuple[str, ...] = ("current_profile",)
+
+#: Default timeouts [s]: the vessel position is fast, the sea state slow.
+DEFAULT_TIMEOUTS: dict[str, float] = {
+    "vessel_offset": 2.0, "wave": 30.0, "current": 30.0, "current_profile": 60.0, "wind": 30.0,
+}
+
+
+class InputRejected(ValueError):
+    """A sample is not acceptable; the message says which value and why."""
+
+
+# ------------------------------------------------------------------ frames (issue 14)
+@dataclass(frozen=True)
+class FrameOffset:
+    """A frame fixed to ``well``: origin at (x, y) [m] in ``well``, axes turned by ``yaw``
+    [rad] counter-clockwise about z (z stays up: every input is horizontal)."""
+
+    x: float = 0.0
+    y: float = 0.0
+    yaw: float = 0.0
+
+    def point(self, px: float, py: float) -> tuple[float, float]:
+        """A point given in this frame, in ``well`` [m]."""
+        vx, vy = self.vector(px, py)
+        return self.x + vx, self.y + vy
+
+    def vector(self, vx: float, vy: float) -> tuple[float, float]:
+        """A horizontal vector given in this frame, in ``well`` (rotation only)."""
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return c * vx - s * vy, s * vx + c * vy
+
+    def direction(self, deg: float) -> float:
+        """A direction of travel [deg counter-clockwise from +x] in ``well``."""
+        return deg + math.degrees(self.yaw)
+
+
+#: Longest accepted frame name [characters] (ROS frame ids are short names).
+MAX_FRAME_ID_LENGTH = 256
+
+
+def parse_frames(items: Sequence[str]) -> dict[str, FrameOffset]:
+    """The ``inputs.frames`` parameter: entries ``"NAME X_M Y_M YAW_DEG"`` (empty ones skipped).
+
+    Raises
+    ------
+    ValueError
+        An entry that is not a name and three finite numbers, or a repeated name.
+    """
+    out: dict[str, FrameOffset] = {}
+    for item in items:
+        parts = str(item).split()
+        if not parts:
+            continue
+        if len(parts) != 4:
+            raise ValueError(f"inputs.frames entry {_clip(item)}: expected 'NAME X_M Y_M "
+                             f"YAW_DEG'")
+        name = parts[0]
+        try:
+            x, y, yaw = (float(v) for v in parts[1:])
+        except ValueError:
+            raise ValueError(f"inputs.frames entry {_clip(item)}: X_M Y_M YAW_DEG must be "
+                             f"numbers") from None
+        if not all(math.isfinite(v) for v in (x, y, yaw)) or max(abs(x), abs(y)) > 1e5:
+            raise ValueError(f"inputs.frames entry {_clip(item)}: offsets must be finite and "
+                             f"within 100 km, yaw finite")
+        if name in out:
+            raise ValueError(f"inputs.frames: frame {_clip(name)} listed twice")
+        out[name] = FrameOffset(x, y, math.radians(yaw))
+    return out
+
+
+def _clip(text: Any, limit: int = 40) -> str:
+    t = repr(str(text))
+    return t if len(t) <= limit else t[:limit - 4] + "...'"
+
+
+@dataclass(frozen=True)
+class InputBounds:
+    """Plausibility bounds of the live inputs (SI units)."""
+
+    #: Water depth of the case [m].
+    water_depth: float
+    #: Largest horizontal offset as a fraction of water depth [-] (default 20 %).
+    max_offset_fraction: float = 0.2
+    #: Largest wave height H [m].
+    max_wave_height: float = 30.0
+    #: Wave period range [s] (both bounds inclusive; see model/plausibility.py).
+    min_wave_period: float = MIN_WAVE_PERIOD
+    max_wave_period: float = 40.0
+    #: Largest wave steepness H/L with the finite-depth wavelength [-] (breaking limit).
+    max_wave_steepness: float = BREAKING_STEEPNESS
+    #: Gravitational acceleration of the case [m/s^2] (the wavelength depends on it).
+    gravity: float = 9.81
+    #: Largest surface current speed [m/s].
+    max_current_speed: float = 5.0
+    #: Largest wind speed at 10 m [m/s].
+    max_wind_speed: float = 80.0
+    #: The frame inputs are expressed in (the node's ``frame_id``).
+    well_frame: str = "well"
+    #: Other accepted frames with their fixed offset/rotation to ``well_frame``.
+    frames: Mapping[str, FrameOffset] = field(default_factory=dict)
+    #: Largest time a stamp may lie ahead of the node clock [s] (clock skew, in flight).
+    max_stamp_future: float = 1.0
+
+    @property
+    def max_offset(self) -> float:
+        """Largest accepted horizontal offset [m]."""
+        return self.max_offset_fraction * self.water_depth
+
+
+def _finite(name: str, *values: float) -> None:
+    for v in values:
+        if not math.isfinite(v):
+            raise InputRejected(f"{name}: non-finite value {v!r}")
+
+
+def validate_offset(xy: tuple[float, float], b: InputBounds) -> tuple[float, float]:
+    """Vessel offset (east, north) [m]: finite and within ``b.max_offset`` of the well."""
+    x, y = float(xy[0]), float(xy[1])
+    _finite("vessel_offset", x, y)
+    r = math.hypot(x, y)
+    if r > b.max_offset:
+        raise InputRejected(f"vessel_offset: {r:.3g} m exceeds {b.max_offset_fraction:g} x water "
+                            f"depth = {b.max_offset:.1f} m")
+    return x, y
+
+
+def validate_wave(hpd: tuple[float, float, float], b: InputBounds) -> tuple[float, float, float]:
+    """Wave (height [m], period [s], direction [deg]): H in [0, max], T in [min, max], and a
+    wave that has not broken: H/L <= ``b.max_wave_steepness`` with the finite-depth
+    wavelength L (the rule of :func:`~drillriser_ros.engine.plausibility.wave_problem`)."""
+    h, p, d = (float(v) for v in hpd)
+    _finite("wave", h, p, d)
+    if not 0.0 <= h <= b.max_wave_height:
+        raise InputRejected(f"wave: height {h:.3g} m outside [0, {b.max_wave_height:g}] m")
+    if not b.min_wave_period <= p <= b.max_wave_period:
+        raise InputRejected(f"wave: period {p:.3g} s outside [{b.min_wave_period:g}, "
+                            f"{b.max_wave_period:g}] s")
+    problem = wave_problem(h, p, b.water_depth, b.gravity, b.min_wave_period,
+                           b.max_wave_steepness)
+    if problem is not None:
+        raise InputRejected(f"wave: {problem}")
+    return h, p, math.remainder(d, 360.0)
+
+
+def validate_velocity(name: str, v: tuple[float, float], limit: float) -> tuple[float, float]:
+    """A horizontal velocity (east, north) [m/s] with speed at most ``limit``."""
+    x, y = float(v[0]), float(v[1])
+    _finite(name, x, y)
+    s = math.hypot(x, y)
+    if s > limit:
+        raise InputRejected(f"{name}: speed {s:.3g} m/s exceeds {limit:g} m/s")
+    return x, y
+
+
+def validate_profile(rows: np.ndarray, b: InputBounds) -> np.ndarray:
+    """Current profile rows (depth below surface [m], east, north [m/s]) [k, 3].
+
+    Depths must be finite, within [0, water depth] and strictly increasing; speeds within
+    ``b.max_current_speed``. An empty table is accepted (it returns the model to the law).
+    """
+    a = np.asarray(rows, float)
+    if a.size == 0:
+        return a.reshape(0, 3)
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise InputRejected(f"current_profile: expected rows of 3 values, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise InputRejected("current_profile: non-finite value")
+    depth = a[:, 0]
+    if depth.min() < 0 or depth.max() > b.water_depth:
+        raise InputRejected(f"current_profile: depths must lie in [0, {b.water_depth:g}] m")
+    if depth.size > 1 and np.any(np.diff(depth) <= 0):
+        raise InputRejected("current_profile: depths must be strictly increasing")
+    speed = np.hypot(a[:, 1], a[:, 2]).max()
+    if speed > b.max_current_speed:
+        raise InputRejected(f"current_profile: speed {speed:.3g} m/s exceeds "
+                            f"{b.max_current_speed:g} m/s")
+    return a
+
+
+# ------------------------------------------------------------------ frames and stamps (issue 14)
+#: Inputs whose message has a header (Float64MultiArray, the profile, has none).
+STAMPED = ("vessel_offset", "wave", "current", "wind")
+
+
+def check_frame(name: str, frame_id: str, b: InputBounds) -> FrameOffset | None:
+    """The transform of ``frame_id`` to ``well`` (None: it is ``well`` itself).
+
+    Raises
+    ------
+    InputRejected
+        An empty, over-long or unlisted frame.
+    """
+    if frame_id == b.well_frame:
+        return None
+    if not frame_id:
+        raise InputRejected(f"{name}: empty frame_id (expected {b.well_frame!r} or a frame in "
+                            f"inputs.frames)")
+    if len(frame_id) > MAX_FRAME_ID_LENGTH:
+        raise InputRejected(f"{name}: frame_id of {len(frame_id)} characters")
+    frame = b.frames.get(frame_id)
+    if frame is None:
+        listed = ", ".join([b.well_frame, *b.frames])
+        raise InputRejected(f"{name}: frame_id {_clip(frame_id)} is not accepted (accepted: "
+                            f"{_clip(listed, 80)}; add it to inputs.frames with its offset)")
+    return frame
+
+
+def check_stamp(name: str, stamp: float, now: float, timeout: float, b: InputBounds) -> float:
+    """The sample time [s] of a stamp: at most ``b.max_stamp_future`` ahead of the node clock
+    and not older than the input's ``timeout`` (it would be stale on arrival).
+
+    Returns ``min(stamp, now)``: the time from which the sample's age counts.
+    """
+    if not math.isfinite(stamp):
+        raise InputRejected(f"{name}: stamp is not a finite time")
+    ahead = stamp - now
+    if ahead > b.max_stamp_future:
+        raise InputRejected(f"{name}: stamp {ahead:.3g} s ahead of the node clock (limit "
+                            f"inputs.max_stamp_future = {b.max_stamp_future:g} s)")
+    if -ahead > timeout:
+        raise InputRejected(f"{name}: stamp {-ahead:.3g} s old, older than its timeout "
+                            f"{timeout:g} s (stale on arrival)")
+    return min(stamp, now)
+
+
+def to_well(name: str, value: Any, frame: FrameOffset | None) -> Any:
+    """A validated value of input ``name`` given in ``frame``, expressed in ``well``."""
+    if frame is None:
+        return value
+    if name == "vessel_offset":
+        return frame.point(*value)
+    if name == "wave":
+        h, p, d = value
+        return h, p, frame.direction(d)
+    return frame.vector(*value)
+
+
+def stamp_seconds(header: Any) -> float:
+    """A ``std_msgs/Header`` stamp as seconds (int32 sec may be negative: before 1970)."""
+    return int(header.stamp.sec) + int(header.stamp.nanosec) * 1e-9
+
+
+def profile_layout_problem(msg: Any) -> str | None:
+    """What exactly is wrong with the layout of a ``sea_state/current_profile``
+    Float64MultiArray (None: nothing). Expected: no dims (consecutive triples) or two dims,
+    ``dim[0].size`` rows and ``dim[1].size == 3`` with stride 3 (or 0)."""
+    dims = list(msg.layout.dim)
+    n = len(msg.data)
+    offset = int(msg.layout.data_offset)
+    if offset > n:
+        return f"layout.data_offset = {offset} beyond the {n} data values"
+    left = n - offset
+    if not dims:
+        if left % 3:
+            return (f"no layout and {left} values after data_offset {offset}: not a whole "
+                    f"number of (depth, east, north) triples")
+        return None
+    if len(dims) != 2:
+        return f"layout has {len(dims)} dims, expected 2 ([rows, 3]) or none"
+    if int(dims[1].size) != 3:
+        return f"layout dim[1].size = {int(dims[1].size)}, expected 3 (depth, east, north)"
+    if int(dims[1].stride) not in (0, 3):
+        return f"layout dim[1].stride = {int(dims[1].stride)}, expected 3"
+    rows = int(dims[0].size)
+    if rows * 3 > left:
+        return (f"layout says {rows} rows ({rows * 3} values) but only {left} values follow "
+                f"data_offset {offset}")
+    return None
+
+
+def decode_reason(name: str, exc: BaseException) -> str:
+    """The rejection reason of a message the decoder could not read (what exactly is wrong)."""
+    text = str(exc).strip() or type(exc).__name__
+    text = text if len(text) <= 160 else text[:157] + "..."
+    return text if text.startswith(name) else f"{name}: malformed message ({text})"
+
+
+@dataclass
+class Slot:
+    """The latest good sample of one input and its counters."""
+
+    name: str
+    timeout: float
+    value: Any = None
+    #: Node-clock time [s] of the latest good sample (None: never received).
+    received: float | None = None
+    #: Whether ``value`` is newer than what the model last took.
+    pending: bool = False
+    accepted: int = 0
+    rejected: int = 0
+    last_reject_reason: str = ""
+    #: Node-clock time [s] of the latest rejection.
+    last_reject: float | None = None
+
+    def age(self, now: float) -> float:
+        """Seconds since the latest good sample (inf when never received)."""
+        return math.inf if self.received is None else max(0.0, now - self.received)
+
+    def stale(self, now: float) -> bool:
+        """Received at least once, but not within the timeout."""
+        return self.received is not None and self.age(now) > self.timeout
+
+
+@dataclass
+class InputSet:
+    """All live inputs: validated latest-sample slots (see :data:`TOPICS`)."""
+
+    bounds: InputBounds
+    timeouts: Mapping[str, float] = field(default_factory=lambda: dict(DEFAULT_TIMEOUTS))
+    #: Rejections within this many seconds keep the ``inputs`` diagnostic at WARN.
+    reject_hold: float = 10.0
+    #: Node-clock time [s] the node started (set by the node): an input never received is
+    #: WARN until its timeout from this time, then STALE.
+    started: float | None = None
+
+    def __post_init__(self) -> None:
+        self.slots = {n: Slot(n, float(self.timeouts.get(n, DEFAULT_TIMEOUTS[n])))
+                      for n in TOPICS}
+
+    def set_timeout(self, name: str, timeout: float) -> None:
+        """Change the timeout [s] of one input."""
+        self.slots[name].timeout = float(timeout)
+
+    # -------------------------------------------------------------- messages (issue 14)
+    def offer_message(self, name: str, msg: Any, decode: Callable[[Any], Any],
+                      now: float) -> bool:
+        """Check the frame and stamp of a received ROS message, decode it, express it in
+        ``well`` and :meth:`offer` it; the sample's age counts from its stamp.
+
+        The profile (no header) is only decoded. A rejected message is counted with the
+        exact reason (frame, stamp, layout or value).
+        """
+        frame = None
+        sample_time = now
+        try:
+            if name in STAMPED:
+                header = msg.header
+                frame = check_frame(name, str(header.frame_id), self.bounds)
+                sample_time = check_stamp(name, stamp_seconds(header), now,
+                                          self.slots[name].timeout, self.bounds)
+            elif name == "current_profile":
+                problem = profile_layout_problem(msg)
+                if problem:
+                    raise InputRejected(f"current_profile: {problem}")
+            raw = decode(msg)
+        except InputRejected as exc:
+            return self._reject(name, str(exc), now)
+        except (ValueError, TypeError, AttributeError, IndexError, OverflowError) as exc:
+            return self._reject(name, decode_reason(name, exc), now)
+        return self.offer(name, raw, now, frame=frame, sample_time=sample_time)
+
+    def _reject(self, name: str, reason: str, now: float) -> bool:
+        slot = self.slots[name]
+        slot.rejected += 1
+        slot.last_reject_reason = reason
+        slot.last_reject = now
+        return False
+
+    def offer(self, name: str, raw: Any, now: float, frame: FrameOffset | None = None,
+              sample_time: float | None = None) -> bool:
+        """Validate ``raw`` for input ``name`` received at node time ``now`` [s].
+
+        ``frame``: the frame ``raw`` is given in (None: ``well``); ``sample_time``: node time
+        the sample stands for (its stamp; default ``now``). Returns True when accepted (it
+        replaces the slot's value), False when rejected (the reason is kept in the slot and
+        counted).
+        """
+        slot = self.slots[name]
+        b = self.bounds
+        try:
+            if raw is None:
+                raise InputRejected(f"{name}: malformed message")
+            if name == "vessel_offset":  # the bound holds in well, after the transform
+                xy = (float(raw[0]), float(raw[1]))
+                _finite(name, *xy)
+                value: Any = validate_offset(to_well(name, xy, frame), b)
+            elif name == "wave":
+                value = validate_wave(raw, b)
+            elif name == "current":
+                value = validate_velocity(name, raw, b.max_current_speed)
+            elif name == "wind":
+                value = validate_velocity(name, raw, b.max_wind_speed)
+            elif name == "current_profile":
+                value = validate_profile(raw, b)
+            else:  # pragma: no cover - names are fixed
+                raise KeyError(name)
+            if name != "vessel_offset":
+                value = to_well(name, value, frame)
+        except (InputRejected, TypeError, ValueError, IndexError, OverflowError) as exc:
+            slot.rejected += 1
+            slot.last_reject_reason = str(exc)
+            slot.last_reject = now
+            return False
+        slot.value = value
+        slot.received = now if sample_time is None else sample_time
+        slot.pending = True
+        slot.accepted += 1
+        return True
+
+    def take(self, now: float) -> dict[str, Any]:
+        """Inputs for the model: fresh new values only (a stale profile gives an empty table).
+
+        A stale input other than the profile yields nothing, so the model holds its value.
+        """
+        out: dict[str, Any] = {}
+        for name, slot in self.slots.items():
+            if name == "current_profile" and slot.stale(now) and slot.value is not None \
+                    and len(slot.value):
+                slot.value = np.zeros((0, 3))
+                out[name] = slot.value
+                slot.pending = False
+                continue
+            if slot.pending:
+                out[name] = slot.value
+                slot.pending = False
+        return out
+
+    def level(self, now: float) -> int:
+        """The level of :meth:`status` alone (0 OK / 1 WARN / 3 STALE), without its text."""
+        recent = never = False
+        for n, s in self.slots.items():
+            if s.stale(now):
+                return 3
+            if s.received is None and n not in OPTIONAL:
+                if self.started is not None and now - self.started > s.timeout:
+                    return 3
+                never = True
+            if s.last_reject is not None and now - s.last_reject <= self.reject_hold:
+                recent = True
+        return 1 if recent or never else 0
+
+    def status(self, now: float) -> tuple[int, str, list[tuple[str, str]]]:
+        """(level 0 OK / 1 WARN / 3 STALE, message, key-values) of the ``inputs`` check."""
+        stale = [n for n, s in self.slots.items() if s.stale(now)]
+        recent = [n for n, s in self.slots.items()
+                  if s.last_reject is not None and now - s.last_reject <= self.reject_hold]
+        kv: list[tuple[str, str]] = []
+        for n, s in self.slots.items():
+            age = s.age(now)
+            kv += [(f"{n}.age_s", "never" if math.isinf(age) else f"{age:.2f}"),
+                   (f"{n}.timeout_s", f"{s.timeout:g}"),
+                   (f"{n}.accepted", str(s.accepted)),
+                   (f"{n}.rejected", str(s.rejected))]
+            if s.last_reject_reason:
+                kv.append((f"{n}.last_reject", s.last_reject_reason))
+        kv.append(("rejected_total", str(sum(s.rejected for s in self.slots.values()))))
+        parts = []
+        if stale:
+            parts.append("stale (holding last value): " + ", ".join(stale))
+        if recent:
+            parts.append("rejected recently: " + ", ".join(
+                f"{n} ({self.slots[n].last_reject_reason})" for n in recent))
+        never = [n for n, s in self.slots.items() if s.received is None and n not in OPTIONAL]
+        never_stale = [n for n in never if self.started is not None
+                       and now - self.started > self.slots[n].timeout]
+        for n in never:
+            if n in never_stale:
+                parts.append(f"no {TOPICS[n]} received in {self.slots[n].timeout:g} s, "
+                             f"using the case value")
+            else:
+                parts.append(f"no {TOPICS[n]} received yet, using the case value")
+        if not parts:
+            parts.append("all inputs fresh")
+        unused = [n for n in OPTIONAL if self.slots[n].received is None]
+        if unused:
+            parts.append("case law for: " + ", ".join(unused))
+        return self.level(now), "; ".join(parts), kv

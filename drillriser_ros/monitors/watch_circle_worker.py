@@ -1,0 +1,137 @@
+"""The watch-circle worker: the jobs a background process runs (no ROS imports).
+
+:class:`CircleJob` carries the case, the present sea inputs and operating values;
+:class:`Worker` computes the circle and the tension advisory for it, keeping one twin per
+case between jobs; :func:`compute_job` is the worker process's entry point (module level,
+so the *spawn* context can pickle it). The node side is :mod:`.watch_circle`.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from ..assessments import operability as op
+from ..assessments import tension_advice as ta
+from ..assessments.limits import Limits
+from ..case.schema import Case
+from ..engine.environment import SeaInputs
+
+#: Niceness added to the worker process (the engine keeps priority on a busy machine).
+WORKER_NICE = 10
+
+
+@dataclass(frozen=True)
+class CircleJob:
+    """Everything the worker needs (picklable)."""
+
+    job_id: int
+    case: Case
+    inputs: SeaInputs
+    #: Operating values: riser and drillstring top tension ratios [-], weight on bit [N].
+    riser_top_tension_ratio: float
+    drillstring_top_tension_ratio: float
+    weight_on_bit: float
+    #: Vessel offset (east, north) [m] of the tension advisory.
+    offset: tuple[float, float]
+    limits: Limits
+    settings: op.Operability
+    #: Compute the circle (False: the tension advisory only).
+    circle: bool = True
+
+
+@dataclass(frozen=True)
+class CircleResult:
+    """What the worker returns."""
+
+    job_id: int
+    circle: op.WatchCircle | None
+    advice: ta.TensionAdvice | None
+    #: Empty, or one line describing why the job failed.
+    error: str = ""
+    seconds: float = 0.0
+
+
+# ---------------------------------------------------------------- the worker side
+def _init_worker(nice: int) -> None:
+    """Lower the worker's priority so the engine keeps its core on a busy machine."""
+    if nice and hasattr(os, "nice"):
+        try:
+            os.nice(nice)
+        except OSError:
+            pass
+
+
+class Worker:
+    """Runs jobs, keeping one twin per case, the last zero-offset equilibrium (the next
+    job's first guess) and the dynamic allowance of the last sea state.
+
+    A job's result depends on the jobs before it only through these guesses (to the
+    static solver's tolerance), so a sequence of jobs on a fresh worker always gives the
+    same results: replay uses its own worker for that reason.
+    """
+
+    def __init__(self) -> None:
+        self._twins: dict[Any, Any] = {}
+        self._allowance: dict[Any, dict[str, float]] = {}
+        self._seeds: dict[Any, Any] = {}
+
+    def __call__(self, job: CircleJob) -> CircleResult:
+        """Run one job; failures come back as ``error``, never raised."""
+        from ..engine.twin import Twin
+
+        t0 = time.perf_counter()
+        try:
+            ccase = op.circle_case(job.case, job.settings)
+            twin = self._twins.get(ccase)
+            if twin is None:
+                self._twins.clear()
+                twin = self._twins[ccase] = Twin(ccase, start_static=False)
+            twin.set_operating(
+                riser_top_tension_ratio=job.riser_top_tension_ratio,
+                drillstring_top_tension_ratio=job.drillstring_top_tension_ratio,
+                weight_on_bit=job.weight_on_bit)
+            s = job.inputs
+            twin.set_inputs(current_velocity=s.current_velocity, wind_velocity=s.wind_velocity,
+                            current_profile=np.asarray(s.current_profile, float).reshape(-1, 3),
+                            wave=(s.wave_height, s.wave_period, s.wave_direction))
+            circle = None
+            if job.circle:
+                probe = op.StaticProbe(twin)
+                probe.seed(self._seeds.get(ccase))  # the last job's zero-offset equilibrium
+                circle = op.watch_circle(twin, job.limits, job.settings,
+                                         allowance=self._dynamic(job, ccase), probe=probe)
+                self._seeds = {ccase: probe.first_solution}
+            advice = ta.tension_advice(twin, job.limits, job.settings, job.offset,
+                                       job.riser_top_tension_ratio,
+                                       seed=self._seeds.get(ccase))
+            return CircleResult(job.job_id, circle, advice, "", time.perf_counter() - t0)
+        except Exception as exc:  # noqa: BLE001 - reported in the diagnostics, never raised
+            text = str(exc).splitlines()[0] if str(exc) else ""
+            return CircleResult(job.job_id, None, None, f"{type(exc).__name__}: {text}",
+                                time.perf_counter() - t0)
+
+    def _dynamic(self, job: CircleJob, ccase: Case) -> dict[str, float] | None:
+        if not job.settings.dynamic_allowance:
+            return None
+        s = job.inputs
+        key = (ccase, s, job.riser_top_tension_ratio, job.settings.dynamic_periods)
+        if key not in self._allowance:
+            self._allowance.clear()
+            live = replace(ccase, environment=replace(ccase.environment, wave=replace(
+                ccase.environment.wave, height=s.wave_height, period=s.wave_period,
+                direction=s.wave_direction)))
+            self._allowance[key] = op.dynamic_allowance(live, job.settings.dynamic_periods)
+        return self._allowance[key]
+
+
+_WORKER = Worker()
+
+
+def compute_job(job: CircleJob) -> CircleResult:
+    """Run one job on this process's :class:`Worker` (the worker process's entry point)."""
+    return _WORKER(job)
