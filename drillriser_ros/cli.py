@@ -22,9 +22,9 @@ __all__ = ["UserError", "build_parser", "main"]
 def _command_modules() -> list:
     mods = []
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda i: i.name):
-        if info.name.startswith("_"):
-            continue
-        mods.append(importlib.import_module(f"{commands.__name__}.{info.name}"))
+        mod = importlib.import_module(f"{commands.__name__}.{info.name}")
+        if hasattr(mod, "NAME"):  # a command module names its sub-command; common has none
+            mods.append(mod)
     return sorted(mods, key=lambda m: getattr(m, "ORDER", 100))
 
 

@@ -1,4 +1,4 @@
-"""The numba cache directory follows the engine's sources (``drillriser_ros._kernel_cache``).
+"""The numba cache directory follows the engine's sources (``drillriser_ros.kernel_cache``).
 
 numba does not notice when a kernel calls into another file that changed (numba#1833), so
 the package keys the cache directory by a hash of ``drillriser_ros/engine/*.py``: a change of
@@ -12,7 +12,7 @@ import os
 from pathlib import Path
 
 import drillriser_ros
-from drillriser_ros import _kernel_cache as kc
+from drillriser_ros import kernel_cache as kc
 
 
 def test_key_follows_every_source_byte(tmp_path: Path) -> None:

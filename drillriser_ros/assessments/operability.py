@@ -24,7 +24,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from ..case.schema import Case, ConfigError, _f, from_dict
+from ..case.schema import Case, ConfigError, field_spec, from_dict
 from ..engine.assembly import DISP, DRILLSTRING, RISER, Structure, X, Y
 from ..engine.integrator import StepFailed
 from ..engine.postpro import Snapshot, snapshot
@@ -46,44 +46,44 @@ class Operability:
 
     #: Duration of the emergency disconnect sequence [s] (EDS; rig-specific, 30-60 s is
     #: a common range: unconfirmed default).
-    disconnect_time: float = _f(45.0, "s", 0.0, 3600.0, "emergency disconnect duration")
+    disconnect_time: float = field_spec(45.0, "s", 0.0, 3600.0, "emergency disconnect duration")
     #: Drift-off speed used offline for the red circle [m/s] (project default: set it from
     #: the vessel's drift-off analysis).
-    drift_speed: float = _f(1.0, "m/s", 0.0, 20.0, "offline drift-off speed")
+    drift_speed: float = field_spec(1.0, "m/s", 0.0, 20.0, "offline drift-off speed")
     #: Lowest drift speed the live red circle uses, whatever the measured rate [m/s].
-    drift_speed_floor: float = _f(0.25, "m/s", 0.0, 20.0, "floor of the live drift speed")
+    drift_speed_floor: float = field_spec(0.25, "m/s", 0.0, 20.0, "floor of the live drift speed")
     #: Time constant of the filter on the live offset rate [s].
-    drift_filter_time: float = _f(10.0, "s", 0.0, 3600.0, "live offset-rate filter time",
+    drift_filter_time: float = field_spec(10.0, "s", 0.0, 3600.0, "live offset-rate filter time",
                                   lo_open=True)
     #: Number of headings of a circle [-] (evenly spaced from 0 deg).
-    headings: int = _f(36, "-", 4, 3600, "headings per circle")
+    headings: int = field_spec(36, "-", 4, 3600, "headings per circle")
     #: Width of the final bracket of every limit offset [m].
-    tolerance: float = _f(0.25, "m", 0.001, 100.0, "limit-offset bracket width",
+    tolerance: float = field_spec(0.25, "m", 0.001, 100.0, "limit-offset bracket width",
                           lo_open=True)
     #: Largest offset searched, as a fraction of the water depth [-].
-    max_offset_fraction: float = _f(0.2, "-", 0.001, 1.0, "search range / water depth")
+    max_offset_fraction: float = field_spec(0.2, "-", 0.001, 1.0, "search range / water depth")
     #: Target element length of the circle's own mesh [m]; 0: the case's mesh.
-    element_length: float = _f(0.0, "m", 0.0, 1e4, "mesh of the circle (0: the case's)")
+    element_length: float = field_spec(0.0, "m", 0.0, 1e4, "mesh of the circle (0: the case's)")
     #: Least time between two live circles [s].
-    update_period: float = _f(60.0, "s", 0.0, 86400.0, "least time between live circles")
+    update_period: float = field_spec(60.0, "s", 0.0, 86400.0, "least time between live circles")
     #: Live recompute thresholds: surface current speed [m/s], direction [deg], wave
     #: height [m] changes since the last circle.
-    current_speed_threshold: float = _f(0.1, "m/s", 0.0, 10.0, "current speed change")
-    current_direction_threshold: float = _f(10.0, "deg", 0.0, 180.0,
+    current_speed_threshold: float = field_spec(0.1, "m/s", 0.0, 10.0, "current speed change")
+    current_direction_threshold: float = field_spec(10.0, "deg", 0.0, 180.0,
                                             "current direction change")
-    wave_height_threshold: float = _f(0.5, "m", 0.0, 30.0, "wave height change")
+    wave_height_threshold: float = field_spec(0.5, "m", 0.0, 30.0, "wave height change")
     #: Subtract the wave-frequency amplitude of each check (from a short simulation at
     #: zero offset) from its limit (off by default; see docs/operability.md).
     dynamic_allowance: bool = False
     #: Length of that simulation in wave periods [-] (the last half is analysed).
-    dynamic_periods: float = _f(6.0, "-", 1.0, 1000.0, "dynamic-allowance run length")
+    dynamic_periods: float = field_spec(6.0, "-", 1.0, 1000.0, "dynamic-allowance run length")
     #: Range of the tension advisory's search as top-tension ratios [-].
-    tension_ratio_min: float = _f(1.05, "-", 0.0, 10.0, "advisory: lowest ratio searched",
+    tension_ratio_min: float = field_spec(1.05, "-", 0.0, 10.0, "advisory: lowest ratio searched",
                                   lo_open=True)
-    tension_ratio_max: float = _f(4.0, "-", 0.0, 10.0, "advisory: highest ratio searched",
+    tension_ratio_max: float = field_spec(4.0, "-", 0.0, 10.0, "advisory: highest ratio searched",
                                   lo_open=True)
     #: Relative precision of the advisory's top tension [-].
-    tension_tolerance: float = _f(0.005, "-", 1e-6, 0.5, "advisory: relative precision",
+    tension_tolerance: float = field_spec(0.005, "-", 1e-6, 0.5, "advisory: relative precision",
                                   lo_open=True)
 
     def __post_init__(self) -> None:

@@ -31,11 +31,15 @@ class ConfigError(ValueError):
     """A configuration key or value is not acceptable."""
 
 
-def _f(default: Any, unit: str, lo: float = -INF, hi: float = INF, doc: str = "",
+def field_spec(default: Any, unit: str, lo: float = -INF, hi: float = INF, doc: str = "",
        lo_open: bool = False) -> Any:
     """A dataclass field with unit, range and a one-line description."""
     return field(default=default, metadata={"unit": unit, "lo": lo, "hi": hi,
                                             "lo_open": lo_open, "doc": doc})
+
+
+#: Short name of :func:`field_spec` for the schema's own fields.
+_f = field_spec
 
 
 @dataclass(frozen=True)

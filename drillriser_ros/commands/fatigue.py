@@ -20,7 +20,7 @@ from ..engine.twin import Twin
 from ..errors import UserError
 from ..io.progress import ProgressBar
 from ..io.tables import write_csv, write_json
-from . import _common
+from . import common
 
 NAME = "fatigue"
 HELP = "fatigue damage of riser, wellhead and drillstring hot spots (rainflow, DNV-RP-C203)"
@@ -29,7 +29,7 @@ ORDER = 40
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``drillriser fatigue``."""
-    _common.add_case_arguments(parser)
+    common.add_case_arguments(parser)
     parser.add_argument("--duration", type=float, metavar="S",
                         help="simulated time [s] (default: time.duration_periods wave periods)")
     parser.add_argument("--skip", type=float, metavar="S",
@@ -65,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--duration must be a positive number of seconds, got {args.duration}")
     if args.skip is not None and not (math.isfinite(args.skip) and args.skip >= 0):
         raise UserError(f"--skip must be >= 0 s, got {args.skip}")
-    case = _common.load(args)
+    case = common.load(args)
     period = case.environment.wave.period
     duration = args.duration if args.duration is not None else \
         case.time.duration_periods * period
@@ -73,23 +73,23 @@ def run(args: argparse.Namespace) -> int:
     if skip >= duration:
         raise UserError(f"--skip ({skip:g} s) must be shorter than the duration "
                         f"({duration:g} s)")
-    out = _common.prepare_out(args.out)
-    _common.require_figures(args.no_figures)
+    out = common.prepare_out(args.out)
+    common.require_figures(args.no_figures)
     bar = ProgressBar(case.time.step, label=NAME)
     ok = False
     try:
         twin = Twin(case)
         result = fatigue_analysis(case, duration, skip, progress=bar, twin=twin)
         ok = True
-    except _common.ENGINE_FAILURES as exc:
-        return _common.engine_failure(NAME, exc)
+    except common.ENGINE_FAILURES as exc:
+        return common.engine_failure(NAME, exc)
     finally:
         bar.close(summary=ok)
     written = [write_csv(out / "fatigue.csv", fatigue_columns(result)),
                write_csv(out / "stress_history.csv", history_columns(result))]
     lv = result.levels
     fat = case.fatigue
-    summary = _common.summary_base(NAME, case, twin)
+    summary = common.summary_base(NAME, case, twin)
     worst: dict[str, dict[str, Any]] = {}
     for pipe in ("riser", "wellhead", "drillstring"):
         m = lv.pipe == pipe
@@ -118,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_figures:
         from ..io.fatigue_figures import fatigue_figure
 
-        written.append(fatigue_figure(_common.figures_dir(out) / "fatigue.png", result,
+        written.append(fatigue_figure(common.figures_dir(out) / "fatigue.png", result,
                                       fat.design_life, fat.safety_factor))
     where = min(worst, key=lambda p: float(worst[p]["life_years"]))
     w = worst[where]

@@ -16,7 +16,7 @@ from ..engine.modal import Modes, modal_analysis
 from ..engine.twin import Twin
 from ..errors import UserError
 from ..io.tables import write_csv, write_json
-from . import _common
+from . import common
 
 NAME = "modes"
 HELP = "natural frequencies and mode shapes about the static equilibrium"
@@ -28,7 +28,7 @@ DEFAULT_COUNT = 20
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``drillriser modes``."""
-    _common.add_case_arguments(parser)
+    common.add_case_arguments(parser)
     parser.add_argument("--count", type=int, default=DEFAULT_COUNT, metavar="N",
                         help=f"number of modes, lowest first (default {DEFAULT_COUNT})")
 
@@ -60,17 +60,17 @@ def run(args: argparse.Namespace) -> int:
     """Compute the modes and write tables, summary and figure."""
     if args.count < 1:
         raise UserError(f"--count must be at least 1, got {args.count}")
-    case = _common.load(args)
-    out = _common.prepare_out(args.out)
-    _common.require_figures(args.no_figures)
+    case = common.load(args)
+    out = common.prepare_out(args.out)
+    common.require_figures(args.no_figures)
     try:
         twin = Twin(case, start_static=True)
         modes = modal_analysis(case, count=args.count, twin=twin)
-    except _common.ENGINE_FAILURES as exc:
-        return _common.engine_failure(NAME, exc)
+    except common.ENGINE_FAILURES as exc:
+        return common.engine_failure(NAME, exc)
     written = [write_csv(out / "modes.csv", mode_columns(modes)),
                write_csv(out / "mode_shapes.csv", shape_columns(modes, case.water_depth))]
-    summary = _common.summary_base(NAME, case, twin)
+    summary = common.summary_base(NAME, case, twin)
     summary["modes"] = [
         {"mode": k + 1, "frequency_hz": float(modes.frequency[k]),
          "period_s": float(modes.period[k]), "dominant_pipe": modes.dominant_pipe[k],
@@ -81,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_figures:
         from ..io import figures
 
-        written.append(figures.mode_shapes_figure(_common.figures_dir(out) / "mode_shapes.png",
+        written.append(figures.mode_shapes_figure(common.figures_dir(out) / "mode_shapes.png",
                                                   modes, case.water_depth, case.name))
     f = modes.frequency
     print(f"modes: {f.size} modes, first {f[0]:.4g} Hz (T = {modes.period[0]:.4g} s); "

@@ -137,13 +137,13 @@ def run(args: argparse.Namespace) -> int:
                               markers=not args.no_markers, duration=args.duration,
                               compression=args.compression,
                               engine_process=False if args.in_process else None)
-    from . import _common
+    from . import common
 
     bar = ProgressBar(case.time.step, label=NAME, log_interval=PROGRESS_LOG_INTERVAL)
     try:
         result = replay(rec, case, args.out, settings, progress=bar)
-    except _common.ENGINE_FAILURES as exc:  # e.g. no static equilibrium at the start
-        return _common.engine_failure(NAME, exc)
+    except common.ENGINE_FAILURES as exc:  # e.g. no static equilibrium at the start
+        return common.engine_failure(NAME, exc)
     except ValueError as exc:
         raise UserError(str(exc)) from None
     finally:

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import UserError
-from . import _common
+from . import common
 
 NAME = "report"
 HELP = "comparison figures and a summary table of a finished sweep"
@@ -171,7 +171,7 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"{d}: no summary table (the sweep did not finish)")
     results, series = read_frame(d / "results"), read_frame(d / "series")
     written = []
-    _common.require_figures(args.no_figures)
+    common.require_figures(args.no_figures)
     if not args.no_figures:
         from ..io import report_figures
 

@@ -27,7 +27,7 @@ from ..engine.twin import Twin
 from ..errors import UserError
 from ..io.progress import ProgressBar
 from ..io.tables import write_csv, write_json
-from . import _common
+from . import common
 
 NAME = "simulate"
 HELP = "time-domain run (waves, current, drill-bit excitation): envelopes, series, figures"
@@ -41,7 +41,7 @@ StepHook = Callable[[int, int], None]
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``drillriser simulate``."""
-    _common.add_case_arguments(parser)
+    common.add_case_arguments(parser)
     parser.add_argument("--duration-periods", type=float, metavar="N",
                         help="simulated duration in wave periods (overrides "
                              "time.duration_periods; paper and default: 100)")
@@ -137,8 +137,8 @@ def simulation_summary(result: SimulationResult, wall_time: float) -> dict[str, 
         a = result.series[f"{which}_flex_joint_deg"][i0:]
         joints[which] = {"mean_deg": float(a.mean()), "max_deg": float(a.max()),
                          "std_deg": float(a.std()), "min_deg": float(a.min())}
-    maxima = {q: _common.where(env["max"], result.z, L) for q, env in result.envelopes.items()}
-    minima = {q: _common.where(env["min"], result.z, L, lowest=True)
+    maxima = {q: common.where(env["max"], result.z, L) for q, env in result.envelopes.items()}
+    minima = {q: common.where(env["min"], result.z, L, lowest=True)
               for q, env in result.envelopes.items()}
     it = result.iterations
     return {
@@ -175,11 +175,11 @@ def run(args: argparse.Namespace) -> int:
         extra["time.duration_periods"] = args.duration_periods
     if args.window_periods is not None:
         extra["time.window_periods"] = args.window_periods
-    case = _common.load(args, extra)
+    case = common.load(args, extra)
     if args.compare_riser_alone and not case.drillstring.enabled:
         raise UserError("--compare-riser-alone needs a case with drillstring.enabled = true")
-    out = _common.prepare_out(args.out)
-    _common.require_figures(args.no_figures)
+    out = common.prepare_out(args.out)
+    common.require_figures(args.no_figures)
 
     def hooks_for(twin: Twin) -> list[StepHook]:
         return step_hooks(args, twin)
@@ -191,12 +191,12 @@ def run(args: argparse.Namespace) -> int:
         alone = None
         if alone_case is not None:
             alone, alone_wall, _ = run_case(alone_case, f"{NAME} (riser alone)", lambda _t: [])
-    except _common.ENGINE_FAILURES as exc:
-        return _common.engine_failure(NAME, exc)
+    except common.ENGINE_FAILURES as exc:
+        return common.engine_failure(NAME, exc)
 
     written: list[Path] = [write_csv(out / "envelope.csv", envelope_columns(result)),
                            write_csv(out / "timeseries.csv", series_columns(result))]
-    summary = _common.summary_base(NAME, case, twin)
+    summary = common.summary_base(NAME, case, twin)
     summary.update(simulation_summary(result, wall))
     if alone is not None:
         written.append(write_csv(out / "envelope_riser_alone.csv", envelope_columns(alone)))
@@ -210,7 +210,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_figures:
         from ..io import figures
 
-        written += figures.simulation_figures(_common.figures_dir(out), result, alone)
+        written += figures.simulation_figures(common.figures_dir(out), result, alone)
     m = summary["maxima"]["riser_deflection_m"]
     j = summary["flex_joints"]
     perf = summary["performance"]

@@ -18,7 +18,7 @@ from ..case.schema import Case
 from ..engine.analysis import quantities, solve_static
 from ..engine.postpro import PipeResponse, Snapshot
 from ..io.tables import write_csv, write_json
-from . import _common
+from . import common
 
 NAME = "static"
 HELP = "static equilibrium under the mean vessel offset and current (waves off)"
@@ -32,7 +32,7 @@ SUMMARY_MAXIMA = ("riser_deflection_m", "riser_rotation_rad", "riser_moment_Nm",
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``drillriser static``."""
-    _common.add_case_arguments(parser)
+    common.add_case_arguments(parser)
 
 
 def pipe_columns(prefix: str, p: PipeResponse) -> dict[str, NDArray]:
@@ -89,7 +89,7 @@ def joint_summary(snap: Snapshot) -> dict[str, float]:
 def static_summary(case: Case, snap: Snapshot) -> dict[str, Any]:
     """Static entries of summary.json: flex joints and maxima with their location."""
     q = quantities(snap)
-    maxima = {k: _common.where(q[k], snap.z, case.water_depth) for k in SUMMARY_MAXIMA
+    maxima = {k: common.where(q[k], snap.z, case.water_depth) for k in SUMMARY_MAXIMA
               if k in q}
     ds = snap.drillstring
     return {"flex_joints": joint_summary(snap), "maxima": maxima,
@@ -102,21 +102,21 @@ def static_summary(case: Case, snap: Snapshot) -> dict[str, Any]:
 
 def run(args: argparse.Namespace) -> int:
     """Solve the static equilibrium and write table, summary and figure."""
-    case = _common.load(args)
-    out = _common.prepare_out(args.out)
-    _common.require_figures(args.no_figures)
+    case = common.load(args)
+    out = common.prepare_out(args.out)
+    common.require_figures(args.no_figures)
     try:
         twin, snap = solve_static(case)
-    except _common.ENGINE_FAILURES as exc:
-        return _common.engine_failure(NAME, exc)
+    except common.ENGINE_FAILURES as exc:
+        return common.engine_failure(NAME, exc)
     written = [write_csv(out / "static.csv", profile_columns(snap, case.water_depth))]
-    summary = _common.summary_base(NAME, case, twin)
+    summary = common.summary_base(NAME, case, twin)
     summary.update(static_summary(case, snap))
     written.append(write_json(out / "summary.json", summary))
     if not args.no_figures:
         from ..io import figures
 
-        written.append(figures.static_figure(_common.figures_dir(out) / "static_profiles.png",
+        written.append(figures.static_figure(common.figures_dir(out) / "static_profiles.png",
                                              snap, case.water_depth, case.name))
     m = summary["maxima"]["riser_deflection_m"]
     j = summary["flex_joints"]

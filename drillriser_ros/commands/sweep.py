@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     """Plan the sweep, run it and print a one-line summary."""
     from ..io.case_file import parse_overrides
     from ..sweep.plan import plan_sweep
-    from . import _common
+    from . import common
 
     if args.workers is not None and args.workers < 0:
         raise UserError(f"--workers must be >= 0, got {args.workers}")
@@ -80,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
         from ..sweep.runner import run_plan
     except ImportError as exc:  # pandas missing
         raise UserError(f"sweeps need pandas and dask[distributed] ({exc})") from None
-    out = _common.prepare_out(args.out)
+    out = common.prepare_out(args.out)
     try:
         result = run_plan(plan, out, scheduler=args.scheduler, workers=args.workers,
                           resume=args.resume)

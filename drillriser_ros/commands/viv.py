@@ -18,7 +18,7 @@ from ..assessments.viv import VivScreening, screen, screening_modes
 from ..engine.twin import Twin
 from ..errors import UserError
 from ..io.tables import write_csv, write_json
-from . import _common
+from . import common
 
 NAME = "viv"
 HELP = "vortex-induced vibration screening: power-in lengths of the modes in the current"
@@ -27,7 +27,7 @@ ORDER = 45
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``drillriser viv``."""
-    _common.add_case_arguments(parser)
+    common.add_case_arguments(parser)
     parser.add_argument("--rerun", metavar="FILE.rrd",
                         help="also write the power-in regions on the riser for the Rerun "
                              "viewer (open with `rerun FILE.rrd`)")
@@ -55,14 +55,14 @@ def profile_columns(s: VivScreening, water_depth: float) -> dict[str, Any]:
 
 def run(args: argparse.Namespace) -> int:
     """Screen the case and write tables, summary and figure."""
-    case = _common.load(args)
-    out = _common.prepare_out(args.out)
-    _common.require_figures(args.no_figures)
+    case = common.load(args)
+    out = common.prepare_out(args.out)
+    common.require_figures(args.no_figures)
     try:
         twin = Twin(case, start_static=True)
         modes = screening_modes(case, twin)
-    except _common.ENGINE_FAILURES as exc:
-        return _common.engine_failure(NAME, exc)
+    except common.ENGINE_FAILURES as exc:
+        return common.engine_failure(NAME, exc)
     s = screen(case, modes, twin.sea.current)
     rrd = None
     if args.rerun:
@@ -76,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
         rrd = write_viv_rrd(args.rerun, s, twin.snapshot().riser.position, twin.sea.current)
     written = [write_csv(out / "viv.csv", viv_columns(s)),
                write_csv(out / "viv_profile.csv", profile_columns(s, case.water_depth))]
-    summary = _common.summary_base(NAME, case, twin)
+    summary = common.summary_base(NAME, case, twin)
     order = s.excited_order
     v = case.viv
     summary["viv"] = {
@@ -103,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_figures:
         from ..io.fatigue_figures import viv_figure
 
-        written.append(viv_figure(_common.figures_dir(out) / "viv.png", s, case.water_depth,
+        written.append(viv_figure(common.figures_dir(out) / "viv.png", s, case.water_depth,
                                   case.name))
     if order.size:
         j = order[0]

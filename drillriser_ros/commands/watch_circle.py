@@ -24,7 +24,7 @@ from ..engine.twin import Twin
 from ..errors import UserError
 from ..io.case_file import load_case, parse_overrides
 from ..io.tables import write_csv, write_json
-from . import _common
+from . import common
 
 NAME = "watch-circle"
 HELP = "watch circle: drilling (yellow) and disconnect (red) limit offsets per heading"
@@ -34,7 +34,7 @@ PREFIX = "operability."
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``drillriser watch-circle``."""
-    _common.add_case_arguments(parser)
+    common.add_case_arguments(parser)
     parser.add_argument("--headings", type=int, default=None, metavar="N",
                         help="headings per circle (default operability.headings = 36)")
 
@@ -114,8 +114,8 @@ def run(args: argparse.Namespace) -> int:
         ops["headings"] = args.headings
     case = load_case(args.case, case_ov)
     settings = op.operability_from_dict(ops)
-    out = _common.prepare_out(args.out)
-    _common.require_figures(args.no_figures)
+    out = common.prepare_out(args.out)
+    common.require_figures(args.no_figures)
     limits = Limits()
     circle_case = op.circle_case(case, settings)
     t0 = time.perf_counter()
@@ -137,12 +137,12 @@ def run(args: argparse.Namespace) -> int:
         offset = (case.vessel.offset_x, case.vessel.offset_y)
         advice = ta.tension_advice(twin, limits, settings, offset,
                                    case.riser.top_tension_ratio)
-    except _common.ENGINE_FAILURES as exc:
-        return _common.engine_failure(NAME, exc)
+    except common.ENGINE_FAILURES as exc:
+        return common.engine_failure(NAME, exc)
     except ValueError as exc:  # e.g. an out-of-range ratio in set_operating
         raise UserError(str(exc)) from None
     written = [write_csv(out / "watch_circle.csv", columns(circle))]
-    summary = _common.summary_base(NAME, case, twin)
+    summary = common.summary_base(NAME, case, twin)
     summary["operability"] = dataclasses.asdict(settings)
     summary["watch_circle"] = circle_summary(circle)
     summary["tension_advice"] = advice_summary(advice)
@@ -154,7 +154,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_figures:
         from ..io.watch_circle_figure import watch_circle_figure
 
-        written.append(watch_circle_figure(_common.figures_dir(out) / "watch_circle.png",
+        written.append(watch_circle_figure(common.figures_dir(out) / "watch_circle.png",
                                            circle, case.name))
     d = summary["watch_circle"]
     print(f"watch-circle: yellow {d['drilling']['min']['offset_m']:.1f}-"

@@ -83,7 +83,7 @@ class SeaField:
         amp_u = self.omega * self.inputs.wave_height / 2 * wave_scale
         n = self.attenuation.shape[0]
         vel, acc = np.empty((n, 2)), np.empty((n, 2))
-        _flow_kernel(np.ascontiguousarray(self.current, float),
+        flow_kernel(np.ascontiguousarray(self.current, float),
                      np.ascontiguousarray(self.attenuation, float), float(self.wave_dir[0]),
                      float(self.wave_dir[1]), amp_u * math.cos(phase),
                      -amp_u * self.omega * math.sin(phase), vel, acc)
@@ -91,7 +91,7 @@ class SeaField:
 
 
 @njit(cache=True, nogil=True)
-def _flow_kernel(current: NDArray, attenuation: NDArray, dx: float, dy: float, cu: float,
+def flow_kernel(current: NDArray, attenuation: NDArray, dx: float, dy: float, cu: float,
                  ca: float, vel: NDArray, acc: NDArray) -> None:
     """vel = current + cu att d, acc = ca att d at every node (d the wave direction): the
     step's flow in one pass instead of six numpy temporaries (the same operations in the same

@@ -640,7 +640,7 @@ def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, fr
 
 
 @njit(cache=True, nogil=True)
-def _predict(u0: NDArray, v0: NDArray, a0: NDArray, dt: float, beta: float, gamma: float,
+def predict(u0: NDArray, v0: NDArray, a0: NDArray, dt: float, beta: float, gamma: float,
              presc: NDArray, presc_u: NDArray, u_star: NDArray, v_star: NDArray,
              u: NDArray) -> None:
     """Newmark predictors u* = u + dt v + dt^2 (1/2 - beta) a, v* = v + dt (1 - gamma) a and
@@ -968,7 +968,7 @@ class HHTIntegrator:
         pu = np.asarray(prescribed, float)
         if pu.shape != self._presc.shape:
             pu = np.ascontiguousarray(np.broadcast_to(pu, self._presc.shape))
-        _predict(state.u, state.v, state.a, dt, beta, gamma, self._presc, pu, u_star, v_star,
+        predict(state.u, state.v, state.a, dt, beta, gamma, self._presc, pu, u_star, v_star,
                  u)
         fv, fa = flow(t1)
         F, piv, lu_state, lu_f, lu_active, lu_blk = self._lu_for(dt)

@@ -18,8 +18,8 @@ import math
 
 from numba import njit
 
-from .environment import _flow_kernel
-from .integrator import CONVERGED, NON_FINITE, _predict, max_abs_difference, newton_kernel
+from .environment import flow_kernel
+from .integrator import CONVERGED, NON_FINITE, max_abs_difference, newton_kernel, predict
 from .vessel import follow_kernel
 from .waves import ramp
 
@@ -55,7 +55,7 @@ def ramped_sine(amplitude: float, omega: float, phase: float, elapsed: float,
 
 
 @njit(cache=True, nogil=True)
-def _fill_prescribed(out, vessel_idx, top, wx, wv, wa, dx, dy, bit_idx, bx, bv, ba, ex,
+def fill_prescribed(out, vessel_idx, top, wx, wv, wa, dx, dy, bit_idx, bx, bv, ba, ex,
                      ey) -> None:
     """Fill ``out`` [3, m] (displacement, velocity, acceleration of the prescribed dofs): zero,
     then at the positions ``vessel_idx`` [k, 2] (x, y) the applied offset ``top`` [3, 2] plus
@@ -142,18 +142,18 @@ def substep_loop(
             if vessel_amp != 0.0 else (0.0, 0.0, 0.0)
         bx, bv, ba = ramped_sine(bit_amp, bit_omega, bit_omega * t1, el1, ramp_time) \
             if bit_idx.shape[0] > 0 else (0.0, 0.0, 0.0)
-        _fill_prescribed(pv, vessel_idx, top, wx, wv, wa, wave_dx, wave_dy, bit_idx, bx, bv,
+        fill_prescribed(pv, vessel_idx, top, wx, wv, wa, wave_dx, wave_dy, bit_idx, bx, bv,
                          ba, bit_dx, bit_dy)
         # the flow at t1 (Twin._flow_fn and SeaField.flow)
         scale = ramp(elapsed + t1 - t, ramp_time)
         ph = phase + omega * (t1 - t)
         amp_u = omega * wave_height / 2 * scale
-        _flow_kernel(current, attenuation, wave_dx, wave_dy, amp_u * math.cos(ph),
+        flow_kernel(current, attenuation, wave_dx, wave_dy, amp_u * math.cos(ph),
                      -amp_u * omega * math.sin(ph), flow_vel, flow_acc)
         # the step (HHTIntegrator.step)
         src = sb[c]
         dst = sb[1 - c]
-        _predict(src[0], src[1], src[2], h, beta, gamma, presc, pv[0], u_star, v_star, dst[0])
+        predict(src[0], src[1], src[2], h, beta, gamma, presc, pv[0], u_star, v_star, dst[0])
         code = newton_kernel(
             kmp, kmi, kv_, mv_, keff3[k], cT3[k], cTr3[k], bw, band, tr, tr_rev, free, presc,
             blk_mask, u_star, v_star, src[3], pv[1], pv[2], True, 1.0 / (beta * h * h),

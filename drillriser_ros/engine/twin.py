@@ -32,7 +32,7 @@ from .integrator import (
 )
 from .plausibility import check_physics
 from .postpro import Snapshot, snapshot
-from .stepper import NEWTON_FAILED, _fill_prescribed, ramped_sine, substep_loop
+from .stepper import NEWTON_FAILED, fill_prescribed, ramped_sine, substep_loop
 from .vessel import TargetSample, follow, new_sample, still_target
 from .waves import ramp
 
@@ -346,7 +346,7 @@ class Twin:
         bit = ramped_sine(bit_amp, bit_omega, bit_omega * t, elapsed, ramp_time)
         wd = self.sea.wave_dir
         out = np.zeros((3, self.structure.prescribed.size))
-        _fill_prescribed(out, vessel_idx, np.asarray(offset, float), wave[0], wave[1],
+        fill_prescribed(out, vessel_idx, np.asarray(offset, float), wave[0], wave[1],
                          wave[2], float(wd[0]), float(wd[1]), bit_idx, bit[0], bit[1], bit[2],
                          bx, by)
         return out[0], out[1], out[2]

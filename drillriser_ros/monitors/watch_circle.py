@@ -43,8 +43,8 @@ from .watch_circle_worker import (
     CircleJob,
     CircleResult,
     Worker,
-    _init_worker,
     compute_job,
+    init_worker,
 )
 
 #: Topic of the watch-circle markers.
@@ -126,7 +126,7 @@ class WatchCircleManager:
     @staticmethod
     def _spawn_pool() -> ProcessPoolExecutor:
         ctx = multiprocessing.get_context("spawn")
-        return ProcessPoolExecutor(max_workers=1, mp_context=ctx, initializer=_init_worker,
+        return ProcessPoolExecutor(max_workers=1, mp_context=ctx, initializer=init_worker,
                                    initargs=(WORKER_NICE,))
 
     # ------------------------------------------------------------------ observations

@@ -57,7 +57,7 @@ class CircleResult:
 
 
 # ---------------------------------------------------------------- the worker side
-def _init_worker(nice: int) -> None:
+def init_worker(nice: int) -> None:
     """Lower the worker's priority so the engine keeps its core on a busy machine."""
     if nice and hasattr(os, "nice"):
         try:

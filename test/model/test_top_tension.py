@@ -106,7 +106,7 @@ def test_node_operating_parameters_use_newtons_instead_of_the_ratio():
 
 def test_summaries_report_both_forms():
     """summary.json's tensions give the newtons and the ratios (and the hook load)."""
-    from drillriser_ros.commands._common import summary_base
+    from drillriser_ros.commands.common import summary_base
 
     case = _case(**{"riser.top_tension": 2.0e6, "drillstring.weight_on_bit": 1e3})
     twin = Twin(case)
