@@ -230,13 +230,13 @@ def utilisation_colors(u: np.ndarray) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=64)
-def color(r: float, g: float, b: float, a: float = 1.0) -> Frozen:
+def color_rgba(r: float, g: float, b: float, a: float = 1.0) -> Frozen:
     # constants: shared, encoded once (to_msg() still makes a new ColorRGBA each time)
     return Frozen(Draft(ColorRGBA, r=float(r), g=float(g), b=float(b), a=float(a)))
 
 
 @functools.lru_cache(maxsize=64)
-def vector(x: float, y: float = 0.0, z: float = 0.0) -> Frozen:
+def vector3(x: float, y: float = 0.0, z: float = 0.0) -> Frozen:
     # marker sizes depend on the water depth only: the same few values every publication
     return Frozen(Draft(Vector3, x=float(x), y=float(y), z=float(z)))
 
@@ -349,26 +349,26 @@ def markers_draft(snap: Snapshot, hdr: Header, exaggeration: float, allowable_st
         values = {k: Mark(k, v) for k, v in values.items()}
     hdr_ = values["header"]
     width = depth / 400.0
-    riser = _marker(hdr_, "riser", 0, Marker.LINE_STRIP, scale=vector(width),
+    riser = _marker(hdr_, "riser", 0, Marker.LINE_STRIP, scale=vector3(width),
                     points=values["riser_points"], colors=values["riser_colors"],
-                    color=color(0.2, 0.8, 0.2))
-    ds_fields: dict[str, object] = {"scale": vector(width / 3.0),
-                                    "color": color(0.3, 0.5, 1.0)}
+                    color=color_rgba(0.2, 0.8, 0.2))
+    ds_fields: dict[str, object] = {"scale": vector3(width / 3.0),
+                                    "color": color_rgba(0.3, 0.5, 1.0)}
     if "drillstring_points" in values:
         ds_fields["points"] = values["drillstring_points"]
     else:
         ds_fields["action"] = Marker.DELETE
     ds = _marker(hdr_, "drillstring", 1, Marker.LINE_STRIP, **ds_fields)
-    contact_fields: dict[str, object] = {"scale": vector(2.5 * width, 2.5 * width,
+    contact_fields: dict[str, object] = {"scale": vector3(2.5 * width, 2.5 * width,
                                                           2.5 * width),
-                                         "color": color(1.0, 0.5, 0.0)}
+                                         "color": color_rgba(1.0, 0.5, 0.0)}
     if "contact_points" in values:
         contact_fields["points"] = values["contact_points"]
     contact = _marker(hdr_, "contact", 2, Marker.SPHERE_LIST, **contact_fields)
     position = Draft(Point, x=values["vessel_x"], y=values["vessel_y"], z=vessel_z)
     vessel = _marker(hdr_, "vessel", 3, Marker.CUBE, pose=Draft(Pose, position=position),
-                     scale=vector(0.08 * depth, 0.03 * depth, 0.02 * depth),
-                     color=color(0.7, 0.7, 0.7, 0.8))
+                     scale=vector3(0.08 * depth, 0.03 * depth, 0.02 * depth),
+                     color=color_rgba(0.7, 0.7, 0.7, 0.8))
     return Draft(MarkerArray, markers=[riser, ds, contact, vessel])
 
 

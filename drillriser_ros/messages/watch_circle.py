@@ -20,7 +20,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from ..assessments.operability import WatchCircle
 from ..io.mcap.drafts import Draft, PackedStructs
-from .conversions import vector
+from .conversions import color_rgba, vector3
 
 NS = "watch_circle"
 #: Colours (r, g, b, a) of the circles, vessel and trail.
@@ -49,7 +49,7 @@ def watch_circle_markers_draft(circle: WatchCircle, offset: Sequence[float],
     def base(name: str, mid: int, kind: int, color: tuple, **fields: Any) -> Draft:
         # pose: the default (identity orientation, w = 1); frame_locked False
         return Draft(Marker, header=hdr, ns=f"{NS}/{name}", id=mid, type=kind,
-                     action=fields.pop("action", Marker.ADD), color=color(*color),
+                     action=fields.pop("action", Marker.ADD), color=color_rgba(*color),
                      **fields)
 
     def pts(xy: np.ndarray) -> PackedStructs:
@@ -58,19 +58,19 @@ def watch_circle_markers_draft(circle: WatchCircle, offset: Sequence[float],
         xyz[:, 2] = float(sea_surface_z)
         return PackedStructs(Point, xyz)
 
-    markers = [base(name, mid, Marker.LINE_STRIP, color, scale=vector(width),
+    markers = [base(name, mid, Marker.LINE_STRIP, color, scale=vector3(width),
                     points=pts(circle_points(circle.headings, np.asarray(radii, float))))
                for mid, name, radii, color in ((0, "yellow", circle.drilling, YELLOW),
                                                (1, "red", circle.red, RED))]
     position = Draft(Point, x=float(offset[0]), y=float(offset[1]), z=float(sea_surface_z))
     markers.append(base("vessel", 2, Marker.CYLINDER, VESSEL,
                         pose=Draft(Pose, position=position),
-                        scale=vector(8 * width, 8 * width, 2 * width)))
+                        scale=vector3(8 * width, 8 * width, 2 * width)))
     if len(trail) >= 2:
-        markers.append(base("trail", 3, Marker.LINE_STRIP, TRAIL, scale=vector(0.5 * width),
+        markers.append(base("trail", 3, Marker.LINE_STRIP, TRAIL, scale=vector3(0.5 * width),
                             points=pts(np.asarray(trail, float).reshape(-1, 2))))
     else:
-        markers.append(base("trail", 3, Marker.LINE_STRIP, TRAIL, scale=vector(0.5 * width),
+        markers.append(base("trail", 3, Marker.LINE_STRIP, TRAIL, scale=vector3(0.5 * width),
                             action=Marker.DELETE))
     return Draft(MarkerArray, markers=markers)
 
