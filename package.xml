@@ -21,8 +21,17 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-numba</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <!-- optional outputs and sweeps (setup.py extras io, sweep) -->
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-pandas</exec_depend>
+  <exec_depend>mcap-ros2-support</exec_depend>
+  <!-- pip only: no rosdep key (rosdistro rosdep/python.yaml), install with pip:
+       fatpack, mcap, rerun-sdk, dask, distributed, llvmlite -->
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>python3-rosbags-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -67,6 +67,7 @@ CORE_PINNED = [
     "numba==0.68.1",
     "llvmlite==0.50.0",
     "fatpack==0.7.8",
+    "tqdm==4.70.2",
 ]
 
 setup(
@@ -92,6 +93,7 @@ setup(
         "pyyaml>=6.0",
         "numba>=0.60",
         "fatpack>=0.7.8",
+        "tqdm>=4.66,<5",
     ],
     extras_require={
         "ros": ROS_REQUIRES,

@@ -42,6 +42,22 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: How a file error that names its file reads (``[Errno 2] No such file or directory: 'x'``
+#: becomes ``no such file: x``).
+FILE_ERRORS: tuple[tuple[type[OSError], str], ...] = (
+    (FileNotFoundError, "no such file"), (IsADirectoryError, "is a directory"),
+    (PermissionError, "permission denied"))
+
+
+def error_text(exc: BaseException) -> str:
+    """The one line that reports ``exc`` to the user."""
+    if isinstance(exc, OSError) and exc.filename is not None:
+        for kind, text in FILE_ERRORS:
+            if isinstance(exc, kind):
+                return f"{text}: {exc.filename}"
+    return str(exc)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``drillriser`` console script."""
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -60,7 +76,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args._run(args) or 0)
     except (UserError, ConfigError, FileNotFoundError, IsADirectoryError,
             PermissionError) as exc:
-        print(f"drillriser {args.command}: error: {exc}", file=sys.stderr)
+        print(f"drillriser {args.command}: error: {error_text(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"drillriser {args.command}: interrupted", file=sys.stderr)

@@ -1,6 +1,7 @@
 """Packaging metadata stays consistent: package.xml, setup.py and the Python package."""
 
 import ast
+import re
 import sys
 import xml.etree.ElementTree as ET
 from importlib import metadata
@@ -21,7 +22,23 @@ EXEC_DEPENDS = {
     "python3-numpy",
     "python3-scipy",
     "python3-yaml",
+    "python3-numba",
+    "python3-tqdm",
 }
+
+#: rosdep key of each runtime dependency that rosdistro's rosdep/python.yaml has one for.
+ROSDEP_KEYS = {
+    "numpy": "python3-numpy",
+    "scipy": "python3-scipy",
+    "pyyaml": "python3-yaml",
+    "numba": "python3-numba",
+    "tqdm": "python3-tqdm",
+    "matplotlib": "python3-matplotlib",
+    "pandas": "python3-pandas",
+    "mcap-ros2-support": "mcap-ros2-support",
+}
+#: Extras of setup.py that are runtime dependencies (``ros`` is ROS itself, from rosdep).
+RUNTIME_EXTRAS = ("io", "sweep")
 
 
 def _package_xml() -> ET.Element:
@@ -69,3 +86,51 @@ def test_installed_console_script_entry_point():
     assert scripts.get("drillriser") == "drillriser_ros.cli:main"
     # pip writes the wrapper next to the interpreter, whatever setup.cfg says for colcon.
     assert (Path(sys.prefix) / "bin" / "drillriser").is_file()
+
+
+def _requirement_names(node: ast.AST, names: dict[str, ast.AST]) -> list[str]:
+    """Distribution names of a list of requirement strings (a literal or a name bound to
+    one at module level, or a sum of those)."""
+    if isinstance(node, ast.Name):
+        return _requirement_names(names[node.id], names)
+    if isinstance(node, ast.BinOp):
+        return _requirement_names(node.left, names) + _requirement_names(node.right, names)
+    return [re.split(r"[\[<>=!~; ]", req, maxsplit=1)[0].lower()
+            for req in ast.literal_eval(node)]
+
+
+def _runtime_requirements() -> list[str]:
+    tree = ast.parse((ROOT / "setup.py").read_text(encoding="utf-8"))
+    names = {t.id: n.value for n in tree.body if isinstance(n, ast.Assign)
+             for t in n.targets if isinstance(t, ast.Name)}
+    keywords = {kw.arg: kw.value for kw in _setup_call().keywords}
+    reqs = _requirement_names(keywords["install_requires"], names)
+    extras = keywords["extras_require"]
+    assert isinstance(extras, ast.Dict)
+    for key, value in zip(extras.keys, extras.values, strict=True):
+        if ast.literal_eval(key) in RUNTIME_EXTRAS:
+            reqs += _requirement_names(value, names)
+    return reqs
+
+
+def test_every_runtime_dependency_is_declared_in_package_xml():
+    """Each install_requires (and io / sweep extras) entry is an <exec_depend> or <depend>
+    with its rosdep key, or listed in package.xml's "pip only: no rosdep key" comment
+    (dask[distributed] counts as dask and distributed)."""
+    text = (ROOT / "package.xml").read_text(encoding="utf-8")
+    root = _package_xml()
+    declared = {e.text for e in root.findall("exec_depend") + root.findall("depend")}
+    pip_only = re.search(r"<!--\s*pip only: no rosdep key[^:]*:(.*?)-->", text, re.S)
+    assert pip_only, "package.xml lacks the 'pip only: no rosdep key' comment"
+    pip_names = {n.strip() for n in pip_only.group(1).replace("\n", " ").split(",")}
+    reqs = _runtime_requirements()
+    assert {"numpy", "scipy", "pyyaml", "numba", "fatpack", "tqdm"} <= set(reqs)
+    if "dask" in reqs:
+        reqs.append("distributed")
+    for name in reqs:
+        key = ROSDEP_KEYS.get(name)
+        if key is not None:
+            assert key in declared, f"{name}: <exec_depend>{key}</exec_depend> missing"
+            assert name not in pip_names, f"{name} has a rosdep key: not pip only"
+        else:
+            assert name in pip_names, f"{name}: no rosdep key and not in the pip-only comment"

@@ -378,9 +378,11 @@ T = TypeVar("T")
 
 
 def _range_text(meta: Mapping[str, Any]) -> str:
+    """The allowed interval, with the unit unless the value is dimensionless (unit "-")."""
     lo, hi = meta["lo"], meta["hi"]
     left = "(" if meta.get("lo_open") else "["
-    return f"{left}{lo:g}, {hi:g}] {meta['unit']}"
+    unit = "" if meta["unit"] in ("", "-") else f" {meta['unit']}"
+    return f"{left}{lo:g}, {hi:g}]{unit}"
 
 
 def _clip(text: str, limit: int = 60) -> str:

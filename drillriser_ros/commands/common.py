@@ -1,7 +1,7 @@
 """Pieces shared by the offline commands (static, simulate, modes): arguments, case loading,
 output directory, engine-failure reporting and the parts of ``summary.json`` they share.
 
-Not a command itself (the leading underscore keeps it out of the command list).
+Not a command itself (it defines no ``NAME``, so the CLI lists no such command).
 """
 
 from __future__ import annotations
@@ -18,12 +18,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import __version__
-from ..case.schema import Case, case_to_dict
+from ..case.schema import Case, ConfigError, case_to_dict
 from ..engine.integrator import StepFailed
 from ..engine.sections import Section
 from ..engine.twin import Twin
 from ..errors import UserError
-from ..io.case_file import load_case, parse_overrides
+from ..io.case_file import check_override, load_case, parse_set_options
 
 #: Exceptions that mean "the engine could not solve this case" (exit code 1, one line).
 ENGINE_FAILURES: tuple[type[BaseException], ...] = (StepFailed, np.linalg.LinAlgError,
@@ -44,11 +44,43 @@ def add_case_arguments(parser: argparse.ArgumentParser) -> None:
                         help="write tables and summary only (no matplotlib needed)")
 
 
-def load(args: argparse.Namespace, extra: Mapping[str, Any] | None = None) -> Case:
-    """The validated case of CASE.yaml with the --set overrides, then ``extra`` on top."""
-    overrides = parse_overrides(args.overrides)
+def checked_overrides(items: list[str], extra: Mapping[str, Any] | None = None,
+                      typed: Mapping[str, str] | None = None) -> dict[str, Any]:
+    """The ``--set`` items as {dotted key: value}, then ``extra`` on top, each checked on its
+    own: an unknown key or a refused value is blamed on what the user typed (``--set KEY=V``,
+    or ``typed[key]`` for a command's own flag, e.g. ``"--duration-periods 0"``)."""
+    overrides, given = parse_set_options(items)
     overrides.update(extra or {})
-    return load_case(args.case, overrides)
+    given.update(typed or {})
+    for key, value in overrides.items():
+        check_override(key, value, given.get(key))
+    return overrides
+
+
+def load(args: argparse.Namespace, extra: Mapping[str, Any] | None = None,
+         typed: Mapping[str, str] | None = None) -> Case:
+    """The validated case of CASE.yaml with the --set overrides, then ``extra`` on top
+    (see :func:`checked_overrides` for ``typed``).
+
+    A cross-field check that fails only because of the overrides (``--window-periods``
+    longer than ``--duration-periods``) is blamed on them, not on the case file.
+    """
+    overrides = checked_overrides(args.overrides, extra, typed)
+    try:
+        return load_case(args.case, overrides)
+    except ConfigError as exc:
+        if not overrides:
+            raise
+        try:
+            load_case(args.case)
+        except ConfigError:
+            raise exc from None  # the file is refused on its own
+        _, given = parse_set_options(args.overrides)
+        given.update(typed or {})
+        text = str(exc).removeprefix(f"{args.case}: ")
+        named = [given[k] for k in overrides if k in given and k in text] or \
+            [given[k] for k in overrides if k in given]
+        raise ConfigError(f"{' '.join(named)}: {text}") from None
 
 
 def prepare_out(path: str) -> Path:

@@ -137,11 +137,11 @@ def output_sinks(args: argparse.Namespace, node: Any) -> list[Any]:
 
 def run(args: argparse.Namespace) -> int:
     """Run the node until Ctrl-C, shutdown or ``--duration``."""
-    from ..io.case_file import parse_overrides
+    from . import common
 
     if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
         raise UserError(f"--duration must be a positive number of seconds, got {args.duration}")
-    parse_overrides(args.overrides)  # fail early with a clear message
+    common.checked_overrides(args.overrides)  # fail early with a clear message
     if args.case is not None and not Path(args.case).is_file():
         raise FileNotFoundError(f"case file {args.case} does not exist")
     context = init_ros(list(args.ros_args or []))

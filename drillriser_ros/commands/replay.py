@@ -65,9 +65,10 @@ def _case(args: argparse.Namespace, stored_yaml: str | None):
     from ..case.checks import case_from_dict
     from ..case.schema import ConfigError, set_dotted
     from ..io import safe_yaml
-    from ..io.case_file import load_case, parse_overrides
+    from ..io.case_file import load_case
+    from . import common
 
-    overrides = parse_overrides(args.overrides)
+    overrides = common.checked_overrides(args.overrides)
     if args.case is not None or stored_yaml is None:
         return load_case(args.case, overrides), (args.case or "paper_2000m (default)")
     data = safe_yaml.loads(stored_yaml, f"case stored in {args.input}") or {}

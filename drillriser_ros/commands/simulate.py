@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -72,22 +73,47 @@ def step_hooks(args: argparse.Namespace, twin: Twin) -> list[StepHook]:
         raise UserError(f"--rerun: {exc}") from None
 
 
-def run_case(case: Case, label: str, hooks_for: Callable[[Twin], list[StepHook]]
-             ) -> tuple[SimulationResult, float, Twin]:
-    """Simulate ``case`` with a progress bar and hooks: (result, wall time [s], twin).
+@dataclass(frozen=True)
+class RunTiming:
+    """Where one run's time went: the wall clock, and the CPU time of the engine and of the
+    recorders beside it (CPU time, because a loaded machine stretches the wall clock of
+    both alike)."""
 
-    The wall time covers the time stepping, not the initial static solve.
+    #: Wall clock of the time stepping, closing the hooks included [s].
+    wall_s: float
+    #: CPU time of the engine's steps on the stepping thread, the progress bar and the
+    #: hooks' calls excluded [s].
+    engine_s: float
+    #: CPU time of the hooks [s]: their calls on the stepping thread plus every other
+    #: thread of the process (a recorder's logging thread, the Rerun SDK's encoder and file
+    #: writer) until the hooks are closed.
+    hooks_s: float = 0.0
+    #: Whether hooks (a recorder) ran beside the engine.
+    hooks: bool = False
+
+
+def run_case(case: Case, label: str, hooks_for: Callable[[Twin], list[StepHook]]
+             ) -> tuple[SimulationResult, RunTiming, Twin]:
+    """Simulate ``case`` with a progress bar and hooks: (result, timing, twin).
+
+    The timing covers the time stepping, not the initial static solve.
     """
     twin = Twin(case)
     hooks = hooks_for(twin)
     bar = ProgressBar(case.time.step, label=label)
+    bar_cpu = hook_cpu = 0.0
 
     def progress(done: int, total: int) -> None:
+        nonlocal bar_cpu, hook_cpu
+        cpu0 = time.thread_time()
         bar(done, total)
+        cpu1 = time.thread_time()
         for hook in hooks:
             hook(done, total)
+        bar_cpu += cpu1 - cpu0
+        hook_cpu += time.thread_time() - cpu1
 
-    start = time.perf_counter()
+    start, thread0, process0 = time.perf_counter(), time.thread_time(), time.process_time()
     ok = False
     try:
         result = simulate(case, progress=progress, twin=twin)
@@ -98,7 +124,12 @@ def run_case(case: Case, label: str, hooks_for: Callable[[Twin], list[StepHook]]
             close = getattr(hook, "close", None)
             if callable(close):
                 close()
-    return result, time.perf_counter() - start, twin
+    thread = time.thread_time() - thread0
+    others = max(0.0, time.process_time() - process0 - thread)
+    timing = RunTiming(wall_s=time.perf_counter() - start,
+                       engine_s=thread - bar_cpu - hook_cpu,
+                       hooks_s=hook_cpu + others, hooks=bool(hooks))
+    return result, timing, twin
 
 
 def envelope_columns(result: SimulationResult) -> dict[str, NDArray]:
@@ -124,7 +155,7 @@ def window_start_index(result: SimulationResult) -> int:
     return int(np.searchsorted(result.time, result.window_start))
 
 
-def simulation_summary(result: SimulationResult, wall_time: float) -> dict[str, Any]:
+def simulation_summary(result: SimulationResult, timing: RunTiming) -> dict[str, Any]:
     """Time-domain entries of summary.json: timing, joints, envelope extremes, Newton stats."""
     case = result.case
     L = case.water_depth
@@ -141,6 +172,7 @@ def simulation_summary(result: SimulationResult, wall_time: float) -> dict[str, 
     minima = {q: common.where(env["min"], result.z, L, lowest=True)
               for q, env in result.envelopes.items()}
     it = result.iterations
+    wall = timing.wall_s
     return {
         "time": {
             "step_s": dt,
@@ -160,22 +192,43 @@ def simulation_summary(result: SimulationResult, wall_time: float) -> dict[str, 
             float(np.max(result.envelopes["ds_rotation_rad"]["max"]))
             if "ds_rotation_rad" in result.envelopes else None),
         "performance": {
-            "wall_time_s": wall_time,
-            "real_time_factor": duration / wall_time if wall_time > 0 else None,
+            "wall_time_s": wall,
+            "real_time_factor": duration / wall if wall > 0 else None,
+            "engine_cpu_time_s": timing.engine_s,
+            "engine_real_time_factor": duration / timing.engine_s if timing.engine_s > 0
+            else None,
+            "recording_cpu_time_s": timing.hooks_s if timing.hooks else None,
             "newton_iterations_mean": float(it.mean()) if it.size else None,
             "newton_iterations_max": int(it.max()) if it.size else None,
         },
     }
 
 
+def speed_text(perf: dict[str, Any], timing: RunTiming) -> str:
+    """``21.2x real time``; with a recorder, the engine's speed and the recording's cost
+    apart: ``engine 104.9x real time; Rerun recording 4.1 s of CPU (32 % of the run's CPU
+    time); 17.4 s wall clock``."""
+    if not timing.hooks:
+        return f"{perf['real_time_factor']:.1f}x real time"
+    cpu = timing.engine_s + timing.hooks_s
+    share = 100.0 * timing.hooks_s / cpu if cpu > 0 else 0.0
+    rtf = perf["engine_real_time_factor"]
+    engine = f"engine {rtf:.1f}x real time" if rtf is not None else "engine speed n/a"
+    return (f"{engine}; Rerun recording {timing.hooks_s:.1f} s of CPU ({share:.0f} % of the "
+            f"run's CPU time); {timing.wall_s:.1f} s wall clock")
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the time-domain analysis and write tables, summary and figures."""
     extra: dict[str, Any] = {}
-    if args.duration_periods is not None:
-        extra["time.duration_periods"] = args.duration_periods
-    if args.window_periods is not None:
-        extra["time.window_periods"] = args.window_periods
-    case = common.load(args, extra)
+    typed: dict[str, str] = {}
+    for flag, key, value in (("--duration-periods", "time.duration_periods",
+                              args.duration_periods),
+                             ("--window-periods", "time.window_periods", args.window_periods)):
+        if value is not None:
+            extra[key] = value
+            typed[key] = f"{flag} {value:g}"
+    case = common.load(args, extra, typed)
     if args.compare_riser_alone and not case.drillstring.enabled:
         raise UserError("--compare-riser-alone needs a case with drillstring.enabled = true")
     out = common.prepare_out(args.out)
@@ -187,20 +240,20 @@ def run(args: argparse.Namespace) -> int:
     alone_case = with_overrides(case, {"drillstring.enabled": False}) \
         if args.compare_riser_alone else None
     try:
-        result, wall, twin = run_case(case, NAME, hooks_for)
+        result, timing, twin = run_case(case, NAME, hooks_for)
         alone = None
         if alone_case is not None:
-            alone, alone_wall, _ = run_case(alone_case, f"{NAME} (riser alone)", lambda _t: [])
+            alone, alone_timing, _ = run_case(alone_case, f"{NAME} (riser alone)", lambda _t: [])
     except common.ENGINE_FAILURES as exc:
         return common.engine_failure(NAME, exc)
 
     written: list[Path] = [write_csv(out / "envelope.csv", envelope_columns(result)),
                            write_csv(out / "timeseries.csv", series_columns(result))]
     summary = common.summary_base(NAME, case, twin)
-    summary.update(simulation_summary(result, wall))
+    summary.update(simulation_summary(result, timing))
     if alone is not None:
         written.append(write_csv(out / "envelope_riser_alone.csv", envelope_columns(alone)))
-        a = simulation_summary(alone, alone_wall)
+        a = simulation_summary(alone, alone_timing)
         summary["riser_alone"] = {
             "maxima": {k: v for k, v in a["maxima"].items() if k.startswith("riser_")},
             "flex_joints": a["flex_joints"],
@@ -216,6 +269,6 @@ def run(args: argparse.Namespace) -> int:
     perf = summary["performance"]
     print(f"simulate: max riser deflection {m['value']:.4g} m at {m['depth_m']:.1f} m depth; "
           f"flex joints max upper {j['upper']['max_deg']:.3f} / lower "
-          f"{j['lower']['max_deg']:.3f} deg; {perf['real_time_factor']:.1f}x real time; "
+          f"{j['lower']['max_deg']:.3f} deg; {speed_text(perf, timing)}; "
           f"wrote {len(written)} files to {out}")
     return 0

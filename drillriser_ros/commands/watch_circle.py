@@ -22,7 +22,7 @@ from ..assessments import tension_advice as ta
 from ..assessments.limits import MODES, Limits
 from ..engine.twin import Twin
 from ..errors import UserError
-from ..io.case_file import load_case, parse_overrides
+from ..io.case_file import check_override, load_case, parse_set_options
 from ..io.tables import write_csv, write_json
 from . import common
 
@@ -42,10 +42,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def split_overrides(items: list[str]) -> tuple[dict[str, Any], dict[str, Any]]:
     """(case overrides, operability settings) of the ``--set`` items."""
     case_ov, ops = {}, {}
-    for key, value in parse_overrides(items).items():
+    overrides, typed = parse_set_options(items)
+    for key, value in overrides.items():
         if key.startswith(PREFIX):
             ops[key[len(PREFIX):]] = value
         else:
+            check_override(key, value, typed[key])
             case_ov[key] = value
     return case_ov, ops
 

@@ -1,14 +1,15 @@
-"""A small progress bar for time-domain runs, drawn on stderr when it is a terminal.
+"""Progress of time-domain runs on stderr: a tqdm bar on a terminal, plain lines in a log.
 
     bar = ProgressBar(time_step=0.1, label="simulate")
     simulate(case, progress=bar)      # called as bar(done_steps, total_steps)
     bar.close()                       # final one-line summary
 
-On a terminal the bar is redrawn in place at most ``1 / min_interval`` times per second and
-shows steps done / total, simulated time, the estimated time to completion and the
-real-time factor (simulated seconds per wall-clock second). When the stream is not a
-terminal nothing is drawn (or, with ``log_interval``, one plain line every so many seconds);
-:meth:`ProgressBar.close` still prints one summary line.
+On a terminal, :mod:`tqdm` redraws the bar in place at most ``1 / min_interval`` times per
+second; it shows steps done / total, simulated time, the estimated time to completion and
+the real-time factor (simulated seconds per wall-clock second). When the stream is not a
+terminal (``make demo``, a CI log, ``2> run.log``), the same text is written as a plain line
+every ``log_interval`` seconds, so a log shows the run moving. :meth:`ProgressBar.close`
+replaces the bar by (or, in a log, adds) one summary line.
 """
 
 from __future__ import annotations
@@ -16,12 +17,19 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Callable
-from typing import TextIO
+from typing import Any, TextIO
 
-#: Shortest interval between two redraws [s] (at most 10 updates per second).
+from tqdm import tqdm
+
+#: Shortest interval between two redraws on a terminal [s] (at most 10 per second).
 MIN_REDRAW_INTERVAL = 0.1
+#: Off a terminal, one plain progress line every this many seconds of wall clock [s].
+LOG_INTERVAL = 5.0
 #: Width of the bar itself [characters].
 BAR_WIDTH = 24
+#: The bar's text; ``sim`` and ``rtf`` are filled in by :class:`ProgressBar`.
+BAR_FORMAT = ("{desc}[{bar:" + str(BAR_WIDTH) + "}] {percentage:3.0f}% {n}/{total} steps  "
+              "t = {sim}  ETA {eta}  {rtf} real time")
 
 
 def format_duration(seconds: float) -> str:
@@ -34,6 +42,30 @@ def format_duration(seconds: float) -> str:
     return f"{h}:{m:02d}:{sec:02d}" if h else f"{m}:{sec:02d}"
 
 
+def _rtf_text(simulated: float, elapsed: float) -> str:
+    return f"{simulated / elapsed:.1f}x" if elapsed > 0 else "--"
+
+
+def _fields(n: int, total: int, elapsed: float, time_step: float) -> dict[str, str]:
+    """The bar's own fields: simulated time, ETA and real-time factor."""
+    eta = elapsed * (total - n) / n if n > 0 else float("inf")
+    return {"sim": f"{n * time_step:.1f}/{total * time_step:.1f} s",
+            "eta": format_duration(eta), "rtf": _rtf_text(n * time_step, elapsed)}
+
+
+class _StepBar(tqdm):  # type: ignore[misc,type-arg]
+    """tqdm with the simulated time and the real-time factor in its text."""
+
+    time_step = 0.0
+
+    @property
+    def format_dict(self) -> dict[str, Any]:
+        d = super().format_dict
+        d.update(_fields(int(d["n"]), int(d["total"] or 0), float(d["elapsed"]),
+                         self.time_step))
+        return d
+
+
 class ProgressBar:
     """Progress of a stepped run; callable as ``progress(done_steps, total_steps)``.
 
@@ -44,21 +76,21 @@ class ProgressBar:
     label
         Text in front of the bar (e.g. the command name).
     stream
-        Where to draw (default ``sys.stderr``); drawing happens only if ``stream.isatty()``.
+        Where to write (default ``sys.stderr``); a tqdm bar if ``stream.isatty()``.
     min_interval
-        Shortest interval between redraws [s].
+        Shortest interval between redraws on a terminal [s].
     clock
-        Wall clock [s] (``time.perf_counter``; replaceable for tests).
+        Wall clock of the plain lines and the summary [s] (``time.perf_counter``;
+        replaceable for tests).
     log_interval
-        Off a terminal, write the bar's text as a plain line every this many seconds of wall
-        clock (for long runs whose stderr goes to a log); None (default): nothing until
-        :meth:`close`.
+        Off a terminal, one plain line every this many seconds of wall clock [s]; None: no
+        lines, only the summary.
     """
 
     def __init__(self, time_step: float, label: str = "", stream: TextIO | None = None,
                  min_interval: float = MIN_REDRAW_INTERVAL,
                  clock: Callable[[], float] = time.perf_counter,
-                 log_interval: float | None = None) -> None:
+                 log_interval: float | None = LOG_INTERVAL) -> None:
         self.time_step = float(time_step)
         self.label = label
         self.stream = sys.stderr if stream is None else stream
@@ -71,9 +103,7 @@ class ProgressBar:
         self._last_log = self.start
         self.done = 0
         self.total = 0
-        self._last_draw = -float("inf")
-        self._drawn = False
-        self._width = 0
+        self._bar: _StepBar | None = None
         self.closed = False
 
     # ------------------------------------------------------------------ figures
@@ -101,40 +131,37 @@ class ProgressBar:
 
     # ------------------------------------------------------------------ drawing
     def __call__(self, done: int, total: int) -> None:
-        """Record that ``done`` of ``total`` steps are finished; redraw if it is time."""
+        """Record that ``done`` of ``total`` steps are finished; draw if it is time."""
         self.done, self.total = int(done), int(total)
-        if not self.tty:
-            if self.log_interval is not None and self.done < self.total:
-                now = self.clock()
-                if now - self._last_log >= self.log_interval:
-                    self._last_log = now
-                    self.stream.write(self.line(now - self.start) + "\n")
-                    self.stream.flush()
+        if self.tty:
+            bar = self._bar
+            if bar is None:
+                bar = self._bar = self._open_bar()
+            if bar.total != self.total:
+                bar.total = self.total
+            bar.update(self.done - bar.n)
             return
-        now = self.clock()
-        if now - self._last_draw >= self.min_interval or self.done >= self.total:
-            self._last_draw = now
-            self._draw(self.line(now - self.start))
+        if self.log_interval is not None and self.done < self.total:
+            now = self.clock()
+            if now - self._last_log >= self.log_interval:
+                self._last_log = now
+                self.stream.write(self.line(now - self.start) + "\n")
+                self.stream.flush()
+
+    def _open_bar(self) -> _StepBar:
+        bar = _StepBar(total=self.total, desc=f"{self.label} " if self.label else "",
+                       file=self.stream, mininterval=self.min_interval, miniters=1,
+                       bar_format=BAR_FORMAT, ascii=" #", dynamic_ncols=True, leave=False)
+        bar.time_step = self.time_step
+        return bar
 
     def line(self, elapsed: float | None = None) -> str:
-        """The bar's text for the current state."""
+        """The bar's text for the current state (what a log gets as one line)."""
         el = self.elapsed if elapsed is None else elapsed
-        frac = self.done / self.total if self.total > 0 else 0.0
-        filled = int(round(frac * BAR_WIDTH))
-        bar = "#" * filled + "-" * (BAR_WIDTH - filled)
-        head = f"{self.label} " if self.label else ""
-        rtf = self.real_time_factor(el)
-        rtf_text = f"{rtf:.1f}x" if rtf != float("inf") else "--"
-        return (f"{head}[{bar}] {100 * frac:3.0f}% {self.done}/{self.total} steps  "
-                f"t = {self.simulated:.1f}/{self.total * self.time_step:.1f} s  "
-                f"ETA {format_duration(self.eta(el))}  {rtf_text} real time")
-
-    def _draw(self, text: str) -> None:
-        pad = " " * max(0, self._width - len(text))
-        self.stream.write("\r" + text + pad)
-        self.stream.flush()
-        self._width = len(text)
-        self._drawn = True
+        return tqdm.format_meter(self.done, self.total, el, ascii=" #",
+                                 prefix=f"{self.label} " if self.label else "",
+                                 bar_format=BAR_FORMAT,
+                                 **_fields(self.done, self.total, el, self.time_step))
 
     def summary(self, elapsed: float | None = None) -> str:
         """One-line summary: steps, simulated time, wall time, real-time factor."""
@@ -148,21 +175,16 @@ class ProgressBar:
     def close(self, summary: bool = True) -> None:
         """Replace the bar by (or, off a terminal, just print) the one-line summary.
 
-        With ``summary=False`` (a failed run) no summary is printed; on a terminal the bar's
-        line is ended so that a following message starts on a fresh line.
+        With ``summary=False`` (a failed run) no summary is printed; on a terminal the bar
+        stays, so that the following message starts on a fresh line below it.
         """
         if self.closed:
             return
         self.closed = True
-        if not summary:
-            if self.tty and self._drawn:
-                self.stream.write("\n")
-                self.stream.flush()
-            return
-        text = self.summary()
-        if self.tty and self._drawn:
-            pad = " " * max(0, self._width - len(text))
-            self.stream.write("\r" + text + pad + "\n")
-        else:
-            self.stream.write(text + "\n")
-        self.stream.flush()
+        elapsed = self.elapsed
+        if self._bar is not None:
+            self._bar.leave = not summary
+            self._bar.close()
+        if summary:
+            self.stream.write(self.summary(elapsed) + "\n")
+            self.stream.flush()

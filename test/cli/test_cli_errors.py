@@ -14,7 +14,7 @@ from drillriser_ros.commands import simulate as simulate_cmd
 from drillriser_ros.engine.integrator import StepFailed
 
 BAD = {
-    "missing file": (["static", "no/such/case.yaml"], "does not exist"),
+    "missing file": (["static", "no/such/case.yaml"], "no such file: no/such/case.yaml"),
     "unknown key": (["static", CASE, "--set", "riser.colour=red"], "unknown key riser.colour"),
     "negative thickness": (["static", CASE, "--set", "riser.wall_thickness=-0.01"],
                            "riser.wall_thickness"),
@@ -24,7 +24,7 @@ BAD = {
     "window > duration": (["simulate", CASE, "--duration-periods", "2", "--window-periods", "3"],
                           "window_periods"),
     "negative duration": (["simulate", CASE, "--duration-periods", "-1"],
-                          "duration_periods"),
+                          "--duration-periods -1 is out of range"),
     "mode count": (["modes", CASE, "--count", "0"], "--count"),
     "compare without drillstring": (["simulate", CASE, "--set", "drillstring.enabled=false",
                                      "--compare-riser-alone"], "--compare-riser-alone"),
@@ -81,4 +81,66 @@ def test_console_script(tmp_path):
                          capture_output=True, text=True, env=env, cwd=ROOT, timeout=120)
     assert res.returncode == 2
     assert res.stderr.strip().splitlines() == [
-        "drillriser static: error: case file missing.yaml does not exist"]
+        "drillriser static: error: no such file: missing.yaml"]
+
+
+#: Exactly the one line a user gets (after ``drillriser CMD: error: ``).
+EXACT = {
+    "misspelt --set key": (
+        ["static", CASE, "--set", "riser.top_tenson_ratio=1.3", "--out", "{tmp}"],
+        "--set riser.top_tenson_ratio=1.3: unknown key riser.top_tenson_ratio; did you mean "
+        "riser.top_tension_ratio?"),
+    "misspelt nested key": (
+        ["simulate", CASE, "--set", "environment.wave.heigth=4", "--out", "{tmp}"],
+        "--set environment.wave.heigth=4: unknown key environment.wave.heigth; did you mean "
+        "environment.wave.height?"),
+    "misspelt watch-circle key": (
+        ["watch-circle", CASE, "--set", "riser.wal_thickness=0.02", "--out", "{tmp}"],
+        "--set riser.wal_thickness=0.02: unknown key riser.wal_thickness; did you mean "
+        "riser.wall_thickness?"),
+    "flag out of range": (["simulate", CASE, "--duration-periods", "0", "--out", "{tmp}"],
+                          "--duration-periods 0 is out of range (0, 1e+06]"),
+    "--set out of range, dimensionless": (
+        ["static", CASE, "--set", "riser.top_tension_ratio=11", "--out", "{tmp}"],
+        "--set riser.top_tension_ratio=11 is out of range [0, 10]"),
+    "--set out of range, with a unit": (
+        ["static", CASE, "--set", "riser.wall_thickness=2", "--out", "{tmp}"],
+        "--set riser.wall_thickness=2 is out of range (0, 1] m"),
+    "flags against each other": (
+        ["simulate", CASE, "--duration-periods", "2", "--window-periods", "3", "--out", "{tmp}"],
+        "--duration-periods 2 --window-periods 3: time.window_periods = 3 must not exceed "
+        "time.duration_periods = 2"),
+    "missing case file": (["static", "missing.yaml", "--out", "{tmp}"],
+                          "no such file: missing.yaml"),
+    "missing recording (replay)": (["replay", "missing.mcap", "--out", "{tmp}/x.mcap"],
+                                   "no such file: missing.mcap"),
+    "missing recording (mcap-info)": (["mcap-info", "missing.mcap"],
+                                      "no such file: missing.mcap"),
+}
+
+
+@pytest.mark.parametrize("argv, line", list(EXACT.values()), ids=list(EXACT))
+def test_error_is_one_line_blaming_what_the_user_typed(argv, line, tmp_path, capsys):
+    argv = [str(a).replace("{tmp}", str(tmp_path / "out")) for a in argv]
+    code, stdout, stderr = run_cli(capsys, *argv)
+    assert code == 2
+    assert stderr.splitlines() == [f"drillriser {argv[0]}: error: {line}"]
+    assert str(CASE) not in stderr  # a --set or flag error is not the case file's fault
+    assert not (tmp_path / "out").exists()  # refused before anything was written
+
+
+def test_missing_recording_as_a_user_runs_it(tmp_path):
+    res = subprocess.run([*_console(), "replay", "missing.mcap", "--out",
+                          str(tmp_path / "x.mcap")],
+                         capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert res.returncode == 2
+    assert res.stderr.splitlines() == ["drillriser replay: error: no such file: missing.mcap"]
+
+
+def test_no_range_is_followed_by_a_stray_unit():
+    """A dimensionless range ends with its bracket ("[0, 10]", never "[0, 10] -")."""
+    from drillriser_ros.case.schema import field_info
+
+    for key, unit, rng, _ in field_info():
+        assert not rng.endswith(" -"), (key, rng)
+        assert rng.endswith("]") == (unit == "-"), (key, rng)

@@ -1,4 +1,4 @@
-"""The progress bar: throttled redraws on a terminal, one summary line otherwise."""
+"""The progress bar: a throttled tqdm bar on a terminal, plain lines at an interval in a log."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import io
 
 import pytest
 
-from drillriser_ros.io.progress import ProgressBar, format_duration
+from drillriser_ros.io.progress import LOG_INTERVAL, ProgressBar, format_duration
 
 
 class FakeTTY(io.StringIO):
@@ -24,41 +24,56 @@ class Clock:
         return self.t
 
 
-def test_terminal_bar_is_throttled_and_informative():
-    stream, clock = FakeTTY(), Clock()
-    bar = ProgressBar(0.1, label="simulate", stream=stream, clock=clock)
-    total = 1000
-    for done in range(1, total + 1):
-        clock.t += 0.002  # 2 ms per step: 500 steps per second of wall clock
-        bar(done, total)
-    # 2 s of wall clock at most 10 redraws per second, plus the final one
-    redraws = stream.getvalue().count("\r")
-    assert 2 <= redraws <= 2 * 10 + 1
-    last = stream.getvalue().split("\r")[-1]
-    assert "1000/1000 steps" in last
+def _redraws(text: str) -> int:
+    return text.count("\r")
+
+
+def test_terminal_bar_is_throttled_by_min_interval():
+    """1000 steps in far less than an hour: with ``min_interval`` = 1 h the bar is drawn
+    once at the start and once at the end; with 0 every step redraws it."""
+    slow, fast = FakeTTY(), FakeTTY()
+    for stream, interval in ((slow, 3600.0), (fast, 0.0)):
+        bar = ProgressBar(0.1, label="simulate", stream=stream, min_interval=interval)
+        for done in range(1, 1001):
+            bar(done, 1000)
+        bar.close()
+    assert _redraws(slow.getvalue()) <= 4
+    assert _redraws(fast.getvalue()) >= 1000
+
+
+def test_terminal_bar_is_informative_and_replaced_by_the_summary():
+    stream = FakeTTY()
+    bar = ProgressBar(0.1, label="simulate", stream=stream, min_interval=0.0)
+    for done in range(1, 1001):
+        bar(done, 1000)
+    drawn = stream.getvalue().split("\r")
+    last = next(s for s in reversed(drawn) if "steps" in s)
+    assert last.startswith("simulate [" + "#" * 24 + "] 100% 1000/1000 steps")
     assert "t = 100.0/100.0 s" in last
-    assert "ETA 0:00" in last
-    assert "50.0x real time" in last  # 100 s simulated in 2 s
+    assert "ETA 0:00" in last and "x real time" in last
     bar.close()
     text = stream.getvalue()
     assert text.endswith("\n")
-    assert text.split("\r")[-1].startswith(
-        "simulate: 1000 steps, 100.0 s simulated in 2.0 s wall clock (50.0x real time)")
+    summary = text.splitlines()[-1].split("\r")[-1]
+    assert summary.startswith("simulate: 1000 steps, 100.0 s simulated in ")
+    assert summary.endswith("x real time)")
 
 
-def test_eta_midway():
-    stream, clock = FakeTTY(), Clock()
-    bar = ProgressBar(0.1, stream=stream, clock=clock)
+def test_line_midway_has_eta_and_real_time_factor():
+    stream, clock = io.StringIO(), Clock()
+    bar = ProgressBar(0.1, stream=stream, clock=clock, log_interval=None)
     clock.t += 10.0
     bar(250, 1000)
     assert bar.eta() == pytest.approx(30.0)
-    assert "ETA 0:30" in stream.getvalue()
-    assert "25%" in stream.getvalue()
+    line = bar.line()
+    assert " 25% 250/1000 steps" in line
+    assert "t = 25.0/100.0 s" in line
+    assert "ETA 0:30" in line and "2.5x real time" in line
 
 
-def test_not_a_terminal_prints_only_the_summary():
+def test_without_log_interval_a_log_gets_only_the_summary():
     stream, clock = io.StringIO(), Clock()
-    bar = ProgressBar(0.5, label="run", stream=stream, clock=clock)
+    bar = ProgressBar(0.5, label="run", stream=stream, clock=clock, log_interval=None)
     for done in range(1, 101):
         clock.t += 0.5
         bar(done, 100)
@@ -67,6 +82,21 @@ def test_not_a_terminal_prints_only_the_summary():
     bar.close()  # idempotent
     assert stream.getvalue() == "run: 100 steps, 50.0 s simulated in 50.0 s wall clock " \
                                 "(1.0x real time)\n"
+
+
+def test_a_log_gets_a_plain_line_every_few_seconds_by_default():
+    """``make demo`` (stderr not a terminal): a 36 s run shows progress in the log."""
+    stream, clock = io.StringIO(), Clock()
+    bar = ProgressBar(0.1, label="simulate", stream=stream, clock=clock)
+    for done in range(1, 1801):
+        clock.t += 0.02  # 36 s of wall clock in all
+        bar(done, 1800)
+    bar.close()
+    lines = stream.getvalue().splitlines()
+    assert "\r" not in stream.getvalue()
+    assert len(lines) == int(36 // LOG_INTERVAL) + 1  # every LOG_INTERVAL, then the summary
+    assert all(s.startswith("simulate [") and "/1800 steps" in s for s in lines[:-1])
+    assert lines[-1].startswith("simulate: 1800 steps, 180.0 s simulated in 36.0 s")
 
 
 def test_format_duration():
@@ -79,12 +109,14 @@ def test_format_duration():
 def test_failed_run_prints_no_summary():
     plain, tty, clock = io.StringIO(), FakeTTY(), Clock()
     for stream in (plain, tty):
-        bar = ProgressBar(0.1, stream=stream, clock=clock)
+        bar = ProgressBar(0.1, stream=stream, clock=clock, min_interval=0.0)
         clock.t += 1.0
         bar(5, 10)
         bar.close(summary=False)
     assert plain.getvalue() == ""
+    # the bar stays on the terminal and its line is ended
     assert tty.getvalue().startswith("\r[") and tty.getvalue().endswith("\n")
+    assert "5/10 steps" in tty.getvalue()
     assert "steps, " not in tty.getvalue()
 
 

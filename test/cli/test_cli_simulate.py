@@ -40,12 +40,16 @@ def test_exit_code_and_progress_summary(run):
     _, code, stdout, stderr = run
     assert code == 0
     assert "max riser deflection" in stdout
-    # stderr is not a terminal here: no bar, one summary line per run
+    # stderr is not a terminal here: no bar, one summary line per run (and a plain progress
+    # line every LOG_INTERVAL seconds should a loaded machine make a run take that long)
     lines = stderr.splitlines()
-    assert len(lines) == 2, stderr
-    assert lines[0].startswith("simulate: 180 steps, 18.0 s simulated in")
-    assert lines[1].startswith("simulate (riser alone): 180 steps")
+    summaries = [s for s in lines if " steps, " in s]
+    assert len(summaries) == 2, stderr
+    assert summaries[0].startswith("simulate: 180 steps, 18.0 s simulated in")
+    assert summaries[1].startswith("simulate (riser alone): 180 steps")
+    assert all("/180 steps  t = " in s for s in lines if s not in summaries), stderr
     assert "\r" not in stderr
+    assert "Rerun" not in stdout and "x real time; wrote" in stdout
 
 
 def test_envelope_equals_engine(run, engine):
@@ -119,3 +123,33 @@ def test_riser_alone_run(tmp_path, capsys):
     for stem in ("riser_deflection", "riser_rotation", "flex_joints", "responses"):
         assert_png(out / "figures" / f"{stem}.png")
     assert not (out / "figures" / "ds_deflection.png").exists()
+
+
+def test_rerun_cost_is_reported_apart_from_the_engine_speed(tmp_path, capsys):
+    """With ``--rerun`` the line gives the engine's speed (its own CPU time) and the
+    recording's cost apart, and summary.json holds both."""
+    pytest.importorskip("rerun")
+    out = tmp_path / "o"
+    code, stdout, _ = run_cli(capsys, "simulate", CASE, *SHORT, "--no-figures", "--out", out,
+                              "--rerun", out / "run.rrd")
+    assert code == 0
+    line = stdout.splitlines()[-1]
+    assert "; engine " in line and "x real time; Rerun recording " in line
+    assert "s of CPU (" in line and "% of the run's CPU time); " in line
+    perf = json.loads((out / "summary.json").read_text())["performance"]
+    assert perf["engine_cpu_time_s"] > 0 and perf["recording_cpu_time_s"] > 0
+    assert perf["engine_real_time_factor"] == pytest.approx(18.0 / perf["engine_cpu_time_s"])
+    # the engine's CPU time cannot exceed the wall clock of a single-threaded engine
+    assert perf["engine_cpu_time_s"] <= perf["wall_time_s"] * 1.01
+    assert f"engine {perf['engine_real_time_factor']:.1f}x real time" in line
+
+
+def test_speed_text():
+    from drillriser_ros.commands.simulate import RunTiming, speed_text
+
+    plain = RunTiming(wall_s=2.0, engine_s=1.5)
+    assert speed_text({"real_time_factor": 50.0}, plain) == "50.0x real time"
+    rec = RunTiming(wall_s=4.0, engine_s=1.0, hooks_s=3.0, hooks=True)
+    assert speed_text({"real_time_factor": 25.0, "engine_real_time_factor": 100.0}, rec) == (
+        "engine 100.0x real time; Rerun recording 3.0 s of CPU (75 % of the run's CPU time); "
+        "4.0 s wall clock")

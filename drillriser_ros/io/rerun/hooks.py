@@ -40,17 +40,27 @@ class SimulateHook:
         self.sink = RerunSink(parsed, case, RerunSettings.for_spec(parsed, every_s=every_s))
         self._wall0 = time.perf_counter()
         self._t0 = twin.time
+        #: Wall clock spent in the per-step calls (snapshot, enqueue) [s].
+        self.call_s = 0.0
+        #: Wall clock :meth:`close` waited for the queued frames to be written [s].
+        self.close_s = 0.0
 
     def __call__(self, done: int, total: int) -> None:
+        start = time.perf_counter()
         tw = self.twin
         if self.sink.wants(tw.time):
-            wall = time.perf_counter() - self._wall0
+            wall = start - self._wall0
             rtf = (tw.time - self._t0) / wall if wall > 0 else None
             self.sink.submit(tw.snapshot(), extras_from_twin(tw, rtf))
+        self.call_s += time.perf_counter() - start
 
     def close(self, timeout_s: float = 60.0) -> bool:
         """Finish the file (waits for the queued frames, at most ``timeout_s`` [s])."""
-        return self.sink.close(timeout_s)
+        start = time.perf_counter()
+        try:
+            return self.sink.close(timeout_s)
+        finally:
+            self.close_s += time.perf_counter() - start
 
 
 class NodeRerunSink:
@@ -89,7 +99,7 @@ class NodeRerunSink:
             rtf_fn = getattr(node, "real_time_factor", None)
             rtf = float(rtf_fn()) if callable(rtf_fn) else None
             self.sink.submit(node.snapshot, extras_from_twin(twin, rtf))
-        elif kind == "MarkerArray" and topic.endswith("watch_circle"):  # issue 12
+        elif kind == "MarkerArray" and topic.endswith("watch_circle"):
             from .watch_circle import log_to_sink
 
             log_to_sink(self.sink, node.twin.time, msg)
