@@ -70,6 +70,9 @@ _DECODERS: dict[str, Callable[[Any], Any]] = {
 #: the executor may wait for the GIL when a publish timer fires during pure-Python engine work.
 SWITCH_INTERVAL_S = 0.001
 
+#: Topics rclpy publishes for every node: not the twin's outputs.
+RCLPY_OWN_TOPICS = ("/rosout", "/parameter_events")
+
 
 class Sink(Protocol):
     """An output sink: gets every input received and every message published.
@@ -196,8 +199,8 @@ class TwinNode(Node):
         self.updater.add(self._input_statuses)
         self.updater.add(self._solver_statuses)
         self.updater.add(self._recording_statuses)
-        self.updater.add(self._operating_statuses)  # i14: tension plausibility (WARN)
-        # ---- fatigue and VIV monitoring (issue 13: ros/fatigue_hooks.py), fed by the engine
+        self.updater.add(self._operating_statuses)  # tension plausibility (WARN)
+        # ---- fatigue and VIV monitoring (ros/hooks.py), fed by the engine
         self.fatigue = FatigueHook(self)
         self.engine.observers.append(self.fatigue.observe)
         self.engine.resync_observers.append(self.fatigue.resync)
@@ -207,16 +210,23 @@ class TwinNode(Node):
         self._wake_timer = self.create_timer(self.dt, self.engine.wake)
         self._publish_timer = self.create_timer(1.0 / float(values["publish_rate"]),
                                                 self._on_publish_timer)
-        # ---- watch circle + tension advice, computed in a background process (issue 12)
+        # ---- watch circle + tension advice, computed in a background process
         self.watch_circle = attach_watch_circle(self)
         self.get_logger().info(
             f"twin of case '{self.case.name}' ({self.case.water_depth:g} m, "
             f"{twin.structure.nodes} node levels, drillstring "
-            f"{'in' if self.case.drillstring.enabled else 'out'}), step {self.dt:g} s")
+            f"{'in' if self.case.drillstring.enabled else 'out'}), step {self.dt:g} s; "
+            f"publishing {', '.join(self.published_topics())}")
         if start_engine:
             self.start_engine()
 
     # ------------------------------------------------------------------ set-up helpers
+    def published_topics(self) -> list[str]:
+        """The topics this node publishes, from the publishers it created (in that order);
+        rclpy's own ``/rosout`` and ``/parameter_events`` are left out."""
+        return [p.topic_name for p in self.publishers
+                if p.topic_name not in RCLPY_OWN_TOPICS]
+
     def _load_case(self) -> Case:
         path = self.get_parameter("case_file").value or None
         items = [s for s in (self.get_parameter("case_overrides").value or []) if s.strip()]
@@ -323,7 +333,7 @@ class TwinNode(Node):
         def callback(msg: Any) -> None:
             stamp = self._stamp_ns()
             with lock:
-                # i14: frame, stamp, decoding (with the exact reason) and values in one place
+                # frame, stamp, decoding (with the exact reason) and values in one place
                 inputs.offer_message(name, msg, decode, stamp * 1e-9)
             if self.sinks:
                 self._to_sinks("on_inputs", topic, msg, stamp)
@@ -361,7 +371,7 @@ class TwinNode(Node):
             self._publish(self._pub_markers, MARKER_TOPIC, conv.markers(
                 snap, hdr, float(self.get_parameter("markers.exaggeration").value),
                 allowable), now_ns)
-        self.fatigue.publish(hdr, now_ns, now_ns * 1e-9)  # issue 13: riser/fatigue
+        self.fatigue.publish(hdr, now_ns, now_ns * 1e-9)  # riser/fatigue
         self.publish_latency.add(time.perf_counter() - wall0)
         now = now_ns * 1e-9
         statuses = self.updater.collect()
@@ -391,7 +401,7 @@ class TwinNode(Node):
         return health.recording_statuses(self.sinks, self.updater, self._recorder_dropped)
 
     def _operating_statuses(self) -> list[Status]:
-        """i14: ``operating`` WARN when the tension setting compresses the riser at the
+        """``operating`` WARN when the tension setting compresses the riser at the
         wellhead (model/plausibility.py; refused offline, reported live)."""
         level, message, kv = wellhead_tension_status(
             self.case, *(float(self.get_parameter(f"operating.{n}").value) for n in
@@ -442,7 +452,7 @@ class TwinNode(Node):
                                                     self._on_publish_timer)
 
     def _apply_operating(self, values: dict[str, Any], initial: bool = False) -> None:
-        # i10: a top tension in newtons (> 0) is used instead of the ratio
+        # a top tension in newtons (> 0) is used instead of the ratio
         want = prm.operating_request(values)
         if initial and want == prm.operating_request(prm.operating_defaults(self.case)):
             return
@@ -461,7 +471,7 @@ class TwinNode(Node):
     def destroy_node(self) -> None:
         """Stop the engine thread, close the sinks, then destroy the node."""
         self.engine.stop()
-        if getattr(self, "fatigue", None) is not None:  # issue 13: save the fatigue state
+        if getattr(self, "fatigue", None) is not None:  # save the fatigue state
             self.fatigue.close()
         if getattr(self, "watch_circle", None) is not None:  # stop the worker process
             self.watch_circle.close()

@@ -226,3 +226,30 @@ def test_failed_steps_reported_and_node_keeps_publishing(harness_factory):
     h.node.twin.fail = False
     assert h.advance(6.0, until=lambda: h.level("solver") == OK)
     assert h.node.twin.time > t_model + 0.5
+
+
+def test_banner_lists_every_topic_the_node_publishes(harness_factory):
+    """The start-up line names each published topic (riser/watch_circle and riser/fatigue
+    included), derived from the publishers the node created, the same set the ROS graph
+    reports for the node."""
+    import time
+
+    from drillriser_ros.interface import OUTPUTS
+    from drillriser_ros.ros.node import RCLPY_OWN_TOPICS
+
+    h = harness_factory()
+    node = h.node
+    topics = node.published_topics()
+    expected = {"/" + o.name.lstrip("/") for o in OUTPUTS.values()}
+    assert set(topics) == expected
+    assert len(topics) == len(expected) == 7
+    assert {"/riser/watch_circle", "/riser/fatigue"} <= set(topics)
+    graph: set[str] = set()
+    deadline = time.monotonic() + 10.0
+    while time.monotonic() < deadline:  # the graph cache fills asynchronously
+        graph = {name for name, _ in node.get_publisher_names_and_types_by_node(
+            node.get_name(), node.get_namespace())} - set(RCLPY_OWN_TOPICS)
+        if graph == set(topics):
+            break
+        time.sleep(0.05)
+    assert graph == set(topics)
