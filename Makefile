@@ -2,7 +2,7 @@
 # (ros-jazzy-*) inside .venv, so no /opt/ros setup script is sourced.
 
 SHELL := /bin/bash
-.DEFAULT_GOAL := test
+.DEFAULT_GOAL := help
 
 PYTHON ?= python3
 VENV ?= .venv
@@ -45,7 +45,18 @@ PYTEST_ARGS ?=
 # What ruff checks (narrow it locally, e.g. `make test RUFF_PATHS=test`).
 RUFF_PATHS ?= .
 
-.PHONY: venv test lint demo bench clean distclean
+.PHONY: help venv test lint demo bench screenshots clean distclean
+
+# A bare `make` lists the targets (CI calls `make test` explicitly: .ci/run).
+help:
+	@echo "drillriser_ros: make TARGET (the first run builds $(VENV) with pip install -e '.[all]')"
+	@echo "  demo         paper run with a Rerun recording, watch circle, 60 s live twin (out/)"
+	@echo "  test         ruff, then pytest (narrow with TESTS=test/cli PYTEST_ARGS=-x)"
+	@echo "  lint         ruff check (RUFF_PATHS=...)"
+	@echo "  bench        run every benchmarks/*.py"
+	@echo "  screenshots  regenerate the README's images (docs/screenshots.py)"
+	@echo "  clean        remove out/, build/, install/, log/ and the caches"
+	@echo "  distclean    clean, then remove the virtual environment $(VENV)"
 
 venv: $(STAMP)
 
