@@ -1,7 +1,7 @@
 """Case files that cannot hurt: each hostile file ends the command with one line naming the
 file and the reason, exit code 2, no traceback, before anything big is built.
 
-The alias bombs are the 2.5 KB "billion laughs" chains of issue 14 (10 levels of 10 aliases:
+The alias bombs are the 2.5 KB "billion laughs" chains (10 levels of 10 aliases:
 1e10 leaves if expanded); the strict reader refuses the first anchor, so they cost a parse.
 """
 
