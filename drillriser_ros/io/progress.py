@@ -14,6 +14,7 @@ replaces the bar by (or, in a log, adds) one summary line.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -25,6 +26,8 @@ from tqdm import tqdm
 MIN_REDRAW_INTERVAL = 0.1
 #: Off a terminal, one plain progress line every this many seconds of wall clock [s].
 LOG_INTERVAL = 5.0
+#: Line width on a terminal that reports no width [characters].
+UNKNOWN_WIDTH = 160
 #: Width of the bar itself [characters].
 BAR_WIDTH = 24
 #: The bar's text; ``sim`` and ``rtf`` are filled in by :class:`ProgressBar`.
@@ -42,6 +45,14 @@ def format_duration(seconds: float) -> str:
     return f"{h}:{m:02d}:{sec:02d}" if h else f"{m}:{sec:02d}"
 
 
+def _columns(stream: TextIO) -> int:
+    """Width of the terminal behind ``stream`` [characters]; 0 when it reports none."""
+    try:
+        return os.get_terminal_size(stream.fileno()).columns
+    except (AttributeError, OSError, ValueError):
+        return 0
+
+
 def _rtf_text(simulated: float, elapsed: float) -> str:
     return f"{simulated / elapsed:.1f}x" if elapsed > 0 else "--"
 
@@ -56,7 +67,9 @@ def _fields(n: int, total: int, elapsed: float, time_step: float) -> dict[str, s
 class _StepBar(tqdm):  # type: ignore[misc,type-arg]
     """tqdm with the simulated time and the real-time factor in its text."""
 
-    time_step = 0.0
+    def __init__(self, *args: Any, time_step: float = 0.0, **kwargs: Any) -> None:
+        self.time_step = time_step  # before tqdm draws the first frame
+        super().__init__(*args, **kwargs)
 
     @property
     def format_dict(self) -> dict[str, Any]:
@@ -149,10 +162,14 @@ class ProgressBar:
                 self.stream.flush()
 
     def _open_bar(self) -> _StepBar:
+        # follow the terminal's width; a terminal that reports none (a pty of 0 columns)
+        # would make tqdm draw nothing
+        width = {"dynamic_ncols": True} if _columns(self.stream) > 0 else \
+            {"ncols": UNKNOWN_WIDTH}
         bar = _StepBar(total=self.total, desc=f"{self.label} " if self.label else "",
                        file=self.stream, mininterval=self.min_interval, miniters=1,
-                       bar_format=BAR_FORMAT, ascii=" #", dynamic_ncols=True, leave=False)
-        bar.time_step = self.time_step
+                       bar_format=BAR_FORMAT, ascii=" #", leave=False,
+                       time_step=self.time_step, **width)
         return bar
 
     def line(self, elapsed: float | None = None) -> str:

@@ -135,3 +135,22 @@ def test_not_a_terminal_with_log_interval_prints_plain_lines_at_that_interval():
     assert lines[0].startswith("replay [") and "640/3600 steps" in lines[0]
     assert "6.4x real time" in lines[0]
     assert lines[-1].startswith("replay: 3600 steps, 360.0 s simulated in 56.2 s")
+
+
+def test_a_terminal_that_reports_no_width_still_gets_the_bar():
+    """A pseudo-terminal of 0 columns (some CI runners, `docker run -t`): tqdm would draw an
+    empty line; the bar falls back to a fixed width."""
+    pty = pytest.importorskip("pty")
+    import os
+
+    master, slave = pty.openpty()  # a fresh pty reports 0 x 0
+    with os.fdopen(slave, "w") as stream:
+        bar = ProgressBar(0.1, label="simulate", stream=stream, min_interval=3600.0)
+        assert bar.tty
+        for done in range(1, 101):
+            bar(done, 100)
+        bar.close()
+    text = os.read(master, 65536).decode()
+    os.close(master)
+    assert "simulate [" in text and "0/100 steps" in text
+    assert "simulate: 100 steps, 10.0 s simulated in " in text
