@@ -11,6 +11,7 @@ kept on this host unless ROS_AUTOMATIC_DISCOVERY_RANGE says otherwise.
 from __future__ import annotations
 
 import argparse
+import errno
 import json
 import math
 import os
@@ -143,7 +144,7 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--duration must be a positive number of seconds, got {args.duration}")
     common.checked_overrides(args.overrides)  # fail early with a clear message
     if args.case is not None and not Path(args.case).is_file():
-        raise FileNotFoundError(f"case file {args.case} does not exist")
+        raise FileNotFoundError(errno.ENOENT, "no such file", args.case)
     context = init_ros(list(args.ros_args or []))
     stop_on_sigterm()
     import rclpy

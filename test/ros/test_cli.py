@@ -45,7 +45,7 @@ def test_node_runs_with_the_params_file_and_writes_a_summary(tmp_path):
 
 
 @pytest.mark.parametrize("args,words", [
-    (("node", "--case", "no_such_case.yaml"), "does not exist"),
+    (("node", "--case", "no_such_case.yaml"), "no such file: no_such_case.yaml"),
     (("node", "--duration", "-1"), "--duration"),
     (("node", "--set", "mesh.element_length"), "key=value"),
     (("node", "--case", str(CASE), "--ros-args", "-p", "publish_rate:=1000.0"), "publish_rate"),
