@@ -112,3 +112,9 @@ clean:
 
 distclean: clean
 	rm -rf $(VENV)
+
+# The README's images from the operational case: a live node + feed run (domain 66, loopback),
+# the Rerun web viewer screenshotted by headless Chromium on 127.0.0.1, the watch circle.
+screenshots: venv
+	command -v chromium >/dev/null || (apt-get update && apt-get install -y chromium)
+	$(BIN)/python docs/screenshots.py
