@@ -88,9 +88,9 @@ OUTPUTS: Mapping[str, Topic] = _frozen({
                          "safety alarms and health"),
     "watch_circle": Topic("riser/watch_circle", "visualization_msgs/msg/MarkerArray",
                           STATE_QOS, "yellow and red watch circles, vessel, offset trail "
-                          "(issue 12, ros/watch_circle.py)"),
+                          "(monitors/watch_circle.py)"),
     "fatigue": Topic("riser/fatigue", "sensor_msgs/msg/PointCloud2", STATE_QOS,
-                     "fatigue damage-rate profile (issue 13, ros/fatigue_monitor.py)"),
+                     "fatigue damage-rate profile (monitors/fatigue.py)"),
 })
 
 #: Input name -> topic name.

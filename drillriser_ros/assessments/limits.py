@@ -73,7 +73,7 @@ CONTACT_FORCE_PER_LENGTH = 5.0e3
 #: Cumulative friction energy per metre of riser [J/m] (project default, no standard).
 WEAR_ENERGY_PER_LENGTH = 1.0e7
 #: Error of the small-rotation beam theory, relative to an exact elastica, past which the
-#: model is flagged as outside its theory [-] (issue "alarms you can trust": 1 %).
+#: model is flagged as outside its theory [-] (1 %).
 MODEL_VALIDITY_ERROR = 0.01
 #: Largest inclination from vertical [rad] up to which that error stays below 1 %: measured
 #: against an exact large-deflection elastica of the paper's 2000 m riser

@@ -80,7 +80,7 @@ def _profile(ax: Axes, stem: str, cases: Sequence[CaseLines], legend: bool) -> N
             continue
         y = c.depth_m / c.water_depth if relative else c.depth_m
         v = np.asarray(v, float)
-        if quantity.startswith("riser_"):  # i10: the riser spans depth [0, L] only
+        if quantity.startswith("riser_"):  # the riser spans depth [0, L] only
             v = np.where((c.depth_m >= 0) & (c.depth_m <= c.water_depth), v, np.nan)
         ax.plot(v * scale, y, color=colour, lw=1.3, label=c.label)
         drawn = True

@@ -31,7 +31,7 @@ class InputRejected(ValueError):
     """A sample is not acceptable; the message says which value and why."""
 
 
-# ------------------------------------------------------------------ frames (issue 14)
+# ------------------------------------------------------------------ frames
 @dataclass(frozen=True)
 class FrameOffset:
     """A frame fixed to ``well``: origin at (x, y) [m] in ``well``, axes turned by ``yaw``
@@ -200,7 +200,7 @@ def validate_profile(rows: np.ndarray, b: InputBounds) -> np.ndarray:
     return a
 
 
-# ------------------------------------------------------------------ frames and stamps (issue 14)
+# ------------------------------------------------------------------ frames and stamps
 #: Inputs whose message has a header (Float64MultiArray, the profile, has none).
 STAMPED = ("vessel_offset", "wave", "current", "wind")
 
@@ -344,7 +344,7 @@ class InputSet:
         """Change the timeout [s] of one input."""
         self.slots[name].timeout = float(timeout)
 
-    # -------------------------------------------------------------- messages (issue 14)
+    # -------------------------------------------------------------- messages
     def offer_message(self, name: str, msg: Any, decode: Callable[[Any], Any],
                       now: float) -> bool:
         """Check the frame and stamp of a received ROS message, decode it, express it in

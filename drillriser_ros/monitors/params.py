@@ -88,7 +88,7 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("inputs.max_current_speed", 5.0, "m/s", "largest accepted surface current speed",
               0.1, 5.0),
     ParamSpec("inputs.max_wind_speed", 80.0, "m/s", "largest accepted wind speed", 1.0, 80.0),
-    # i14 (issue 14): physical plausibility, frames and stamps of the inputs
+    # physical plausibility, frames and stamps of the inputs
     ParamSpec("inputs.min_wave_period", physics.MIN_WAVE_PERIOD, "s", "shortest accepted wave "
               "period (model/plausibility.py MIN_WAVE_PERIOD)", 0.1, 10.0),
     ParamSpec("inputs.max_wave_steepness", physics.BREAKING_STEEPNESS, "-", "largest accepted "
@@ -275,7 +275,7 @@ def validate(p: Mapping[str, Any]) -> str | None:
         if spec.lo is not None and spec.hi is not None and isinstance(value, (int, float)) \
                 and not isinstance(value, bool) and not spec.lo <= value <= spec.hi:
             return f"{name} = {value!r} is out of range {spec.range_text()} {spec.unit}".rstrip()
-    # i14: the live step obeys the offline minimum (a 1e-9 s timer would only burn the CPU)
+    # the live step obeys the offline minimum (a 1e-9 s timer would only burn the CPU)
     step = p.get("time_step", 0.0)
     if isinstance(step, (int, float)) and 0.0 < step < plaus.MIN_TIME_STEP:
         return (f"time_step = {step:.3g} s: 0 (the case's step) or at least "
