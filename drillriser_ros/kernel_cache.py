@@ -20,6 +20,7 @@ import hashlib
 import os
 import shutil
 import sys
+from importlib.metadata import version
 from pathlib import Path
 
 #: Cache directories (source versions) kept.
@@ -36,7 +37,6 @@ def source_key(model_dir: Path, numba_version: str) -> str:
 
 def _numba_version() -> str:
     try:
-        from importlib.metadata import version
         return version("numba")
     except Exception:  # noqa: BLE001 - no metadata: the key still follows the sources
         return "?"

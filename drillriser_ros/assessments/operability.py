@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..case.schema import Case, ConfigError, field_spec, from_dict
+from ..engine.analysis import simulate
 from ..engine.assembly import DISP, DRILLSTRING, RISER, Structure, X, Y
 from ..engine.integrator import StepFailed
 from ..engine.postpro import Snapshot, snapshot
@@ -556,8 +557,6 @@ def dynamic_allowance(case: Case, periods: float) -> dict[str, float]:
     the riser's largest von Mises stress; tensions are constant in this model (allowance
     0). Returns ``{check: amplitude}`` in the check's unit (rad, Pa).
     """
-    from ..engine.analysis import simulate
-
     calm = replace(case, vessel=replace(case.vessel, offset_x=0.0, offset_y=0.0))
     period = case.environment.wave.period
     res = simulate(calm, duration=periods * period, window=0.5 * periods * period)

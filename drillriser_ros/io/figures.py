@@ -49,7 +49,7 @@ class FiguresUnavailable(RuntimeError):
 def require() -> None:
     """Raise :class:`FiguresUnavailable` unless matplotlib can be imported."""
     try:
-        import matplotlib  # noqa: F401
+        import matplotlib  # noqa: F401 - matplotlib is optional: only probed here
     except ImportError:
         raise FiguresUnavailable(
             "figures need matplotlib: pip install matplotlib (or pass --no-figures)") from None
@@ -59,6 +59,7 @@ def new_figure(rows: int = 1, cols: int = 1, size: tuple[float, float] = (5.0, 6
                ) -> tuple[Figure, NDArray]:
     """A figure on an Agg canvas and its axes as a [rows, cols] object array."""
     require()
+    # matplotlib is optional (figures only)
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -77,7 +78,7 @@ def save(fig: Figure, path: str | Path) -> Path:
 
 def depth_axis(ax: Axes, water_depth: float) -> None:
     """Depth below the surface downward, sea surface and mudline marked and labelled."""
-    from matplotlib.transforms import blended_transform_factory
+    from matplotlib.transforms import blended_transform_factory  # matplotlib is optional
 
     ax.set_ylim(water_depth * 1.05, -water_depth * 0.02)
     ax.set_ylabel("depth below sea surface [m]")
@@ -141,7 +142,7 @@ def _envelope_drawer(result: SimulationResult, stem: str) -> Drawer | None:
     water_depth = result.case.water_depth
     depth = water_depth - result.z
     pipe = "drillstring" if quantity.startswith("ds_") else "riser"
-    if pipe == "riser":  # i10: the riser spans depth [0, L]; beyond are the drillstring's ends
+    if pipe == "riser":  # the riser spans depth [0, L]; beyond are the drillstring's ends
         span = (depth >= 0) & (depth <= water_depth)
         depth, env = depth[span], {k: np.asarray(v)[span] for k, v in env.items()}
 
@@ -255,7 +256,7 @@ def static_figure(path: str | Path, snap: Snapshot, water_depth: float, name: st
         ("effective tension", "effective tension [kN]", 1e-3, lambda p: p.effective_tension),
         ("rotation", "rotation from vertical [deg]", 180.0 / math.pi, lambda p: p.rotation),
     ]
-    span = snap.riser_span  # i10: the riser spans [0, L]; beyond are the drillstring's ends
+    span = snap.riser_span  # the riser spans [0, L]; beyond are the drillstring's ends
     for a, (title, xlabel, scale, get) in zip(ax.ravel(), panels, strict=False):
         draw_profile(a, depth[span], get(snap.riser)[span], scale=scale, colour=RISER_COLOUR,
                      label="riser")

@@ -46,6 +46,7 @@ def sectors(governing: tuple[str, ...]) -> list[tuple[int, int, str]]:
 def watch_circle_figure(path: str | Path, circle: WatchCircle, title: str) -> Path:
     """Write the polar watch-circle plot of ``circle`` to ``path`` (PNG)."""
     figures.require()
+    # matplotlib is optional (figures only)
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 

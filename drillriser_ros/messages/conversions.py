@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import functools
 import math
+import time
 from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
@@ -299,8 +300,6 @@ def warm_up_kernels(snap: Snapshot) -> float:
     """Compile, or load from numba's cache, the compiled passes of the markers and clouds for
     the array types of ``snap`` (a node's first snapshot; the node calls it at start, so its
     first publication costs what every one costs). Returns the time it took [s]."""
-    import time
-
     t0 = time.perf_counter()
     markers_values(snap, 1.0, 1.0)
     for pipe in (snap.riser, snap.drillstring):

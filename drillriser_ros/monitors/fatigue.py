@@ -34,7 +34,7 @@ from ..case.schema import Case
 from ..engine.assembly import Structure
 from ..engine.modal import Modes
 from ..engine.postpro import Snapshot
-from ..io.fatigue_state import CorruptStateFile, load_state, save_state
+from ..io.fatigue_state import CorruptStateFile, keep_aside, load_state, save_state
 from .diagnostics import fmt
 
 #: Topic of the damage-rate profile.
@@ -125,8 +125,6 @@ class FatigueMonitor:
             self.state_message = f"new state file {self.state_path}"
             return
         if payload.get("layout") != self.layout():
-            from ..io.fatigue_state import keep_aside
-
             kept = keep_aside(self.state_path, "mismatch")
             self.state_event = "mismatch"
             self.state_message = (f"state file is of another case or hot-spot layout, kept "
@@ -136,8 +134,6 @@ class FatigueMonitor:
             self.counter.restore(payload["counter"])
             self.blocks = int(payload.get("blocks", 0))
         except (KeyError, TypeError, ValueError) as exc:
-            from ..io.fatigue_state import keep_aside
-
             self.counter = DamageCounter(self.spots)
             kept = keep_aside(self.state_path)
             self.state_event = "corrupt"

@@ -20,6 +20,7 @@ module level.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import multiprocessing
 import time
@@ -406,8 +407,6 @@ class WatchCircleManager:
 #: advisory's offset threshold).
 def parameter_defaults() -> dict[str, Any]:
     """{parameter name: default} of the ``operability.*`` node parameters."""
-    import dataclasses
-
     out = {f"operability.{f.name}": getattr(op.Operability(), f.name)
            for f in dataclasses.fields(op.Operability)}
     out["operability.enabled"] = True

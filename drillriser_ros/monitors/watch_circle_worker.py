@@ -20,6 +20,7 @@ from ..assessments import tension_advice as ta
 from ..assessments.limits import Limits
 from ..case.schema import Case
 from ..engine.environment import SeaInputs
+from ..engine.twin import Twin
 
 #: Niceness added to the worker process (the engine keeps priority on a busy machine).
 WORKER_NICE = 10
@@ -82,8 +83,6 @@ class Worker:
 
     def __call__(self, job: CircleJob) -> CircleResult:
         """Run one job; failures come back as ``error``, never raised."""
-        from ..engine.twin import Twin
-
         t0 = time.perf_counter()
         try:
             ccase = op.circle_case(job.case, job.settings)

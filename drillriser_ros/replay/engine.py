@@ -27,6 +27,9 @@ from numpy.typing import NDArray
 from ..case.schema import Case
 from ..engine.integrator import StepFailed
 from ..engine.postpro import PipeResponse, Snapshot
+from ..engine.slip import twin_slip_speeds
+from ..engine.twin import Twin
+from ..monitors.inputs import InputSet
 
 #: Steps sent per message from the engine process (fewer, larger messages).
 BATCH = 16
@@ -104,8 +107,6 @@ def local_engine(twin: Any, dt: float, total: int, clock: Callable[[], float],
     """Step ``twin`` in this process; the caller has applied the inputs of step k - 1 before
     asking for step k. ``times['engine']`` and ``times['snapshot']`` get the CPU time of the
     steps and of the snapshots [s]."""
-    from ..engine.slip import twin_slip_speeds
-
     times.setdefault("snapshot", 0.0)
     yield EngineStep(0, twin.time, twin.snapshot(), None, None, None, "")
     its: int | None = None
@@ -137,9 +138,6 @@ def _worker(job: EngineJob, conn: Any) -> None:
     """The engine process: the replay's stepping, sent back in batches; finally the CPU
     time [s] (or the error text, prefixed with "error: ")."""
     try:
-        from ..engine.twin import Twin
-        from ..monitors.inputs import InputSet
-
         cpu0 = time.process_time()
         dt = job.case.time.step
         twin = Twin(job.case)

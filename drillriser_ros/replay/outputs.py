@@ -14,10 +14,15 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
+from builtin_interfaces.msg import Time
+
 from ..case.schema import Case
 from ..interface import DIAG_TOPIC, DS_CLOUD_TOPIC, JOINT_TOPIC, MARKER_TOPIC, RISER_CLOUD_TOPIC
 from ..io.mcap.cdr import LayoutChanged, Template
 from ..io.mcap.drafts import Draft, Frozen
+from ..messages import conversions as conv
+from ..monitors import params as prm
+from ..monitors.diagnostics import Updater
 
 #: Most templates kept per topic (``riser/markers`` has one per number of contact points).
 MAX_TEMPLATES = 512
@@ -55,12 +60,6 @@ class Outputs:
 
     def __init__(self, logger: Any, case: Case, settings: Any, params: dict,
                  hardware_id: str, node_name: str) -> None:
-        from builtin_interfaces.msg import Time
-
-        from ..messages import conversions as conv
-        from ..monitors import params as prm
-        from ..monitors.diagnostics import Updater
-
         self._time = Time
         self.conv = conv
         self.logger = logger

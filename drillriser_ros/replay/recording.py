@@ -18,6 +18,8 @@ from ..io.mcap import schemas as mcap_schemas
 
 
 def _value(name: str, msg: Any) -> Any:
+    # lazy: the engine process imports this package; the message packages and compiled
+    # passes of conversions would add about 0.09 s to its start
     from ..messages import conversions as conv
 
     if name == "vessel_offset":

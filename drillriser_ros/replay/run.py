@@ -18,11 +18,11 @@ from pathlib import Path
 from typing import Any
 
 from ..case.schema import Case
-from ..interface import (
-    INPUTS,
-    input_name,
-)
+from ..engine.twin import Twin
+from ..interface import INPUTS, SENSOR_QOS, input_name
 from ..io.mcap import read as mcap_read
+from ..monitors.inputs import InputSet
+from .engine import EngineJob, input_applier, local_engine, process_engine
 from .recording import Recording
 
 #: Default output rate [Hz] (the node's ``publish_rate`` default).
@@ -114,13 +114,13 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
 
     ``progress(done_steps, total_steps)`` is called after every step.
     """
+    # lazy: the engine process (spawned) imports this package, and the parts only this
+    # process needs would add about 0.2 s (12 %) to its start, which the replay waits for
     from ..assessments.limits import ERROR, OK
-    from ..engine.twin import Twin
     from ..io.case_file import dump_case
     from ..io.mcap.log import McapLogger, twin_topics
     from ..monitors import params as prm
     from ..monitors.diagnostics import check_status, fmt
-    from ..monitors.inputs import InputSet
 
     settings = settings or ReplaySettings()
     if not settings.publish_rate > 0:
@@ -148,8 +148,6 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
     if use_process is None:
         use_process = (settings.rate <= 0 and total >= ENGINE_PROCESS_MIN_STEPS
                        and (os.cpu_count() or 1) >= 2)
-    from .engine import EngineJob, input_applier, local_engine, process_engine
-
     ev = [(e.name, e.value, e.t) for e in events]
     times = {"engine": 0.0}
     clock = time.thread_time  # CPU time of this thread: the parts add up on a loaded machine
@@ -179,6 +177,9 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
                 logger.add_topic(e.raw.topic, INPUTS[e.name].type_name,
                                  _parse_first(rec.qos.get(e.raw.topic, "")))
 
+        # lazy, imported while the engine process starts: see the imports above; the
+        # outputs (message packages, compiled passes) and hooks (fatigue, VIV and watch-circle
+        # monitors) alone would add about 0.35 s
         from ..monitors.safety import SafetyMonitor
         from .outputs import Outputs
 
@@ -201,7 +202,7 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
         monitor = SafetyMonitor(case, prm.limits_from(params), twin.structure.tributary)
         outputs = Outputs(logger, case, settings, params, hardware_id, node_name)
         updater = outputs.updater
-        from .hooks import ReplayHook, ReplayWatchCircle
+        from .hooks import ReplayHook, ReplayWatchCircle  # lazy: see Outputs above
 
         fatigue = ReplayHook(case, twin, logger)
         circle = ReplayWatchCircle(case, outputs.limits, params)
@@ -234,8 +235,8 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
             solver = ERROR if failed else OK
             light = [light_status(r.name, r.level) for r in results]
             light += [light_status("inputs", level), light_status("solver", solver)]
-            # issue 13 (fatigue, viv: cached, full) and issue 12 (watch_circle, tension_advice:
-            # levels only here, the text when /diagnostics is due)
+            # fatigue and viv: cached, full statuses; watch_circle and tension_advice: levels
+            # only here, the text when /diagnostics is due
             extra = fatigue.statuses(updater)
             light += extra + circle.levels(updater.status, now)
             model_t, n_steps, it = step.t, k, step
@@ -264,7 +265,7 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
         try:
             step = next(steps)
             snap = step.snap
-            circle.tick(0.0, twin, snap, logger, rec.t0_ns)  # issue 12
+            circle.tick(0.0, twin, snap, logger, rec.t0_ns)
             outputs.publish(snap, rec.t0_ns, *levels(snap, 0.0), 0.0)
             for k in range(1, total + 1):
                 now = (k - 1) * dt
@@ -276,17 +277,17 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
                 last_failure = step.failure
                 snap = step.snap
                 monitor.observe(snap, dt, step.slip)
-                fatigue.observe(snap, dt)  # issue 13
+                fatigue.observe(snap, dt)
                 t2 = clock()
                 post_time += t2 - t1
                 if k % every == 0:
                     t_model = k * dt
                     stamp = rec.t0_ns + int(round(t_model * 1e9))
-                    circle.tick(t_model, twin, snap, logger, stamp)  # issue 12
+                    circle.tick(t_model, twin, snap, logger, stamp)
                     light, full = levels(snap, t_model)
                     post_time += clock() - t2
                     outputs.publish(snap, stamp, light, full, t_model)
-                    fatigue.publish(stamp, t_model)  # issue 13: riser/fatigue
+                    fatigue.publish(stamp, t_model)  # riser/fatigue
                 if progress is not None:
                     progress(k, total)
                 if settings.rate > 0:
@@ -317,8 +318,7 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
 
 
 def _parse_first(text: str) -> Any:
-    from ..interface import SENSOR_QOS
-    from ..io.mcap.qos import parse_qos_yaml
+    from ..io.mcap.qos import parse_qos_yaml  # lazy: see replay() (the engine process)
 
     try:
         profiles = parse_qos_yaml(text)

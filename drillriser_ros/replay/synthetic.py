@@ -20,7 +20,7 @@ def write_synthetic_recording(path: str | Path, duration: float, *, offset_rate:
     The values are smooth deterministic functions of time (slow drift of the vessel within
     1 % of ``water_depth``, a sea that builds and eases). Returns the number of messages.
     """
-    from mcap_ros2.writer import Writer
+    from mcap_ros2.writer import Writer  # mcap_ros2 is optional (tests and benchmarks)
 
     defs = {t: mcap_schemas.definition_text(t) for t in
             ("geometry_msgs/msg/PointStamped", "geometry_msgs/msg/Vector3Stamped",

@@ -6,6 +6,7 @@ statuses). The replay's counterpart is :mod:`drillriser_ros.replay.hooks`."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -99,8 +100,6 @@ class NodeHook:
 
 def _descriptor(name: str, default: Any) -> Any:
     """A read-only ParameterDescriptor with the field's doc, unit and (finite) range."""
-    import dataclasses
-
     key = name.split(".", 1)[1]
     meta = {f.name: f.metadata for f in dataclasses.fields(op.Operability)}.get(key) or {}
     docs = {"enabled": "compute the watch circle and tension advice in a background process",

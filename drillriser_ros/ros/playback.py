@@ -2,14 +2,20 @@
 
 from __future__ import annotations
 
+import importlib
 import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from ..interface import input_name
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+
+from ..interface import SENSOR_QOS, input_name
 from ..io.mcap import read as mcap_read
 from ..io.mcap import schemas as mcap_schemas
+from ..io.mcap.qos import parse_qos_yaml
+from .qos import rclpy_qos
 
 
 def publish(rec_path: str | Path, rate: float = 1.0, all_topics: bool = False,
@@ -38,14 +44,6 @@ def publish(rec_path: str | Path, rate: float = 1.0, all_topics: bool = False,
     -------
     {topic: messages published}
     """
-    import importlib
-
-    import rclpy
-
-    from ..interface import SENSOR_QOS
-    from ..io.mcap.qos import parse_qos_yaml
-    from .qos import rclpy_qos
-
     s = mcap_read.scan(rec_path)
     msgs = mcap_read.sorted_messages(s)
     node = rclpy.create_node(node_name, context=context)
@@ -70,8 +68,6 @@ def publish(rec_path: str | Path, rate: float = 1.0, all_topics: bool = False,
         if not msgs:
             return count
         if wait_subscribers > 0:
-            from rclpy.executors import SingleThreadedExecutor
-
             ex = SingleThreadedExecutor(context=node.context)
             ex.add_node(node)
             end = time.monotonic() + wait_subscribers

@@ -59,7 +59,7 @@ def dask_client(scheduler: str | None, workers: int) -> Iterator[Any]:
     The cluster (when made here) and the client are closed on exit, also after an error.
     """
     try:
-        from distributed import Client, LocalCluster
+        from distributed import Client, LocalCluster  # Dask is optional (sweep extra)
     except ImportError:
         raise RuntimeError("sweeps need Dask distributed: pip install 'dask[distributed]'"
                            ) from None
@@ -228,7 +228,7 @@ def run_plan(plan: Plan, out: Path, scheduler: str | None = None, workers: int |
         else:
             n = default_workers(len(todo)) if workers is None else workers
             with dask_client(scheduler, n) as client:
-                from distributed import as_completed
+                from distributed import as_completed  # Dask is optional (sweep extra)
 
                 run.scheduler = scheduler or client.scheduler.address
                 run.workers = len(client.scheduler_info().get("workers", {}))

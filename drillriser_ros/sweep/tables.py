@@ -39,7 +39,7 @@ TABLES = ("results", "summary", "series")
 def table_format() -> str:
     """``parquet`` when pyarrow can be imported, else ``csv``."""
     try:
-        import pyarrow  # noqa: F401
+        import pyarrow  # noqa: F401 - pyarrow is optional: only probed here
     except ImportError:
         return "csv"
     return "parquet"
@@ -76,7 +76,7 @@ def write_frame(path_stem: Path, frame: pd.DataFrame, fmt: str | None = None) ->
 
 def read_frame(path_stem: Path) -> pd.DataFrame | None:
     """``<stem>.parquet`` or ``<stem>.csv`` as a DataFrame, or None when neither exists."""
-    import pandas as pd
+    import pandas as pd  # pandas is optional (sweep extra) and slow to import
 
     pq, csv = path_stem.with_suffix(".parquet"), path_stem.with_suffix(".csv")
     if pq.is_file():
@@ -93,7 +93,7 @@ def case_paths(out: Path, case_id: str) -> tuple[Path, Path]:
 
 def write_case(out: Path, res: CaseResult, meta: Mapping[str, Any]) -> Path:
     """Write the files of one finished case (node table first, JSON last); returns the JSON."""
-    import pandas as pd
+    import pandas as pd  # pandas is optional (sweep extra) and slow to import
 
     js, stem = case_paths(out, res.case_id)
     fmt = table_format()
@@ -143,7 +143,7 @@ def collect(out: Path, entries: Sequence[Mapping[str, Any]], param_keys: Sequenc
     ``entries`` are the cases of the sweep (index, case_id, label, parameters). Cases
     without files (not run) get a summary row with status ``missing``.
     """
-    import pandas as pd
+    import pandas as pd  # pandas is optional (sweep extra) and slow to import
 
     results, summary, series = [], [], []
     for entry in entries:

@@ -30,6 +30,8 @@ from collections.abc import Callable
 from itertools import chain
 from typing import Any
 
+import numpy as np
+
 from . import schemas
 from .drafts import Draft, Frozen, Mark, PackedStructs, Rows, default_message, message_class
 
@@ -108,8 +110,6 @@ def _primitive_block(tname: str) -> Callable[[bytearray, Any], int]:
         elif isinstance(v, (bytes, bytearray)) and size == 1:
             data, n = bytes(v), len(v)
         elif hasattr(v, "dtype"):  # numpy (fixed-size arrays in rclpy)
-            import numpy as np
-
             a = np.ascontiguousarray(v, dtype="<" + (code if code != "?" else "?"))
             data, n = a.tobytes(), a.size
         else:
@@ -503,7 +503,7 @@ def cdr_encoder(type_name: str) -> Callable[[Any], bytes]:
     The slow, general path of :func:`encode_message` (see the module docstring for why not
     ``rclpy.serialization.serialize_message``). The output is exact and zero-padded.
     """
-    from mcap_ros2._dynamic import serialize_dynamic
+    from mcap_ros2._dynamic import serialize_dynamic  # mcap_ros2 is optional (slow path)
 
     name = schemas.full_name(type_name)
     encoders = serialize_dynamic(name, schemas.definition_text(name))

@@ -46,10 +46,11 @@ import time
 import weakref
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
-from ... import interface
+from ... import __version__, interface
 from . import schemas
 from .cdr import encode_message
 from .drafts import message_class
@@ -126,10 +127,7 @@ class _Topic:
 
 def software_metadata() -> dict[str, str]:
     """Versions of the software that wrote a file (no times, no host names)."""
-    from ... import __version__
-
     try:
-        from importlib.metadata import version
         mcap_version = version("mcap")
     except Exception:  # noqa: BLE001 - metadata lookup is best effort
         mcap_version = "unknown"
@@ -562,6 +560,7 @@ def _rclpy_handles_signals() -> bool:
     if "rclpy" not in sys.modules:
         return False
     try:
+        # rclpy is optional here: asked only when the process has already imported it
         from rclpy.signals import SignalHandlerOptions, get_current_signal_handlers_options
 
         return get_current_signal_handlers_options() != SignalHandlerOptions.NO

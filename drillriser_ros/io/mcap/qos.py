@@ -12,6 +12,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from ..safe_yaml import loads  # the strict reader of user YAML (a recording is user input)
+
 #: RMW_DURATION_INFINITE as rosbag2 writes it: {sec: 9223372036, nsec: 854775807}.
 INFINITE_DURATION = (9223372036, 854775807)
 
@@ -102,8 +104,6 @@ def parse_qos_yaml(text: str) -> list[dict[str, Any]]:
 
     Accepts rosbag2's two spellings: policy names (version >= 9) and integers (older).
     """
-    from ..safe_yaml import loads  # the strict reader of user YAML (a recording is user input)
-
     if not text or not text.strip():
         return []
     data = loads(text, "offered_qos_profiles")

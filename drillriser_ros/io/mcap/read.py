@@ -291,7 +291,7 @@ def sorted_messages(s: Scan) -> list[RawMessage]:
 
 def decoder_for(schema: Schema, channel: Channel) -> Any:
     """A function CDR bytes -> message object, built from the schema text (no ROS needed)."""
-    from mcap_ros2.decoder import DecoderFactory
+    from mcap_ros2.decoder import DecoderFactory  # mcap_ros2 is optional (decoding only)
 
     dec = DecoderFactory().decoder_for(channel.message_encoding, schema)
     if dec is None:

@@ -33,6 +33,7 @@ class Recovery:
 def recover(path: str | Path, out: str | Path, *, compression: str = "zstd") -> Recovery:
     """Write every readable schema, channel, message, metadata and attachment of ``path``
     into a new, finished MCAP file ``out`` (messages in log-time order)."""
+    # mcap's writer loads its compressors (zstandard, lz4): only a recovery writes with it
     from mcap.writer import CompressionType, Writer
 
     s = scan(path)

@@ -68,11 +68,11 @@ def compressor(compression: str, zstd_level: int = 3) -> Callable[[bytes], bytes
     """The chunk compression function for ``compression`` (zstd at ``zstd_level``; lz4
     frame at its default, as ``mcap`` writes it; "none": the bytes as they are)."""
     if compression == "zstd":
-        import zstandard
+        import zstandard  # loaded only for the compression chosen (about 40 ms)
 
         return zstandard.ZstdCompressor(level=int(zstd_level)).compress
     if compression == "lz4":
-        import lz4.frame
+        import lz4.frame  # loaded only for the compression chosen
 
         return lz4.frame.compress
     if compression == "none":

@@ -17,6 +17,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+from .watch_circle import watch_circle_view
+
 if TYPE_CHECKING:  # pragma: no cover - typing only
     import rerun.blueprint as rrb
 
@@ -91,7 +93,7 @@ def default_blueprint(water_depth: float, lateral_exaggeration: float,
         (camera position, look target) of the 3D views in display coordinates [m]; None
         lets the viewer fit the camera to the first data.
     """
-    import rerun.blueprint as rrb
+    import rerun.blueprint as rrb  # rerun is optional
 
     L = float(water_depth)
     ex = f"{lateral_exaggeration:g}"
@@ -128,7 +130,7 @@ def default_blueprint(water_depth: float, lateral_exaggeration: float,
                                plot_legend=hidden)),
     ]
     layout = rrb.Horizontal(
-        rrb.Tabs(view3d, view_true, _watch_circle_view(), active_tab=0),
+        rrb.Tabs(view3d, view_true, watch_circle_view(), active_tab=0),
         rrb.Vertical(rrb.Horizontal(*profiles),
                      rrb.TextLogView(origin=LOG, name="alarms and input problems"),
                      row_shares=[3.0, 1.0]),
@@ -140,9 +142,3 @@ def default_blueprint(water_depth: float, lateral_exaggeration: float,
                          rrb.TimePanel(state="collapsed", timeline=TIMELINE,
                                        play_state="following"),
                          auto_views=False)
-
-
-def _watch_circle_view() -> Any:  # issue 12: the plan-view panel of the watch circle
-    from .watch_circle import watch_circle_view
-
-    return watch_circle_view()

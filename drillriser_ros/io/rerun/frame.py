@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ...engine.environment import SeaField
 from . import blueprint as paths
 from .spec import RerunSettings, require_rerun
 
@@ -347,8 +348,6 @@ class FrameLogger:
             if cur.shape == (z.size, 2):
                 return cur
         if self._case_current is None or self._case_current[0] != z.size:
-            from ...engine.environment import SeaField
-
             self._case_current = (z.size, np.array(SeaField(self.case, z).current, float))
         return self._case_current[1]
 

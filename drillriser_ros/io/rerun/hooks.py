@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 from .frame import FrameLogger, extras_from_twin
 from .spec import APP_ID, RerunSettings, SinkSpec, require_rerun
 from .transport import RerunSink
+from .watch_circle import log_to_sink
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from ...case.schema import Case
@@ -100,8 +101,6 @@ class NodeRerunSink:
             rtf = float(rtf_fn()) if callable(rtf_fn) else None
             self.sink.submit(node.snapshot, extras_from_twin(twin, rtf))
         elif kind == "MarkerArray" and topic.endswith("watch_circle"):
-            from .watch_circle import log_to_sink
-
             log_to_sink(self.sink, node.twin.time, msg)
         elif kind == "DiagnosticArray":
             alarms, notes = [], []

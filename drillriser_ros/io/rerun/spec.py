@@ -38,7 +38,7 @@ class RerunUnavailable(RuntimeError):
 def require_rerun() -> Any:
     """Import and return ``rerun``, or raise :class:`RerunUnavailable` with the fix."""
     try:
-        import rerun
+        import rerun  # rerun is optional: imported when a sink is made
     except ImportError as exc:  # pragma: no cover - rerun is installed with [all]
         raise RerunUnavailable(
             f"Rerun output needs rerun-sdk=={RERUN_VERSION}: pip install "

@@ -66,7 +66,7 @@ def log_power_in(rec: Any, screening: VivScreening, position: NDArray,
 
     Modes no longer excited are cleared (an empty strip list per old child).
     """
-    import rerun as rr
+    import rerun as rr  # rerun is optional
 
     drawn = 0
     pieces = power_in_strips(screening, position, exaggeration, top)
@@ -85,7 +85,7 @@ def log_power_in(rec: Any, screening: VivScreening, position: NDArray,
 def write_viv_rrd(path: str | Path, screening: VivScreening, position: NDArray,
                   current: NDArray, exaggeration: float = 10.0) -> Path:
     """A .rrd of one screening: riser (static shape), power-in regions, current arrows."""
-    import rerun as rr
+    import rerun as rr  # rerun is optional
 
     p = Path(path)
     rec = rr.RecordingStream("drillriser_viv")

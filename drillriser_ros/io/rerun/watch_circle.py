@@ -23,7 +23,7 @@ logger = logging.getLogger(__name__)
 
 def watch_circle_view() -> Any:
     """The blueprint view of the plan-view panel."""
-    import rerun.blueprint as rrb
+    import rerun.blueprint as rrb  # rerun is optional
 
     return rrb.Spatial2DView(origin=POLAR, name="watch circle, plan view [m] (north up)")
 
@@ -31,7 +31,7 @@ def watch_circle_view() -> Any:
 def log_watch_circle_markers(rec: Any, t: float, msg: Any, timeline: str = "sim_time"
                              ) -> None:
     """Log a ``riser/watch_circle`` MarkerArray at model time ``t`` [s] on ``rec``."""
-    import rerun as rr
+    import rerun as rr  # rerun is optional
 
     rec.set_time(timeline, duration=float(t))
     for m in msg.markers:
