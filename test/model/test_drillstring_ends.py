@@ -20,7 +20,8 @@ from drillriser_ros.engine.ends import (
     node_levels,
 )
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.monitors.safety import SafetyMonitor, flex_joint_bores
+from drillriser_ros.monitors.checks import flex_joint_bores
+from drillriser_ros.monitors.safety import SafetyMonitor
 
 
 @pytest.fixture(scope="module")

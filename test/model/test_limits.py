@@ -221,7 +221,7 @@ def test_first_largest_is_numpy_argmax_nan_and_ties_included():
     would: the first of equals, a NaN (a diverged state) counted as the largest."""
     import itertools
 
-    from drillriser_ros.monitors.safety import _first_largest
+    from drillriser_ros.monitors.checks import _first_largest
 
     values = [0.0, 1.0, 2.0, float("nan"), -1.0]
     for n in (1, 2, 3):

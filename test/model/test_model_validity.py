@@ -19,7 +19,8 @@ from drillriser_ros.assessments.limits import (
 from drillriser_ros.commands.static import static_summary
 from drillriser_ros.engine.analysis import solve_static
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.monitors.safety import SafetyMonitor, model_validity_status
+from drillriser_ros.monitors.checks import model_validity_status
+from drillriser_ros.monitors.safety import SafetyMonitor
 
 
 @pytest.fixture(scope="module")

@@ -33,7 +33,7 @@ from drillriser_ros.assessments.limits import (
 )
 from drillriser_ros.engine.analysis import solve_static
 from drillriser_ros.io.case_file import load_case
-from drillriser_ros.monitors.safety import (
+from drillriser_ros.monitors.checks import (
     CHECK_TABLE,
     Check,
     CheckInputs,
@@ -47,9 +47,9 @@ from drillriser_ros.monitors.safety import (
     ModelValidity,
     RiserEffectiveTension,
     RiserVonMises,
-    SafetyMonitor,
     TopTension,
 )
+from drillriser_ros.monitors.safety import SafetyMonitor
 
 #: Fractions of the limit and the level each gives from OK (warn_fraction 0.8).
 GRADES = [(0.5, OK), (0.9, WARN), (1.1, ERROR)]
