@@ -68,6 +68,9 @@ CORE_PINNED = [
     "llvmlite==0.50.0",
     "fatpack==0.7.8",
     "tqdm==4.70.2",
+    "pymap3d==3.2.0",
+    "pynmea2==1.19.0",
+    "pyserial==3.5",
 ]
 
 setup(
@@ -94,6 +97,9 @@ setup(
         "numba>=0.60",
         "fatpack>=0.7.8",
         "tqdm>=4.66,<5",
+        "pymap3d>=3.1",
+        "pynmea2>=1.19",
+        "pyserial>=3.5",
     ],
     extras_require={
         "ros": ROS_REQUIRES,

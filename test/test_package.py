@@ -19,11 +19,15 @@ EXEC_DEPENDS = {
     "visualization_msgs",
     "diagnostic_msgs",
     "rosgraph_msgs",
+    "nav_msgs",
     "python3-numpy",
     "python3-scipy",
     "python3-yaml",
     "python3-numba",
     "python3-tqdm",
+    "python3-pymap3d",
+    "python3-pynmea2",
+    "python3-serial",
 }
 
 #: rosdep key of each runtime dependency that rosdistro's rosdep/python.yaml has one for.
@@ -33,6 +37,9 @@ ROSDEP_KEYS = {
     "pyyaml": "python3-yaml",
     "numba": "python3-numba",
     "tqdm": "python3-tqdm",
+    "pymap3d": "python3-pymap3d",
+    "pynmea2": "python3-pynmea2",
+    "pyserial": "python3-serial",
     "matplotlib": "python3-matplotlib",
     "pandas": "python3-pandas",
     "mcap-ros2-support": "mcap-ros2-support",
