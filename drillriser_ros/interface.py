@@ -74,6 +74,39 @@ INPUTS: Mapping[str, Topic] = _frozen({
                   "wind velocity at 10 m (x east, y north) [m/s]"),
 })
 
+#: Inputs from the rig's own systems, by input name: what the NMEA bridge
+#: (``drillriser nmea-bridge``, GNSS and gyro compass) and the WITS bridge
+#: (``drillriser wits-bridge``, drilling data acquisition and tensioner load cells) publish,
+#: and a DP system's local position. Kept apart from :data:`INPUTS` until the node's input
+#: set (monitors/inputs.py) has a slot for each; see docs/rig_integration.md.
+#: ``std_msgs/Float64`` for the drilling values: no common_interfaces message carries a
+#: hook load, weight on bit, rotary speed or mud density (the units are in the docs).
+RIG_INPUTS: Mapping[str, Topic] = _frozen({
+    "vessel_fix": Topic("vessel/fix", "sensor_msgs/msg/NavSatFix", SENSOR_QOS,
+                        "GNSS antenna position (WGS-84 latitude, longitude [deg], altitude "
+                        "[m]), fix status and service, position covariance [m^2] (ENU)"),
+    "vessel_imu": Topic("vessel/imu", "sensor_msgs/msg/Imu", SENSOR_QOS,
+                        "vessel heading as an ENU orientation (yaw = 90 deg - true heading, "
+                        "REP-103 / REP-145), orientation covariance [rad^2]; angular "
+                        "velocity and linear acceleration may be marked not provided (-1)"),
+    "vessel_odometry": Topic("vessel/odometry", "nav_msgs/msg/Odometry", SENSOR_QOS,
+                             "DP system's local vessel position (x east, y north) [m] and "
+                             "heading (ENU yaw) in its header frame"),
+    "hook_load": Topic("drilling/hook_load", "std_msgs/msg/Float64", SENSOR_QOS,
+                       "hook load (WITS 0114, average) [N]"),
+    "weight_on_bit": Topic("drilling/weight_on_bit", "std_msgs/msg/Float64", SENSOR_QOS,
+                           "weight on bit (WITS 0116, average) [N]"),
+    "rotary_speed": Topic("drilling/rotary_speed", "std_msgs/msg/Float64", SENSOR_QOS,
+                          "rotary speed (WITS 0120, average) [rev/min]"),
+    "mud_density": Topic("drilling/mud_density", "std_msgs/msg/Float64", SENSOR_QOS,
+                         "mud density in (WITS 0124) [kg/m^3]"),
+    "tensioner_load": Topic("riser/tensioner_load", "std_msgs/msg/Float64", SENSOR_QOS,
+                            "riser tensioners' total load (configured WITS item, no standard "
+                            "one) [N]"),
+})
+#: Rig input name -> topic name.
+RIG_INPUT_TOPICS: Mapping[str, str] = _frozen({n: t.name for n, t in RIG_INPUTS.items()})
+
 #: Outputs, by output name, in publication order.
 OUTPUTS: Mapping[str, Topic] = _frozen({
     "joint_states": Topic("riser/joint_states", "sensor_msgs/msg/JointState", STATE_QOS,
