@@ -23,6 +23,7 @@ from ..engine.integrator import StepFailed
 from ..engine.sections import Section
 from ..engine.twin import Twin
 from ..errors import UserError
+from ..io import figures
 from ..io.case_file import check_override, load_case, parse_set_options
 
 #: Exceptions that mean "the engine could not solve this case" (exit code 1, one line).
@@ -113,8 +114,6 @@ def require_figures(no_figures: bool) -> None:
     """Fail early, with one line, when figures are wanted but matplotlib is missing."""
     if no_figures:
         return
-    from ..io import figures
-
     try:
         figures.require()
     except figures.FiguresUnavailable as exc:

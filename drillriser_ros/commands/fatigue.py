@@ -18,6 +18,7 @@ import numpy as np
 from ..assessments.fatigue_run import FatigueResult, fatigue_analysis
 from ..engine.twin import Twin
 from ..errors import UserError
+from ..io.fatigue_figures import fatigue_figure
 from ..io.progress import ProgressBar
 from ..io.tables import write_csv, write_json
 from . import common
@@ -116,8 +117,6 @@ def run(args: argparse.Namespace) -> int:
     }
     written.append(write_json(out / "summary.json", summary))
     if not args.no_figures:
-        from ..io.fatigue_figures import fatigue_figure
-
         written.append(fatigue_figure(common.figures_dir(out) / "fatigue.png", result,
                                       fat.design_life, fat.safety_factor))
     where = min(worst, key=lambda p: float(worst[p]["life_years"]))

@@ -11,6 +11,7 @@ import argparse
 import math
 
 from ..errors import UserError
+from .node import init_ros, stop_on_sigterm
 
 NAME = "feed"
 HELP = "publish a synthetic rig feed for the live twin (demo)"
@@ -31,10 +32,9 @@ def run(args: argparse.Namespace) -> int:
         v = getattr(args, name)
         if v is not None and not (v > 0 and math.isfinite(v)):
             raise UserError(f"--{name.replace('_', '-')} must be a positive number, got {v}")
-    from .node import init_ros, stop_on_sigterm
-
     context = init_ros(list(args.ros_args or []))
     stop_on_sigterm()
+    # rclpy and the ROS feed node: ~0.15 s to import, so only when the feed runs
     import rclpy
     from rclpy.executors import ExternalShutdownException
 

@@ -88,6 +88,7 @@ def _print(d: dict, full_metadata: bool) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Print the summary; recover with --recover."""
+    # the MCAP reader (mcap, zstandard, lz4): ~0.03 s to import, so only when a file is read
     from ..io.mcap import read as mcap_read
     from ..io.mcap import recovery as mcap_recovery
 

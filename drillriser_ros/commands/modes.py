@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 from ..engine.modal import Modes, modal_analysis
 from ..engine.twin import Twin
 from ..errors import UserError
+from ..io import figures
 from ..io.tables import write_csv, write_json
 from . import common
 
@@ -79,8 +80,6 @@ def run(args: argparse.Namespace) -> int:
     summary["modes_requested"] = args.count
     written.append(write_json(out / "summary.json", summary))
     if not args.no_figures:
-        from ..io import figures
-
         written.append(figures.mode_shapes_figure(common.figures_dir(out) / "mode_shapes.png",
                                                   modes, case.water_depth, case.name))
     f = modes.frequency

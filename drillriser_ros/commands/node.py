@@ -15,11 +15,15 @@ import errno
 import json
 import math
 import os
+import signal
 import sys
 from pathlib import Path
 from typing import Any
 
 from ..errors import UserError
+from ..io.case_file import dump_case
+from ..io.safe_yaml import check_params_files
+from . import common
 
 NAME = "node"
 HELP = "run the live twin as a ROS 2 node (real time, safety alarms on /diagnostics)"
@@ -62,13 +66,12 @@ def init_ros(ros_args: list[str]) -> Any:
     """rclpy.init with the ``--ros-args ...`` part of the command line; returns the context."""
     ros_environment()
     try:
+        # rclpy (the ros extra): ~0.1 s to import, so only when a node starts
         import rclpy
         from rclpy.context import Context
     except ImportError as exc:  # pragma: no cover - the ros extra is missing
         raise UserError(f"rclpy is not installed ({exc}); pip install '.[ros]'") from None
-    from ..io.safe_yaml import check_params_files  # params files read strictly first
-
-    check_params_files(ros_args)
+    check_params_files(ros_args)  # params files read strictly first
     context = Context()
     try:
         rclpy.init(args=["drillriser", *ros_args], context=context)
@@ -79,7 +82,6 @@ def init_ros(ros_args: list[str]) -> Any:
 
 def stop_on_sigterm() -> None:
     """Treat SIGTERM like Ctrl-C so the run ends with its summary (rclpy handles SIGINT)."""
-    import signal
 
     def _handler(signum: int, frame: Any) -> None:
         raise KeyboardInterrupt
@@ -116,7 +118,7 @@ def output_sinks(args: argparse.Namespace, node: Any) -> list[Any]:
     """The recorders asked for on the command line (MCAP logger, Rerun stream)."""
     sinks: list[Any] = []
     if args.mcap:
-        from ..io.case_file import dump_case
+        # the MCAP logger: ~0.03 s to import, so only when --mcap asks for it
         from ..io.mcap.log import twin_logger
 
         if args.mcap_max_size < 0 or args.mcap_max_duration < 0:
@@ -126,6 +128,7 @@ def output_sinks(args: argparse.Namespace, node: Any) -> list[Any]:
                                  max_file_duration=float(args.mcap_max_duration)))
         print(f"drillriser node: recording to {args.mcap}", flush=True)
     if args.rerun:
+        # the Rerun sink: ~0.03 s to import, so only when --rerun asks for it
         from ..io.rerun import NodeRerunSink
 
         try:
@@ -138,8 +141,6 @@ def output_sinks(args: argparse.Namespace, node: Any) -> list[Any]:
 
 def run(args: argparse.Namespace) -> int:
     """Run the node until Ctrl-C, shutdown or ``--duration``."""
-    from . import common
-
     if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
         raise UserError(f"--duration must be a positive number of seconds, got {args.duration}")
     common.checked_overrides(args.overrides)  # fail early with a clear message
@@ -147,6 +148,7 @@ def run(args: argparse.Namespace) -> int:
         raise FileNotFoundError(errno.ENOENT, "no such file", args.case)
     context = init_ros(list(args.ros_args or []))
     stop_on_sigterm()
+    # rclpy and the ROS node: ~0.25 s to import, so only when the node runs
     import rclpy
     from rclpy.exceptions import ParameterException
     from rclpy.executors import ExternalShutdownException

@@ -14,8 +14,13 @@ import argparse
 import sys
 import time
 
+from ..case.checks import case_from_dict
+from ..case.schema import ConfigError, set_dotted
 from ..errors import UserError
+from ..io import safe_yaml
+from ..io.case_file import load_case
 from ..io.progress import ProgressBar
+from . import common
 
 NAME = "replay"
 HELP = "replay a recording (MCAP) through the twin offline, or onto live topics (--publish)"
@@ -62,12 +67,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _case(args: argparse.Namespace, stored_yaml: str | None):
-    from ..case.checks import case_from_dict
-    from ..case.schema import ConfigError, set_dotted
-    from ..io import safe_yaml
-    from ..io.case_file import load_case
-    from . import common
-
     overrides = common.checked_overrides(args.overrides)
     if args.case is not None or stored_yaml is None:
         return load_case(args.case, overrides), (args.case or "paper_2000m (default)")
@@ -83,6 +82,7 @@ def _case(args: argparse.Namespace, stored_yaml: str | None):
 
 
 def _publish(args: argparse.Namespace) -> int:
+    # rclpy and the ROS playback: ~0.15 s to import, so only with --publish
     import rclpy
 
     from ..ros.playback import publish
@@ -107,6 +107,7 @@ def _publish(args: argparse.Namespace) -> int:
 
 def run(args: argparse.Namespace) -> int:
     """Replay IN through the twin into OUT (or onto live topics with --publish)."""
+    # the MCAP reader and the replay: ~0.07 s to import, so only when a recording is replayed
     from ..io.mcap.read import McapReadError
     from ..replay import ReplaySettings, load_recording, replay
 
@@ -138,8 +139,6 @@ def run(args: argparse.Namespace) -> int:
                               markers=not args.no_markers, duration=args.duration,
                               compression=args.compression,
                               engine_process=False if args.in_process else None)
-    from . import common
-
     bar = ProgressBar(case.time.step, label=NAME, log_interval=PROGRESS_LOG_INTERVAL)
     try:
         result = replay(rec, case, args.out, settings, progress=bar)

@@ -17,7 +17,11 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ..errors import UserError
+from ..io import report_figures
+from ..io.report_figures import CaseLines
 from . import common
 
 NAME = "report"
@@ -129,8 +133,6 @@ def markdown(meta: dict[str, Any], summary: Any) -> str:
 
 def case_lines(meta: dict[str, Any], summary: Any, results: Any, series: Any) -> list[Any]:
     """One :class:`~drillriser_ros.io.report_figures.CaseLines` per finished case, in order."""
-    from ..io.report_figures import CaseLines
-
     out = []
     for r in summary.to_dict("records"):
         if r["status"] != "ok" or results is None:
@@ -147,8 +149,6 @@ def case_lines(meta: dict[str, Any], summary: Any, results: Any, series: Any) ->
             lines.upper_deg = s["upper_flex_joint_deg"].to_numpy()
             lines.lower_deg = s["lower_flex_joint_deg"].to_numpy()
         else:
-            import numpy as np
-
             lines.upper_deg = np.array([float(r["upper_joint_mean_deg"])])
             lines.lower_deg = np.array([float(r["lower_joint_mean_deg"])])
         out.append(lines)
@@ -162,6 +162,7 @@ def run(args: argparse.Namespace) -> int:
     if not meta_path.is_file():
         raise UserError(f"{d}: no sweep.json here (run `drillriser sweep ... --out {d}`)")
     try:
+        # the sweep package: ~0.03 s to import, so only when a report is written
         from ..sweep.tables import read_frame
     except ImportError as exc:
         raise UserError(f"reports need pandas ({exc})") from None
@@ -173,8 +174,6 @@ def run(args: argparse.Namespace) -> int:
     written = []
     common.require_figures(args.no_figures)
     if not args.no_figures:
-        from ..io import report_figures
-
         lines = case_lines(meta, summary, results, series)
         if lines:
             written += report_figures.comparison_figures(d / "figures", lines,

@@ -26,6 +26,7 @@ from ..case.schema import Case
 from ..engine.analysis import SERIES, SimulationResult, simulate
 from ..engine.twin import Twin
 from ..errors import UserError
+from ..io import figures
 from ..io.progress import ProgressBar
 from ..io.tables import write_csv, write_json
 from . import common
@@ -65,6 +66,7 @@ def step_hooks(args: argparse.Namespace, twin: Twin) -> list[StepHook]:
     """
     if not getattr(args, "rerun", None):
         return []
+    # the Rerun recorder: ~0.03 s to import, so only when --rerun asks for it
     from ..io.rerun import RerunUnavailable, SimulateHook
 
     try:
@@ -261,8 +263,6 @@ def run(args: argparse.Namespace) -> int:
         }
     written.append(write_json(out / "summary.json", summary))
     if not args.no_figures:
-        from ..io import figures
-
         written += figures.simulation_figures(common.figures_dir(out), result, alone)
     m = summary["maxima"]["riser_deflection_m"]
     j = summary["flex_joints"]

@@ -17,6 +17,7 @@ from ..assessments.limits import model_validity_summary
 from ..case.schema import Case
 from ..engine.analysis import quantities, solve_static
 from ..engine.postpro import PipeResponse, Snapshot
+from ..io import figures
 from ..io.tables import write_csv, write_json
 from . import common
 
@@ -114,8 +115,6 @@ def run(args: argparse.Namespace) -> int:
     summary.update(static_summary(case, snap))
     written.append(write_json(out / "summary.json", summary))
     if not args.no_figures:
-        from ..io import figures
-
         written.append(figures.static_figure(common.figures_dir(out) / "static_profiles.png",
                                              snap, case.water_depth, case.name))
     m = summary["maxima"]["riser_deflection_m"]

@@ -14,6 +14,8 @@ import argparse
 from typing import Any
 
 from ..errors import UserError
+from ..io.case_file import parse_overrides
+from . import common
 
 NAME = "sweep"
 HELP = "run a load-case sweep (parameter study) on Dask distributed"
@@ -51,9 +53,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Plan the sweep, run it and print a one-line summary."""
-    from ..io.case_file import parse_overrides
+    # the sweep package: ~0.03 s to import, so only when a sweep is planned
     from ..sweep.plan import plan_sweep
-    from . import common
 
     if args.workers is not None and args.workers < 0:
         raise UserError(f"--workers must be >= 0, got {args.workers}")
@@ -77,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
               f"{plan.spec.analysis.type}")
         return 0
     try:
+        # the sweep runner: ~0.04 s to import, so only when the cases run
         from ..sweep.runner import run_plan
     except ImportError as exc:  # pandas missing
         raise UserError(f"sweeps need pandas and dask[distributed] ({exc})") from None

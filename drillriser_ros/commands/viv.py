@@ -17,6 +17,7 @@ import numpy as np
 from ..assessments.viv import VivScreening, screen, screening_modes
 from ..engine.twin import Twin
 from ..errors import UserError
+from ..io.fatigue_figures import viv_figure
 from ..io.tables import write_csv, write_json
 from . import common
 
@@ -66,6 +67,7 @@ def run(args: argparse.Namespace) -> int:
     s = screen(case, modes, twin.sea.current)
     rrd = None
     if args.rerun:
+        # the Rerun recording: ~0.03 s to import, so only when --rerun asks for it
         from ..io.rerun.spec import RerunUnavailable, require_rerun
         from ..io.rerun.viv import write_viv_rrd
 
@@ -101,8 +103,6 @@ def run(args: argparse.Namespace) -> int:
     if rrd is not None:
         written.append(rrd)
     if not args.no_figures:
-        from ..io.fatigue_figures import viv_figure
-
         written.append(viv_figure(common.figures_dir(out) / "viv.png", s, case.water_depth,
                                   case.name))
     if order.size:

@@ -24,6 +24,7 @@ from ..engine.twin import Twin
 from ..errors import UserError
 from ..io.case_file import check_override, load_case, parse_set_options
 from ..io.tables import write_csv, write_json
+from ..io.watch_circle_figure import watch_circle_figure
 from . import common
 
 NAME = "watch-circle"
@@ -154,8 +155,6 @@ def run(args: argparse.Namespace) -> int:
             f"{settings.element_length:g} m, {circle.nodes} node levels)")
     written.append(write_json(out / "summary.json", summary))
     if not args.no_figures:
-        from ..io.watch_circle_figure import watch_circle_figure
-
         written.append(watch_circle_figure(common.figures_dir(out) / "watch_circle.png",
                                            circle, case.name))
     d = summary["watch_circle"]
