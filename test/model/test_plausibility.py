@@ -66,7 +66,7 @@ def test_physics_is_checked_by_the_loader_and_the_twin(tmp_path):
 
 
 @pytest.mark.parametrize("h,t,words", [
-    (30.0, 1e-6, "minimum wave period"),   # the probe's wave of issue 14
+    (30.0, 1e-6, "minimum wave period"),   # a 30 m wave with a microsecond period
     (3.0, 0.5, "minimum wave period"),
     (30.0, 9.0, "breaking limit"),         # 30 m > 126.5 m / 7 = 18.07 m
     (2.0, 1.0, "breaking limit"),          # L = 1.56 m at 1 s

@@ -1,4 +1,4 @@
-"""The node's hooks for issue 14, over real DDS on loopback: the input checks see the message
+"""The node's input checks over real DDS on loopback: they see the message
 header (frames, stamps, layout reasons) and `operating` WARNs on a compressive setting."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The live node when the engine is slow, stuck, failing or fed jumps (issue 11, issue 14 item 2).
+"""The live node when the engine is slow, stuck, failing, fed jumps or a hostile wave.
 
 The engine steps on its own thread; these tests use test doubles of the twin that sleep, fail
 or go absurd on demand, and the coarse 500 m case, over real rclpy pub/sub on loopback with
@@ -303,7 +303,7 @@ def test_recovers_by_itself_after_failed_steps_and_an_absurd_state(harness_facto
 
 
 def test_recovers_from_the_hostile_wave(harness_factory):
-    """Issue 14: H = 30 m, T = 1e-6 s held for seconds, then a normal 3 m / 9 s wave.
+    """A hostile wave, H = 30 m and T = 1e-6 s, held for seconds, then a normal 3 m / 9 s wave.
 
     The wave is put into the twin on the engine thread, bypassing the input checks (which
     may reject it), as if it had been accepted. A vessel surge of 1 m makes the wave act (the
