@@ -27,6 +27,7 @@ def default_case_path() -> Path:
     """The paper's 2000 m case file, from the source tree or the installed share directory."""
     candidates = [CASES_DIR / "paper_2000m.yaml"]
     try:  # colcon / ament install
+        # ament_index_python is optional: it comes with ROS 2 (a ROS install or the ros extra)
         from ament_index_python.packages import get_package_share_directory
 
         candidates.append(Path(get_package_share_directory("drillriser_ros")) / "config" /
