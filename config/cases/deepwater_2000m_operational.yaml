@@ -6,7 +6,7 @@
 # top tension 1.17 MN below the API RP 16Q minimum of 1.78 MN) -- see docs/operability.md:
 #   * riser top tension: ratio 2.0 -> 2.62 MN, above the API RP 16Q §3.3 minimum top
 #     tension of this stack-up and mud (2.20 MN with N = 6, n = 1, R_f = 0.9,
-#     f_wt = 1.05, f_bt = 0.96: model/limits.py);
+#     f_wt = 1.05, f_bt = 0.96: assessments/limits.py);
 #   * buoyancy: modules between 30 m and 1850 m above the mudline (bare joints above the
 #     LMRP and in the top 150 m below the tensioner ring and through the splash zone; an
 #     assumption: the lengths are a choice, not a rig's data);

@@ -50,7 +50,7 @@ MIN_TIME_STEP = 1e-4
 MAX_RUN_STEPS = 10_000_000
 #: Largest memory an offline run may need for its results [bytes] (2 GiB).
 MAX_RUN_MEMORY = 2 << 30
-#: Per-step channels and per-node quantities the offline run keeps (model/analysis.py:
+#: Per-step channels and per-node quantities the offline run keeps (engine/analysis.py:
 #: 13 series + time + iterations every step; 8 riser + 5 drillstring quantities over the
 #: analysis window).
 #: Longest case name [characters] (it labels outputs, logs and diagnostics; one line).

@@ -124,7 +124,7 @@ def simulate(case: Case, duration: float | None = None, window: float | None = N
     dt = case.time.step
     steps = max(1, int(round(duration / dt)))
     w_steps = max(1, min(steps, int(round(window / dt))))
-    check_run_budget(case, steps, w_steps)  # before any allocation (model/plausibility.py)
+    check_run_budget(case, steps, w_steps)  # before any allocation (case/checks.py)
     twin = Twin(case) if twin is None else twin
     times = np.zeros(steps)
     series = {k: np.zeros(steps) for k in SERIES}

@@ -1,4 +1,4 @@
-"""model/operability.py: the limit-offset search, settings, static probe and tension advice."""
+"""assessments/operability.py: the limit-offset search, settings, static probe, tension advice."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
-"""Physical plausibility and size bounds (model/plausibility.py), checked against closed forms
-and independent computations, and refused offline with the dotted key."""
+"""Physical plausibility and size bounds (engine/plausibility.py, case/checks.py), checked
+against closed forms and independent computations, and refused offline with the dotted key."""
 
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ def test_deep_water_breaking_height_is_one_seventh_of_g_t2_over_2pi():
 
 def test_finite_depth_wavelength_against_an_independent_root_find():
     # 15 s in 50 m of water: shallow enough for tanh(kd) to matter (kd ~ 0.8). The reference
-    # root comes from scipy's brentq on the dispersion relation (not model/waves.py's Newton);
+    # root comes from scipy's brentq on the dispersion relation (not engine/waves.py's Newton);
     # both converge to machine precision, so 1e-10 relative.
     g, T, d = 9.81, 15.0, 50.0
     w = 2 * math.pi / T
@@ -86,7 +86,7 @@ def test_paper_waves_and_no_gravity_are_plausible():
 def test_riser_compression_at_the_wellhead_is_refused_offline():
     case = Case()
     # the wellhead tension is linear in the ratio, zero at ratio 1 for the uniformly buoyed
-    # riser: T_e(0) = (ratio - 1) W_total (W_total from model/tension.py)
+    # riser: T_e(0) = (ratio - 1) W_total (W_total from engine/tension.py)
     w_total = riser_tension(case).submerged_weight_total
     assert phys.riser_wellhead_tension(case, 0.5) == pytest.approx(-0.5 * w_total, rel=1e-12)
     for ratio in (1e-300, 0.5, 0.999):

@@ -18,7 +18,7 @@ the engine as a uniform current table.
 
 Error of the small-rotation answer = the largest of the relative errors of the maximum
 inclination, the maximum bending moment and the maximum lateral deflection. The table in
-docs/validation.md and the default ``MODEL_VALIDITY_ANGLE`` of model/limits.py (the
+docs/validation.md and the default ``MODEL_VALIDITY_ANGLE`` of assessments/limits.py (the
 inclination past which that error exceeds 1 %) come from here.
 """
 
