@@ -203,7 +203,7 @@ class TcpListenSource(Source):
         self.server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         self.server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         self.server.bind((host, port))
-        self.server.listen(1)
+        self.server.listen(4)
         self.server.settimeout(POLL_S)
         self.address = self.server.getsockname()[:2]
 
@@ -257,7 +257,9 @@ class SerialSource(Source):
             self.counts.connected = True
             try:
                 while not stop.is_set():
-                    data = port.read(READ_BYTES)
+                    # what is waiting (at least one byte, or nothing after the timeout):
+                    # a large read would wait for all of it, and lose it if the port fails
+                    data = port.read(min(READ_BYTES, max(1, port.in_waiting)))
                     if data:
                         self.backoff.reset()
                         self.counts.bytes += len(data)
