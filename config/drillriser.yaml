@@ -26,6 +26,25 @@ drillriser:
       current: {timeout: 30.0}
       current_profile: {timeout: 60.0}
       wind: {timeout: 30.0}
+      vessel_fix: {timeout: 2.0}
+      vessel_imu: {timeout: 2.0}
+      vessel_odometry: {timeout: 2.0}
+      hook_load: {timeout: 10.0}
+      weight_on_bit: {timeout: 10.0}
+      rotary_speed: {timeout: 10.0}
+      mud_density: {timeout: 60.0}
+      tensioner_load: {timeout: 10.0}
+      position_source: offset     # offset | fix | odometry
+      max_position_sigma: 5.0     # m, horizontal sigma of a vessel/fix
+      max_hook_load: 20000000.0   # N
+      max_weight_on_bit: 5000000.0  # N
+      max_rotary_speed: 400.0     # rev/min
+      min_mud_density: 800.0      # kg/m^3
+      max_mud_density: 2700.0     # kg/m^3
+      max_tensioner_load: 50000000.0  # N
+      operating_interval: 1.0     # s between two operating changes from the drilling inputs
+      rotary_speed_step: 5.0      # rev/min: smallest rotary speed change applied (a resync)
+      rotary_speed_interval: 30.0  # s between two applied rotary speed changes
       max_offset_fraction: 0.2    # of water depth
       max_wave_height: 30.0       # m
       max_wave_period: 40.0       # s

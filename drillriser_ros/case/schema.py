@@ -212,6 +212,18 @@ class Environment:
     current: Current = field(default_factory=Current)
     wave: Wave = field(default_factory=Wave)
     wind: Wind = field(default_factory=Wind)
+    #: Sea level above the still-water level the riser was spaced out at [m] (positive up:
+    #: the vessel rises, the telescopic joint strokes out). The water depth is not changed.
+    tide: float = _f(0.0, "m", -20.0, 20.0, "tide above the space-out sea level")
+
+
+@dataclass(frozen=True)
+class LeverArm:
+    """A point on the vessel in the vessel frame (REP-103: x forward, y to port, z up) [m]."""
+
+    x: float = _f(0.0, "m", -500.0, 500.0, "forward of the reference point")
+    y: float = _f(0.0, "m", -500.0, 500.0, "to port of the reference point")
+    z: float = _f(0.0, "m", -500.0, 500.0, "above the reference point")
 
 
 @dataclass(frozen=True)
@@ -222,6 +234,9 @@ class Vessel:
     offset_y: float = _f(0.0, "m", -1e4, 1e4, "mean vessel offset north")
     #: Amplitude of the wave-frequency surge of the vessel along the wave direction [m].
     wave_motion_amplitude: float = _f(0.0, "m", 0.0, 50.0, "vessel first-order motion")
+    #: Amplitude of the vessel's wave-frequency heave at the riser top [m]; the offline
+    #: stroke check adds it to both the up- and the down-stroke (live: the measured heave).
+    heave_amplitude: float = _f(0.0, "m", 0.0, 50.0, "vessel first-order heave amplitude")
     #: Fastest horizontal speed of the riser top the offset follower allows [m/s]
     #: (a drilling vessel on DP drifts or drives off at 0.5-2 m/s; see docs/model.md).
     max_speed: float = _f(2.5, "m/s", 0.0, 50.0, "vessel speed bound of the offset follower",
@@ -234,6 +249,26 @@ class Vessel:
     #: Largest acceleration of the wave-frequency motion passed to the riser top [m/s^2].
     max_wave_acceleration: float = _f(2.0, "m/s^2", 0.0, 100.0,
                                       "wave-frequency acceleration bound of the follower")
+    #: The riser top (rotary table centre) seen from the GNSS antenna, in the vessel frame
+    #: (x forward, y to port, z up) [m]: turned by the heading and added to the antenna's
+    #: position when the offset comes from ``vessel/fix`` (docs/ros_interface.md).
+    antenna_to_riser: LeverArm = field(default_factory=LeverArm)
+
+
+@dataclass(frozen=True)
+class Well:
+    """The well's WGS-84 position: the origin of the ``well`` frame for GNSS positions.
+
+    Both 0 means "not set" (a node taking its offset from ``vessel/fix`` refuses to start).
+    """
+
+    latitude: float = _f(0.0, "deg", -90.0, 90.0, "well centre WGS-84 latitude (north +)")
+    longitude: float = _f(0.0, "deg", -180.0, 180.0, "well centre WGS-84 longitude (east +)")
+
+    @property
+    def is_set(self) -> bool:
+        """Whether a position was given (0, 0 stands for "not set")."""
+        return not (self.latitude == 0.0 and self.longitude == 0.0)
 
 
 @dataclass(frozen=True)
@@ -295,10 +330,10 @@ class Damping:
                                lo_open=True)
 
 
-# ---- fatigue and VIV screening (issue 13; used by model/fatigue.py and model/viv.py)
+# ---- fatigue and VIV screening (used by assessments/fatigue.py and assessments/viv.py)
 @dataclass(frozen=True)
 class Fatigue:
-    """Fatigue hot spots, S-N curves (DNV-RP-C203, see model/sn_curves.py) and alarm limits.
+    """Fatigue hot spots, S-N curves (DNV-RP-C203, see assessments/sn_curves.py) and alarm limits.
 
     Curve names: B1, C, D, E, F, F1, F3; environments: ``air``, ``seawater_cp``.
     SCFs and curves other than the riser's are project defaults, not a standard's values.
@@ -334,7 +369,7 @@ class Fatigue:
 
 @dataclass(frozen=True)
 class Viv:
-    """Vortex-induced vibration screening (model/viv.py): a screening, not SHEAR7."""
+    """Vortex-induced vibration screening (assessments/viv.py): a screening, not SHEAR7."""
 
     #: Strouhal number St [-] (about 0.2 for a circular cylinder, subcritical Re).
     strouhal: float = _f(0.2, "-", 0.05, 0.5, "Strouhal number St")
@@ -348,6 +383,52 @@ class Viv:
     amplitude_ratio: float = _f(0.5, "-", 0.0, 3.0, "screening amplitude A/D")
     #: Most modes computed to reach the highest shedding frequency [-].
     max_modes: int = _f(400, "-", 1, 5000, "largest number of modes screened")
+
+
+@dataclass(frozen=True)
+class Stroke:
+    """Telescopic-joint and tensioner stroke (docs/operability.md, "Stroke").
+
+    Both are at mid-stroke at the still-water, zero-offset position with the case's top
+    tension, so each has half its total stroke either way.
+    """
+
+    #: Total stroke of the telescopic joint [m] (a 65 ft joint: 19.8 m).
+    telescopic_joint: float = _f(19.812, "m", 0.0, 100.0, "telescopic joint total stroke",
+                                 lo_open=True)
+    #: Total stroke of the riser tensioners, as travel of the tension ring [m].
+    tensioner: float = _f(19.812, "m", 0.0, 100.0, "tensioner total stroke", lo_open=True)
+    #: Stroke kept in reserve at each end [m] (project default).
+    margin: float = _f(0.5, "m", 0.0, 50.0, "stroke margin at each end")
+
+    def __post_init__(self) -> None:
+        half = 0.5 * min(self.telescopic_joint, self.tensioner)
+        if not self.margin < half:
+            raise ConfigError(
+                f"stroke.margin = {self.margin:g} m must be below half the shorter stroke "
+                f"({half:g} m)")
+
+
+@dataclass(frozen=True)
+class Stack:
+    """BOP stack below the lower flex joint: LMRP on the lower BOP on the wellhead."""
+
+    #: Lower flex joint to the LMRP connector [m] (the LMRP's height).
+    lmrp_height: float = _f(5.0, "m", 0.0, 100.0, "LMRP height (flex joint to LMRP connector)")
+    #: LMRP connector to the wellhead connector [m] (the lower BOP's height).
+    bop_height: float = _f(10.0, "m", 0.0, 100.0, "lower BOP height (to the wellhead connector)")
+    #: Masses in air [kg] (they load the wellhead axially; they add no bending moment to a
+    #: vertical stack).
+    lmrp_mass: float = _f(1.0e5, "kg", 0.0, 2e6, "LMRP mass in air")
+    bop_mass: float = _f(2.0e5, "kg", 0.0, 2e6, "lower BOP mass in air")
+    #: Width of the stack facing the current [m] and its drag coefficient [-].
+    width: float = _f(5.0, "m", 0.0, 50.0, "stack width facing the current")
+    drag_coefficient: float = _f(2.0, "-", 0.0, 5.0, "stack drag coefficient")
+    #: Bending capacity of the wellhead [N m] and of the LMRP connector [N m].
+    wellhead_capacity: float = _f(7.8e6, "N m", 0.0, 1e10, "wellhead bending capacity",
+                                  lo_open=True)
+    lmrp_connector_capacity: float = _f(7.8e6, "N m", 0.0, 1e10,
+                                        "LMRP connector bending capacity", lo_open=True)
 
 
 @dataclass(frozen=True)
@@ -367,11 +448,14 @@ class Case:
     fluids: Fluids = field(default_factory=Fluids)
     environment: Environment = field(default_factory=Environment)
     vessel: Vessel = field(default_factory=Vessel)
+    well: Well = field(default_factory=Well)
     mesh: Mesh = field(default_factory=Mesh)
     time: Time = field(default_factory=Time)
     damping: Damping = field(default_factory=Damping)
     fatigue: Fatigue = field(default_factory=Fatigue)
     viv: Viv = field(default_factory=Viv)
+    stroke: Stroke = field(default_factory=Stroke)
+    stack: Stack = field(default_factory=Stack)
 
 
 T = TypeVar("T")
@@ -402,8 +486,9 @@ def _shown(value: Any, limit: int = 60) -> str:
     return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
-def _convert(key: str, hint: Any, value: Any) -> Any:
-    """Convert a plain value to the field's type, or raise ConfigError naming the key."""
+def _convert(key: str, hint: Any, value: Any, meta: Mapping[str, Any] | None = None) -> Any:
+    """Convert a plain value to the field's type, or raise ConfigError naming the key (and,
+    for a NaN, the field's range ``meta``)."""
     if hint is bool:
         if isinstance(value, bool):
             return value
@@ -428,7 +513,8 @@ def _convert(key: str, hint: Any, value: Any) -> Any:
         except (ValueError, OverflowError):
             raise ConfigError(f"{key}: expected a number, got {_shown(value)}") from None
         if math.isnan(fv):
-            raise ConfigError(f"{key}: NaN is not allowed")
+            allowed = f" (allowed: {_range_text(meta)})" if meta else ""
+            raise ConfigError(f"{key}: NaN is not allowed{allowed}")
         return fv
     if hint is str:
         return str(value)
@@ -472,8 +558,8 @@ def from_dict(cls: type[T], data: Mapping[str, Any] | None, prefix: str = "") ->
         if dataclasses.is_dataclass(hint):
             kwargs[name] = from_dict(hint, value, key + ".")
             continue
-        v = _convert(key, hint, value)
         meta = fields[name].metadata
+        v = _convert(key, hint, value, meta)
         if meta and isinstance(v, (int, float)) and not isinstance(v, bool):
             lo, hi = meta["lo"], meta["hi"]
             bad_lo = v <= lo if meta.get("lo_open") else v < lo

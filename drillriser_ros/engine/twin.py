@@ -259,13 +259,22 @@ class Twin:
                       drillstring_top_tension_ratio: float | None = None,
                       weight_on_bit: float | None = None,
                       riser_top_tension: float | None = None,
-                      drillstring_top_tension: float | None = None) -> None:
+                      drillstring_top_tension: float | None = None,
+                      rotary_speed: float | None = None,
+                      mud_density: float | None = None) -> None:
         """Change top tensions or weight on bit [N]: rebuilds the stiffness, keeps the state.
 
         Each string's top tension is given as a ratio of its submerged weight or in newtons
         (``riser_top_tension`` [N]; ``drillstring_top_tension``, the hook load off bottom
         [N]), not both; a value in newtons of 0 counts as not given. The form given last
         stays in force until the other is given.
+
+        ``rotary_speed`` [rev/min] and ``mud_density`` [kg/m^3] replace the case's
+        ``drillstring.rpm`` and ``fluids.mud_density`` (friction surface speed; internal
+        fluid weight and mass) in the same rebuild. A rotary speed that changes the drill-bit
+        excitation's frequency (``drillstring.bit_frequency`` 0: rpm / 60, with a bit
+        amplitude) also resynchronises the twin (:meth:`resync`): the excitation's phase
+        would jump, so it ramps again from zero.
 
         Raises
         ------
@@ -285,6 +294,16 @@ class Twin:
             if ratio is not None and newtons:
                 raise ValueError(f"give {pipe}_top_tension_ratio or {pipe}_top_tension [N], "
                                  f"not both (got {ratio!r} and {newtons!r})")
+        for name, v in (("rotary_speed", rotary_speed), ("mud_density", mud_density)):
+            if v is not None and not math.isfinite(v):
+                raise ValueError(f"{name} must be finite, got {v!r}")
+        old_bit = self._bit_motion()[1:3]
+        c = self.case
+        if rotary_speed is not None and rotary_speed != c.drillstring.rpm:
+            c = replace(c, drillstring=replace(c.drillstring, rpm=float(rotary_speed)))
+        if mud_density is not None and mud_density != c.fluids.mud_density:
+            c = replace(c, fluids=replace(c.fluids, mud_density=float(mud_density)))
+        self.case = c
         if riser_top_tension_ratio is not None:
             self._ttr_riser, self._tt_riser = riser_top_tension_ratio, None
         if riser_top_tension:
@@ -302,6 +321,8 @@ class Twin:
         f = evaluate(self.forces_model, old.u, old.v, fv, fa, self.structure.ndof)
         self.state = State(old.t, old.u, old.v, old.a,
                            self.integrator.history(old.u, old.v, f.vector))
+        if self._bit_motion()[1:3] != old_bit and old_bit[0] > 0:
+            self.resync()
 
     @property
     def riser_top_tension(self) -> float:

@@ -6,7 +6,9 @@ Outgoing: :func:`joint_state`, :func:`riser_cloud` / :func:`drillstring_cloud`
 built from arrays (no per-point objects): what a recorder encodes directly
 (:func:`drillriser_ros.io.mcap.cdr.encode`), the rclpy message being ``draft.to_msg()``.
 Incoming: :func:`offset_from_msg`, :func:`wave_from_msg`, :func:`velocity_from_msg`,
-:func:`profile_from_msg` (and :func:`profile_to_msg` for feeds and tests).
+:func:`profile_from_msg` (and :func:`profile_to_msg` for feeds and tests); the rig's
+:func:`fix_from_msg`, :func:`yaw_from_imu_msg`, :func:`offset_from_odometry_msg` and
+:func:`value_from_msg` (their numbers are checked in :mod:`drillriser_ros.monitors.inputs`).
 Decoding helpers (:func:`cloud_to_arrays`) serve tests and sinks.
 
 Frame ``well``: origin at the wellhead (mudline), x east, y north, z up; SI units.
@@ -23,15 +25,18 @@ import numpy as np
 from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped, Pose, Vector3, Vector3Stamped
+from nav_msgs.msg import Odometry
 from numba import njit
 from numpy.typing import NDArray
-from sensor_msgs.msg import JointState, PointCloud2, PointField
-from std_msgs.msg import ColorRGBA, Float64MultiArray, Header, MultiArrayDimension
+from sensor_msgs.msg import Imu, JointState, NavSatFix, PointCloud2, PointField
+from std_msgs.msg import ColorRGBA, Float64, Float64MultiArray, Header, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ..engine.postpro import PipeResponse, Snapshot
 from ..io.mcap.drafts import Draft, Frozen, Mark, PackedStructs, Rows
+from ..monitors import position
 from ..monitors.diagnostics import Status
+from ..monitors.inputs import Fix
 
 #: The frame every message is expressed in.
 FRAME_ID = "well"
@@ -435,6 +440,35 @@ def wave_from_msg(msg: Vector3Stamped) -> tuple[float, float, float]:
 def velocity_from_msg(msg: Vector3Stamped) -> tuple[float, float]:
     """``sea_state/current`` or ``sea_state/wind``: (east, north) velocity [m/s]."""
     return float(msg.vector.x), float(msg.vector.y)
+
+
+def fix_from_msg(msg: NavSatFix) -> Fix:
+    """``vessel/fix``: the GNSS antenna's WGS-84 position and quality as numbers."""
+    return Fix(float(msg.latitude), float(msg.longitude), float(msg.altitude),
+               int(msg.status.status), int(msg.position_covariance_type),
+               tuple(float(v) for v in msg.position_covariance))
+
+
+def yaw_from_imu_msg(msg: Imu) -> float:
+    """``vessel/imu``: the vessel's ENU yaw [rad] from the orientation quaternion (REP-103 /
+    REP-145). Raises ValueError when the orientation is marked not provided
+    (``orientation_covariance[0] == -1``) or is not a unit quaternion."""
+    if float(msg.orientation_covariance[0]) == -1.0:
+        raise ValueError("vessel_imu: orientation not provided (orientation_covariance[0] "
+                         "= -1)")
+    q = msg.orientation
+    return position.yaw_from_quaternion(float(q.x), float(q.y), float(q.z), float(q.w))
+
+
+def offset_from_odometry_msg(msg: Odometry) -> tuple[float, float]:
+    """``vessel/odometry``: (east, north) [m] of the pose's position in its header frame."""
+    p = msg.pose.pose.position
+    return float(p.x), float(p.y)
+
+
+def value_from_msg(msg: Float64) -> float:
+    """A ``std_msgs/Float64`` drilling value (hook load [N], rotary speed [rev/min], ...)."""
+    return float(msg.data)
 
 
 def profile_from_msg(msg: Float64MultiArray) -> np.ndarray:

@@ -4,6 +4,15 @@ Each input keeps only its latest good sample (bounded memory whatever the messag
 A sample that is NaN, infinite or out of range is rejected and counted and never reaches
 the model; an input older than its timeout is *stale*: the model holds the last good value
 (the measured current profile instead falls back to the case's current law).
+
+The rig's inputs (:data:`RIG_TOPICS`) have slots too. The vessel offset comes from one
+*position source* (``InputBounds.position_source``): ``vessel/offset`` itself, a GNSS fix
+(``vessel/fix`` with the heading of ``vessel/imu``, turned into the riser top's offset by
+:mod:`.position`) or a DP system's ``vessel/odometry``; :meth:`InputSet.take` hands the model
+the selected source's samples as ``vessel_offset``. The drilling values
+(:data:`OPERATING_INPUTS`) are taken apart, by :meth:`InputSet.take_operating`
+(:mod:`.operating` applies them). A rig input that is not in use and never arrived is left
+out of the ``inputs`` status.
 """
 
 from __future__ import annotations
@@ -11,20 +20,52 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from ..engine.plausibility import BREAKING_STEEPNESS, MIN_WAVE_PERIOD, wave_problem
 from ..interface import INPUT_TOPICS as TOPICS  # input name -> topic, in report order
+from ..interface import RIG_INPUT_TOPICS as RIG_TOPICS
+from . import position
+
+#: Every input with a slot: the twin's own, then the rig's (input name -> topic).
+ALL_TOPICS: dict[str, str] = {**TOPICS, **RIG_TOPICS}
 
 #: Inputs a rig may not have: never receiving one is OK (the case's law is used).
 OPTIONAL: tuple[str, ...] = ("current_profile",)
 
-#: Default timeouts [s]: the vessel position is fast, the sea state slow.
+#: The position sources of the vessel offset and the input each reads.
+POSITION_SOURCES: dict[str, str] = {"offset": "vessel_offset", "fix": "vessel_fix",
+                                    "odometry": "vessel_odometry"}
+#: Drilling values that set the operating point live (the parameters stand in until one
+#: arrives; never receiving one is OK).
+OPERATING_INPUTS: tuple[str, ...] = ("hook_load", "weight_on_bit", "rotary_speed",
+                                     "mud_density", "tensioner_load")
+
+#: Default timeouts [s]: the vessel position and heading are fast, the sea state slow, the
+#: drilling data (WITS, 1 record a second or slower) in between.
 DEFAULT_TIMEOUTS: dict[str, float] = {
     "vessel_offset": 2.0, "wave": 30.0, "current": 30.0, "current_profile": 60.0, "wind": 30.0,
+    "vessel_fix": 2.0, "vessel_imu": 2.0, "vessel_odometry": 2.0,
+    "hook_load": 10.0, "weight_on_bit": 10.0, "rotary_speed": 10.0, "mud_density": 60.0,
+    "tensioner_load": 10.0,
 }
+
+
+class Fix(NamedTuple):
+    """A ``sensor_msgs/NavSatFix`` as numbers."""
+
+    #: WGS-84 latitude and longitude [deg], ellipsoidal altitude [m].
+    latitude: float
+    longitude: float
+    altitude: float
+    #: ``NavSatStatus.status`` (-1 no fix, 0 fix, 1 SBAS, 2 GBAS).
+    status: int
+    #: ``position_covariance_type`` (0 unknown ... 3 known).
+    covariance_type: int
+    #: Row-major 3 x 3 ENU position covariance [m^2].
+    covariance: tuple[float, ...]
 
 
 class InputRejected(ValueError):
@@ -106,7 +147,7 @@ class InputBounds:
     max_offset_fraction: float = 0.2
     #: Largest wave height H [m].
     max_wave_height: float = 30.0
-    #: Wave period range [s] (both bounds inclusive; see model/plausibility.py).
+    #: Wave period range [s] (both bounds inclusive; see engine/plausibility.py).
     min_wave_period: float = MIN_WAVE_PERIOD
     max_wave_period: float = 40.0
     #: Largest wave steepness H/L with the finite-depth wavelength [-] (breaking limit).
@@ -123,6 +164,22 @@ class InputBounds:
     frames: Mapping[str, FrameOffset] = field(default_factory=dict)
     #: Largest time a stamp may lie ahead of the node clock [s] (clock skew, in flight).
     max_stamp_future: float = 1.0
+    #: Where the vessel offset comes from (a key of :data:`POSITION_SOURCES`).
+    position_source: str = "offset"
+    #: The well's WGS-84 position [deg] (both 0: not set; a fix is then rejected).
+    well_latitude: float = 0.0
+    well_longitude: float = 0.0
+    #: GNSS antenna to riser top in the vessel frame (x forward, y to port, z up) [m].
+    antenna_to_riser: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    #: Largest accepted horizontal standard deviation of a fix [m].
+    max_position_sigma: float = 5.0
+    #: Ranges of the drilling values (SI, rotary speed in rev/min).
+    max_hook_load: float = 2e7
+    max_weight_on_bit: float = 5e6
+    max_rotary_speed: float = 400.0
+    min_mud_density: float = 800.0
+    max_mud_density: float = 2700.0
+    max_tensioner_load: float = 5e7
 
     @property
     def max_offset(self) -> float:
@@ -200,9 +257,63 @@ def validate_profile(rows: np.ndarray, b: InputBounds) -> np.ndarray:
     return a
 
 
+def validate_fix(fix: Fix, yaw: float, b: InputBounds) -> tuple[tuple[float, float], str]:
+    """The riser top's offset (east, north) [m] from a fix and the heading ``yaw`` [rad],
+    and a note ("" or what was accepted with doubt: an unknown covariance).
+
+    Rejected: no fix (status below ``STATUS_FIX``), a position outside WGS-84 ranges, a
+    horizontal standard deviation above ``b.max_position_sigma``, the well not set, and an
+    offset beyond ``b.max_offset``.
+    """
+    if int(fix.status) < position.STATUS_FIX:
+        raise InputRejected(f"vessel_fix: no fix (status {int(fix.status)})")
+    lat, lon = float(fix.latitude), float(fix.longitude)
+    _finite("vessel_fix", lat, lon)
+    if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
+        raise InputRejected(f"vessel_fix: latitude {lat:.6g} / longitude {lon:.6g} deg out of "
+                            f"range")
+    sigma = position.horizontal_sigma(fix.covariance, fix.covariance_type)
+    note = ""
+    if sigma is None:
+        note = "position covariance unknown: accepted without a check"
+    elif not sigma <= b.max_position_sigma:
+        raise InputRejected(f"vessel_fix: horizontal sigma {sigma:.3g} m above "
+                            f"inputs.max_position_sigma = {b.max_position_sigma:g} m")
+    if b.well_latitude == 0.0 and b.well_longitude == 0.0:
+        raise InputRejected("vessel_fix: the well's position is not set (well.latitude, "
+                            "well.longitude)")
+    xy = position.riser_offset(lat, lon, float(fix.altitude), yaw, b.well_latitude,
+                               b.well_longitude, b.antenna_to_riser)
+    return validate_offset(xy, b), note
+
+
+def operating_range(name: str, b: InputBounds) -> tuple[float, float, str]:
+    """(low, high, unit) of drilling value ``name``."""
+    return {"hook_load": (0.0, b.max_hook_load, "N"),
+            "weight_on_bit": (0.0, b.max_weight_on_bit, "N"),
+            "rotary_speed": (0.0, b.max_rotary_speed, "rev/min"),
+            "mud_density": (b.min_mud_density, b.max_mud_density, "kg/m^3"),
+            "tensioner_load": (0.0, b.max_tensioner_load, "N")}[name]
+
+
+def validate_operating(name: str, value: float, b: InputBounds) -> float:
+    """A drilling value within its range (:func:`operating_range`)."""
+    v = float(value)
+    _finite(name, v)
+    lo, hi, unit = operating_range(name, b)
+    if not lo <= v <= hi:
+        raise InputRejected(f"{name}: {v:.6g} {unit} outside [{lo:g}, {hi:g}] {unit}")
+    return v
+
+
 # ------------------------------------------------------------------ frames and stamps
-#: Inputs whose message has a header (Float64MultiArray, the profile, has none).
-STAMPED = ("vessel_offset", "wave", "current", "wind")
+#: Inputs whose message has a header (Float64MultiArray, the profile, and the drilling
+#: values' Float64 have none).
+STAMPED = ("vessel_offset", "wave", "current", "wind", "vessel_fix", "vessel_imu",
+           "vessel_odometry")
+#: Stamped inputs whose header frame is a sensor's own (the GNSS antenna, the IMU), not one
+#: of the accepted ``well`` frames.
+SENSOR_FRAMED = ("vessel_fix", "vessel_imu")
 
 
 def check_frame(name: str, frame_id: str, b: InputBounds) -> FrameOffset | None:
@@ -250,7 +361,7 @@ def to_well(name: str, value: Any, frame: FrameOffset | None) -> Any:
     """A validated value of input ``name`` given in ``frame``, expressed in ``well``."""
     if frame is None:
         return value
-    if name == "vessel_offset":
+    if name in ("vessel_offset", "vessel_odometry"):
         return frame.point(*value)
     if name == "wave":
         h, p, d = value
@@ -314,6 +425,8 @@ class Slot:
     last_reject_reason: str = ""
     #: Node-clock time [s] of the latest rejection.
     last_reject: float | None = None
+    #: What the latest good sample was accepted with ("" or, e.g., an unknown covariance).
+    note: str = ""
 
     def age(self, now: float) -> float:
         """Seconds since the latest good sample (inf when never received)."""
@@ -338,7 +451,7 @@ class InputSet:
 
     def __post_init__(self) -> None:
         self.slots = {n: Slot(n, float(self.timeouts.get(n, DEFAULT_TIMEOUTS[n])))
-                      for n in TOPICS}
+                      for n in ALL_TOPICS}
 
     def set_timeout(self, name: str, timeout: float) -> None:
         """Change the timeout [s] of one input."""
@@ -358,7 +471,8 @@ class InputSet:
         try:
             if name in STAMPED:
                 header = msg.header
-                frame = check_frame(name, str(header.frame_id), self.bounds)
+                if name not in SENSOR_FRAMED:
+                    frame = check_frame(name, str(header.frame_id), self.bounds)
                 sample_time = check_stamp(name, stamp_seconds(header), now,
                                           self.slots[name].timeout, self.bounds)
             elif name == "current_profile":
@@ -393,10 +507,18 @@ class InputSet:
         try:
             if raw is None:
                 raise InputRejected(f"{name}: malformed message")
-            if name == "vessel_offset":  # the bound holds in well, after the transform
+            note = ""
+            if name in ("vessel_offset", "vessel_odometry"):  # the bound holds in well
                 xy = (float(raw[0]), float(raw[1]))
                 _finite(name, *xy)
                 value: Any = validate_offset(to_well(name, xy, frame), b)
+            elif name == "vessel_fix":
+                value, note = validate_fix(raw, self._heading(now), b)
+            elif name == "vessel_imu":
+                value = float(raw)
+                _finite(name, value)
+            elif name in OPERATING_INPUTS:
+                value = validate_operating(name, raw, b)
             elif name == "wave":
                 value = validate_wave(raw, b)
             elif name == "current":
@@ -407,7 +529,7 @@ class InputSet:
                 value = validate_profile(raw, b)
             else:  # pragma: no cover - names are fixed
                 raise KeyError(name)
-            if name != "vessel_offset":
+            if name in ("wave", "current", "wind"):
                 value = to_well(name, value, frame)
         except (InputRejected, TypeError, ValueError, IndexError, OverflowError) as exc:
             slot.rejected += 1
@@ -415,18 +537,72 @@ class InputSet:
             slot.last_reject = now
             return False
         slot.value = value
+        slot.note = note
         slot.received = now if sample_time is None else sample_time
         slot.pending = True
         slot.accepted += 1
         return True
 
+    def _heading(self, now: float) -> float:
+        """The latest ENU yaw [rad] of ``vessel/imu`` (a fix needs it to place the riser top).
+
+        Raises
+        ------
+        InputRejected
+            "no heading": no ``vessel/imu`` yet, or the latest one is stale.
+        """
+        imu = self.slots["vessel_imu"]
+        if imu.value is None:
+            raise InputRejected(f"vessel_fix: no heading (no {ALL_TOPICS['vessel_imu']} "
+                                f"received)")
+        if imu.stale(now):
+            raise InputRejected(f"vessel_fix: no heading ({ALL_TOPICS['vessel_imu']} "
+                                f"{imu.age(now):.3g} s old, timeout {imu.timeout:g} s)")
+        return float(imu.value)
+
+    # -------------------------------------------------------------- which inputs count
+    @property
+    def position_input(self) -> str:
+        """The input the vessel offset comes from (``vessel_offset`` by default)."""
+        return POSITION_SOURCES[self.bounds.position_source]
+
+    def in_use(self, name: str) -> bool:
+        """Whether the model uses input ``name`` (its staleness and rejections count): every
+        input but the position sources not selected (and the heading without a fix)."""
+        if name in POSITION_SOURCES.values():
+            return name == self.position_input
+        if name == "vessel_imu":
+            return self.position_input == "vessel_fix"
+        return True
+
+    def required(self, name: str) -> bool:
+        """Whether never receiving ``name`` is reported (WARN, then STALE)."""
+        return name not in OPTIONAL and name not in OPERATING_INPUTS and self.in_use(name)
+
+    def listed(self, name: str) -> bool:
+        """Whether ``name`` appears in the ``inputs`` status: the twin's own inputs always,
+        a rig input when it is required or has arrived at all."""
+        s = self.slots[name]
+        return name in TOPICS or self.required(name) or bool(s.accepted or s.rejected)
+
     def take(self, now: float) -> dict[str, Any]:
         """Inputs for the model: fresh new values only (a stale profile gives an empty table).
 
         A stale input other than the profile yields nothing, so the model holds its value.
+        The selected position source's sample comes as ``vessel_offset``; the drilling
+        values are left for :meth:`take_operating`.
         """
         out: dict[str, Any] = {}
+        source = self.position_input
         for name, slot in self.slots.items():
+            if name in OPERATING_INPUTS or name == "vessel_imu":
+                continue
+            if name in POSITION_SOURCES.values():
+                if slot.pending:
+                    slot.pending = False
+                    if name == source:
+                        out["vessel_offset"] = slot.value
+                continue
             if name == "current_profile" and slot.stale(now) and slot.value is not None \
                     and len(slot.value):
                 slot.value = np.zeros((0, 3))
@@ -438,13 +614,33 @@ class InputSet:
                 slot.pending = False
         return out
 
+    def take_operating(self, now: float) -> dict[str, float]:
+        """The drilling values that arrived since the last call (validated, newest only)."""
+        out: dict[str, float] = {}
+        for name in OPERATING_INPUTS:
+            slot = self.slots[name]
+            if slot.pending:
+                out[name] = float(slot.value)
+                slot.pending = False
+        return out
+
+    def source(self, name: str, now: float) -> str:
+        """Where drilling value ``name`` in use comes from: ``parameter`` (never received),
+        ``topic`` or ``stale`` (the last good sample, held)."""
+        s = self.slots[name]
+        if s.received is None:
+            return "parameter"
+        return "stale" if s.stale(now) else "topic"
+
     def level(self, now: float) -> int:
         """The level of :meth:`status` alone (0 OK / 1 WARN / 3 STALE), without its text."""
         recent = never = False
         for n, s in self.slots.items():
+            if not self.in_use(n):
+                continue
             if s.stale(now):
                 return 3
-            if s.received is None and n not in OPTIONAL:
+            if s.received is None and self.required(n):
                 if self.started is not None and now - self.started > s.timeout:
                     return 3
                 never = True
@@ -454,11 +650,16 @@ class InputSet:
 
     def status(self, now: float) -> tuple[int, str, list[tuple[str, str]]]:
         """(level 0 OK / 1 WARN / 3 STALE, message, key-values) of the ``inputs`` check."""
-        stale = [n for n, s in self.slots.items() if s.stale(now)]
-        recent = [n for n, s in self.slots.items()
-                  if s.last_reject is not None and now - s.last_reject <= self.reject_hold]
+        stale = [n for n, s in self.slots.items() if s.stale(now) and self.in_use(n)]
+        recent = [n for n, s in self.slots.items() if self.in_use(n)
+                  and s.last_reject is not None and now - s.last_reject <= self.reject_hold]
         kv: list[tuple[str, str]] = []
-        for n, s in self.slots.items():
+        shown = [n for n in self.slots if self.listed(n)]
+        if self.bounds.position_source != "offset" or any(n not in TOPICS for n in shown):
+            kv.append(("position_source", f"{self.bounds.position_source} "
+                                          f"({ALL_TOPICS[self.position_input]})"))
+        for n in shown:
+            s = self.slots[n]
             age = s.age(now)
             kv += [(f"{n}.age_s", "never" if math.isinf(age) else f"{age:.2f}"),
                    (f"{n}.timeout_s", f"{s.timeout:g}"),
@@ -466,6 +667,8 @@ class InputSet:
                    (f"{n}.rejected", str(s.rejected))]
             if s.last_reject_reason:
                 kv.append((f"{n}.last_reject", s.last_reject_reason))
+            if s.note and s.received is not None:
+                kv.append((f"{n}.note", s.note))
         kv.append(("rejected_total", str(sum(s.rejected for s in self.slots.values()))))
         parts = []
         if stale:
@@ -473,15 +676,15 @@ class InputSet:
         if recent:
             parts.append("rejected recently: " + ", ".join(
                 f"{n} ({self.slots[n].last_reject_reason})" for n in recent))
-        never = [n for n, s in self.slots.items() if s.received is None and n not in OPTIONAL]
+        never = [n for n, s in self.slots.items() if s.received is None and self.required(n)]
         never_stale = [n for n in never if self.started is not None
                        and now - self.started > self.slots[n].timeout]
         for n in never:
             if n in never_stale:
-                parts.append(f"no {TOPICS[n]} received in {self.slots[n].timeout:g} s, "
+                parts.append(f"no {ALL_TOPICS[n]} received in {self.slots[n].timeout:g} s, "
                              f"using the case value")
             else:
-                parts.append(f"no {TOPICS[n]} received yet, using the case value")
+                parts.append(f"no {ALL_TOPICS[n]} received yet, using the case value")
         if not parts:
             parts.append("all inputs fresh")
         unused = [n for n in OPTIONAL if self.slots[n].received is None]

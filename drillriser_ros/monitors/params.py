@@ -18,7 +18,7 @@ from ..assessments import limits as lim
 from ..case import checks as plaus
 from ..case.schema import Case
 from ..engine import plausibility as physics
-from .inputs import DEFAULT_TIMEOUTS, TOPICS, InputBounds, parse_frames
+from .inputs import ALL_TOPICS, DEFAULT_TIMEOUTS, POSITION_SOURCES, InputBounds, parse_frames
 from .runner import RunnerSettings
 
 
@@ -80,7 +80,33 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("solver.max_flex_joint_angle_deg", 45.0, "deg", "a flex-joint angle beyond "
               "this is an absurd state: the twin is resynchronised", 1.0, 90.0),
     *(ParamSpec(f"inputs.{n}.timeout", DEFAULT_TIMEOUTS[n], "s",
-                f"age after which {TOPICS[n]} is stale", 0.05, 86400.0) for n in TOPICS),
+                f"age after which {ALL_TOPICS[n]} is stale", 0.05, 86400.0)
+      for n in ALL_TOPICS),
+    # the vessel offset's source and the rig's drilling values
+    ParamSpec("inputs.position_source", "offset", "", "where the riser top's offset comes "
+              "from: vessel/offset, vessel/fix (+ vessel/imu heading, case well.* and "
+              "vessel.antenna_to_riser.*) or vessel/odometry; a change resynchronises the twin "
+              "at the new source's first sample", choices=tuple(POSITION_SOURCES)),
+    ParamSpec("inputs.max_position_sigma", 5.0, "m", "a vessel/fix with a larger horizontal "
+              "standard deviation (position covariance) is rejected", 0.01, 1000.0),
+    ParamSpec("inputs.max_hook_load", 2e7, "N", "largest accepted drilling/hook_load",
+              1e3, 1e9),
+    ParamSpec("inputs.max_weight_on_bit", 5e6, "N", "largest accepted drilling/weight_on_bit "
+              "(the case's weight-on-bit range)", 1e3, 5e6),
+    ParamSpec("inputs.max_rotary_speed", 400.0, "rev/min", "largest accepted "
+              "drilling/rotary_speed", 1.0, 1000.0),
+    ParamSpec("inputs.min_mud_density", 800.0, "kg/m^3", "smallest accepted "
+              "drilling/mud_density (oil-based muds from about 850)", 1.0, 3000.0),
+    ParamSpec("inputs.max_mud_density", 2700.0, "kg/m^3", "largest accepted "
+              "drilling/mud_density (heavy muds reach about 2.3 SG)", 1.0, 3000.0),
+    ParamSpec("inputs.max_tensioner_load", 5e7, "N", "largest accepted riser/tensioner_load",
+              1e3, 1e9),
+    ParamSpec("inputs.operating_interval", 1.0, "s", "shortest time between two operating "
+              "changes from the drilling inputs (each rebuilds the structure)", 0.0, 3600.0),
+    ParamSpec("inputs.rotary_speed_step", 5.0, "rev/min", "smallest drilling/rotary_speed "
+              "change applied (each resynchronises the twin)", 0.0, 1000.0),
+    ParamSpec("inputs.rotary_speed_interval", 30.0, "s", "shortest time between two applied "
+              "rotary speed changes", 0.0, 86400.0),
     ParamSpec("inputs.max_offset_fraction", 0.2, "-", "largest accepted vessel offset as a "
               "fraction of water depth", _EPS, 1.0),
     ParamSpec("inputs.max_wave_height", 30.0, "m", "largest accepted wave height H", 0.1, 30.0),
@@ -90,7 +116,7 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("inputs.max_wind_speed", 80.0, "m/s", "largest accepted wind speed", 1.0, 80.0),
     # physical plausibility, frames and stamps of the inputs
     ParamSpec("inputs.min_wave_period", physics.MIN_WAVE_PERIOD, "s", "shortest accepted wave "
-              "period (model/plausibility.py MIN_WAVE_PERIOD)", 0.1, 10.0),
+              "period (engine/plausibility.py MIN_WAVE_PERIOD)", 0.1, 10.0),
     ParamSpec("inputs.max_wave_steepness", physics.BREAKING_STEEPNESS, "-", "largest accepted "
               "wave steepness H/L, finite-depth wavelength (breaking limit 1/7)", 0.01,
               physics.BREAKING_STEEPNESS),
@@ -227,10 +253,33 @@ def limits_from(p: Mapping[str, Any]) -> lim.Limits:
                                                 lim.MODEL_VALIDITY_ANGLE_DEG)))
 
 
-def bounds_from(p: Mapping[str, Any], water_depth: float, gravity: float = 9.81
+def bounds_for(p: Mapping[str, Any], case: Case) -> InputBounds:
+    """:class:`InputBounds` from parameter values and ``case`` (water depth, gravity, the
+    well's position and the antenna's lever arm)."""
+    arm = case.vessel.antenna_to_riser
+    return bounds_from(p, case.water_depth, case.gravity,
+                       well=(case.well.latitude, case.well.longitude),
+                       antenna_to_riser=(arm.x, arm.y, arm.z))
+
+
+def bounds_from(p: Mapping[str, Any], water_depth: float, gravity: float = 9.81,
+                well: tuple[float, float] = (0.0, 0.0),
+                antenna_to_riser: tuple[float, float, float] = (0.0, 0.0, 0.0)
                 ) -> InputBounds:
     """:class:`InputBounds` from parameter values for a case of ``water_depth`` [m]."""
+    d = defaults()
+    g = {k: p.get(k, d[k]) for k in d}  # the rig keys may be missing from an older set
     return InputBounds(water_depth=water_depth, gravity=gravity,
+                       position_source=str(g["inputs.position_source"]),
+                       well_latitude=float(well[0]), well_longitude=float(well[1]),
+                       antenna_to_riser=tuple(float(v) for v in antenna_to_riser),
+                       max_position_sigma=float(g["inputs.max_position_sigma"]),
+                       max_hook_load=float(g["inputs.max_hook_load"]),
+                       max_weight_on_bit=float(g["inputs.max_weight_on_bit"]),
+                       max_rotary_speed=float(g["inputs.max_rotary_speed"]),
+                       min_mud_density=float(g["inputs.min_mud_density"]),
+                       max_mud_density=float(g["inputs.max_mud_density"]),
+                       max_tensioner_load=float(g["inputs.max_tensioner_load"]),
                        min_wave_period=float(p["inputs.min_wave_period"]),
                        max_wave_steepness=float(p["inputs.max_wave_steepness"]),
                        max_stamp_future=float(p["inputs.max_stamp_future"]),
@@ -244,8 +293,27 @@ def bounds_from(p: Mapping[str, Any], water_depth: float, gravity: float = 9.81
 
 
 def timeouts_from(p: Mapping[str, Any]) -> dict[str, float]:
-    """{input name: timeout [s]}."""
-    return {n: float(p[f"inputs.{n}.timeout"]) for n in TOPICS}
+    """{input name: timeout [s]} (a missing rig input key: its default)."""
+    return {n: float(p.get(f"inputs.{n}.timeout", DEFAULT_TIMEOUTS[n])) for n in ALL_TOPICS}
+
+
+def follower_settings(p: Mapping[str, Any]) -> dict[str, float]:
+    """:class:`~.operating.OperatingFollower` keyword arguments (rate bounds)."""
+    d = defaults()
+    return {"interval": float(p.get("inputs.operating_interval",
+                                    d["inputs.operating_interval"])),
+            "rpm_step": float(p.get("inputs.rotary_speed_step", d["inputs.rotary_speed_step"])),
+            "rpm_interval": float(p.get("inputs.rotary_speed_interval",
+                                        d["inputs.rotary_speed_interval"]))}
+
+
+def position_problem(p: Mapping[str, Any], case: Case) -> str | None:
+    """Why the position source cannot work with ``case`` (None: it can): a fix needs the
+    well's WGS-84 position."""
+    if p.get("inputs.position_source") == "fix" and not case.well.is_set:
+        return ("inputs.position_source = fix needs the well's WGS-84 position: give "
+                "--set well.latitude=DEG --set well.longitude=DEG (both 0 means not set)")
+    return None
 
 
 def runner_settings_from(p: Mapping[str, Any], dt: float) -> RunnerSettings:
@@ -285,6 +353,10 @@ def validate(p: Mapping[str, Any]) -> str | None:
         return (f"solver.lag_warn ({p['solver.lag_warn']!r}) <= solver.lag_error "
                 f"({p['solver.lag_error']!r}) <= solver.resync_lag ({p['solver.resync_lag']!r}) "
                 f"must hold")
+    if "inputs.min_mud_density" in p and "inputs.max_mud_density" in p \
+            and not p["inputs.min_mud_density"] < p["inputs.max_mud_density"]:
+        return (f"inputs.min_mud_density ({p['inputs.min_mud_density']!r}) < "
+                f"inputs.max_mud_density ({p['inputs.max_mud_density']!r}) must hold")
     try:
         limits_from(p)
         if "inputs.frames" in p:

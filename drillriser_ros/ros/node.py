@@ -24,17 +24,19 @@ import rclpy
 from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, Vector3Stamped
+from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
     ParameterDescriptor,
     SetParametersResult,
 )
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
-from sensor_msgs.msg import JointState, PointCloud2
-from std_msgs.msg import Float64MultiArray
+from sensor_msgs.msg import Imu, JointState, NavSatFix, PointCloud2
+from std_msgs.msg import Float64, Float64MultiArray
 from visualization_msgs.msg import MarkerArray
 
 from ..case.schema import Case
@@ -49,7 +51,8 @@ from ..messages import conversions as conv
 from ..monitors import health
 from ..monitors import params as prm
 from ..monitors.diagnostics import Status, Updater, check_status, fmt
-from ..monitors.inputs import TOPICS, InputSet
+from ..monitors.inputs import OPERATING_INPUTS, RIG_TOPICS, TOPICS, InputSet
+from ..monitors.operating import STATUS_KEYS, OperatingFollower
 from ..monitors.runner import EngineRunner, Percentiles
 from ..monitors.safety import SafetyMonitor
 from .hooks import NodeHook as FatigueHook
@@ -65,7 +68,14 @@ INPUT_TYPES: dict[str, type] = {"vessel_offset": PointStamped, "wave": Vector3St
 _DECODERS: dict[str, Callable[[Any], Any]] = {
     "vessel_offset": conv.offset_from_msg, "wave": conv.wave_from_msg,
     "current": conv.velocity_from_msg, "current_profile": conv.profile_from_msg,
-    "wind": conv.velocity_from_msg}
+    "wind": conv.velocity_from_msg,
+    "vessel_fix": conv.fix_from_msg, "vessel_imu": conv.yaw_from_imu_msg,
+    "vessel_odometry": conv.offset_from_odometry_msg,
+    **dict.fromkeys(OPERATING_INPUTS, conv.value_from_msg)}
+#: Message types of the rig's inputs (interface.RIG_INPUTS).
+RIG_INPUT_TYPES: dict[str, type] = {"vessel_fix": NavSatFix, "vessel_imu": Imu,
+                                    "vessel_odometry": Odometry,
+                                    **dict.fromkeys(OPERATING_INPUTS, Float64)}
 #: GIL switch interval while the engine thread runs [s] (Python's default is 5 ms): how long
 #: the executor may wait for the GIL when a publish timer fires during pure-Python engine work.
 SWITCH_INTERVAL_S = 0.001
@@ -149,7 +159,7 @@ class TwinNode(Node):
             default = prm.operating_defaults(self.case)[spec.name]
             self.declare_parameter(spec.name, float(default), _descriptor(spec))
         values = self._values()
-        reason = prm.validate(values)
+        reason = prm.validate(values) or prm.position_problem(values, self.case)
         if reason:
             raise ValueError(f"invalid parameters: {reason}")
         self.frame_id = str(values["frame_id"])
@@ -170,8 +180,11 @@ class TwinNode(Node):
         self.get_logger().info(f"engine kernels ready in {ready:.1f} s")
         self.limits = prm.limits_from(values)
         monitor = SafetyMonitor(self.case, self.limits, twin.structure.tributary)
-        inputs = InputSet(prm.bounds_from(values, self.case.water_depth, self.case.gravity),
-                          prm.timeouts_from(values), float(values["inputs.reject_hold"]))
+        inputs = InputSet(prm.bounds_for(values, self.case), prm.timeouts_from(values),
+                          float(values["inputs.reject_hold"]))
+        #: The drilling values in use and when the twin takes them (monitors/operating.py).
+        self.operating = OperatingFollower(prm.operating_request(values),
+                                           **prm.follower_settings(values))
         self.dt = float(values["time_step"]) or self.case.time.step
         self.engine = EngineRunner(twin, monitor, inputs, self.now,
                                    prm.runner_settings_from(values, self.dt), self.get_logger())
@@ -187,6 +200,10 @@ class TwinNode(Node):
         for name, topic in TOPICS.items():
             self._subs.append(self.create_subscription(
                 INPUT_TYPES[name], topic, self._input_callback(name, topic),
+                qos_profile_sensor_data))
+        for name, topic in RIG_TOPICS.items():  # GNSS, heading, DP, drilling data
+            self._subs.append(self.create_subscription(
+                RIG_INPUT_TYPES[name], topic, self._input_callback(name, topic),
                 qos_profile_sensor_data))
         self._pub_joint = self.create_publisher(JointState, JOINT_TOPIC, STATE_QOS)
         self._pub_riser = self.create_publisher(PointCloud2, RISER_CLOUD_TOPIC, STATE_QOS)
@@ -330,14 +347,27 @@ class TwinNode(Node):
         lock = self.engine.inputs_lock
         inputs = self.engine.inputs
 
+        operating = name in OPERATING_INPUTS
+
         def callback(msg: Any) -> None:
             stamp = self._stamp_ns()
             with lock:
                 # frame, stamp, decoding (with the exact reason) and values in one place
-                inputs.offer_message(name, msg, decode, stamp * 1e-9)
+                accepted = inputs.offer_message(name, msg, decode, stamp * 1e-9)
+            if operating and accepted:
+                self._follow_operating(stamp * 1e-9)
             if self.sinks:
                 self._to_sinks("on_inputs", topic, msg, stamp)
         return callback
+
+    def _follow_operating(self, now: float) -> None:
+        """Hand the drilling values in use to the engine when a change is due (at most once
+        per ``inputs.operating_interval``; see monitors/operating.py)."""
+        with self.engine.inputs_lock:
+            self.operating.offer(self.inputs.take_operating(now))
+            want = self.operating.due(now, self.case.drillstring.rpm)
+        if want is not None:
+            self.engine.set_operating(want)
 
     # ------------------------------------------------------------------ publishing
     def _allowable(self) -> float:
@@ -374,6 +404,8 @@ class TwinNode(Node):
         self.fatigue.publish(hdr, now_ns, now_ns * 1e-9)  # riser/fatigue
         self.publish_latency.add(time.perf_counter() - wall0)
         now = now_ns * 1e-9
+        if self.operating.live:  # a change held back by the rate bound
+            self._follow_operating(now)
         statuses = self.updater.collect()
         if self.updater.due(now, statuses):
             sec, nsec = divmod(now_ns, 1_000_000_000)
@@ -401,13 +433,37 @@ class TwinNode(Node):
         return health.recording_statuses(self.sinks, self.updater, self._recorder_dropped)
 
     def _operating_statuses(self) -> list[Status]:
-        """``operating`` WARN when the tension setting compresses the riser at the
-        wellhead (model/plausibility.py; refused offline, reported live)."""
-        level, message, kv = wellhead_tension_status(
-            self.case, *(float(self.get_parameter(f"operating.{n}").value) for n in
-                         ("riser_top_tension_ratio", "drillstring_top_tension_ratio",
-                          "weight_on_bit")))
-        return [self.updater.status("operating", level, message, kv)]
+        """``operating``: WARN when the tension setting compresses the riser at the
+        wellhead (engine/plausibility.py; refused offline, reported live); the operating
+        values in use and where each comes from (parameter, topic, stale)."""
+        applied = self.operating.applied
+        if applied is None:  # the parameters alone
+            args = [float(self.get_parameter(f"operating.{n}").value) for n in
+                    ("riser_top_tension_ratio", "drillstring_top_tension_ratio",
+                     "weight_on_bit")]
+        else:  # the ratios the twin runs at, from the drilling inputs in use
+            twin = self.twin
+            args = [twin.riser_top_tension_ratio, twin.drillstring_top_tension_ratio,
+                    float(applied["weight_on_bit"])]
+        level, message, kv = wellhead_tension_status(self.case, *args)
+        return [self.updater.status("operating", level, message, kv + self._operating_kv())]
+
+    def _operating_kv(self) -> list[tuple[str, str]]:
+        """The drilling values in use [SI, rotary speed in rev/min] and their sources."""
+        latest = self.engine.latest
+        case = self.twin.case
+        wob = (self.operating.applied or self.operating.base)["weight_on_bit"]
+        values = {"hook_load": latest.drillstring_top_tension, "weight_on_bit": wob,
+                  "rotary_speed": case.drillstring.rpm,
+                  "mud_density": case.fluids.mud_density,
+                  "tensioner_load": latest.riser_top_tension}
+        now = self.now()
+        with self.engine.inputs_lock:
+            sources = {n: self.inputs.source(n, now) for n in OPERATING_INPUTS}
+        kv = []
+        for n in OPERATING_INPUTS:
+            kv += [(STATUS_KEYS[n], fmt(values[n])), (f"{n}.source", sources[n])]
+        return kv
 
     # ------------------------------------------------------------------ parameters
     def _on_set_parameters(self, changed: list[Parameter]) -> SetParametersResult:
@@ -417,7 +473,7 @@ class TwinNode(Node):
             if isinstance(p.value, float) and not math.isfinite(p.value):
                 return SetParametersResult(successful=False,
                                            reason=f"{p.name}: must be a finite number")
-        reason = prm.validate(values)
+        reason = prm.validate(values) or prm.position_problem(values, self.case)
         return SetParametersResult(successful=reason is None, reason=reason or "")
 
     def _after_set_parameters(self, changed: list[Parameter]) -> None:
@@ -426,15 +482,24 @@ class TwinNode(Node):
         engine = self.engine
         if any(n.startswith("operating.") for n in names):
             self._apply_operating(values)
+        if any(n.startswith(("inputs.operating", "inputs.rotary_speed")) for n in names):
+            settings = prm.follower_settings(values)
+            with engine.inputs_lock:
+                for k, v in settings.items():
+                    setattr(self.operating, k, v)
         if any(n.startswith("alarms.") for n in names):
             self.limits = prm.limits_from(values)
             engine.set_limits(self.limits, then=self.updater.request)
         if any(n.startswith("inputs.") for n in names):
             with engine.inputs_lock:
+                source_was = engine.inputs.bounds.position_source
                 for n, t in prm.timeouts_from(values).items():
                     engine.inputs.set_timeout(n, t)
-                engine.inputs.bounds = prm.bounds_from(values, self.case.water_depth)
+                engine.inputs.bounds = prm.bounds_for(values, self.case)
                 engine.inputs.reject_hold = float(values["inputs.reject_hold"])
+                source = engine.inputs.bounds.position_source
+            if source != source_was:
+                self._restart_position(source_was, source)
         if "hardware_id" in names:
             self.hardware_id = str(values["hardware_id"])
             self.updater.hardware_id = self.hardware_id
@@ -452,11 +517,30 @@ class TwinNode(Node):
                                                     self._on_publish_timer)
 
     def _apply_operating(self, values: dict[str, Any], initial: bool = False) -> None:
-        # a top tension in newtons (> 0) is used instead of the ratio
-        want = prm.operating_request(values)
+        # a top tension in newtons (> 0) is used instead of the ratio; a drilling input in
+        # use stays in force over its parameter
+        base = prm.operating_request(values)
+        with self.engine.inputs_lock:
+            self.operating.set_base(base)
+            want = self.operating.request() if self.operating.applied is not None else base
+            if self.operating.applied is not None:
+                self.operating.applied = dict(want)
         if initial and want == prm.operating_request(prm.operating_defaults(self.case)):
             return
         self.engine.set_operating(want)
+
+    def _restart_position(self, old: str, new: str) -> None:
+        """A change of position source: the new source's first sample resynchronises the
+        twin at its offset (the runner's first-sample path), as at the start; the model
+        never integrates across the step between two sources."""
+        engine = self.engine
+        self.get_logger().info(f"inputs.position_source {old} -> {new}: the twin is "
+                               f"resynchronised at the first {new} sample")
+
+        def forget() -> None:
+            # EngineRunner has no public call for this yet: the next offset is its first
+            engine._last_offset = None  # noqa: SLF001
+        engine.call(forget)
 
     # ------------------------------------------------------------------ shutdown
     def close_sinks(self) -> None:
@@ -503,8 +587,6 @@ class TwinNode(Node):
 def spin(node: Node, duration: float | None = None,
          extra_nodes: Iterable[Node] = ()) -> None:
     """Spin ``node`` (and ``extra_nodes``) until shutdown or ``duration`` wall seconds."""
-    from rclpy.executors import SingleThreadedExecutor
-
     executor = SingleThreadedExecutor(context=node.context)
     executor.add_node(node)
     for n in extra_nodes:
@@ -519,8 +601,6 @@ def spin(node: Node, duration: float | None = None,
 
 def main(args: Sequence[str] | None = None) -> int:
     """Entry point for colcon / ``python -m drillriser_ros.ros.node`` (ROS args only)."""
-    from rclpy.executors import ExternalShutdownException
-
     rclpy.init(args=list(args) if args is not None else None)
     node = None
     try:
