@@ -30,6 +30,7 @@ from ..engine.postpro import PipeResponse, Snapshot
 from ..engine.slip import twin_slip_speeds
 from ..engine.twin import Twin
 from ..monitors.inputs import InputSet
+from ..monitors.operating import OperatingFollower
 
 #: Steps sent per message from the engine process (fewer, larger messages).
 BATCH = 16
@@ -75,17 +76,26 @@ class EngineJob:
     start_from_recording: bool
     #: :class:`~drillriser_ros.monitors.inputs.InputSet` arguments (bounds, timeouts, reject hold).
     input_args: tuple
+    #: :class:`~drillriser_ros.monitors.operating.OperatingFollower` arguments (the
+    #: operating request of the parameters, the rate bounds); None: drilling inputs unused.
+    follower_args: tuple | None = None
 
 
 def input_applier(inputs: Any, twin: Any, events: list[tuple[str, Any, float]],
-                  apply_at: list[int], log: Callable[[int], None] | None = None
+                  apply_at: list[int], log: Callable[[int], None] | None = None,
+                  follower: OperatingFollower | None = None
                   ) -> Callable[[int, float, int], int]:
     """``apply(upto, now, i)``: offer every event due at step ``upto`` to ``inputs``, hand what
     the input slots release to ``twin.set_inputs``; returns the next event index. ``log(j)``
-    is told each event offered (the writer records the input messages)."""
+    is told each event offered (the writer records the input messages).
+
+    With a ``follower``, the drilling values the slots release go to it and a change it
+    finds due goes to ``twin.set_operating`` at the same boundary, as the live node does
+    (monitors/operating.py; ``now`` is the model time here, the node clock there)."""
     keys = (("vessel_offset", "vessel_offset"), ("wave", "wave"),
             ("current", "current_velocity"), ("wind", "wind_velocity"),
             ("current_profile", "current_profile"))
+    case_rpm = float(twin.case.drillstring.rpm)
 
     def apply(upto: int, now: float, i: int) -> int:
         while i < len(events) and apply_at[i] <= upto:
@@ -98,6 +108,11 @@ def input_applier(inputs: Any, twin: Any, events: list[tuple[str, Any, float]],
         if new:
             kw = {key: new[name] for name, key in keys if name in new}
             twin.set_inputs(**kw)
+        if follower is not None:
+            follower.offer(inputs.take_operating(now))
+            want = follower.due(now, case_rpm) if follower.live else None
+            if want is not None:
+                twin.set_operating(**want)
         return i
     return apply
 
@@ -142,7 +157,8 @@ def _worker(job: EngineJob, conn: Any) -> None:
         dt = job.case.time.step
         twin = Twin(job.case)
         inputs = InputSet(*job.input_args)
-        apply = input_applier(inputs, twin, job.events, job.apply_at)
+        follower = None if job.follower_args is None else OperatingFollower(*job.follower_args)
+        apply = input_applier(inputs, twin, job.events, job.apply_at, follower=follower)
         i = 0
         if job.start_from_recording:
             i = apply(0, 0.0, 0)

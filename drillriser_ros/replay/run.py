@@ -19,11 +19,15 @@ from typing import Any
 
 from ..case.schema import Case
 from ..engine.twin import Twin
-from ..interface import INPUTS, SENSOR_QOS, input_name
+from ..interface import INPUTS, RIG_INPUTS, SENSOR_QOS, input_name
 from ..io.mcap import read as mcap_read
 from ..monitors.inputs import InputSet
+from ..monitors.operating import OperatingFollower
 from .engine import EngineJob, input_applier, local_engine, process_engine
-from .recording import Recording
+from .recording import InputEvent, Recording
+
+#: Every input topic the node subscribes, by input name (the twin's and the rig's).
+ALL_INPUTS = {**INPUTS, **RIG_INPUTS}
 
 #: Default output rate [Hz] (the node's ``publish_rate`` default).
 DEFAULT_PUBLISH_RATE = 10.0
@@ -137,10 +141,17 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
     node_name = "drillriser"
     hardware_id = str(params["hardware_id"])
 
-    input_args = (prm.bounds_from(params, case.water_depth, case.gravity),
-                  prm.timeouts_from(params), float(params["inputs.reject_hold"]))
+    input_args = (prm.bounds_for(params, case), prm.timeouts_from(params),
+                  float(params["inputs.reject_hold"]))
     inputs = InputSet(*input_args)
-    events = [e for e in rec.events if e.t <= span + 1e-9]
+    rig = rig_events(rec)
+    events = [e for e in _merged(rec.events, rig) if e.t <= span + 1e-9]
+    # the drilling values as the node applies them (no follower: no drilling input, the
+    # case's operating point, as before)
+    follower_args = None
+    if any(e.name in RIG_INPUTS for e in events):
+        follower_args = (prm.operating_request(prm.operating_defaults(case)),
+                         *prm.follower_settings(params).values())
     # the step at which each event is applied: first boundary k dt >= t
     apply_at = [max(int(math.ceil(e.t / dt - 1e-9)), 0) for e in events]
 
@@ -159,7 +170,8 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
         # overlaps this process's set-up; this process's twin only follows the inputs (for
         # the input statuses, the watch circle and VIV)
         steps = process_engine(EngineJob(case, ev, apply_at, total,
-                                         settings.start_from_recording, input_args), times)
+                                         settings.start_from_recording, input_args,
+                                         follower_args), times)
     try:
         logger = McapLogger(out, compression=settings.compression, threaded=False,
                             case_yaml=dump_case(case), attachment_time=rec.t0_ns,
@@ -174,7 +186,7 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
                 logger.add_topic(topic, type_name, qos)
         for e in events:
             if not logger.declared(e.raw.topic):
-                logger.add_topic(e.raw.topic, INPUTS[e.name].type_name,
+                logger.add_topic(e.raw.topic, ALL_INPUTS[e.name].type_name,
                                  _parse_first(rec.qos.get(e.raw.topic, "")))
 
         # lazy, imported while the engine process starts: see the imports above; the
@@ -190,7 +202,8 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
             raw = events[j].raw
             logger.log(raw.topic, raw.data, raw.log_time, publish_time=raw.publish_time)
 
-        apply = input_applier(inputs, twin, ev, apply_at, log_input)
+        follower = None if follower_args is None else OperatingFollower(*follower_args)
+        apply = input_applier(inputs, twin, ev, apply_at, log_input, follower)
         i = 0
         if settings.start_from_recording:
             i = apply(0, 0.0, 0)
@@ -315,6 +328,59 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
         if steps is not None:
             steps.close()  # e.g. the output cannot be opened: stop the engine process
         raise
+
+
+def rig_events(rec: Recording) -> list[InputEvent]:
+    """The rig's inputs (``vessel/fix``, ``vessel/imu``, ``vessel/odometry``, the drilling
+    values; :data:`~drillriser_ros.interface.RIG_INPUTS`, under any namespace) of ``rec``'s
+    file, decoded as the live node decodes them, in log-time order (time 0: ``rec.t0_ns``).
+    A sample that cannot be decoded has the value None (rejected like the node does)."""
+    from ..messages import conversions as conv  # lazy: see replay() (the engine process)
+
+    decode = {"vessel_fix": conv.fix_from_msg, "vessel_imu": conv.yaw_from_imu_msg,
+              "vessel_odometry": conv.offset_from_odometry_msg}
+
+    def rig_name(topic: str) -> str | None:
+        t = topic.strip("/")
+        for name, info in RIG_INPUTS.items():
+            if t == info.name or t.endswith("/" + info.name):
+                return name
+        return None
+    try:
+        s = mcap_read.scan(rec.path, topics=lambda t: rig_name(t) is not None)
+    except mcap_read.McapReadError:
+        return []
+    use: dict[int, str] = {}
+    for cid, ch in s.channels.items():
+        name = rig_name(ch.topic)
+        sch = s.schemas.get(ch.schema_id)
+        if name is not None and sch is not None and ch.message_encoding == "cdr" \
+                and sch.name in (RIG_INPUTS[name].type_name,
+                                 RIG_INPUTS[name].type_name.replace("/msg/", "/")):
+            use[cid] = name
+    out: list[InputEvent] = []
+    decoders: dict[int, Any] = {}
+    for m in mcap_read.sorted_messages(s):
+        name = use.get(m.channel_id)
+        if name is None:
+            continue
+        dec = decoders.get(m.channel_id)
+        if dec is None:
+            ch = s.channels[m.channel_id]
+            dec = decoders[m.channel_id] = mcap_read.decoder_for(s.schemas[ch.schema_id], ch)
+        try:
+            value = decode.get(name, conv.value_from_msg)(dec(m.data))
+        except Exception:  # noqa: BLE001 - a malformed sample is rejected like the node does
+            value = None
+        out.append(InputEvent((m.log_time - rec.t0_ns) / 1e9, name, value, m))
+    return out
+
+
+def _merged(a: list[InputEvent], b: list[InputEvent]) -> list[InputEvent]:
+    """Two log-time-ordered event lists as one (``a``'s first at equal log times)."""
+    if not b:
+        return list(a)
+    return sorted([*a, *b], key=lambda e: e.raw.log_time)  # stable: a before b
 
 
 def _parse_first(text: str) -> Any:
