@@ -111,6 +111,10 @@ class BridgeNode(Node):
     def rejected_total(self) -> int:
         return sum(self.reader.counts.rejected.values())
 
+    def warn_total(self) -> int:
+        """Rejections and events that make the status WARN when they grow."""
+        return self.rejected_total()
+
     def extra_values(self) -> list[tuple[str, str]]:
         return []
 
@@ -121,8 +125,9 @@ class BridgeNode(Node):
         with self.lock:
             self.tick(now)
             rejected = self.rejected_total()
-            recent = rejected - self._rejected_at_last_report
-            self._rejected_at_last_report = rejected
+            warn = self.warn_total()
+            recent = warn - self._rejected_at_last_report
+            self._rejected_at_last_report = warn
             values = [("source", self.source.describe()), *self.source.counts.as_pairs(),
                       *self.reader.counts.as_pairs(), *self.extra_values(),
                       ("published", str(self.published)),
@@ -133,7 +138,7 @@ class BridgeNode(Node):
         elif age > self.stale_after:
             level, text = STALE, f"nothing accepted for {age:.1f} s"
         elif recent:
-            level, text = WARN, f"{recent} line(s) rejected in the last period"
+            level, text = WARN, f"{recent} line(s) rejected or flagged in the last period"
         else:
             level, text = OK, "input accepted"
         if not self.source.counts.connected and self.source.counts.last_error:
@@ -187,6 +192,10 @@ class NmeaBridgeNode(BridgeNode):
             self.published += 1
         else:
             self.last_course = rec
+
+    def warn_total(self) -> int:
+        """Rejected lines, and fixes lost, heading jumps, implausible or out-of-order times."""
+        return self.rejected_total() + sum(self.reader.counts.events.values())
 
     def extra_values(self) -> list[tuple[str, str]]:
         c = self.last_course
