@@ -1,8 +1,9 @@
 """The live watch circle: a background worker process, its triggers and its diagnostics.
 
 :class:`WatchCircleManager` owns one worker process (``multiprocessing`` *spawn* context,
-``concurrent.futures.ProcessPoolExecutor`` with one worker, niced) that computes the
-circle (:func:`drillriser_ros.assessments.operability.watch_circle`) and the tension advisory for
+``concurrent.futures.ProcessPoolExecutor`` with one worker, niced, ending with the node by
+:mod:`.lifeline`) that computes the circle
+(:func:`drillriser_ros.assessments.operability.watch_circle`) and the tension advisory for
 a :class:`CircleJob` (the case, the present sea state and operating values). The node
 calls :meth:`WatchCircleManager.poll` from a timer: it collects a finished result, and
 submits a new job at start and whenever the sea state moved past the thresholds
@@ -23,6 +24,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import multiprocessing
+import os
 import time
 from collections import deque
 from collections.abc import Callable
@@ -39,13 +41,13 @@ from ..assessments.limits import ERROR, OK, WARN, Limits, level_from_utilisation
 from ..case.schema import Case
 from ..engine.environment import SeaInputs
 from .diagnostics import Status, fmt
+from .lifeline import init_worker
 from .watch_circle_worker import (
     WORKER_NICE,
     CircleJob,
     CircleResult,
     Worker,
     compute_job,
-    init_worker,
 )
 
 #: Topic of the watch-circle markers.
@@ -126,9 +128,10 @@ class WatchCircleManager:
 
     @staticmethod
     def _spawn_pool() -> ProcessPoolExecutor:
+        # spawn: the worker's parent is this process, which its lifeline watches
         ctx = multiprocessing.get_context("spawn")
         return ProcessPoolExecutor(max_workers=1, mp_context=ctx, initializer=init_worker,
-                                   initargs=(WORKER_NICE,))
+                                   initargs=(os.getpid(), WORKER_NICE))
 
     # ------------------------------------------------------------------ observations
     def observe(self, t: float, offset: Any) -> None:

@@ -3,12 +3,13 @@
 :class:`CircleJob` carries the case, the present sea inputs and operating values;
 :class:`Worker` computes the circle and the tension advisory for it, keeping one twin per
 case between jobs; :func:`compute_job` is the worker process's entry point (module level,
-so the *spawn* context can pickle it). The node side is :mod:`.watch_circle`.
+so the *spawn* context can pickle it). The worker's initializer is
+:func:`.lifeline.init_worker` (it ends the worker with the node). The node side is
+:mod:`.watch_circle`.
 """
 
 from __future__ import annotations
 
-import os
 import time
 from dataclasses import dataclass, replace
 from typing import Any
@@ -58,15 +59,6 @@ class CircleResult:
 
 
 # ---------------------------------------------------------------- the worker side
-def init_worker(nice: int) -> None:
-    """Lower the worker's priority so the engine keeps its core on a busy machine."""
-    if nice and hasattr(os, "nice"):
-        try:
-            os.nice(nice)
-        except OSError:
-            pass
-
-
 class Worker:
     """Runs jobs, keeping one twin per case, the last zero-offset equilibrium (the next
     job's first guess) and the dynamic allowance of the last sea state.

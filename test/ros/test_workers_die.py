@@ -1,0 +1,239 @@
+"""Worker processes end with the node, whatever ends it and whenever.
+
+``drillriser node`` runs as a user starts it (a subprocess on loopback, its own domain); it
+is killed with SIGKILL just after start-up, while its watch-circle worker computes and while
+the worker is idle, and stopped with SIGTERM; none of its processes (the worker, the
+multiprocessing resource tracker) may be left :data:`DEADLINE_S` later. The lifeline itself
+(:mod:`drillriser_ros.monitors.lifeline`) is tested on a plain grandchild process: the
+kernel signal ends a worker whose main thread holds the GIL, the watchdog alone ends one
+whose main thread computes in Python.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+psutil = pytest.importorskip("psutil")
+
+ROOT = Path(__file__).resolve().parents[2]
+CASE = Path(__file__).resolve().parent / "cases" / "coarse_500m.yaml"
+#: A domain of its own (63-69 are the live-twin tests'), so no other test's node is met.
+DOMAIN = os.environ.get("DRILLRISER_TEST_WORKERS_DOMAIN_ID", "68")
+MAIN = "import sys; from drillriser_ros.cli import main; sys.exit(main(sys.argv[1:]))"
+#: The node's processes must be gone this long after its death [s] (the requirement)...
+DEADLINE_S = 2.0
+#: ... checked by polling up to this long, to tell "late" from "never" in the message [s].
+POLL_S = 3.0
+#: Wall-clock bound on the node reaching a moment (start-up, a computation) [s].
+WAIT_S = 40.0
+
+
+def _gone(procs: list, timeout: float) -> tuple[float, list]:
+    """(seconds until every process in ``procs`` was gone (or a zombie), the ones left)."""
+    t0 = time.monotonic()
+    while True:
+        left = []
+        for p in procs:
+            try:
+                if p.is_running() and p.status() != psutil.STATUS_ZOMBIE:
+                    left.append(p)
+            except psutil.NoSuchProcess:
+                pass
+        waited = time.monotonic() - t0
+        if not left or waited > timeout:
+            return waited, left
+        time.sleep(0.05)
+
+
+def _describe(procs: list) -> str:
+    out = []
+    for p in procs:
+        try:
+            out.append(f"{p.pid} (parent {p.ppid()}): {' '.join(p.cmdline())[:120]}")
+        except psutil.Error:
+            out.append(str(p.pid))
+    return "; ".join(out)
+
+
+def _cpu(p) -> float:
+    t = p.cpu_times()
+    return t.user + t.system
+
+
+class NodeRun:
+    """``drillriser node`` in a subprocess, with its descendants found by psutil."""
+
+    def __init__(self, *ros_args: str) -> None:
+        env = dict(os.environ, ROS_DOMAIN_ID=DOMAIN)  # loopback profile from test/conftest.py
+        args = ["node", "--case", str(CASE)]
+        if ros_args:
+            args += ["--ros-args", *ros_args]
+        self.proc = subprocess.Popen([sys.executable, "-c", MAIN, *args], cwd=ROOT, env=env,
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                     text=True)
+        self.node = psutil.Process(self.proc.pid)
+        self.seen: dict[int, object] = {}
+
+    def descendants(self) -> list:
+        try:
+            for p in self.node.children(recursive=True):
+                self.seen.setdefault(p.pid, p)
+        except psutil.NoSuchProcess:
+            pass
+        return list(self.seen.values())
+
+    def worker(self, timeout: float = WAIT_S):
+        """The watch-circle worker (the spawned pool process), once it exists."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            assert self.proc.poll() is None, self.proc.stderr.read()
+            for p in self.descendants():
+                try:
+                    if "spawn_main" in " ".join(p.cmdline()):
+                        return p
+                except psutil.Error:
+                    pass
+            time.sleep(0.02)
+        pytest.fail("no watch-circle worker started")
+
+    def stop(self, sig: int) -> tuple[float, list]:
+        """Send ``sig`` to the node; (seconds until its processes were gone, those left)."""
+        procs = self.descendants()
+        assert procs, "the node had no child processes to check"
+        self.proc.send_signal(sig)
+        self.proc.wait(timeout=30)
+        return _gone(procs, POLL_S)
+
+    def kill_all(self) -> None:
+        """Clean-up after a failure: end what this run started (by pid)."""
+        for p in [self.node, *self.seen.values()]:
+            try:
+                p.kill()
+            except psutil.Error:
+                pass
+        self.proc.wait(timeout=10)
+        self.proc.stderr.close()
+
+
+def _computing(worker, at_least: float, timeout: float = WAIT_S) -> None:
+    """Return when the worker has used ``at_least`` s of CPU and is still using more."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        c0 = _cpu(worker)
+        time.sleep(0.2)
+        c1 = _cpu(worker)
+        if c1 >= at_least and c1 - c0 > 0.05:
+            return
+    pytest.fail(f"the worker never computed (CPU {_cpu(worker):.2f} s)")
+
+
+def _idle(worker, timeout: float = WAIT_S) -> None:
+    """Return when the worker has finished its first job (no CPU used for 1 s)."""
+    deadline = time.monotonic() + timeout
+    c0 = _cpu(worker)
+    quiet_since = time.monotonic()
+    while time.monotonic() < deadline:
+        time.sleep(0.1)
+        c1 = _cpu(worker)
+        if c1 - c0 > 0.005:
+            c0, quiet_since = c1, time.monotonic()
+        elif c1 > 1.0 and time.monotonic() - quiet_since > 1.0:
+            return
+    pytest.fail("the worker never went idle")
+
+
+#: CPU time a worker spends importing the engine before its first job [s] (measured
+#: ~0.9 s): past it, a worker still using CPU is computing a circle.
+IMPORT_CPU_S = 1.2
+#: A circle of this many headings keeps the coarse case's worker busy for tens of seconds.
+SLOW_CIRCLE = "operability.headings:=1800"
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize("moment,sig", [
+    ("start-up", signal.SIGKILL),
+    ("computing", signal.SIGKILL),
+    ("idle", signal.SIGKILL),
+    ("computing", signal.SIGTERM),
+])
+def test_the_node_s_processes_end_with_it(moment, sig):
+    run = NodeRun("-p", SLOW_CIRCLE) if moment == "computing" else NodeRun()
+    try:
+        worker = run.worker()
+        if moment == "computing":
+            _computing(worker, IMPORT_CPU_S)
+        elif moment == "idle":
+            _idle(worker)
+        waited, left = run.stop(sig)
+        assert not left, f"left {waited:.1f} s after {sig.name}: {_describe(left)}"
+        assert waited <= DEADLINE_S, f"processes took {waited:.2f} s to end"
+        stderr = run.proc.stderr.read()
+        assert "Traceback" not in stderr, stderr
+        if sig == signal.SIGTERM:  # a clean exit: the worker's queues are released
+            assert run.proc.returncode == 0, stderr
+            assert "leaked semaphore" not in stderr, stderr
+    finally:
+        run.kill_all()
+
+
+# ---------------------------------------------------------------- the lifeline alone
+#: A parent that starts one worker (bound by the lifeline, then busy) and prints its pid.
+PARENT = textwrap.dedent("""
+    import subprocess, sys, time
+    worker = subprocess.Popen([sys.executable, "-c", sys.argv[1], sys.argv[2]])
+    print(worker.pid, flush=True)
+    time.sleep(600)
+""")
+WORKER = textwrap.dedent("""
+    import os, sys
+    from drillriser_ros.monitors import lifeline
+    lifeline.bind_to_parent(os.getppid(), death_signal=sys.argv[1] == "signal")
+    if sys.argv[1] == "signal":
+        sum(range(10 ** 12))  # one C call that holds the GIL: no thread of ours runs
+    else:
+        while True:  # Python bytecode: the watchdog thread gets its turns
+            sum(range(10 ** 4))
+""")
+
+
+@pytest.mark.parametrize("mode", ["signal", "watchdog"])
+def test_a_bound_worker_ends_with_its_parent(mode):
+    parent = subprocess.Popen([sys.executable, "-c", PARENT, WORKER, mode], cwd=ROOT,
+                              stdout=subprocess.PIPE, text=True)
+    worker = None
+    try:
+        worker = psutil.Process(int(parent.stdout.readline()))
+        deadline = time.monotonic() + WAIT_S
+        while _cpu(worker) < 0.5 and time.monotonic() < deadline:  # bound and computing
+            time.sleep(0.05)
+        parent.kill()
+        parent.wait()
+        waited, left = _gone([worker], POLL_S)
+        assert not left and waited <= DEADLINE_S, f"{mode}: worker left after {waited:.2f} s"
+    finally:
+        if worker is not None:
+            try:
+                worker.kill()
+            except psutil.Error:
+                pass
+        parent.kill()
+        parent.wait()
+        parent.stdout.close()
+
+
+def test_a_worker_whose_parent_is_already_gone_exits_at_once():
+    code = ("import os; from drillriser_ros.monitors import lifeline; "
+            "lifeline.bind_to_parent(os.getppid() + 1); print('still here')")
+    res = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                         text=True, timeout=60)
+    from drillriser_ros.monitors.lifeline import ORPHAN_EXIT_STATUS
+
+    assert res.returncode == ORPHAN_EXIT_STATUS and "still here" not in res.stdout
