@@ -84,7 +84,9 @@ def run(args: argparse.Namespace) -> int:
         try:
             host, port = links.parse_endpoint(args.udp or DEFAULT_UDP)
             source = links.UdpSource(host, port)
-        except (ValueError, OSError) as exc:
+        except ValueError as exc:  # the address: the message quotes it
+            raise UserError(f"--udp {exc}") from None
+        except OSError as exc:  # the bind
             raise UserError(f"--udp {args.udp or DEFAULT_UDP}: {exc}") from None
     context = init_ros(list(args.ros_args or []))
     stop_on_sigterm()

@@ -69,8 +69,10 @@ def run(args: argparse.Namespace) -> int:
             source = links.TcpListenSource(*links.parse_endpoint(args.listen))
         else:
             source = links.TcpClientSource(*links.parse_endpoint(args.tcp or DEFAULT_TCP))
-    except (ValueError, OSError) as exc:
-        raise UserError(f"{args.listen or args.tcp or DEFAULT_TCP}: {exc}") from None
+    except ValueError as exc:  # the address: the message quotes it
+        raise UserError(f"--{'listen' if args.listen else 'tcp'} {exc}") from None
+    except OSError as exc:  # the listener's bind
+        raise UserError(f"--listen {args.listen}: {exc}") from None
     context = init_ros(list(args.ros_args or []))
     stop_on_sigterm()
     import rclpy  # the ros extra (~0.2 s to import): only when the bridge's node starts
