@@ -145,10 +145,18 @@ class Scan:
                          f"{self.error}")
         if self.bad_chunks:
             parts.append(f"{self.bad_chunks} corrupt chunk(s) skipped")
-        if self.statistics is not None and self.statistics.message_count != len(self.messages):
-            parts.append(f"{self.statistics.message_count - len(self.messages)} of "
+        # against every message read (``counts``), not the ones ``topics`` kept: a scan of
+        # the input topics leaves the output topics out on purpose
+        read = self.messages_read
+        if self.statistics is not None and self.statistics.message_count != read:
+            parts.append(f"{self.statistics.message_count - read} of "
                          f"{self.statistics.message_count} messages unreadable")
         return "; ".join(parts)
+
+    @property
+    def messages_read(self) -> int:
+        """Messages read on a known channel, whether ``topics`` kept them or not."""
+        return sum(self.counts.values())
 
 
 #: Record types a linear read decodes (indexes and summary offsets are not needed).
