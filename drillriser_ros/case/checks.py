@@ -53,10 +53,10 @@ MAX_RUN_MEMORY = 2 << 30
 #: Per-step channels and per-node quantities the offline run keeps (engine/analysis.py:
 #: 13 series + time + iterations every step; 8 riser + 5 drillstring quantities over the
 #: analysis window).
-#: Longest case name [characters] (it labels outputs, logs and diagnostics; one line).
-MAX_NAME_LENGTH = 200
 RUN_SERIES_PER_STEP = 15
 RUN_QUANTITIES_PER_NODE = 13
+#: Longest case name [characters] (it labels outputs, logs and diagnostics; one line).
+MAX_NAME_LENGTH = 200
 
 
 def _g(value: float) -> str:
