@@ -53,6 +53,7 @@ SWEEP_REQUIRES = [
 TEST_REQUIRES = [
     "pytest==9.2.0",
     "pytest-timeout==2.4.0",
+    "geographiclib==2.1",
     "rosbags==0.11.9",
     "ruff==0.17.7",
 ]

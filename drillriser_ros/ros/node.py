@@ -446,7 +446,9 @@ class TwinNode(Node):
             args = [twin.riser_top_tension_ratio, twin.drillstring_top_tension_ratio,
                     float(applied["weight_on_bit"])]
         level, message, kv = wellhead_tension_status(self.case, *args)
-        return [self.updater.status("operating", level, message, kv + self._operating_kv())]
+        have = {k for k, _ in kv}  # weight_on_bit_N is there already
+        kv += [(k, v) for k, v in self._operating_kv() if k not in have]
+        return [self.updater.status("operating", level, message, kv)]
 
     def _operating_kv(self) -> list[tuple[str, str]]:
         """The drilling values in use [SI, rotary speed in rev/min] and their sources."""
