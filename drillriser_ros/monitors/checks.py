@@ -34,6 +34,8 @@ from ..assessments.limits import (
     level_from_utilisation,
     lubinski_buckling_load,
 )
+from ..assessments.stack import StackMoments, StackReference, stack_moments, stack_reference
+from ..assessments.stroke import STROKE_LIMITS, StrokeReference, stroke_reference, stroke_state
 from ..case.schema import Case
 from ..engine.ends import FLEX_JOINT_BORE_HALF_LENGTH, joint_zone
 from ..engine.postpro import Snapshot
@@ -101,17 +103,21 @@ class CheckInputs:
         None: zero.
     minimum_top_tension
         (T_SRmin, T_min) [N] of ``case`` under ``limits``; None: computed here.
+    heave
+        Heave of the riser top [m] (positive up; the ``z`` of ``vessel/offset`` live), read
+        by the stroke check; 0 when not measured.
     """
 
     __slots__ = ("snap", "limits", "case", "tributary", "water_depth", "riser_top_tension",
                  "drillstring_weight", "drillstring_bending_stiffness", "windows", "wear",
-                 "slip_ring_tension_min", "top_tension_min", "_bores")
+                 "slip_ring_tension_min", "top_tension_min", "heave", "_bores", "_stack")
 
     def __init__(self, snap: Snapshot, limits: Limits, case: Case, tributary: NDArray,
                  riser_top_tension: float, drillstring_weight: float | None = None,
                  drillstring_bending_stiffness: float | None = None, *,
                  windows: dict[str, JointWindow] | None = None, wear: NDArray | None = None,
-                 minimum_top_tension: tuple[float, float] | None = None) -> None:
+                 minimum_top_tension: tuple[float, float] | None = None,
+                 heave: float = 0.0) -> None:
         self.snap = snap
         self.limits = limits
         self.case = case
@@ -126,7 +132,9 @@ class CheckInputs:
         if minimum_top_tension is None:
             minimum_top_tension = case_minimum_top_tension(case, limits)
         self.slip_ring_tension_min, self.top_tension_min = minimum_top_tension
+        self.heave = float(heave)
         self._bores: dict[str, float] | None = None
+        self._stack: StackMoments | None = None
 
     def mean_angle(self, joint: str) -> float:
         """Mean angle of ``joint``'s window [rad] (NaN without samples)."""
@@ -139,6 +147,26 @@ class CheckInputs:
         if self._bores is None:
             self._bores = flex_joint_bores(self.snap, self.tributary, self.wear)
         return self._bores
+
+    def stack(self) -> StackMoments:
+        """The stack's moments of this evaluation (made once, for both moment checks)."""
+        if self._stack is None:
+            self._stack = stack_moments(self.case, self.snap,
+                                        _stack_reference(self.case, self.snap))
+        return self._stack
+
+
+#: The last stack reference made, with its case and mesh: (case, z, reference).
+_STACK_REFERENCE: list[tuple[Case, NDArray, StackReference]] = []
+
+
+def _stack_reference(case: Case, snap: Snapshot) -> StackReference:
+    """:func:`stack_reference` of ``case`` on ``snap``'s mesh, kept for the next evaluation
+    with the same case and mesh."""
+    last = _STACK_REFERENCE[0] if _STACK_REFERENCE else None
+    if last is None or last[0] is not case or last[1] is not snap.z:
+        _STACK_REFERENCE[:] = [(case, snap.z, stack_reference(case, snap.z, snap.riser_span))]
+    return _STACK_REFERENCE[0][2]
 
 
 def graded(name: str, previous: int, limits: Limits, value: float, limit: float,
@@ -442,6 +470,91 @@ class ModelValidity(Check):
         return model_validity_status(inputs.snap, inputs.limits, previous)
 
 
+class Stroke(Check):
+    """Telescopic-joint and tensioner stroke from the riser's set-down, stretch, the heave
+    and the tide vs half of each device's stroke less the margin
+    (:mod:`drillriser_ros.assessments.stroke`; the measured heave only, no amplitude added)."""
+
+    name = "stroke"
+
+    def __init__(self) -> None:
+        self._ref: StrokeReference | None = None
+        self._ref_of: tuple[Case, NDArray] | None = None
+
+    def reference(self, case: Case, snap: Snapshot) -> StrokeReference:
+        """The space-out reference of ``case`` at ``snap``'s node heights (kept for the next
+        call with the same case and mesh)."""
+        key = self._ref_of
+        if self._ref is None or key is None or key[0] is not case or key[1] is not snap.z:
+            self._ref = stroke_reference(case, snap.z, snap.riser_span)
+            self._ref_of = (case, snap.z)
+        return self._ref
+
+    def run(self, inputs: CheckInputs, previous: int = OK) -> CheckResult:
+        lim = inputs.limits
+        L = inputs.water_depth
+        st = stroke_state(inputs.snap, self.reference(inputs.case, inputs.snap),
+                          inputs.heave, dynamic=0.0)
+        u_all = st.utilisations()
+        device, direction = max(STROKE_LIMITS, key=lambda k: u_all[k])
+        u = u_all[(device, direction)]
+        demand = st.down if direction == "down" else st.up
+        room = st.available(device)
+        words = device.replace("_", " ")
+        return graded(self.name, previous, lim, demand, room, u, room - demand, "m", L, L,
+                      lambda e=st.extension, s=st.set_down, d=st.stretch, h=st.heave:
+                      f"telescopic joint {e:+.2f} m from mid-stroke (set-down {s:.2f} m, "
+                      f"stretch {d:+.3f} m, heave {h:+.2f} m, tide {st.tide:+.2f} m); "
+                      f"{words} {direction}-stroke {demand:.2f} m of {room:.2f} m",
+                      (("set_down_m", st.set_down), ("elastic_stretch_m", st.stretch),
+                       ("heave_m", st.heave), ("tide_m", st.tide),
+                       ("extension_m", st.extension),
+                       ("telescopic_joint_available_m", st.available("telescopic_joint")),
+                       ("tensioner_available_m", st.available("tensioner")),
+                       ("margin_m", st.settings.margin)))
+
+
+class WellheadMoment(Check):
+    """Bending moment at the wellhead connector (lower flex-joint moment + the riser's
+    horizontal force x the stack's height + the stack's current drag) vs its capacity
+    (:mod:`drillriser_ros.assessments.stack`)."""
+
+    name = "wellhead_moment"
+    #: The connector: ``"wellhead"`` or ``"lmrp_connector"``.
+    where = "wellhead"
+
+    def run(self, inputs: CheckInputs, previous: int = OK) -> CheckResult:
+        lim = inputs.limits
+        L = inputs.water_depth
+        m = inputs.stack()
+        st = m.stack
+        if self.where == "wellhead":
+            value, cap = m.wellhead_moment, st.wellhead_capacity
+            depth = st.lmrp_height + st.bop_height
+            words = "wellhead"
+        else:
+            value, cap = m.lmrp_connector_moment, st.lmrp_connector_capacity
+            depth = st.lmrp_height
+            words = "LMRP connector"
+        fj = float(math.hypot(*m.flex_joint))
+        force = float(math.hypot(*m.horizontal_force))
+        return graded(self.name, previous, lim, value, cap, value / cap, cap - value, "N m",
+                      -depth, L,
+                      lambda v=value: f"{words} moment {v / 1e6:.2f} MN m (lower flex joint "
+                      f"{fj / 1e6:.2f} MN m + riser force {force / 1e3:.0f} kN x {depth:g} m "
+                      f"+ stack drag) vs capacity {cap / 1e6:.2f} MN m",
+                      (("lower_flex_joint_moment_Nm", fj), ("horizontal_force_N", force),
+                       ("lever_arm_m", depth)))
+
+
+class LmrpConnectorMoment(WellheadMoment):
+    """Bending moment at the LMRP connector (as :class:`WellheadMoment`, over the LMRP's
+    height) vs its capacity."""
+
+    name = "lmrp_connector_moment"
+    where = "lmrp_connector"
+
+
 def model_validity_status(snap: Snapshot, limits: Limits, previous: int = OK) -> CheckResult:
     """The ``model_validity`` check: is the answer inside the small-rotation theory?
 
@@ -515,6 +628,9 @@ CHECK_TABLE: tuple[Check, ...] = (
     Contact(),
     ContactWear(),
     ModelValidity(),
+    Stroke(),
+    WellheadMoment(),
+    LmrpConnectorMoment(),
 )
 
 

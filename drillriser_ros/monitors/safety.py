@@ -69,16 +69,19 @@ class SafetyMonitor:
 
     def check_inputs(self, snap: Snapshot, riser_top_tension: float,
                      drillstring_weight: float | None = None,
-                     drillstring_bending_stiffness: float | None = None) -> CheckInputs:
+                     drillstring_bending_stiffness: float | None = None,
+                     heave: float = 0.0) -> CheckInputs:
         """What the checks read for ``snap`` now (the wear copied: a later step leaves it)."""
         return CheckInputs(snap, self.limits, self.case, self.tributary, riser_top_tension,
                            drillstring_weight, drillstring_bending_stiffness,
                            windows=self._windows, wear=self.wear.copy(),
-                           minimum_top_tension=(self.t_slip_ring_min, self.top_tension_min))
+                           minimum_top_tension=(self.t_slip_ring_min, self.top_tension_min),
+                           heave=heave)
 
     def evaluate(self, snap: Snapshot, riser_top_tension: float,
                  drillstring_weight: float | None = None,
-                 drillstring_bending_stiffness: float | None = None) -> list[CheckResult]:
+                 drillstring_bending_stiffness: float | None = None,
+                 heave: float = 0.0) -> list[CheckResult]:
         """All checks for ``snap`` (levels updated with hysteresis).
 
         Parameters
@@ -87,9 +90,11 @@ class SafetyMonitor:
             Riser top effective tension in use [N].
         drillstring_weight, drillstring_bending_stiffness
             Submerged weight per length [N/m] and EI [N m^2] of the drillstring (buckling).
+        heave
+            Heave of the riser top [m] (positive up) for the stroke check; 0 when not measured.
         """
         inputs = self.check_inputs(snap, riser_top_tension, drillstring_weight,
-                                   drillstring_bending_stiffness)
+                                   drillstring_bending_stiffness, heave)
         levels = self.levels
         out = []
         for check in self.TABLE:

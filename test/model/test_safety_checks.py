@@ -44,10 +44,13 @@ from drillriser_ros.monitors.checks import (
     FlexJointAngle,
     FlexJointMeanAngle,
     JointWindow,
+    LmrpConnectorMoment,
     ModelValidity,
     RiserEffectiveTension,
     RiserVonMises,
+    Stroke,
     TopTension,
+    WellheadMoment,
 )
 from drillriser_ros.monitors.safety import SafetyMonitor
 
@@ -329,11 +332,11 @@ def test_the_table_is_the_monitors_checks_in_order():
         "upper_flex_joint_angle", "upper_flex_joint_mean_angle", "lower_flex_joint_angle",
         "lower_flex_joint_mean_angle", "riser_von_mises", "riser_effective_tension",
         "top_tension", "drillstring_compression", "drillstring_von_mises", "contact",
-        "contact_wear", "model_validity")
+        "contact_wear", "model_validity", "stroke", "wellhead_moment", "lmrp_connector_moment")
     assert [type(c) for c in CHECK_TABLE] == [
         FlexJointAngle, FlexJointMeanAngle, FlexJointAngle, FlexJointMeanAngle, RiserVonMises,
         RiserEffectiveTension, TopTension, DrillstringCompression, DrillstringVonMises,
-        Contact, ContactWear, ModelValidity]
+        Contact, ContactWear, ModelValidity, Stroke, WellheadMoment, LmrpConnectorMoment]
     assert all(isinstance(c, Check) for c in CHECK_TABLE)
 
 
