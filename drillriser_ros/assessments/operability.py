@@ -30,6 +30,8 @@ from ..engine.assembly import DISP, DRILLSTRING, RISER, Structure, X, Y
 from ..engine.integrator import StepFailed
 from ..engine.postpro import Snapshot, snapshot
 from .limits import MODES, Limits, case_minimum_top_tension, lubinski_buckling_load
+from .stack import StackReference, stack_moments, stack_reference
+from .stroke import StrokeReference, stroke_reference, stroke_state
 
 #: Name of the pseudo-check reported when no static equilibrium is found at an offset.
 SOLVE_FAILED = "static_solve_failed"
@@ -38,7 +40,8 @@ NO_LIMIT = "none_within_search_range"
 #: Checks of the quasi-static envelope (see :func:`check_utilisations`).
 CHECKS = ("upper_flex_joint_mean_angle", "lower_flex_joint_mean_angle",
           "upper_flex_joint_angle", "lower_flex_joint_angle", "riser_von_mises",
-          "riser_effective_tension", "top_tension", "drillstring_compression")
+          "riser_effective_tension", "top_tension", "drillstring_compression", "stroke",
+          "wellhead_moment", "lmrp_connector_moment")
 
 
 @dataclass(frozen=True)
@@ -113,6 +116,10 @@ class CheckContext:
     #: Wave-frequency amplitude per check, subtracted from its limit (same unit as the
     #: check's value; empty: no dynamic allowance).
     allowance: dict[str, float] = field(default_factory=dict)
+    #: Space-out reference of the stroke check (None: no stroke check).
+    stroke: StrokeReference | None = None
+    #: What the stack-moment checks need besides a snapshot (None: no such checks).
+    stack: StackReference | None = None
 
 
 def check_context(case: Case, structure: Structure, limits: Limits,
@@ -123,17 +130,22 @@ def check_context(case: Case, structure: Structure, limits: Limits,
     if structure.drillstring is not None and structure.drillstring_tension is not None:
         w = structure.drillstring_tension.weight
         ei = structure.drillstring.bending_stiffness
-    return CheckContext(structure.riser_tension.top_tension, t_min, w, ei, dict(allowance or {}))
+    span = structure.riser_span
+    return CheckContext(structure.riser_tension.top_tension, t_min, w, ei, dict(allowance or {}),
+                        stroke_reference(case, structure.z, span),
+                        stack_reference(case, structure.z, span))
 
 
-def check_utilisations(case: Case, snap: Snapshot, ctx: CheckContext, limits: Limits
-                       ) -> dict[str, float]:
+def check_utilisations(case: Case, snap: Snapshot, ctx: CheckContext, limits: Limits,
+                       shared: dict[str, float] | None = None) -> dict[str, float]:
     """Utilisation of every quasi-static check of ``limits.mode`` at a static state.
 
     1.0 is at the limit, above 1 beyond it; the definitions are those of
     :meth:`drillriser_ros.monitors.safety.SafetyMonitor.evaluate`, with the static angle as
     the mean angle. With a dynamic allowance a check's limit is reduced by its
-    wave-frequency amplitude (a limit used up entirely gives utilisation inf).
+    wave-frequency amplitude (a limit used up entirely gives utilisation inf). The stroke
+    and stack-moment checks do not depend on the mode: ``shared`` (a dict kept for one
+    snapshot) holds them after the first call, so the other mode reuses them.
     """
     al = ctx.allowance
 
@@ -164,6 +176,20 @@ def check_utilisations(case: Case, snap: Snapshot, ctx: CheckContext, limits: Li
         critical = lubinski_buckling_load(ctx.drillstring_bending_stiffness,
                                           ctx.drillstring_weight)
         out["drillstring_compression"] = over(compression, critical, "drillstring_compression")
+    if shared:
+        out.update(shared)
+        return out
+    extra: dict[str, float] = {}
+    if ctx.stroke is not None:
+        # static shape, no heave; the case's heave amplitude added both ways
+        extra["stroke"] = stroke_state(snap, ctx.stroke).governing()[2]
+    if ctx.stack is not None:
+        stack = stack_moments(case, snap, ctx.stack)
+        extra["wellhead_moment"] = stack.wellhead_utilisation
+        extra["lmrp_connector_moment"] = stack.lmrp_connector_utilisation
+    if shared is not None:
+        shared.update(extra)
+    out.update(extra)
     return out
 
 
@@ -460,7 +486,8 @@ def _evaluator(case: Case, probe: StaticProbe, ctxs: dict[str, CheckContext],
             except StepFailed:
                 memo[key] = {m: {SOLVE_FAILED: math.inf} for m in MODES}
             else:
-                memo[key] = {m: check_utilisations(case, snap, ctxs[m], lims[m])
+                shared: dict[str, float] = {}
+                memo[key] = {m: check_utilisations(case, snap, ctxs[m], lims[m], shared)
                              for m in MODES}
         return {k: u - 1.0 for k, u in memo[key][mode].items()}
     return g
@@ -503,7 +530,8 @@ def watch_circle(twin, limits: Limits, settings: Operability, drift_speed: float
     r_max = settings.max_offset_fraction * case.water_depth
     tol = settings.tolerance
     zero = probe.solve((0.0, 0.0))
-    zero_u = {m: check_utilisations(case, zero, ctxs[m], lims[m]) for m in MODES}
+    shared: dict[str, float] = {}
+    zero_u = {m: check_utilisations(case, zero, ctxs[m], lims[m], shared) for m in MODES}
     result: dict[str, list[LimitOffset]] = {m: [] for m in MODES}
     for k, th in enumerate(headings):
         direction = np.array([math.cos(th), math.sin(th)])

@@ -152,14 +152,15 @@ def test_time_to_red_of_a_constant_drift(current_circle):
     filt = drift.DriftFilter(time_constant=10.0)
     for k in range(2001):
         t = 0.1 * k
-        filt.update(t, (5.0 + speed * t) * e)
+        filt.update(t, (-60.0 + speed * t) * e)
     assert filt.speed == pytest.approx(speed, rel=1e-8)
-    offset = (5.0 + speed * 200.0) * e
+    offset = (-60.0 + speed * 200.0) * e  # 100 m, inside the stroke-limited red circle
     pos = drift.circle_position(circle, offset, filt.speed)
     _, red = circle.along(th)
+    assert red > 100.0
     assert pos.heading == pytest.approx(th)
-    assert pos.to_red == pytest.approx(red - 165.0)
-    assert pos.time_to_red == pytest.approx((red - 165.0) / speed, rel=1e-6)
+    assert pos.to_red == pytest.approx(red - 100.0)
+    assert pos.time_to_red == pytest.approx((red - 100.0) / speed, rel=1e-6)
     # 30 deg is a computed heading (12 headings): along() returns its radius exactly
     assert red == circle.red[1]
 
