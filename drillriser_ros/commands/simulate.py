@@ -21,6 +21,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..assessments.limits import model_validity_summary
+from ..assessments.stack import stack_moments, stack_reference
+from ..assessments.stroke import stroke_reference, stroke_state
 from ..case.checks import with_overrides
 from ..case.schema import Case
 from ..engine.analysis import SERIES, SimulationResult, simulate
@@ -94,19 +96,90 @@ class RunTiming:
     hooks: bool = False
 
 
-def run_case(case: Case, label: str, hooks_for: Callable[[Twin], list[StepHook]]
-             ) -> tuple[SimulationResult, RunTiming, Twin]:
-    """Simulate ``case`` with a progress bar and hooks: (result, timing, twin).
+class StrokeTracker:
+    """Extremes over the analysis window of the stroke (telescopic joint and tensioners) and
+    of the wellhead and LMRP-connector moments of a run of ``twin``, called after every step
+    as ``tracker(done, total)`` (:mod:`drillriser_ros.assessments.stroke`, :mod:`.stack`).
 
-    The timing covers the time stepping, not the initial static solve.
+    The engine has no heave: ``vessel.heave_amplitude`` is added to both directions.
+    """
+
+    def __init__(self, twin: Twin) -> None:
+        self.twin = twin
+        case = twin.case
+        s = twin.structure
+        self.stroke_ref = stroke_reference(case, s.z, s.riser_span)
+        self.stack_ref = stack_reference(case, s.z, s.riser_span)
+        period = case.environment.wave.period
+        self.window_steps = max(1, int(round(case.time.window_periods * period
+                                             / case.time.step)))
+        #: Largest value over the window and its time [s], per quantity.
+        self.peaks: dict[str, tuple[float, float]] = {}
+        self.last = None
+
+    def __call__(self, done: int, total: int) -> None:
+        if done <= total - min(total, self.window_steps):
+            return
+        snap = self.twin.snapshot()
+        st = stroke_state(snap, self.stroke_ref)
+        m = stack_moments(self.twin.case, snap, self.stack_ref)
+        self.last = st
+        for name, v in (("set_down_m", st.set_down), ("down_stroke_m", st.down),
+                        ("up_stroke_m", st.up), ("wellhead_moment_Nm", m.wellhead_moment),
+                        ("lmrp_connector_moment_Nm", m.lmrp_connector_moment)):
+            if name not in self.peaks or v > self.peaks[name][0]:
+                self.peaks[name] = (float(v), float(snap.t))
+
+    def summary(self) -> dict[str, Any]:
+        """``stroke`` and ``stack`` entries of summary.json: window maxima, limits and
+        utilisations (empty before the window)."""
+        if self.last is None:
+            return {}
+        p = {k: v[0] for k, v in self.peaks.items()}
+        st = self.last
+        rooms = {d: st.available(d) for d in ("telescopic_joint", "tensioner")}
+        device = min(rooms, key=lambda d: rooms[d])
+        worst = max(p["down_stroke_m"], p["up_stroke_m"])
+        stack = self.stack_ref.stack
+        return {
+            "stroke": {"max_set_down_m": p["set_down_m"],
+                       "max_down_stroke_m": p["down_stroke_m"],
+                       "max_up_stroke_m": p["up_stroke_m"],
+                       "heave_amplitude_m": st.dynamic, "tide_m": st.tide,
+                       "telescopic_joint_available_m": rooms["telescopic_joint"],
+                       "tensioner_available_m": rooms["tensioner"],
+                       "margin_m": st.settings.margin,
+                       "utilisation": worst / rooms[device] if rooms[device] > 0 else None,
+                       "governing": f"{device}_"
+                       f"{'down' if p['down_stroke_m'] >= p['up_stroke_m'] else 'up'}",
+                       "time_of_max_down_stroke_s": self.peaks["down_stroke_m"][1]},
+            "stack": {"max_wellhead_moment_Nm": p["wellhead_moment_Nm"],
+                      "wellhead_capacity_Nm": stack.wellhead_capacity,
+                      "wellhead_utilisation": p["wellhead_moment_Nm"] / stack.wellhead_capacity,
+                      "max_lmrp_connector_moment_Nm": p["lmrp_connector_moment_Nm"],
+                      "lmrp_connector_capacity_Nm": stack.lmrp_connector_capacity,
+                      "lmrp_connector_utilisation":
+                      p["lmrp_connector_moment_Nm"] / stack.lmrp_connector_capacity},
+        }
+
+
+def run_case(case: Case, label: str, hooks_for: Callable[[Twin], list[StepHook]]
+             ) -> tuple[SimulationResult, RunTiming, Twin, StrokeTracker]:
+    """Simulate ``case`` with a progress bar and hooks: (result, timing, twin, the window's
+    stroke and stack-moment extremes).
+
+    The timing covers the time stepping, not the initial static solve; the tracker's
+    post-processing counts as the engine's.
     """
     twin = Twin(case)
     hooks = hooks_for(twin)
+    tracker = StrokeTracker(twin)
     bar = ProgressBar(case.time.step, label=label)
     bar_cpu = hook_cpu = 0.0
 
     def progress(done: int, total: int) -> None:
         nonlocal bar_cpu, hook_cpu
+        tracker(done, total)
         cpu0 = time.thread_time()
         bar(done, total)
         cpu1 = time.thread_time()
@@ -131,7 +204,7 @@ def run_case(case: Case, label: str, hooks_for: Callable[[Twin], list[StepHook]]
     timing = RunTiming(wall_s=time.perf_counter() - start,
                        engine_s=thread - bar_cpu - hook_cpu,
                        hooks_s=hook_cpu + others, hooks=bool(hooks))
-    return result, timing, twin
+    return result, timing, twin, tracker
 
 
 def envelope_columns(result: SimulationResult) -> dict[str, NDArray]:
@@ -220,6 +293,19 @@ def speed_text(perf: dict[str, Any], timing: RunTiming) -> str:
             f"run's CPU time); {timing.wall_s:.1f} s wall clock")
 
 
+def stroke_text(summary: dict[str, Any]) -> str:
+    """``stroke max 3.31 m of 9.41 m, wellhead max 2.80 / 7.80 MN m; `` from a summary's
+    ``stroke`` and ``stack`` entries (empty without them)."""
+    s, k = summary.get("stroke"), summary.get("stack")
+    if not s or not k:
+        return ""
+    room = min(s["telescopic_joint_available_m"], s["tensioner_available_m"])
+    worst = max(s["max_down_stroke_m"], s["max_up_stroke_m"])
+    return (f"stroke max {worst:.2f} m of {room:.2f} m, wellhead max "
+            f"{k['max_wellhead_moment_Nm'] / 1e6:.2f} / {k['wellhead_capacity_Nm'] / 1e6:.2f} "
+            f"MN m; ")
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the time-domain analysis and write tables, summary and figures."""
     extra: dict[str, Any] = {}
@@ -242,10 +328,11 @@ def run(args: argparse.Namespace) -> int:
     alone_case = with_overrides(case, {"drillstring.enabled": False}) \
         if args.compare_riser_alone else None
     try:
-        result, timing, twin = run_case(case, NAME, hooks_for)
+        result, timing, twin, tracker = run_case(case, NAME, hooks_for)
         alone = None
         if alone_case is not None:
-            alone, alone_timing, _ = run_case(alone_case, f"{NAME} (riser alone)", lambda _t: [])
+            alone, alone_timing, _, _ = run_case(alone_case, f"{NAME} (riser alone)",
+                                                 lambda _t: [])
     except common.ENGINE_FAILURES as exc:
         return common.engine_failure(NAME, exc)
 
@@ -253,6 +340,7 @@ def run(args: argparse.Namespace) -> int:
                            write_csv(out / "timeseries.csv", series_columns(result))]
     summary = common.summary_base(NAME, case, twin)
     summary.update(simulation_summary(result, timing))
+    summary.update(tracker.summary())
     if alone is not None:
         written.append(write_csv(out / "envelope_riser_alone.csv", envelope_columns(alone)))
         a = simulation_summary(alone, alone_timing)
@@ -269,6 +357,6 @@ def run(args: argparse.Namespace) -> int:
     perf = summary["performance"]
     print(f"simulate: max riser deflection {m['value']:.4g} m at {m['depth_m']:.1f} m depth; "
           f"flex joints max upper {j['upper']['max_deg']:.3f} / lower "
-          f"{j['lower']['max_deg']:.3f} deg; {speed_text(perf, timing)}; "
-          f"wrote {len(written)} files to {out}")
+          f"{j['lower']['max_deg']:.3f} deg; {stroke_text(summary)}"
+          f"{speed_text(perf, timing)}; wrote {len(written)} files to {out}")
     return 0

@@ -14,6 +14,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..assessments.limits import model_validity_summary
+from ..assessments.stack import stack_moments, stack_summary
+from ..assessments.stroke import stroke_reference, stroke_state, stroke_summary
 from ..case.schema import Case
 from ..engine.analysis import quantities, solve_static
 from ..engine.postpro import PipeResponse, Snapshot
@@ -87,8 +89,19 @@ def joint_summary(snap: Snapshot) -> dict[str, float]:
     }
 
 
+def stroke_and_stack(case: Case, snap: Snapshot) -> dict[str, Any]:
+    """``stroke`` (telescopic joint and tensioners, with ``vessel.heave_amplitude`` added
+    both ways and ``environment.tide``) and ``stack`` (wellhead and LMRP-connector moments)
+    entries of a summary for one riser state (docs/operability.md)."""
+    ref = stroke_reference(case, snap.z, snap.riser_span)
+    return {"stroke": stroke_summary(stroke_state(snap, ref)),
+            "stack": stack_summary(case, stack_moments(case, snap),
+                                   float(snap.riser.effective_tension[snap.riser_first]))}
+
+
 def static_summary(case: Case, snap: Snapshot) -> dict[str, Any]:
-    """Static entries of summary.json: flex joints and maxima with their location."""
+    """Static entries of summary.json: flex joints and maxima with their location, stroke and
+    stack moments."""
     q = quantities(snap)
     maxima = {k: common.where(q[k], snap.z, case.water_depth) for k in SUMMARY_MAXIMA
               if k in q}
@@ -98,7 +111,20 @@ def static_summary(case: Case, snap: Snapshot) -> dict[str, Any]:
             "contact_nodes": int(np.count_nonzero(snap.contact_force)),
             "model_validity": model_validity_summary(
                 float(snap.riser.rotation[snap.riser_span].max()),
-                None if ds is None else float(ds.rotation.max()))}
+                None if ds is None else float(ds.rotation.max())),
+            **stroke_and_stack(case, snap)}
+
+
+def stroke_text(summary: dict[str, Any]) -> str:
+    """``stroke 3.27 m down of 9.41 m (set-down 3.27 m), wellhead 2.75 / 7.80 MN m`` from a
+    summary's ``stroke`` and ``stack`` entries."""
+    s, k = summary["stroke"], summary["stack"]
+    device, _, direction = s["governing"].rpartition("_")
+    room = s[f"{device}_available_m"]
+    demand = s["down_stroke_m"] if direction == "down" else s["up_stroke_m"]
+    return (f"stroke {demand:.2f} m {direction} of {room:.2f} m (set-down "
+            f"{s['set_down_m']:.2f} m), wellhead {k['wellhead_moment_Nm'] / 1e6:.2f} / "
+            f"{k['wellhead_capacity_Nm'] / 1e6:.2f} MN m")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -121,5 +147,5 @@ def run(args: argparse.Namespace) -> int:
     j = summary["flex_joints"]
     print(f"static: max riser deflection {m['value']:.4g} m at {m['depth_m']:.1f} m depth, "
           f"flex joints upper {j['upper_deg']:.3f} deg / lower {j['lower_deg']:.3f} deg; "
-          f"wrote {len(written)} files to {out}")
+          f"{stroke_text(summary)}; wrote {len(written)} files to {out}")
     return 0

@@ -20,6 +20,7 @@ import numpy as np
 from ..assessments import operability as op
 from ..assessments import tension_advice as ta
 from ..assessments.limits import MODES, Limits
+from ..case.schema import Case
 from ..engine.twin import Twin
 from ..errors import UserError
 from ..io.case_file import check_override, load_case, parse_set_options
@@ -98,6 +99,18 @@ def circle_summary(circle: op.WatchCircle) -> dict[str, Any]:
     return out
 
 
+def stroke_settings(case: Case) -> dict[str, float]:
+    """The settings the circle's ``stroke``, ``wellhead_moment`` and ``lmrp_connector_moment``
+    checks used (docs/operability.md, "Stroke and stack moments")."""
+    s, k = case.stroke, case.stack
+    return {"telescopic_joint_total_m": s.telescopic_joint, "tensioner_total_m": s.tensioner,
+            "margin_m": s.margin, "available_m": 0.5 * min(s.telescopic_joint, s.tensioner)
+            - s.margin, "heave_amplitude_m": case.vessel.heave_amplitude,
+            "tide_m": case.environment.tide, "lmrp_height_m": k.lmrp_height,
+            "bop_height_m": k.bop_height, "wellhead_capacity_Nm": k.wellhead_capacity,
+            "lmrp_connector_capacity_Nm": k.lmrp_connector_capacity}
+
+
 def advice_summary(a: ta.TensionAdvice) -> dict[str, Any]:
     """Summary entries of the tension advisory."""
     return {"offset_m": list(a.offset), "mud_density_kg_m3": a.mud_density,
@@ -148,6 +161,7 @@ def run(args: argparse.Namespace) -> int:
     summary = common.summary_base(NAME, case, twin)
     summary["operability"] = dataclasses.asdict(settings)
     summary["watch_circle"] = circle_summary(circle)
+    summary["watch_circle"]["stroke_and_stack"] = stroke_settings(case)
     summary["tension_advice"] = advice_summary(advice)
     if circle_case is not case:
         summary["watch_circle"]["mesh_note"] = (
@@ -158,9 +172,12 @@ def run(args: argparse.Namespace) -> int:
         written.append(watch_circle_figure(common.figures_dir(out) / "watch_circle.png",
                                            circle, case.name))
     d = summary["watch_circle"]
+    red_gov = d["connected_non_drilling"]["governing_checks"]
     print(f"watch-circle: yellow {d['drilling']['min']['offset_m']:.1f}-"
           f"{d['drilling']['max']['offset_m']:.1f} m, red {d['red']['min']['offset_m']:.1f}-"
-          f"{d['red']['max']['offset_m']:.1f} m over {circle.headings.size} headings "
+          f"{d['red']['max']['offset_m']:.1f} m (non-drilling limit: "
+          f"{', '.join(f'{k} {v}' for k, v in red_gov.items())}) over "
+          f"{circle.headings.size} headings "
           f"({circle.solves} static solves, {circle.seconds:.1f} s); wrote {len(written)} "
           f"files to {out}")
     return 0
