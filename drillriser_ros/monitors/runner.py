@@ -333,6 +333,11 @@ class EngineRunner:
             self._check_offset(np.asarray(new["vessel_offset"], float),
                                now if received is None else received, now)
 
+    def forget_position(self) -> None:
+        """Treat the next offset sample as the first (a resync at it, never a jump): for a
+        change of position source. Call on the engine thread (:meth:`call`)."""
+        self._last_offset = None
+
     def _check_offset(self, xy: np.ndarray, t_sample: float, now: float) -> None:
         """Resync on the first offset sample and on a position-reference jump."""
         last = self._last_offset

@@ -538,11 +538,7 @@ class TwinNode(Node):
         engine = self.engine
         self.get_logger().info(f"inputs.position_source {old} -> {new}: the twin is "
                                f"resynchronised at the first {new} sample")
-
-        def forget() -> None:
-            # EngineRunner has no public call for this yet: the next offset is its first
-            engine._last_offset = None  # noqa: SLF001
-        engine.call(forget)
+        engine.call(engine.forget_position)
 
     # ------------------------------------------------------------------ shutdown
     def close_sinks(self) -> None:
