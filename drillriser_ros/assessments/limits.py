@@ -10,7 +10,8 @@ Limits and their sources (see docs/ros_interface.md for the full table):
 * flex-joint angles, von Mises fractions and the minimum top tension: API RP 16Q (1993),
   "Design, Selection, Operation and Maintenance of Marine Drilling Riser Systems";
 * drillstring buckling: Lubinski (1950), "A study of the buckling of rotary drilling strings";
-* effective tension > 0 along the riser: common practice;
+* effective tension > 0 along the riser: common practice (ERROR); WARN within the API RP 16Q
+  §3.3 weight and buoyancy tolerances of it;
 * contact force per length and the wear-energy limit: project defaults (no standard; set them
   from a casing/riser wear model of the operation).
 
@@ -66,8 +67,16 @@ TENSION_REDUCTION_FACTOR = 0.9
 #: Lubinski (1950) first-order buckling of a vertical string: WOB_cr = 1.94 (EI w^2)^(1/3)
 #: (the factor as commonly quoted from Lubinski's paper; unconfirmed against the original).
 LUBINSKI_FIRST_ORDER = 1.94
-#: Lowest allowed riser effective tension [N] (common practice: stay in tension).
+#: Lowest allowed riser effective tension [N] (common practice: stay in tension): ERROR at or
+#: below it.
 MIN_EFFECTIVE_TENSION = 0.0
+#: The effective-tension check WARNs once the riser's lowest effective tension is less than
+#: this margin above MIN_EFFECTIVE_TENSION: the tension the API RP 16Q §3.3 tolerances would
+#: take at the wellhead, (f_wt - 1) W_s + (1 - f_bt) B_n (a riser 5 % heavier and its
+#: buoyancy 4 % weaker than nominal). A riser tensioned to the API minimum slip-ring tension
+#: keeps at least this margin at the wellhead, statically, so it is OK; a riser below it could
+#: be in compression within the weight tolerances (:func:`case_effective_tension_margin`).
+EFFECTIVE_TENSION_WARN_SOURCE = "API RP 16Q §3.3 weight and buoyancy tolerances"
 #: Contact force per length [N/m] (project default, no standard: a wear/heat proxy).
 CONTACT_FORCE_PER_LENGTH = 5.0e3
 #: Cumulative friction energy per metre of riser [J/m] (project default, no standard).
@@ -219,20 +228,52 @@ def minimum_top_tension(slip_ring_tension: float, tensioners: int = TENSIONERS,
     return slip_ring_tension * tensioners / (reduction_factor * (tensioners - tensioners_out))
 
 
-def case_minimum_top_tension(case: Case, limits: Limits) -> tuple[float, float]:
-    """(T_SRmin, T_min) [N] of ``case``'s riser, measured at the wellhead (whole riser).
-
-    W_s is the bare riser's weight in seawater over the water depth, B_n the buoyancy
-    modules' uplift (``buoyancy_factor`` of the bare weight over the buoyed length), H_m = H_w
-    = water depth (no air gap in the model).
-    """
+def riser_weight_and_buoyancy(case: Case) -> tuple[float, float]:
+    """(W_s, B_n) [N] of ``case``'s whole riser: the bare riser's weight in seawater over the
+    water depth and the buoyancy modules' uplift (``buoyancy_factor`` of the bare weight over
+    the buoyed length)."""
     r, fl, g = case.riser, case.fluids, case.gravity
-    _, a_s, _, a_i, _ = pipe_areas(r)
+    _, a_s, _, _, _ = pipe_areas(r)
     length = case.water_depth
     bare = (r.density - fl.seawater_density) * a_s * g
     buoyed = max(0.0, min(r.buoyancy_top, length) - min(r.buoyancy_bottom, length))
+    return bare * length, r.buoyancy_factor * bare * buoyed
+
+
+def case_effective_tension_margin(case: Case, limits: Limits) -> float:
+    """Margin [N] above ``limits.min_effective_tension`` below which the riser's lowest
+    effective tension WARNs: (f_wt - 1) W_s + (1 - f_bt) B_n, the tension the API RP 16Q §3.3
+    weight and buoyancy tolerances take at the wellhead (:data:`EFFECTIVE_TENSION_WARN_SOURCE`).
+
+    T_SRmin less the nominal submerged weight is exactly this margin, so a riser at the API
+    minimum slip-ring tension has it at the wellhead.
+    """
+    w_s, b_n = riser_weight_and_buoyancy(case)
+    return ((limits.weight_tolerance_factor - 1.0) * w_s
+            + (1.0 - limits.buoyancy_tolerance_factor) * b_n)
+
+
+def effective_tension_utilisation(te_min: float, limit: float, margin: float,
+                                  warn_fraction: float = WARN_FRACTION) -> float:
+    """Utilisation [-] of the lowest effective tension ``te_min`` [N]: 1 at ``limit`` [N],
+    ``warn_fraction`` at ``limit + margin``, linear between (and beyond: 0 at
+    ``limit + margin / (1 - warn_fraction)``); ``margin`` from
+    :func:`case_effective_tension_margin`."""
+    return 1.0 - (1.0 - warn_fraction) * (te_min - limit) / max(margin, 1e-9)
+
+
+def case_minimum_top_tension(case: Case, limits: Limits) -> tuple[float, float]:
+    """(T_SRmin, T_min) [N] of ``case``'s riser, measured at the wellhead (whole riser).
+
+    W_s and B_n from :func:`riser_weight_and_buoyancy`, H_m = H_w = water depth (no air gap
+    in the model).
+    """
+    fl, g = case.fluids, case.gravity
+    _, _, _, a_i, _ = pipe_areas(case.riser)
+    length = case.water_depth
+    w_s, b_n = riser_weight_and_buoyancy(case)
     t_sr = minimum_slip_ring_tension(
-        bare * length, r.buoyancy_factor * bare * buoyed, a_i, fl.mud_density, length,
+        w_s, b_n, a_i, fl.mud_density, length,
         fl.seawater_density, length, g, limits.weight_tolerance_factor,
         limits.buoyancy_tolerance_factor)
     return t_sr, minimum_top_tension(t_sr, limits.tensioners, limits.tensioners_out,

@@ -30,7 +30,9 @@ from ..assessments.limits import (
     WARN,
     CheckResult,
     Limits,
+    case_effective_tension_margin,
     case_minimum_top_tension,
+    effective_tension_utilisation,
     level_from_utilisation,
     lubinski_buckling_load,
 )
@@ -43,6 +45,9 @@ from ..engine.postpro import Snapshot
 #: The flex joints, upper first (the order of their checks).
 JOINTS = ("upper", "lower")
 
+
+#: A mean window counts as full within this of its length [s] (the span's rounding).
+WINDOW_FULL_TOLERANCE = 1e-6
 
 #: No drillstring in the model: the text of its checks.
 NO_DRILLSTRING = "no drillstring modelled"
@@ -141,6 +146,11 @@ class CheckInputs:
         windows = self.windows
         return windows[joint].mean_angle() if windows else math.nan
 
+    def mean_span(self, joint: str) -> float:
+        """Time held by ``joint``'s window [s] (0 without samples)."""
+        windows = self.windows
+        return windows[joint].span if windows else 0.0
+
     def bores(self) -> dict[str, float]:
         """:func:`flex_joint_bores` of this evaluation with its wear (made once, for the
         texts of both contact checks)."""
@@ -237,13 +247,22 @@ class FlexJointMeanAngle(Check):
         zz = L if self.joint == "upper" else 0.0
         mean = inputs.mean_angle(self.joint)
         m = 0.0 if math.isnan(mean) else mean
+        span = inputs.mean_span(self.joint)
         limit = lim.mean_flex_joint_angle
         deg = math.degrees
         return graded(self.name, previous, lim, m, limit, m / limit, limit - m, "rad", zz, L,
-                      lambda j=self.joint, m=m: f"{j} flex joint mean {deg(m):.2f} deg over "
-                      f"{lim.mean_window:g} s (limit {deg(lim.mean_flex_joint_angle):.2f} "
-                      f"deg, {lim.mode})",
-                      (("window_s", lim.mean_window),))
+                      lambda j=self.joint, m=m, sp=span: f"{j} flex joint mean {deg(m):.2f} "
+                      f"deg {mean_span_text(sp, lim.mean_window)} (limit "
+                      f"{deg(lim.mean_flex_joint_angle):.2f} deg, {lim.mode})",
+                      (("window_s", lim.mean_window), ("span_s", span)))
+
+
+def mean_span_text(span: float, window: float) -> str:
+    """How a running mean over ``window`` [s] that holds ``span`` [s] is labelled: "over
+    60 s" once the window is full, "over 25 s so far (60 s window)" before."""
+    if span >= window - WINDOW_FULL_TOLERANCE:
+        return f"over {window:g} s"
+    return f"over {span:.0f} s so far ({window:g} s window)"
 
 
 class RiserVonMises(Check):
@@ -271,11 +290,25 @@ class RiserVonMises(Check):
 class RiserEffectiveTension(Check):
     """Lowest effective tension along the riser's own span vs the minimum (stay in tension).
 
-    Utilisation 1 - (Te_min - limit) / (T_top - limit): 0 for a uniform tension, 1 at the
-    limit. Beyond the span the arrays describe the housings and are not read.
+    ERROR at or below ``limits.min_effective_tension`` (0 N, common practice); WARN once less
+    than the API RP 16Q §3.3 tolerance margin above it
+    (:func:`~drillriser_ros.assessments.limits.case_effective_tension_margin`, utilisation
+    :func:`~drillriser_ros.assessments.limits.effective_tension_utilisation`). Beyond the span
+    the arrays describe the housings and are not read.
     """
 
     name = "riser_effective_tension"
+
+    def __init__(self) -> None:
+        self._margin: tuple[Case, Limits, float] | None = None
+
+    def margin(self, case: Case, limits: Limits) -> float:
+        """The WARN margin [N] of ``case`` under ``limits`` (kept for the next call with the
+        same case and limits)."""
+        m = self._margin
+        if m is None or m[0] is not case or m[1] is not limits:
+            m = self._margin = (case, limits, case_effective_tension_margin(case, limits))
+        return m[2]
 
     def run(self, inputs: CheckInputs, previous: int = OK) -> CheckResult:
         lim = inputs.limits
@@ -288,14 +321,16 @@ class RiserEffectiveTension(Check):
         zz = z.item(i)
         limit = lim.min_effective_tension
         top = inputs.riser_top_tension
-        t_span = max(top - limit, 1e-9)
-        u = 1.0 - (te_min - limit) / t_span
+        margin = self.margin(inputs.case, lim)
+        u = effective_tension_utilisation(te_min, limit, margin, lim.warn_fraction)
         return graded(self.name, previous, lim, te_min, limit, u, te_min - limit, "N", zz,
                       inputs.water_depth,
                       lambda t=te_min, zz=zz: f"riser minimum effective tension "
                       f"{t / 1e3:.0f} kN at z = {zz:.0f} m (must stay > "
-                      f"{lim.min_effective_tension / 1e3:g} kN)",
-                      (("top_tension_N", top),))
+                      f"{lim.min_effective_tension / 1e3:g} kN; WARN below "
+                      f"{(limit + margin) / 1e3:.0f} kN, the API RP 16Q weight and buoyancy "
+                      f"tolerances)",
+                      (("top_tension_N", top), ("warn_margin_N", margin)))
 
 
 class TopTension(Check):

@@ -28,6 +28,7 @@ from drillriser_ros.assessments.limits import (
     WARN,
     WEAR_ENERGY_PER_LENGTH,
     Limits,
+    case_effective_tension_margin,
     case_minimum_top_tension,
     lubinski_buckling_load,
 )
@@ -145,8 +146,23 @@ def test_flex_joint_mean_angle(coarse, joint, fraction, level):
     assert r.name == f"{joint}_flex_joint_mean_angle" and r.level == level
     assert r.value == pytest.approx(angle)
     assert r.limit == DRILLING_MEAN_FLEX_JOINT_ANGLE == math.radians(2.0)
-    assert r.extra == (("window_s", 60.0),)
-    assert "over 60 s (limit 2.00 deg, drilling)" in r.message
+    assert r.extra == (("window_s", 60.0), ("span_s", 10.0))
+    assert "over 10 s so far (60 s window) (limit 2.00 deg, drilling)" in r.message
+
+
+def test_flex_joint_mean_angle_says_over_60_s_once_60_s_have_passed(coarse):
+    """The text names the window's length only once the window holds that long."""
+    windows = {j: JointWindow(60.0) for j in ("upper", "lower")}
+    texts = []
+    for k in range(70):  # 0.5 s steps: 35 s
+        windows["lower"].add(0.5 * (k + 1), 0.5, np.array([0.01, 0.0]))
+    texts.append(FlexJointMeanAngle("lower").run(_inputs(coarse, windows=windows)).message)
+    for k in range(70, 200):  # to 100 s
+        windows["lower"].add(0.5 * (k + 1), 0.5, np.array([0.01, 0.0]))
+    r = FlexJointMeanAngle("lower").run(_inputs(coarse, windows=windows))
+    assert "mean 0.57 deg over 35 s so far (60 s window) (limit" in texts[0]
+    assert "mean 0.57 deg over 60 s (limit 2.00 deg, drilling)" in r.message
+    assert dict(r.extra)["span_s"] == pytest.approx(60.0)
 
 
 def test_flex_joint_mean_angle_is_zero_before_a_sample(coarse):
@@ -180,23 +196,45 @@ def test_riser_von_mises_limit_of_the_mode(coarse):
 
 @pytest.mark.parametrize("fraction,level", GRADES)
 def test_riser_effective_tension(coarse, fraction, level):
-    """Utilisation 1 - Te_min / T_top against the 0 N minimum; the housings beyond the
-    riser's span (here slack on purpose) are not the riser."""
+    """ERROR at 0 N, WARN once within the API RP 16Q tolerance margin of it (utilisation
+    0.8 at that margin, linear); the housings beyond the riser's span (here slack on purpose)
+    are not the riser."""
     twin, snap = coarse
     top = twin.riser_top_tension
-    te = _peak(snap, top, (1.0 - fraction) * top)
+    margin = case_effective_tension_margin(twin.case, Limits())
+    te_min = (1.0 - fraction) / 0.2 * margin  # utilisation = fraction
+    te = _peak(snap, top, te_min)
     te[:snap.riser_first] = te[snap.riser_last % snap.z.size + 1:] = -1e6
     riser = dataclasses.replace(snap.riser, effective_tension=te)
     r = RiserEffectiveTension().run(_inputs(coarse, dataclasses.replace(snap, riser=riser)))
     assert r.name == "riser_effective_tension" and r.level == level and r.unit == "N"
-    assert r.value == pytest.approx((1.0 - fraction) * top)
+    assert r.value == pytest.approx(te_min)
     assert r.limit == 0.0 and r.margin == r.value  # "min" check: margin value - limit
     assert r.utilisation == pytest.approx(fraction)
     assert r.z == snap.z[NODE]
-    assert r.extra == (("top_tension_N", top),)
-    assert "(must stay > 0 kN)" in r.message
+    assert r.extra == (("top_tension_N", top), ("warn_margin_N", margin))
+    assert (f"(must stay > 0 kN; WARN below {margin / 1e3:.0f} kN, the API RP 16Q weight and "
+            "buoyancy tolerances)") in r.message
 
 
+def test_effective_tension_margin_is_the_api_tolerances():
+    """(f_wt - 1) W_s + (1 - f_bt) B_n is T_SRmin less the nominal submerged weight (API RP
+    16Q §3.3): a riser at the API minimum slip-ring tension sits at utilisation 0.8 at the
+    wellhead, the operational case (above the API minimum) is OK, the paper's ratio 1.2 (below
+    it) WARNs, and a riser in compression is an ERROR."""
+    lim = Limits()
+    for name, level in (("deepwater_2000m_operational", OK), ("paper_2000m", WARN)):
+        case = load_case(f"config/cases/{name}.yaml", {})
+        twin, snap = solve_static(case)
+        t_sr, _ = case_minimum_top_tension(case, lim)
+        margin = case_effective_tension_margin(case, lim)
+        wellhead = snap.riser.effective_tension[snap.riser_first]
+        submerged = twin.riser_top_tension - wellhead  # nominal weight the tension carries
+        # 1e-9: the static solve's tension against the closed-form weights
+        assert t_sr - submerged == pytest.approx(margin, rel=1e-9)
+        r = RiserEffectiveTension().run(CheckInputs(
+            snap, lim, case, twin.structure.tributary, twin.riser_top_tension))
+        assert r.level == level, r.message
 def test_top_tension(coarse):
     """A "min" check: utilisation T_min / T_top, T_min the API RP 16Q tensioner setting."""
     twin, _ = coarse
