@@ -26,6 +26,7 @@ from ..errors import UserError
 from ..io.case_file import check_override, load_case, parse_set_options
 from ..io.tables import write_csv, write_json
 from ..io.watch_circle_figure import watch_circle_figure
+from ..monitors.watch_circle import centre_text
 from . import common
 
 NAME = "watch-circle"
@@ -173,7 +174,11 @@ def run(args: argparse.Namespace) -> int:
                                            circle, case.name))
     d = summary["watch_circle"]
     red_gov = d["connected_non_drilling"]["governing_checks"]
-    print(f"watch-circle: yellow {d['drilling']['min']['offset_m']:.1f}-"
+    # limits exceeded at zero offset: say so first, not as a circle of 0 m
+    centre = [text for mode in ("connected_non_drilling", "drilling")
+              if (text := centre_text(circle, mode)) is not None]
+    print(f"watch-circle: {centre[0] + '; ' if centre else ''}"
+          f"yellow {d['drilling']['min']['offset_m']:.1f}-"
           f"{d['drilling']['max']['offset_m']:.1f} m, red {d['red']['min']['offset_m']:.1f}-"
           f"{d['red']['max']['offset_m']:.1f} m (non-drilling limit: "
           f"{', '.join(f'{k} {v}' for k, v in red_gov.items())}) over "

@@ -57,6 +57,10 @@ CIRCLE_CHECK = "watch_circle"
 TENSION_CHECK = "tension_advice"
 #: Message of the red-circle ERROR (distinct from the yellow one).
 DISCONNECT = "disconnect point reached"
+#: Message of the red-circle ERROR when the disconnect limits are exceeded at zero offset.
+NO_SAFE_OFFSET = "no safe offset"
+#: Message of the yellow-circle ERROR when the drilling limits are exceeded at zero offset.
+NO_DRILLING_OFFSET = "no drilling offset"
 #: Offset trail: one point every TRAIL_PERIOD s, at most TRAIL_POINTS points.
 TRAIL_PERIOD = 2.0
 TRAIL_POINTS = 300
@@ -69,6 +73,26 @@ def surface_current(current: Any) -> tuple[float, float]:
     """(speed [m/s], direction of travel [deg]) of a current vector (east, north)."""
     c = np.asarray(current, float).reshape(2)
     return float(np.hypot(*c)), float(math.degrees(math.atan2(c[1], c[0])))
+
+
+def exceeded_at_centre(circle: op.WatchCircle, mode: str) -> str | None:
+    """The check most over its limit at zero offset in ``mode`` (``"drilling"`` or
+    ``"connected_non_drilling"``), None when every check is within its limit there."""
+    over = [(u, name) for name, u in circle.zero_offset.get(mode, {}).items()
+            if not u < 1.0]  # NaN counts as over
+    if not over:
+        return None
+    return max(over, key=lambda x: math.inf if math.isnan(x[0]) else x[0])[1]
+
+
+def centre_text(circle: op.WatchCircle, mode: str) -> str | None:
+    """ "no safe offset: <check> is exceeded at the well centre" (``mode`` connected non-
+    drilling) or "no drilling offset: ..." (drilling), None when nothing is exceeded there."""
+    name = exceeded_at_centre(circle, mode)
+    if name is None:
+        return None
+    head = NO_SAFE_OFFSET if mode == "connected_non_drilling" else NO_DRILLING_OFFSET
+    return f"{head}: {name} is exceeded at the well centre"
 
 
 def angle_difference(a_deg: float, b_deg: float) -> float:
@@ -361,11 +385,18 @@ class WatchCircleManager:
             kv.append(("last_error", self.error))
         where = (f"offset {pos.offset:.1f} m at {math.degrees(pos.heading):.0f} deg")
         if pos.to_red <= 0.0:
+            centre = centre_text(circle, "connected_non_drilling") if pos.red <= 0.0 else None
+            if centre is not None:
+                return make(CIRCLE_CHECK, ERROR, f"{centre} ({where})", kv)
             return make(CIRCLE_CHECK, ERROR, f"{DISCONNECT}: {where} is beyond the red circle "
                         f"({pos.red:.1f} m)", kv)
         ttr = (f", {pos.time_to_red:.0f} s to red at {pos.drift_speed:.2f} m/s"
                if math.isfinite(pos.time_to_red) else "")
         if level == ERROR:
+            centre = centre_text(circle, "drilling") if pos.yellow <= 0.0 else None
+            if centre is not None:
+                return make(CIRCLE_CHECK, ERROR, f"{centre} ({where}, {pos.to_red:.1f} m to "
+                            f"red{ttr})", kv)
             return make(CIRCLE_CHECK, ERROR, f"beyond the yellow circle: {where}, drilling limit "
                         f"{pos.yellow:.1f} m ({circle.drilling_governing[k]}){ttr}", kv)
         text = (f"{where}: {pos.to_yellow:.1f} m to yellow, {pos.to_red:.1f} m to red{ttr}")

@@ -48,10 +48,13 @@ def test_paper_case_fails_at_zero_offset(tmp_path, capsys):
     """The paper's own case exceeds the drilling flex-joint limits at zero offset: limit
     offset 0 at every heading, and the summary names the failing checks."""
     out = tmp_path / "paper"
-    code, _, err = run_cli(capsys, "watch-circle", ROOT / "config" / "cases" /
-                           "paper_2000m.yaml", *COARSE, "--headings", "4", "--no-figures",
-                           "--out", out)
+    code, stdout, err = run_cli(capsys, "watch-circle", ROOT / "config" / "cases" /
+                                "paper_2000m.yaml", *COARSE, "--headings", "4",
+                                "--no-figures", "--out", out)
     assert code == 0, err
+    # said as such, not as a red circle of 0 m
+    assert stdout.startswith("watch-circle: no safe offset: "), stdout
+    assert "is exceeded at the well centre; yellow 0.0-0.0 m" in stdout
     table = read_csv(out / "watch_circle.csv")
     np.testing.assert_array_equal(table["drilling_limit_offset_m"], 0.0)
     failing = json.loads((out / "summary.json").read_text())["watch_circle"][
