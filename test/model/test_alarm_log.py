@@ -1,0 +1,29 @@
+"""Alarm level changes as one log line each (:mod:`drillriser_ros.monitors.alarm_log`)."""
+
+from __future__ import annotations
+
+from drillriser_ros.assessments.limits import ERROR, OK, STALE, WARN
+from drillriser_ros.monitors.alarm_log import AlarmLog, level_changes
+
+
+def test_one_line_per_change_with_its_severity():
+    previous = {"a": OK, "b": WARN, "c": ERROR, "d": OK}
+    new = {"a": (WARN, "x 0.9"), "b": (ERROR, "y 1.1"), "c": (OK, "z 0.2"), "d": (OK, "same"),
+           "e": (STALE, "no input")}
+    assert list(level_changes(previous, new)) == [
+        ("WARN", "a: OK -> WARN: x 0.9"), ("ERROR", "b: WARN -> ERROR: y 1.1"),
+        ("INFO", "c: ERROR -> OK: z 0.2"), ("INFO", "e: OK -> STALE: no input")]
+
+
+def test_error_down_to_warn_is_a_recovery():
+    assert list(level_changes({"a": ERROR}, {"a": (WARN, "m")})) == [
+        ("INFO", "a: ERROR -> WARN: m")]
+
+
+def test_alarm_log_keeps_the_levels_between_calls():
+    log = AlarmLog()
+    assert log.update({"a": (OK, "fine")}) == []  # first seen at OK: silent
+    assert log.update({"a": (WARN, "w")}) == [("WARN", "a: OK -> WARN: w")]
+    assert log.update({"a": (WARN, "w again"), "b": (OK, "")}) == []
+    assert log.update({"a": (OK, "back")}) == [("INFO", "a: WARN -> OK: back")]
+    assert log.levels == {"a": OK, "b": OK}
