@@ -142,14 +142,15 @@ def test_statuses_yellow_warn_error_and_disconnect(case):
 
 def test_time_to_red_in_the_status_is_distance_over_speed(case):
     """Constant drift at 0.6 m/s along 90 deg, 1 Hz samples: time_to_red_s = distance to
-    red / 0.6 (filter converged: error below 1e-6 after 300 s = 30 tau)."""
+    red / 0.6 (filter converged: error below 1e-6 after 150 s = 15 tau; the vessel, 90 m out,
+    is still inside the red circle)."""
     m, _ = _manager(case)
     sea = _sea(case)
     m.poll(0.0, sea, _current(sea), OPERATING)
     m.poll(0.0, sea, _current(sea), OPERATING)
     e = np.array([0.0, 1.0])
     st = None
-    for k in range(301):
+    for k in range(151):
         st = _level(m, (0.2 * k) * e * 3.0, float(k))["drillriser: watch_circle"]
     kv = dict(st.values)
     dist = float(kv["distance_to_red_m"])
