@@ -51,6 +51,16 @@ class Operability:
     #: Duration of the emergency disconnect sequence [s] (EDS; rig-specific, 30-60 s is
     #: a common range: unconfirmed default).
     disconnect_time: float = field_spec(45.0, "s", 0.0, 3600.0, "emergency disconnect duration")
+    #: Warning time of the time-based yellow point of a drift-off or drive-off [s]: the
+    #: yellow point is the red one less this time (ABS guidance for DP drilling units).
+    warning_time: float = field_spec(90.0, "s", 0.0, 3600.0, "drift-off warning time")
+    #: Longest drift-off or drive-off simulated [s] (no point of disconnect within it:
+    #: the result says so).
+    drift_horizon: float = field_spec(1800.0, "s", 0.0, 86400.0, "drift-off horizon",
+                                      lo_open=True)
+    #: Time step of the drift-off integration (classical Runge-Kutta) [s].
+    drift_time_step: float = field_spec(1.0, "s", 0.0, 60.0, "drift-off time step",
+                                        lo_open=True)
     #: Drift-off speed used offline for the red circle [m/s] (project default: set it from
     #: the vessel's drift-off analysis).
     drift_speed: float = field_spec(1.0, "m/s", 0.0, 20.0, "offline drift-off speed")
@@ -91,6 +101,11 @@ class Operability:
                                   lo_open=True)
 
     def __post_init__(self) -> None:
+        lead = self.disconnect_time + self.warning_time
+        if not lead < self.drift_horizon:
+            raise ConfigError(
+                f"operability.disconnect_time + operability.warning_time = {lead:g} s must be "
+                f"shorter than operability.drift_horizon = {self.drift_horizon:g} s")
         if self.tension_ratio_min >= self.tension_ratio_max:
             raise ConfigError(
                 f"operability.tension_ratio_min = {self.tension_ratio_min:g} must be below "
@@ -241,6 +256,8 @@ class StaticProbe:
         self._seed: NDArray | None = None
         #: The first solution found (e.g. to seed the next probe of the same twin).
         self.first_solution: NDArray | None = None
+        self.last_u: NDArray | None = None
+        self.last_forces = None
         self.reset()
 
     def reset(self) -> None:
@@ -261,8 +278,11 @@ class StaticProbe:
         d = [float(np.hypot(*(o - offset))) for o, _, _ in self._cache]
         return self._cache[int(np.argmin(d))][1]
 
-    def solve(self, offset: NDArray | Sequence[float]) -> Snapshot:
+    def solve(self, offset: NDArray | Sequence[float], guess: NDArray | None = None) -> Snapshot:
         """Snapshot of the static equilibrium at ``offset`` (east, north) [m].
+
+        ``guess`` (a displacement vector, e.g. extrapolated from the solutions at two
+        earlier offsets on a line) replaces the nearest solution as the warm start.
 
         Raises
         ------
@@ -275,7 +295,8 @@ class StaticProbe:
         presc = prescribed_at_offset(s, off)
         self.solves += 1
         try:
-            u, forces, its = tw.integrator.static(self._guess(off), presc, tw.sea.current)
+            start = self._guess(off) if guess is None else guess
+            u, forces, its = tw.integrator.static(start, presc, tw.sea.current)
         except (StepFailed, np.linalg.LinAlgError, FloatingPointError):
             try:
                 u, forces, its = tw.integrator.static(np.zeros(s.ndof), presc, tw.sea.current)
@@ -284,6 +305,8 @@ class StaticProbe:
                 raise StepFailed(f"no static equilibrium at offset ({off[0]:.2f}, "
                                  f"{off[1]:.2f}) m") from None
         self.iterations += its
+        # the displacements and forces of the last equilibrium (e.g. for its reactions)
+        self.last_u, self.last_forces = u, forces
         snap = snapshot(tw.case, s, 0.0, u, forces)
         if self.first_solution is None:
             self.first_solution = u

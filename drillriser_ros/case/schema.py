@@ -253,6 +253,24 @@ class Vessel:
     #: (x forward, y to port, z up) [m]: turned by the heading and added to the antenna's
     #: position when the offset comes from ``vessel/fix`` (docs/ros_interface.md).
     antenna_to_riser: LeverArm = field(default_factory=LeverArm)
+    #: The hull's horizontal drift (docs/operability.md, "Drift-off and drive-off"); project
+    #: defaults for a 6th-generation drillship of about 100 000 t displacement (228 m x 42 m
+    #: x 12 m), bow into the weather (the drift is along the hull, in surge).
+    #: Displacement mass [kg].
+    mass: float = _f(1.0e8, "kg", 0.0, 1e10, "hull displacement mass", lo_open=True)
+    #: Added mass in surge [kg] (about 5 % of the mass for a ship-shaped hull).
+    added_mass: float = _f(5.0e6, "kg", 0.0, 1e10, "surge added mass")
+    #: Projected wind area [m^2] and wind force coefficient [-] (bow-on).
+    wind_area: float = _f(2000.0, "m^2", 0.0, 1e6, "projected wind area (bow-on)")
+    wind_coefficient: float = _f(0.8, "-", 0.0, 10.0, "wind force coefficient C_w")
+    #: Reference area [m^2] (length x draught) and force coefficient [-] of the current
+    #: on the hull (bow-on).
+    current_area: float = _f(2736.0, "m^2", 0.0, 1e6, "current reference area L x T")
+    current_coefficient: float = _f(0.04, "-", 0.0, 10.0, "current force coefficient C_c")
+    #: Mean wave-drift force per squared wave height [N/m^2]: F = C_wd H^2.
+    wave_drift_coefficient: float = _f(1.6e4, "N/m^2", 0.0, 1e8, "mean wave-drift C_wd")
+    #: Total thrust of the thrusters at full power, used by a drive-off [N].
+    max_thrust: float = _f(5.0e6, "N", 0.0, 1e9, "full thrust (drive-off)")
 
 
 @dataclass(frozen=True)
