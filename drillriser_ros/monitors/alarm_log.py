@@ -10,7 +10,7 @@ silent).
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 
 from ..assessments.limits import ERROR, OK, STALE, WARN
 
@@ -18,7 +18,12 @@ from ..assessments.limits import ERROR, OK, STALE, WARN
 LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR", STALE: "STALE"}
 
 
-def level_changes(previous: Mapping[str, int], new: Mapping[str, tuple[int, str]]
+#: A status now: (level, message); the message may be a function of no arguments, called only
+#: when the level changed (a check's text is made when read).
+Now = tuple[int, "str | Callable[[], str]"]
+
+
+def level_changes(previous: Mapping[str, int], new: Mapping[str, Now]
                   ) -> Iterator[tuple[str, str]]:
     """``(severity, text)`` per status whose level changed.
 
@@ -27,7 +32,7 @@ def level_changes(previous: Mapping[str, int], new: Mapping[str, tuple[int, str]
     previous
         Last level per status name (a name missing: OK).
     new
-        (level, message) per status name now.
+        (level, message) per status name now (message: a string or a function making it).
 
     Yields
     ------
@@ -43,8 +48,9 @@ def level_changes(previous: Mapping[str, int], new: Mapping[str, tuple[int, str]
             severity = LEVEL_NAMES[level]
         else:
             severity = "INFO"
+        text = message() if callable(message) else message
         yield severity, (f"{name}: {LEVEL_NAMES.get(before, str(before))} -> "
-                         f"{LEVEL_NAMES.get(level, str(level))}: {message}")
+                         f"{LEVEL_NAMES.get(level, str(level))}: {text}")
 
 
 class AlarmLog:
@@ -55,7 +61,7 @@ class AlarmLog:
         #: Last level per status name.
         self.levels: dict[str, int] = {}
 
-    def update(self, statuses: Mapping[str, tuple[int, str]]) -> list[tuple[str, str]]:
+    def update(self, statuses: Mapping[str, Now]) -> list[tuple[str, str]]:
         """Lines of the changes from the last call to ``statuses`` ((level, message) per
         name); the levels are kept for the next call."""
         lines = list(level_changes(self.levels, statuses))

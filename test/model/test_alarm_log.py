@@ -27,3 +27,16 @@ def test_alarm_log_keeps_the_levels_between_calls():
     assert log.update({"a": (WARN, "w again"), "b": (OK, "")}) == []
     assert log.update({"a": (OK, "back")}) == [("INFO", "a: WARN -> OK: back")]
     assert log.levels == {"a": OK, "b": OK}
+
+
+def test_a_message_function_is_called_only_on_a_change():
+    calls = []
+
+    def text() -> str:
+        calls.append(1)
+        return "made"
+
+    log = AlarmLog()
+    assert log.update({"a": (OK, text)}) == [] and calls == []
+    assert log.update({"a": (ERROR, text)}) == [("ERROR", "a: OK -> ERROR: made")]
+    assert log.update({"a": (ERROR, text)}) == [] and calls == [1]

@@ -49,8 +49,8 @@ PROFILES = "profiles"
 #: Profile name -> (title, unit shown on the axis).
 PROFILE_TITLES = {
     "deflection": ("deflection", "m"),
-    "moment": ("bending moment", "kN m"),
-    "von_mises": ("von Mises stress", "MPa"),
+    "moment": ("moment", "kN m"),
+    "von_mises": ("von Mises", "MPa"),
 }
 
 # ---------------------------------------------------------------- time series
@@ -58,7 +58,8 @@ TIMESERIES = "timeseries"
 FLEX_JOINT = "timeseries/flex_joint_deg"
 UTILISATION = "timeseries/utilisation"
 TENSION = "timeseries/top_tension_kN"
-CONTACT_MAX = "timeseries/contact_force_max_kN"
+#: Largest contact force per length [kN/m] and the contact alarm's limit.
+CONTACT_MAX = "timeseries/contact_kN_per_m"
 PERFORMANCE = "timeseries/real_time_factor"
 
 # ---------------------------------------------------------------- text log
@@ -111,31 +112,27 @@ def default_blueprint(water_depth: float, lateral_exaggeration: float,
         line_grid=rrb.LineGrid3D(visible=False))
     w = float(profile_width)
     bounds = rrb.VisualBounds2D(x_range=(-0.32 * w, 1.12 * w), y_range=(-0.09 * L, 1.16 * L))
-    profiles = [rrb.Spatial2DView(origin=profile_path(name), name=f"{title} [{unit}] vs depth",
+    profiles = [rrb.Spatial2DView(origin=profile_path(name), name=f"{title} [{unit}]",
                                   visual_bounds=bounds)
                 for name, (title, unit) in PROFILE_TITLES.items()]
     legend = rrb.PlotLegend(corner="LeftTop")
     hidden = rrb.PlotLegend(visible=False)
     series: list[Any] = [
-        rrb.TimeSeriesView(origin=FLEX_JOINT, name="flex joint angles [deg]",
+        rrb.TimeSeriesView(origin=FLEX_JOINT, name="flex joints [deg]", plot_legend=legend),
+        rrb.TimeSeriesView(origin=UTILISATION, name="von Mises / allowable [-]",
                            plot_legend=legend),
-        rrb.TimeSeriesView(origin=UTILISATION, name="max von Mises utilisation [-]",
-                           plot_legend=legend),
-        rrb.TimeSeriesView(origin=TENSION, name="top effective tension [kN]",
-                           plot_legend=legend),
+        rrb.TimeSeriesView(origin=TENSION, name="top tension [kN]", plot_legend=legend),
         rrb.Horizontal(
-            rrb.TimeSeriesView(origin=CONTACT_MAX, name="max contact force [kN]",
-                               plot_legend=hidden),
-            rrb.TimeSeriesView(origin=PERFORMANCE, name="real-time factor [-]",
-                               plot_legend=hidden)),
+            rrb.TimeSeriesView(origin=CONTACT_MAX, name="contact [kN/m]", plot_legend=hidden),
+            rrb.TimeSeriesView(origin=PERFORMANCE, name="real time [x]", plot_legend=hidden)),
     ]
     layout = rrb.Horizontal(
         rrb.Tabs(view3d, view_true, watch_circle_view(), active_tab=0),
         rrb.Vertical(rrb.Horizontal(*profiles),
                      rrb.TextLogView(origin=LOG, name="alarms and input problems"),
-                     row_shares=[3.0, 1.0]),
-        rrb.Vertical(*series, row_shares=[1.4, 1.0, 1.0, 0.9]),
-        column_shares=[1.5, 1.4, 1.2],
+                     row_shares=[2.6, 1.0]),
+        rrb.Vertical(*series, row_shares=[1.4, 1.0, 1.0, 1.1]),
+        column_shares=[1.35, 1.75, 1.3],
     )
     return rrb.Blueprint(layout, rrb.BlueprintPanel(state="collapsed"),
                          rrb.SelectionPanel(state="collapsed"),

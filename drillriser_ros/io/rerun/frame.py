@@ -15,8 +15,9 @@ sink's own thread at its own rate, so visualisation never slows the physics. Wha
   ``well/true_scale``; contact points (radius proportional to the contact force); the vessel
   and the BOP as boxes; current arrows; the wave direction; sea-surface and mudline squares.
 * Depth profiles of deflection, bending moment and von Mises stress (2D views, depth down).
-* Time series: flex-joint angles with their running mean and the API RP 16Q drilling limits,
-  maximum utilisation, top tensions, maximum contact force, real-time factor.
+* Time series: flex-joint angles with their 60 s mean (drawn once 60 s have passed) and the
+  API RP 16Q drilling limits, maximum utilisation, top tensions, the largest contact force per
+  length with the contact alarm's limit, real-time factor.
 * Alarms and input problems as text log entries with levels.
 
 ``rerun`` is imported lazily (:func:`require_rerun`) so the package works without it.
@@ -33,6 +34,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ...assessments.limits import CONTACT_FORCE_PER_LENGTH
 from ...engine.environment import SeaField
 from . import blueprint as paths
 from .spec import RerunSettings, require_rerun
@@ -69,9 +71,14 @@ RISER_COLOR = (215, 215, 215)
 DRILLSTRING_COLOR = (80, 200, 220)
 LIMIT_COLOR = (215, 25, 28)
 MEAN_LIMIT_COLOR = (253, 141, 60)
+#: Flex-joint series: upper blue, lower green (neither the limits' orange nor red).
+UPPER_JOINT_COLOR = (31, 119, 180)
+UPPER_MEAN_COLOR = (140, 190, 235)
+LOWER_JOINT_COLOR = (44, 160, 44)
+LOWER_MEAN_COLOR = (160, 225, 140)
 CONTACT_COLOR = (230, 60, 230)
 CURRENT_COLOR = (90, 160, 255)
-WAVE_COLOR = (255, 255, 255)
+WAVE_COLOR = (20, 130, 160)
 SEA_COLOR = (40, 120, 220)
 MUDLINE_COLOR = (150, 110, 60)
 AXES_COLOR = (110, 110, 110)
@@ -201,10 +208,13 @@ class FrameLogger:
         f = settings.allowable_fraction
         self.riser_allowable = settings.riser_allowable or f * case.riser.yield_strength
         self.drillstring_allowable = settings.drillstring_allowable or \
-            f * case.drillstring.yield_strength
+            settings.drillstring_allowable_fraction * case.drillstring.yield_strength
+        self.contact_limit = CONTACT_FORCE_PER_LENGTH
         self.profile_width = PROFILE_WIDTH_FRACTION * self.L
         self.scales = {name: _ProfileScale() for name in paths.PROFILE_TITLES}
         self._joints: deque[tuple[float, float, float]] = deque()
+        self._first_t: float | None = None
+        self._trib: tuple[NDArray, NDArray] | None = None
         self._case_current: tuple[int, NDArray] | None = None
         self.frames = 0
 
@@ -251,12 +261,12 @@ class FrameLogger:
                                       fill_mode="solid"), static=True)
         s = self.settings
         styles = {
-            f"{paths.FLEX_JOINT}/upper": ("upper", (31, 119, 180), 2.0),
-            f"{paths.FLEX_JOINT}/lower": ("lower", (255, 127, 14), 2.0),
+            f"{paths.FLEX_JOINT}/upper": ("upper", UPPER_JOINT_COLOR, 2.0),
+            f"{paths.FLEX_JOINT}/lower": ("lower", LOWER_JOINT_COLOR, 2.0),
             f"{paths.FLEX_JOINT}/upper_mean": (f"upper {s.mean_window_s:g} s mean",
-                                               (120, 170, 220), 1.0),
+                                               UPPER_MEAN_COLOR, 1.0),
             f"{paths.FLEX_JOINT}/lower_mean": (f"lower {s.mean_window_s:g} s mean",
-                                               (255, 190, 120), 1.0),
+                                               LOWER_MEAN_COLOR, 1.0),
             f"{paths.FLEX_JOINT}/mean_limit": (
                 f"mean limit {s.flex_joint_mean_limit_deg:g} deg (API RP 16Q)",
                 MEAN_LIMIT_COLOR, 1.5),
@@ -268,8 +278,9 @@ class FrameLogger:
             f"{paths.UTILISATION}/limit": ("allowable", LIMIT_COLOR, 1.5),
             f"{paths.TENSION}/riser": ("riser top", RISER_COLOR, 2.0),
             f"{paths.TENSION}/drillstring": ("drillstring top", DRILLSTRING_COLOR, 2.0),
-            f"{paths.CONTACT_MAX}/drillstring_riser": ("max nodal contact force",
+            f"{paths.CONTACT_MAX}/drillstring_riser": ("max contact force per length",
                                                        CONTACT_COLOR, 2.0),
+            f"{paths.CONTACT_MAX}/limit": ("limit (project default)", LIMIT_COLOR, 1.5),
             f"{paths.PERFORMANCE}/rtf": ("model s per wall s", (180, 180, 180), 2.0),
         }
         for path, (name, color, width) in styles.items():
@@ -367,7 +378,8 @@ class FrameLogger:
         vectors = np.c_[k * cur[idx], np.zeros(idx.size)]
         speed = np.hypot(cur[idx, 0], cur[idx, 1])
         labels = [""] * idx.size
-        labels[-1] = f"current {speed[-1]:.2f} m/s"
+        # on an arrow below the surface: the wave's label sits on the surface
+        labels[-min(3, idx.size)] = f"current {speed[-1]:.2f} m/s at the surface"
         rec.log(paths.CURRENT, rr.Arrows3D(origins=origins, vectors=vectors,
                                            colors=[CURRENT_COLOR], labels=labels,
                                            radii=rr.Radius.ui_points(1.5)))
@@ -431,7 +443,8 @@ class FrameLogger:
                                            ("drillstring", self.drillstring_allowable))):
             x = allow / 1e6 / full * W
             strips.append([(x, 0.0), (x, L)])
-            pos.append((x + 0.3 * W, (0.3 + 0.07 * i) * L))
+            # inside the frame, one above the other (the lines may be close)
+            pos.append((0.5 * W, (0.375 + 0.25 * i) * L))  # between the depth grid lines
             labels.append(f"{pipe} allowable {allow / 1e6:.0f} MPa")
         colors = [LIMIT_COLOR, (150, 20, 20)]
         self.rec.log(paths.profile_path("von_mises", "allowable"),
@@ -442,7 +455,6 @@ class FrameLogger:
 
     def _log_axes(self, name: str, full: float) -> None:
         rr, rec, L, W = self.rr, self.rec, self.L, self.profile_width
-        title, unit = paths.PROFILE_TITLES[name]
         frame = [[(0, 0), (W, 0), (W, L), (0, L), (0, 0)]]
         dstep = nice_ceil(L / 5)
         depths = np.arange(dstep, L, dstep)
@@ -450,13 +462,13 @@ class FrameLogger:
         rec.log(paths.profile_path(name, "axes"),
                 rr.LineStrips2D(frame + grid, colors=[AXES_COLOR],
                                 radii=rr.Radius.ui_points(0.5), draw_order=-1.0))
-        pos = [(-0.02 * W, 0.0)] + [(-0.02 * W, d) for d in depths] + [(-0.02 * W, L)]
-        lab = ["0 m"] + [f"{d:g} m" for d in depths] + [f"{L:g} m"]
+        # depth ticks left of the frame, value ticks above it; the title and unit are the
+        # view's name (a title here would sit on the tick labels)
+        pos = [(-0.02 * W, d) for d in depths] + [(-0.02 * W, L)]
+        lab = [f"{d:g} m" for d in depths] + [f"{L:g} m"]
         for frac in (0.0, 0.5, 1.0):
-            pos.append((frac * W, -0.02 * L))
+            pos.append((frac * W, -0.03 * L))
             lab.append(f"{frac * full:g}")
-        pos.append((0.5 * W, -0.065 * L))
-        lab.append(f"{title} [{unit}]")
         rec.log(paths.profile_path(name, "ticks"),
                 rr.Points2D(pos, labels=lab, show_labels=True, colors=[AXES_COLOR],
                             radii=rr.Radius.ui_points(1.0)))
@@ -469,28 +481,44 @@ class FrameLogger:
                             labels=[t for t, _ in legend], colors=[c for _, c in legend],
                             show_labels=True, radii=rr.Radius.ui_points(3.0)))
 
+    def _tributary(self, z: NDArray) -> NDArray:
+        """Length per node [m] of the mesh at heights ``z`` (half of each neighbouring
+        element, as the structure's), kept for the next frame on the same mesh."""
+        if self._trib is None or self._trib[0] is not z:
+            d = np.diff(np.asarray(z, float))
+            self._trib = (z, np.r_[d[0] / 2, (d[:-1] + d[1:]) / 2, d[-1] / 2])
+        return self._trib[1]
+
     def _log_series(self, snap: Snapshot, umax: Mapping[str, float],
                     rtf: float | None) -> None:
         rr, rec, s = self.rr, self.rec, self.settings
         up = math.degrees(snap.upper_joint_angle)
         lo = math.degrees(snap.lower_joint_angle)
+        if self._first_t is None:
+            self._first_t = float(snap.t)
         self._joints.append((float(snap.t), up, lo))
         while self._joints and self._joints[0][0] < snap.t - s.mean_window_s:
             self._joints.popleft()
-        arr = np.array(self._joints)
         values = {
             f"{paths.FLEX_JOINT}/upper": up,
             f"{paths.FLEX_JOINT}/lower": lo,
-            f"{paths.FLEX_JOINT}/upper_mean": float(arr[:, 1].mean()),
-            f"{paths.FLEX_JOINT}/lower_mean": float(arr[:, 2].mean()),
+        }
+        # a "60 s mean" only once 60 s have been seen (before, it would be a shorter one)
+        if snap.t - self._first_t >= s.mean_window_s - 1e-9:
+            arr = np.array(self._joints)
+            values[f"{paths.FLEX_JOINT}/upper_mean"] = float(arr[:, 1].mean())
+            values[f"{paths.FLEX_JOINT}/lower_mean"] = float(arr[:, 2].mean())
+        tributary = self._tributary(snap.z)
+        values.update({
             f"{paths.FLEX_JOINT}/mean_limit": s.flex_joint_mean_limit_deg,
             f"{paths.FLEX_JOINT}/max_limit": s.flex_joint_max_limit_deg,
             f"{paths.UTILISATION}/riser": umax["riser"],
             f"{paths.UTILISATION}/limit": 1.0,
             f"{paths.TENSION}/riser": float(snap.riser.effective_tension[-1]) / 1e3,
             f"{paths.CONTACT_MAX}/drillstring_riser":
-                float(np.max(snap.contact_force, initial=0.0)) / 1e3,
-        }
+                float(np.max(snap.contact_force / tributary, initial=0.0)) / 1e3,
+            f"{paths.CONTACT_MAX}/limit": self.contact_limit / 1e3,
+        })
         if snap.drillstring is not None:
             values[f"{paths.UTILISATION}/drillstring"] = umax["drillstring"]
             values[f"{paths.TENSION}/drillstring"] = \

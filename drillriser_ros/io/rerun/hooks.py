@@ -14,13 +14,33 @@ from typing import TYPE_CHECKING, Any
 from .frame import FrameLogger, extras_from_twin
 from .spec import APP_ID, RerunSettings, SinkSpec, require_rerun
 from .transport import RerunSink
-from .watch_circle import log_to_sink
+from .watch_circle import log_to_sink, log_vessel, log_watch_circle
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
+    from ...assessments.limits import Limits
+    from ...assessments.operability import WatchCircle
     from ...case.schema import Case
     from ...engine.analysis import SimulationResult
     from ...engine.postpro import Snapshot
     from ...engine.twin import Twin
+
+
+#: The node's name in its diagnostic statuses (``"<node>: <check>"``): the simulate
+#: recording's alarm lines name the checks as the node's ``/diagnostics`` do.
+NODE_NAME = "drillriser"
+
+
+def _circle_or_none(case: Case, limits: Limits) -> WatchCircle | None:
+    """The case's watch circle as ``drillriser watch-circle`` computes it (default settings,
+    its coarse mesh), or None when the engine fails on it (the recording goes on)."""
+    from ...assessments import operability as op
+    from ...engine.twin import Twin as _Twin
+
+    settings = op.Operability()
+    try:
+        return op.watch_circle(_Twin(op.circle_case(case, settings)), limits, settings)
+    except Exception:  # noqa: BLE001 - an offline drawing aid: never fatal
+        return None
 
 
 # ---------------------------------------------------------------- integration helpers
@@ -28,32 +48,91 @@ class SimulateHook:
     """Per-step hook of ``drillriser simulate --rerun FILE.rrd``: ``hook(done, total)``.
 
     Logs ``twin`` every ``every_s`` of model time (default: 8 frames per wave period)
-    with its live current and wave; ``close()`` finishes the file.
+    with its live current and wave; ``close()`` finishes the file. Every step also runs the
+    node's alarm checks (a :class:`~drillriser_ros.monitors.safety.SafetyMonitor` with
+    ``limits``, default :class:`~drillriser_ros.assessments.limits.Limits`, observed and
+    evaluated each step as the node does) and logs each level change to ``log/alarms`` (one
+    line, :mod:`~drillriser_ros.monitors.alarm_log`), so the recording carries the alarms the
+    node would raise. With ``watch_circle`` the case's watch circle at its current (the
+    ``watch-circle`` command's, on its coarse mesh) is drawn once at the start, and the
+    vessel's offset on it with every frame.
     """
 
     def __init__(self, spec: SinkSpec | str | os.PathLike[str], twin: Twin,
-                 every_s: float | None = None) -> None:
+                 every_s: float | None = None, limits: Limits | None = None,
+                 watch_circle: bool = True) -> None:
+        from ...assessments import operability as op
+        from ...assessments.limits import Limits
+        from ...monitors.alarm_log import AlarmLog
+        from ...monitors.safety import SafetyMonitor
+
         case = twin.case
         if every_s is None:
             every_s = max(case.time.step, case.environment.wave.period / 8.0)
         parsed = SinkSpec.parse(spec)
         self.twin = twin
         self.sink = RerunSink(parsed, case, RerunSettings.for_spec(parsed, every_s=every_s))
+        limits = Limits() if limits is None else limits
+        self.monitor = SafetyMonitor(case, limits, twin.structure.tributary)
+        self.alarm_log = AlarmLog()
+        s = twin.structure
+        self._drillstring: tuple[float | None, float | None] = (None, None)
+        if s.drillstring is not None and s.drillstring_tension is not None:
+            self._drillstring = (s.drillstring_tension.weight, s.drillstring.bending_stiffness)
+        self._last_t = twin.time
+        #: The watch circle drawn (None: not asked for, or it could not be computed).
+        self.circle: op.WatchCircle | None = None
+        if watch_circle:
+            self.circle = _circle_or_none(case, limits)
+        self._circle_logged = False
         self._wall0 = time.perf_counter()
         self._t0 = twin.time
-        #: Wall clock spent in the per-step calls (snapshot, enqueue) [s].
+        #: Wall clock spent in the per-step calls (snapshot, alarms, enqueue) [s].
         self.call_s = 0.0
         #: Wall clock :meth:`close` waited for the queued frames to be written [s].
         self.close_s = 0.0
 
     def __call__(self, done: int, total: int) -> None:
+        from ...engine.slip import twin_slip_speeds
+
         start = time.perf_counter()
         tw = self.twin
+        dt = tw.time - self._last_t
+        if dt <= 0:
+            return
+        self._last_t = tw.time
+        snap = tw.snapshot()
+        mon = self.monitor
+        mon.observe(snap, dt, twin_slip_speeds(tw))
+        results = mon.evaluate(snap, tw.riser_top_tension, *self._drillstring)
+        lines = self.alarm_log.update(
+            {f"{NODE_NAME}: {r.name}": (r.level, lambda r=r: r.message) for r in results})
+        if lines:
+            self.sink.post_messages(tw.time, alarms=lines)
         if self.sink.wants(tw.time):
             wall = start - self._wall0
             rtf = (tw.time - self._t0) / wall if wall > 0 else None
-            self.sink.submit(tw.snapshot(), extras_from_twin(tw, rtf))
+            self.sink.submit(snap, extras_from_twin(tw, rtf))
+            self._log_circle(snap)
         self.call_s += time.perf_counter() - start
+
+    def _log_circle(self, snap: Snapshot) -> None:
+        circle = self.circle
+        if circle is None:
+            return
+        rec, L = self.sink.rec, float(self.twin.case.water_depth)
+        offset = (float(snap.vessel_offset[0]), float(snap.vessel_offset[1]))
+        try:
+            if not self._circle_logged:
+                log_watch_circle(rec, snap.t, circle, offset, L)
+                self._circle_logged = True
+            else:
+                r_max = float(max(circle.drilling.max(), circle.red.max(), 1.0))
+                log_vessel(rec, snap.t, offset, L, r_max)
+        except Exception as exc:  # noqa: BLE001 - visualisation is never fatal
+            self.circle = None
+            self.sink.post_messages(snap.t, notes=[("WARN", f"watch circle not drawn: "
+                                                   f"{type(exc).__name__}: {exc}")])
 
     def close(self, timeout_s: float = 60.0) -> bool:
         """Finish the file (waits for the queued frames, at most ``timeout_s`` [s])."""

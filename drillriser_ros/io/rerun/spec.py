@@ -12,6 +12,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from ...assessments.limits import DRILLING_VON_MISES_FRACTION, DRILLSTRING_VON_MISES_FRACTION
+
 #: The SDK version this module is written against (setup.py pins it; .rrd files are only
 #: readable by the same or the next viewer version).
 RERUN_VERSION = "0.41.0"
@@ -24,9 +26,12 @@ APP_ID = "drillriser_ros"
 FLEX_JOINT_MEAN_LIMIT_DEG = 2.0
 #: Maximum flex-joint angle limit while drilling [deg]. API RP 16Q (1993) Table 3.1.
 FLEX_JOINT_MAX_LIMIT_DEG = 4.0
-#: Allowable von Mises stress as a fraction of yield [-]: API RP 16Q (1993) extreme /
-#: connected non-drilling value 0.67 (unconfirmed; 0.4 while drilling).
-ALLOWABLE_FRACTION = 0.67
+#: Allowable von Mises stress of the riser as a fraction of yield [-]: the drilling alarm's
+#: API RP 16Q (1993) value 0.4 (unconfirmed), so the line drawn is the one the alarm uses.
+ALLOWABLE_FRACTION = DRILLING_VON_MISES_FRACTION
+#: Allowable von Mises stress of the drillstring as a fraction of the drill pipe's yield [-]:
+#: the alarm's API RP 7G value 0.9 (unconfirmed).
+DRILLSTRING_ALLOWABLE_FRACTION = DRILLSTRING_VON_MISES_FRACTION
 #: Window of the running mean flex-joint angle [s] (several wave periods).
 MEAN_WINDOW_S = 60.0
 
@@ -129,8 +134,10 @@ class RerunSettings:
     #: 5, 2, 1 that keeps its exaggerated deflection within this fraction of the water depth
     #: (so large deflections do not leave the view) [-].
     max_lateral_fraction: float = 0.5
-    #: Allowable von Mises stress as a fraction of the pipe's yield strength [-].
+    #: Allowable von Mises stress as a fraction of the riser's / the drill pipe's yield
+    #: strength [-] (the drilling alarms' values).
     allowable_fraction: float = ALLOWABLE_FRACTION
+    drillstring_allowable_fraction: float = DRILLSTRING_ALLOWABLE_FRACTION
     #: Explicit allowable von Mises stress of the riser / drillstring [Pa] (None: fraction).
     riser_allowable: float | None = None
     drillstring_allowable: float | None = None
@@ -160,6 +167,7 @@ class RerunSettings:
 
     def __post_init__(self) -> None:
         for name in ("lateral_exaggeration", "max_lateral_fraction", "allowable_fraction",
+                     "drillstring_allowable_fraction",
                      "contact_radius_per_newton",
                      "contact_radius_max_fraction", "current_arrow_fraction",
                      "probe_interval_s", "mean_window_s", "flex_joint_mean_limit_deg",

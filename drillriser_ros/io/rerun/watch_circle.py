@@ -10,6 +10,7 @@ views point y down).
 from __future__ import annotations
 
 import logging
+import math
 from typing import Any
 
 #: Entity paths: the circles on the sea surface (true scale) and the plan-view panel.
@@ -53,6 +54,60 @@ def log_watch_circle_markers(rec: Any, t: float, msg: Any, timeline: str = "sim_
         rec.log(f"{SURFACE}/{name}", rr.LineStrips3D([pts], colors=[color], radii=[radius]))
         rec.log(f"{POLAR}/{name}", rr.LineStrips2D([[(x, -y) for x, y, _ in pts]],
                                                   colors=[color], radii=[radius]))
+
+
+def circle_legend(disconnect_time: float, drift_speed: float) -> dict[str, str]:
+    """What the yellow and red circles mean, in words (the labels of the panel)."""
+    return {"yellow": "yellow: drilling limit",
+            "red": f"red: disconnect (connected-non-drilling) limit less "
+                   f"{disconnect_time:g} s x {drift_speed:g} m/s drift"}
+
+
+def log_watch_circle(rec: Any, t: float, circle: Any, offset: tuple[float, float],
+                     sea_surface_z: float, timeline: str = "sim_time") -> None:
+    """Log a :class:`~drillriser_ros.assessments.operability.WatchCircle` and the vessel's
+    ``offset`` (east, north) [m] at model time ``t`` [s] on ``rec``: what the node's
+    ``riser/watch_circle`` markers draw, for recordings made without ROS (``simulate``)."""
+    import numpy as np
+    import rerun as rr  # rerun is optional
+
+    rec.set_time(timeline, duration=float(t))
+    h = np.append(circle.headings, circle.headings[:1])
+    legend = circle_legend(circle.disconnect_time, circle.drift_speed)
+    r_max = float(max(np.max(circle.drilling), np.max(circle.red), 1.0))
+    radius = max(0.0025 * r_max, 0.1)
+    for name, radii in (("yellow", circle.drilling), ("red", circle.red)):
+        r = np.append(radii, radii[:1])
+        x, y = r * np.cos(h), r * np.sin(h)
+        color = COLORS[name]
+        rec.log(f"{SURFACE}/{name}", rr.LineStrips3D(
+            [np.c_[x, y, np.full(x.size, float(sea_surface_z))]], colors=[color],
+            radii=[radius]))
+        rec.log(f"{POLAR}/{name}", rr.LineStrips2D([np.c_[x, -y]], colors=[color],
+                                                  radii=[radius], labels=[legend[name]],
+                                                  show_labels=False))
+    log_vessel(rec, t, offset, sea_surface_z, r_max, timeline)
+    # the legend as text above the circles, centred (labels on the curves would hide them)
+    top = 1.3 * r_max
+    rec.log(f"{POLAR}/legend", rr.Points2D(
+        [(0.0, -top), (0.0, -top + 0.13 * r_max)],
+        labels=[legend["yellow"], legend["red"]], colors=[COLORS["yellow"], COLORS["red"]],
+        show_labels=True, radii=rr.Radius.ui_points(3.0)))
+
+
+def log_vessel(rec: Any, t: float, offset: tuple[float, float], sea_surface_z: float,
+               r_max: float, timeline: str = "sim_time") -> None:
+    """Log the vessel's ``offset`` (east, north) [m] on the circle's panel and sea surface."""
+    import rerun as rr  # rerun is optional
+
+    rec.set_time(timeline, duration=float(t))
+    x, y = float(offset[0]), float(offset[1])
+    size = max(0.01 * r_max, 0.5)
+    color = COLORS["vessel"]
+    rec.log(f"{SURFACE}/vessel", rr.Points3D([(x, y, float(sea_surface_z))], colors=[color],
+                                             radii=[size]))
+    rec.log(f"{POLAR}/vessel", rr.Points2D([(x, -y)], colors=[color], radii=[size],
+                                           labels=[f"vessel {math.hypot(x, y):.1f} m"]))
 
 
 def log_to_sink(sink: Any, t: float, msg: Any) -> None:
