@@ -46,6 +46,7 @@ drillriser:
       rotary_speed_step: 5.0      # rev/min: smallest rotary speed change applied (a resync)
       rotary_speed_interval: 30.0  # s between two applied rotary speed changes
       max_offset_fraction: 0.2    # of water depth
+      max_heave: 15.0             # m, up or down: vessel/offset z (the riser top's heave)
       max_wave_height: 30.0       # m
       max_wave_period: 40.0       # s
       max_current_speed: 5.0      # m/s

@@ -427,9 +427,10 @@ def status_level(msg: DiagnosticStatus) -> int:
 
 
 # ---------------------------------------------------------------- inputs
-def offset_from_msg(msg: PointStamped) -> tuple[float, float]:
-    """``vessel/offset``: (east, north) offset of the riser top from the well centre [m]."""
-    return float(msg.point.x), float(msg.point.y)
+def offset_from_msg(msg: PointStamped) -> tuple[float, float, float]:
+    """``vessel/offset``: (east, north) offset of the riser top from the well centre [m] and
+    its heave z [m] (positive up, from its still-water position; 0 when not measured)."""
+    return float(msg.point.x), float(msg.point.y), float(msg.point.z)
 
 
 def wave_from_msg(msg: Vector3Stamped) -> tuple[float, float, float]:
@@ -461,7 +462,8 @@ def yaw_from_imu_msg(msg: Imu) -> float:
 
 
 def offset_from_odometry_msg(msg: Odometry) -> tuple[float, float]:
-    """``vessel/odometry``: (east, north) [m] of the pose's position in its header frame."""
+    """``vessel/odometry``: (east, north) [m] of the pose's position in its header frame
+    (``position.z`` is not read: an odometry frame's z has no still-water datum)."""
     p = msg.pose.pose.position
     return float(p.x), float(p.y)
 

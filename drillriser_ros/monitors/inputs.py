@@ -13,6 +13,11 @@ the selected source's samples as ``vessel_offset``. The drilling values
 (:data:`OPERATING_INPUTS`) are taken apart, by :meth:`InputSet.take_operating`
 (:mod:`.operating` applies them). A rig input that is not in use and never arrived is left
 out of the ``inputs`` status.
+
+The riser top's heave (for the stroke check) is the z of ``vessel/offset``: handed over with
+the offset by :meth:`InputSet.take` as :attr:`InputSet.heave`, held like the offset while the
+input is stale, and 0 with the other position sources (a fix's altitude and an odometry's z
+are not heave).
 """
 
 from __future__ import annotations
@@ -158,6 +163,8 @@ class InputBounds:
     max_current_speed: float = 5.0
     #: Largest wind speed at 10 m [m/s].
     max_wind_speed: float = 80.0
+    #: Largest heave of the riser top, up or down [m] (``vessel/offset`` z).
+    max_heave: float = 15.0
     #: The frame inputs are expressed in (the node's ``frame_id``).
     well_frame: str = "well"
     #: Other accepted frames with their fixed offset/rotation to ``well_frame``.
@@ -202,6 +209,17 @@ def validate_offset(xy: tuple[float, float], b: InputBounds) -> tuple[float, flo
         raise InputRejected(f"vessel_offset: {r:.3g} m exceeds {b.max_offset_fraction:g} x water "
                             f"depth = {b.max_offset:.1f} m")
     return x, y
+
+
+def validate_heave(z: float, b: InputBounds) -> float:
+    """Heave of the riser top [m] (positive up, from its still-water position): finite and
+    within ``b.max_heave`` either way."""
+    h = float(z)
+    _finite("vessel_offset", h)
+    if abs(h) > b.max_heave:
+        raise InputRejected(f"vessel_offset: heave z = {h:.3g} m beyond +/-{b.max_heave:g} m "
+                            f"(inputs.max_heave)")
+    return h
 
 
 def validate_wave(hpd: tuple[float, float, float], b: InputBounds) -> tuple[float, float, float]:
@@ -452,6 +470,11 @@ class InputSet:
     def __post_init__(self) -> None:
         self.slots = {n: Slot(n, float(self.timeouts.get(n, DEFAULT_TIMEOUTS[n])))
                       for n in ALL_TOPICS}
+        #: Heave of the riser top in use [m] (positive up): the z of the ``vessel/offset``
+        #: sample :meth:`take` last handed over (held while that input is stale); 0 before
+        #: one and while the position source is not ``vessel/offset``.
+        self.heave = 0.0
+        self._offset_heave = 0.0  # the z of the latest accepted vessel/offset sample
 
     def set_timeout(self, name: str, timeout: float) -> None:
         """Change the timeout [s] of one input."""
@@ -508,10 +531,13 @@ class InputSet:
             if raw is None:
                 raise InputRejected(f"{name}: malformed message")
             note = ""
+            heave = 0.0
             if name in ("vessel_offset", "vessel_odometry"):  # the bound holds in well
                 xy = (float(raw[0]), float(raw[1]))
                 _finite(name, *xy)
                 value: Any = validate_offset(to_well(name, xy, frame), b)
+                if name == "vessel_offset" and len(raw) > 2:  # z: the same in every frame
+                    heave = validate_heave(raw[2], b)
             elif name == "vessel_fix":
                 value, note = validate_fix(raw, self._heading(now), b)
             elif name == "vessel_imu":
@@ -536,6 +562,8 @@ class InputSet:
             slot.last_reject_reason = str(exc)
             slot.last_reject = now
             return False
+        if name == "vessel_offset":
+            self._offset_heave = heave
         slot.value = value
         slot.note = note
         slot.received = now if sample_time is None else sample_time
@@ -589,11 +617,14 @@ class InputSet:
         """Inputs for the model: fresh new values only (a stale profile gives an empty table).
 
         A stale input other than the profile yields nothing, so the model holds its value.
-        The selected position source's sample comes as ``vessel_offset``; the drilling
-        values are left for :meth:`take_operating`.
+        The selected position source's sample comes as ``vessel_offset`` (and, from
+        ``vessel/offset``, its z as :attr:`heave`); the drilling values are left for
+        :meth:`take_operating`.
         """
         out: dict[str, Any] = {}
         source = self.position_input
+        if source != "vessel_offset":
+            self.heave = 0.0
         for name, slot in self.slots.items():
             if name in OPERATING_INPUTS or name == "vessel_imu":
                 continue
@@ -602,6 +633,8 @@ class InputSet:
                     slot.pending = False
                     if name == source:
                         out["vessel_offset"] = slot.value
+                        if name == "vessel_offset":
+                            self.heave = self._offset_heave
                 continue
             if name == "current_profile" and slot.stale(now) and slot.value is not None \
                     and len(slot.value):

@@ -109,6 +109,10 @@ SPECS: tuple[ParamSpec, ...] = (
               "rotary speed changes", 0.0, 86400.0),
     ParamSpec("inputs.max_offset_fraction", 0.2, "-", "largest accepted vessel offset as a "
               "fraction of water depth", _EPS, 1.0),
+    # above a drillship's wave-frequency heave even in a storm (single amplitudes well under
+    # 10 m), low enough to reject a datum error (an antenna height, an altitude) as heave
+    ParamSpec("inputs.max_heave", 15.0, "m", "largest accepted heave of the riser top, up or "
+              "down (vessel/offset z, for the stroke check)", 0.1, 50.0),
     ParamSpec("inputs.max_wave_height", 30.0, "m", "largest accepted wave height H", 0.1, 30.0),
     ParamSpec("inputs.max_wave_period", 40.0, "s", "largest accepted wave period", 1.0, 40.0),
     ParamSpec("inputs.max_current_speed", 5.0, "m/s", "largest accepted surface current speed",
@@ -289,7 +293,8 @@ def bounds_from(p: Mapping[str, Any], water_depth: float, gravity: float = 9.81,
                        max_wave_height=float(p["inputs.max_wave_height"]),
                        max_wave_period=float(p["inputs.max_wave_period"]),
                        max_current_speed=float(p["inputs.max_current_speed"]),
-                       max_wind_speed=float(p["inputs.max_wind_speed"]))
+                       max_wind_speed=float(p["inputs.max_wind_speed"]),
+                       max_heave=float(g["inputs.max_heave"]))
 
 
 def timeouts_from(p: Mapping[str, Any]) -> dict[str, float]:

@@ -146,7 +146,7 @@ def test_markers(static):
 def test_input_decoding_and_profile_round_trip():
     p = PointStamped()
     p.point.x, p.point.y, p.point.z = 3.0, -4.0, 99.0
-    assert conv.offset_from_msg(p) == (3.0, -4.0)
+    assert conv.offset_from_msg(p) == (3.0, -4.0, 99.0)  # z: the heave
     v = Vector3Stamped()
     v.vector.x, v.vector.y, v.vector.z = 4.0, 10.0, 30.0
     assert conv.wave_from_msg(v) == (4.0, 10.0, 30.0)
