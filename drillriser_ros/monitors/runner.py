@@ -197,6 +197,9 @@ class EngineRunner:
         self.resync_observers: list[Callable[[], None]] = []
         #: Node-clock time [s] up to which the engine has nothing left to do (tests wait on it).
         self.idle_until = -math.inf
+        #: Heave of the riser top [m] (positive up) the alarms use: :attr:`InputSet.heave
+        #: <.inputs.InputSet.heave>` as taken with the latest inputs (engine thread).
+        self.heave = 0.0
         self.latest: Completed = self._complete()
 
     # ------------------------------------------------------------------ control
@@ -315,6 +318,7 @@ class EngineRunner:
         with self.inputs_lock:
             new = self.inputs.take(now)
             received = self.inputs.slots["vessel_offset"].received
+            self.heave = self.inputs.heave
         if not new:
             return
         kwargs: dict[str, Any] = {}
@@ -471,7 +475,8 @@ class EngineRunner:
         if s.drillstring is not None and s.drillstring_tension is not None:
             w = s.drillstring_tension.weight
             ei = s.drillstring.bending_stiffness
-        results = tuple(self.monitor.evaluate(snap, twin.riser_top_tension, w, ei))
+        results = tuple(self.monitor.evaluate(snap, twin.riser_top_tension, w, ei,
+                                              heave=self.heave))
         self._seq += 1
         return Completed(self._seq, snap, self.stamp_ns(), results, info,
                          twin.riser_top_tension, twin.drillstring_top_tension)

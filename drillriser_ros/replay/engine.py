@@ -87,7 +87,9 @@ def input_applier(inputs: Any, twin: Any, events: list[tuple[str, Any, float]],
                   ) -> Callable[[int, float, int], int]:
     """``apply(upto, now, i)``: offer every event due at step ``upto`` to ``inputs``, hand what
     the input slots release to ``twin.set_inputs``; returns the next event index. ``log(j)``
-    is told each event offered (the writer records the input messages).
+    is told each event offered (the writer records the input messages). The heave released
+    with an offset stays in ``inputs.heave`` for the alarms (the node's runner reads it at
+    the same boundary).
 
     With a ``follower``, the drilling values the slots release go to it and a change it
     finds due goes to ``twin.set_operating`` at the same boundary, as the live node does

@@ -242,7 +242,9 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
             """Evaluate the checks (every publication: the alarm hysteresis depends on it);
             return each status's name and level, and a function building the full statuses
             (key/values as text) for when /diagnostics is due."""
-            results = monitor.evaluate(snap, twin.riser_top_tension, w, ei)
+            # the heave taken with the inputs at the last step boundary, as the node's engine
+            results = monitor.evaluate(snap, twin.riser_top_tension, w, ei,
+                                       heave=inputs.heave)
             level = inputs.level(now)
             failed = last_failure
             solver = ERROR if failed else OK
