@@ -61,7 +61,9 @@ class Topic:
 #: Inputs, by input name, in report order.
 INPUTS: Mapping[str, Topic] = _frozen({
     "vessel_offset": Topic("vessel/offset", "geometry_msgs/msg/PointStamped", SENSOR_QOS,
-                           "riser top offset from the well centre (x east, y north) [m]"),
+                           "riser top offset from the well centre (x east, y north) [m]; "
+                           "z: its heave from the still-water position [m] (positive up, "
+                           "0 when not measured)"),
     "wave": Topic("sea_state/wave", "geometry_msgs/msg/Vector3Stamped", SENSOR_QOS,
                   "x wave height H [m], y period [s], z direction of travel [deg]"),
     "current": Topic("sea_state/current", "geometry_msgs/msg/Vector3Stamped", SENSOR_QOS,
