@@ -27,6 +27,8 @@
   <exec_depend>python3-pymap3d</exec_depend>
   <exec_depend>python3-pynmea2</exec_depend>
   <exec_depend>python3-serial</exec_depend>
+  <!-- drillriser status: the terminal view of the live alarms -->
+  <exec_depend>python3-rich</exec_depend>
   <!-- optional outputs and sweeps (setup.py extras io, sweep) -->
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-pandas</exec_depend>

@@ -72,6 +72,7 @@ CORE_PINNED = [
     "pymap3d==3.2.0",
     "pynmea2==1.19.0",
     "pyserial==3.5",
+    "rich==15.0.0",
 ]
 
 setup(
@@ -101,6 +102,7 @@ setup(
         "pymap3d>=3.1",
         "pynmea2>=1.19",
         "pyserial>=3.5",
+        "rich>=13",
     ],
     extras_require={
         "ros": ROS_REQUIRES,

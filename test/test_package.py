@@ -28,6 +28,7 @@ EXEC_DEPENDS = {
     "python3-pymap3d",
     "python3-pynmea2",
     "python3-serial",
+    "python3-rich",
 }
 
 #: rosdep key of each runtime dependency that rosdistro's rosdep/python.yaml has one for.
@@ -40,6 +41,7 @@ ROSDEP_KEYS = {
     "pymap3d": "python3-pymap3d",
     "pynmea2": "python3-pynmea2",
     "pyserial": "python3-serial",
+    "rich": "python3-rich",
     "matplotlib": "python3-matplotlib",
     "pandas": "python3-pandas",
     "mcap-ros2-support": "mcap-ros2-support",
