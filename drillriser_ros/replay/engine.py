@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import collections
 import multiprocessing as mp
+import os
 import queue
 import threading
 import time
@@ -30,6 +31,7 @@ from ..engine.postpro import PipeResponse, Snapshot
 from ..engine.slip import twin_slip_speeds
 from ..engine.twin import Twin
 from ..monitors.inputs import InputSet
+from ..monitors.lifeline import bind_to_parent
 from ..monitors.operating import OperatingFollower
 
 #: Steps sent per message from the engine process (fewer, larger messages).
@@ -151,9 +153,11 @@ def _step(twin: Any, dt: float) -> tuple[Any, str]:
         return None, str(exc).splitlines()[0] if str(exc) else type(exc).__name__
 
 
-def _worker(job: EngineJob, conn: Any) -> None:
+def _worker(job: EngineJob, conn: Any, parent_pid: int) -> None:
     """The engine process: the replay's stepping, sent back in batches; finally the CPU
-    time [s] (or the error text, prefixed with "error: ")."""
+    time [s] (or the error text, prefixed with "error: "). It ends with the replay that
+    started it, however that one ends (:func:`~drillriser_ros.monitors.lifeline.bind_to_parent`)."""
+    bind_to_parent(parent_pid)
     try:
         cpu0 = time.process_time()
         dt = job.case.time.step
@@ -205,7 +209,7 @@ class _ProcessSteps:
     def __init__(self, job: EngineJob, times: dict[str, float], queued_batches: int) -> None:
         ctx = mp.get_context("spawn")
         self._recv, send = ctx.Pipe(duplex=False)
-        self._proc = ctx.Process(target=_worker, args=(job, send),
+        self._proc = ctx.Process(target=_worker, args=(job, send, os.getpid()),
                                  name="drillriser-replay-engine", daemon=True)
         self._proc.start()
         send.close()
