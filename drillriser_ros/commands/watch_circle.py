@@ -19,6 +19,7 @@ import numpy as np
 
 from ..assessments import operability as op
 from ..assessments import tension_advice as ta
+from ..assessments import vessel_drift as vd
 from ..assessments.limits import MODES, Limits
 from ..case.schema import Case
 from ..engine.twin import Twin
@@ -55,14 +56,20 @@ def split_overrides(items: list[str]) -> tuple[dict[str, Any], dict[str, Any]]:
     return case_ov, ops
 
 
-def columns(circle: op.WatchCircle) -> dict[str, Any]:
-    """The columns of ``watch_circle.csv``."""
+def columns(circle: op.WatchCircle, drift: vd.DriftCircle | None = None) -> dict[str, Any]:
+    """The columns of ``watch_circle.csv``; ``red_time_s`` and ``yellow_time_s`` are the
+    times from the start of a drift-off at each heading (``drift``; NaN without it or where
+    no point of disconnect is reached: ``summary.json`` says why)."""
+    nan = np.full(circle.headings.size, np.nan)
     return {"heading_deg": np.round(np.degrees(circle.headings), 9),
             "drilling_limit_offset_m": circle.drilling,
             "drilling_governing": list(circle.drilling_governing),
             "non_drilling_limit_offset_m": circle.non_drilling,
             "non_drilling_governing": list(circle.non_drilling_governing),
-            "red_offset_m": circle.red}
+            "red_offset_m": circle.red,
+            "red_time_s": nan if drift is None else np.array([r.red_time for r in drift.runs]),
+            "yellow_time_s": nan if drift is None else
+            np.array([r.yellow_time for r in drift.runs])}
 
 
 def _extreme(values: np.ndarray, headings: np.ndarray, fn) -> dict[str, float]:
@@ -154,16 +161,22 @@ def run(args: argparse.Namespace) -> int:
         offset = (case.vessel.offset_x, case.vessel.offset_y)
         advice = ta.tension_advice(twin, limits, settings, offset,
                                    case.riser.top_tension_ratio)
+        drift = vd.drift_circle(twin, limits, settings, mode="drift")
     except common.ENGINE_FAILURES as exc:
         return common.engine_failure(NAME, exc)
     except ValueError as exc:  # e.g. an out-of-range ratio in set_operating
         raise UserError(str(exc)) from None
-    written = [write_csv(out / "watch_circle.csv", columns(circle))]
+    written = [write_csv(out / "watch_circle.csv", columns(circle, drift))]
     summary = common.summary_base(NAME, case, twin)
     summary["operability"] = dataclasses.asdict(settings)
     summary["watch_circle"] = circle_summary(circle)
     summary["watch_circle"]["stroke_and_stack"] = stroke_settings(case)
     summary["tension_advice"] = advice_summary(advice)
+    summary["watch_circle"]["drift_off_times"] = {
+        "mode": "drift", "disconnect_time_s": drift.disconnect_time,
+        "warning_time_s": drift.warning_time, "static_solves": drift.solves,
+        "notes": {f"{math.degrees(r.heading):g}": r.note for r in drift.runs if r.note},
+        "see": "drillriser drift-off (docs/operability.md, 'Drift-off and drive-off')"}
     if circle_case is not case:
         summary["watch_circle"]["mesh_note"] = (
             f"circle computed on its own mesh (operability.element_length = "

@@ -16,7 +16,8 @@ from drillriser_ros.io.tables import read_csv
 CASE = ROOT / "config" / "cases" / "deepwater_2000m_operational.yaml"
 COARSE = ["--set", "mesh.element_length=40"]
 COLUMNS = ["heading_deg", "drilling_limit_offset_m", "drilling_governing",
-           "non_drilling_limit_offset_m", "non_drilling_governing", "red_offset_m"]
+           "non_drilling_limit_offset_m", "non_drilling_governing", "red_offset_m",
+           "red_time_s", "yellow_time_s"]
 
 
 def test_watch_circle_outputs_match_engine(tmp_path, capsys):
@@ -87,5 +88,6 @@ def test_operability_doc_examples_run(tmp_path, capsys, monkeypatch):
         argv[i + 1] = str(tmp_path / argv[i + 1])
         code, _, err = run_cli(capsys, *argv, *COARSE, "--headings", "8", "--no-figures")
         assert code == 0, err
+        table = {"watch-circle": "watch_circle.csv", "drift-off": "drift_off.csv"}[argv[0]]
         assert (tmp_path / shlex.split(line)[shlex.split(line).index("--out") + 1] /
-                "watch_circle.csv").is_file()
+                table).is_file()
