@@ -20,6 +20,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..assessments.limits import (
+    DRILLING_MAX_FLEX_JOINT_ANGLE,
+    DRILLING_MEAN_FLEX_JOINT_ANGLE,
+    DRILLING_VON_MISES_FRACTION,
+    DRILLSTRING_VON_MISES_FRACTION,
+)
+
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
@@ -34,10 +41,11 @@ DS_COLOUR = "tab:orange"
 ALONE_COLOUR = "tab:red"
 #: Resolution of the PNG files [dots per inch].
 DPI = 120
-#: Smallest vertical span of a flex-joint angle history [deg].
-MIN_ANGLE_SPAN = 0.02
 #: Number of mode shapes in the modes figure.
 MODE_SHAPES_SHOWN = 6
+#: Colours of the limit lines: the mean (API RP 16Q 2 deg) and the maximum / allowable.
+MEAN_LIMIT_COLOUR = "tab:purple"
+LIMIT_COLOUR = "tab:red"
 
 Drawer = Callable[["Axes"], None]
 
@@ -106,6 +114,26 @@ def draw_profile(ax: Axes, depth: NDArray, values: NDArray, *, scale: float = 1.
     ax.plot(np.asarray(values) * scale, depth, style, color=colour, lw=1.4, label=label)
 
 
+def draw_allowable(ax: Axes, allowable: float, label: str, *, scale: float = 1e-6,
+                   style: str = "--") -> None:
+    """A vertical line at an allowable stress [Pa] (drawn times ``scale``), in the legend."""
+    ax.axvline(allowable * scale, color=LIMIT_COLOUR, ls=style, lw=1.0, label=label)
+
+
+def allowables(case: Any) -> dict[str, float]:
+    """The drilling alarms' allowable von Mises stress [Pa] per pipe: 0.4 x the riser's yield
+    (API RP 16Q) and 0.9 x the drill pipe's (API RP 7G)."""
+    return {"riser": DRILLING_VON_MISES_FRACTION * case.riser.yield_strength,
+            "drillstring": DRILLSTRING_VON_MISES_FRACTION * case.drillstring.yield_strength}
+
+
+def _allowable_label(pipe: str, case: Any) -> str:
+    frac = DRILLING_VON_MISES_FRACTION if pipe == "riser" else DRILLSTRING_VON_MISES_FRACTION
+    source = "API RP 16Q" if pipe == "riser" else "API RP 7G"
+    return (f"{pipe} allowable {allowables(case)[pipe] / 1e6:.0f} MPa "
+            f"({frac:g} x yield, {source})")
+
+
 def _finish(ax: Axes, title: str, xlabel: str, water_depth: float, legend: bool = True) -> None:
     depth_axis(ax, water_depth)
     ax.set_title(title, fontsize=10)
@@ -148,6 +176,9 @@ def _envelope_drawer(result: SimulationResult, stem: str) -> Drawer | None:
 
     def draw(ax: Axes) -> None:
         draw_envelope(ax, depth, env, scale=scale, colour=colour, label=pipe)
+        if quantity.endswith("von_mises_Pa"):
+            draw_allowable(ax, allowables(result.case)[pipe], _allowable_label(pipe,
+                                                                               result.case))
         _finish(ax, title, xlabel, water_depth)
     return draw
 
@@ -163,16 +194,20 @@ def _joint_drawer(result: SimulationResult, which: str) -> Drawer:
         ax.plot(t, a, color=RISER_COLOUR, lw=1.0, label=f"{which} flex joint angle")
         ax.axhline(float(a.mean()), color="k", ls="--", lw=0.9,
                    label=f"mean {a.mean():.3f}°, max {a.max():.3f}°")
+        mean_limit = math.degrees(DRILLING_MEAN_FLEX_JOINT_ANGLE)
+        max_limit = math.degrees(DRILLING_MAX_FLEX_JOINT_ANGLE)
+        ax.axhline(mean_limit, color=MEAN_LIMIT_COLOUR, ls="-.", lw=1.0,
+                   label=f"mean limit {mean_limit:g}° (API RP 16Q, drilling)")
+        ax.axhline(max_limit, color=LIMIT_COLOUR, ls="-", lw=1.0,
+                   label=f"maximum limit {max_limit:g}° (API RP 16Q, drilling)")
         ax.set_title(f"{letter} {which} flex joint angle (analysis window)", fontsize=10)
         ax.set_xlabel("time [s]")
         ax.set_ylabel("angle from vertical [deg]")
         ax.ticklabel_format(axis="y", useOffset=False)
-        lo, hi = float(a.min()), float(a.max())
-        if hi - lo < MIN_ANGLE_SPAN:  # a steady angle: readable ticks, not 1e-9 deg ones
-            mid = 0.5 * (lo + hi)
-            ax.set_ylim(mid - MIN_ANGLE_SPAN / 2, mid + MIN_ANGLE_SPAN / 2)
+        # from 0 to above the maximum limit: the angle is read against its limits
+        ax.set_ylim(0.0, max(1.1 * max_limit, 1.05 * float(a.max())))
         ax.grid(True, lw=0.4, alpha=0.5)
-        ax.legend(fontsize=7, loc="upper right")
+        ax.legend(fontsize=7, loc="center right")
     return draw
 
 
@@ -243,9 +278,11 @@ def compare_riser_alone(path: str | Path, coupled: SimulationResult,
 
 
 # ---------------------------------------------------------------------- static
-def static_figure(path: str | Path, snap: Snapshot, water_depth: float, name: str = "") -> Path:
+def static_figure(path: str | Path, snap: Snapshot, water_depth: float, name: str = "",
+                  case: Any = None) -> Path:
     """Static profiles along depth (2 x 3 panels): deflection, bending moment, von Mises
-    stress, effective tension and rotation of both pipes, and the contact force."""
+    stress (with the allowable stresses of ``case``'s pipes when given), effective tension and
+    rotation of both pipes, and the contact force."""
     depth = water_depth - snap.z
     ds = snap.drillstring
     fig, ax = new_figure(2, 3, size=(13.0, 10.0))
@@ -263,6 +300,11 @@ def static_figure(path: str | Path, snap: Snapshot, water_depth: float, name: st
         if ds is not None:
             draw_profile(a, depth, get(ds), scale=scale, colour=DS_COLOUR, label="drillstring",
                          style="--")
+        if title == "von Mises stress" and case is not None:
+            for pipe, style in (("riser", "--"), ("drillstring", ":")):
+                if pipe == "riser" or ds is not None:
+                    draw_allowable(a, allowables(case)[pipe], _allowable_label(pipe, case),
+                                   style=style)
         _finish(a, title, xlabel, water_depth)
     a = ax[1, 2]
     draw_profile(a, depth, snap.contact_force, scale=1e-3, colour="tab:green",
