@@ -50,10 +50,10 @@ from .operability import (
 
 #: Density of air [kg/m^3]: ISO 2533 standard atmosphere at sea level (15 deg C).
 AIR_DENSITY = 1.225
-#: Grid step of the statics along a track, as a fraction of the water depth [-] (10 m at
-#: 2000 m; the linear interpolation of a quadratic set-down between such points is off by
-#: under 0.1 % of the stroke: docs/operability.md).
-GRID_STEP_FRACTION = 0.005
+#: Grid step of the statics along a track, as a fraction of the water depth [-] (20 m at
+#: 2000 m: on the operational case the POD offsets move by at most 0.2 m against a 10 m
+#: grid, for 44 % fewer solves; docs/operability.md).
+GRID_STEP_FRACTION = 0.01
 #: Modes of a run: thrusters off, or at full thrust along the heading.
 MODES = ("drift", "drive")
 #: Name reported when no check reaches its limit within the horizon.
@@ -196,8 +196,9 @@ def track_grid(probe: StaticProbe, limits: Limits, heading: float, start: NDArra
     force = np.zeros(2)
     while True:
         s = k * step
-        # warm start: the line through the two previous solutions (a few Newton iterations
-        # where the nearest solution alone may need a hundred)
+        # warm start: the line through the two previous solutions along the track (a few
+        # Newton iterations where the nearest solution alone may need a hundred; a
+        # quadratic through three needed more)
         guess = 2.0 * sols[-1] - sols[-2] if len(sols) >= 2 else None
         if k == 0 and origin is not None:
             pt = origin
@@ -439,16 +440,20 @@ def drift_circle(twin, limits: Limits, settings: Operability, mode: str = "drift
     wind = twin.inputs.wind_velocity
     loads = hull_loads(case, mode, float(np.hypot(*wind)), float(np.hypot(*cur)),
                        float(twin.inputs.wave_height))
-    first = np.full(n, False)
+    # a track is done once past the first grid point beyond a limit (there every check's
+    # interpolant equals its value, so the crossing lies behind) or past an open grid's end
+    worst = np.max([util[name] for name in names], axis=0)
+    s_stop = np.array([g.s[int(np.argmax(w[:c] >= 1.0))] if np.any(w[:c] >= 1.0) else
+                       math.inf for g, w, c in zip(grids, worst, counts, strict=True)])
+    s_stop = np.where(open_ended, s_end, s_stop)
+    done = np.full(n, False)
 
     def restoring(s: NDArray) -> NDArray:
         return _interp(along, counts, s, step)
 
     def stop(_t: NDArray, s: NDArray) -> bool:
-        worst = np.max([_interp(util[name], counts, s, step) for name in names], axis=0)
-        first[:] |= worst >= 1.0
-        first[:] |= open_ended & (s > s_end)
-        return bool(first.all())
+        done[:] |= s >= s_stop
+        return bool(done.all())
 
     t1 = time.perf_counter()
     t, s, v = integrate(loads, restoring, n, settings.drift_horizon, settings.drift_time_step,
