@@ -30,6 +30,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..case.schema import Case
+from ..engine.plausibility import wellhead_tension_status
+from .diagnostics import fmt
 from .inputs import OPERATING_INPUTS
 
 #: Status keys of the drilling values in use, in report order.
@@ -113,3 +116,24 @@ class OperatingFollower:
         if rpm_change:
             self.rpm_applied_at = now
         return want
+
+
+def operating_status(case: Case, ratios: tuple[float, float, float],
+                     values: Mapping[str, float], sources: Mapping[str, str]
+                     ) -> tuple[int, str, list[tuple[str, str]]]:
+    """(level, message, key/values) of the ``operating`` status, the node's and the replay's.
+
+    ``ratios``: the riser and drillstring top tension ratios and the weight on bit [N] the
+    twin runs at, judged by
+    :func:`~drillriser_ros.engine.plausibility.wellhead_tension_status` (WARN when the
+    setting compresses the riser at the wellhead or the hook would push); ``values``: the
+    drilling values in use by input name (SI, rotary speed in rev/min); ``sources``: where
+    each comes from (``parameter``, ``topic`` or ``stale``).
+    """
+    level, message, kv = wellhead_tension_status(case, *ratios)
+    have = {k for k, _ in kv}  # weight_on_bit_N is there already
+    for n in OPERATING_INPUTS:
+        for k, v in ((STATUS_KEYS[n], fmt(values[n])), (f"{n}.source", sources[n])):
+            if k not in have:
+                kv.append((k, v))
+    return level, message, kv

@@ -21,8 +21,8 @@ from ..case.schema import Case
 from ..engine.twin import Twin
 from ..interface import INPUTS, RIG_INPUTS, SENSOR_QOS, input_name
 from ..io.mcap import read as mcap_read
-from ..monitors.inputs import InputSet
-from ..monitors.operating import OperatingFollower
+from ..monitors.inputs import OPERATING_INPUTS, InputSet
+from ..monitors.operating import OperatingFollower, operating_status
 from .engine import EngineJob, input_applier, local_engine, process_engine
 from .recording import InputEvent, Recording
 
@@ -238,6 +238,37 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
                 st = light_statuses[(check, level)] = updater.status(check, level, "")
             return st
 
+        # the node's `operating` status: the parameters' ratios until a drilling input is
+        # applied, then the twin's; wellhead_tension_status is memoised on its arguments
+        op_params = {**prm.operating_defaults(case),
+                     **{k: v for k, v in params.items() if k.startswith("operating.")}}
+        base_ratios = tuple(float(op_params[f"operating.{n}"]) for n in
+                            ("riser_top_tension_ratio", "drillstring_top_tension_ratio",
+                             "weight_on_bit"))
+        operating_memo: dict[tuple, tuple] = {}
+
+        def operating(now: float) -> tuple:
+            applied = follower.applied if follower is not None else None
+            if applied is None:
+                ratios = base_ratios
+                wob = base_ratios[2] if follower is None else follower.base["weight_on_bit"]
+            else:
+                ratios = (twin.riser_top_tension_ratio, twin.drillstring_top_tension_ratio,
+                          float(applied["weight_on_bit"]))
+                wob = applied["weight_on_bit"]
+            values = {"hook_load": twin.drillstring_top_tension, "weight_on_bit": wob,
+                      "rotary_speed": twin.case.drillstring.rpm,
+                      "mud_density": twin.case.fluids.mud_density,
+                      "tensioner_load": twin.riser_top_tension}
+            sources = {n: inputs.source(n, now) for n in OPERATING_INPUTS}
+            key = (ratios, tuple(values.values()), tuple(sources.values()))
+            got = operating_memo.get(key)
+            if got is None:
+                if len(operating_memo) > 64:  # bounded: a drilling feed changes often
+                    operating_memo.clear()
+                got = operating_memo[key] = operating_status(case, ratios, values, sources)
+            return got
+
         def levels(snap: Any, now: float) -> tuple[list, Callable[[], list]]:
             """Evaluate the checks (every publication: the alarm hysteresis depends on it);
             return each status's name and level, and a function building the full statuses
@@ -249,7 +280,9 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
             failed = last_failure
             solver = ERROR if failed else OK
             light = [light_status(r.name, r.level) for r in results]
-            light += [light_status("inputs", level), light_status("solver", solver)]
+            op_level, op_message, op_kv = operating(now)
+            light += [light_status("inputs", level), light_status("solver", solver),
+                      light_status("operating", op_level)]
             # fatigue and viv: cached, full statuses; watch_circle and tension_advice: levels
             # only here, the text when /diagnostics is due
             extra = fatigue.statuses(updater)
@@ -272,6 +305,7 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
                 msg = f"model step failed: {failed}" if failed else \
                     f"replay, model t = {model_t:.1f} s"
                 out.append(updater.status("solver", solver, msg, skv))
+                out.append(updater.status("operating", op_level, op_message, op_kv))
                 out += extra + circle.details(updater.status, now)
                 return out
             return light, full

@@ -41,7 +41,6 @@ from visualization_msgs.msg import MarkerArray
 
 from ..case.schema import Case
 from ..engine.integrator import StepFailed
-from ..engine.plausibility import wellhead_tension_status
 from ..engine.postpro import Snapshot
 from ..engine.slip import twin_slip_speeds
 from ..engine.twin import Twin, warm_up_kernels
@@ -52,7 +51,7 @@ from ..monitors import health
 from ..monitors import params as prm
 from ..monitors.diagnostics import Status, Updater, check_status, fmt
 from ..monitors.inputs import OPERATING_INPUTS, RIG_TOPICS, TOPICS, InputSet
-from ..monitors.operating import STATUS_KEYS, OperatingFollower
+from ..monitors.operating import OperatingFollower, operating_status
 from ..monitors.runner import EngineRunner, Percentiles
 from ..monitors.safety import SafetyMonitor
 from .hooks import NodeHook as FatigueHook
@@ -438,20 +437,13 @@ class TwinNode(Node):
         values in use and where each comes from (parameter, topic, stale)."""
         applied = self.operating.applied
         if applied is None:  # the parameters alone
-            args = [float(self.get_parameter(f"operating.{n}").value) for n in
-                    ("riser_top_tension_ratio", "drillstring_top_tension_ratio",
-                     "weight_on_bit")]
+            ratios = tuple(float(self.get_parameter(f"operating.{n}").value) for n in
+                           ("riser_top_tension_ratio", "drillstring_top_tension_ratio",
+                            "weight_on_bit"))
         else:  # the ratios the twin runs at, from the drilling inputs in use
             twin = self.twin
-            args = [twin.riser_top_tension_ratio, twin.drillstring_top_tension_ratio,
-                    float(applied["weight_on_bit"])]
-        level, message, kv = wellhead_tension_status(self.case, *args)
-        have = {k for k, _ in kv}  # weight_on_bit_N is there already
-        kv += [(k, v) for k, v in self._operating_kv() if k not in have]
-        return [self.updater.status("operating", level, message, kv)]
-
-    def _operating_kv(self) -> list[tuple[str, str]]:
-        """The drilling values in use [SI, rotary speed in rev/min] and their sources."""
+            ratios = (twin.riser_top_tension_ratio, twin.drillstring_top_tension_ratio,
+                      float(applied["weight_on_bit"]))
         latest = self.engine.latest
         case = self.twin.case
         wob = (self.operating.applied or self.operating.base)["weight_on_bit"]
@@ -462,10 +454,8 @@ class TwinNode(Node):
         now = self.now()
         with self.engine.inputs_lock:
             sources = {n: self.inputs.source(n, now) for n in OPERATING_INPUTS}
-        kv = []
-        for n in OPERATING_INPUTS:
-            kv += [(STATUS_KEYS[n], fmt(values[n])), (f"{n}.source", sources[n])]
-        return kv
+        level, message, kv = operating_status(self.case, ratios, values, sources)
+        return [self.updater.status("operating", level, message, kv)]
 
     # ------------------------------------------------------------------ parameters
     def _on_set_parameters(self, changed: list[Parameter]) -> SetParametersResult:

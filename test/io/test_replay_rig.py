@@ -88,6 +88,14 @@ def test_rig_inputs_replayed_the_same_in_process_and_in_an_engine_process(tmp_pa
                   if st.name == "drillriser: solver")
     kv = {v.key: v.value for v in solver.values}
     assert float(kv["drillstring_top_tension_N"]) == pytest.approx(HOOK, rel=1e-5)
+    # the node's `operating` status: the hook load in use, from the topic
+    statuses = deserialize_message(diag.data, DiagnosticArray).status
+    operating = next(st for st in statuses if st.name == "drillriser: operating")
+    okv = {v.key: v.value for v in operating.values}
+    assert float(okv["hook_load_N"]) == pytest.approx(HOOK, rel=1e-5)
+    assert okv["hook_load.source"] == "topic"
+    assert okv["tensioner_load.source"] == "parameter"
+    assert operating.level == b"\x00" and "in tension at the wellhead" in operating.message
 
     # the same recording with the default source: the offset topic drives, as before
     plain = tmp_path / "plain.mcap"
