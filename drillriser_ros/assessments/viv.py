@@ -22,6 +22,18 @@ response prediction:
    modes share the time in proportion to E_n (time sharing); the damage rate is the shared
    sum.
 
+5. Range of the method: a mode's result is reported as *outside the screening method* (use
+   a VIV analysis) when the screening A/D exceeds :data:`MAX_AMPLITUDE_RATIO`, when the
+   reduced velocity over its power-in region leaves the lock-in range
+   :data:`LOCK_IN_REDUCED_VELOCITY`, or when its damage rate at the screening amplitude means
+   a life below :data:`MIN_SCREENING_LIFE_YEARS` (a mode that would break the riser within a
+   day does not vibrate at that amplitude: what limits it, the damping outside the power-in
+   region and the competition of modes, is what the screening leaves out).
+
+The curvature is taken on the riser span between the flex joints: at a joint the shape has a
+kink (the joint's rotation), whose second difference is no bending of the pipe; the joint
+nodes take the curvature of the pipe next to them.
+
 Limits: no added-mass change at lock-in, no hydrodynamic damping outside the power-in
 region, no amplitude reduction by competing modes beyond time sharing, no in-line VIV,
 no Reynolds-number dependence of St, no wake interference (buoyancy module gaps, strakes).
@@ -44,6 +56,18 @@ from .sn_curves import sn_curve
 
 #: Modes computed in the first modal analysis of :func:`screening_modes` [-].
 FIRST_MODE_COUNT = 40
+#: Largest screening amplitude ratio A/D the method supports [-]: a cross-flow VIV response
+#: reaches about one diameter (DNV-RP-F105 / DNV-RP-F204 cross-flow response models peak
+#: near A/D = 0.9 to 1.3; check the edition your project is bound to).
+MAX_AMPLITUDE_RATIO = 1.0
+#: Reduced velocities U / (f_n D) of cross-flow lock-in [-]: about 4 to 8 for a circular
+#: cylinder (DNV-RP-F204 section 4; the project's reference notes).
+LOCK_IN_REDUCED_VELOCITY = (4.0, 8.0)
+#: Shortest life [years] a mode's screening damage rate may mean before the screening
+#: amplitude is taken as unphysical for that mode (one day).
+MIN_SCREENING_LIFE_YEARS = 1.0 / 365.25
+#: What the reports say in place of a damage rate outside the screening method.
+OUTSIDE_METHOD = "outside the screening method: use a VIV analysis"
 
 
 def hydrodynamic_diameter(case: Case, z: NDArray) -> NDArray:
@@ -110,6 +134,31 @@ class VivScreening:
     damage_rate: NDArray
     #: Damage rate [1/year] of each excited mode alone at the screening amplitude [k].
     mode_damage_rate: NDArray
+    #: Why an excited mode is outside the screening method ('' inside it) [k].
+    outside_reason: tuple[str, ...] = ()
+
+    @property
+    def within_method(self) -> bool:
+        """Every excited mode is inside the range the screening supports."""
+        return not any(self.outside_reason[j] for j in np.nonzero(self.excited)[0])
+
+    @property
+    def outside_modes(self) -> NDArray:
+        """Indices (into the screened modes) of the excited modes outside the method, best
+        ranked first."""
+        return np.array([j for j in self.excited_order if self.outside_reason[j]], int)
+
+    def caveat(self, most: int = 3) -> str:
+        """'' inside the method, else "outside the screening method: use a VIV analysis
+        (mode 95: life 1.5 s at A/D 0.5; ...)" naming up to ``most`` modes (1-based mode
+        numbers of the modal analysis)."""
+        out = self.outside_modes
+        if not out.size:
+            return ""
+        parts = [f"mode {int(self.mode_index[j]) + 1}: {self.outside_reason[j]}"
+                 for j in out[:most]]
+        more = f"; {out.size - most} more" if out.size > most else ""
+        return f"{OUTSIDE_METHOD} ({'; '.join(parts)}{more})"
 
     @property
     def excited_order(self) -> NDArray:
@@ -203,19 +252,83 @@ def screen(case: Case, modes: Modes, current: NDArray) -> VivScreening:
     e_mod = case.riser.youngs_modulus
     rate = np.zeros(z.size)
     mode_rate = np.zeros(k)
+    pipe = riser_pipe_nodes(z, case.water_depth)
     for j in order:
         phi = modes.riser_shape[idx[j]] @ perp
         top = float(np.abs(phi).max())
         phi = phi / top if top > 0 else phi
-        curv = np.zeros(z.size)
-        curv[1:-1] = np.abs(2 * ((phi[2:] - phi[1:-1]) / h[1:] - (phi[1:-1] - phi[:-2]) / h[:-1])
-                            / (h[1:] + h[:-1]))
+        curv = shape_curvature(z, phi, pipe)
         dsigma = 2 * fat.riser_scf * e_mod * r_out * amp[j] * curv
         per_year = freq[j] * SECONDS_PER_YEAR / curve.cycles(dsigma, case.riser.wall_thickness)
         mode_rate[j] = float(per_year.max())
         rate += share[j] * per_year
+    reasons = tuple(outside_reason(v.amplitude_ratio, speed[mask[j]] / (freq[j] * diam[mask[j]])
+                                   if freq[j] > 0 else np.zeros(0), mode_rate[j])
+                    if excited[j] else "" for j in range(k))
     return VivScreening(z, speed, diam, fs, idx, freq, lin, frac, vr, u_in, exc, excited, rank,
-                        amp, share, mask, rate, mode_rate)
+                        amp, share, mask, rate, mode_rate, reasons)
+
+
+def riser_pipe_nodes(z: NDArray, length: float) -> NDArray:
+    """Nodes strictly between the flex joints (heights in (0, ``length``) [m]), where the
+    riser shape's second difference is the pipe's curvature."""
+    zz = np.asarray(z, float)
+    eps = 1e-9 * max(1.0, length)
+    return (zz > eps) & (zz < length - eps)
+
+
+def shape_curvature(z: NDArray, phi: NDArray, pipe: NDArray) -> NDArray:
+    """|phi''| [1/m] of a mode shape ``phi`` [n] at heights ``z`` [m]: the second difference
+    2 ((phi[i+1] - phi[i]) / h[i] - (phi[i] - phi[i-1]) / h[i-1]) / (h[i-1] + h[i]) at the
+    ``pipe`` nodes, the nearest pipe node's value at the flex-joint nodes next to them, 0
+    beyond (stack, housing)."""
+    h = np.diff(z)
+    curv = np.zeros(z.size)
+    curv[1:-1] = np.abs(2 * ((phi[2:] - phi[1:-1]) / h[1:] - (phi[1:-1] - phi[:-2]) / h[:-1])
+                        / (h[1:] + h[:-1]))
+    inner = np.nonzero(pipe)[0]
+    out = np.zeros(z.size)
+    if inner.size:
+        out[inner] = curv[inner]
+        lo, hi = int(inner[0]), int(inner[-1])
+        if lo > 0:
+            out[lo - 1] = curv[lo]  # lower flex joint: the pipe just above it
+        if hi < z.size - 1:
+            out[hi + 1] = curv[hi]  # upper flex joint: the pipe just below it
+    return out
+
+
+def outside_reason(amplitude_ratio: float, reduced_velocity: NDArray, mode_rate: float) -> str:
+    """Why a mode's screening is outside the method ('' when it is inside): the screening
+    A/D, the reduced velocities over its power-in nodes [-], its damage rate alone at the
+    screening amplitude [1/year] (see the module docstring, item 5)."""
+    why = []
+    if amplitude_ratio > MAX_AMPLITUDE_RATIO:
+        why.append(f"A/D {amplitude_ratio:g} above {MAX_AMPLITUDE_RATIO:g}")
+    lo, hi = LOCK_IN_REDUCED_VELOCITY
+    vr = np.asarray(reduced_velocity, float)
+    if vr.size and (vr.min() < lo - 1e-9 or vr.max() > hi + 1e-9):
+        why.append(f"reduced velocity {vr.min():.3g}-{vr.max():.3g} outside the lock-in range "
+                   f"{lo:g}-{hi:g}")
+    if mode_rate > 0 and 1.0 / mode_rate < MIN_SCREENING_LIFE_YEARS:
+        why.append(f"life {duration_text(1.0 / mode_rate)} at A/D {amplitude_ratio:g}, "
+                   f"under {duration_text(MIN_SCREENING_LIFE_YEARS)}")
+    return ", ".join(why)
+
+
+def duration_text(years: float) -> str:
+    """A duration given in years [years] in the unit that reads best: '1.5 s', '40 min',
+    '17 h', '12 days', '4.1 years'."""
+    s = years * SECONDS_PER_YEAR
+    if s < 120:
+        return f"{s:.2g} s"
+    if s < 2 * 3600:
+        return f"{s / 60:.2g} min"
+    if s < 2 * 86400:
+        return f"{s / 3600:.2g} h"
+    if years < 1:
+        return f"{s / 86400:.3g} days"
+    return f"{years:.3g} years"
 
 
 def frequency_needed(case: Case, current: NDArray, z: NDArray) -> float:

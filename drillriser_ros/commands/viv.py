@@ -37,13 +37,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def viv_columns(s: VivScreening) -> dict[str, Any]:
     """Columns of ``viv.csv``: mode (1-based index in the modal analysis), frequency_hz,
     power_in_fraction, excited, reduced_velocity_max, then power_in_length_m, rank,
-    power_in_speed_m_s, amplitude_m, time_share, damage_rate_per_year."""
+    power_in_speed_m_s, amplitude_m, time_share, damage_rate_per_year (the mode alone at the
+    screening amplitude), outside_method (why the screening does not support that mode's
+    result, '' when it does)."""
     return {"mode": s.mode_index + 1, "frequency_hz": s.frequency,
             "power_in_fraction": s.power_in_fraction, "excited": s.excited,
             "reduced_velocity_max": s.reduced_velocity_max,
             "power_in_length_m": s.power_in_length, "rank": s.rank,
             "power_in_speed_m_s": s.power_in_speed, "amplitude_m": s.amplitude,
-            "time_share": s.time_share, "damage_rate_per_year": s.mode_damage_rate}
+            "time_share": s.time_share, "damage_rate_per_year": s.mode_damage_rate,
+            "outside_method": list(s.outside_reason)}
 
 
 def profile_columns(s: VivScreening, water_depth: float) -> dict[str, Any]:
@@ -94,9 +97,15 @@ def run(args: argparse.Namespace) -> int:
                      "rank": int(s.rank[j]), "power_in_fraction": float(s.power_in_fraction[j]),
                      "power_in_speed_m_s": float(s.power_in_speed[j]),
                      "amplitude_m": float(s.amplitude[j]),
-                     "time_share": float(s.time_share[j])} for j in order],
-        "max_damage_rate_per_year": s.max_damage_rate,
-        "max_damage_rate_depth_m": float(case.water_depth - s.z[int(np.argmax(s.damage_rate))]),
+                     "time_share": float(s.time_share[j]),
+                     "damage_rate_per_year": float(s.mode_damage_rate[j]),
+                     "outside_method": s.outside_reason[j]} for j in order],
+        # no damage rate (null) where an excited mode is outside the screening method
+        "within_screening_method": s.within_method,
+        "screening_caveat": s.caveat(),
+        "max_damage_rate_per_year": s.max_damage_rate if s.within_method else None,
+        "max_damage_rate_depth_m": (float(case.water_depth - s.z[int(np.argmax(s.damage_rate))])
+                                    if s.within_method else None),
         "model": "screening (power-in lengths, A/D amplitude, time sharing); not SHEAR7",
     }
     written.append(write_json(out / "summary.json", summary))
@@ -109,8 +118,9 @@ def run(args: argparse.Namespace) -> int:
         j = order[0]
         head = (f"{order.size} modes likely excited, first mode {s.mode_index[j] + 1} "
                 f"({s.frequency[j]:.4g} Hz, power-in {100 * s.power_in_fraction[j]:.0f} % at "
-                f"{s.power_in_speed[j]:.2f} m/s); screening damage rate "
-                f"{s.max_damage_rate:.3g}/year")
+                f"{s.power_in_speed[j]:.2f} m/s); "
+                + (f"screening damage rate {s.max_damage_rate:.3g}/year" if s.within_method
+                   else f"no damage rate: {s.caveat()}"))
     else:
         head = (f"no mode excited (highest shedding frequency "
                 f"{s.shedding_frequency.max():.4g} Hz)")

@@ -41,9 +41,11 @@ from .diagnostics import fmt
 FATIGUE_TOPIC = "riser/fatigue"
 #: FLOAT32 fields of ``riser/fatigue``, one point per node level and hot-spot group:
 #: ``z`` [m], ``pipe`` (0 riser, 1 wellhead, 2 drillstring), ``damage_rate`` [1/year] (worst
-#: point, from the counted stresses over the rate window), ``damage`` [-] (accumulated),
-#: ``life`` [years] (1 / damage_rate, inf when nothing is counted yet), ``viv_damage_rate``
-#: [1/year] (VIV screening at that level, 0 off the riser).
+#: point, from the counted stresses over the rate window; NaN until the counted blocks cover
+#: the window), ``damage`` [-] (accumulated), ``life`` [years] (1 / damage_rate, NaN until
+#: the window is covered, inf for no damage), ``viv_damage_rate``
+#: [1/year] (VIV screening at that level, 0 off the riser, NaN when an excited mode is outside
+#: the screening method).
 FATIGUE_FIELDS = ("z", "pipe", "damage_rate", "damage", "life", "viv_damage_rate")
 #: Largest finite FLOAT32 value.
 FLOAT32_MAX = float(np.finfo(np.float32).max)
@@ -73,8 +75,10 @@ class FatigueMonitor:
         self.spots = hot_spots(case, structure)
         self.counter = DamageCounter(self.spots)
         self.block_length = case.fatigue.block_length
-        blocks = max(1, math.ceil(case.fatigue.rate_window / self.block_length - 1e-9))
-        self._recent: deque[tuple[float, NDArray]] = deque(maxlen=blocks)
+        #: Time the damage rate is averaged over once established [s].
+        self.window = float(case.fatigue.rate_window)
+        #: The latest blocks (duration [s], damage added [H]): as many as cover the window.
+        self._recent: deque[tuple[float, NDArray]] = deque()
         self._buf: list[NDArray] = []
         self._buf_time = 0.0
         self._lock = threading.RLock()  # counter, recent blocks (re-entered by the readers)
@@ -217,6 +221,11 @@ class FatigueMonitor:
             if close:
                 added = added + self.counter.close_sequence()
             self._recent.append((duration, added))
+            # drop the oldest blocks while the others still cover the window (blocks cut
+            # short by a flush or a resync are shorter than block_length)
+            while len(self._recent) > 1 and \
+                    sum(d for d, _ in self._recent) - self._recent[0][0] >= self.window - 1e-9:
+                self._recent.popleft()
             self.blocks += 1
 
     def _work(self) -> None:
@@ -259,6 +268,11 @@ class FatigueMonitor:
         """Time the present damage rate is averaged over [s]."""
         with self._lock:
             return float(sum(d for d, _ in self._recent))
+
+    def established(self) -> bool:
+        """The counted blocks cover ``fatigue.rate_window``: only then is a damage rate
+        (and a life) reported."""
+        return self.rate_window() >= self.window - 1e-9
 
     def rate_table(self) -> LevelTable:
         """Damage rate per level over the recent blocks (``damage_per_year``)."""
@@ -305,9 +319,18 @@ class FatigueMonitor:
             f"; {self.state_message}"
         if self.save_errors:
             note += f"; state not saved ({self.last_save_error})"
-        if self.rate_window() <= 0:
+        if float(acc.damage[i_acc]) * fat.safety_factor >= 1.0:  # counted, not extrapolated
+            return ERROR, (f"accumulated damage {acc.damage[i_acc]:.3g} x safety factor "
+                           f"{fat.safety_factor:g} >= 1 ({acc.pipe[i_acc]} at "
+                           f"{self.case.water_depth - acc.z[i_acc]:.0f} m depth){note}"), kv
+        span = self.rate_window()
+        if not self.established():
+            # a rate from less than the window is not extrapolated to a year (a 25 s sample
+            # of a sea with 240 s drift cycles says nothing of the year)
+            kv = [("rate_window_s", fmt(self.window)), ("window_counted_s", fmt(span))] + kv
             level = WARN if note else OK
-            return level, f"collecting the first {self.block_length:g} s block{note}", kv
+            return level, (f"damage rate not yet established: {span:.0f} s of the "
+                           f"{self.window:g} s window counted{note}"), kv
         rate = self.rate_table()
         i = int(np.argmax(rate.damage_per_year))
         per_year = float(rate.damage_per_year[i])
@@ -318,12 +341,8 @@ class FatigueMonitor:
               ("z_m", fmt(float(rate.z[i]))), ("depth_m", fmt(depth)),
               ("pipe", str(rate.pipe[i])), ("curve", str(rate.curve[i])),
               ("damage_rate_per_year", fmt(per_year)),
-              ("rate_window_s", fmt(self.rate_window()))] + kv
+              ("rate_window_s", fmt(span))] + kv
         where = f"{rate.pipe[i]} at {depth:.0f} m depth"
-        if float(acc.damage[i_acc]) * fat.safety_factor >= 1.0:
-            return ERROR, (f"accumulated damage {acc.damage[i_acc]:.3g} x safety factor "
-                           f"{fat.safety_factor:g} >= 1 ({acc.pipe[i_acc]} at "
-                           f"{self.case.water_depth - acc.z[i_acc]:.0f} m depth){note}"), kv
         if life < required:
             return WARN, (f"present damage rate {per_year:.3g}/year at {where}: life "
                           f"{life:.3g} years < {fat.design_life:g} x {fat.safety_factor:g}"
@@ -347,6 +366,8 @@ class VivMonitor:
         self._thread: threading.Thread | None = None
         #: ((screening, modes, error), status) of the last :meth:`status`.
         self._status_cache: tuple | None = None
+        #: (screening, NaN profile) of the last screening outside the method.
+        self._unsupported: tuple | None = None
         if background:
             self._thread = threading.Thread(target=self._compute, args=(current,),
                                             name="drillriser-viv-modes", daemon=True)
@@ -384,9 +405,18 @@ class VivMonitor:
             return self.screening
 
     def damage_rate(self) -> NDArray | None:
-        """VIV screening damage rate per riser node level [1/year] (None before modes)."""
+        """VIV screening damage rate per riser node level [1/year] (None before modes; NaN
+        where an excited mode is outside the screening method)."""
         s = self.screening
-        return None if s is None else s.damage_rate
+        if s is None:
+            return None
+        if s.within_method:
+            return s.damage_rate
+        cached = self._unsupported
+        if cached is None or cached[0] is not s:  # one array per screening (callers cache
+            cached = (s, np.full(s.damage_rate.shape, np.nan))  # on its identity)
+            self._unsupported = cached
+        return cached[1]
 
     def status(self, current: NDArray) -> tuple[int, str, list[tuple[str, str]]]:
         """(level, message, key/values) of ``drillriser: viv`` (rebuilt only when the
@@ -426,18 +456,26 @@ class VivMonitor:
                         f"{s.shedding_frequency.max():.3g} Hz)"), kv
         j = int(order[0])
         mode = int(s.mode_index[j]) + 1
+        kv_rest = kv
         kv = [("value", fmt(float(s.power_in_fraction[j]))),
               ("limit", fmt(self.case.viv.min_power_in_fraction)), ("unit", "-"),
               ("mode", str(mode)), ("frequency_hz", fmt(float(s.frequency[j]))),
               ("power_in_length_m", fmt(float(s.power_in_length[j]))),
               ("power_in_speed_m_s", fmt(float(s.power_in_speed[j]))),
               ("excited_modes", str(order.size)),
-              ("excited_list", ",".join(str(int(s.mode_index[k]) + 1) for k in order[:10])),
-              ("damage_rate_per_year", fmt(s.max_damage_rate))] + kv
+              ("excited_list", ",".join(str(int(s.mode_index[k]) + 1) for k in order[:10]))]
+        caveat = s.caveat()
+        if caveat:  # no damage rate where the screening amplitude is not supported
+            kv += [("damage_rate_per_year", "n/a"), ("screening_caveat", caveat),
+                   ("outside_modes", ",".join(str(int(s.mode_index[k]) + 1)
+                                              for k in s.outside_modes[:10]))]
+        else:
+            kv.append(("damage_rate_per_year", fmt(s.max_damage_rate)))
         return WARN, (f"mode {mode} ({s.frequency[j]:.3g} Hz) likely excited: power-in "
                       f"{100 * s.power_in_fraction[j]:.0f} % of the riser at "
                       f"{s.power_in_speed[j]:.2f} m/s (max current {s.speed.max():.2f} m/s); "
-                      f"{order.size} modes in lock-in"), kv
+                      f"{order.size} modes in lock-in"
+                      + (f"; damage rate {caveat}" if caveat else "")), kv + kv_rest
 
 
 def fatigue_columns(monitor: FatigueMonitor, viv_rate: NDArray | None) -> dict[str, NDArray]:
@@ -450,7 +488,12 @@ def fatigue_columns(monitor: FatigueMonitor, viv_rate: NDArray | None) -> dict[s
         riser = rate.pipe == "riser"
         nodes = monitor.spots.node[rate.worst]
         viv[riser] = np.asarray(viv_rate)[nodes[riser]]
-    per_year = rate.damage_per_year if monitor.rate_window() > 0 else np.zeros(z.size)
+    if not monitor.established():  # no rate, no life from less than the window
+        per_year = np.full(z.size, np.nan)
+        return {"z": z, "pipe": np.array([PIPE_CODES[str(p)] for p in rate.pipe]),
+                "damage_rate": per_year, "damage": acc.damage, "life": per_year.copy(),
+                "viv_damage_rate": viv}
+    per_year = rate.damage_per_year
     with np.errstate(divide="ignore"):
         life = np.where(per_year > 0, 1.0 / np.where(per_year > 0, per_year, 1.0), np.inf)
     life = np.where(life > FLOAT32_MAX, np.inf, life)  # FLOAT32 field: inf, not an overflow

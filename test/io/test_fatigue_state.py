@@ -54,7 +54,8 @@ def test_monitor_counts_what_the_offline_counter_counts(run) -> None:
     assert ref.max() > 0
     np.testing.assert_allclose(mon.counter.damage, ref, rtol=1e-12, atol=1e-300)
     assert mon.blocks == 8  # 7 full 2 s blocks and the 1 s flushed at the end
-    assert len(mon._recent) == 3  # the rate window holds 6 s of blocks (bounded)
+    # the rate window holds the blocks that cover 6 s (bounded): 2 + 2 + 1 s are too few
+    assert [d for d, _ in mon._recent] == pytest.approx([2.0, 2.0, 2.0, 1.0])
     level, message, kv = mon.status()
     assert level in (OK, WARN) and "life" in message
     cols = fatigue_columns(mon, None)

@@ -102,7 +102,7 @@ def test_fatigue_cloud_draft_from_cached_columns_has_the_message_bytes(twin) -> 
         cols = hook.columns()
         fresh = fatigue_columns(hook.fatigue, hook.viv.damage_rate())
         assert cols.keys() == fresh.keys()
-        assert all(np.array_equal(cols[n], fresh[n]) for n in cols)
+        assert all(np.array_equal(cols[n], fresh[n], equal_nan=True) for n in cols)
     assert hook.fatigue.blocks == 2
     assert len(log.logged) == 3  # at 1 Hz
     topic, draft, stamp = log.logged[-1]
