@@ -1,6 +1,7 @@
 """``drillriser node``: run the live twin (ROS 2 node ``drillriser``) until stopped.
 
     drillriser node [--case FILE] [--set KEY=VALUE ...] [--duration S] [--summary FILE]
+                    [--mcap FILE.mcap [--mcap-profile inputs|compact|full]]
                     [--ros-args --params-file config/drillriser.yaml ...]
 
 With no arguments it runs the paper's 2000 m case with the drillstring in. ``--case`` and
@@ -25,6 +26,11 @@ from ..io.case_file import dump_case
 from ..io.safe_yaml import check_params_files
 from . import common
 
+#: ``--mcap-profile`` choices and default, as in io/mcap/log.py (RECORD_PROFILES), which is
+#: not imported before --mcap asks for it (a test holds the two equal).
+RECORD_PROFILE_NAMES = ("inputs", "compact", "full")
+DEFAULT_RECORD_PROFILE = "compact"
+
 NAME = "node"
 HELP = "run the live twin as a ROS 2 node (real time, safety alarms on /diagnostics)"
 ORDER = 40
@@ -43,12 +49,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--summary", metavar="FILE", default=None,
                         help="write final alarm levels and performance figures as JSON")
     parser.add_argument("--mcap", metavar="FILE.mcap", default=None,
-                        help="record every input and output topic to this MCAP file "
-                             "(ros2 profile, zstd chunks of <= 1 s)")
+                        help="record the inputs, /diagnostics and the outputs that "
+                             "--mcap-profile keeps to this MCAP file (ros2 profile, zstd "
+                             "chunks of <= 1 s)")
     parser.add_argument("--mcap-max-size", type=float, default=0.0, metavar="MB",
                         help="start a new MCAP file after this many MB (0: never)")
     parser.add_argument("--mcap-max-duration", type=float, default=0.0, metavar="S",
                         help="start a new MCAP file after this many seconds (0: never)")
+    parser.add_argument("--mcap-profile", choices=RECORD_PROFILE_NAMES,
+                        default=DEFAULT_RECORD_PROFILE,
+                        help="what --mcap records of the state outputs: inputs (none: the "
+                             "inputs, /diagnostics and the case, from which drillriser replay "
+                             "regenerates every output), compact (those and each state output "
+                             "at 1 Hz), full (every topic at its rate); default "
+                             f"{DEFAULT_RECORD_PROFILE} (docs/mcap.md)")
     parser.add_argument("--rerun", metavar="SPEC", default=None,
                         help="stream to Rerun: FILE.rrd, serve[:HOST:PORT], "
                              "rerun+http://HOST:PORT/proxy or spawn (docs/rerun.md)")
@@ -124,9 +138,11 @@ def output_sinks(args: argparse.Namespace, node: Any) -> list[Any]:
         if args.mcap_max_size < 0 or args.mcap_max_duration < 0:
             raise UserError("--mcap-max-size and --mcap-max-duration must be >= 0")
         sinks.append(twin_logger(args.mcap, dump_case(node.case), namespace=node.get_namespace(),
+                                 profile=args.mcap_profile,
                                  max_file_size=int(args.mcap_max_size * 1e6),
                                  max_file_duration=float(args.mcap_max_duration)))
-        print(f"drillriser node: recording to {args.mcap}", flush=True)
+        print(f"drillriser node: recording to {args.mcap} (profile {args.mcap_profile})",
+              flush=True)
     if args.rerun:
         # the Rerun sink: ~0.03 s to import, so only when --rerun asks for it
         from ..io.rerun import NodeRerunSink

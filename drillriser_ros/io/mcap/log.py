@@ -28,6 +28,12 @@ Never blocking
     counted (``stats()["dropped"]``). The queue is a :class:`collections.deque` polled by the
     writer, so no lock is shared with the caller (safe to finish from a signal handler).
 
+Profiles
+    ``profile`` says what is recorded of the state outputs (:data:`RECORD_PROFILES`):
+    ``inputs`` none of them, ``compact`` one message per second of each, ``full`` every
+    message. The inputs, ``/diagnostics`` and the case are always recorded in full: the
+    deterministic replay regenerates the outputs from them byte for byte.
+
 Rotation
     With ``max_file_size`` [bytes] or ``max_file_duration`` [s] the log continues in
     ``<stem>_0000.mcap``, ``<stem>_0001.mcap``, ...; each file is complete in itself
@@ -76,6 +82,39 @@ PROFILE = "ros2"
 #: chunks it compresses 2.5x faster than zstd's default 3 (level 1: 1.8x) for files 4.5 %
 #: larger (level 1: 2.2 %); docs/mcap.md, "Compression".
 ZSTD_LEVEL = -1
+
+
+#: The twin's state outputs (relative names, :data:`drillriser_ros.interface.OUTPUTS` less
+#: ``/diagnostics``): what a recording profile thins out. Every other topic (the inputs, the
+#: rig's inputs, ``/diagnostics``, any topic outside the table) is always recorded in full.
+STATE_OUTPUTS = tuple(t.name for k, t in interface.OUTPUTS.items() if k != "diagnostics")
+#: Period of the state outputs in the ``compact`` profile [s]: one message per second.
+COMPACT_PERIOD_S = 1.0
+#: Recording profiles: {name: {state output: period [s] (0: every message) or None (not
+#: recorded)}}. ``inputs``: the inputs, /diagnostics and the case only (a replay regenerates
+#: the rest); ``compact``: that and each state output at 1 Hz; ``full``: every topic at its
+#: rate. docs/mcap.md, "Recording profiles", gives the size per hour of each.
+RECORD_PROFILES: Mapping[str, Mapping[str, float | None]] = {
+    "inputs": dict.fromkeys(STATE_OUTPUTS),
+    "compact": dict.fromkeys(STATE_OUTPUTS, COMPACT_PERIOD_S),
+    "full": dict.fromkeys(STATE_OUTPUTS, 0.0),
+}
+#: The profile of ``drillriser node --mcap`` and :func:`twin_logger` (docs/mcap.md says why).
+DEFAULT_RECORD_PROFILE = "compact"
+
+
+def profile_period(profile: str, topic: str) -> float | None:
+    """Period [s] at which ``profile`` records ``topic``: 0 every message, None none.
+
+    A state output is matched by its name under any namespace or with a leading ``/``
+    (``/riser/profile``, ``/rig1/riser/profile``); every other topic gets 0.
+    """
+    rules = RECORD_PROFILES[profile]
+    t = topic.strip("/")
+    for name, period in rules.items():
+        if t == name or t.endswith("/" + name):
+            return period
+    return 0.0
 
 
 class LogError(RuntimeError):
@@ -173,6 +212,11 @@ class McapLogger:
     namespace
         Relative topic names (``riser/profile``) are recorded resolved in this namespace
         (``/riser/profile``), as ``ros2 bag record`` stores them; None keeps names as given.
+    profile
+        What is recorded of the state outputs (:data:`RECORD_PROFILES`): ``"full"`` (the
+        default here: every message), ``"compact"`` (the first message of each second of log
+        time) or ``"inputs"`` (none). Messages left out are counted (``stats()["skipped"]``),
+        not dropped.
     """
 
     def __init__(self, path: str | os.PathLike[str], *, compression: str = "zstd",
@@ -183,13 +227,16 @@ class McapLogger:
                  metadata: Mapping[str, str] | None = None, threaded: bool = True,
                  handle_signals: bool = True, qos: Mapping[str, Any] | None = None,
                  clock: Callable[[], int] = time.time_ns,
-                 attachment_time: int | None = None, namespace: str | None = "/") -> None:
+                 attachment_time: int | None = None, namespace: str | None = "/",
+                 profile: str = "full") -> None:
         if compression not in COMPRESSIONS:
             raise ValueError(f"compression must be one of {COMPRESSIONS}, got {compression!r}")
         if chunk_size <= 0 or not chunk_interval > 0:
             raise ValueError("chunk_size and chunk_interval must be positive")
         if max_file_size < 0 or max_file_duration < 0 or queue_size <= 0:
             raise ValueError("max_file_size, max_file_duration >= 0 and queue_size > 0 required")
+        if profile not in RECORD_PROFILES:
+            raise ValueError(f"profile must be one of {tuple(RECORD_PROFILES)}, got {profile!r}")
         self.path = Path(path)
         self.compression = compression
         self.chunk_size = int(chunk_size)
@@ -205,6 +252,12 @@ class McapLogger:
         self.attachment_time = attachment_time
         self.namespace = namespace
         self._resolved: dict[str, str] = {}
+        self.profile = profile
+        #: {recorded topic: period [ns] (0: every message) or None (not recorded)}, per
+        #: topic seen (the profile's rule looked up once)
+        self._periods: dict[str, int | None] = {}
+        self._last_bucket: dict[str, int] = {}
+        self._skipped = 0
         self._qos_defaults = {self.resolve(t): q for t, q in (qos or {}).items()}
         self._topics: dict[str, _Topic] = {}
         self._queue: collections.deque = collections.deque()
@@ -275,6 +328,34 @@ class McapLogger:
         """Whether ``topic`` has a declared type."""
         return self.resolve(topic) in self._topics
 
+    def records(self, topic: str) -> bool:
+        """Whether the profile records any message of ``topic`` (a node need not build the
+        messages of a topic that no reader wants)."""
+        return self._period_ns(self.resolve(topic)) is not None
+
+    def _period_ns(self, topic: str) -> int | None:
+        try:
+            return self._periods[topic]
+        except KeyError:
+            p = profile_period(self.profile, topic)
+            ns = None if p is None else int(round(p * 1e9))
+            if len(self._periods) < 1024:  # topics are few
+                self._periods[topic] = ns
+            return ns
+
+    def _keep(self, topic: str, log_ns: int) -> bool:
+        """The profile's decision for one message of ``topic`` at ``log_ns``."""
+        period = self._period_ns(topic)
+        if period is None:
+            return False
+        if period == 0:
+            return True
+        bucket = log_ns // period  # the first message of each whole period of log time
+        if self._last_bucket.get(topic) == bucket:
+            return False
+        self._last_bucket[topic] = bucket
+        return True
+
     def on_inputs(self, topic: str, msg: Any, stamp: Any) -> None:
         """Output-sink hook: an input message received at ``stamp``."""
         self.log(topic, msg, stamp)
@@ -285,7 +366,8 @@ class McapLogger:
 
     def log(self, topic: str, msg: Any, stamp: Any = None, *, msg_type: str | None = None,
             publish_time: Any = None) -> bool:
-        """Queue one message; returns False when it was dropped (queue full or closed).
+        """Queue one message; returns False when it was dropped (queue full or closed), True
+        when it was queued or the profile leaves it out (counted as skipped).
 
         Parameters
         ----------
@@ -305,6 +387,11 @@ class McapLogger:
             self._dropped += 1
             return False
         topic = self.resolve(topic)
+        log_ns = stamp if type(stamp) is int else (
+            self.clock() if stamp is None else to_nanoseconds(stamp))
+        if not self._keep(topic, log_ns):
+            self._skipped += 1
+            return True
         info = self._topics.get(topic)
         if info is None:
             if msg_type is None and isinstance(msg, (bytes, bytearray, memoryview)):
@@ -314,8 +401,6 @@ class McapLogger:
         if self.threaded and len(self._queue) >= self.queue_size:
             self._dropped += 1
             return False
-        log_ns = stamp if type(stamp) is int else (
-            self.clock() if stamp is None else to_nanoseconds(stamp))
         if type(msg) is bytes:
             data: Any = msg
             pub_ns = None
@@ -344,9 +429,11 @@ class McapLogger:
         return True
 
     def stats(self) -> dict[str, Any]:
-        """Counters for diagnostics: queued, written, dropped, files, current_file, errors."""
+        """Counters for diagnostics: queued, written, dropped, skipped (left out by the
+        profile), files, current_file, errors, profile."""
         return {"queued": len(self._queue), "written": self._written,
-                "dropped": self._dropped, "files": len(self._files),
+                "dropped": self._dropped, "skipped": self._skipped,
+                "profile": self.profile, "files": len(self._files),
                 "current_file": str(self._files[-1]) if self._files else "",
                 "errors": self._errors, "last_error": self._last_error,
                 "closed": self._closed}
@@ -410,6 +497,7 @@ class McapLogger:
                            library=f"drillriser_ros/{meta['version']}")
         meta.update({k: str(v) for k, v in self.extra_metadata.items()})
         meta["file_index"] = str(len(self._files))
+        meta["record_profile"] = self.profile
         if self.case_yaml is not None:
             meta["case_attachment"] = "case.yaml"
         self._writer.add_metadata("drillriser", meta)
@@ -599,13 +687,53 @@ def twin_topics() -> dict[str, tuple[str, Any]]:
 
 
 def twin_logger(path: str | os.PathLike[str], case_yaml: str | None = None,
-                **kwargs: Any) -> McapLogger:
+                profile: str = DEFAULT_RECORD_PROFILE, **kwargs: Any) -> McapLogger:
     """A :class:`McapLogger` with every topic of the live node declared (types and QoS).
 
-    ``node.add_sink(twin_logger("log/twin.mcap", dump_case(node.case)))``; keyword arguments
-    go to :class:`McapLogger` (rotation, compression, queue size, ...).
+    ``node.add_sink(twin_logger("log/twin.mcap", dump_case(node.case)))``; ``profile`` is
+    :data:`DEFAULT_RECORD_PROFILE` unless given (:data:`RECORD_PROFILES`); keyword arguments
+    go to :class:`McapLogger` (rotation, compression, queue size, ...). Topics the profile
+    never records get no channel.
     """
-    logger = McapLogger(path, case_yaml=case_yaml, **kwargs)
+    logger = McapLogger(path, case_yaml=case_yaml, profile=profile, **kwargs)
     for topic, (type_name, qos) in twin_topics().items():
-        logger.add_topic(topic, type_name, qos)
+        if logger.records(topic):
+            logger.add_topic(topic, type_name, qos)
+    return logger
+
+
+def rerecord(src: str | os.PathLike[str], dst: str | os.PathLike[str], profile: str,
+             **kwargs: Any) -> McapLogger:
+    """Write the recording ``src`` again to ``dst`` with ``profile`` (a full recording thinned
+    for a rig's disk): the case, every kept message with its log and publish times and its
+    payload bytes unchanged, the channels with their recorded QoS.
+
+    Reads what is readable of ``src`` (a killed recording too); keyword arguments go to
+    :class:`McapLogger` (compression, rotation). Returns the closed logger (``counts()``,
+    ``stats()["skipped"]``, ``files``).
+    """
+    from . import read as mcap_read  # lazy: the reader is needed only here
+    from .qos import parse_qos_yaml
+
+    s = mcap_read.scan(src)
+    case = s.metadata_dict("case") or {}
+    att = next((a for a in s.attachments if a.name == "case.yaml"), None)
+    meta = {"rerecord_of": Path(src).name, **kwargs.pop("metadata", {})}
+    logger = McapLogger(dst, case_yaml=case.get("yaml"), metadata=meta, threaded=False,
+                        handle_signals=False, namespace=None, profile=profile,
+                        attachment_time=None if att is None else att.log_time, **kwargs)
+    try:
+        for ch in s.channels.values():
+            sch = s.schemas.get(ch.schema_id)
+            if sch is None or not logger.records(ch.topic):
+                continue
+            try:
+                qos: Any = parse_qos_yaml(ch.metadata.get("offered_qos_profiles", ""))[0]
+            except Exception:  # noqa: BLE001 - no or foreign QoS text: the topic's default
+                qos = None
+            logger.add_topic(ch.topic, sch.name, qos)
+        for m in mcap_read.sorted_messages(s):
+            logger.log(m.topic, m.data, m.log_time, publish_time=m.publish_time)
+    finally:
+        logger.close()
     return logger
