@@ -50,7 +50,7 @@ PROFILES = "profiles"
 PROFILE_TITLES = {
     "deflection": ("deflection", "m"),
     "moment": ("moment", "kN m"),
-    "von_mises": ("von Mises", "MPa"),
+    "von_mises": ("stress", "MPa"),  # von Mises (its legend says so): a title that fits
 }
 
 # ---------------------------------------------------------------- time series

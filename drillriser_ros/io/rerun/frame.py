@@ -369,7 +369,7 @@ class FrameLogger:
             centers=[(top[0], top[1], L + 0.006 * L)], half_sizes=[(0.05 * L, 0.018 * L,
                                                                      0.006 * L)],
             colors=[(170, 170, 170)], fill_mode="solid",
-            labels=[f"vessel offset {np.hypot(*snap.vessel_offset):.1f} m"]))
+            labels=[f"vessel {np.hypot(*snap.vessel_offset):.1f} m"]))
         cur = self._current(snap, z, extras)
         idx = np.unique(np.linspace(0, z.size - 1, CURRENT_ARROWS).round().astype(int))
         mast = np.array(CURRENT_MAST_FRACTION) * L
@@ -473,7 +473,7 @@ class FrameLogger:
                 rr.Points2D(pos, labels=lab, show_labels=True, colors=[AXES_COLOR],
                             radii=rr.Radius.ui_points(1.0)))
         if name == "von_mises":
-            legend = [("colour: utilisation", (200, 200, 200))]
+            legend = [("von Mises, colour: utilisation", (200, 200, 200))]
         else:
             legend = [("riser", RISER_COLOR), ("drillstring", DRILLSTRING_COLOR)]
         rec.log(paths.profile_path(name, "legend"),
