@@ -166,3 +166,29 @@ def test_statics_along_the_path_against_a_dynamic_twin():
         dyn.step(dt)
     u = op.check_utilisations(case, dyn.snapshot(), ctx, lims)[run.governing]
     assert 0.75 < u < 1.0, u
+
+
+def test_drive_off_dynamics_reach_a_limit_before_the_statics():
+    """A known limit of the statics along the path: in a drive-off at full thrust (3 m/s on
+    the coarse case) the riser lags behind the vessel and the twin stepped along the same
+    path exceeds a limit (the upper flex joint) before the static POD. docs/operability.md
+    ("Statics along the path") quotes the operational case: dynamic POD 70 s (upper flex
+    joint) against the static 86 s (stroke)."""
+    case = load_case(COARSE, {**DRILLABLE, "vessel.max_speed": 10.0})
+    run = vd.drift_circle(Twin(case), Limits(), op.Operability(), mode="drive",
+                          headings=4).runs[0]
+    dyn = Twin(case, start_static=True)
+    lims = replace(Limits(), mode=vd.POD_MODE)
+    ctx = op.check_context(case, dyn.structure, lims)
+    dt = case.time.step
+    first = None
+    while dyn.time < run.pod_time - 0.5 * dt and first is None:
+        t_next = dyn.time + dt
+        dyn.set_inputs(vessel_offset=(float(np.interp(t_next, run.time, run.distance)), 0.0))
+        dyn.step(dt)
+        u = op.check_utilisations(case, dyn.snapshot(), ctx, lims)
+        name = max(u, key=lambda k: u[k])
+        if u[name] >= 1.0:
+            first = (dyn.time, name)
+    assert first is not None and first[0] < run.pod_time - 5.0, (first, run.pod_time)
+    assert first[1].startswith("upper_flex_joint")
