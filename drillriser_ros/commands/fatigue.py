@@ -37,12 +37,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="start-up time not counted [s] (default: the wave ramp time)")
 
 
+def rate_established(result: FatigueResult) -> bool:
+    """The counted time covers ``fatigue.rate_window`` (the live monitor's window): only then
+    is a life given (a minute of a sea state with slow cycles says nothing of a year)."""
+    return result.duration >= result.case.fatigue.rate_window - 1e-9
+
+
 def fatigue_columns(result: FatigueResult) -> dict[str, Any]:
-    """Columns of ``fatigue.csv``: z_m, pipe, damage, damage_per_year, life_years, curve,
-    then depth_m, angle_deg (worst point), scf."""
+    """Columns of ``fatigue.csv``: z_m, pipe, damage, damage_per_year, life_years (NaN when
+    less than ``fatigue.rate_window`` was counted), curve, then depth_m, angle_deg (worst
+    point), scf."""
     lv = result.levels
+    life = lv.life_years if rate_established(result) else np.full(lv.z.size, np.nan)
     return {"z_m": lv.z, "pipe": [str(p) for p in lv.pipe], "damage": lv.damage,
-            "damage_per_year": lv.damage_per_year, "life_years": lv.life_years,
+            "damage_per_year": lv.damage_per_year, "life_years": life,
             "curve": [str(c) for c in lv.curve],
             "depth_m": result.case.water_depth - lv.z,
             "angle_deg": np.degrees(lv.angle),
@@ -105,12 +113,20 @@ def run(args: argparse.Namespace) -> int:
                        "curve": str(lv.curve[m][j]), "scf": result.spots.scf[pipe]}
     required = fat.design_life * fat.safety_factor
     life = float(min(w["life_years"] for w in worst.values()))
+    established = rate_established(result)
+    if not established:  # no life from less than the rate window
+        for w in worst.values():
+            w["life_years"] = None
     summary["fatigue"] = {
         "counted_s": result.duration, "skip_s": skip, "duration_s": duration,
         "hot_spots": result.spots.count, "points_per_level": result.spots.points,
         "design_life_years": fat.design_life, "safety_factor": fat.safety_factor,
-        "required_life_years": required, "shortest_life_years": life,
-        "acceptable": bool(life >= required), "worst": worst,
+        "rate_window_s": fat.rate_window, "rate_established": established,
+        "extrapolation": "damage per counted second x 365.25 x 86400 s (Miner's sum of the "
+                         "counted time, residue as half cycles)",
+        "required_life_years": required,
+        "shortest_life_years": life if established else None,
+        "acceptable": bool(life >= required) if established else None, "worst": worst,
         "most_damaged": [result.spots.label(int(i)) for i in result.top],
         "counting": "four-point rainflow (fatigue.rainflow_kernel, equal to fatpack 0.7.8 "
                     "find_rainflow_cycles), residue as half cycles",
@@ -119,10 +135,17 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_figures:
         written.append(fatigue_figure(common.figures_dir(out) / "fatigue.png", result,
                                       fat.design_life, fat.safety_factor))
-    where = min(worst, key=lambda p: float(worst[p]["life_years"]))
+    where = max(worst, key=lambda p: float(worst[p]["damage_per_year"]))
     w = worst[where]
-    print(f"fatigue: shortest life {w['life_years']:.4g} years ({where} at "
-          f"{w['depth_m']:.1f} m depth, {w['curve']}), required {required:g} years "
-          f"({'OK' if life >= required else 'NOT met'}); {result.spots.count} hot spots, "
-          f"{result.duration:.0f} s counted; wrote {len(written)} files to {out}")
+    if established:
+        head = (f"shortest life {w['life_years']:.4g} years ({where} at {w['depth_m']:.1f} m "
+                f"depth, {w['curve']}), required {required:g} years "
+                f"({'OK' if life >= required else 'NOT met'})")
+    else:
+        head = (f"damage rate not established: {result.duration:.0f} s counted, less than "
+                f"the {fat.rate_window:g} s rate window (fatigue.rate_window), so no life is "
+                f"given; most damage {w['damage']:.3g} ({where} at {w['depth_m']:.1f} m "
+                f"depth, {w['curve']})")
+    print(f"fatigue: {head}; {result.spots.count} hot spots, {result.duration:.0f} s counted; "
+          f"wrote {len(written)} files to {out}")
     return 0

@@ -18,7 +18,9 @@ SHORT = ["--duration", "30", "--skip", "5"]
 
 def test_fatigue_outputs_and_recount(tmp_path, capsys):
     out = tmp_path / "fat"
-    code, stdout, _ = run_cli(capsys, "fatigue", CASE, *SHORT, "--out", out)
+    # a 20 s rate window: the 25 s counted establish the rate, so lives are given
+    code, stdout, _ = run_cli(capsys, "fatigue", CASE, *SHORT, "--out", out,
+                              "--set", "fatigue.rate_window=20")
     assert code == 0, stdout
     assert "shortest life" in stdout
     table = read_csv(out / "fatigue.csv")
@@ -53,6 +55,22 @@ def test_fatigue_outputs_and_recount(tmp_path, capsys):
     assert f["required_life_years"] == 200.0 and f["hot_spots"] > 201 * 8
     assert math.isclose(f["shortest_life_years"], min(table["life_years"]), rel_tol=1e-12)
     assert_png(out / "figures" / "fatigue.png")
+
+
+def test_fatigue_gives_no_life_from_less_than_the_rate_window(tmp_path, capsys):
+    out = tmp_path / "fat"
+    code, stdout, _ = run_cli(capsys, "fatigue", CASE, *COARSE, "--duration", "12", "--skip",
+                              "2", "--out", out, "--no-figures")
+    assert code == 0, stdout
+    assert "damage rate not established: 10 s counted, less than the 600 s rate window" \
+        in stdout
+    assert "shortest life" not in stdout and "years" not in stdout
+    table = read_csv(out / "fatigue.csv")
+    assert np.all(np.isnan(table["life_years"])) and np.all(table["damage"] >= 0)
+    f = json.loads((out / "summary.json").read_text())["fatigue"]
+    assert f["rate_established"] is False and f["rate_window_s"] == 600.0
+    assert f["shortest_life_years"] is None and f["acceptable"] is None
+    assert all(w["life_years"] is None for w in f["worst"].values())
 
 
 def test_viv_outputs(tmp_path, capsys):

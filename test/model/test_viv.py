@@ -152,3 +152,80 @@ def test_screening_damage_rate_of_a_pinned_beam_mode_matches_the_closed_form() -
     # second differences on 5 m elements: |phi''| low by (k h)^2 / 12 = 0.2 %, damage by
     # m times that (m = 3 or 5): 1 %
     assert s.max_damage_rate == pytest.approx(closed, rel=0.015)
+
+
+def test_screening_damage_rate_of_one_mode_by_hand() -> None:
+    """The best-ranked mode of a riser with flex joints in a uniform 0.8 m/s current, by hand:
+    amplitude A = (A/D) D, curvature kappa = max |phi''| of the unit-maximum cross-flow shape
+    on the pipe between the flex joints (central second differences), stress range
+    d_sigma = SCF E (D/2) kappa 2A, cycles per year n = f_n 365.25 x 86400 s, and
+    D = n / N with N from DNV-RP-C203 F1 in seawater with cathodic protection:
+    log N = 11.299 - 3 log d_sigma [MPa] up to N = 1e6, log N = 14.832 - 5 log d_sigma
+    beyond (no thickness correction: the wall is thinner than 25 mm)."""
+    import math
+
+    u = 0.8
+    case, modes, s = run([[0.0, u, 0.0], [DEPTH, u, 0.0]])
+    assert (case.fatigue.riser_curve, case.fatigue.riser_environment) == ("F1", "seawater_cp")
+    assert case.riser.wall_thickness <= 0.025
+    j = int(s.excited_order[0])
+    f = float(s.frequency[j])
+    d = case.riser.outer_diameter  # bare joints
+    a = case.viv.amplitude_ratio * d
+    # the current flows east: cross-flow is north (y)
+    phi = modes.riser_shape[s.mode_index[j]][:, 1]
+    phi = phi / np.abs(phi).max()
+    z = modes.z
+    kappa = 0.0
+    for i in range(1, z.size - 1):
+        if not 0.0 < z[i] < DEPTH:  # the flex joints' kinks and the stack are no pipe bending
+            continue
+        second = 2 * ((phi[i + 1] - phi[i]) / (z[i + 1] - z[i])
+                      - (phi[i] - phi[i - 1]) / (z[i] - z[i - 1])) / (z[i + 1] - z[i - 1])
+        kappa = max(kappa, abs(second))
+    dsigma = case.fatigue.riser_scf * case.riser.youngs_modulus * (d / 2) * kappa * 2 * a
+    mpa = dsigma / 1e6
+    n_cycles = 10 ** (11.299 - 3 * math.log10(mpa))
+    if n_cycles > 1e6:
+        n_cycles = 10 ** (14.832 - 5 * math.log10(mpa))
+    per_year = f * 365.25 * 86400 / n_cycles
+    # the same formulas in another order: round-off only (the table's knee is exact to 0.03 %,
+    # so a stress range at the knee could pick the other slope; it is not near it here)
+    assert s.mode_damage_rate[j] == pytest.approx(per_year, rel=1e-9)
+    assert s.within_method and s.caveat() == ""
+    # the flex-joint nodes take the pipe's curvature next to them, no kink
+    ends = (z <= 0.0) | (z >= DEPTH)
+    assert s.damage_rate[ends].max() <= s.damage_rate[~ends].max() * (1 + 1e-12)
+
+
+def test_outside_the_screening_method_is_said_not_given_a_rate() -> None:
+    from drillriser_ros.assessments.viv import (
+        MIN_SCREENING_LIFE_YEARS,
+        OUTSIDE_METHOD,
+        outside_reason,
+    )
+    from drillriser_ros.case.checks import with_overrides
+    from drillriser_ros.monitors.fatigue import VivMonitor
+
+    day = 1.0 / MIN_SCREENING_LIFE_YEARS  # damage rate of a one-day life [1/year]
+    vr = np.array([4.5, 5.0, 6.0])
+    assert outside_reason(0.5, vr, 0.9 * day) == ""
+    assert outside_reason(0.5, vr, 1.1 * day).startswith("life 22 h at A/D 0.5")
+    assert "A/D 1.5 above 1" in outside_reason(1.5, vr, 1.0)
+    assert "reduced velocity 3.5-6 outside the lock-in range 4-8" in outside_reason(
+        0.5, np.array([3.5, 6.0]), 1.0)
+    # A/D 1.5 on the 300 m riser: every excited mode is outside, no rate anywhere
+    u = 0.8
+    case = with_overrides(make_case([[0.0, u, 0.0], [DEPTH, u, 0.0]]),
+                          {"viv.amplitude_ratio": 1.5})
+    mon = VivMonitor(case, background=False)
+    twin = Twin(case, start_static=True)
+    level, message, kv = mon.status(twin.sea.current)
+    s = mon.screening
+    assert s is not None and s.excited.any() and not s.within_method
+    assert s.outside_modes.size == s.excited.sum()
+    values = dict(kv)
+    assert values["damage_rate_per_year"] == "n/a"
+    assert values["screening_caveat"].startswith(OUTSIDE_METHOD)
+    assert f"damage rate {OUTSIDE_METHOD}" in message
+    assert np.all(np.isnan(mon.damage_rate()))
