@@ -384,7 +384,8 @@ def points(t: NDArray, offset: NDArray, utilisation: dict[str, NDArray],
 def drift_circle(twin, limits: Limits, settings: Operability, mode: str = "drift",
                  headings: int | None = None, start: Sequence[float] | None = None,
                  probe: StaticProbe | None = None,
-                 progress: Callable[[int, int], None] | None = None) -> DriftCircle:
+                 progress: Callable[[int, int], None] | None = None,
+                 heading_list: Sequence[float] | None = None) -> DriftCircle:
     """Drift-off (``mode="drift"``) or drive-off (``"drive"``) along evenly spaced headings.
 
     Parameters
@@ -402,10 +403,16 @@ def drift_circle(twin, limits: Limits, settings: Operability, mode: str = "drift
         Start offset (east, north) [m] (default: the case's vessel offset).
     progress
         Called as ``progress(done_headings, headings)`` while the grids are computed.
+    heading_list
+        The headings [rad] instead of ``headings`` evenly spaced from 0.
     """
     case = twin.case
-    n = int(settings.headings if headings is None else headings)
-    th = np.arange(n) * (2 * math.pi / n)
+    if heading_list is not None:
+        th = np.asarray(heading_list, float).reshape(-1)
+        n = th.size
+    else:
+        n = int(settings.headings if headings is None else headings)
+        th = np.arange(n) * (2 * math.pi / n)
     p = np.array([case.vessel.offset_x, case.vessel.offset_y] if start is None else start,
                  float)
     if probe is None:
@@ -483,3 +490,19 @@ def drift_circle(twin, limits: Limits, settings: Operability, mode: str = "drift
     return DriftCircle(tuple(runs), mode, p, settings.disconnect_time, settings.warning_time,
                        settings.drift_horizon, settings.drift_time_step, loads,
                        probe.solves - solves0, probe.iterations - its0, t_grid, t_int, cross)
+
+
+def drift_now(twin, limits: Limits, settings: Operability, offset: Sequence[float],
+              heading: float | None = None, probe: StaticProbe | None = None) -> DriftOff:
+    """A drift-off starting now at ``offset`` (east, north) [m] in the twin's present sea.
+
+    ``heading`` [rad] of the drift: by default the direction of the present offset, or at
+    the well centre (under 1 m) the waves' direction of travel (the mean wave drift is the
+    largest of the hull's loads in a calm-wind sea; docs/operability.md).
+    """
+    off = np.asarray(offset, float).reshape(2)
+    if heading is None:
+        heading = (math.atan2(off[1], off[0]) if float(np.hypot(*off)) >= 1.0 else
+                   math.radians(twin.inputs.wave_direction))
+    return drift_circle(twin, limits, settings, mode="drift", start=off, probe=probe,
+                        heading_list=[heading]).runs[0]

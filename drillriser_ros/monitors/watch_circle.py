@@ -37,6 +37,7 @@ import numpy as np
 from ..assessments import drift_off as drift
 from ..assessments import operability as op
 from ..assessments import tension_advice as ta
+from ..assessments import vessel_drift as vd
 from ..assessments.limits import ERROR, OK, WARN, Limits, level_from_utilisation
 from ..case.schema import Case
 from ..engine.environment import SeaInputs
@@ -129,6 +130,8 @@ class WatchCircleManager:
         self.advice: ta.TensionAdvice | None = None
         self.circle_job: CircleJob | None = None
         self.advice_job: CircleJob | None = None
+        #: The latest drift-off from a job's offset (docs/operability.md, "Live").
+        self.drift_off: vd.DriftOff | None = None
         self.error = ""
         self.circles = 0
         self.last_result_time = math.nan
@@ -281,6 +284,8 @@ class WatchCircleManager:
         if res.advice is not None:
             self.advice = res.advice
             self.advice_job = job
+        if res.drift is not None:
+            self.drift_off = res.drift
         return True
 
     def _restart_pool(self) -> None:
@@ -379,6 +384,12 @@ class WatchCircleManager:
               ("circle_current_m_s", fmt(float(np.hypot(*circle.surface_current)))),
               ("circle_age_s", fmt(now - self._circle_time)),
               ("circles_computed", str(self.circles))]
+        if self.drift_off is not None:  # a drift-off from the last job's offset
+            d = self.drift_off
+            kv += [("drift_off_time_to_pod_s", fmt(d.pod_time)),
+                   ("drift_off_time_to_red_s", fmt(d.red_time)),
+                   ("drift_off_governing", d.governing),
+                   ("drift_off_heading_deg", fmt(math.degrees(d.heading)))]
         if self.report_compute_time:  # wall time: left out where outputs must repeat
             kv.append(("circle_compute_s", fmt(circle.seconds)))
         if self.error:

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..assessments import operability as op
 from ..assessments import tension_advice as ta
+from ..assessments import vessel_drift as vd
 from ..assessments.limits import Limits
 from ..case.schema import Case
 from ..engine.environment import SeaInputs
@@ -56,6 +57,9 @@ class CircleResult:
     #: Empty, or one line describing why the job failed.
     error: str = ""
     seconds: float = 0.0
+    #: A drift-off starting at the job's offset in its sea (None: not computed or failed;
+    #: see :func:`.vessel_drift.drift_now`).
+    drift: vd.DriftOff | None = None
 
 
 # ---------------------------------------------------------------- the worker side
@@ -100,11 +104,21 @@ class Worker:
             advice = ta.tension_advice(twin, job.limits, job.settings, job.offset,
                                        job.riser_top_tension_ratio,
                                        seed=self._seeds.get(ccase))
-            return CircleResult(job.job_id, circle, advice, "", time.perf_counter() - t0)
+            return CircleResult(job.job_id, circle, advice, "", time.perf_counter() - t0,
+                                self._drift_now(twin, job, ccase))
         except Exception as exc:  # noqa: BLE001 - reported in the diagnostics, never raised
             text = str(exc).splitlines()[0] if str(exc) else ""
             return CircleResult(job.job_id, None, None, f"{type(exc).__name__}: {text}",
                                 time.perf_counter() - t0)
+
+    def _drift_now(self, twin, job: CircleJob, ccase: Case) -> vd.DriftOff | None:
+        """A drift-off from the job's offset (None when it fails: the circle still counts)."""
+        probe = op.StaticProbe(twin)
+        probe.seed(self._seeds.get(ccase))
+        try:
+            return vd.drift_now(twin, job.limits, job.settings, job.offset, probe=probe)
+        except Exception:  # noqa: BLE001 - an optional extra of the job
+            return None
 
     def _dynamic(self, job: CircleJob, ccase: Case) -> dict[str, float] | None:
         if not job.settings.dynamic_allowance:
