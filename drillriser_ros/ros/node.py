@@ -373,9 +373,13 @@ class TwinNode(Node):
         return self.limits.von_mises_fraction * self.case.riser.yield_strength
 
     def _wanted(self, pub: Any) -> bool:
-        """Whether a message for ``pub`` has a reader (a subscriber or a sink): the profiles
-        and markers are not built for nobody."""
-        return bool(self.sinks) or pub.get_subscription_count() > 0
+        """Whether a message for ``pub`` has a reader (a subscriber, or a sink that records
+        its topic: ``sink.records(topic)`` when the sink has it, e.g. an MCAP logger whose
+        profile leaves the topic out): the profiles and markers are not built for nobody."""
+        if pub.get_subscription_count() > 0:
+            return True
+        return any(getattr(sink, "records", None) is None or sink.records(pub.topic_name)
+                   for sink in self.sinks)
 
     def _on_publish_timer(self) -> None:
         wall0 = time.perf_counter()

@@ -144,3 +144,66 @@ def test_an_inputs_recording_replays_to_the_full_outputs_byte_for_byte(tmp_path,
     assert set(thin) <= set(want)
     n = sum(1 for t, _, _ in thin if t == "/riser/joint_states")
     assert n == int(DURATION_S) + 1
+
+
+#: Private DDS domain of the live test below (the MCAP/replay tests use 73-75).
+DOMAIN_ID = 78
+
+
+@pytest.mark.ros
+def test_the_node_with_an_inputs_profile_records_inputs_and_diagnostics(make_ros_context,
+                                                                         tmp_path):
+    """The live node, its recorder in the ``inputs`` profile: the inputs and /diagnostics are
+    in the file, no state output (the node does not even build the profiles and markers for
+    the recorder), and the file replays."""
+    import time
+    from pathlib import Path
+
+    import rclpy
+    from geometry_msgs.msg import PointStamped
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+    from rclpy.qos import qos_profile_sensor_data
+
+    from drillriser_ros.io.case_file import dump_case
+    from drillriser_ros.ros.node import TwinNode
+
+    context = make_ros_context(DOMAIN_ID)
+    coarse = Path(__file__).resolve().parents[1] / "ros" / "cases" / "coarse_500m.yaml"
+    node = TwinNode(context=context,
+                    parameter_overrides=[Parameter("case_file", value=str(coarse))])
+    path = tmp_path / "rig.mcap"
+    logger = twin_logger(path, dump_case(node.case), namespace=node.get_namespace(),
+                         profile="inputs")
+    node.add_sink(logger)
+    assert not node._wanted(node._pub_riser) and not node._wanted(node._pub_markers)
+    probe = rclpy.create_node("probe", context=context)
+    pub = probe.create_publisher(PointStamped, "vessel/offset", qos_profile_sensor_data)
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(node)
+    ex.add_node(probe)
+    end = time.monotonic() + 30.0  # safety net only
+    sent = 0
+    try:
+        while time.monotonic() < end:
+            m = PointStamped()
+            m.header.stamp = probe.get_clock().now().to_msg()
+            m.point.x = 6.0
+            pub.publish(m)
+            sent += 1
+            for _ in range(4):
+                ex.spin_once(timeout_sec=0.025)
+            if sent >= 20 and logger.counts().get("/diagnostics", 0) >= 2:
+                break
+    finally:
+        ex.shutdown()
+        probe.destroy_node()
+        node.destroy_node()  # closes the sink
+    st = logger.stats()
+    assert st["closed"] and st["dropped"] == 0 and st["errors"] == 0 and st["skipped"] > 0
+    s = mcap_read.scan(path)
+    assert s.complete and set(s.topics()) == {"/vessel/offset", "/diagnostics"}
+    assert s.metadata_dict("drillriser")["record_profile"] == "inputs"
+    out = tmp_path / "replayed.mcap"
+    assert main(["replay", str(path), "--out", str(out), "--in-process"]) == 0
+    assert mcap_read.scan(out).topics()["/riser/profile"]["count"] > 0
