@@ -382,7 +382,7 @@ def points(t: NDArray, offset: NDArray, utilisation: dict[str, NDArray],
 
 
 def drift_circle(twin, limits: Limits, settings: Operability, mode: str = "drift",
-                 headings: int | None = None, start: Sequence[float] | None = None,
+                 headings: int | None = None, start: Sequence[float] | NDArray | None = None,
                  probe: StaticProbe | None = None,
                  progress: Callable[[int, int], None] | None = None,
                  heading_list: Sequence[float] | None = None) -> DriftCircle:

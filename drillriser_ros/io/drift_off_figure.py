@@ -84,7 +84,7 @@ def drift_polar_figure(path: str | Path, circle: DriftCircle, title: str) -> Pat
     finite = np.concatenate([v[np.isfinite(v)] for v in (pod, red, yel)])
     r_top = max(float(finite.max()) if finite.size else 1.0, 1.0) * 1.15
     ax.set_ylim(0, r_top)
-    ax.set_rlabel_position(112.5)
+    ax.set_rlabel_position(112.5)  # type: ignore[attr-defined]  # a PolarAxes
     ax.set_title(f"{title}: {circle.mode}-off from ({circle.start[0]:.0f}, "
                  f"{circle.start[1]:.0f}) m; offset [m], heading = weather direction",
                  fontsize=9)
