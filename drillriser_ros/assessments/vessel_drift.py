@@ -60,6 +60,8 @@ MODES = ("drift", "drive")
 NO_POD = "no_pod_within_horizon"
 #: Mode of the limits the point of disconnect is found with.
 POD_MODE = "connected_non_drilling"
+#: Utilisation that stands for a failed static solve on a track's grid [-].
+FAILED_UTILISATION = 1.0e3
 
 
 # ---------------------------------------------------------------- the hull
@@ -222,7 +224,10 @@ def track_grid(probe: StaticProbe, limits: Limits, heading: float, start: NDArra
             break
         k += 1
     names = sorted({name for d in util for name in d})
-    table = {name: np.array([d.get(name, 0.0) for d in util]) for name in names}
+    # a failed solve (inf) becomes a large finite utilisation, so that the interpolation
+    # between it and its neighbour crosses 1 instead of giving NaN
+    table = {name: np.minimum(np.array([d.get(name, 0.0) for d in util]), FAILED_UTILISATION)
+             for name in names}
     return TrackGrid(float(heading), np.asarray(start, float).copy(), np.array(pts), step,
                      np.array(along), np.array(across), table, left is None)
 

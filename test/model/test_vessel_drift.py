@@ -192,3 +192,24 @@ def test_drive_off_dynamics_reach_a_limit_before_the_statics():
             first = (dyn.time, name)
     assert first is not None and first[0] < run.pod_time - 5.0, (first, run.pod_time)
     assert first[1].startswith("upper_flex_joint")
+
+
+def test_a_failed_static_solve_on_the_grid_counts_as_beyond_every_limit(coarse_twin,
+                                                                        monkeypatch):
+    """A solve that fails at the third grid point ends the track there: POD just after the
+    second point (within the 1 s step's travel: the utilisation jumps to 1000 there),
+    governed by ``static_solve_failed``."""
+    probe = op.StaticProbe(coarse_twin)
+    real = probe.solve
+    step = vd.GRID_STEP_FRACTION * coarse_twin.case.water_depth
+
+    def solve(offset, guess=None):
+        if np.hypot(*offset) > 1.5 * step:
+            raise op.StepFailed("no equilibrium (test)")
+        return real(offset, guess)
+
+    monkeypatch.setattr(probe, "solve", solve)
+    run = vd.drift_circle(coarse_twin, Limits(), op.Operability(), mode="drive",
+                          headings=1, probe=probe).runs[0]
+    assert run.governing == op.SOLVE_FAILED
+    assert 0.8 * step < run.pod_offset < 1.2 * step
