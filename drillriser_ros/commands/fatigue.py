@@ -131,6 +131,16 @@ def run(args: argparse.Namespace) -> int:
         "counting": "four-point rainflow (fatigue.rainflow_kernel, equal to fatpack 0.7.8 "
                     "find_rainflow_cycles), residue as half cycles",
     }
+    wl = result.window_levels
+    if wl is not None and established:  # the figure the live monitor gives at the end
+        summary["fatigue"]["live_rate"] = {
+            "window_s": result.window_s,
+            "method": "closed-cycle damage of the last blocks covering fatigue.rate_window "
+                      "x 365.25 x 86400 s / their time (FatigueMonitor)",
+            "worst": {pipe: {"z_m": float(wl.z[m][j]),
+                             "damage_per_year": float(wl.damage_per_year[m][j])}
+                      for pipe in worst for m in [wl.pipe == pipe]
+                      for j in [int(np.argmax(wl.damage_per_year[m]))]}}
     written.append(write_json(out / "summary.json", summary))
     if not args.no_figures:
         written.append(fatigue_figure(common.figures_dir(out) / "fatigue.png", result,

@@ -19,6 +19,7 @@ def _node_params(state):
 
     return [Parameter("fatigue.state_file", value=str(state)),
             Parameter("case_overrides", value=["fatigue.block_length=2.0",
+                                               "fatigue.rate_window=4.0",
                                                "environment.wave.height=4.0",
                                                "environment.wave.ramp_time=2.0"])]
 
@@ -41,9 +42,10 @@ def test_node_counts_fatigue_persists_it_and_continues_after_a_restart(harness_f
     assert clouds, "no riser/fatigue received"
     cols = cloud_to_arrays(clouds[-1])
     assert set(cols) == {"z", "pipe", "damage_rate", "damage", "life", "viv_damage_rate"}
-    assert cols["damage_rate"].max() > 0
+    assert cols["damage_rate"].max() > 0  # three 2 s blocks cover the 4 s window
     st = h.status("fatigue")
     assert st is not None and st.name == "drillriser: fatigue"
+    assert "not yet established" not in st.message
     assert dict((kv.key, kv.value) for kv in st.values)["state"] == "new"
     viv = h.status("viv")
     assert viv is not None and viv.message  # a light current: screened, OK or WARN
