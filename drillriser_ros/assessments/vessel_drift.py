@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 from ..case.schema import Case
 from ..engine.assembly import DISP, DRILLSTRING, RISER, Structure, X, Y
 from ..engine.integrator import StepFailed
+from ..engine.twin import Twin
 from .limits import Limits
 from .operability import (
     NO_LIMIT,
@@ -511,3 +512,69 @@ def drift_now(twin, limits: Limits, settings: Operability, offset: Sequence[floa
                    math.radians(twin.inputs.wave_direction))
     return drift_circle(twin, limits, settings, mode="drift", start=off, probe=probe,
                         heading_list=[heading]).runs[0]
+
+
+# ---------------------------------------------------------------- a dynamic check
+@dataclass(frozen=True)
+class DynamicCheck:
+    """A twin stepped along a drift's path, checked against the same limits."""
+
+    heading: float
+    #: First time [s] a check reaches its limit in the twin, the offset [m] there and the
+    #: check (NaN, NaN, :data:`NO_POD` if none within the path).
+    pod_time: float
+    pod_offset: float
+    governing: str
+    #: Static POD of the path [s] (for comparison).
+    static_pod_time: float
+    #: Largest |dynamic - static| utilisation per check before the static POD [-].
+    largest_difference: dict[str, float]
+    #: Time steps taken and the sampling interval of the checks [s].
+    steps: int
+    sample: float
+
+
+def dynamic_check(case: Case, run: DriftOff, limits: Limits, start: Sequence[float] | NDArray,
+                  sample: float = 1.0) -> DynamicCheck:
+    """Step a :class:`~drillriser_ros.engine.twin.Twin` of ``case`` (from its static
+    equilibrium at ``start``) along the path of ``run``, setting the vessel offset every
+    time step, and check it every ``sample`` seconds of model time (the offset follower's
+    speed and acceleration bounds are raised so that they do not hold the vessel back).
+    """
+    p = np.asarray(start, float).reshape(2)
+    e = np.array([math.cos(run.heading), math.sin(run.heading)])
+    vmax = float(np.max(np.abs(run.speed))) if run.speed.size else 0.0
+    amax = float(np.max(np.abs(np.diff(run.speed)) / np.diff(run.time))) \
+        if run.time.size > 1 else 0.0
+    v = case.vessel
+    c = replace(case, vessel=replace(v, offset_x=float(p[0]), offset_y=float(p[1]),
+                                     max_speed=max(v.max_speed, 2.0 * vmax + 1.0),
+                                     max_acceleration=max(v.max_acceleration, 2.0 * amax)))
+    twin = Twin(c, start_static=True)
+    lims = replace(limits, mode=POD_MODE)
+    ctx = check_context(c, twin.structure, lims)
+    dt = c.time.step
+    every = max(1, int(round(sample / dt)))
+    worst: dict[str, float] = {}
+    found = (math.nan, math.nan, NO_POD)
+    k = 0
+    while twin.time < run.time[-1] - 0.5 * dt:
+        s_next = float(np.interp(twin.time + dt, run.time, run.distance))
+        twin.set_inputs(vessel_offset=p + s_next * e)
+        twin.step(dt)
+        k += 1
+        if k % every:
+            continue
+        u = check_utilisations(c, twin.snapshot(), ctx, lims)
+        t = twin.time
+        if not t > run.pod_time:
+            for name, series in run.utilisation.items():
+                if name in u and math.isfinite(u[name]):
+                    d = abs(u[name] - float(np.interp(t, run.time, series)))
+                    worst[name] = max(worst.get(name, 0.0), d)
+        name = max(u, key=lambda n: u[n])
+        if u[name] >= 1.0:
+            off = float(np.hypot(*twin.applied_offset))
+            found = (t, off, name)
+            break
+    return DynamicCheck(run.heading, *found, run.pod_time, worst, k, every * dt)

@@ -19,6 +19,7 @@ import dataclasses
 import math
 import os
 import shutil
+import sys
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -50,6 +51,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(vessel.max_thrust) along each heading")
     parser.add_argument("--headings", type=int, default=None, metavar="N",
                         help="headings (default operability.headings = 36)")
+    parser.add_argument("--dynamic", action="store_true",
+                        help="also step a twin along the path of the heading with the "
+                             "earliest POD and report its own POD (the statics along the "
+                             "path are not on the safe side in a fast drive-off)")
 
 
 def columns(circle: vd.DriftCircle) -> dict[str, Any]:
@@ -157,12 +162,31 @@ def _write(args: argparse.Namespace, case, settings: op.Operability, out: Path) 
         bar.close(summary=False)
         raise UserError(str(exc)) from None
     bar.close(summary=False)
+    check = None
+    if args.dynamic:
+        worst = circle.worst()
+        print(f"{NAME}: dynamic check along {math.degrees(worst.heading):.0f} deg "
+              f"({worst.time[-1]:.0f} s of the path)", file=sys.stderr)
+        try:
+            check = vd.dynamic_check(op.circle_case(case, settings), worst, Limits(),
+                                     circle.start)
+        except common.ENGINE_FAILURES as exc:
+            if not any(out.iterdir()):
+                out.rmdir()
+            return common.engine_failure(NAME, exc)
     tmp = Path(tempfile.mkdtemp(dir=out.resolve().parent, prefix=f".{out.name}.drift-off-"))
     try:
         written = [write_csv(tmp / "drift_off.csv", columns(circle))]
         summary = common.summary_base(NAME, case, twin)
         summary["operability"] = dataclasses.asdict(settings)
         summary["drift_off"] = drift_summary(circle, case)
+        if check is not None:
+            summary["drift_off"]["dynamic_check"] = {
+                "heading_deg": math.degrees(check.heading), "pod_time_s": check.pod_time,
+                "pod_offset_m": check.pod_offset, "governing": check.governing,
+                "static_pod_time_s": check.static_pod_time,
+                "largest_difference_before_the_static_pod": check.largest_difference,
+                "time_steps": check.steps, "check_interval_s": check.sample}
         written.append(write_json(tmp / "summary.json", summary))
         if not args.no_figures:
             fig = common.figures_dir(tmp)
@@ -189,6 +213,11 @@ def _write(args: argparse.Namespace, case, settings: op.Operability, out: Path) 
                 f"{d['yellow_offset']['max']['value']:.1f} m")
         if reached < n:
             text += f"; {n - reached} of {n} headings without a POD (summary notes)"
+    if check is not None:
+        dyn = (f"POD {check.pod_time:.0f} s at {check.pod_offset:.1f} m ({check.governing})"
+               if math.isfinite(check.pod_time) else "no POD along the path")
+        text += (f"; dynamic check at {math.degrees(check.heading):.0f} deg: {dyn} against "
+                 f"the static {check.static_pod_time:.0f} s")
     print(f"{NAME} ({args.mode}): {text} ({circle.solves} static solves, "
           f"{circle.grid_seconds + circle.integration_seconds:.1f} s); wrote "
           f"{len(written)} files to {out}")

@@ -106,3 +106,17 @@ def test_bad_input_ends_with_one_line_and_writes_nothing(tmp_path, capsys):
     assert not (tmp_path / "new").exists()
     assert [p.name for p in keep.iterdir()] == ["old.txt"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["kept"]
+
+
+def test_dynamic_check_of_the_worst_heading(tmp_path, capsys):
+    """``--dynamic`` steps a twin along the earliest POD's path: in a drive-off on the
+    coarse case the upper flex joint reaches its limit before the static POD."""
+    out = tmp_path / "dyn"
+    code, stdout, err = run_cli(capsys, "drift-off", COARSE_CASE, "--set",
+                                "riser.top_tension_ratio=2", "--mode", "drive", "--headings",
+                                "4", "--dynamic", "--no-figures", "--out", out)
+    assert code == 0, err
+    check = json.loads((out / "summary.json").read_text())["drift_off"]["dynamic_check"]
+    assert check["governing"].startswith("upper_flex_joint")
+    assert check["pod_time_s"] < check["static_pod_time_s"] - 5.0
+    assert "dynamic check at 0 deg: POD" in stdout
