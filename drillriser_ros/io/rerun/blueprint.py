@@ -122,16 +122,19 @@ def default_blueprint(water_depth: float, lateral_exaggeration: float,
         rrb.TimeSeriesView(origin=UTILISATION, name="von Mises / allowable [-]",
                            plot_legend=legend),
         rrb.TimeSeriesView(origin=TENSION, name="top tension [kN]", plot_legend=legend),
-        rrb.Horizontal(
+        # contact in a tall, full-width row: the plot labels decades only (0, 10, 20 ...), so a
+        # short one showed a single tick; the real-time factor in the tab beside it
+        rrb.Tabs(
             rrb.TimeSeriesView(origin=CONTACT_MAX, name="contact [kN/m]", plot_legend=hidden),
-            rrb.TimeSeriesView(origin=PERFORMANCE, name="real time [x]", plot_legend=hidden)),
+            rrb.TimeSeriesView(origin=PERFORMANCE, name="real time [x]", plot_legend=hidden),
+            active_tab=0),
     ]
     layout = rrb.Horizontal(
         rrb.Tabs(view3d, view_true, watch_circle_view(), active_tab=0),
         rrb.Vertical(rrb.Horizontal(*profiles),
                      rrb.TextLogView(origin=LOG, name="alarms and input problems"),
                      row_shares=[2.6, 1.0]),
-        rrb.Vertical(*series, row_shares=[1.4, 1.0, 1.0, 1.1]),
+        rrb.Vertical(*series, row_shares=[1.3, 0.85, 0.8, 1.55]),
         column_shares=[1.35, 1.75, 1.3],
     )
     return rrb.Blueprint(layout, rrb.BlueprintPanel(state="collapsed"),

@@ -476,8 +476,9 @@ class FrameLogger:
             legend = [("von Mises, colour: utilisation", (200, 200, 200))]
         else:
             legend = [("riser", RISER_COLOR), ("drillstring", DRILLSTRING_COLOR)]
+        xs = [0.5] if len(legend) == 1 else [0.15 + 0.55 * i for i in range(len(legend))]
         rec.log(paths.profile_path(name, "legend"),
-                rr.Points2D([((0.15 + 0.55 * i) * W, 1.09 * L) for i in range(len(legend))],
+                rr.Points2D([(x * W, 1.09 * L) for x in xs],
                             labels=[t for t, _ in legend], colors=[c for _, c in legend],
                             show_labels=True, radii=rr.Radius.ui_points(3.0)))
 
