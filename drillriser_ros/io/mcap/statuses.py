@@ -1,0 +1,102 @@
+"""The last ``/diagnostics`` status of each check in a recording, and what a live run ended
+with: the riser top's offset against the watch circle and the operating values in use.
+
+    last = last_statuses("out/live_twin/live_twin.mcap")  # {"drillriser: operating": Status}
+    print("\\n".join(arrival_lines(last)))
+
+    python -m drillriser_ros.io.mcap.statuses out/live_twin/live_twin.mcap   # make demo
+
+Reads the file with :func:`~.read.scan` (a recording whose writer was killed too) and decodes
+``/diagnostics`` with the schema stored in the file (no ROS installation needed).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from ...monitors.diagnostics import Status
+from .read import decoded, scan
+
+#: Topic of the statuses.
+DIAGNOSTICS = "/diagnostics"
+LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
+#: The operating values of ``drillriser: operating``: (status key, label, unit, factor).
+OPERATING = (("hook_load", "hook load", "kN", 1e-3),
+             ("weight_on_bit", "weight on bit", "kN", 1e-3),
+             ("rotary_speed", "rotary speed", "rpm", 1.0),
+             ("mud_density", "mud density", "kg/m3", 1.0),
+             ("tensioner_load", "tensioner load", "kN", 1e-3))
+_KEYS = {"hook_load": "hook_load_N", "weight_on_bit": "weight_on_bit_N",
+         "rotary_speed": "rotary_speed_rpm", "mud_density": "mud_density_kg_m3",
+         "tensioner_load": "tensioner_load_N"}
+
+
+def _level(value: Any) -> int:
+    """A decoded status level (bytes of one octet, or an int) as an int."""
+    return value[0] if isinstance(value, (bytes, bytearray)) else int(value)
+
+
+def last_statuses(path: str | Path) -> dict[str, Status]:
+    """{status name: its last Status} over every ``/diagnostics`` message of ``path``."""
+    out: dict[str, Status] = {}
+    for _, msg in decoded(scan(path, topics=[DIAGNOSTICS]), [DIAGNOSTICS]):
+        for s in msg.status:
+            out[s.name] = Status(s.name, _level(s.level), s.message, s.hardware_id,
+                                 tuple((kv.key, kv.value) for kv in s.values))
+    return out
+
+
+def _find(statuses: dict[str, Status], check: str) -> Status | None:
+    return next((s for n, s in statuses.items() if n.endswith(f": {check}")), None)
+
+
+def _number(values: dict[str, str], key: str, factor: float = 1.0) -> str:
+    try:
+        return f"{float(values[key]) * factor:.1f}"
+    except (KeyError, ValueError):
+        return "?"
+
+
+def arrival_lines(statuses: dict[str, Status]) -> list[str]:
+    """What the node ended with: the riser top's offset (and where it came from) against
+    the watch circle, and each operating value in use with its source."""
+    lines = []
+    circle, inputs = _find(statuses, "watch_circle"), _find(statuses, "inputs")
+    source = dict(inputs.values).get("position_source", "?") if inputs else "?"
+    if circle is not None:
+        kv = dict(circle.values)
+        lines.append(f"offset     {_number(kv, 'offset_m')} m towards "
+                     f"{_number(kv, 'offset_heading_deg')} deg from the well (position "
+                     f"source: {source}); there the yellow circle is "
+                     f"{_number(kv, 'yellow_radius_m')} m, the red "
+                     f"{_number(kv, 'red_radius_m')} m")
+        lines.append(f"circle     {LEVELS.get(circle.level, circle.level)}: {circle.message}")
+    else:
+        lines.append(f"offset     no watch-circle status recorded (position source: {source})")
+    op = _find(statuses, "operating")
+    if op is not None:
+        kv = dict(op.values)
+        parts = [f"{label} {_number(kv, _KEYS[name], factor)} {unit} "
+                 f"({kv.get(f'{name}.source', '?')})" for name, label, unit, factor in OPERATING]
+        lines.append("operating  " + ", ".join(parts))
+    else:
+        lines.append("operating  no operating status recorded")
+    return lines
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Print :func:`arrival_lines` of the recording named on the command line."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    if len(args) != 1:
+        print("usage: python -m drillriser_ros.io.mcap.statuses FILE.mcap", file=sys.stderr)
+        return 2
+    for line in arrival_lines(last_statuses(args[0])):
+        print(f"   {line}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
