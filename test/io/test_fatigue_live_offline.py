@@ -4,10 +4,11 @@ through :func:`~drillriser_ros.assessments.fatigue_run.fatigue_analysis` over th
 interval gives the same damage rates; until the window is covered the ``fatigue`` status gives
 no rate and no life.
 
-The coarse 500 m test case (0.1 s steps) with a 4 m, 9 s sea, a 1 m surge and a 5 m mean
-offset: 245 s of model time, 30 s blocks, a 180 s rate window. Offline the surge is the case's
-``vessel.wave_motion_amplitude`` (a ramped sine in phase with the waves); in the replay it is in
-the recorded offset samples (5 Hz, one per step), followed by the vessel follower.
+The coarse 500 m test case (0.1 s steps), without and with its drill pipe, with a 4 m, 9 s
+sea, a 1 m surge and a 5 m mean offset: 245 s of model time, 30 s blocks, a 180 s rate window.
+Offline the surge is the case's ``vessel.wave_motion_amplitude`` (a ramped sine in phase with
+the waves); in the replay it is in the recorded offset samples (10 Hz, one per step), followed
+by the vessel follower.
 """
 
 from __future__ import annotations
@@ -81,10 +82,23 @@ def write_feed(path: Path, case, duration: float) -> None:
         w.finish()
 
 
-@pytest.fixture(scope="module")
-def runs(tmp_path_factory):
+#: Largest relative difference of the worst level's rate per hot-spot group, without and with
+#: the drill pipe. Without it the replay and the offline analysis differ by what the vessel
+#: follower makes of the sampled surge (measured -1.1 % at the riser top and the wellhead; the
+#: same without the replay, the samples set on a twin directly). With the drill pipe in
+#: contact with the riser and the housing bores, that small difference in the top motion
+#: moves the 180 s rates by up to 14 % (measured: riser -0.1 %, wellhead -6 %, drill pipe
+#: at the diverter housing -11 %; the follower alone against the analytic surge, no replay:
+#: riser -14 %, wellhead +4 %, drill pipe -5.5 %): the contact makes them sensitive, not the
+#: counting.
+TOLERANCE = {False: {"riser": 0.03, "wellhead": 0.03},
+             True: {"riser": 0.10, "wellhead": 0.10, "drillstring": 0.15}}
+
+
+@pytest.fixture(scope="module", params=[False, True], ids=["no_drill_pipe", "drill_pipe"])
+def runs(request, tmp_path_factory):
     d = tmp_path_factory.mktemp("live_offline")
-    case = load_case(CASE, SETTINGS)
+    case = load_case(CASE, {**SETTINGS, "drillstring.enabled": request.param})
     feed = d / "feed.mcap"
     write_feed(feed, case, RECORDED)
     out = d / "replay.mcap"
@@ -92,7 +106,7 @@ def runs(tmp_path_factory):
     # counted from the first step, as the replay counts: the same blocks, the same window
     offline = fatigue_analysis(with_overrides(case, {"vessel.wave_motion_amplitude": SURGE}),
                                COUNTED_UNTIL, 0.0)
-    return case, out, offline
+    return case, out, offline, TOLERANCE[request.param]
 
 
 def _messages(path: Path, topic: str) -> list:
@@ -105,32 +119,27 @@ def test_replay_damage_rates_agree_with_the_offline_analysis(runs) -> None:
 
     from drillriser_ros.messages.conversions import cloud_to_arrays
 
-    case, out, offline = runs
+    case, out, offline, tolerance = runs
     last = cloud_to_arrays(deserialize_message(_messages(out, "/riser/fatigue")[-1].data,
                                                PointCloud2))
     assert offline.window_s == pytest.approx(WINDOW)
     lv = offline.window_levels
-    # the riser top (the issue's hot spot) and the wellhead within 10 % (measured with
-    # 0.1 s steps: riser -0.1 %, wellhead -6 %); the drill pipe at the diverter housing (z 510
-    # m, in contact with the bore) 11 % lower live: not explained yet, taken to be the
-    # contact's sensitivity to the small differences between the follower's tracking of the
-    # sampled surge and the analytic surge (with 0.2 s steps the riser was 6 % apart)
-    tolerance = {"riser": 0.10, "wellhead": 0.10, "drillstring": 0.15}
     codes = {"riser": 0.0, "wellhead": 1.0, "drillstring": 2.0}
-    for pipe, code in codes.items():
+    for pipe, rel in tolerance.items():
+        code = codes[pipe]
         live = last["damage_rate"][last["pipe"] == code]
         ref = lv.damage_per_year[lv.pipe == pipe]
         assert np.all(np.isfinite(live)) and ref.max() > 0
         # the same counting over the same blocks: what differs is the path of the surge
         # (recorded samples through the vessel follower against the case's analytic surge)
-        assert live.max() == pytest.approx(ref.max(), rel=tolerance[pipe]), pipe
+        assert live.max() == pytest.approx(ref.max(), rel=rel), pipe
 
 
 def test_status_gives_no_life_until_the_window_is_covered(runs) -> None:
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
     from rclpy.serialization import deserialize_message
 
-    case, out, _ = runs
+    case, out, _, _ = runs
     seen = []
     for m in _messages(out, "/diagnostics"):
         t = (m.log_time - START_NS) / 1e9
