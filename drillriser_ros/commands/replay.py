@@ -133,7 +133,7 @@ def _campaign(args: argparse.Namespace) -> int:
           f"{run.skipped} skipped (resume) of {len(run.rows)} on {run.scheduler}; total model "
           f"time {t['model_time_s']:.1f} s, largest fatigue damage {damage}, first warning "
           f"{warn}; table {', '.join(str(p) for p in run.tables)}")
-    return 1 if run.failed else 0
+    return 1 if run.failed or any(r["status"] != "ok" for r in run.rows) else 0
 
 
 def _publish(args: argparse.Namespace) -> int:

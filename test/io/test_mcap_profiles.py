@@ -120,6 +120,9 @@ def test_an_inputs_recording_replays_to_the_full_outputs_byte_for_byte(tmp_path,
     kept = tmp_path / "b" / "rig.mcap"
     rerecord(full, kept, "inputs")
     s = mcap_read.scan(kept)
+    meta = s.metadata_dict("drillriser")
+    assert meta["record_profile"] == "inputs" and meta["rerecord_of"] == "full.mcap"
+    assert meta["replay_of"] == "rig.mcap"  # the source's own metadata kept
     assert {c.topic for c in s.channels.values()} == {
         "/vessel/offset", "/sea_state/wave", "/sea_state/current", "/sea_state/current_profile",
         "/sea_state/wind", "/diagnostics"}

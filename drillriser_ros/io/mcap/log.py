@@ -705,8 +705,9 @@ def twin_logger(path: str | os.PathLike[str], case_yaml: str | None = None,
 def rerecord(src: str | os.PathLike[str], dst: str | os.PathLike[str], profile: str,
              **kwargs: Any) -> McapLogger:
     """Write the recording ``src`` again to ``dst`` with ``profile`` (a full recording thinned
-    for a rig's disk): the case, every kept message with its log and publish times and its
-    payload bytes unchanged, the channels with their recorded QoS.
+    for a rig's disk): the case, the ``drillriser`` metadata (and ``rerecord_of``), every kept
+    message with its log and publish times and its payload bytes unchanged, the channels
+    with their recorded QoS.
 
     Reads what is readable of ``src`` (a killed recording too); keyword arguments go to
     :class:`McapLogger` (compression, rotation). Returns the closed logger (``counts()``,
@@ -718,7 +719,10 @@ def rerecord(src: str | os.PathLike[str], dst: str | os.PathLike[str], profile: 
     s = mcap_read.scan(src)
     case = s.metadata_dict("case") or {}
     att = next((a for a in s.attachments if a.name == "case.yaml"), None)
-    meta = {"rerecord_of": Path(src).name, **kwargs.pop("metadata", {})}
+    # the source's own metadata (a replay's settings, ...), this file's software and profile
+    own = {*software_metadata(), "file_index", "record_profile", "case_attachment"}
+    meta = {k: v for k, v in (s.metadata_dict("drillriser") or {}).items() if k not in own}
+    meta.update({"rerecord_of": Path(src).name, **kwargs.pop("metadata", {})})
     logger = McapLogger(dst, case_yaml=case.get("yaml"), metadata=meta, threaded=False,
                         handle_signals=False, namespace=None, profile=profile,
                         attachment_time=None if att is None else att.log_time, **kwargs)
