@@ -5,12 +5,15 @@ level; messages are built lazily through :mod:`drillriser_ros.messages.conversio
   block (:class:`~drillriser_ros.assessments.fatigue.DamageCounter`, bounded memory), keeps the
   damage rate over ``fatigue.rate_window``, persists the accumulated damage and the
   unclosed residue to a state file (:mod:`drillriser_ros.io.fatigue_state`) after every
-  block and at close, and gives the ``fatigue`` status: WARN when the present damage rate
-  means a life below ``fatigue.design_life`` x ``fatigue.safety_factor``, ERROR when the
-  accumulated damage times the safety factor reaches 1.
+  block and at close, and gives the ``fatigue`` status: OK with "damage rate not yet
+  established" (no rate, no life) until the counted blocks cover the window, then WARN when
+  the present damage rate means a life below ``fatigue.design_life`` x
+  ``fatigue.safety_factor``; ERROR when the accumulated damage times the safety factor
+  reaches 1.
 * :class:`VivMonitor` screens the present current profile against the modes
   (:mod:`drillriser_ros.assessments.viv`) and gives the ``viv`` status: WARN naming the best-ranked
-  likely excited mode and the current speed over its power-in region.
+  likely excited mode and the current speed over its power-in region (and, instead of a damage
+  rate, "outside the screening method" when an excited mode is).
 * :mod:`drillriser_ros.ros.hooks` wires both into the live node and into replay, and
   publishes ``riser/fatigue`` (PointCloud2, see :data:`FATIGUE_FIELDS`).
 """
