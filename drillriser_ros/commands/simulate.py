@@ -31,6 +31,7 @@ from ..errors import UserError
 from ..io import figures
 from ..io.progress import ProgressBar
 from ..io.tables import write_csv, write_json
+from ..monitors.safety import StepAlarms
 from . import common
 
 NAME = "simulate"
@@ -72,7 +73,7 @@ def step_hooks(args: argparse.Namespace, twin: Twin) -> list[StepHook]:
     from ..io.rerun import RerunUnavailable, SimulateHook
 
     try:
-        return [SimulateHook(args.rerun, twin)]
+        return [SimulateHook(args.rerun, twin, alarms=StepAlarms(twin))]
     except (RerunUnavailable, ValueError) as exc:
         raise UserError(f"--rerun: {exc}") from None
 

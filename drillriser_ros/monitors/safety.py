@@ -5,6 +5,8 @@ and each check's previous level for the hysteresis). The node and the replay sha
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -17,6 +19,8 @@ from ..assessments.limits import (
 )
 from ..case.schema import Case
 from ..engine.postpro import Snapshot
+from ..engine.slip import twin_slip_speeds
+from .alarm_log import AlarmLog
 from .checks import CHECK_TABLE, JOINTS, Check, CheckInputs, JointWindow
 
 
@@ -104,3 +108,26 @@ class SafetyMonitor:
         return out
 
 
+class StepAlarms:
+    """The node's alarm checks on every step of an offline run (``simulate --rerun``): a
+    :class:`SafetyMonitor` observed and evaluated as the node does, each level change as one
+    ``(severity, text)`` line (:class:`~drillriser_ros.monitors.alarm_log.AlarmLog`), the
+    checks named as the node's ``/diagnostics`` names them."""
+
+    def __init__(self, twin: Any, limits: Limits | None = None,
+                 node_name: str = "drillriser") -> None:
+        self.monitor = SafetyMonitor(twin.case, Limits() if limits is None else limits,
+                                     twin.structure.tributary)
+        self.log = AlarmLog()
+        self.prefix = f"{node_name}: "
+        s = twin.structure
+        self._drillstring: tuple[float | None, float | None] = (None, None)
+        if s.drillstring is not None and s.drillstring_tension is not None:
+            self._drillstring = (s.drillstring_tension.weight, s.drillstring.bending_stiffness)
+
+    def __call__(self, twin: Any, snap: Snapshot, dt: float) -> list[tuple[str, str]]:
+        """Observe the step ``dt`` [s] that gave ``snap``; the level changes it made."""
+        self.monitor.observe(snap, dt, twin_slip_speeds(twin))
+        results = self.monitor.evaluate(snap, twin.riser_top_tension, *self._drillstring)
+        return list(self.log.update(
+            {self.prefix + r.name: (r.level, lambda r=r: r.message) for r in results}))

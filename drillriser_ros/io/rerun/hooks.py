@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -24,10 +24,6 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
     from ...engine.postpro import Snapshot
     from ...engine.twin import Twin
 
-
-#: The node's name in its diagnostic statuses (``"<node>: <check>"``): the simulate
-#: recording's alarm lines name the checks as the node's ``/diagnostics`` do.
-NODE_NAME = "drillriser"
 
 
 def _circle_or_none(case: Case, limits: Limits) -> WatchCircle | None:
@@ -48,23 +44,23 @@ class SimulateHook:
     """Per-step hook of ``drillriser simulate --rerun FILE.rrd``: ``hook(done, total)``.
 
     Logs ``twin`` every ``every_s`` of model time (default: 8 frames per wave period)
-    with its live current and wave; ``close()`` finishes the file. Every step also runs the
-    node's alarm checks (a :class:`~drillriser_ros.monitors.safety.SafetyMonitor` with
-    ``limits``, default :class:`~drillriser_ros.assessments.limits.Limits`, observed and
-    evaluated each step as the node does) and logs each level change to ``log/alarms`` (one
-    line, :mod:`~drillriser_ros.monitors.alarm_log`), so the recording carries the alarms the
+    with its live current and wave; ``close()`` finishes the file. With ``alarms`` (a
+    callable ``alarms(twin, snap, dt)`` returning ``(severity, text)`` lines, such as
+    :class:`drillriser_ros.monitors.safety.StepAlarms`: the node's alarm checks run on every
+    step) each level change goes to ``log/alarms``, so the recording carries the alarms the
     node would raise. With ``watch_circle`` the case's watch circle at its current (the
-    ``watch-circle`` command's, on its coarse mesh) is drawn once at the start, and the
+    ``watch-circle`` command's, on its coarse mesh, with ``limits``, default
+    :class:`~drillriser_ros.assessments.limits.Limits`) is drawn once at the start, and the
     vessel's offset on it with every frame.
     """
 
     def __init__(self, spec: SinkSpec | str | os.PathLike[str], twin: Twin,
                  every_s: float | None = None, limits: Limits | None = None,
-                 watch_circle: bool = True) -> None:
+                 watch_circle: bool = True,
+                 alarms: Callable[[Twin, Snapshot, float], list[tuple[str, str]]] | None = None
+                 ) -> None:
         from ...assessments import operability as op
         from ...assessments.limits import Limits
-        from ...monitors.alarm_log import AlarmLog
-        from ...monitors.safety import SafetyMonitor
 
         case = twin.case
         if every_s is None:
@@ -73,12 +69,7 @@ class SimulateHook:
         self.twin = twin
         self.sink = RerunSink(parsed, case, RerunSettings.for_spec(parsed, every_s=every_s))
         limits = Limits() if limits is None else limits
-        self.monitor = SafetyMonitor(case, limits, twin.structure.tributary)
-        self.alarm_log = AlarmLog()
-        s = twin.structure
-        self._drillstring: tuple[float | None, float | None] = (None, None)
-        if s.drillstring is not None and s.drillstring_tension is not None:
-            self._drillstring = (s.drillstring_tension.weight, s.drillstring.bending_stiffness)
+        self.alarms = alarms
         self._last_t = twin.time
         #: The watch circle drawn (None: not asked for, or it could not be computed).
         self.circle: op.WatchCircle | None = None
@@ -93,8 +84,6 @@ class SimulateHook:
         self.close_s = 0.0
 
     def __call__(self, done: int, total: int) -> None:
-        from ...engine.slip import twin_slip_speeds
-
         start = time.perf_counter()
         tw = self.twin
         dt = tw.time - self._last_t
@@ -102,13 +91,10 @@ class SimulateHook:
             return
         self._last_t = tw.time
         snap = tw.snapshot()
-        mon = self.monitor
-        mon.observe(snap, dt, twin_slip_speeds(tw))
-        results = mon.evaluate(snap, tw.riser_top_tension, *self._drillstring)
-        lines = self.alarm_log.update(
-            {f"{NODE_NAME}: {r.name}": (r.level, lambda r=r: r.message) for r in results})
-        if lines:
-            self.sink.post_messages(tw.time, alarms=lines)
+        if self.alarms is not None:
+            lines = self.alarms(tw, snap, dt)
+            if lines:
+                self.sink.post_messages(tw.time, alarms=lines)
         if self.sink.wants(tw.time):
             wall = start - self._wall0
             rtf = (tw.time - self._t0) / wall if wall > 0 else None
