@@ -49,6 +49,7 @@ from ..io.case_file import load_case, parse_overrides
 from ..messages import conversions as conv
 from ..monitors import health
 from ..monitors import params as prm
+from ..monitors.alarm_log import AlarmLog
 from ..monitors.diagnostics import Status, Updater, check_status, fmt
 from ..monitors.inputs import OPERATING_INPUTS, RIG_TOPICS, TOPICS, InputSet
 from ..monitors.operating import OperatingFollower, operating_status
@@ -211,6 +212,7 @@ class TwinNode(Node):
         self._pub_diag = self.create_publisher(DiagnosticArray, DIAG_TOPIC, STATE_QOS)
         self.updater = Updater(self.get_name(), self.hardware_id,
                                float(values["diagnostics_period"]))
+        self._alarm_log = AlarmLog()  # the levels last logged, by status name
         self.updater.add(self._alarm_statuses)
         self.updater.add(self._input_statuses)
         self.updater.add(self._solver_statuses)
@@ -410,12 +412,27 @@ class TwinNode(Node):
         if self.operating.live:  # a change held back by the rate bound
             self._follow_operating(now)
         statuses = self.updater.collect()
+        self._log_level_changes(statuses)
         if self.updater.due(now, statuses):
             sec, nsec = divmod(now_ns, 1_000_000_000)
             dhdr = conv.header(TimeMsg(sec=sec, nanosec=nsec), self.frame_id)
             self._publish(self._pub_diag, DIAG_TOPIC, conv.diagnostic_array(statuses, dhdr),
                           now_ns)
             self.updater.mark_published(now, statuses)
+
+    def _log_level_changes(self, statuses: list[Status]) -> None:
+        """One log line per status whose level changed (WARN and ERROR on a rise, INFO on a
+        recovery or STALE; monitors/alarm_log.py)."""
+        log = self.get_logger()
+        # one call site per severity: rclpy's logger fixes a call site's severity
+        for severity, text in self._alarm_log.update({s.name: (s.level, s.message)
+                                                      for s in statuses}):
+            if severity == "ERROR":
+                log.error(text)
+            elif severity == "WARN":
+                log.warning(text)
+            else:
+                log.info(text)
 
     # ------------------------------------------------------------------ diagnostics
     def _alarm_statuses(self) -> list[Status]:

@@ -41,6 +41,9 @@ def test_node_runs_with_the_params_file_and_writes_a_summary(tmp_path):
     assert "drillriser: lower_flex_joint_angle" in diags
     assert "connected_non_drilling" in diags["drillriser: lower_flex_joint_angle"]["message"]
     assert diags["drillriser: top_tension"]["level"] == 2  # ratio 1.2 < API minimum
+    # each alarm level change is one log line at its severity
+    logged = res.stdout + res.stderr
+    assert "[ERROR]" in logged and "drillriser: top_tension: OK -> ERROR" in logged
     assert data["steps"] >= 1
 
 
