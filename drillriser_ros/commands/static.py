@@ -142,7 +142,7 @@ def run(args: argparse.Namespace) -> int:
     written.append(write_json(out / "summary.json", summary))
     if not args.no_figures:
         written.append(figures.static_figure(common.figures_dir(out) / "static_profiles.png",
-                                             snap, case.water_depth, case.name))
+                                             snap, case.water_depth, case.name, case=case))
     m = summary["maxima"]["riser_deflection_m"]
     j = summary["flex_joints"]
     print(f"static: max riser deflection {m['value']:.4g} m at {m['depth_m']:.1f} m depth, "
