@@ -46,3 +46,10 @@ def test_readme_quick_commands_run(name: str, tmp_path: Path) -> None:
     argv = argv[:out + 1] + [str(tmp_path / name)] + argv[out + 2:]
     assert main(argv) == 0
     assert any((tmp_path / name).iterdir())
+
+
+def test_readme_is_a_five_minute_read() -> None:
+    """The README stays short: what the twin is, the two commands, an example per use, the
+    topics, today's figures and the layout; the rest lives in docs/ (at most 10 000
+    characters)."""
+    assert len(README.read_text(encoding="utf-8")) <= 10_000
