@@ -81,23 +81,44 @@ test: venv
 	$(BIN)/ruff check $(RUFF_PATHS)
 	$(BIN)/python -m pytest $(TESTS) $(PYTEST_ARGS)
 
+# The live phase runs the rig's data path: the feed writes NMEA 0183 (GNSS position, heading)
+# over UDP and serves WITS 0 (drilling values) over TCP, the bridges turn them into vessel/fix,
+# vessel/imu and drilling/*, and the node takes its offset from the fix. The vessel drifts
+# north-east from the well centre at 0.6 m/s: it crosses the yellow circle (about 30 m there)
+# at about 60 % of the run and ends some 100 m inside the red one.
+demo: DEMO_CASE := config/cases/deepwater_2000m_operational.yaml
+demo: DEMO_WELL := --set well.latitude=27.195 --set well.longitude=-90.027
+demo: DEMO_NMEA_UDP ?= 127.0.0.1:10110
+demo: DEMO_WITS_TCP ?= 127.0.0.1:14000
+demo: DEMO_SECONDS := 90
 demo: venv
 	$(BIN)/drillriser simulate config/cases/paper_2000m.yaml --out out/paper_2000m \
 		--rerun out/paper_2000m/paper_2000m.rrd
-	$(BIN)/drillriser watch-circle config/cases/deepwater_2000m_operational.yaml --out out/watch_circle
-	@echo "== live twin: drillriser node + drillriser feed for 60 s on loopback (ROS_DOMAIN_ID=$(ROS_DOMAIN_ID))"
+	$(BIN)/drillriser watch-circle $(DEMO_CASE) --out out/watch_circle
+	@echo "== live twin for $(DEMO_SECONDS) s on loopback (ROS_DOMAIN_ID=$(ROS_DOMAIN_ID)): drillriser feed -> NMEA over UDP $(DEMO_NMEA_UDP) -> nmea-bridge, WITS over TCP $(DEMO_WITS_TCP) -> wits-bridge -> drillriser node ($(DEMO_CASE), position from vessel/fix)"
 	@mkdir -p out/live_twin
-	$(BIN)/drillriser node --duration 62 --summary out/live_twin/summary.json \
-		--mcap out/live_twin/live_twin.mcap --rerun out/live_twin/live_twin.rrd \
-		--ros-args --params-file config/drillriser.yaml & node=$$!; \
-	trap 'kill $$node 2>/dev/null' INT TERM; \
-	sleep 3; $(BIN)/drillriser feed --duration 60; wait $$node
+	$(BIN)/drillriser node --case $(DEMO_CASE) $(DEMO_WELL) --duration $(DEMO_SECONDS) \
+		--summary out/live_twin/summary.json --mcap out/live_twin/live_twin.mcap \
+		--rerun out/live_twin/live_twin.rrd \
+		--ros-args --params-file config/drillriser.yaml -p inputs.position_source:=fix & node=$$!; \
+	trap 'kill $$node $$nmea $$wits $$feed 2>/dev/null' EXIT INT TERM; \
+	$(BIN)/drillriser nmea-bridge --udp $(DEMO_NMEA_UDP) & nmea=$$!; \
+	$(BIN)/drillriser wits-bridge --tcp $(DEMO_WITS_TCP) & wits=$$!; \
+	$(BIN)/drillriser feed --case $(DEMO_CASE) $(DEMO_WELL) --drift-direction 60 \
+		--drift-speed 0.6 --wait-for-twin --nmea-udp $(DEMO_NMEA_UDP) --nmea-rate 2 \
+		--wits-serve $(DEMO_WITS_TCP) & feed=$$!; \
+	wait $$node; status=$$?; \
+	kill -TERM $$feed $$wits $$nmea 2>/dev/null; wait $$feed $$wits $$nmea; \
+	trap - EXIT INT TERM; exit $$status
 	$(BIN)/drillriser mcap-info out/live_twin/live_twin.mcap
 	@echo "== outputs:"
 	@echo "   out/paper_2000m/            offline paper run: tables, summary.json, figures/, paper_2000m.rrd"
+	@echo "   out/watch_circle/           the operational case's watch circle: watch_circle.csv, summary.json, figures/"
 	@echo "   out/live_twin/live_twin.mcap every input and output topic of the live run (Foxglove, ros2 bag play, drillriser replay)"
 	@echo "   out/live_twin/live_twin.rrd  Rerun recording: $(BIN)/rerun out/live_twin/live_twin.rrd"
 	@echo "   out/live_twin/summary.json   final alarm levels and performance; ROS logs in $(ROS_LOG_DIR)"
+	@echo "== what reached the node through the bridges (its last /diagnostics in out/live_twin/live_twin.mcap):"
+	@$(BIN)/python -m drillriser_ros.io.mcap.statuses out/live_twin/live_twin.mcap
 
 bench: venv
 	@shopt -s nullglob; files=(benchmarks/*.py); \
