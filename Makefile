@@ -50,7 +50,7 @@ RUFF_PATHS ?= .
 # A bare `make` lists the targets (CI calls `make test` explicitly: .ci/run).
 help:
 	@echo "drillriser_ros: make TARGET (the first run builds $(VENV) with pip install -e '.[all]')"
-	@echo "  demo         paper run with a Rerun recording, watch circle, 60 s live twin (out/)"
+	@echo "  demo         paper run with a Rerun recording, watch circle, 90 s live twin on the rig path (out/)"
 	@echo "  test         ruff, then pytest (narrow with TESTS=test/cli PYTEST_ARGS=-x)"
 	@echo "  lint         ruff check (RUFF_PATHS=...)"
 	@echo "  bench        run every benchmarks/*.py"
@@ -118,7 +118,7 @@ demo: venv
 	@echo "   out/live_twin/live_twin.rrd  Rerun recording: $(BIN)/rerun out/live_twin/live_twin.rrd"
 	@echo "   out/live_twin/summary.json   final alarm levels and performance; ROS logs in $(ROS_LOG_DIR)"
 	@echo "== what reached the node through the bridges (its last /diagnostics in out/live_twin/live_twin.mcap):"
-	@$(BIN)/python -m drillriser_ros.io.mcap.statuses out/live_twin/live_twin.mcap
+	@$(BIN)/python -m drillriser_ros.replay.statuses out/live_twin/live_twin.mcap
 
 bench: venv
 	@shopt -s nullglob; files=(benchmarks/*.py); \

@@ -46,8 +46,8 @@ def test_feed_bridges_node_on_loopback(make_ros_context, tmp_path):
     from drillriser_ros.io import links
     from drillriser_ros.io.case_file import dump_case, load_case
     from drillriser_ros.io.mcap.log import twin_logger
-    from drillriser_ros.io.mcap.statuses import arrival_lines, last_statuses
     from drillriser_ros.messages.conversions import cloud_to_arrays
+    from drillriser_ros.replay.statuses import arrival_lines, last_statuses
     from drillriser_ros.ros.bridges import NmeaBridgeNode, WitsBridgeNode
     from drillriser_ros.ros.feed import (
         FeedNode,

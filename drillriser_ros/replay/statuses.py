@@ -4,10 +4,11 @@ with: the riser top's offset against the watch circle and the operating values i
     last = last_statuses("out/live_twin/live_twin.mcap")  # {"drillriser: operating": Status}
     print("\\n".join(arrival_lines(last)))
 
-    python -m drillriser_ros.io.mcap.statuses out/live_twin/live_twin.mcap   # make demo
+    python -m drillriser_ros.replay.statuses out/live_twin/live_twin.mcap   # make demo
 
-Reads the file with :func:`~.read.scan` (a recording whose writer was killed too) and decodes
-``/diagnostics`` with the schema stored in the file (no ROS installation needed).
+Reads the file with :func:`~drillriser_ros.io.mcap.read.scan` (a recording whose writer was
+killed too) and decodes ``/diagnostics`` with the schema stored in the file (no ROS
+installation needed).
 """
 
 from __future__ import annotations
@@ -17,8 +18,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from ...monitors.diagnostics import Status
-from .read import decoded, scan
+from ..io.mcap.read import decoded, scan
+from ..monitors.diagnostics import Status
 
 #: Topic of the statuses.
 DIAGNOSTICS = "/diagnostics"
@@ -91,7 +92,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Print :func:`arrival_lines` of the recording named on the command line."""
     args = list(sys.argv[1:] if argv is None else argv)
     if len(args) != 1:
-        print("usage: python -m drillriser_ros.io.mcap.statuses FILE.mcap", file=sys.stderr)
+        print("usage: python -m drillriser_ros.replay.statuses FILE.mcap", file=sys.stderr)
         return 2
     for line in arrival_lines(last_statuses(args[0])):
         print(f"   {line}")
