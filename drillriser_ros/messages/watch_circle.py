@@ -4,7 +4,11 @@ Markers in the ``well`` frame on the sea surface (z = water depth), in true metr
 ``riser/markers``, whose lateral positions are exaggerated): ``watch_circle/yellow`` (id 0)
 and ``watch_circle/red`` (id 1) closed LINE_STRIPs, ``watch_circle/vessel`` (id 2) a
 CYLINDER at the present offset, ``watch_circle/trail`` (id 3) a LINE_STRIP of the recent
-offsets (DELETE while it has fewer than two points).
+offsets (DELETE while it has fewer than two points); ``watch_circle/sector`` TEXT_VIEW_FACING
+markers (ids 0, 1, ...) naming the governing check at the middle of each sector of the yellow
+and red circles (:func:`.io.rerun.watch_circle.sector_labels`: one per run of equal governing
+check), after a DELETEALL of that namespace first in the array, so that labels of an earlier
+circle with more sectors do not stay.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from ..assessments.operability import WatchCircle
 from ..io.mcap.drafts import Draft, PackedStructs
+from ..io.rerun.watch_circle import sector_labels
 from .conversions import color_rgba, vector3
 
 NS = "watch_circle"
@@ -28,6 +33,8 @@ YELLOW = (1.0, 0.85, 0.0, 1.0)
 RED = (0.9, 0.1, 0.1, 1.0)
 VESSEL = (0.7, 0.7, 0.7, 0.9)
 TRAIL = (0.3, 0.6, 1.0, 0.8)
+#: Height of the sector labels' text as a fraction of the largest radius [-].
+TEXT_HEIGHT = 0.04
 
 
 def circle_points(headings: np.ndarray, radii: np.ndarray) -> np.ndarray:
@@ -58,10 +65,12 @@ def watch_circle_markers_draft(circle: WatchCircle, offset: Sequence[float],
         xyz[:, 2] = float(sea_surface_z)
         return PackedStructs(Point, xyz)
 
-    markers = [base(name, mid, Marker.LINE_STRIP, color, scale=vector3(width),
-                    points=pts(circle_points(circle.headings, np.asarray(radii, float))))
-               for mid, name, radii, color in ((0, "yellow", circle.drilling, YELLOW),
-                                               (1, "red", circle.red, RED))]
+    # first: RViz drops the sector labels of the last circle (DELETEALL of the namespace)
+    markers = [base("sector", 0, Marker.TEXT_VIEW_FACING, RED, action=Marker.DELETEALL)]
+    markers += [base(name, mid, Marker.LINE_STRIP, color, scale=vector3(width),
+                     points=pts(circle_points(circle.headings, np.asarray(radii, float))))
+                for mid, name, radii, color in ((0, "yellow", circle.drilling, YELLOW),
+                                                (1, "red", circle.red, RED))]
     position = Draft(Point, x=float(offset[0]), y=float(offset[1]), z=float(sea_surface_z))
     markers.append(base("vessel", 2, Marker.CYLINDER, VESSEL,
                         pose=Draft(Pose, position=position),
@@ -72,6 +81,12 @@ def watch_circle_markers_draft(circle: WatchCircle, offset: Sequence[float],
     else:
         markers.append(base("trail", 3, Marker.LINE_STRIP, TRAIL, scale=vector3(0.5 * width),
                             action=Marker.DELETE))
+    for k, (name, x, y, text) in enumerate(sector_labels(circle)):
+        at = Draft(Point, x=float(x), y=float(y), z=float(sea_surface_z))
+        markers.append(base("sector", k, Marker.TEXT_VIEW_FACING,
+                            YELLOW if name == "yellow" else RED,
+                            pose=Draft(Pose, position=at),
+                            scale=vector3(0.0, 0.0, TEXT_HEIGHT * r_max), text=text))
     return Draft(MarkerArray, markers=markers)
 
 

@@ -132,6 +132,12 @@ class WatchCircleManager:
         self.advice_job: CircleJob | None = None
         #: The latest drift-off from a job's offset (docs/operability.md, "Live").
         self.drift_off: vd.DriftOff | None = None
+        #: The latest drive-off (full thrust) from a job's offset and where its heading
+        #: came from (the vessel's heading or the offset's direction).
+        self.drive_off: vd.DriftOff | None = None
+        self.drive_off_note = ""
+        #: The latest vessel heading [rad, counter-clockwise from east] (None: not known).
+        self.heading: float | None = None
         self.error = ""
         self.circles = 0
         self.last_result_time = math.nan
@@ -161,11 +167,14 @@ class WatchCircleManager:
                                    initargs=(os.getpid(), WORKER_NICE))
 
     # ------------------------------------------------------------------ observations
-    def observe(self, t: float, offset: Any) -> None:
-        """Record the vessel offset (east, north) [m] at node time ``t`` [s]."""
+    def observe(self, t: float, offset: Any, heading: float | None = None) -> None:
+        """Record the vessel offset (east, north) [m] at node time ``t`` [s] and, when
+        known, its heading [rad, counter-clockwise from east] (the drive-off's direction)."""
         off = np.asarray(offset, float).reshape(2)
         if not np.all(np.isfinite(off)):
             return
+        if heading is not None and math.isfinite(heading):
+            self.heading = float(heading)
         self.offset = off.copy()
         self.drift.update(t, off)
         if t - self._trail_t >= TRAIL_PERIOD:
@@ -239,7 +248,7 @@ class WatchCircleManager:
                         float(operating["drillstring_top_tension_ratio"]),
                         float(operating["weight_on_bit"]),
                         (float(self.offset[0]), float(self.offset[1])), self.limits,
-                        self.settings)
+                        self.settings, heading=self.heading)
         why = self.reason(t, job, current)
         if not why and not self._advice_due(job):
             return got
@@ -286,6 +295,8 @@ class WatchCircleManager:
             self.advice_job = job
         if res.drift is not None:
             self.drift_off = res.drift
+        if res.drive is not None:
+            self.drive_off, self.drive_off_note = res.drive, res.drive_note
         return True
 
     def _restart_pool(self) -> None:
@@ -390,6 +401,13 @@ class WatchCircleManager:
                    ("drift_off_time_to_red_s", fmt(d.red_time)),
                    ("drift_off_governing", d.governing),
                    ("drift_off_heading_deg", fmt(math.degrees(d.heading)))]
+        if self.drive_off is not None:  # a drive-off from the last job's offset
+            d = self.drive_off
+            kv += [("drive_off_time_to_pod_s", fmt(d.pod_time)),
+                   ("drive_off_time_to_red_s", fmt(d.red_time)),
+                   ("drive_off_governing", d.governing),
+                   ("drive_off_heading_deg", fmt(math.degrees(d.heading))),
+                   ("drive_off_note", self.drive_off_note)]
         if self.report_compute_time:  # wall time: left out where outputs must repeat
             kv.append(("circle_compute_s", fmt(circle.seconds)))
         if self.error:

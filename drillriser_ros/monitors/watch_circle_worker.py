@@ -10,6 +10,7 @@ so the *spawn* context can pickle it). The worker's initializer is
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, replace
 from typing import Any
@@ -45,6 +46,9 @@ class CircleJob:
     settings: op.Operability
     #: Compute the circle (False: the tension advisory only).
     circle: bool = True
+    #: Vessel heading, the direction its bow points [rad, counter-clockwise from east]
+    #: (None: not known; the drive-off then runs along the present offset's direction).
+    heading: float | None = None
 
 
 @dataclass(frozen=True)
@@ -60,6 +64,11 @@ class CircleResult:
     #: A drift-off starting at the job's offset in its sea (None: not computed or failed;
     #: see :func:`.vessel_drift.drift_now`).
     drift: vd.DriftOff | None = None
+    #: A drive-off (full thrust) from the job's offset along the vessel's heading, or the
+    #: offset's direction when the job has none (None: not computed or failed), and where
+    #: its heading came from (:func:`drive_heading`).
+    drive: vd.DriftOff | None = None
+    drive_note: str = ""
 
 
 # ---------------------------------------------------------------- the worker side
@@ -104,8 +113,10 @@ class Worker:
             advice = ta.tension_advice(twin, job.limits, job.settings, job.offset,
                                        job.riser_top_tension_ratio,
                                        seed=self._seeds.get(ccase))
+            drift = self._drift_now(twin, job, ccase)
+            drive, note = self._drive_now(twin, job, ccase)
             return CircleResult(job.job_id, circle, advice, "", time.perf_counter() - t0,
-                                self._drift_now(twin, job, ccase))
+                                drift, drive, note)
         except Exception as exc:  # noqa: BLE001 - reported in the diagnostics, never raised
             text = str(exc).splitlines()[0] if str(exc) else ""
             return CircleResult(job.job_id, None, None, f"{type(exc).__name__}: {text}",
@@ -120,6 +131,19 @@ class Worker:
         except Exception:  # noqa: BLE001 - an optional extra of the job
             return None
 
+    def _drive_now(self, twin, job: CircleJob, ccase: Case) -> tuple[vd.DriftOff | None, str]:
+        """A drive-off from the job's offset along :func:`drive_heading` and its note
+        (None, "" when it fails: the circle and the drift-off still count)."""
+        probe = op.StaticProbe(twin)
+        probe.seed(self._seeds.get(ccase))
+        try:
+            heading, note = drive_heading(job)
+            run = vd.drift_circle(twin, job.limits, job.settings, mode="drive", start=job.offset,
+                                  probe=probe, heading_list=[heading]).runs[0]
+        except Exception:  # noqa: BLE001 - an optional extra of the job
+            return None, ""
+        return run, note
+
     def _dynamic(self, job: CircleJob, ccase: Case) -> dict[str, float] | None:
         if not job.settings.dynamic_allowance:
             return None
@@ -132,6 +156,23 @@ class Worker:
                 direction=s.wave_direction)))
             self._allowance[key] = op.dynamic_allowance(live, job.settings.dynamic_periods)
         return self._allowance[key]
+
+
+#: Below this offset [m] the offset has no direction (as :func:`.vessel_drift.drift_now`).
+CENTRE_OFFSET = 1.0
+
+
+def drive_heading(job: CircleJob) -> tuple[float, str]:
+    """(heading [rad], note) of a drive-off for ``job``: the vessel's heading when the job
+    has one, else the direction of the present offset from the well, else (at the well
+    centre) the waves' direction of travel."""
+    if job.heading is not None and math.isfinite(job.heading):
+        return float(job.heading), "along the vessel heading"
+    east, north = float(job.offset[0]), float(job.offset[1])
+    if math.hypot(east, north) >= CENTRE_OFFSET:
+        return math.atan2(north, east), "no vessel heading: along the offset from the well"
+    return (math.radians(job.inputs.wave_direction),
+            "no vessel heading, at the well centre: along the waves' direction")
 
 
 _WORKER = Worker()

@@ -8,6 +8,7 @@ conversions and the CDR encoder, not on the physics.
 from __future__ import annotations
 
 import hashlib
+import math
 
 import numpy as np
 import pytest
@@ -190,6 +191,9 @@ def test_watch_circle_draft_encodes_like_the_rclpy_message(trail):
         headings = np.linspace(0.0, 2 * np.pi, 36, endpoint=False)
         drilling = 50.0 + 10.0 * np.sin(headings)
         red = 250.0 + 30.0 * np.cos(headings)
+        # sectors, one across 0 deg: the labels' text markers are in the bytes too
+        drilling_governing = ("stroke",) * 5 + ("riser_von_mises",) * 28 + ("stroke",) * 3
+        non_drilling_governing = ("lower_flex_joint_mean_angle",) * 36
 
     points = [(0.0, 0.0), (1.5, 2.5), (3.0, 4.0)][:trail]
     draft = watch_circle_markers_draft(Circle, (3.0, 4.0), points, HDR, 2000.0)
@@ -269,3 +273,44 @@ def test_replay_outputs_from_templates_are_the_bytes_of_the_messages():
         for topic, msg in want.items():
             assert logger.data.pop(topic) == encode(msg), (i, topic)
     assert out.templates.made == 4 + 1 + 1  # full: 4 topics; no contact, no drillstring: markers
+
+
+def test_watch_circle_markers_name_the_governing_check_per_sector():
+    """One TEXT_VIEW_FACING marker per sector of equal governing check (the run across
+    0 deg is one sector), on its circle at the sector's middle, after a DELETEALL of the
+    namespace; the draft gives the message's bytes."""
+    from drillriser_ros.messages.watch_circle import (
+        RED,
+        YELLOW,
+        watch_circle_markers,
+        watch_circle_markers_draft,
+    )
+
+    class Circle:
+        headings = np.linspace(0.0, 2 * np.pi, 12, endpoint=False)
+        drilling = np.full(12, 50.0)
+        red = np.full(12, 200.0)
+        # yellow: stroke at 330 and 0 deg, von Mises 30..300 deg; red: one check all round
+        drilling_governing = ("stroke",) + ("riser_von_mises",) * 10 + ("stroke",)
+        non_drilling_governing = ("lower_flex_joint_mean_angle",) * 12
+
+    msg = watch_circle_markers(Circle, (3.0, 4.0), [], HDR, 2000.0)
+    assert encode(watch_circle_markers_draft(Circle, (3.0, 4.0), [], HDR, 2000.0)) == \
+        encode(msg)
+    assert msg.markers[0].ns == "watch_circle/sector"
+    assert msg.markers[0].action == Marker.DELETEALL
+    texts = [m for m in msg.markers if m.type == Marker.TEXT_VIEW_FACING
+             and m.action == Marker.ADD]
+    assert sorted(m.text for m in texts) == ["LFJ mean", "stroke", "von Mises"]
+    assert sorted(m.id for m in texts) == [0, 1, 2] and {m.ns for m in texts} == \
+        {"watch_circle/sector"}
+    at = {m.text: (m.pose.position.x, m.pose.position.y, m.pose.position.z) for m in texts}
+    # stroke: headings 330 and 0 deg -> the middle at 345 deg; von Mises: 30..300 -> 165 deg
+    for text, deg in (("stroke", 345.0), ("von Mises", 165.0)):
+        th = np.radians(deg)
+        np.testing.assert_allclose(at[text], (50.0 * np.cos(th), 50.0 * np.sin(th), 2000.0),
+                                   atol=1e-9)
+    assert math.hypot(*at["LFJ mean"][:2]) == pytest.approx(200.0)
+    colours = {m.text: (m.color.r, m.color.g, m.color.b) for m in texts}
+    assert colours == {"stroke": pytest.approx(YELLOW[:3]), "von Mises": pytest.approx(YELLOW[:3]),
+                       "LFJ mean": pytest.approx(RED[:3])}

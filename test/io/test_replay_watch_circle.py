@@ -38,4 +38,7 @@ def test_replay_writes_the_watch_circle_deterministically(tmp_path):
     names = {s.name: s for s in deserialize_message(last, DiagnosticArray).status}
     st = names["drillriser: watch_circle"]
     assert any(kv.key == "distance_to_red_m" for kv in st.values)
+    keys = {kv.key for kv in st.values}  # the drift-off and the drive-off, separately
+    assert {"drift_off_time_to_pod_s", "drive_off_time_to_pod_s", "drive_off_time_to_red_s",
+            "drive_off_governing", "drive_off_heading_deg", "drive_off_note"} <= keys
     assert "drillriser: tension_advice" in names

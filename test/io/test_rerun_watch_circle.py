@@ -3,6 +3,7 @@ the sea surface (true scale) and in the plan-view panel."""
 
 from __future__ import annotations
 
+import dataclasses
 from types import SimpleNamespace
 
 import numpy as np
@@ -50,3 +51,48 @@ def test_node_sink_draws_the_circles(tmp_path):
     vessel = temporal[f"/{POLAR}/vessel"][-1][1]["Points2D:positions"][0]
     assert vessel == pytest.approx([2.0, -1.0])  # north up: y is -north
     assert f"/{SURFACE}/trail" in temporal
+
+
+def test_sectors_are_labelled_from_the_markers_and_from_the_circle(tmp_path):
+    """The live view (from the markers) and an offline recording (from the circle) label
+    each sector of equal governing check with its short name, at the same places."""
+    import rerun as rr
+    from std_msgs.msg import Header
+
+    from drillriser_ros.io.rerun.watch_circle import (
+        SECTOR_LABELS,
+        log_watch_circle,
+        log_watch_circle_markers,
+        sector_labels,
+    )
+    from drillriser_ros.messages.watch_circle import watch_circle_markers
+
+    case = load_case(None, {"water_depth": 500.0, "mesh.element_length": 25.0,
+                            "environment.current.surface_speed": 0.3,
+                            "riser.top_tension_ratio": 2.5})
+    circle = op.watch_circle(Twin(case), Limits(), op.Operability(headings=8))
+    # stroke over half the headings of the red circle: two sectors there
+    circle = dataclasses.replace(circle, non_drilling_governing=(
+        "stroke",) * 4 + circle.non_drilling_governing[4:])
+    expected = sector_labels(circle)
+    assert "stroke" in [text for *_, text in expected]
+    msg = watch_circle_markers(circle, (2.0, 1.0), [], Header(frame_id="well"),
+                               case.water_depth)
+    out = {}
+    for how in ("markers", "circle"):
+        out[how] = tmp_path / f"{how}.rrd"
+        rec = rr.RecordingStream("drillriser_test")
+        rec.save(out[how])
+        if how == "markers":
+            log_watch_circle_markers(rec, 0.0, msg)
+        else:
+            log_watch_circle(rec, 0.0, circle, (2.0, 1.0), case.water_depth)
+        rec.flush()
+        rec.disconnect()
+        temporal, _, _ = read_rrd(out[how])
+        plan = temporal[f"/{POLAR}/{SECTOR_LABELS}"][-1][1]
+        assert plan["Points2D:labels"] == [text for *_, text in expected]
+        np.testing.assert_allclose(np.asarray(plan["Points2D:positions"], float),
+                                   [(x, -y) for _, x, y, _ in expected], rtol=1e-6, atol=1e-4)
+        surface = temporal[f"/{SURFACE}/{SECTOR_LABELS}"][-1][1]
+        assert surface["Points3D:labels"] == plan["Points2D:labels"]

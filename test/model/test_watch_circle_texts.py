@@ -46,6 +46,7 @@ def _manager(monkeypatch, circle: op.WatchCircle, offset: float) -> wc.WatchCirc
     monkeypatch.setattr(wc.WatchCircleManager, "_evaluate", lambda self: (circle, pos, 0))
     m = object.__new__(wc.WatchCircleManager)
     m.report_compute_time, m.error, m._circle_time, m.circles = False, None, 0.0, 1
+    m.drift_off = m.drive_off = None  # no drift-off or drive-off computed
     return m
 
 

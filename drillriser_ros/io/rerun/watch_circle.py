@@ -2,9 +2,10 @@
 (plan-view) panel, drawn from a ``riser/watch_circle`` MarkerArray.
 
 Works from the message alone (``ns`` ``watch_circle/yellow``, ``/red``, ``/vessel``,
-``/trail``; see :mod:`drillriser_ros.messages.watch_circle`), so the live node and a
-recording draw the same. The panel is a 2D view with north up (its y is -north, as 2D
-views point y down).
+``/trail``, ``/sector``; see :mod:`drillriser_ros.messages.watch_circle`), so the live node
+and a recording draw the same. Each sector of equal governing check is labelled on its circle
+with the check's short name (:func:`sector_labels`, shared with the markers). The panel is
+a 2D view with north up (its y is -north, as 2D views point y down).
 """
 
 from __future__ import annotations
@@ -13,6 +14,8 @@ import logging
 import math
 from typing import Any
 
+from ..watch_circle_figure import SHORT, sectors
+
 #: Entity paths: the circles on the sea surface (true scale) and the plan-view panel.
 SURFACE = "well/true_scale/watch_circle"
 POLAR = "watch_circle"
@@ -20,6 +23,36 @@ COLORS = {"yellow": (230, 184, 0), "red": (214, 39, 40), "trail": (80, 150, 255)
           "vessel": (180, 180, 180)}
 
 logger = logging.getLogger(__name__)
+#: visualization_msgs/Marker TEXT_VIEW_FACING (the type of the sector labels' markers).
+TEXT_VIEW_FACING = 9
+#: Entity path (under :data:`POLAR` and :data:`SURFACE`) of the sector labels.
+SECTOR_LABELS = "sectors"
+
+
+def sector_labels(circle: Any) -> list[tuple[str, float, float, str]]:
+    """(circle, east [m], north [m], label) at the middle of every sector of the yellow
+    (``circle.drilling_governing``) and red (``non_drilling_governing``) circles of a
+    :class:`~drillriser_ros.assessments.operability.WatchCircle`: one per run of equal
+    governing check (:func:`.watch_circle_figure.sectors`, wrapping at 360 deg), on the
+    circle (linear between the headings), named by its short name (``SHORT``)."""
+    import numpy as np
+
+    headings = np.asarray(circle.headings, float)
+    n = headings.size
+    step = 2 * math.pi / n
+    out = []
+    for name, radii, governing in (("yellow", circle.drilling, circle.drilling_governing),
+                                   ("red", circle.red, circle.non_drilling_governing)):
+        r = np.asarray(radii, float)
+        for i0, i1, check in sectors(tuple(governing)):
+            mid = 0.5 * (i0 + i1)
+            k = math.floor(mid)
+            w = mid - k
+            radius = float(r[k % n] * (1.0 - w) + r[(k + 1) % n] * w)
+            th = float(headings[0] + mid * step)
+            out.append((name, radius * math.cos(th), radius * math.sin(th),
+                        SHORT.get(check, check)))
+    return out
 
 
 def watch_circle_view() -> Any:
@@ -35,8 +68,16 @@ def log_watch_circle_markers(rec: Any, t: float, msg: Any, timeline: str = "sim_
     import rerun as rr  # rerun is optional
 
     rec.set_time(timeline, duration=float(t))
+    texts = [m for m in msg.markers if m.type == TEXT_VIEW_FACING and m.action == 0]
+    if texts:  # the sector labels, drawn as one set (older recordings have none)
+        xyz = [(m.pose.position.x, m.pose.position.y, m.pose.position.z) for m in texts]
+        colors = [tuple(int(round(255 * c)) for c in (m.color.r, m.color.g, m.color.b))
+                  for m in texts]
+        log_sector_labels(rec, xyz, [str(m.text) for m in texts], colors)
     for m in msg.markers:
         name = str(m.ns).rsplit("/", 1)[-1]
+        if name == "sector":
+            continue
         color = COLORS.get(name, (200, 200, 200))
         if name == "vessel":
             p = m.pose.position
@@ -54,6 +95,21 @@ def log_watch_circle_markers(rec: Any, t: float, msg: Any, timeline: str = "sim_
         rec.log(f"{SURFACE}/{name}", rr.LineStrips3D([pts], colors=[color], radii=[radius]))
         rec.log(f"{POLAR}/{name}", rr.LineStrips2D([[(x, -y) for x, y, _ in pts]],
                                                   colors=[color], radii=[radius]))
+
+
+def log_sector_labels(rec: Any, xyz: list[tuple[float, float, float]], labels: list[str],
+                      colors: list[tuple[int, int, int]]) -> None:
+    """Log the sector labels at ``xyz`` (east, north, up) [m] on the sea surface and in the
+    plan-view panel (north up)."""
+    import rerun as rr  # rerun is optional
+
+    rec.log(f"{SURFACE}/{SECTOR_LABELS}", rr.Points3D(xyz, labels=labels, colors=colors,
+                                                       show_labels=True,
+                                                       radii=rr.Radius.ui_points(2.0)))
+    rec.log(f"{POLAR}/{SECTOR_LABELS}", rr.Points2D([(x, -y) for x, y, _ in xyz],
+                                                     labels=labels, colors=colors,
+                                                     show_labels=True,
+                                                     radii=rr.Radius.ui_points(2.0)))
 
 
 def circle_legend(disconnect_time: float, drift_speed: float) -> dict[str, str]:
@@ -87,6 +143,9 @@ def log_watch_circle(rec: Any, t: float, circle: Any, offset: tuple[float, float
                                                   radii=[radius], labels=[legend[name]],
                                                   show_labels=False))
     log_vessel(rec, t, offset, sea_surface_z, r_max, timeline)
+    labels = sector_labels(circle)
+    log_sector_labels(rec, [(x, y, float(sea_surface_z)) for _, x, y, _ in labels],
+                      [text for *_, text in labels], [COLORS[name] for name, *_ in labels])
     # the legend as text above the circles, centred (labels on the curves would hide them)
     top = 1.3 * r_max
     rec.log(f"{POLAR}/legend", rr.Points2D(
