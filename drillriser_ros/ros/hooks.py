@@ -158,7 +158,10 @@ class NodeWatchCircle:
         snap = node.snapshot
         m = self.manager
         m.limits = node.limits
-        m.observe(now, snap.vessel_offset)
+        with node.engine.inputs_lock:  # the bow's direction for the drive-off, when fresh
+            imu = node.inputs.slots["vessel_imu"]
+            heading = None if imu.value is None or imu.stale(now) else float(imu.value)
+        m.observe(now, snap.vessel_offset, heading=heading)
         m.poll(now, twin.inputs, twin.sea.current[-1], self._operating())
         circle = m.live_circle()
         if circle is None:
