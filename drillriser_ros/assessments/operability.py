@@ -29,7 +29,14 @@ from ..engine.analysis import simulate
 from ..engine.assembly import DISP, DRILLSTRING, RISER, Structure, X, Y
 from ..engine.integrator import StepFailed
 from ..engine.postpro import Snapshot, snapshot
-from .limits import MODES, Limits, case_minimum_top_tension, lubinski_buckling_load
+from .limits import (
+    MODES,
+    Limits,
+    case_effective_tension_margin,
+    case_minimum_top_tension,
+    effective_tension_utilisation,
+    lubinski_buckling_load,
+)
 from .stack import StackReference, stack_moments, stack_reference
 from .stroke import StrokeReference, stroke_reference, stroke_state
 
@@ -181,8 +188,9 @@ def check_utilisations(case: Case, snap: Snapshot, ctx: CheckContext, limits: Li
                                 "riser_von_mises"),
     }
     te_min = float(snap.riser.effective_tension.min()) - al.get("riser_effective_tension", 0.0)
-    span = max(ctx.riser_top_tension - limits.min_effective_tension, 1e-9)
-    out["riser_effective_tension"] = 1.0 - (te_min - limits.min_effective_tension) / span
+    out["riser_effective_tension"] = effective_tension_utilisation(
+        te_min, limits.min_effective_tension, case_effective_tension_margin(case, limits),
+        limits.warn_fraction)
     out["top_tension"] = (ctx.api_minimum_top_tension / ctx.riser_top_tension
                           if ctx.riser_top_tension > 0 else math.inf)
     ds = snap.drillstring
