@@ -98,6 +98,7 @@ def _settings(args: argparse.Namespace):
 
 
 def _campaign(args: argparse.Namespace) -> int:
+    # Dask and the campaign's readers only when several recordings are given
     from .replay_campaign import recordings, run_campaign
 
     if not args.out:

@@ -30,6 +30,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
+from ..case.checks import case_from_dict
+from ..case.schema import ConfigError, set_dotted
+from ..io import safe_yaml
+from ..io.case_file import load_case
+from ..io.progress import format_duration
+from . import common
+
 #: Status levels of diagnostic_msgs/DiagnosticStatus that count as an alarm.
 WARN, ERROR = 1, 2
 #: Columns of the campaign table, in order.
@@ -80,12 +87,6 @@ def resolve_case(case_file: str | None, overrides: Sequence[str], stored_yaml: s
                  recording: str) -> tuple[Any, str]:
     """The case of a replay: ``case_file``, else the case stored in the recording, else the
     paper's 2000 m case; ``overrides`` (``KEY=VALUE``) change it. Returns (case, its source)."""
-    from ..case.checks import case_from_dict
-    from ..case.schema import ConfigError, set_dotted
-    from ..io import safe_yaml
-    from ..io.case_file import load_case
-    from . import common
-
     values = common.checked_overrides(list(overrides))
     if case_file is not None or stored_yaml is None:
         return load_case(case_file, values), (case_file or "paper_2000m (default)")
@@ -103,7 +104,9 @@ def resolve_case(case_file: str | None, overrides: Sequence[str], stored_yaml: s
 def output_summary(path: str | Path) -> dict[str, Any]:
     """Fatigue damage and first alarms of a replay's output ``path`` (see the module text);
     ``damage`` and ``z`` are the per-node arrays (lists) of the last ``riser/fatigue``."""
-    from ..io.mcap import read as mcap_read
+    from ..io.mcap import (
+        read as mcap_read,  # only when a campaign runs: every CLI start imports this module
+    )
     from ..messages.conversions import cloud_to_arrays
 
     s = mcap_read.scan(path, topics=lambda t: t.endswith(("/diagnostics", "/riser/fatigue")))
@@ -141,8 +144,13 @@ def _peak(damage: list[float] | None, z: list[float] | None, pipe: list[int] | N
 
 def replay_task(task: ReplayTask) -> dict[str, Any]:
     """Replay one recording (on a Dask worker or here); never raises: a failure is a row."""
-    from ..io.mcap.read import McapReadError
-    from ..replay import load_recording, replay
+    from ..io.mcap.read import (
+        McapReadError,  # only when a campaign runs: every CLI start imports this module
+    )
+    from ..replay import (  # only when a campaign runs: every CLI start imports this module
+        load_recording,
+        replay,
+    )
 
     start = time.perf_counter()
     out = Path(task.out)
@@ -208,7 +216,6 @@ class CampaignProgress:
         n = self.done + self.failed
         left = self.total - self.skipped - n
         eta = (time.perf_counter() - self.start) * left / n if n else math.inf
-        from ..io.progress import format_duration
 
         what = (f"FAILED: {row['error']}" if row["status"] == "failed"
                 else f"{row['status']} in {row['wall_time_s']:.1f} s")
@@ -262,7 +269,9 @@ def _total(rows: list[dict[str, Any]]) -> dict[str, Any]:
 def write_table(out_dir: Path, rows: list[dict[str, Any]], total: dict[str, Any]
                 ) -> list[Path]:
     """``campaign.csv`` and ``campaign.json`` (the rows, then the total)."""
-    from ..sweep.tables import write_json_atomic
+    from ..sweep.tables import (
+        write_json_atomic,  # only when a campaign runs: every CLI start imports this module
+    )
 
     public = [{c: r.get(c) for c in COLUMNS} for r in [*rows, total]]
     csv_path = out_dir / f"{TABLE}.csv"
@@ -288,9 +297,16 @@ def run_campaign(paths: Iterable[Path], out_dir: Path, *, case_file: str | None 
     processes (default one per core, at most one per recording); ``workers=0``: in this
     process. ``resume`` skips recordings whose output and row are there.
     """
-    from ..replay import ReplaySettings
-    from ..sweep.runner import dask_client, default_workers
-    from ..sweep.tables import write_json_atomic
+    from ..replay import (
+        ReplaySettings,  # only when a campaign runs: every CLI start imports this module
+    )
+    from ..sweep.runner import (  # only when a campaign runs: every CLI start imports this module
+        dask_client,
+        default_workers,
+    )
+    from ..sweep.tables import (
+        write_json_atomic,  # only when a campaign runs: every CLI start imports this module
+    )
 
     inputs = list(paths)
     out_dir = Path(out_dir)

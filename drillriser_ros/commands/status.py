@@ -126,6 +126,7 @@ def circle_lines(kv: dict[str, str]) -> list[tuple[str, str]]:
 
 def render(view: StatusView, now: str | None = None) -> Any:
     """The view as a rich renderable: statuses, flex joints, watch circle."""
+    # rich only when drawing: every CLI start imports this module
     from rich.console import Group
     from rich.table import Table
     from rich.text import Text
@@ -175,6 +176,8 @@ def run(args: argparse.Namespace) -> int:
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rich.console import Console
     from rich.live import Live
+
+    # ROS message packages and rclpy's QoS only when the command runs (CLI start-up)
     from sensor_msgs.msg import JointState
 
     from ..interface import DIAG_TOPIC, JOINT_TOPIC

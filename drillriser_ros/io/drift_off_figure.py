@@ -29,6 +29,7 @@ LABELS = {**SHORT, "stroke": "stroke", "wellhead_moment": "wellhead moment",
 def drift_history_figure(path: str | Path, run: DriftOff, title: str) -> Path:
     """Offset and the checks' utilisations against time of ``run`` (PNG at ``path``)."""
     figures.require()
+    # matplotlib is optional (the io extra)
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -62,6 +63,7 @@ def drift_history_figure(path: str | Path, run: DriftOff, title: str) -> Path:
 def drift_polar_figure(path: str | Path, circle: DriftCircle, title: str) -> Path:
     """The red, yellow and POD offsets per heading of ``circle`` (polar PNG at ``path``)."""
     figures.require()
+    # matplotlib is optional (the io extra)
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 

@@ -22,7 +22,9 @@ from std_msgs.msg import Float64
 from ..assessments.limits import OK, STALE, WARN
 from ..interface import DIAG_TOPIC, RIG_INPUTS
 from ..io import links
+from ..io.nmea import MAX_LINE_BYTES as NMEA_MAX_LINE_BYTES
 from ..io.nmea import Course, Fix, Heading, LineBuffer, NmeaReader
+from ..io.wits import MAX_LINE_BYTES as WITS_MAX_LINE_BYTES
 from ..io.wits import WitsMapping, WitsReader, default_mapping
 from ..messages import rig
 from ..messages.conversions import diagnostic_array, header
@@ -165,10 +167,8 @@ class NmeaBridgeNode(BridgeNode):
                  heading_sigma_deg: float = rig.DEFAULT_HEADING_SIGMA_DEG,
                  gnss_frame: str = rig.GNSS_FRAME, vessel_frame: str = rig.VESSEL_FRAME,
                  node_name: str = "drillriser_nmea_bridge", **kwargs: Any) -> None:
-        from ..io.nmea import MAX_LINE_BYTES
-
         self.reader = NmeaReader()
-        super().__init__(node_name, source, MAX_LINE_BYTES, **kwargs)
+        super().__init__(node_name, source, NMEA_MAX_LINE_BYTES, **kwargs)
         self.uere = dict(uere)
         self.heading_sigma_deg = float(heading_sigma_deg)
         self.gnss_frame, self.vessel_frame = gnss_frame, vessel_frame
@@ -214,11 +214,9 @@ class WitsBridgeNode(BridgeNode):
 
     def __init__(self, source: links.Source, mapping: WitsMapping | None = None,
                  node_name: str = "drillriser_wits_bridge", **kwargs: Any) -> None:
-        from ..io.wits import MAX_LINE_BYTES
-
         self.mapping = mapping or default_mapping()
         self.reader = WitsReader(self.mapping)
-        super().__init__(node_name, source, MAX_LINE_BYTES, **kwargs)
+        super().__init__(node_name, source, WITS_MAX_LINE_BYTES, **kwargs)
         self._pubs = {item.name: self.create_publisher(Float64, RIG_INPUTS[item.name].name,
                                                        SENSOR_QOS)
                       for item in self.mapping.items.values()}

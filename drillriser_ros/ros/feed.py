@@ -36,6 +36,7 @@ from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 
 from ..case.schema import Case
+from ..engine.tension import drillstring_tension, riser_tension
 from ..io import rig_feed
 from ..io.wits import WitsMapping, default_mapping
 from ..messages import conversions as conv
@@ -203,8 +204,6 @@ class RigSetting:
         """The case's well, lever arm and operating point: the hook load and tensioner load
         are the top tensions the node starts from, so the values it receives change
         nothing but their source."""
-        from ..engine.tension import drillstring_tension, riser_tension
-
         nan = math.nan  # no drillstring: no hook load, weight on bit or rotary speed
         arm = case.vessel.antenna_to_riser
         ds = case.drillstring

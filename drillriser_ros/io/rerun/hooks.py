@@ -11,30 +11,28 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ...assessments import operability as op
+from ...assessments.limits import Limits
+from ...engine.twin import Twin
 from .frame import FrameLogger, extras_from_twin
 from .spec import APP_ID, RerunSettings, SinkSpec, require_rerun
 from .transport import RerunSink
 from .watch_circle import log_to_sink, log_vessel, log_watch_circle
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
-    from ...assessments.limits import Limits
     from ...assessments.operability import WatchCircle
     from ...case.schema import Case
     from ...engine.analysis import SimulationResult
     from ...engine.postpro import Snapshot
-    from ...engine.twin import Twin
 
 
 
 def _circle_or_none(case: Case, limits: Limits) -> WatchCircle | None:
     """The case's watch circle as ``drillriser watch-circle`` computes it (default settings,
     its coarse mesh), or None when the engine fails on it (the recording goes on)."""
-    from ...assessments import operability as op
-    from ...engine.twin import Twin as _Twin
-
     settings = op.Operability()
     try:
-        return op.watch_circle(_Twin(op.circle_case(case, settings)), limits, settings)
+        return op.watch_circle(Twin(op.circle_case(case, settings)), limits, settings)
     except Exception:  # noqa: BLE001 - an offline drawing aid: never fatal
         return None
 
@@ -59,8 +57,6 @@ class SimulateHook:
                  watch_circle: bool = True,
                  alarms: Callable[[Twin, Snapshot, float], list[tuple[str, str]]] | None = None
                  ) -> None:
-        from ...assessments import operability as op
-        from ...assessments.limits import Limits
 
         case = twin.case
         if every_s is None:

@@ -14,6 +14,8 @@ import logging
 import math
 from typing import Any
 
+import numpy as np
+
 from ..watch_circle_figure import SHORT, sectors
 
 #: Entity paths: the circles on the sea surface (true scale) and the plan-view panel.
@@ -35,8 +37,6 @@ def sector_labels(circle: Any) -> list[tuple[str, float, float, str]]:
     :class:`~drillriser_ros.assessments.operability.WatchCircle`: one per run of equal
     governing check (:func:`.watch_circle_figure.sectors`, wrapping at 360 deg), on the
     circle (linear between the headings), named by its short name (``SHORT``)."""
-    import numpy as np
-
     headings = np.asarray(circle.headings, float)
     n = headings.size
     step = 2 * math.pi / n
@@ -124,7 +124,6 @@ def log_watch_circle(rec: Any, t: float, circle: Any, offset: tuple[float, float
     """Log a :class:`~drillriser_ros.assessments.operability.WatchCircle` and the vessel's
     ``offset`` (east, north) [m] at model time ``t`` [s] on ``rec``: what the node's
     ``riser/watch_circle`` markers draw, for recordings made without ROS (``simulate``)."""
-    import numpy as np
     import rerun as rr  # rerun is optional
 
     rec.set_time(timeline, duration=float(t))
