@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..interface import INPUTS, input_name
+from ..interface import INPUTS, RIG_INPUTS, input_name
 from ..io.mcap import read as mcap_read
 from ..io.mcap import schemas as mcap_schemas
 
@@ -28,7 +28,25 @@ def _value(name: str, msg: Any) -> Any:
         return conv.wave_from_msg(msg)
     if name in ("current", "wind"):
         return conv.velocity_from_msg(msg)
-    return conv.profile_from_msg(msg)
+    if name == "current_profile":
+        return conv.profile_from_msg(msg)
+    if name == "vessel_fix":
+        return conv.fix_from_msg(msg)
+    if name == "vessel_imu":
+        return conv.yaw_from_imu_msg(msg)
+    if name == "vessel_odometry":
+        return conv.offset_from_odometry_msg(msg)
+    return conv.value_from_msg(msg)  # the drilling values, the tensioner load
+
+
+def rig_name(topic: str) -> str | None:
+    """The rig input (:data:`~drillriser_ros.interface.RIG_INPUTS`) a topic carries, under any
+    namespace, or None."""
+    t = topic.strip("/")
+    for name, info in RIG_INPUTS.items():
+        if t == info.name or t.endswith("/" + info.name):
+            return name
+    return None
 
 
 @dataclass(frozen=True)
@@ -62,6 +80,9 @@ class Recording:
     complete: bool
     #: Channel QoS text per input topic.
     qos: dict[str, str] = field(default_factory=dict)
+    #: The rig's inputs (GNSS, heading, odometry, drilling values; ``RIG_INPUTS``), in
+    #: log-time order, decoded as the live node decodes them.
+    rig_events: list[InputEvent] = field(default_factory=list)
 
     @property
     def duration(self) -> float:
@@ -84,7 +105,8 @@ def load_recording(path: str | Path) -> Recording:
     mcap_read.McapReadError
         If the file is not MCAP, or holds no message at all.
     """
-    s = mcap_read.scan(path, topics=lambda t: input_name(t) is not None)
+    s = mcap_read.scan(path, topics=lambda t: input_name(t) is not None
+                       or rig_name(t) is not None)
     msgs = mcap_read.sorted_messages(s)
     if s.first_ns is None or s.last_ns is None:
         raise mcap_read.McapReadError(f"{path}: no readable messages"
@@ -96,6 +118,12 @@ def load_recording(path: str | Path) -> Recording:
     for cid, ch in s.channels.items():
         name = input_name(ch.topic)
         sch = s.schemas.get(ch.schema_id)
+        rig = rig_name(ch.topic) if name is None else None
+        if rig is not None:
+            if sch is not None and ch.message_encoding == "cdr" and sch.name in (
+                    RIG_INPUTS[rig].type_name, RIG_INPUTS[rig].type_name.replace("/msg/", "/")):
+                use[cid] = rig
+            continue
         if name is None:
             ignored.setdefault(ch.topic, "not an input topic")
             continue
@@ -112,6 +140,7 @@ def load_recording(path: str | Path) -> Recording:
         qos[ch.topic] = ch.metadata.get("offered_qos_profiles", "")
     decoders: dict[int, Any] = {}
     events: list[InputEvent] = []
+    rig_events: list[InputEvent] = []
     for m in msgs:
         name = use.get(m.channel_id)
         if name is None:
@@ -124,8 +153,9 @@ def load_recording(path: str | Path) -> Recording:
             value = _value(name, dec(m.data))
         except Exception:  # noqa: BLE001 - a malformed sample is rejected like the node does
             value = None
-        events.append(InputEvent((m.log_time - t0) / 1e9, name, value, m))
+        event = InputEvent((m.log_time - t0) / 1e9, name, value, m)
+        (rig_events if name in RIG_INPUTS else events).append(event)
     case_meta = s.metadata_dict("case")
     return Recording(Path(path), t0, end, events, ignored,
                      case_meta.get("yaml") if case_meta else None, s.loss_report(), s.complete,
-                     qos)
+                     qos, rig_events)

@@ -144,8 +144,7 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
     input_args = (prm.bounds_for(params, case), prm.timeouts_from(params),
                   float(params["inputs.reject_hold"]))
     inputs = InputSet(*input_args)
-    rig = rig_events(rec)
-    events = [e for e in _merged(rec.events, rig) if e.t <= span + 1e-9]
+    events = [e for e in _merged(rec.events, rec.rig_events) if e.t <= span + 1e-9]
     # the drilling values as the node applies them (no follower: no drilling input, the
     # case's operating point, as before)
     follower_args = None
@@ -364,52 +363,6 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
         if steps is not None:
             steps.close()  # e.g. the output cannot be opened: stop the engine process
         raise
-
-
-def rig_events(rec: Recording) -> list[InputEvent]:
-    """The rig's inputs (``vessel/fix``, ``vessel/imu``, ``vessel/odometry``, the drilling
-    values; :data:`~drillriser_ros.interface.RIG_INPUTS`, under any namespace) of ``rec``'s
-    file, decoded as the live node decodes them, in log-time order (time 0: ``rec.t0_ns``).
-    A sample that cannot be decoded has the value None (rejected like the node does)."""
-    from ..messages import conversions as conv  # lazy: see replay() (the engine process)
-
-    decode = {"vessel_fix": conv.fix_from_msg, "vessel_imu": conv.yaw_from_imu_msg,
-              "vessel_odometry": conv.offset_from_odometry_msg}
-
-    def rig_name(topic: str) -> str | None:
-        t = topic.strip("/")
-        for name, info in RIG_INPUTS.items():
-            if t == info.name or t.endswith("/" + info.name):
-                return name
-        return None
-    try:
-        s = mcap_read.scan(rec.path, topics=lambda t: rig_name(t) is not None)
-    except mcap_read.McapReadError:
-        return []
-    use: dict[int, str] = {}
-    for cid, ch in s.channels.items():
-        name = rig_name(ch.topic)
-        sch = s.schemas.get(ch.schema_id)
-        if name is not None and sch is not None and ch.message_encoding == "cdr" \
-                and sch.name in (RIG_INPUTS[name].type_name,
-                                 RIG_INPUTS[name].type_name.replace("/msg/", "/")):
-            use[cid] = name
-    out: list[InputEvent] = []
-    decoders: dict[int, Any] = {}
-    for m in mcap_read.sorted_messages(s):
-        name = use.get(m.channel_id)
-        if name is None:
-            continue
-        dec = decoders.get(m.channel_id)
-        if dec is None:
-            ch = s.channels[m.channel_id]
-            dec = decoders[m.channel_id] = mcap_read.decoder_for(s.schemas[ch.schema_id], ch)
-        try:
-            value = decode.get(name, conv.value_from_msg)(dec(m.data))
-        except Exception:  # noqa: BLE001 - a malformed sample is rejected like the node does
-            value = None
-        out.append(InputEvent((m.log_time - rec.t0_ns) / 1e9, name, value, m))
-    return out
 
 
 def _merged(a: list[InputEvent], b: list[InputEvent]) -> list[InputEvent]:
