@@ -142,6 +142,9 @@ class CheckContext:
     stroke: StrokeReference | None = None
     #: What the stack-moment checks need besides a snapshot (None: no such checks).
     stack: StackReference | None = None
+    #: Margin [N] of the effective-tension WARN (:func:`.limits.case_effective_tension_margin`;
+    #: None: computed from the case at each check).
+    effective_tension_margin: float | None = None
 
 
 def check_context(case: Case, structure: Structure, limits: Limits,
@@ -155,7 +158,8 @@ def check_context(case: Case, structure: Structure, limits: Limits,
     span = structure.riser_span
     return CheckContext(structure.riser_tension.top_tension, t_min, w, ei, dict(allowance or {}),
                         stroke_reference(case, structure.z, span),
-                        stack_reference(case, structure.z, span))
+                        stack_reference(case, structure.z, span),
+                        case_effective_tension_margin(case, limits))
 
 
 def check_utilisations(case: Case, snap: Snapshot, ctx: CheckContext, limits: Limits,
@@ -189,8 +193,9 @@ def check_utilisations(case: Case, snap: Snapshot, ctx: CheckContext, limits: Li
     }
     te_min = float(snap.riser.effective_tension.min()) - al.get("riser_effective_tension", 0.0)
     out["riser_effective_tension"] = effective_tension_utilisation(
-        te_min, limits.min_effective_tension, case_effective_tension_margin(case, limits),
-        limits.warn_fraction)
+        te_min, limits.min_effective_tension,
+        case_effective_tension_margin(case, limits) if ctx.effective_tension_margin is None
+        else ctx.effective_tension_margin, limits.warn_fraction)
     out["top_tension"] = (ctx.api_minimum_top_tension / ctx.riser_top_tension
                           if ctx.riser_top_tension > 0 else math.inf)
     ds = snap.drillstring
