@@ -140,8 +140,8 @@ def test_not_a_terminal_with_log_interval_prints_plain_lines_at_that_interval():
 def test_a_terminal_that_reports_no_width_still_gets_the_bar():
     """A pseudo-terminal of 0 columns (some CI runners, `docker run -t`): tqdm would draw an
     empty line; the bar falls back to a fixed width."""
-    pty = pytest.importorskip("pty")
     import os
+    import pty
 
     master, slave = pty.openpty()  # a fresh pty reports 0 x 0
     with os.fdopen(slave, "w") as stream:

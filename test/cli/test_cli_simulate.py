@@ -128,7 +128,6 @@ def test_riser_alone_run(tmp_path, capsys):
 def test_rerun_cost_is_reported_apart_from_the_engine_speed(tmp_path, capsys):
     """With ``--rerun`` the line gives the engine's speed (its own CPU time) and the
     recording's cost apart, and summary.json holds both."""
-    pytest.importorskip("rerun")
     out = tmp_path / "o"
     code, stdout, _ = run_cli(capsys, "simulate", CASE, *SHORT, "--no-figures", "--out", out,
                               "--rerun", out / "run.rrd")

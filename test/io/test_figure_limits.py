@@ -10,8 +10,6 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-pytest.importorskip("matplotlib")
-
 from drillriser_ros.assessments import operability as op  # noqa: E402
 from drillriser_ros.io import figures  # noqa: E402
 from drillriser_ros.io.case_file import load_case  # noqa: E402

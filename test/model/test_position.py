@@ -25,7 +25,9 @@ def test_one_km_north_east_matches_the_karney_direct_geodesic():
 
     Over 1 km the tangent plane and the geodesic differ by d^3 / (24 R^2), about 1e-6 m, so
     1 cm is the required accuracy, not the method's."""
-    geodesic = pytest.importorskip("geographiclib.geodesic").Geodesic.WGS84
+    from geographiclib.geodesic import Geodesic  # test dependency (setup.py TEST_REQUIRES)
+
+    geodesic = Geodesic.WGS84
     for height in (0.0, 35.0):
         p = geodesic.Direct(WELL[0], WELL[1], 45.0, 1000.0)
         e, n = position.geodetic_offset(p["lat2"], p["lon2"], height, *WELL)

@@ -19,9 +19,8 @@ import textwrap
 import time
 from pathlib import Path
 
+import psutil  # installed with distributed (the sweep extra)
 import pytest
-
-psutil = pytest.importorskip("psutil")
 
 ROOT = Path(__file__).resolve().parents[2]
 CASE = Path(__file__).resolve().parent / "cases" / "coarse_500m.yaml"
