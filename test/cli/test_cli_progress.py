@@ -142,6 +142,7 @@ def test_a_terminal_that_reports_no_width_still_gets_the_bar():
     empty line; the bar falls back to a fixed width."""
     import os
     import pty
+    import select
 
     master, slave = pty.openpty()  # a fresh pty reports 0 x 0
     with os.fdopen(slave, "w") as stream:
@@ -150,7 +151,16 @@ def test_a_terminal_that_reports_no_width_still_gets_the_bar():
         for done in range(1, 101):
             bar(done, 100)
         bar.close()
-    text = os.read(master, 65536).decode()
+    chunks = []  # one read returns what the pty holds at that moment: read to the end
+    while select.select([master], [], [], 2.0)[0]:
+        try:
+            data = os.read(master, 65536)
+        except OSError:  # the slave side is closed and drained
+            break
+        if not data:
+            break
+        chunks.append(data)
+    text = b"".join(chunks).decode()
     os.close(master)
     assert "simulate [" in text and "0/100 steps" in text
     assert "simulate: 100 steps, 10.0 s simulated in " in text
