@@ -111,8 +111,11 @@ def test_feed_bridges_node_on_loopback(make_ros_context, tmp_path):
 
     def arrived() -> bool:
         kv, p = operating(), top()
+        # the source turns to "topic" when the WITS value is accepted; the value in use
+        # follows once the engine has rebuilt at it (a step or two later)
         return (kv is not None and kv.get("hook_load.source") == "topic" and p is not None
-                and math.dist(p, OFFSET) < 0.1)
+                and math.dist(p, OFFSET) < 0.1
+                and float(kv["hook_load_N"]) == pytest.approx(hook_load, rel=1e-5))
 
     try:
         nmea_bridge.start()
