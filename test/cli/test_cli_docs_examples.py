@@ -1,4 +1,6 @@
-"""Every ``drillriser`` command line in docs/offline.md runs (time-domain ones shortened)."""
+"""Every ``drillriser`` command line in docs/offline.md runs (time-domain ones shortened, no
+figures: each command's figures have tests of their own, and drawing them is most of a
+short run's time)."""
 
 from __future__ import annotations
 
@@ -31,6 +33,7 @@ def test_example_runs(line, tmp_path, capsys, monkeypatch):
     argv[i + 1] = str(tmp_path / argv[i + 1])
     if argv[0] == "simulate":
         argv += SHORT  # 2 wave periods instead of the paper's 100 (last option wins)
+    argv.append("--no-figures")
     code, _, stderr = run_cli(capsys, *argv)
     assert code == 0, stderr
     assert (tmp_path / shlex.split(line)[shlex.split(line).index("--out") + 1]

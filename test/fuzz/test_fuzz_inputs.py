@@ -34,6 +34,9 @@ from drillriser_ros.monitors.inputs import InputBounds, InputSet, parse_frames
 
 SEED = int(os.environ.get("DRILLRISER_FUZZ_SEED", "20261215"))
 CASES = int(os.environ.get("DRILLRISER_FUZZ_CASES", "300"))
+#: Random case files (each one loaded under tracemalloc, its physics checked: the costly
+#: one; raise it for a longer search).
+CASE_FILES = int(os.environ.get("DRILLRISER_FUZZ_CASE_FILES", "80"))
 #: Most Python memory one input may allocate while it is read and checked [bytes]: a
 #: billion-laughs expansion or a 1e6-node mesh would need gigabytes.
 PEAK_BYTES = 64 << 20
@@ -169,7 +172,7 @@ def test_random_case_files_load_or_fail_in_one_line(tmp_path, capsys):
     rng = random.Random(SEED)
     outcomes = {"accepted": 0, "refused": 0}
     refused_paths: list[Path] = []
-    for i in range(CASES):
+    for i in range(CASE_FILES):
         path = tmp_path / f"case_{i}.yaml"
         path.write_bytes(_case_text(rng))
         try:
@@ -182,8 +185,8 @@ def test_random_case_files_load_or_fail_in_one_line(tmp_path, capsys):
         _check_case(case)
         outcomes["accepted"] += 1
     # both outcomes occur, so the generator reaches past the first check
-    assert outcomes["accepted"] > CASES // 20 and outcomes["refused"] > CASES // 5, outcomes
-    for path in refused_paths[:40]:  # through the command line: exit 2, one line on stderr
+    assert outcomes["accepted"] > CASE_FILES // 20 and outcomes["refused"] > CASE_FILES // 5, outcomes
+    for path in refused_paths[:15]:  # through the command line: exit 2, one line on stderr
         code = main(["static", str(path), "--out", str(tmp_path / "out"), "--no-figures"])
         _, err = capsys.readouterr()
         assert code == 2, err

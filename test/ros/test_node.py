@@ -40,7 +40,7 @@ def _kv(status) -> dict[str, str]:
 
 def test_offset_settles_to_static_solution_and_top_tension_change_moves_it(harness_factory):
     h = harness_factory()
-    h.advance(80.0, each=lambda: h.publish("vessel_offset", 20.0, 0.0))
+    h.advance(20.0, each=lambda: h.publish("vessel_offset", 20.0, 0.0))
     expected = _static(**{"vessel.offset_x": 20.0})
     assert h.joints, "no joint states received"
     msg = h.joints[-1]
@@ -61,7 +61,7 @@ def test_offset_settles_to_static_solution_and_top_tension_change_moves_it(harne
     before = h.joint("lower_flex_joint")
     results = h.node.set_parameters([Parameter("operating.riser_top_tension_ratio", value=2.0)])
     assert results[0].successful, results[0].reason
-    h.advance(80.0, each=lambda: h.publish("vessel_offset", 20.0, 0.0))
+    h.advance(50.0, each=lambda: h.publish("vessel_offset", 20.0, 0.0))
     stiffer = _static(**{"vessel.offset_x": 20.0, "riser.top_tension_ratio": 2.0})
     assert h.joint("lower_flex_joint") == pytest.approx(stiffer.lower_joint_angle,
                                                         abs=ANGLE_TOL)
