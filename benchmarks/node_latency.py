@@ -17,6 +17,7 @@ Then the engine's figures (steps, real-time factor, step latency, resyncs) and t
 load. Loopback only, ROS_DOMAIN_ID from the environment.
 
     python benchmarks/node_latency.py [--duration 60] [--calm 20] [--step 150] [--case FILE]
+                                      [--no-watch-circle]
 
 Figures only: nothing here asserts on time.
 """
@@ -174,6 +175,8 @@ def main(argv: list[str] | None = None) -> int:
                              "executor)")
     parser.add_argument("--probe", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--out", default="", help=argparse.SUPPRESS)
+    parser.add_argument("--no-watch-circle", action="store_true",
+                        help="run with operability.enabled false (no background circles)")
     args = parser.parse_args(argv)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
@@ -191,7 +194,9 @@ def main(argv: list[str] | None = None) -> int:
     context = Context()
     rclpy.init(context=context, domain_id=int(os.environ.get("ROS_DOMAIN_ID", "42")))
     node = TwinNode(context=context, twin_factory=_burning_twin(args.engine_burn),
-                    parameter_overrides=[Parameter("case_file", value=args.case)])
+                    parameter_overrides=[Parameter("case_file", value=args.case),
+                                         Parameter("operability.enabled",
+                                                   value=not args.no_watch_circle)])
     rate = float(node.get_parameter("publish_rate").value)
     published: list[tuple[int, int]] = []
     pub = node._pub_joint
@@ -264,6 +269,9 @@ def main(argv: list[str] | None = None) -> int:
           f"factor {s['real_time_factor']:.3f}, compute speed {s['compute_speed']:.1f} x, step "
           f"p50 {s['step_latency_p50_ms']:.1f} / p99 {s['step_latency_p99_ms']:.1f} ms, "
           f"publish tick p99 {s['publish_latency_p99_ms']:.2f} ms")
+    wc = getattr(node, "watch_circle", None)
+    circles = wc.manager.circles if wc is not None else 0
+    print(f"  watch circles computed in the background during the run: {circles}")
     print(f"  engine: resyncs {s['resyncs']}, jumps {s['jumps']}, failures {s['failures']}, "
           f"dropped model time {s['dropped_model_time_s']:.1f} s, final lag {s['lag_s']:.2f} s")
     print(f"  machine load average {load0[0]:.2f} -> {load1[0]:.2f} (1 min) on "

@@ -95,9 +95,20 @@ def bind_to_parent(parent_pid: int | None = None, *, death_signal: bool = True,
 
 def init_worker(parent_pid: int, nice: int = 0) -> None:
     """Initializer of a worker pool: tie the worker to ``parent_pid`` (:func:`bind_to_parent`),
-    then add ``nice`` to its niceness so the engine keeps its core on a busy machine."""
+    then, when ``nice`` > 0, step it out of the node's way: on Linux the ``SCHED_IDLE``
+    policy (the worker runs only on a core no other task wants, and a node thread that wakes
+    takes the core at once, where a nice of 19 still lets the worker finish its slice), else
+    ``nice`` added to its niceness."""
     bind_to_parent(parent_pid)
-    if nice and hasattr(os, "nice"):
+    if nice <= 0:
+        return
+    if hasattr(os, "sched_setscheduler") and hasattr(os, "SCHED_IDLE"):
+        try:
+            os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
+            return
+        except OSError:
+            pass
+    if hasattr(os, "nice"):
         try:
             os.nice(nice)
         except OSError:

@@ -1,7 +1,8 @@
 """The live watch circle: a background worker process, its triggers and its diagnostics.
 
 :class:`WatchCircleManager` owns one worker process (``multiprocessing`` *spawn* context,
-``concurrent.futures.ProcessPoolExecutor`` with one worker, niced, ending with the node by
+``concurrent.futures.ProcessPoolExecutor`` with one worker on the idle scheduling policy
+(:func:`.lifeline.init_worker`), ending with the node by
 :mod:`.lifeline`) that computes the circle
 (:func:`drillriser_ros.assessments.operability.watch_circle`) and the tension advisory for
 a :class:`CircleJob` (the case, the present sea state and operating values). The node
