@@ -84,13 +84,16 @@ test: venv
 # The live phase runs the rig's data path: the feed writes NMEA 0183 (GNSS position, heading)
 # over UDP and serves WITS 0 (drilling values) over TCP, the bridges turn them into vessel/fix,
 # vessel/imu and drilling/*, and the node takes its offset from the fix. The vessel drifts
-# north-east from the well centre at 0.6 m/s: it crosses the yellow circle (about 30 m there)
-# at about 60 % of the run and ends some 100 m inside the red one.
+# north-east (60 deg) at 1.1 m/s, a drift-off from 15 m off the well: it crosses the yellow
+# circle (about 30 m there) in the first quarter of the run and ends some 10-25 m inside the
+# red one (about 130 m there at that drift speed), a few seconds from it.
 demo: DEMO_CASE := config/cases/deepwater_2000m_operational.yaml
 demo: DEMO_WELL := --set well.latitude=27.195 --set well.longitude=-90.027
 demo: DEMO_NMEA_UDP ?= 127.0.0.1:10110
 demo: DEMO_WITS_TCP ?= 127.0.0.1:14000
 demo: DEMO_SECONDS := 90
+demo: DEMO_DRIFT := --set vessel.offset_x=7.5 --set vessel.offset_y=13.0 --drift-direction 60 \
+	--drift-speed 1.1
 demo: venv
 	$(BIN)/drillriser simulate config/cases/paper_2000m.yaml --out out/paper_2000m \
 		--rerun out/paper_2000m/paper_2000m.rrd
@@ -104,8 +107,8 @@ demo: venv
 	trap 'kill $$node $$nmea $$wits $$feed 2>/dev/null' EXIT INT TERM; \
 	$(BIN)/drillriser nmea-bridge --udp $(DEMO_NMEA_UDP) & nmea=$$!; \
 	$(BIN)/drillriser wits-bridge --tcp $(DEMO_WITS_TCP) & wits=$$!; \
-	$(BIN)/drillriser feed --case $(DEMO_CASE) $(DEMO_WELL) --drift-direction 60 \
-		--drift-speed 0.6 --wait-for-twin --nmea-udp $(DEMO_NMEA_UDP) --nmea-rate 2 \
+	$(BIN)/drillriser feed --case $(DEMO_CASE) $(DEMO_WELL) $(DEMO_DRIFT) \
+		--wait-for-twin --nmea-udp $(DEMO_NMEA_UDP) --nmea-rate 2 \
 		--wits-serve $(DEMO_WITS_TCP) & feed=$$!; \
 	wait $$node; status=$$?; \
 	kill -TERM $$feed $$wits $$nmea 2>/dev/null; wait $$feed $$wits $$nmea; \
