@@ -164,6 +164,15 @@ def check_case(case: Case) -> Case:
                 raise ConfigError(
                     f"drillstring.{key} = {bore:g} m must exceed drillstring.outer_diameter = "
                     f"{ds.outer_diameter:g} m")
+    if case.drillstring.enabled:
+        ds, st = case.drillstring, case.stack
+        if abs(st.lmrp_height + st.bop_height - ds.stack_height) > 1e-6 * max(
+                ds.stack_height, 1.0):
+            raise ConfigError(
+                f"stack.lmrp_height + stack.bop_height = {st.lmrp_height:g} + "
+                f"{st.bop_height:g} m must equal drillstring.stack_height = "
+                f"{ds.stack_height:g} m (one stack: the drillstring's bore below the lower "
+                f"flex joint and the wellhead moment's lever arm)")
     if case.riser.buoyancy_factor > 0 and \
             case.riser.buoyancy_density >= case.fluids.seawater_density:
         raise ConfigError(

@@ -107,6 +107,16 @@ def test_cross_field_checks_name_their_keys(overrides, key):
     assert key in str(err.value)
 
 
+def test_stack_heights_must_agree_when_the_drillstring_is_in():
+    """One BOP stack: its LMRP and lower-BOP heights sum to the drillstring's stack height."""
+    with pytest.raises(ConfigError) as err:
+        with_overrides(Case(), {"stack.bop_height": 12.0})
+    assert "stack.bop_height" in str(err.value)
+    assert "drillstring.stack_height" in str(err.value)
+    with_overrides(Case(), {"stack.bop_height": 12.0, "drillstring.stack_height": 17.0})
+    with_overrides(Case(), {"stack.bop_height": 12.0, "drillstring.enabled": False})
+
+
 def test_sections_must_be_mappings():
     data = case_to_dict(Case())
     data["riser"] = 5
