@@ -160,10 +160,23 @@ def _follow_kernel(px: float, py: float, vx: float, vy: float, t0: float, tx: fl
     ax = 0.0
     ay = 0.0
     for i in range(n):
-        rx, ry, rvx, rvy, rax, ray = _extrapolate(t + (i + 1) * h - t0, tx, ty, tvx, tvy,
-                                                  tax, tay, tjx, tjy)
-        ex = rx - (px + vx * h)
-        ey = ry - (py + vy * h)
+        tau = t + i * h - t0
+        # feedforward: the target's acceleration at the middle of the internal step (its
+        # velocity change over the step, exactly, for the cubic)
+        _, _, _, _, mx, my = _extrapolate(tau + 0.5 * h, tx, ty, tvx, tvy, tax, tay, tjx,
+                                          tjy)
+        am = math.sqrt(mx * mx + my * my)
+        if am > awave:
+            mx *= awave / am
+            my *= awave / am
+        rx, ry, rvx, rvy, rax, ray = _extrapolate(tau + h, tx, ty, tvx, tvy, tax, tay, tjx, tjy)
+        am = math.sqrt(rax * rax + ray * ray)
+        if am > awave:
+            rax *= awave / am
+            ray *= awave / am
+        # the loop closes what the feedforward leaves of the error at the step's end
+        ex = rx - (px + vx * h + 0.5 * mx * h * h)
+        ey = ry - (py + vy * h + 0.5 * my * h * h)
         dist = math.sqrt(ex * ex + ey * ey)
         wx = rvx
         wy = rvy
@@ -175,22 +188,20 @@ def _follow_kernel(px: float, py: float, vx: float, vy: float, t0: float, tx: fl
         if sp > vmax:
             wx *= vmax / sp
             wy *= vmax / sp
-        fx = kv * (wx - vx)
-        fy = kv * (wy - vy)
+        fx = kv * (wx - (vx + mx * h))
+        fy = kv * (wy - (vy + my * h))
         am = math.sqrt(fx * fx + fy * fy)
         if am > amax:
             fx *= amax / am
             fy *= amax / am
-        am = math.sqrt(rax * rax + ray * ray)
-        if am > awave:
-            rax *= awave / am
-            ray *= awave / am
-        ax = rax + fx
+        ux = mx + fx
+        uy = my + fy
+        px += vx * h + 0.5 * ux * h * h
+        py += vy * h + 0.5 * uy * h * h
+        vx += ux * h
+        vy += uy * h
+        ax = rax + fx  # at the step's end
         ay = ray + fy
-        px += vx * h + 0.5 * ax * h * h
-        py += vy * h + 0.5 * ay * h * h
-        vx += ax * h
-        vy += ay * h
         sp = math.sqrt(vx * vx + vy * vy)
         if sp > vmax:  # round-off at the bound
             vx *= vmax / sp

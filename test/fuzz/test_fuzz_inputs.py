@@ -185,7 +185,8 @@ def test_random_case_files_load_or_fail_in_one_line(tmp_path, capsys):
         _check_case(case)
         outcomes["accepted"] += 1
     # both outcomes occur, so the generator reaches past the first check
-    assert outcomes["accepted"] > CASE_FILES // 20 and outcomes["refused"] > CASE_FILES // 5, outcomes
+    assert outcomes["accepted"] > CASE_FILES // 20, outcomes
+    assert outcomes["refused"] > CASE_FILES // 5, outcomes
     for path in refused_paths[:15]:  # through the command line: exit 2, one line on stderr
         code = main(["static", str(path), "--out", str(tmp_path / "out"), "--no-figures"])
         _, err = capsys.readouterr()

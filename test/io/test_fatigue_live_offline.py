@@ -84,15 +84,13 @@ def write_feed(path: Path, case, duration: float) -> None:
 
 #: Largest relative difference of the worst level's rate per hot-spot group, without and with
 #: the drill pipe. Without it the replay and the offline analysis differ by what the vessel
-#: follower makes of the sampled surge (measured -1.1 % at the riser top and the wellhead; the
-#: same without the replay, the samples set on a twin directly). With the drill pipe in
-#: contact with the riser and the housing bores, that small difference in the top motion
-#: moves the 180 s rates by up to 14 % (measured: riser -0.1 %, wellhead -6 %, drill pipe
-#: at the diverter housing -11 %; the follower alone against the analytic surge, no replay:
-#: riser -14 %, wellhead +4 %, drill pipe -5.5 %): the contact makes them sensitive, not the
-#: counting.
-TOLERANCE = {False: {"riser": 0.03, "wellhead": 0.03},
-             True: {"riser": 0.10, "wellhead": 0.10, "drillstring": 0.15}}
+#: follower makes of the sampled surge (measured +0.03 % at the riser top, +0.06 % at the
+#: wellhead). With the drill pipe in contact with the riser and the housing bores, a
+#: difference of that size in the top motion moves the 180 s rates by up to 10 % (measured:
+#: riser -9.5 %, wellhead -0.2 %, drill pipe at the diverter housing -0.2 %): the contact
+#: makes them sensitive, not the counting.
+TOLERANCE = {False: {"riser": 0.01, "wellhead": 0.01},
+             True: {"riser": 0.10, "wellhead": 0.10, "drillstring": 0.10}}
 
 
 @pytest.fixture(scope="module", params=[False, True], ids=["no_drill_pipe", "drill_pipe"])
