@@ -34,6 +34,7 @@ drillriser:
       rotary_speed: {timeout: 10.0}
       mud_density: {timeout: 60.0}
       tensioner_load: {timeout: 10.0}
+      measured_joints: {timeout: 5.0}    # riser/measured/joint_states
       position_source: offset     # offset | fix | odometry
       max_position_sigma: 5.0     # m, horizontal sigma of a vessel/fix
       max_hook_load: 20000000.0   # N
@@ -42,6 +43,7 @@ drillriser:
       min_mud_density: 800.0      # kg/m^3
       max_mud_density: 2700.0     # kg/m^3
       max_tensioner_load: 50000000.0  # N
+      max_measured_angle_deg: 20.0  # deg, each axis of riser/measured/joint_states
       operating_interval: 1.0     # s between two operating changes from the drilling inputs
       rotary_speed_step: 5.0      # rev/min: smallest rotary speed change applied (a resync)
       rotary_speed_interval: 30.0  # s between two applied rotary speed changes

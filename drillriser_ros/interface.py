@@ -109,6 +109,20 @@ RIG_INPUTS: Mapping[str, Topic] = _frozen({
 #: Rig input name -> topic name.
 RIG_INPUT_TOPICS: Mapping[str, str] = _frozen({n: t.name for n, t in RIG_INPUTS.items()})
 
+#: Measurements of the riser itself, by input name: what the twin compares its own state
+#: with and fits the current to (docs/assimilation.md). Optional: never receiving one is OK.
+MEASURED_INPUTS: Mapping[str, Topic] = _frozen({
+    "measured_joints": Topic("riser/measured/joint_states", "sensor_msgs/msg/JointState",
+                             SENSOR_QOS,
+                             "measured flex-joint inclinations [rad] under the names of "
+                             "riser/joint_states: upper_flex_joint_x, upper_flex_joint_y, "
+                             "lower_flex_joint_x, lower_flex_joint_y (either joint may be "
+                             "absent; other names are ignored)"),
+})
+#: Measured input name -> topic name.
+MEASURED_INPUT_TOPICS: Mapping[str, str] = _frozen({n: t.name
+                                                    for n, t in MEASURED_INPUTS.items()})
+
 #: Outputs, by output name, in publication order.
 OUTPUTS: Mapping[str, Topic] = _frozen({
     "joint_states": Topic("riser/joint_states", "sensor_msgs/msg/JointState", STATE_QOS,
@@ -140,7 +154,8 @@ DIAG_TOPIC = OUTPUTS["diagnostics"].name
 
 def topics() -> dict[str, Topic]:
     """{topic name: :class:`Topic`} of every topic the node subscribes or publishes."""
-    return {t.name: t for t in (*INPUTS.values(), *OUTPUTS.values())}
+    return {t.name: t for t in (*INPUTS.values(), *MEASURED_INPUTS.values(),
+                                *OUTPUTS.values())}
 
 
 def input_name(topic: str) -> str | None:
@@ -152,8 +167,21 @@ def input_name(topic: str) -> str | None:
     return None
 
 
+def measured_input_name(topic: str) -> str | None:
+    """The measured input fed by ``topic`` (exact, with a leading ``/`` or under a
+    namespace), or None."""
+    t = topic.strip("/")
+    for name, info in MEASURED_INPUTS.items():
+        if t == info.name or t.endswith("/" + info.name):
+            return name
+    return None
+
+
 def default_qos(topic: str) -> dict[str, Any]:
-    """QoS assumed for a topic recorded without one: the table's for the twin's inputs (under
-    any namespace), :data:`DEFAULT_QOS` otherwise."""
+    """QoS assumed for a topic recorded without one: the table's for the twin's inputs and
+    measured inputs (under any namespace), :data:`DEFAULT_QOS` otherwise."""
     name = input_name(topic)
-    return dict(INPUTS[name].qos if name is not None else DEFAULT_QOS)
+    if name is not None:
+        return dict(INPUTS[name].qos)
+    measured = measured_input_name(topic)
+    return dict(MEASURED_INPUTS[measured].qos if measured is not None else DEFAULT_QOS)

@@ -443,6 +443,22 @@ def velocity_from_msg(msg: Vector3Stamped) -> tuple[float, float]:
     return float(msg.vector.x), float(msg.vector.y)
 
 
+def measured_joints_from_msg(msg: JointState) -> list[tuple[str, float]]:
+    """``riser/measured/joint_states``: (name, position [rad]) pairs in message order (the
+    slot keeps the flex-joint names and checks the values, monitors/inputs.py).
+
+    Raises
+    ------
+    ValueError
+        ``position`` and ``name`` of different lengths.
+    """
+    names = [str(n) for n in msg.name]
+    pos = list(msg.position)
+    if len(pos) != len(names):
+        raise ValueError(f"measured_joints: {len(names)} names but {len(pos)} positions")
+    return [(n, float(p)) for n, p in zip(names, pos, strict=True)]
+
+
 def fix_from_msg(msg: NavSatFix) -> Fix:
     """``vessel/fix``: the GNSS antenna's WGS-84 position and quality as numbers."""
     return Fix(float(msg.latitude), float(msg.longitude), float(msg.altitude),

@@ -14,6 +14,11 @@ the selected source's samples as ``vessel_offset``. The drilling values
 (:mod:`.operating` applies them). A rig input that is not in use and never arrived is left
 out of the ``inputs`` status.
 
+The measured flex-joint angles (``riser/measured/joint_states``, :data:`MEASURED`) have a
+slot like every input (finite, bounded, stale after their timeout, rejections counted) but
+never reach the model: :meth:`InputSet.take_measured` hands them to the comparison of model
+and measurement (:mod:`.assimilation`). Never receiving them is OK.
+
 The riser top's heave (for the stroke check) is the z of ``vessel/offset``: handed over with
 the offset by :meth:`InputSet.take` as :attr:`InputSet.heave`, held like the offset while the
 input is stale, and 0 with the other position sources (a fix's altitude and an odometry's z
@@ -31,11 +36,20 @@ import numpy as np
 
 from ..engine.plausibility import BREAKING_STEEPNESS, MIN_WAVE_PERIOD, wave_problem
 from ..interface import INPUT_TOPICS as TOPICS  # input name -> topic, in report order
+from ..interface import MEASURED_INPUT_TOPICS as MEASURED_TOPICS
 from ..interface import RIG_INPUT_TOPICS as RIG_TOPICS
 from . import position
 
-#: Every input with a slot: the twin's own, then the rig's (input name -> topic).
-ALL_TOPICS: dict[str, str] = {**TOPICS, **RIG_TOPICS}
+#: Every input with a slot: the twin's own, the rig's, then the measurements of the riser
+#: (input name -> topic).
+ALL_TOPICS: dict[str, str] = {**TOPICS, **RIG_TOPICS, **MEASURED_TOPICS}
+#: Measurements of the riser (compared with the model, never fed to it; never receiving one
+#: is OK): taken apart by :meth:`InputSet.take_measured`.
+MEASURED: tuple[str, ...] = tuple(MEASURED_TOPICS)
+#: The angles a ``riser/measured/joint_states`` sample may carry (the names of
+#: ``riser/joint_states``' projected inclinations) [rad].
+MEASURED_JOINT_NAMES: tuple[str, ...] = ("upper_flex_joint_x", "upper_flex_joint_y",
+                                         "lower_flex_joint_x", "lower_flex_joint_y")
 
 #: Inputs a rig may not have: never receiving one is OK (the case's law is used).
 OPTIONAL: tuple[str, ...] = ("current_profile",)
@@ -54,7 +68,7 @@ DEFAULT_TIMEOUTS: dict[str, float] = {
     "vessel_offset": 2.0, "wave": 30.0, "current": 30.0, "current_profile": 60.0, "wind": 30.0,
     "vessel_fix": 2.0, "vessel_imu": 2.0, "vessel_odometry": 2.0,
     "hook_load": 10.0, "weight_on_bit": 10.0, "rotary_speed": 10.0, "mud_density": 60.0,
-    "tensioner_load": 10.0,
+    "tensioner_load": 10.0, "measured_joints": 5.0,
 }
 
 
@@ -187,6 +201,9 @@ class InputBounds:
     min_mud_density: float = 800.0
     max_mud_density: float = 2700.0
     max_tensioner_load: float = 5e7
+    #: Largest accepted measured flex-joint angle, each axis [rad] (20 deg: twice a flex
+    #: joint's usual rotation capacity; beyond it a sensor reads nonsense).
+    max_measured_angle: float = math.radians(20.0)
 
     @property
     def max_offset(self) -> float:
@@ -305,6 +322,38 @@ def validate_fix(fix: Fix, yaw: float, b: InputBounds) -> tuple[tuple[float, flo
     return validate_offset(xy, b), note
 
 
+def validate_measured_joints(pairs: Sequence[tuple[str, float]], b: InputBounds
+                             ) -> dict[str, float]:
+    """{angle name: value [rad]} of a measured joint-state sample: the names of
+    :data:`MEASURED_JOINT_NAMES` it carries (others ignored), each once, finite and within
+    ``b.max_measured_angle``; at least one of them.
+
+    Raises
+    ------
+    InputRejected
+        No flex-joint angle, a repeated name, a non-finite or out-of-range angle.
+    """
+    out: dict[str, float] = {}
+    limit = b.max_measured_angle
+    for name, value in pairs:
+        if name not in MEASURED_JOINT_NAMES:
+            continue
+        if name in out:
+            raise InputRejected(f"measured_joints: {name} given twice")
+        v = float(value)
+        if not math.isfinite(v):
+            raise InputRejected(f"measured_joints: {name} non-finite value {v!r}")
+        if abs(v) > limit:
+            raise InputRejected(f"measured_joints: {name} = {math.degrees(v):.3g} deg beyond "
+                                f"+/-{math.degrees(limit):g} deg "
+                                f"(inputs.max_measured_angle_deg)")
+        out[name] = v
+    if not out:
+        raise InputRejected("measured_joints: no flex-joint angle (expected names: "
+                            + ", ".join(MEASURED_JOINT_NAMES) + ")")
+    return out
+
+
 def operating_range(name: str, b: InputBounds) -> tuple[float, float, str]:
     """(low, high, unit) of drilling value ``name``."""
     return {"hook_load": (0.0, b.max_hook_load, "N"),
@@ -328,10 +377,10 @@ def validate_operating(name: str, value: float, b: InputBounds) -> float:
 #: Inputs whose message has a header (Float64MultiArray, the profile, and the drilling
 #: values' Float64 have none).
 STAMPED = ("vessel_offset", "wave", "current", "wind", "vessel_fix", "vessel_imu",
-           "vessel_odometry")
-#: Stamped inputs whose header frame is a sensor's own (the GNSS antenna, the IMU), not one
-#: of the accepted ``well`` frames.
-SENSOR_FRAMED = ("vessel_fix", "vessel_imu")
+           "vessel_odometry", "measured_joints")
+#: Stamped inputs whose header frame is a sensor's own (the GNSS antenna, the IMU, the
+#: flex-joint inclinometers), not one of the accepted ``well`` frames.
+SENSOR_FRAMED = ("vessel_fix", "vessel_imu", "measured_joints")
 
 
 def check_frame(name: str, frame_id: str, b: InputBounds) -> FrameOffset | None:
@@ -553,6 +602,8 @@ class InputSet:
                 value = validate_velocity(name, raw, b.max_wind_speed)
             elif name == "current_profile":
                 value = validate_profile(raw, b)
+            elif name == "measured_joints":
+                value = validate_measured_joints(raw, b)
             else:  # pragma: no cover - names are fixed
                 raise KeyError(name)
             if name in ("wave", "current", "wind"):
@@ -605,7 +656,8 @@ class InputSet:
 
     def required(self, name: str) -> bool:
         """Whether never receiving ``name`` is reported (WARN, then STALE)."""
-        return name not in OPTIONAL and name not in OPERATING_INPUTS and self.in_use(name)
+        return (name not in OPTIONAL and name not in OPERATING_INPUTS and name not in MEASURED
+                and self.in_use(name))
 
     def listed(self, name: str) -> bool:
         """Whether ``name`` appears in the ``inputs`` status: the twin's own inputs always,
@@ -626,7 +678,7 @@ class InputSet:
         if source != "vessel_offset":
             self.heave = 0.0
         for name, slot in self.slots.items():
-            if name in OPERATING_INPUTS or name == "vessel_imu":
+            if name in OPERATING_INPUTS or name in MEASURED or name == "vessel_imu":
                 continue
             if name in POSITION_SOURCES.values():
                 if slot.pending:
@@ -656,6 +708,15 @@ class InputSet:
                 out[name] = float(slot.value)
                 slot.pending = False
         return out
+
+    def take_measured(self, name: str = "measured_joints") -> tuple[float, Any] | None:
+        """(sample time [s], value) of the measured input ``name`` when a sample arrived
+        since the last call, else None (the value of ``measured_joints``: {angle name: rad})."""
+        slot = self.slots[name]
+        if not slot.pending:
+            return None
+        slot.pending = False
+        return float(slot.received), slot.value
 
     def source(self, name: str, now: float) -> str:
         """Where drilling value ``name`` in use comes from: ``parameter`` (never received),

@@ -101,6 +101,8 @@ SPECS: tuple[ParamSpec, ...] = (
               "drilling/mud_density (heavy muds reach about 2.3 SG)", 1.0, 3000.0),
     ParamSpec("inputs.max_tensioner_load", 5e7, "N", "largest accepted riser/tensioner_load",
               1e3, 1e9),
+    ParamSpec("inputs.max_measured_angle_deg", 20.0, "deg", "largest accepted angle of "
+              "riser/measured/joint_states, each joint and axis", 0.1, 90.0),
     ParamSpec("inputs.operating_interval", 1.0, "s", "shortest time between two operating "
               "changes from the drilling inputs (each rebuilds the structure)", 0.0, 3600.0),
     ParamSpec("inputs.rotary_speed_step", 5.0, "rev/min", "smallest drilling/rotary_speed "
@@ -284,6 +286,8 @@ def bounds_from(p: Mapping[str, Any], water_depth: float, gravity: float = 9.81,
                        min_mud_density=float(g["inputs.min_mud_density"]),
                        max_mud_density=float(g["inputs.max_mud_density"]),
                        max_tensioner_load=float(g["inputs.max_tensioner_load"]),
+                       max_measured_angle=math.radians(float(
+                           g["inputs.max_measured_angle_deg"])),
                        min_wave_period=float(p["inputs.min_wave_period"]),
                        max_wave_steepness=float(p["inputs.max_wave_steepness"]),
                        max_stamp_future=float(p["inputs.max_stamp_future"]),

@@ -51,7 +51,7 @@ from ..monitors import health
 from ..monitors import params as prm
 from ..monitors.alarm_log import AlarmLog
 from ..monitors.diagnostics import Status, Updater, check_status, fmt
-from ..monitors.inputs import OPERATING_INPUTS, RIG_TOPICS, TOPICS, InputSet
+from ..monitors.inputs import MEASURED_TOPICS, OPERATING_INPUTS, RIG_TOPICS, TOPICS, InputSet
 from ..monitors.operating import OperatingFollower, operating_status
 from ..monitors.runner import EngineRunner, Percentiles
 from ..monitors.safety import SafetyMonitor
@@ -71,11 +71,14 @@ _DECODERS: dict[str, Callable[[Any], Any]] = {
     "wind": conv.velocity_from_msg,
     "vessel_fix": conv.fix_from_msg, "vessel_imu": conv.yaw_from_imu_msg,
     "vessel_odometry": conv.offset_from_odometry_msg,
+    "measured_joints": conv.measured_joints_from_msg,
     **dict.fromkeys(OPERATING_INPUTS, conv.value_from_msg)}
 #: Message types of the rig's inputs (interface.RIG_INPUTS).
 RIG_INPUT_TYPES: dict[str, type] = {"vessel_fix": NavSatFix, "vessel_imu": Imu,
                                     "vessel_odometry": Odometry,
                                     **dict.fromkeys(OPERATING_INPUTS, Float64)}
+#: Message types of the measurements of the riser (interface.MEASURED_INPUTS).
+MEASURED_INPUT_TYPES: dict[str, type] = {"measured_joints": JointState}
 #: GIL switch interval while the engine thread runs [s] (Python's default is 5 ms): how long
 #: the executor may wait for the GIL when a publish timer fires during pure-Python engine work.
 SWITCH_INTERVAL_S = 0.001
@@ -204,6 +207,10 @@ class TwinNode(Node):
         for name, topic in RIG_TOPICS.items():  # GNSS, heading, DP, drilling data
             self._subs.append(self.create_subscription(
                 RIG_INPUT_TYPES[name], topic, self._input_callback(name, topic),
+                qos_profile_sensor_data))
+        for name, topic in MEASURED_TOPICS.items():  # the riser's own inclinometers
+            self._subs.append(self.create_subscription(
+                MEASURED_INPUT_TYPES[name], topic, self._input_callback(name, topic),
                 qos_profile_sensor_data))
         self._pub_joint = self.create_publisher(JointState, JOINT_TOPIC, STATE_QOS)
         self._pub_riser = self.create_publisher(PointCloud2, RISER_CLOUD_TOPIC, STATE_QOS)
