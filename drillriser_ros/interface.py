@@ -140,6 +140,19 @@ OUTPUTS: Mapping[str, Topic] = _frozen({
                           "(monitors/watch_circle.py)"),
     "fatigue": Topic("riser/fatigue", "sensor_msgs/msg/PointCloud2", STATE_QOS,
                      "fatigue damage-rate profile (monitors/fatigue.py)"),
+    "measured_residuals": Topic("riser/measured/residuals", "sensor_msgs/msg/JointState",
+                                STATE_QOS, "measured minus modelled flex-joint angle [rad] "
+                                "per measured name, one per measured sample taken in (1 Hz at "
+                                "most; monitors/assimilation.py)"),
+    "current_estimate": Topic("sea_state/current_estimate", "geometry_msgs/msg/Vector3Stamped",
+                              STATE_QOS, "surface current fitted to the measured flex-joint "
+                              "angles (east, north, 0) [m/s], one per fit "
+                              "(docs/assimilation.md)"),
+    "current_profile_estimate": Topic("sea_state/current_profile_estimate",
+                                      "std_msgs/msg/Float64MultiArray", STATE_QOS,
+                                      "the case's current law at the estimated surface "
+                                      "velocity, rows (depth [m], east, north [m/s]) as "
+                                      "sea_state/current_profile"),
 })
 
 #: Input name -> topic name.

@@ -55,6 +55,7 @@ from ..monitors.inputs import MEASURED_TOPICS, OPERATING_INPUTS, RIG_TOPICS, TOP
 from ..monitors.operating import OperatingFollower, operating_status
 from ..monitors.runner import EngineRunner, Percentiles
 from ..monitors.safety import SafetyMonitor
+from .assimilation import NodeAssimilation
 from .hooks import NodeHook as FatigueHook
 from .hooks import attach as attach_watch_circle
 from .qos import STATE_QOS
@@ -237,6 +238,8 @@ class TwinNode(Node):
                                                 self._on_publish_timer)
         # ---- watch circle + tension advice, computed in a background process
         self.watch_circle = attach_watch_circle(self)
+        # ---- measured angles against the model, the current fitted to them (background)
+        self.assimilation = NodeAssimilation(self)
         self.get_logger().info(
             f"twin of case '{self.case.name}' ({self.case.water_depth:g} m, "
             f"{twin.structure.nodes} node levels, drillstring "
@@ -575,6 +578,8 @@ class TwinNode(Node):
             self.fatigue.close()
         if getattr(self, "watch_circle", None) is not None:  # stop the worker process
             self.watch_circle.close()
+        if getattr(self, "assimilation", None) is not None:  # and the estimator's
+            self.assimilation.close()
         self.close_sinks()
         super().destroy_node()
 

@@ -112,6 +112,23 @@ def test_a_stuck_sensor_gives_a_poor_fit(model, truth):
     assert est.poor_fit and est.suspect == "lower_flex_joint_x"
 
 
+def test_a_wrong_top_tension_is_a_poor_fit_not_a_confident_current(model, truth):
+    """Angles of a riser at a top tension ratio of 1.5 fitted by a model at the case's 1.2
+    (a 25 % error): no current explains them; the poor fit names its largest residual. An
+    8 % error (1.3) stays inside the noise and moves the speed by 4 % (docs/assimilation.md)."""
+    case = model.twin.case
+    assert case.riser.top_tension_ratio == pytest.approx(1.2)
+    tense = StaticAngles(case)
+    tense.set_operating(riser_top_tension_ratio=1.5)
+    est = estimate_current(model, tense(TRUE_CURRENT, OFFSET), OFFSET, guess=_case_guess(model))
+    assert est.poor_fit and est.note.startswith("poor fit"), est.note
+    assert est.worst_angle()[0] in est.note
+    tense.set_operating(riser_top_tension_ratio=1.3)
+    est = estimate_current(model, tense(TRUE_CURRENT, OFFSET), OFFSET, guess=_case_guess(model))
+    assert not est.poor_fit
+    assert est.speed == pytest.approx(0.96 * TRUE_SPEED, abs=0.01)  # a tauter riser: less current
+
+
 def test_one_joint_is_enough_but_cannot_see_a_bias(model, truth):
     """The upper joint alone (two angles, two unknowns) finds the current, and says a bias
     would not show."""

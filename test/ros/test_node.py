@@ -242,7 +242,7 @@ def test_banner_lists_every_topic_the_node_publishes(harness_factory):
     topics = node.published_topics()
     expected = {"/" + o.name.lstrip("/") for o in OUTPUTS.values()}
     assert set(topics) == expected
-    assert len(topics) == len(expected) == 7
+    assert len(topics) == len(expected) == 10
     assert {"/riser/watch_circle", "/riser/fatigue"} <= set(topics)
     graph: set[str] = set()
     deadline = time.monotonic() + 10.0
