@@ -94,6 +94,9 @@ demo: DEMO_WITS_TCP ?= 127.0.0.1:14000
 demo: DEMO_SECONDS := 90
 demo: DEMO_DRIFT := --set vessel.offset_x=7.5 --set vessel.offset_y=13.0 --drift-direction 60 \
 	--drift-speed 1.1
+# the flex-joint angles the feed publishes come from this hidden surface current [m/s, deg
+# towards, counter-clockwise from east], not the case's: the node fits it (docs/assimilation.md)
+demo: DEMO_TRUE_CURRENT := 0.9,45
 demo: venv
 	$(BIN)/drillriser simulate config/cases/paper_2000m.yaml --out out/paper_2000m \
 		--rerun out/paper_2000m/paper_2000m.rrd
@@ -109,7 +112,7 @@ demo: venv
 	$(BIN)/drillriser wits-bridge --tcp $(DEMO_WITS_TCP) & wits=$$!; \
 	$(BIN)/drillriser feed --case $(DEMO_CASE) $(DEMO_WELL) $(DEMO_DRIFT) \
 		--wait-for-twin --nmea-udp $(DEMO_NMEA_UDP) --nmea-rate 2 \
-		--wits-serve $(DEMO_WITS_TCP) & feed=$$!; \
+		--wits-serve $(DEMO_WITS_TCP) --true-current $(DEMO_TRUE_CURRENT) & feed=$$!; \
 	wait $$node; status=$$?; \
 	kill -TERM $$feed $$wits $$nmea 2>/dev/null; wait $$feed $$wits $$nmea; \
 	trap - EXIT INT TERM; exit $$status
@@ -121,7 +124,8 @@ demo: venv
 	@echo "   out/live_twin/live_twin.rrd  Rerun recording: $(BIN)/rerun out/live_twin/live_twin.rrd"
 	@echo "   out/live_twin/summary.json   final alarm levels and performance; ROS logs in $(ROS_LOG_DIR)"
 	@echo "== what reached the node through the bridges (its last /diagnostics in out/live_twin/live_twin.mcap):"
-	@$(BIN)/python -m drillriser_ros.replay.statuses out/live_twin/live_twin.mcap
+	@$(BIN)/python -m drillriser_ros.replay.statuses out/live_twin/live_twin.mcap \
+		--true-current $(DEMO_TRUE_CURRENT)
 
 bench: venv
 	@shopt -s nullglob; files=(benchmarks/*.py); \

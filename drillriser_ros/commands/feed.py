@@ -3,14 +3,17 @@
     drillriser feed [--duration S] [--water-depth M]
                     [--case FILE [--set KEY=VALUE ...]] [--drift-direction DEG --drift-speed M/S]
                     [--heading DEG] [--nmea-udp HOST:PORT [--nmea-rate HZ]]
-                    [--wits-serve HOST:PORT] [--wait-for-twin] [--ros-args ...]
+                    [--wits-serve HOST:PORT] [--true-current SPEED,DIR [--measured-noise DEG]]
+                    [--wait-for-twin] [--ros-args ...]
 
 Run it next to ``drillriser node`` to see the twin follow a drifting vessel in a changing sea.
 ``--case`` takes the water depth, the sea state, the well and the operating point from a case
 file; ``--nmea-udp`` sends the vessel position as a GNSS receiver and a gyro compass would
 (NMEA 0183 GGA + HDT + VTG over UDP, for ``drillriser nmea-bridge``) instead of publishing
 ``vessel/offset``; ``--wits-serve`` serves the drilling values as WITS 0 frames over TCP (for
-``drillriser wits-bridge --tcp``). The sea state stays on its ROS topics.
+``drillriser wits-bridge --tcp``); ``--true-current`` publishes the flex-joint angles the
+riser would show under a hidden surface current on ``riser/measured/joint_states`` (for the
+twin's current estimate, docs/assimilation.md). The sea state stays on its ROS topics.
 """
 
 from __future__ import annotations
@@ -60,6 +63,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="serve WITS 0 frames (hook load, weight on bit, rotary speed, "
                              "mud density, tensioner load; config/wits.yaml) once a second "
                              "to TCP clients here, e.g. 127.0.0.1:4000 (needs --case)")
+    parser.add_argument("--true-current", metavar="SPEED,DIR", default=None,
+                        help="publish riser/measured/joint_states at 1 Hz: the static "
+                             "flex-joint angles at this hidden surface current [m/s, deg "
+                             "counter-clockwise from east, towards], e.g. 0.9,45 (needs "
+                             "--case)")
+    parser.add_argument("--measured-noise", type=float, default=0.0, metavar="DEG",
+                        help="standard deviation of the noise on each measured angle [deg] "
+                             "(default 0)")
     parser.add_argument("--wait-for-twin", action="store_true",
                         help="start the scenario's clock only once the twin subscribes to "
                              "sea_state/wave (a slow-starting node sees the scenario from t = 0)")
@@ -78,14 +89,32 @@ def _check(args: argparse.Namespace) -> None:
             raise UserError(f"--{name.replace('_', '-')} must be an angle [deg], got {v}")
     if not 1.0 <= args.nmea_rate <= 10.0:
         raise UserError(f"--nmea-rate must be 1-10 Hz, got {args.nmea_rate}")
+    if not (0.0 <= args.measured_noise <= 5.0):
+        raise UserError(f"--measured-noise must be 0-5 deg, got {args.measured_noise}")
     if args.case is None:
         for flag, given in (("--set", args.overrides), ("--drift-speed", args.drift_speed),
-                            ("--nmea-udp", args.nmea_udp), ("--wits-serve", args.wits_serve)):
+                            ("--nmea-udp", args.nmea_udp), ("--wits-serve", args.wits_serve),
+                            ("--true-current", args.true_current)):
             if given:
                 raise UserError(f"{flag} needs --case (the well, the sea state and the "
                                 f"operating point come from it)")
     elif args.water_depth is not None:
         raise UserError("--water-depth and --case: the case gives the water depth")
+
+
+def true_current(text: str) -> tuple[float, float]:
+    """``--true-current SPEED,DIR``: (east, north) [m/s] of SPEED [m/s] towards DIR [deg
+    counter-clockwise from east]."""
+    parts = text.split(",")
+    try:
+        speed, direction = (float(p) for p in parts)
+    except ValueError:
+        raise UserError(f"--true-current {text!r}: expected SPEED,DIR, e.g. 0.9,45") from None
+    if not (0.0 <= speed <= 5.0 and math.isfinite(direction)):
+        raise UserError(f"--true-current {text!r}: the speed must be 0-5 m/s and the "
+                        f"direction finite [deg]")
+    r = math.radians(direction)
+    return speed * math.cos(r), speed * math.sin(r)
 
 
 def _endpoint(flag: str, text: str) -> tuple[str, int]:
@@ -104,6 +133,7 @@ def run(args: argparse.Namespace) -> int:
         if args.nmea_udp and not case.well.is_set:
             raise UserError("--nmea-udp: the case has no well position; give --set "
                             "well.latitude=DEG --set well.longitude=DEG (as to the node)")
+    truth = true_current(args.true_current) if args.true_current else None
     nmea_at = _endpoint("--nmea-udp", args.nmea_udp) if args.nmea_udp else None
     wits_at = _endpoint("--wits-serve", args.wits_serve) if args.wits_serve else None
     context = init_ros(list(args.ros_args or []))
@@ -112,7 +142,14 @@ def run(args: argparse.Namespace) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
-    from ..ros.feed import FeedNode, FeedScenario, NmeaUdpSender, RigSetting, WitsTcpServer
+    from ..ros.feed import (
+        FeedNode,
+        FeedScenario,
+        MeasuredAngles,
+        NmeaUdpSender,
+        RigSetting,
+        WitsTcpServer,
+    )
     from ..ros.node import spin
 
     if case is None:
@@ -130,12 +167,17 @@ def run(args: argparse.Namespace) -> int:
                 wits = WitsTcpServer(*wits_at)
             except OSError as exc:  # the bind
                 raise UserError(f"--wits-serve {args.wits_serve}: {exc}") from None
+        measured = (None if truth is None or case is None
+                    else MeasuredAngles(case, truth, args.measured_noise))
         node = FeedNode(scenario, rig=rig, nmea=nmea, wits=wits, context=context,
-                        wait_for_subscriber=args.wait_for_twin)
+                        wait_for_subscriber=args.wait_for_twin, measured=measured)
         nmea = wits = None  # the node closes them
         topics = ["sea_state/wave", "sea_state/current", "sea_state/wind"]
         if node.nmea is None:
             topics.insert(0, "vessel/offset")
+        if measured is not None:
+            topics.append(f"riser/measured/joint_states (hidden current {math.hypot(*truth):.2f} "
+                          f"m/s towards {math.degrees(math.atan2(truth[1], truth[0])):.0f} deg)")
         print(f"drillriser feed: publishing {', '.join(topics)} (domain "
               f"{context.get_domain_id()})", flush=True)
         if node.nmea is not None:

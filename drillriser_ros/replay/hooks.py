@@ -1,6 +1,7 @@
-"""What attaches the live monitors to a replay: the fatigue and VIV monitors and the watch
-circle, run in process at model time and written to the replay's MCAP (the node's
-counterpart is :mod:`drillriser_ros.ros.hooks`)."""
+"""What attaches the live monitors to a replay: the fatigue and VIV monitors, the watch
+circle and the model against the measured angles with the current fitted to them, run in
+process at model time and written to the replay's MCAP (the node's counterparts are
+:mod:`drillriser_ros.ros.hooks` and :mod:`drillriser_ros.ros.assimilation`)."""
 
 from __future__ import annotations
 
@@ -9,15 +10,20 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Vector3Stamped
+from sensor_msgs.msg import JointState
 
 from .. import interface
 from ..assessments import operability as op
+from ..assessments.current_estimate import joint_angles
 from ..assessments.limits import OK, Limits
 from ..case.schema import Case
 from ..engine.postpro import Snapshot
 from ..messages import conversions as conv
 from ..messages.watch_circle import watch_circle_markers_draft
+from ..monitors import assimilation as assim
 from ..monitors.diagnostics import Status
 from ..monitors.fatigue import FATIGUE_TOPIC, FatigueMonitor, VivMonitor, fatigue_columns
 from ..monitors.watch_circle import (
@@ -152,3 +158,71 @@ class ReplayWatchCircle:
             return []
         m = self.manager
         return [m.circle_status(make, now, self._level_now), m.tension_status(make)]
+
+
+class ReplayAssimilation:
+    """The measured angles in ``drillriser replay``: the node's
+    :class:`~drillriser_ros.monitors.assimilation.Assimilation` with its fits run in process
+    at model time, so a replay gives the same residuals, estimates and statuses on every
+    run. Call :meth:`tick` at each output time; it works at 1 Hz of model time, as the
+    node's timer.
+
+    ``params`` are the node parameters of the replay (``assimilation.*`` keys optional);
+    ``operating`` the riser / drillstring top tension ratios and weight on bit the fit
+    assumes (the node's ``operating.*`` parameters). ``assimilation.use_estimate`` is not
+    followed: a replay runs on the recording's inputs (a recording made with it on carries
+    the estimate in use only in its statuses).
+    """
+
+    def __init__(self, case: Case, params: dict[str, Any], inputs: Any,
+                 operating: dict[str, float]) -> None:
+        self.case = case
+        self.inputs = inputs
+        self.operating = dict(operating)
+        values = {**params, "assimilation.use_estimate": False}
+        self.shared = assim.Assimilation(case, values, inputs.slots["measured_joints"].timeout,
+                                         executor_factory=assim.InProcessExecutor)
+        self.shared.estimator.report_compute_time = False
+        self._next = -math.inf
+        self.residual_topic = interface.OUTPUTS["measured_residuals"].name
+        self.estimate_topic = interface.OUTPUTS["current_estimate"].name
+        self.profile_topic = interface.OUTPUTS["current_profile_estimate"].name
+
+    def tick(self, now: float, twin: Any, snap: Any, logger: Any, stamp_ns: int) -> None:
+        """Take a new measured sample in, run a fit when due and log the outputs (``twin``:
+        the replay's input twin, for the wind in use)."""
+        if now < self._next - 1e-9:
+            return
+        self._next = now + 1.0
+        slots = self.inputs.slots
+        taken = self.inputs.take_measured()
+        profile = slots["current_profile"]
+        prior_rows = (None if profile.value is None or profile.stale(now)
+                      else np.asarray(profile.value, float))
+        measured_current = any(slots[n].value is not None and not slots[n].stale(now)
+                               for n in ("current", "current_profile"))
+        sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
+        hdr = conv.header(Time(sec=int(sec), nanosec=int(nsec)), conv.FRAME_ID)
+        if taken is not None:
+            t_sample, sample = taken
+            residual = self.shared.residuals.observe(t_sample, sample, joint_angles(snap),
+                                                     snap.vessel_offset)
+            logger.log(self.residual_topic,
+                       JointState(header=hdr, **assim.residual_fields(residual, sample)),
+                       stamp_ns)
+        got = False
+        for _ in range(2):  # submit (done at once), then collect
+            g, _apply = self.shared.poll(now, self.operating, twin.inputs.wind_velocity,
+                                         prior_rows, measured_current)
+            got = got or g
+        e = self.shared.estimator.estimate
+        if got and e is not None:
+            vec = Vector3Stamped(header=hdr)
+            vec.vector.x, vec.vector.y = float(e.velocity[0]), float(e.velocity[1])
+            logger.log(self.estimate_topic, vec, stamp_ns)
+            rows = assim.profile_rows(self.case, e, twin.inputs.wind_velocity)
+            logger.log(self.profile_topic, conv.profile_to_msg(rows), stamp_ns)
+
+    def statuses(self, make: Callable, now: float) -> list[Status]:
+        """The ``model_vs_measured`` and ``current_estimate`` statuses."""
+        return self.shared.statuses(make, now)

@@ -1,6 +1,7 @@
 """A recording's inputs, read robustly: :func:`load_recording` gives a :class:`Recording`.
 
-Reads the five input topics of :data:`drillriser_ros.interface.INPUTS` (under any namespace
+Reads the input topics of :data:`drillriser_ros.interface.INPUTS`, the rig's
+(``RIG_INPUTS``) and the riser's measurements (``MEASURED_INPUTS``) (under any namespace
 or with a leading ``/``) from any ros2-profile MCAP (ours, or one written by ``ros2 bag
 record``); a truncated file gives what is there. Each sample is decoded with its schema's own
 text (no ROS needed) and converted as the live node converts it.
@@ -12,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..interface import INPUTS, RIG_INPUTS, input_name
+from ..interface import INPUTS, MEASURED_INPUTS, RIG_INPUTS, input_name, measured_input_name
 from ..io.mcap import read as mcap_read
 from ..io.mcap import schemas as mcap_schemas
 
@@ -34,6 +35,8 @@ def _value(name: str, msg: Any) -> Any:
         return conv.fix_from_msg(msg)
     if name == "vessel_imu":
         return conv.yaw_from_imu_msg(msg)
+    if name == "measured_joints":
+        return conv.measured_joints_from_msg(msg)
     if name == "vessel_odometry":
         return conv.offset_from_odometry_msg(msg)
     return conv.value_from_msg(msg)  # the drilling values, the tensioner load
@@ -83,6 +86,9 @@ class Recording:
     #: The rig's inputs (GNSS, heading, odometry, drilling values; ``RIG_INPUTS``), in
     #: log-time order, decoded as the live node decodes them.
     rig_events: list[InputEvent] = field(default_factory=list)
+    #: The riser's own measurements (``MEASURED_INPUTS``: the measured flex-joint angles),
+    #: in log-time order; they never drive the model.
+    measured_events: list[InputEvent] = field(default_factory=list)
 
     @property
     def duration(self) -> float:
@@ -106,7 +112,7 @@ def load_recording(path: str | Path) -> Recording:
         If the file is not MCAP, or holds no message at all.
     """
     s = mcap_read.scan(path, topics=lambda t: input_name(t) is not None
-                       or rig_name(t) is not None)
+                       or rig_name(t) is not None or measured_input_name(t) is not None)
     msgs = mcap_read.sorted_messages(s)
     if s.first_ns is None or s.last_ns is None:
         raise mcap_read.McapReadError(f"{path}: no readable messages"
@@ -123,6 +129,15 @@ def load_recording(path: str | Path) -> Recording:
             if sch is not None and ch.message_encoding == "cdr" and sch.name in (
                     RIG_INPUTS[rig].type_name, RIG_INPUTS[rig].type_name.replace("/msg/", "/")):
                 use[cid] = rig
+            continue
+        meas = measured_input_name(ch.topic) if name is None else None
+        if meas is not None:
+            want = MEASURED_INPUTS[meas].type_name
+            if sch is not None and ch.message_encoding == "cdr" and sch.name in (
+                    want, want.replace("/msg/", "/")):
+                use[cid] = meas
+            else:
+                ignored[ch.topic] = f"type {sch.name if sch else '?'}, expected {want}"
             continue
         if name is None:
             ignored.setdefault(ch.topic, "not an input topic")
@@ -141,6 +156,7 @@ def load_recording(path: str | Path) -> Recording:
     decoders: dict[int, Any] = {}
     events: list[InputEvent] = []
     rig_events: list[InputEvent] = []
+    measured_events: list[InputEvent] = []
     for m in msgs:
         name = use.get(m.channel_id)
         if name is None:
@@ -154,8 +170,9 @@ def load_recording(path: str | Path) -> Recording:
         except Exception:  # noqa: BLE001 - a malformed sample is rejected like the node does
             value = None
         event = InputEvent((m.log_time - t0) / 1e9, name, value, m)
-        (rig_events if name in RIG_INPUTS else events).append(event)
+        (rig_events if name in RIG_INPUTS else measured_events if name in MEASURED_INPUTS
+         else events).append(event)
     case_meta = s.metadata_dict("case")
     return Recording(Path(path), t0, end, events, ignored,
                      case_meta.get("yaml") if case_meta else None, s.loss_report(), s.complete,
-                     qos, rig_events)
+                     qos, rig_events, measured_events)

@@ -19,7 +19,7 @@ from typing import Any
 
 from ..case.schema import Case
 from ..engine.twin import Twin
-from ..interface import INPUTS, RIG_INPUTS, SENSOR_QOS, input_name
+from ..interface import INPUTS, MEASURED_INPUTS, RIG_INPUTS, SENSOR_QOS, input_name
 from ..io.mcap import read as mcap_read
 from ..monitors.inputs import OPERATING_INPUTS, InputSet
 from ..monitors.operating import OperatingFollower, operating_status
@@ -27,7 +27,7 @@ from .engine import EngineJob, input_applier, local_engine, process_engine
 from .recording import InputEvent, Recording
 
 #: Every input topic the node subscribes, by input name (the twin's and the rig's).
-ALL_INPUTS = {**INPUTS, **RIG_INPUTS}
+ALL_INPUTS = {**INPUTS, **RIG_INPUTS, **MEASURED_INPUTS}
 
 #: Default output rate [Hz] (the node's ``publish_rate`` default).
 DEFAULT_PUBLISH_RATE = 10.0
@@ -144,7 +144,8 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
     input_args = (prm.bounds_for(params, case), prm.timeouts_from(params),
                   float(params["inputs.reject_hold"]))
     inputs = InputSet(*input_args)
-    events = [e for e in _merged(rec.events, rec.rig_events) if e.t <= span + 1e-9]
+    events = [e for e in _merged(_merged(rec.events, rec.rig_events), rec.measured_events)
+              if e.t <= span + 1e-9]
     # the drilling values as the node applies them (no follower: no drilling input, the
     # case's operating point, as before)
     follower_args = None
@@ -214,7 +215,11 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
         monitor = SafetyMonitor(case, prm.limits_from(params), twin.structure.tributary)
         outputs = Outputs(logger, case, settings, params, hardware_id, node_name)
         updater = outputs.updater
-        from .hooks import ReplayHook, ReplayWatchCircle  # lazy: see Outputs above
+        from .hooks import (  # lazy: see Outputs above
+            ReplayAssimilation,
+            ReplayHook,
+            ReplayWatchCircle,
+        )
 
         fatigue = ReplayHook(case, twin, logger)
         circle = ReplayWatchCircle(case, outputs.limits, params)
@@ -245,6 +250,9 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
                             ("riser_top_tension_ratio", "drillstring_top_tension_ratio",
                              "weight_on_bit"))
         operating_memo: dict[tuple, tuple] = {}
+        assimilation = ReplayAssimilation(case, params, inputs, {
+            "riser_top_tension_ratio": base_ratios[0],
+            "drillstring_top_tension_ratio": base_ratios[1], "weight_on_bit": base_ratios[2]})
 
         def operating(now: float) -> tuple:
             applied = follower.applied if follower is not None else None
@@ -285,7 +293,8 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
             # fatigue and viv: cached, full statuses; watch_circle and tension_advice: levels
             # only here, the text when /diagnostics is due
             extra = fatigue.statuses(updater)
-            light += extra + circle.levels(updater.status, now)
+            measured = assimilation.statuses(updater.status, now)
+            light += extra + circle.levels(updater.status, now) + measured
             model_t, n_steps, it = step.t, k, step
 
             def full() -> list:
@@ -305,7 +314,7 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
                     f"replay, model t = {model_t:.1f} s"
                 out.append(updater.status("solver", solver, msg, skv))
                 out.append(updater.status("operating", op_level, op_message, op_kv))
-                out += extra + circle.details(updater.status, now)
+                out += extra + circle.details(updater.status, now) + measured
                 return out
             return light, full
 
@@ -314,6 +323,7 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
             step = next(steps)
             snap = step.snap
             circle.tick(0.0, twin, snap, logger, rec.t0_ns)
+            assimilation.tick(0.0, twin, snap, logger, rec.t0_ns)
             outputs.publish(snap, rec.t0_ns, *levels(snap, 0.0), 0.0)
             for k in range(1, total + 1):
                 now = (k - 1) * dt
@@ -332,6 +342,7 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
                     t_model = k * dt
                     stamp = rec.t0_ns + int(round(t_model * 1e9))
                     circle.tick(t_model, twin, snap, logger, stamp)
+                    assimilation.tick(t_model, twin, snap, logger, stamp)
                     light, full = levels(snap, t_model)
                     post_time += clock() - t2
                     outputs.publish(snap, stamp, light, full, t_model)

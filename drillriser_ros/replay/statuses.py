@@ -88,13 +88,53 @@ def arrival_lines(statuses: dict[str, Status]) -> list[str]:
     return lines
 
 
+def estimate_lines(statuses: dict[str, Status],
+                   truth: tuple[float, float] | None = None) -> list[str]:
+    """The current fitted to the measured flex-joint angles (``current_estimate``) and the
+    model against them (``model_vs_measured``); with ``truth`` (speed [m/s], direction [deg
+    counter-clockwise from east, towards]) the estimate's error against it. Nothing when
+    neither status was recorded."""
+    est, res = _find(statuses, "current_estimate"), _find(statuses, "model_vs_measured")
+    if est is None and res is None:
+        return []
+    lines = []
+    if res is not None:
+        lines.append(f"measured   {LEVELS.get(res.level, res.level)}: {res.message}")
+    if est is not None:
+        line = f"estimate   {LEVELS.get(est.level, est.level)}: {est.message}"
+        kv = dict(est.values)
+        if truth is not None:
+            try:
+                speed, direction = float(kv["speed_m_s"]), float(kv["direction_deg"])
+            except (KeyError, ValueError):
+                line += f"; hidden truth {truth[0]:g} m/s towards {truth[1]:g} deg"
+            else:
+                turn = (direction - truth[1] + 180.0) % 360.0 - 180.0
+                line += (f"; hidden truth {truth[0]:g} m/s towards {truth[1]:g} deg: speed "
+                         f"{100 * (speed / truth[0] - 1):+.1f} %, direction {turn:+.1f} deg")
+        lines.append(line)
+    return lines
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Print :func:`arrival_lines` of the recording named on the command line."""
+    """Print :func:`arrival_lines` (and :func:`estimate_lines`) of the recording named on
+    the command line; ``--true-current SPEED,DIR`` compares the estimate with it."""
     args = list(sys.argv[1:] if argv is None else argv)
+    truth = None
+    if len(args) == 3 and args[1] == "--true-current":
+        try:
+            speed, direction = (float(v) for v in args[2].split(","))
+        except ValueError:
+            args = []
+        else:
+            truth = (speed, direction)
+            args = args[:1]
     if len(args) != 1:
-        print("usage: python -m drillriser_ros.replay.statuses FILE.mcap", file=sys.stderr)
+        print("usage: python -m drillriser_ros.replay.statuses FILE.mcap "
+              "[--true-current SPEED,DIR]", file=sys.stderr)
         return 2
-    for line in arrival_lines(last_statuses(args[0])):
+    last = last_statuses(args[0])
+    for line in arrival_lines(last) + estimate_lines(last, truth):
         print(f"   {line}")
     return 0
 

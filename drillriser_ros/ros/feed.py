@@ -34,7 +34,9 @@ from geometry_msgs.msg import PointStamped, Vector3Stamped
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import JointState
 
+from ..assessments.current_estimate import ANGLE_NAMES, StaticAngles
 from ..case.schema import Case
 from ..engine.tension import drillstring_tension, riser_tension
 from ..io import rig_feed
@@ -330,17 +332,42 @@ class WitsTcpServer:
         self.server.close()
 
 
+class MeasuredAngles:
+    """The flex-joint angles a rig's inclinometers would report under a hidden "true"
+    surface current: the static equilibrium of ``case`` (its operating point) at
+    ``true_current`` (east, north) [m/s], the feed's offset and wind, plus Gaussian noise of
+    ``noise_deg`` [deg] on each angle. The twin's current estimator should find
+    ``true_current`` from them (docs/assimilation.md)."""
+
+    def __init__(self, case: Case, true_current: tuple[float, float], noise_deg: float = 0.0,
+                 seed: int = 7) -> None:
+        self.model = StaticAngles(case)
+        self.true_current = (float(true_current[0]), float(true_current[1]))
+        self.noise = math.radians(float(noise_deg))
+        self.rng = np.random.default_rng(seed)
+
+    def __call__(self, offset: tuple[float, float], wind: tuple[float, float]) -> list[float]:
+        """The four angles [rad] in the order of ``ANGLE_NAMES``."""
+        self.model.set_wind(wind)
+        angles = self.model(self.true_current, offset)
+        if self.noise > 0:
+            angles = angles + self.rng.normal(0.0, self.noise, len(angles))
+        return [float(a) for a in angles]
+
+
 class FeedNode(Node):
     """Publishes the synthetic rig feed of a :class:`FeedScenario`; with ``nmea`` the vessel
     position goes out as NMEA sentences instead of ``vessel/offset``, with ``wits`` the
-    drilling values of ``rig`` as WITS frames. ``wait_for_subscriber``: the scenario's clock
-    starts when something (the twin) subscribes to ``sea_state/wave``, so a node that takes
-    a while to start still sees the scenario from its beginning."""
+    drilling values of ``rig`` as WITS frames, with ``measured`` the flex-joint angles of a
+    hidden current on ``riser/measured/joint_states`` at 1 Hz. ``wait_for_subscriber``: the
+    scenario's clock starts when something (the twin) subscribes to ``sea_state/wave``, so a
+    node that takes a while to start still sees the scenario from its beginning."""
 
     def __init__(self, scenario: FeedScenario | None = None, node_name: str = "drillriser_feed",
                  rig: RigSetting | None = None, nmea: NmeaUdpSender | None = None,
                  wits: WitsTcpServer | None = None, wits_mapping: WitsMapping | None = None,
-                 wait_for_subscriber: bool = False, **kwargs: Any) -> None:
+                 wait_for_subscriber: bool = False, measured: MeasuredAngles | None = None,
+                 **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
         sc = scenario or FeedScenario()
         if (nmea or wits) and rig is None:
@@ -382,6 +409,11 @@ class FeedNode(Node):
         if wits is not None:
             self.create_timer(1.0 / float(wits_rate), self._on_wits)
         self.create_timer(1.0 / float(sea_rate), self._on_sea)
+        self.measured = measured
+        if measured is not None:
+            self._pub_measured = self.create_publisher(JointState, "riser/measured/joint_states",
+                                                       qos_profile_sensor_data)
+            self.create_timer(1.0, self._on_measured)
 
     def _time(self) -> tuple[float, Any] | None:
         now = self.get_clock().now()
@@ -442,6 +474,16 @@ class FeedNode(Node):
         self._pub_current.publish(self._vec(stamp, *self.scenario.current(t)))
         self._pub_wind.publish(self._vec(stamp, *self.scenario.wind(t)))
         self.published += 3
+
+    def _on_measured(self) -> None:
+        tt = self._time()
+        if tt is None or self.measured is None:
+            return
+        t, stamp = tt
+        angles = self.measured(self.scenario.offset(t), self.scenario.wind(t))
+        self._pub_measured.publish(JointState(header=conv.header(stamp, self.frame_id),
+                                              name=list(ANGLE_NAMES), position=angles))
+        self.published += 1
 
     def destroy_node(self) -> None:
         for link in (self.nmea, self.wits):

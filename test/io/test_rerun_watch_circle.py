@@ -96,3 +96,46 @@ def test_sectors_are_labelled_from_the_markers_and_from_the_circle(tmp_path):
                                    [(x, -y) for _, x, y, _ in expected], rtol=1e-6, atol=1e-4)
         surface = temporal[f"/{SURFACE}/{SECTOR_LABELS}"][-1][1]
         assert surface["Points3D:labels"] == plan["Points2D:labels"]
+
+
+def test_node_sink_draws_measured_angles_beside_the_model(tmp_path):
+    """``riser/measured/residuals`` and ``sea_state/current_estimate``: the measured angles
+    beside the model's [deg] and the fitted current beside the twin's [m/s]."""
+    import math
+
+    from geometry_msgs.msg import Vector3Stamped
+    from sensor_msgs.msg import JointState
+
+    from drillriser_ros.assessments.current_estimate import ANGLE_NAMES
+    from drillriser_ros.io.rerun.blueprint import CURRENT_ESTIMATE, MEASURED
+    from drillriser_ros.io.rerun.hooks import NodeRerunSink
+    from drillriser_ros.monitors.assimilation import ModelVsMeasured
+
+    case = load_case(None, {"water_depth": 500.0, "mesh.element_length": 25.0})
+    twin = Twin(case)
+    window = ModelVsMeasured()
+    meas = {"upper_flex_joint_x": math.radians(1.5), "lower_flex_joint_y": math.radians(-2.0)}
+    window.observe(12.0, meas, np.radians([1.0, 0.2, 0.5, -1.0]), (0.0, 0.0))
+    node = SimpleNamespace(case=case, twin=twin, snapshot=twin.snapshot(),
+                           assimilation=SimpleNamespace(residuals=window))
+    out = tmp_path / "measured.rrd"
+    sink = NodeRerunSink(node, out)
+    sink.on_outputs("riser/measured/residuals", JointState(), 0)
+    est = Vector3Stamped()
+    est.vector.x, est.vector.y = 0.6, 0.8
+    sink.on_outputs("sea_state/current_estimate", est, 0)
+    sink.close()
+    temporal, _, _ = read_rrd(out)
+
+    def last(path: str) -> float:
+        comps = temporal[f"/{path}"][-1][1]
+        return float(np.asarray(next(v for k, v in comps.items() if "scalars" in k.lower()),
+                                float).ravel()[0])
+
+    assert last(f"{MEASURED}/upper_flex_joint_x/measured") == pytest.approx(1.5)
+    assert last(f"{MEASURED}/upper_flex_joint_x/model") == pytest.approx(1.0)
+    assert last(f"{MEASURED}/lower_flex_joint_y/measured") == pytest.approx(-2.0)
+    assert f"/{MEASURED}/{ANGLE_NAMES[1]}/measured" not in temporal  # not measured
+    assert last(f"{CURRENT_ESTIMATE}/estimate") == pytest.approx(1.0)
+    assert last(f"{CURRENT_ESTIMATE}/model") == pytest.approx(
+        math.hypot(*twin.inputs.current_velocity))

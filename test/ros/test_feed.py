@@ -179,9 +179,34 @@ def test_wits_server_serves_the_case_values_to_every_client():
     (["--case", str(CASE), "--water-depth", "500"], "the case gives the water depth"),
     (["--case", str(CASE), "--set", f"well.latitude={WELL[0]}", "--set",
       f"well.longitude={WELL[1]}", "--nmea-udp", "127.0.0.1:99999"], "port must be"),
+    (["--true-current", "0.9,45"], "--true-current needs --case"),
+    (["--case", str(CASE), "--true-current", "0.9"], "expected SPEED,DIR"),
+    (["--case", str(CASE), "--true-current", "9,45"], "the speed must be 0-5 m/s"),
+    (["--case", str(CASE), "--measured-noise", "-1"], "--measured-noise must be 0-5 deg"),
 ])
 def test_feed_refuses_what_it_cannot_send(argv, text, capsys):
     from drillriser_ros.cli import main
 
     assert main(["feed", *argv]) == 2
     assert text in capsys.readouterr().err
+
+
+def test_measured_angles_are_the_static_angles_of_the_hidden_current():
+    """``drillriser feed --true-current``: the engine's static angles at the hidden current
+    (the estimator's own forward model, so a twin experiment), plus the noise asked for."""
+    from drillriser_ros.assessments.current_estimate import StaticAngles
+    from drillriser_ros.commands.feed import true_current
+    from drillriser_ros.ros.feed import MeasuredAngles
+
+    case = _case(**{"mesh.element_length": 100.0})
+    truth = true_current("0.9,45")
+    assert truth == pytest.approx((0.9 / math.sqrt(2), 0.9 / math.sqrt(2)), rel=1e-12)
+    exact = MeasuredAngles(case, truth)
+    ref = StaticAngles(case)
+    ref.set_wind((3.0, 1.0))
+    want = ref(truth, (12.0, -4.0))
+    assert exact((12.0, -4.0), (3.0, 1.0)) == pytest.approx(list(want), abs=1e-12)
+    noisy = MeasuredAngles(case, truth, noise_deg=0.05, seed=3)
+    d = np.array([np.array(noisy((12.0, -4.0), (3.0, 1.0))) - want for _ in range(200)])
+    assert math.degrees(float(d.std())) == pytest.approx(0.05, rel=0.15)
+    assert abs(math.degrees(float(d.mean()))) < 0.01

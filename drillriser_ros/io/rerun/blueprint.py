@@ -61,6 +61,10 @@ TENSION = "timeseries/top_tension_kN"
 #: Largest contact force per length [kN/m] and the contact alarm's limit.
 CONTACT_MAX = "timeseries/contact_kN_per_m"
 PERFORMANCE = "timeseries/real_time_factor"
+#: Measured flex-joint angles beside the model's [deg], and the fitted surface current
+#: beside the twin's [m/s] (io/rerun/measured.py).
+MEASURED = "timeseries/measured_flex_joint_deg"
+CURRENT_ESTIMATE = "timeseries/surface_current_m_s"
 
 # ---------------------------------------------------------------- text log
 LOG = "log"
@@ -127,6 +131,10 @@ def default_blueprint(water_depth: float, lateral_exaggeration: float,
         rrb.Tabs(
             rrb.TimeSeriesView(origin=CONTACT_MAX, name="contact [kN/m]", plot_legend=hidden),
             rrb.TimeSeriesView(origin=PERFORMANCE, name="real time [x]", plot_legend=hidden),
+            rrb.TimeSeriesView(origin=MEASURED, name="measured vs model [deg]",
+                               plot_legend=legend),
+            rrb.TimeSeriesView(origin=CURRENT_ESTIMATE, name="current fitted vs model [m/s]",
+                               plot_legend=legend),
             active_tab=0),
     ]
     layout = rrb.Horizontal(

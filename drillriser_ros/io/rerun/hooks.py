@@ -5,6 +5,7 @@ live node's output sink (:class:`NodeRerunSink`) and a one-shot ``.rrd`` writer
 
 from __future__ import annotations
 
+import logging
 import os
 import time
 from collections.abc import Callable, Iterable
@@ -12,8 +13,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ...assessments import operability as op
+from ...assessments.current_estimate import ANGLE_NAMES
 from ...assessments.limits import Limits
 from ...engine.twin import Twin
+from . import measured
 from .frame import FrameLogger, extras_from_twin
 from .spec import APP_ID, RerunSettings, SinkSpec, require_rerun
 from .transport import RerunSink
@@ -25,6 +28,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
     from ...engine.analysis import SimulationResult
     from ...engine.postpro import Snapshot
 
+logger = logging.getLogger(__name__)
 
 
 def _circle_or_none(case: Case, limits: Limits) -> WatchCircle | None:
@@ -146,15 +150,20 @@ class NodeRerunSink:
         self.sink = RerunSink(spec, node.case, settings)
         self.close_timeout_s = float(close_timeout_s)
         self._levels: dict[str, int] = {}
+        self._styled = False
 
     def on_inputs(self, topic: str, msg: Any, stamp_ns: int) -> None:
         """Inputs are drawn through their effect on the twin (current, wave, offset)."""
 
     def on_outputs(self, topic: str, msg: Any, stamp_ns: int) -> None:
-        """Submit a frame per JointState, text-log entries per DiagnosticArray."""
+        """Submit a frame per JointState, text-log entries per DiagnosticArray; the measured
+        angles beside the model's per ``riser/measured/residuals``, the fitted current per
+        ``sea_state/current_estimate``."""
         kind = type(msg).__name__
         node = self.node
-        if kind == "JointState":
+        if topic.endswith("measured/residuals") or topic.endswith("current_estimate"):
+            self._log_measured(topic, msg)
+        elif kind == "JointState":
             twin = node.twin
             if not self.sink.wants(twin.time):
                 return
@@ -176,6 +185,30 @@ class NodeRerunSink:
                 (notes if name.endswith(": inputs") else alarms).append((level, text))
             if alarms or notes:
                 self.sink.post_messages(node.twin.time, alarms, notes)
+
+    def _log_measured(self, topic: str, msg: Any) -> None:
+        """The node's latest measured sample (its assimilation window) or estimate."""
+        sink, node = self.sink, self.node
+        assim = getattr(node, "assimilation", None)
+        if assim is None or not getattr(sink, "_connected", True) or \
+                getattr(sink, "_closed", False):
+            return
+        try:
+            if not self._styled:
+                measured.log_styles(sink.rec, ANGLE_NAMES)
+                self._styled = True
+            if topic.endswith("measured/residuals"):
+                samples = assim.residuals.samples
+                if samples:
+                    t, meas, mod, _ = samples[-1]
+                    measured.log_measured(sink.rec, t, ANGLE_NAMES, meas, mod)
+            else:
+                v = msg.vector
+                measured.log_estimate(sink.rec, node.twin.time, (float(v.x), float(v.y)),
+                                      tuple(node.twin.inputs.current_velocity))
+        except Exception as exc:  # noqa: BLE001 - visualisation is never fatal
+            logger.warning("Rerun: measured angles not drawn (%s: %s)", type(exc).__name__,
+                           exc)
 
     def close(self) -> None:
         """Close the Rerun sink (bounded by ``close_timeout_s``)."""
