@@ -134,16 +134,17 @@ def test_nmea_bridge_udp_to_fix_and_imu(bridge_context):
 
 
 class WitsServer:
-    """A WITS server on 127.0.0.1: each accepted client gets ``frames`` and is closed."""
+    """A WITS server on 127.0.0.1: each accepted client gets ``frames`` (after ``delay``
+    seconds) and is closed."""
 
-    def __init__(self, frames: list[str], keep_open: float = 0.0) -> None:
+    def __init__(self, frames: list[str], keep_open: float = 0.0, delay: float = 0.0) -> None:
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         self.sock.bind(("127.0.0.1", 0))
         self.sock.listen(4)
         self.sock.settimeout(0.2)
         self.port = self.sock.getsockname()[1]
-        self.frames, self.keep_open = frames, keep_open
+        self.frames, self.keep_open, self.delay = frames, keep_open, delay
         self.clients = 0
         self.stop = threading.Event()
         self.thread = threading.Thread(target=self._run, daemon=True)
@@ -157,6 +158,7 @@ class WitsServer:
                 continue
             self.clients += 1
             with conn:
+                self.stop.wait(self.delay)
                 for f in self.frames:
                     conn.sendall(f.encode())
                     time.sleep(0.05)
@@ -249,7 +251,8 @@ def test_backoff_when_nothing_answers_or_the_device_is_gone():
 
 def test_serial_device_that_vanishes_is_reopened(tmp_path):
     """A pyserial URL (socket://) stands in for the device: it goes away and comes back."""
-    server = WitsServer([rig_feed.wits_frame({"0120": 60.0})])
+    # pyserial empties the input buffer when it opens a port: the frame comes a little later
+    server = WitsServer([rig_feed.wits_frame({"0120": 60.0})], delay=0.3)
     src = links.SerialSource(f"socket://127.0.0.1:{server.port}", 9600)
     stop = threading.Event()
     got: list[bytes] = []
