@@ -3,7 +3,8 @@ recording writes them to its alarm log).
 
 :func:`level_changes` compares the previous and the new level of every status by name and
 yields one ``(severity, text)`` line per change: ``"WARN"`` or ``"ERROR"`` when a status rises
-to that level, ``"INFO"`` when it recovers (falls to a lower level, OK included) or is STALE.
+to that level (from OK, from WARN, or from STALE: a check that had no data and now alarms),
+``"INFO"`` when it recovers (falls to a lower level, OK included) or goes STALE.
 A status seen for the first time counts as a change from OK (an OK status seen first is
 silent).
 """
@@ -44,7 +45,8 @@ def level_changes(previous: Mapping[str, int], new: Mapping[str, Now]
         before = previous.get(name, OK)
         if level == before:
             continue
-        if level in (WARN, ERROR) and level > before:
+        # STALE (3) is "no data", not a level above ERROR: a STALE check that alarms rises
+        if level in (WARN, ERROR) and (level > before or before == STALE):
             severity = LEVEL_NAMES[level]
         else:
             severity = "INFO"

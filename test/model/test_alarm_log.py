@@ -40,3 +40,17 @@ def test_a_message_function_is_called_only_on_a_change():
     assert log.update({"a": (OK, text)}) == [] and calls == []
     assert log.update({"a": (ERROR, text)}) == [("ERROR", "a: OK -> ERROR: made")]
     assert log.update({"a": (ERROR, text)}) == [] and calls == [1]
+
+
+def test_a_stale_check_that_alarms_is_logged_at_its_alarm_level():
+    """STALE means no data: a STALE check turning WARN or ERROR is a rise (the measured
+    angles arriving and disagreeing with the model), not a recovery."""
+    from drillriser_ros.assessments.limits import ERROR, STALE, WARN
+    from drillriser_ros.monitors.alarm_log import level_changes
+
+    assert list(level_changes({"a": STALE}, {"a": (ERROR, "m")})) == \
+        [("ERROR", "a: STALE -> ERROR: m")]
+    assert list(level_changes({"a": STALE}, {"a": (WARN, "m")})) == \
+        [("WARN", "a: STALE -> WARN: m")]
+    assert list(level_changes({"a": ERROR}, {"a": (STALE, "m")}))[0][0] == "INFO"
+    assert list(level_changes({"a": ERROR}, {"a": (WARN, "m")}))[0][0] == "INFO"
