@@ -35,6 +35,7 @@ drillriser:
       mud_density: {timeout: 60.0}
       tensioner_load: {timeout: 10.0}
       measured_joints: {timeout: 5.0}    # riser/measured/joint_states
+      measured_inclinations: {timeout: 5.0}  # riser/measured/inclinations
       position_source: offset     # offset | fix | odometry
       max_position_sigma: 5.0     # m, horizontal sigma of a vessel/fix
       max_hook_load: 20000000.0   # N

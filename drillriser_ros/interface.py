@@ -118,6 +118,11 @@ MEASURED_INPUTS: Mapping[str, Topic] = _frozen({
                              "riser/joint_states: upper_flex_joint_x, upper_flex_joint_y, "
                              "lower_flex_joint_x, lower_flex_joint_y (either joint may be "
                              "absent; other names are ignored)"),
+    "measured_inclinations": Topic("riser/measured/inclinations", "std_msgs/msg/Float64MultiArray",
+                                   SENSOR_QOS,
+                                   "inclinometers along the riser: rows (height z of "
+                                   "riser/profile [m], inclination x, y [rad]), the layout "
+                                   "of sea_state/current_profile (docs/assimilation.md)"),
 })
 #: Measured input name -> topic name.
 MEASURED_INPUT_TOPICS: Mapping[str, str] = _frozen({n: t.name

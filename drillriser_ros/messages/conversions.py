@@ -510,6 +510,15 @@ def profile_from_msg(msg: Float64MultiArray) -> np.ndarray:
     return data.reshape(-1, 3)
 
 
+def inclinations_from_msg(msg: Float64MultiArray) -> np.ndarray:
+    """``riser/measured/inclinations`` rows (height z [m], inclination x, y [rad]) [k, 3]:
+    the layout of ``sea_state/current_profile`` (:func:`profile_from_msg`)."""
+    try:
+        return profile_from_msg(msg)
+    except ValueError as exc:
+        raise ValueError(str(exc).replace("current_profile", "measured_inclinations")) from None
+
+
 def profile_to_msg(rows: Sequence[Sequence[float]] | np.ndarray) -> Float64MultiArray:
     """A labelled Float64MultiArray of profile rows (depth [m], east, north [m/s])."""
     a = np.asarray(rows, dtype=float).reshape(-1, 3)

@@ -92,8 +92,11 @@ class ModelVsMeasured:
         self.timeout = float(timeout)
         #: (sample time [s], measured [4] rad, model [4] rad, offset [2] m) in time order.
         self.samples: deque[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = deque()
+        #: (sample time [s], rows (z [m], measured x, y [rad], model x, y [rad]) [k, 5]).
+        self.inclinations: deque[tuple[float, np.ndarray]] = deque()
         self.last_time: float | None = None
         self.count = 0
+        self.inclination_count = 0
 
     def observe(self, t: float, measured: Mapping[str, float], model: Any,
                 offset: Any) -> np.ndarray:
@@ -111,9 +114,36 @@ class ModelVsMeasured:
         self._trim(t)
         return meas - mod
 
+    def observe_inclinations(self, t: float, rows: Any, snap: Any) -> np.ndarray:
+        """Record one ``riser/measured/inclinations`` sample at node time ``t`` [s] (rows
+        (z [m], x, y [rad])) with the model's inclinations at those heights (``snap``: the
+        snapshot at that time; atan of the riser's slope, linear between node levels of the
+        riser span). Returns the residual [k, 2] rad (measured - model)."""
+        a = np.asarray(rows, float).reshape(-1, 3)
+        model = model_inclinations(snap, a[:, 0])
+        if self.last_time is not None and t < self.last_time:  # out of order: start again
+            self.samples.clear()
+            self.inclinations.clear()
+        self.inclinations.append((float(t), np.column_stack([a, model])))
+        self.last_time = float(t)
+        self.inclination_count += 1
+        self._trim(t)
+        return a[:, 1:] - model
+
+    def inclination_means(self) -> list[tuple[float, np.ndarray, int]]:
+        """Per inclinometer height in the window (z rounded to 1 cm): (z [m], mean residual
+        (x, y) [rad], samples)."""
+        acc: dict[float, list[np.ndarray]] = {}
+        for _, rows in self.inclinations:
+            for r in rows:
+                acc.setdefault(round(float(r[0]), 2), []).append(r[1:3] - r[3:5])
+        return [(z, np.mean(v, axis=0), len(v)) for z, v in sorted(acc.items())]
+
     def _trim(self, now: float) -> None:
         while self.samples and self.samples[0][0] < now - self.window - 1e-9:
             self.samples.popleft()
+        while self.inclinations and self.inclinations[0][0] < now - self.window - 1e-9:
+            self.inclinations.popleft()
 
     def stale(self, now: float) -> bool:
         """No measurement yet, or the latest one older than :attr:`timeout`."""
@@ -154,32 +184,63 @@ class ModelVsMeasured:
                                      ("error_deg", fmt(self.error_deg)),
                                      ("samples_in_window", str(len(self.samples))),
                                      ("samples", str(self.count))]
+        if self.inclination_count:
+            kv += [("inclination_samples_in_window", str(len(self.inclinations))),
+                   ("inclination_samples", str(self.inclination_count))]
         if self.last_time is None:
             return STALE, "no riser/measured/joint_states received", kv
         age = now - self.last_time
         kv.append(("age_s", f"{age:.2f}"))
-        mean, mean_meas, mean_mod, _ = self.means()
-        inst = self.instantaneous()
-        for i, name in enumerate(ANGLE_NAMES):
-            kv += [(f"{name}.residual_deg", _deg(inst[i])),
-                   (f"{name}.mean_residual_deg", _deg(mean[i])),
-                   (f"{name}.mean_measured_deg", _deg(mean_meas[i])),
-                   (f"{name}.mean_model_deg", _deg(mean_mod[i]))]
+        # (|mean residual| [deg], text) of every angle measured in the window
+        worst: list[tuple[float, str]] = []
+        if self.count:
+            mean, mean_meas, mean_mod, _ = self.means()
+            inst = self.instantaneous()
+            for i, name in enumerate(ANGLE_NAMES):
+                kv += [(f"{name}.residual_deg", _deg(inst[i])),
+                       (f"{name}.mean_residual_deg", _deg(mean[i])),
+                       (f"{name}.mean_measured_deg", _deg(mean_meas[i])),
+                       (f"{name}.mean_model_deg", _deg(mean_mod[i]))]
+                if math.isfinite(mean[i]):
+                    d = math.degrees(float(mean[i]))
+                    worst.append((abs(d), f"{name} {d:+.3g} deg"))
+        for z, res, n in self.inclination_means():
+            key = f"inclinometer_z{z:g}m"
+            kv += [(f"{key}.mean_residual_x_deg", _deg(res[0])),
+                   (f"{key}.mean_residual_y_deg", _deg(res[1])), (f"{key}.samples", str(n))]
+            for axis, r in zip("xy", res, strict=True):
+                d = math.degrees(float(r))
+                worst.append((abs(d), f"inclinometer at z = {z:g} m {axis} {d:+.3g} deg"))
         if self.stale(now):
             return STALE, (f"measurement stale ({age:.3g} s old, timeout {self.timeout:g} s)"), kv
-        if not np.any(np.isfinite(mean)):
+        if not worst:
             return STALE, "no flex-joint angle in the window", kv
-        i = int(np.nanargmax(np.abs(mean)))
-        worst = math.degrees(float(mean[i]))
-        text = (f"{ANGLE_NAMES[i]} {worst:+.3g} deg mean residual over "
-                f"{self.span():.0f} s (measured - model)")
-        if abs(worst) >= self.error_deg:
+        size, what = max(worst)
+        span = max(self.span(), self._inclination_span())
+        text = f"{what} mean residual over {span:.0f} s (measured - model)"
+        if size >= self.error_deg:
             return ERROR, f"model and measurement disagree: {text}, ERROR at " \
                           f"{self.error_deg:g} deg", kv
-        if abs(worst) >= self.warn_deg:
+        if size >= self.warn_deg:
             return WARN, f"model and measurement disagree: {text}, WARN at " \
                          f"{self.warn_deg:g} deg", kv
         return OK, f"model and measurement agree: largest {text}", kv
+
+    def _inclination_span(self) -> float:
+        q = self.inclinations
+        return q[-1][0] - q[0][0] if q else 0.0
+
+
+def model_inclinations(snap: Any, z: Any) -> np.ndarray:
+    """The model's riser inclinations (x, y) [rad] [k, 2] at heights ``z`` [m] (the z of
+    ``riser/profile``): atan of the slope, linear in z between the node levels of the riser
+    span (held at its ends)."""
+    span = snap.riser_span
+    zz = np.asarray(snap.z, float)[span]
+    slope = np.asarray(snap.riser.slope, float)[span]
+    q = np.asarray(z, float).reshape(-1)
+    return np.arctan(np.column_stack([np.interp(q, zz, slope[:, 0]),
+                                      np.interp(q, zz, slope[:, 1])]))
 
 
 def residual_fields(residual: Any, measured: Mapping[str, float]) -> dict[str, list]:

@@ -14,7 +14,8 @@ the selected source's samples as ``vessel_offset``. The drilling values
 (:mod:`.operating` applies them). A rig input that is not in use and never arrived is left
 out of the ``inputs`` status.
 
-The measured flex-joint angles (``riser/measured/joint_states``, :data:`MEASURED`) have a
+The measured flex-joint angles (``riser/measured/joint_states``) and the inclinometers along
+the riser (``riser/measured/inclinations``), :data:`MEASURED`, have a
 slot like every input (finite, bounded, stale after their timeout, rejections counted) but
 never reach the model: :meth:`InputSet.take_measured` hands them to the comparison of model
 and measurement (:mod:`.assimilation`). Never receiving them is OK.
@@ -68,7 +69,7 @@ DEFAULT_TIMEOUTS: dict[str, float] = {
     "vessel_offset": 2.0, "wave": 30.0, "current": 30.0, "current_profile": 60.0, "wind": 30.0,
     "vessel_fix": 2.0, "vessel_imu": 2.0, "vessel_odometry": 2.0,
     "hook_load": 10.0, "weight_on_bit": 10.0, "rotary_speed": 10.0, "mud_density": 60.0,
-    "tensioner_load": 10.0, "measured_joints": 5.0,
+    "tensioner_load": 10.0, "measured_joints": 5.0, "measured_inclinations": 5.0,
 }
 
 
@@ -354,6 +355,36 @@ def validate_measured_joints(pairs: Sequence[tuple[str, float]], b: InputBounds
     return out
 
 
+def validate_measured_inclinations(rows: np.ndarray, b: InputBounds) -> np.ndarray:
+    """Inclinometer rows (height z [m], inclination x, y [rad]) [k, 3] of a
+    ``riser/measured/inclinations`` sample: at least one row, heights finite, within
+    [0, water depth] and strictly increasing, angles finite and within
+    ``b.max_measured_angle``.
+
+    Raises
+    ------
+    InputRejected
+        No row, a height out of range or repeated, a non-finite or out-of-range angle.
+    """
+    a = np.asarray(rows, float).reshape(-1, 3)
+    if not len(a):
+        raise InputRejected("measured_inclinations: no inclinometer row")
+    if not np.all(np.isfinite(a)):
+        raise InputRejected("measured_inclinations: non-finite value")
+    z = a[:, 0]
+    if z.min() < 0 or z.max() > b.water_depth:
+        raise InputRejected(f"measured_inclinations: heights must lie in [0, "
+                            f"{b.water_depth:g}] m")
+    if np.any(np.diff(z) <= 0):
+        raise InputRejected("measured_inclinations: heights must be strictly increasing")
+    worst = float(np.abs(a[:, 1:]).max())
+    if worst > b.max_measured_angle:
+        raise InputRejected(f"measured_inclinations: {math.degrees(worst):.3g} deg beyond "
+                            f"+/-{math.degrees(b.max_measured_angle):g} deg "
+                            f"(inputs.max_measured_angle_deg)")
+    return a.copy()
+
+
 def operating_range(name: str, b: InputBounds) -> tuple[float, float, str]:
     """(low, high, unit) of drilling value ``name``."""
     return {"hook_load": (0.0, b.max_hook_load, "N"),
@@ -604,6 +635,8 @@ class InputSet:
                 value = validate_profile(raw, b)
             elif name == "measured_joints":
                 value = validate_measured_joints(raw, b)
+            elif name == "measured_inclinations":
+                value = validate_measured_inclinations(raw, b)
             else:  # pragma: no cover - names are fixed
                 raise KeyError(name)
             if name in ("wave", "current", "wind"):
@@ -711,7 +744,8 @@ class InputSet:
 
     def take_measured(self, name: str = "measured_joints") -> tuple[float, Any] | None:
         """(sample time [s], value) of the measured input ``name`` when a sample arrived
-        since the last call, else None (the value of ``measured_joints``: {angle name: rad})."""
+        since the last call, else None (the value of ``measured_joints``: {angle name: rad};
+        of ``measured_inclinations``: rows (z [m], x, y [rad]))."""
         slot = self.slots[name]
         if not slot.pending:
             return None

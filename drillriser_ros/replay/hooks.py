@@ -196,6 +196,7 @@ class ReplayAssimilation:
         self._next = now + 1.0
         slots = self.inputs.slots
         taken = self.inputs.take_measured()
+        along = self.inputs.take_measured("measured_inclinations")
         profile = slots["current_profile"]
         prior_rows = (None if profile.value is None or profile.stale(now)
                       else np.asarray(profile.value, float))
@@ -210,6 +211,8 @@ class ReplayAssimilation:
             logger.log(self.residual_topic,
                        JointState(header=hdr, **assim.residual_fields(residual, sample)),
                        stamp_ns)
+        if along is not None:
+            self.shared.residuals.observe_inclinations(along[0], along[1], snap)
         got = False
         for _ in range(2):  # submit (done at once), then collect
             g, _apply = self.shared.poll(now, self.operating, twin.inputs.wind_velocity,

@@ -37,6 +37,8 @@ def _value(name: str, msg: Any) -> Any:
         return conv.yaw_from_imu_msg(msg)
     if name == "measured_joints":
         return conv.measured_joints_from_msg(msg)
+    if name == "measured_inclinations":
+        return conv.inclinations_from_msg(msg)
     if name == "vessel_odometry":
         return conv.offset_from_odometry_msg(msg)
     return conv.value_from_msg(msg)  # the drilling values, the tensioner load

@@ -91,6 +91,7 @@ class NodeAssimilation:
         with node.engine.inputs_lock:
             slots = node.inputs.slots
             taken = node.inputs.take_measured()  # (sample time [s], {name: rad}), once
+            along = node.inputs.take_measured("measured_inclinations")
             profile = slots["current_profile"]
             prior_rows = (None if profile.value is None or profile.stale(now)
                           else np.asarray(profile.value, float))
@@ -105,6 +106,8 @@ class NodeAssimilation:
             msg = JointState(header=conv.header(stamp, node.frame_id),
                              **residual_fields(residual, sample))
             self._publish(self.pub_residual, RESIDUAL_TOPIC, msg)
+        if along is not None:
+            self.residuals.observe_inclinations(along[0], along[1], snap)
         got, apply = self.shared.poll(now, self._operating(), node.twin.inputs.wind_velocity,
                                       prior_rows, measured_current)
         if got:

@@ -73,13 +73,15 @@ _DECODERS: dict[str, Callable[[Any], Any]] = {
     "vessel_fix": conv.fix_from_msg, "vessel_imu": conv.yaw_from_imu_msg,
     "vessel_odometry": conv.offset_from_odometry_msg,
     "measured_joints": conv.measured_joints_from_msg,
+    "measured_inclinations": conv.inclinations_from_msg,
     **dict.fromkeys(OPERATING_INPUTS, conv.value_from_msg)}
 #: Message types of the rig's inputs (interface.RIG_INPUTS).
 RIG_INPUT_TYPES: dict[str, type] = {"vessel_fix": NavSatFix, "vessel_imu": Imu,
                                     "vessel_odometry": Odometry,
                                     **dict.fromkeys(OPERATING_INPUTS, Float64)}
 #: Message types of the measurements of the riser (interface.MEASURED_INPUTS).
-MEASURED_INPUT_TYPES: dict[str, type] = {"measured_joints": JointState}
+MEASURED_INPUT_TYPES: dict[str, type] = {"measured_joints": JointState,
+                                          "measured_inclinations": Float64MultiArray}
 #: GIL switch interval while the engine thread runs [s] (Python's default is 5 ms): how long
 #: the executor may wait for the GIL when a publish timer fires during pure-Python engine work.
 SWITCH_INTERVAL_S = 0.001

@@ -1,5 +1,6 @@
-"""``drillriser replay`` of a recording with measured flex-joint angles: the residuals, the
-current estimate and its statuses, the same bytes on every run, and the estimate right.
+"""``drillriser replay`` of a recording with measured flex-joint angles and inclinometers:
+the residuals, the current estimate and its statuses, the same bytes on every run, and the
+estimate right.
 
 The recording is a twin experiment: the engine's own static angles at a known current
 (1.0 m/s travelling at 30 deg) with the vessel held at one offset, replayed on a case that
@@ -39,6 +40,7 @@ def _record(path: Path, case, duration: float) -> None:
     from builtin_interfaces.msg import Time
     from geometry_msgs.msg import PointStamped
     from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
 
     from drillriser_ros.io.case_file import dump_case
     from drillriser_ros.io.mcap.log import twin_logger
@@ -59,6 +61,8 @@ def _record(path: Path, case, duration: float) -> None:
         off = PointStamped(header=header(stamp))
         off.point.x, off.point.y = OFFSET
         log.log("vessel/offset", off, t_ns)
+        log.log("riser/measured/inclinations",
+                Float64MultiArray(data=[100.0, 0.01, 0.0, 300.0, 0.02, 0.005]), t_ns)
         log.log("riser/measured/joint_states",
                 JointState(header=header(stamp), name=list(ANGLE_NAMES),
                            position=[float(a) for a in truth]), t_ns)
@@ -74,7 +78,7 @@ def test_replay_reproduces_the_current_estimate_byte_for_byte(tmp_path):
     feed = tmp_path / "feed.mcap"
     _record(feed, case, 80.0)
     rec = load_recording(feed)
-    assert len(rec.measured_events) == 81
+    assert len(rec.measured_events) == 2 * 81  # flex-joint angles and inclinometers
     settings = ReplaySettings(publish_rate=1.0, markers=False, engine_process=False,
                               parameters={"assimilation.period": 10.0,
                                           "assimilation.min_span": 20.0})
@@ -100,6 +104,9 @@ def test_replay_reproduces_the_current_estimate_byte_for_byte(tmp_path):
     assert {"speed_m_s", "direction_deg", "speed_std_m_s", "fit_rms_deg"} <= keys
     assert "compute_time_s" not in keys  # wall-clock time would break the byte equality
     assert "drillriser: model_vs_measured" in names
+    res = {kv.key: kv.value for kv in names["drillriser: model_vs_measured"].values}
+    assert "inclinometer_z100m.mean_residual_x_deg" in res  # the inclinometers along it
+    assert int(res["inclinometer_z300m.samples"]) >= 55
     # what `make demo` prints: the estimate against the hidden truth
     from drillriser_ros.replay.statuses import estimate_lines, last_statuses
 

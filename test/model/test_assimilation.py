@@ -153,3 +153,39 @@ def test_no_estimate_before_the_window_covers_min_span(case_and_truth):
     _, est = _run(case, truth, modelled, 20.0)
     s = est.status(_make, 20.0)
     assert est.estimate is None and s.level == STALE, s.message
+
+
+def test_inclinometers_along_the_riser_against_the_model():
+    """Inclinometer rows at the model's own inclinations agree (residual 0 to round-off);
+    a 0.8 deg offset on one of them is a WARN that names it; between node levels the model
+    is interpolated linearly in slope."""
+    from drillriser_ros.assessments.limits import OK, WARN
+    from drillriser_ros.engine.twin import Twin
+    from drillriser_ros.io.case_file import load_case
+    from drillriser_ros.monitors.assimilation import ModelVsMeasured, model_inclinations
+
+    case = load_case(None, {"water_depth": 500.0, "mesh.element_length": 25.0,
+                            "environment.current.surface_speed": 0.8})
+    snap = Twin(case).snapshot()
+    span = snap.riser_span
+    z, slope = snap.z[span], snap.riser.slope[span]
+    k = [2, 7, 12]
+    rows = np.column_stack([z[k], np.arctan(slope[k])])
+    w = ModelVsMeasured()
+    for t in range(10):
+        res = w.observe_inclinations(float(t), rows, snap)
+        assert np.abs(res).max() < 1e-12
+    level, message, kv = w.status(9.5)
+    assert level == OK, message
+    keys = dict(kv)
+    z7 = round(float(z[7]), 2)  # heights are grouped to 1 cm
+    assert f"inclinometer_z{z7:g}m.mean_residual_x_deg" in keys
+    biased = rows.copy()
+    biased[1, 2] += np.radians(0.8)
+    for t in range(10, 80):
+        w.observe_inclinations(float(t), biased, snap)
+    level, message, _ = w.status(79.5)
+    assert level == WARN and f"inclinometer at z = {z7:g} m y +0.8 deg" in message, message
+    mid = 0.5 * (z[3] + z[4])
+    want = np.arctan(0.5 * (slope[3] + slope[4]))
+    np.testing.assert_allclose(model_inclinations(snap, [mid])[0], want, rtol=1e-12)

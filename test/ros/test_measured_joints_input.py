@@ -88,3 +88,36 @@ def test_the_message_path_checks_the_stamp_and_the_lengths(inputs):
     msg.header.stamp = Time(sec=1, nanosec=0)  # 9 s old, timeout 5 s
     assert not inputs.offer_message("measured_joints", msg, decode, 10.3)
     assert "stale on arrival" in inputs.slots["measured_joints"].last_reject_reason
+
+
+# ---------------------------------------------------------------- inclinometers along the riser
+def test_inclinometer_rows_are_kept_and_taken_apart(inputs):
+    import numpy as np
+    from std_msgs.msg import Float64MultiArray
+
+    rows = [(100.0, 0.5 * DEG, -0.2 * DEG), (250.0, 1.0 * DEG, 0.0)]
+    msg = Float64MultiArray(data=[v for r in rows for v in r])
+    assert inputs.offer_message("measured_inclinations", msg, conv.inclinations_from_msg, 3.0)
+    assert "measured_inclinations" not in inputs.take(3.0)  # never fed to the model
+    t, value = inputs.take_measured("measured_inclinations")
+    assert t == 3.0 and np.array_equal(value, np.array(rows))
+    assert inputs.take_measured("measured_inclinations") is None
+
+
+@pytest.mark.parametrize("rows,words", [
+    ([], "no inclinometer row"),
+    ([(100.0, math.nan, 0.0)], "non-finite"),
+    ([(-1.0, 0.0, 0.0)], "heights must lie in [0, 500] m"),
+    ([(600.0, 0.0, 0.0)], "heights must lie in [0, 500] m"),
+    ([(200.0, 0.0, 0.0), (100.0, 0.0, 0.0)], "strictly increasing"),
+    ([(200.0, 0.0, 0.0), (200.0, 0.0, 0.0)], "strictly increasing"),
+    ([(200.0, 0.0, 21 * DEG)], "beyond +/-20 deg"),
+])
+def test_bad_inclinometer_rows_are_rejected_with_a_reason(inputs, rows, words):
+    from std_msgs.msg import Float64MultiArray
+
+    msg = Float64MultiArray(data=[v for r in rows for v in r])
+    assert not inputs.offer_message("measured_inclinations", msg, conv.inclinations_from_msg,
+                                    1.0)
+    reason = inputs.slots["measured_inclinations"].last_reject_reason
+    assert reason.startswith("measured_inclinations") and words in reason
