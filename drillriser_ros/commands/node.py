@@ -95,12 +95,16 @@ def init_ros(ros_args: list[str]) -> Any:
 
 
 def stop_on_sigterm() -> None:
-    """Treat SIGTERM like Ctrl-C so the run ends with its summary (rclpy handles SIGINT)."""
+    """Treat SIGTERM like Ctrl-C so the run ends with its summary, and make Ctrl-C (SIGINT)
+    end it too when the process started with SIGINT ignored (a shell's background job, a
+    parent that ignores it): Python then installs no handler of its own, and the run
+    ignored SIGINT until a SIGTERM came."""
 
     def _handler(signum: int, frame: Any) -> None:
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, _handler)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def _jsonable(value: Any) -> Any:

@@ -67,17 +67,23 @@ def _cpu(p) -> float:
     return t.user + t.system
 
 
+def _ignore_sigint() -> None:
+    """As a shell's background job starts: SIGINT ignored."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 class NodeRun:
     """``drillriser node`` in a subprocess, with its descendants found by psutil."""
 
-    def __init__(self, *ros_args: str) -> None:
+    def __init__(self, *ros_args: str, ignore_sigint: bool = False) -> None:
         env = dict(os.environ, ROS_DOMAIN_ID=DOMAIN)  # loopback profile from test/conftest.py
         args = ["node", "--case", str(CASE)]
         if ros_args:
             args += ["--ros-args", *ros_args]
         self.proc = subprocess.Popen([sys.executable, "-c", MAIN, *args], cwd=ROOT, env=env,
                                      stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                                     text=True)
+                                     text=True, preexec_fn=_ignore_sigint if ignore_sigint
+                                     else None)
         self.node = psutil.Process(self.proc.pid)
         self.seen: dict[int, object] = {}
 
@@ -179,6 +185,20 @@ def test_the_node_s_processes_end_with_it(moment, sig):
         if sig == signal.SIGTERM:  # a clean exit: the worker's queues are released
             assert run.proc.returncode == 0, stderr
             assert "leaked semaphore" not in stderr, stderr
+    finally:
+        run.kill_all()
+
+
+@pytest.mark.ros
+def test_ctrl_c_ends_a_node_started_with_sigint_ignored():
+    """A node started as a background job (SIGINT ignored at exec) still ends cleanly on
+    SIGINT, its worker with it (it used to keep running until a SIGTERM)."""
+    run = NodeRun(ignore_sigint=True)
+    try:
+        run.worker()
+        waited, left = run.stop(signal.SIGINT)
+        assert not left, f"left {waited:.1f} s after SIGINT: {_describe(left)}"
+        assert run.proc.returncode == 0, run.proc.stderr.read()
     finally:
         run.kill_all()
 
