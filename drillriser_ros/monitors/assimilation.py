@@ -106,12 +106,12 @@ class ModelVsMeasured:
         meas = np.array([float(measured.get(n, math.nan)) for n in ANGLE_NAMES])
         mod = np.asarray(model, float).reshape(len(ANGLE_NAMES)).copy()
         off = np.asarray(offset, float).reshape(2).copy()
-        if self.last_time is not None and t < self.last_time:  # out of order: start again
+        if self.samples and t < self.samples[-1][0]:  # out of order: start again
             self.samples.clear()
         self.samples.append((float(t), meas, mod, off))
-        self.last_time = float(t)
+        self.last_time = float(t) if self.last_time is None else max(self.last_time, float(t))
         self.count += 1
-        self._trim(t)
+        self._trim(self.last_time)
         return meas - mod
 
     def observe_inclinations(self, t: float, rows: Any, snap: Any) -> np.ndarray:
@@ -121,13 +121,13 @@ class ModelVsMeasured:
         riser span). Returns the residual [k, 2] rad (measured - model)."""
         a = np.asarray(rows, float).reshape(-1, 3)
         model = model_inclinations(snap, a[:, 0])
-        if self.last_time is not None and t < self.last_time:  # out of order: start again
-            self.samples.clear()
+        # out of order (each stream on its own: the inclinations are stamped at arrival)
+        if self.inclinations and t < self.inclinations[-1][0]:
             self.inclinations.clear()
         self.inclinations.append((float(t), np.column_stack([a, model])))
-        self.last_time = float(t)
+        self.last_time = float(t) if self.last_time is None else max(self.last_time, float(t))
         self.inclination_count += 1
-        self._trim(t)
+        self._trim(self.last_time)
         return a[:, 1:] - model
 
     def inclination_means(self) -> list[tuple[float, np.ndarray, int]]:

@@ -189,3 +189,22 @@ def test_inclinometers_along_the_riser_against_the_model():
     mid = 0.5 * (z[3] + z[4])
     want = np.arctan(0.5 * (slope[3] + slope[4]))
     np.testing.assert_allclose(model_inclinations(snap, [mid])[0], want, rtol=1e-12)
+
+
+def test_the_two_measured_streams_do_not_reset_each_other():
+    """Joint angles (stamped by their sensor) and inclinometer rows (stamped at arrival) come
+    in any order within a tick: an inclinometer sample older than the last joint sample is
+    no reason to drop the joint window, and the reverse."""
+    from drillriser_ros.engine.twin import Twin
+    from drillriser_ros.io.case_file import load_case
+    from drillriser_ros.monitors.assimilation import ModelVsMeasured
+
+    case = load_case(None, {"water_depth": 500.0, "mesh.element_length": 50.0})
+    snap = Twin(case).snapshot()
+    w = ModelVsMeasured()
+    for t in range(20):
+        w.observe(t + 0.3, {"upper_flex_joint_x": 0.01}, np.zeros(4), (0.0, 0.0))
+        w.observe_inclinations(float(t), [(100.0, 0.0, 0.0)], snap)
+    assert len(w.samples) == 20 and len(w.inclinations) == 20
+    w.observe(5.0, {"upper_flex_joint_x": 0.01}, np.zeros(4), (0.0, 0.0))  # really out of order
+    assert len(w.samples) == 1 and len(w.inclinations) == 20
