@@ -17,7 +17,12 @@ Then the engine's figures (steps, real-time factor, step latency, resyncs) and t
 load. Loopback only, ROS_DOMAIN_ID from the environment.
 
     python benchmarks/node_latency.py [--duration 60] [--calm 20] [--step 150] [--case FILE]
-                                      [--no-watch-circle]
+                                      [--no-watch-circle] [--measured]
+
+``--measured`` adds the rig's flex-joint inclinometers: the feed publishes
+``riser/measured/joint_states`` at 1 Hz (the static angles of a hidden current, 0.9 m/s
+towards 45 deg), so the node's current estimator fits in its background worker during the
+run (the number of fits and the last estimate are printed).
 
 Figures only: nothing here asserts on time.
 """
@@ -45,12 +50,19 @@ def probe_main(args: argparse.Namespace) -> int:
     from sensor_msgs.msg import JointState, PointCloud2
     from visualization_msgs.msg import MarkerArray
 
-    from drillriser_ros.ros.feed import FeedNode
+    from drillriser_ros.ros.feed import FeedNode, MeasuredAngles
     from drillriser_ros.ros.node import STATE_QOS
 
     context = Context()
     rclpy.init(context=context, domain_id=int(os.environ.get("ROS_DOMAIN_ID", "42")))
-    feed = FeedNode(context=context)
+    measured = None
+    if args.measured:
+        from drillriser_ros.io.case_file import load_case
+
+        r = np.radians(45.0)
+        measured = MeasuredAngles(load_case(args.case or None), (0.9 * np.cos(r),
+                                                                 0.9 * np.sin(r)))
+    feed = FeedNode(context=context, measured=measured)
     base_offset = feed.scenario.offset
     step: dict[str, float | None] = {"t0": None}
 
@@ -177,6 +189,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default="", help=argparse.SUPPRESS)
     parser.add_argument("--no-watch-circle", action="store_true",
                         help="run with operability.enabled false (no background circles)")
+    parser.add_argument("--measured", action="store_true",
+                        help="the feed publishes measured flex-joint angles: the current "
+                             "estimator fits in the background")
     args = parser.parse_args(argv)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
@@ -217,7 +232,8 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(tempfile.mkdtemp(prefix="drillriser_latency_")) / "probe.json"
     child = subprocess.Popen([sys.executable, __file__, "--probe", "--out", str(out),
                               "--duration", str(args.duration), "--calm", str(args.calm),
-                              "--step", str(args.step), "--step-speed", str(args.step_speed)],
+                              "--step", str(args.step), "--step-speed", str(args.step_speed),
+                              "--case", args.case, *(["--measured"] if args.measured else [])],
                              env=dict(os.environ))
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
@@ -272,6 +288,11 @@ def main(argv: list[str] | None = None) -> int:
     wc = getattr(node, "watch_circle", None)
     circles = wc.manager.circles if wc is not None else 0
     print(f"  watch circles computed in the background during the run: {circles}")
+    est = node.assimilation.estimator
+    e = est.estimate
+    print(f"  current fits in the background during the run: {est.fits}"
+          + (f", last {e.speed:.3f} m/s towards {e.direction_deg:.1f} deg (fit RMS "
+             f"{e.fit_rms_deg:.3g} deg{', poor fit' if e.poor_fit else ''})" if e else ""))
     print(f"  engine: resyncs {s['resyncs']}, jumps {s['jumps']}, failures {s['failures']}, "
           f"dropped model time {s['dropped_model_time_s']:.1f} s, final lag {s['lag_s']:.2f} s")
     print(f"  machine load average {load0[0]:.2f} -> {load1[0]:.2f} (1 min) on "
