@@ -510,6 +510,14 @@ def profile_from_msg(msg: Float64MultiArray) -> np.ndarray:
     return data.reshape(-1, 3)
 
 
+def velocity_to_msg(header_: Header, east: float, north: float) -> Vector3Stamped:
+    """A velocity (east, north) [m/s] as a ``Vector3Stamped`` (z 0), e.g.
+    ``sea_state/current_estimate``."""
+    msg = Vector3Stamped(header=header_)
+    msg.vector.x, msg.vector.y = float(east), float(north)
+    return msg
+
+
 def inclinations_from_msg(msg: Float64MultiArray) -> np.ndarray:
     """``riser/measured/inclinations`` rows (height z [m], inclination x, y [rad]) [k, 3]:
     the layout of ``sea_state/current_profile`` (:func:`profile_from_msg`)."""

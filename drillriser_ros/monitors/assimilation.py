@@ -17,22 +17,20 @@ so). Nothing here blocks. No rclpy import.
 from __future__ import annotations
 
 import math
-import multiprocessing
-import os
 from collections import deque
 from collections.abc import Callable, Mapping
-from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures import Future
 from typing import Any
 
 import numpy as np
 
-from ..assessments.current_estimate import ANGLE_NAMES, CurrentEstimate
+from ..assessments.current_estimate import ANGLE_NAMES, CurrentEstimate, joint_angles
 from ..assessments.limits import ERROR, OK, STALE, WARN
 from ..case.schema import Case
 from ..engine.current import law_profile
+from . import background
 from .current_estimate_worker import EstimateJob, EstimateResult, Worker, compute_estimate
 from .diagnostics import Status, fmt
-from .lifeline import init_worker
 from .watch_circle_worker import WORKER_NICE
 
 #: Diagnostic check names (``"<node>: <name>"``).
@@ -266,20 +264,12 @@ def surface_velocity_from_profile(rows: Any, water_depth: float) -> tuple[float,
     return float(east) / factor, float(north) / factor
 
 
-class InProcessExecutor:
+class InProcessExecutor(background.InProcessExecutor):
     """Runs each job at once in the calling process on its own :class:`Worker`
     (deterministic; for replay and tests)."""
 
     def __init__(self) -> None:
-        self.worker = Worker()
-
-    def submit(self, fn: Callable, *args: Any) -> Future:
-        f: Future = Future()
-        f.set_result(self.worker(*args) if fn is compute_estimate else fn(*args))
-        return f
-
-    def shutdown(self, wait: bool = True, cancel_futures: bool = False) -> None:
-        """Nothing to stop."""
+        super().__init__(Worker(), compute_estimate)
 
 
 class CurrentEstimator:
@@ -312,7 +302,7 @@ class CurrentEstimator:
         self.angle_std = math.radians(float(angle_std_deg))
         self.poor_fit = math.radians(float(poor_fit_deg))
         self.prior_std = float(prior_std)
-        self._factory = executor_factory or self._spawn_pool
+        self._factory = executor_factory or (lambda: background.spawn_pool(WORKER_NICE))
         self._pool: Any = None
         self._pending: Future | None = None
         self._pending_job: EstimateJob | None = None
@@ -332,12 +322,6 @@ class CurrentEstimator:
         self.closed = False
         #: Put the fit's wall-clock time in the status (off for replay).
         self.report_compute_time = True
-
-    @staticmethod
-    def _spawn_pool() -> ProcessPoolExecutor:
-        ctx = multiprocessing.get_context("spawn")
-        return ProcessPoolExecutor(max_workers=1, mp_context=ctx, initializer=init_worker,
-                                   initargs=(os.getpid(), WORKER_NICE))
 
     def _guess(self) -> tuple[float, float]:
         if self.good is not None:
@@ -396,8 +380,7 @@ class CurrentEstimator:
         except Exception as exc:  # noqa: BLE001 - a dead worker is reported, then replaced
             self.error = f"worker failed: {type(exc).__name__}: {exc}"
             pool, self._pool = self._pool, None
-            if pool is not None:
-                pool.shutdown(wait=False, cancel_futures=True)
+            background.stop_pool(pool)
             return False
         if res.error or res.estimate is None:
             self.error = res.error or "no estimate"
@@ -412,25 +395,13 @@ class CurrentEstimator:
 
     def wait(self, timeout: float = 60.0) -> bool:
         """Block until the pending fit is done (for tests and tools, never in the node)."""
-        import time
-
-        deadline = time.monotonic() + timeout
-        while self._pending is not None and not self._pending.done():
-            if time.monotonic() > deadline:
-                return False
-            time.sleep(0.02)
-        return True
+        return background.wait_done(lambda: self._pending, timeout)
 
     def close(self) -> None:
         """Stop the worker process (a running fit is abandoned)."""
         self.closed = True
         pool, self._pool = self._pool, None
-        if pool is not None:
-            pool.shutdown(wait=False, cancel_futures=True)
-            procs = getattr(pool, "_processes", None) or {}
-            for p in list(procs.values()):
-                p.terminate()
-                p.join(timeout=2.0)
+        background.stop_pool(pool, terminate=True)
 
     def usable(self) -> tuple[float, float] | None:
         """The surface velocity (east, north) [m/s] the twin may run on: the latest fit when
@@ -529,6 +500,30 @@ class Assimilation:
         self.use_estimate = bool(g("assimilation.use_estimate"))
         #: The surface velocity last handed to the twin (east, north) [m/s], or None.
         self.applied: tuple[float, float] | None = None
+
+    def take(self, inputs: Any, now: float, snap: Any
+             ) -> tuple[tuple[dict[str, float], np.ndarray] | None, np.ndarray | None, bool]:
+        """Take the new measured samples of ``inputs`` (an :class:`~.inputs.InputSet`: the
+        flex-joint angles and the inclinometers, each once) into the window beside the
+        model's ``snap``; returns (the joint sample and its residual [4] rad, or None; the
+        rows of a fresh measured current profile, or None; whether a fresh measured
+        current or profile is present), what :meth:`poll` takes."""
+        slots = inputs.slots
+        taken = inputs.take_measured()
+        along = inputs.take_measured("measured_inclinations")
+        profile = slots["current_profile"]
+        prior_rows = (None if profile.value is None or profile.stale(now)
+                      else np.asarray(profile.value, float))
+        measured_current = any(slots[n].value is not None and not slots[n].stale(now)
+                               for n in ("current", "current_profile"))
+        joint = None
+        if taken is not None:
+            t_sample, sample = taken
+            joint = sample, self.residuals.observe(t_sample, sample, joint_angles(snap),
+                                                   snap.vessel_offset)
+        if along is not None:
+            self.residuals.observe_inclinations(along[0], along[1], snap)
+        return joint, prior_rows, measured_current
 
     def poll(self, now: float, operating: Mapping[str, float], wind_velocity: Any,
              prior_rows: Any, measured_current: bool) -> tuple[bool, tuple[float, float] | None]:

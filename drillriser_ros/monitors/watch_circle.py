@@ -24,12 +24,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import multiprocessing
-import os
-import time
 from collections import deque
 from collections.abc import Callable
-from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures import Future
 from dataclasses import replace
 from typing import Any
 
@@ -42,8 +39,8 @@ from ..assessments import vessel_drift as vd
 from ..assessments.limits import ERROR, OK, WARN, Limits, level_from_utilisation
 from ..case.schema import Case
 from ..engine.environment import SeaInputs
+from . import background
 from .diagnostics import Status, fmt
-from .lifeline import init_worker
 from .watch_circle_worker import (
     WORKER_NICE,
     CircleJob,
@@ -121,7 +118,7 @@ class WatchCircleManager:
         self.settings = settings
         self.limits = limits
         self.offset_threshold = float(offset_threshold)
-        self._factory = executor_factory or self._spawn_pool
+        self._factory = executor_factory or (lambda: background.spawn_pool(WORKER_NICE))
         self._pool: Any = None
         self._pending: Future | None = None
         self._pending_job: CircleJob | None = None
@@ -159,13 +156,6 @@ class WatchCircleManager:
         # publication while their inputs change at 1 Hz at most
         self._eval_cache: tuple | None = None
         self._tension_cache: tuple | None = None
-
-    @staticmethod
-    def _spawn_pool() -> ProcessPoolExecutor:
-        # spawn: the worker's parent is this process, which its lifeline watches
-        ctx = multiprocessing.get_context("spawn")
-        return ProcessPoolExecutor(max_workers=1, mp_context=ctx, initializer=init_worker,
-                                   initargs=(os.getpid(), WORKER_NICE))
 
     # ------------------------------------------------------------------ observations
     def observe(self, t: float, offset: Any, heading: float | None = None) -> None:
@@ -302,28 +292,17 @@ class WatchCircleManager:
 
     def _restart_pool(self) -> None:
         pool, self._pool = self._pool, None
-        if pool is not None:
-            pool.shutdown(wait=False, cancel_futures=True)
+        background.stop_pool(pool)
 
     def wait(self, timeout: float = 60.0, poll: Callable[[], Any] | None = None) -> bool:
         """Block until the pending job is done (for tests and tools, never in the node)."""
-        deadline = time.monotonic() + timeout
-        while self._pending is not None and not self._pending.done():
-            if time.monotonic() > deadline:
-                return False
-            time.sleep(0.02)
-        return True
+        return background.wait_done(lambda: self._pending, timeout)
 
     def close(self) -> None:
         """Stop the worker process (a running job is abandoned)."""
         self.closed = True
         pool, self._pool = self._pool, None
-        if pool is not None:
-            pool.shutdown(wait=False, cancel_futures=True)
-            procs = getattr(pool, "_processes", None) or {}
-            for p in list(procs.values()):
-                p.terminate()
-                p.join(timeout=2.0)
+        background.stop_pool(pool, terminate=True)
 
     # ------------------------------------------------------------------ diagnostics
     def position(self) -> drift.CirclePosition | None:
@@ -478,19 +457,9 @@ def parameter_defaults() -> dict[str, Any]:
     return out
 
 
-class InProcessExecutor:
+class InProcessExecutor(background.InProcessExecutor):
     """Runs each job at once in the calling process on its own :class:`Worker`
     (deterministic: the results depend only on the jobs it was given; for replay)."""
 
     def __init__(self) -> None:
-        self.worker = Worker()
-
-    def submit(self, fn: Callable, *args: Any) -> Future:
-        f: Future = Future()
-        f.set_result(self.worker(*args) if fn is compute_job else fn(*args))
-        return f
-
-    def shutdown(self, wait: bool = True, cancel_futures: bool = False) -> None:
-        """Nothing to stop."""
-
-
+        super().__init__(Worker(), compute_job)

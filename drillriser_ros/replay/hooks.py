@@ -10,14 +10,11 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Vector3Stamped
 from sensor_msgs.msg import JointState
 
 from .. import interface
 from ..assessments import operability as op
-from ..assessments.current_estimate import joint_angles
 from ..assessments.limits import OK, Limits
 from ..case.schema import Case
 from ..engine.postpro import Snapshot
@@ -194,25 +191,14 @@ class ReplayAssimilation:
         if now < self._next - 1e-9:
             return
         self._next = now + 1.0
-        slots = self.inputs.slots
-        taken = self.inputs.take_measured()
-        along = self.inputs.take_measured("measured_inclinations")
-        profile = slots["current_profile"]
-        prior_rows = (None if profile.value is None or profile.stale(now)
-                      else np.asarray(profile.value, float))
-        measured_current = any(slots[n].value is not None and not slots[n].stale(now)
-                               for n in ("current", "current_profile"))
+        joint, prior_rows, measured_current = self.shared.take(self.inputs, now, snap)
         sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
         hdr = conv.header(Time(sec=int(sec), nanosec=int(nsec)), conv.FRAME_ID)
-        if taken is not None:
-            t_sample, sample = taken
-            residual = self.shared.residuals.observe(t_sample, sample, joint_angles(snap),
-                                                     snap.vessel_offset)
+        if joint is not None:
+            sample, residual = joint
             logger.log(self.residual_topic,
                        JointState(header=hdr, **assim.residual_fields(residual, sample)),
                        stamp_ns)
-        if along is not None:
-            self.shared.residuals.observe_inclinations(along[0], along[1], snap)
         got = False
         for _ in range(2):  # submit (done at once), then collect
             g, _apply = self.shared.poll(now, self.operating, twin.inputs.wind_velocity,
@@ -220,9 +206,7 @@ class ReplayAssimilation:
             got = got or g
         e = self.shared.estimator.estimate
         if got and e is not None:
-            vec = Vector3Stamped(header=hdr)
-            vec.vector.x, vec.vector.y = float(e.velocity[0]), float(e.velocity[1])
-            logger.log(self.estimate_topic, vec, stamp_ns)
+            logger.log(self.estimate_topic, conv.velocity_to_msg(hdr, *e.velocity), stamp_ns)
             rows = assim.profile_rows(self.case, e, twin.inputs.wind_velocity)
             logger.log(self.profile_topic, conv.profile_to_msg(rows), stamp_ns)
 

@@ -126,19 +126,17 @@ def load_recording(path: str | Path) -> Recording:
     for cid, ch in s.channels.items():
         name = input_name(ch.topic)
         sch = s.schemas.get(ch.schema_id)
+        # the rig's inputs (a wrong type: left out silently) and the riser's measurements
+        # (a wrong type: reported)
         rig = rig_name(ch.topic) if name is None else None
-        if rig is not None:
-            if sch is not None and ch.message_encoding == "cdr" and sch.name in (
-                    RIG_INPUTS[rig].type_name, RIG_INPUTS[rig].type_name.replace("/msg/", "/")):
-                use[cid] = rig
-            continue
-        meas = measured_input_name(ch.topic) if name is None else None
-        if meas is not None:
-            want = MEASURED_INPUTS[meas].type_name
+        meas = measured_input_name(ch.topic) if name is None and rig is None else None
+        if rig is not None or meas is not None:
+            extra = rig or meas
+            want = (RIG_INPUTS[rig] if rig else MEASURED_INPUTS[meas]).type_name
             if sch is not None and ch.message_encoding == "cdr" and sch.name in (
                     want, want.replace("/msg/", "/")):
-                use[cid] = meas
-            else:
+                use[cid] = extra
+            elif meas is not None:
                 ignored[ch.topic] = f"type {sch.name if sch else '?'}, expected {want}"
             continue
         if name is None:

@@ -21,11 +21,11 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from ..assessments.current_estimate import joint_angles
 from ..interface import OUTPUTS
 from ..messages import conversions as conv
 from ..monitors.assimilation import PARAMETERS, Assimilation, profile_rows, residual_fields
 from ..monitors.diagnostics import Status
+from .hooks import operating_parameters
 from .qos import STATE_QOS
 
 RESIDUAL_TOPIC = OUTPUTS["measured_residuals"].name
@@ -76,11 +76,7 @@ class NodeAssimilation:
         self.node._publish(pub, topic, msg, self.node.get_clock().now().nanoseconds)
 
     def _operating(self) -> dict[str, float]:
-        g = self.node.get_parameter
-        return {"riser_top_tension_ratio": float(g("operating.riser_top_tension_ratio").value),
-                "drillstring_top_tension_ratio":
-                    float(g("operating.drillstring_top_tension_ratio").value),
-                "weight_on_bit": float(g("operating.weight_on_bit").value)}
+        return operating_parameters(self.node)
 
     def tick(self) -> None:
         """Once a second: take a new measured sample in, poll the fit, publish."""
@@ -88,26 +84,15 @@ class NodeAssimilation:
         now = node.now()
         if now <= 0.0:
             return
-        with node.engine.inputs_lock:
-            slots = node.inputs.slots
-            taken = node.inputs.take_measured()  # (sample time [s], {name: rad}), once
-            along = node.inputs.take_measured("measured_inclinations")
-            profile = slots["current_profile"]
-            prior_rows = (None if profile.value is None or profile.stale(now)
-                          else np.asarray(profile.value, float))
-            measured_current = any(slots[n].value is not None and not slots[n].stale(now)
-                                   for n in ("current", "current_profile"))
         snap = node.snapshot
-        if taken is not None:
-            t_sample, sample = taken
-            residual = self.residuals.observe(t_sample, sample, joint_angles(snap),
-                                              snap.vessel_offset)
+        with node.engine.inputs_lock:
+            joint, prior_rows, measured_current = self.shared.take(node.inputs, now, snap)
+        if joint is not None:
+            sample, residual = joint
             stamp = node.get_clock().now().to_msg()
             msg = JointState(header=conv.header(stamp, node.frame_id),
                              **residual_fields(residual, sample))
             self._publish(self.pub_residual, RESIDUAL_TOPIC, msg)
-        if along is not None:
-            self.residuals.observe_inclinations(along[0], along[1], snap)
         got, apply = self.shared.poll(now, self._operating(), node.twin.inputs.wind_velocity,
                                       prior_rows, measured_current)
         if got:
@@ -122,9 +107,7 @@ class NodeAssimilation:
             return
         node = self.node
         hdr = conv.header(node.get_clock().now().to_msg(), node.frame_id)
-        vec = Vector3Stamped(header=hdr)
-        vec.vector.x, vec.vector.y = float(e.velocity[0]), float(e.velocity[1])
-        self._publish(self.pub_estimate, ESTIMATE_TOPIC, vec)
+        self._publish(self.pub_estimate, ESTIMATE_TOPIC, conv.velocity_to_msg(hdr, *e.velocity))
         self._publish(self.pub_profile, PROFILE_ESTIMATE_TOPIC,
                       conv.profile_to_msg(self.profile_rows()))
 

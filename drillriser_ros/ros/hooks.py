@@ -26,6 +26,15 @@ from ..monitors.watch_circle import TOPIC, WatchCircleManager, parameter_default
 from .qos import STATE_QOS
 
 
+def operating_parameters(node: Any) -> dict[str, float]:
+    """The riser and drillstring top tension ratios [-] and the weight on bit [N] of the
+    node's ``operating.*`` parameters (what the background jobs assume)."""
+    g = node.get_parameter
+    return {"riser_top_tension_ratio": float(g("operating.riser_top_tension_ratio").value),
+            "drillstring_top_tension_ratio":
+                float(g("operating.drillstring_top_tension_ratio").value),
+            "weight_on_bit": float(g("operating.weight_on_bit").value)}
+
 class NodeHook:
     """Fatigue and VIV monitoring inside :class:`~drillriser_ros.ros.node.TwinNode`.
 
@@ -143,11 +152,7 @@ class NodeWatchCircle:
         self.timer = node.create_timer(1.0, self._tick) if self.enabled else None
 
     def _operating(self) -> dict[str, float]:
-        g = self.node.get_parameter
-        return {"riser_top_tension_ratio": float(g("operating.riser_top_tension_ratio").value),
-                "drillstring_top_tension_ratio":
-                    float(g("operating.drillstring_top_tension_ratio").value),
-                "weight_on_bit": float(g("operating.weight_on_bit").value)}
+        return operating_parameters(self.node)
 
     def _tick(self) -> None:
         node = self.node
