@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 from ..case.schema import Case
 from .assembly import Structure
+from .bundles import Flow, ForceOut, Loads
 from .contact import ContactResult, ContactUnits, contact_kernel, critical_damping
 from .morison import drag_at
 from .sections import annulus_gap
@@ -37,17 +38,19 @@ class ForceModel:
     #: tributary length; at the housing nodes beyond the span, the node's tributary length).
     tributary: NDArray
 
-    def kernel_arrays(self) -> tuple:
-        """Contact constants as the kernel takes them:
-        (stiffness [n], gap [n], damping [n], mu, v_eps, surface speed, smoothing)."""
+    def loads(self) -> Loads:
+        """The constants as the kernels take them (:class:`.bundles.Loads`); without contact
+        units, zero stiffness and an infinite gap."""
         n = self.tributary.size
+        tr = np.ascontiguousarray(self.translational, dtype=np.int64)
         if self.contact is None:
             z = np.zeros(n)
-            return z, np.full(n, np.inf), z, 0.0, 1.0, 0.0, 0.0
+            return Loads(tr, self.drag_coef, self.inertia_coef, z, np.full(n, np.inf), z, 0.0,
+                         1.0, 0.0, 0.0)
         c = self.contact
         k, g, d = c.arrays()
-        return (k, g, d, float(c.friction), float(c.slip_velocity), float(c.surface_speed),
-                float(c.smoothing))
+        return Loads(tr, self.drag_coef, self.inertia_coef, k, g, d, float(c.friction),
+                     float(c.slip_velocity), float(c.surface_speed), float(c.smoothing))
 
 
 @dataclass
@@ -106,20 +109,23 @@ def force_model(case: Case, structure: Structure) -> ForceModel:
 
 
 @njit(cache=True, nogil=True)
-def forces_kernel(tr: NDArray, drag_coef: NDArray, inertia_coef: NDArray, ck: NDArray,
-                  cgap: NDArray, cdamp: NDArray, mu: float, v_eps: float,
-                  surface_speed: float, smoothing: float, u: NDArray, v: NDArray,
-                  flow_vel: NDArray, flow_acc: NDArray, f: NDArray, jd: NDArray, jv: NDArray,
-                  load: NDArray, rel_d: NDArray, rel_v: NDArray, c_force: NDArray,
-                  c_normal: NDArray, c_active: NDArray, c_jd: NDArray, c_jv: NDArray) -> int:
-    """Force vector ``f`` [ndof] and per-node tangent blocks ``jd`` = df/du, ``jv`` = df/dv
-    [n, m, m] at displacement u and velocity v, for flow velocity/acceleration [n, 2].
+def forces_kernel(loads: Loads, u: NDArray, v: NDArray, flow: Flow, out: ForceOut) -> int:
+    """Force vector ``out.f`` [ndof] and per-node tangent blocks ``out.jd`` = df/du,
+    ``out.jv`` = df/dv [n, m, m] at displacement u and velocity v, for the flow velocity and
+    acceleration at the nodes [n, 2].
 
-    Riser nodes carry relative-velocity Morison drag and inertia (``load`` [n, 2] gets the
+    Riser nodes carry relative-velocity Morison drag and inertia (``out.load`` [n, 2] gets the
     lumped hydrodynamic force [N]); with a drillstring (m = 4) the contact units act between
-    the pipes (``rel_d``/``rel_v``: work arrays [n, 2]; ``c_*``: the contact outputs of
-    :func:`contact.contact_kernel`). Returns the number of closed units.
+    the pipes (``out.rel_d``/``rel_v``: work arrays [n, 2]; ``out.c_*``: the contact outputs
+    of :func:`contact.contact_kernel`). Returns the number of closed units.
     """
+    tr = loads.tr
+    drag_coef, inertia_coef = loads.drag_coef, loads.inertia_coef
+    flow_vel, flow_acc = flow.vel, flow.acc
+    f, jd, jv, load = out.f, out.jd, out.jv, out.load
+    rel_d, rel_v = out.rel_d, out.rel_v
+    c_force, c_normal, c_active, c_jd, c_jv = (out.c_force, out.c_normal, out.c_active,
+                                               out.c_jd, out.c_jv)
     n = tr.shape[0]
     m = tr.shape[1]
     for i in range(f.shape[0]):
@@ -152,8 +158,9 @@ def forces_kernel(tr: NDArray, drag_coef: NDArray, inertia_coef: NDArray, ck: ND
         rel_d[p, 1] = u[tr[p, 1]] - u[tr[p, 3]]
         rel_v[p, 0] = v[tr[p, 0]] - v[tr[p, 2]]
         rel_v[p, 1] = v[tr[p, 1]] - v[tr[p, 3]]
-    closed = contact_kernel(ck, cgap, cdamp, mu, v_eps, surface_speed, smoothing, rel_d, rel_v,
-                            c_force, c_normal, c_active, c_jd, c_jv)
+    closed = contact_kernel(loads.stiffness, loads.gap, loads.damping, loads.friction,
+                            loads.slip_velocity, loads.surface_speed, loads.smoothing, rel_d,
+                            rel_v, c_force, c_normal, c_active, c_jd, c_jv)
     if closed == 0:
         return 0
     for p in range(n):
@@ -186,8 +193,9 @@ class ForceWork:
 
     def __init__(self, model: ForceModel, ndof: int) -> None:
         n, m = model.translational.shape
-        self.tr = np.ascontiguousarray(model.translational, dtype=np.int64)
-        self.params = model.kernel_arrays()
+        #: The load constants as the kernels take them.
+        self.loads = model.loads()
+        self.tr = self.loads.tr
         self.f = np.zeros(ndof)
         self.jd = np.zeros((n, m, m))
         self.jv = np.zeros((n, m, m))
@@ -199,16 +207,16 @@ class ForceWork:
         self.c_active = np.zeros(n, dtype=np.bool_)
         self.c_jd = np.zeros((n, 2, 2))
         self.c_jv = np.zeros((n, 2, 2))
+        #: The same arrays as the kernels take them.
+        self.out = ForceOut(self.f, self.jd, self.jv, self.load, self.rel_d, self.rel_v,
+                            self.c_force, self.c_normal, self.c_active, self.c_jd, self.c_jv)
 
     def run(self, model: ForceModel, u: NDArray, v: NDArray, flow_vel: NDArray,
             flow_acc: NDArray) -> int:
         """Evaluate into the work arrays; returns the number of closed contact units."""
-        k, g, c, mu, v_eps, ss, sm = self.params
-        return forces_kernel(self.tr, model.drag_coef, model.inertia_coef, k, g, c, mu, v_eps,
-                             ss, sm, u, v, np.ascontiguousarray(flow_vel, float),
-                             np.ascontiguousarray(flow_acc, float), self.f, self.jd, self.jv,
-                             self.load, self.rel_d, self.rel_v, self.c_force, self.c_normal,
-                             self.c_active, self.c_jd, self.c_jv)
+        return forces_kernel(self.loads, u, v, Flow(np.ascontiguousarray(flow_vel, float),
+                                                    np.ascontiguousarray(flow_acc, float)),
+                             self.out)
 
     def result(self, model: ForceModel, tangents: bool = True) -> Forces:
         """A :class:`Forces` holding copies of the work arrays (the tangent blocks only with

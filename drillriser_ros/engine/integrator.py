@@ -38,6 +38,22 @@ from .banded import (
     paired_csr,
     row_band,
 )
+from .bundles import (
+    Coefficients,
+    Factors,
+    Flow,
+    ForceOut,
+    IterationMatrix,
+    Loads,
+    Matrices,
+    NewtonOptions,
+    NewtonWork,
+    Predictor,
+    Scheme,
+    Slots,
+    StaticWork,
+    Unknowns,
+)
 from .forces import ForceModel, Forces, ForceWork, evaluate, forces_kernel
 
 
@@ -75,20 +91,12 @@ class StepInfo:
 class SubstepSlots:
     """Per substep length dt / 2^k (k < levels) of one step length dt [s]: the LU slot of
     :func:`_refactor` (factors, pivots, state, scales, closed units and node blocks at
-    factorisation) and the constant iteration matrix (column band as numbered and reversed,
-    CSR values), stacked along the first axis."""
+    factorisation) and the constant iteration matrix (CSR values, column band as numbered and
+    reversed), stacked along the first axis (:class:`.bundles.Slots`)."""
 
     dt: float
     levels: int
-    factors: NDArray
-    pivots: NDArray
-    lu_state: NDArray
-    lu_scales: NDArray
-    lu_active: NDArray
-    lu_blocks: NDArray
-    band: NDArray
-    band_rev: NDArray
-    keff: NDArray
+    arrays: Slots
 
 
 class StepFailed(RuntimeError):
@@ -149,43 +157,48 @@ def _norm2(x: NDArray) -> float:
 
 
 @njit(cache=True, nogil=True)
-def _state_and_forces(uu, vv, aa, u_star, v_star, presc, pv, pa, has_pv, c_a, gdt, tr,
-                      drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel,
-                      flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv) -> None:
-    """vv, aa at displacement uu from the Newmark relations (prescribed dofs from pv, pa when
-    given), and the forces and their tangents there (:func:`forces_kernel`): what every
-    residual evaluation starts with."""
+def _state_and_forces(uu: NDArray, vv: NDArray, aa: NDArray, known: Predictor,
+                      coef: Coefficients, presc: NDArray, loads: Loads, flow: Flow,
+                      fo: ForceOut) -> None:
+    """vv, aa at displacement uu from the Newmark relations (prescribed dofs from
+    ``known.pv``, ``pa`` when given), and the forces and their tangents there
+    (:func:`forces_kernel`): what every residual evaluation starts with."""
+    u_star, v_star = known.u_star, known.v_star
+    c_a, gdt = coef.c_a, coef.gdt
     for i in range(uu.shape[0]):
         ai = (uu[i] - u_star[i]) * c_a
         aa[i] = ai
         vv[i] = v_star[i] + gdt * ai
-    if has_pv:
+    if known.has_pv:
+        pv, pa = known.pv, known.pa
         for k in range(presc.shape[0]):
             vv[presc[k]] = pv[k]
             aa[presc[k]] = pa[k]
-    forces_kernel(tr, drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, uu, vv,
-                  flow_vel, flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
+    forces_kernel(loads, uu, vv, flow, fo)
 
 
 @njit(cache=True, nogil=True)
-def _residual(uu, vv, aa, kuf, r, tmp1, tmp2, u0, base, keff, first, u_star, v_star, g_n,
-              presc, pv, pa, has_pv, c_a, gdt, op, alpha, a0, a1, kmp, kmi, kv_, mv_, free, tr,
-              drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc,
-              f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv) -> float:
-    """Residual r(u) of the HHT equation at displacement uu; returns max|f| (the load scale).
+def _residual(uu: NDArray, vv: NDArray, aa: NDArray, kuf: NDArray, first: bool,
+              known: Predictor, coef: Coefficients, mat: Matrices, loads: Loads, flow: Flow,
+              keff: NDArray, work: NewtonWork, fo: ForceOut) -> float:
+    """Residual ``work.r`` of the HHT equation at displacement uu; returns max|f| (the load
+    scale).
 
-    Fills vv, aa from the Newmark relations (prescribed dofs from pv, pa when given) and
-    r = M (a + op a0 v) + op (K (u + a1 v) - f) - alpha g_n (zero on prescribed dofs).
+    Fills vv, aa from the Newmark relations (prescribed dofs from ``known.pv``, ``pa`` when
+    given) and r = M (a + op a0 v) + op (K (u + a1 v) - f) - alpha g_n (zero on prescribed
+    dofs); ``kuf`` is work.
 
     The linear part is affine in u with the constant iteration matrix ``keff`` (CSR values on
     K's pattern, (c_a + op a0 gdt c_a) M + op (1 + a1 gdt c_a) K): the ``first`` call of a
-    step evaluates it at u0 = uu with two products and keeps it in ``base``; later calls add
-    keff (uu - u0), one product.
+    step evaluates it at u0 = uu with two products and keeps it in ``work.base``; later calls
+    add keff (uu - u0), one product.
     """
+    r, tmp1, tmp2, u0, base = work.r, work.tmp1, work.tmp2, work.u0, work.base
+    op, alpha, a0, a1 = coef.op, coef.alpha, coef.a0, coef.a1
+    kmp, kmi, free = mat.kmp, mat.kmi, mat.free
+    g_n, f = known.g_n, fo.f
     n = uu.shape[0]
-    _state_and_forces(uu, vv, aa, u_star, v_star, presc, pv, pa, has_pv, c_a, gdt, tr,
-                      drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel,
-                      flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
+    _state_and_forces(uu, vv, aa, known, coef, mat.presc, loads, flow, fo)
     fmax = 0.0
     if first:
         opa0 = op * a0
@@ -193,7 +206,7 @@ def _residual(uu, vv, aa, kuf, r, tmp1, tmp2, u0, base, keff, first, u_star, v_s
             tmp1[i] = uu[i] + a1 * vv[i]
             tmp2[i] = aa[i] + opa0 * vv[i]
         # kuf <- K (u + a1 v), r <- M (a + op a0 v)
-        csr_matvec2(kmp, kmi, kv_, mv_, tmp1, tmp2, kuf, r)
+        csr_matvec2(kmp, kmi, mat.kv, mat.mv, tmp1, tmp2, kuf, r)
         for i in range(n):
             bi = r[i] + op * kuf[i]
             base[i] = bi
@@ -219,16 +232,15 @@ def _residual(uu, vv, aa, kuf, r, tmp1, tmp2, u0, base, keff, first, u_star, v_s
 
 
 @njit(cache=True, nogil=True)
-def _residual_lin(uu, vv, aa, r, lin, u_star, v_star, g_n, presc, pv, pa, has_pv, c_a, gdt,
-                  op, alpha, free, tr, drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss,
-                  sm, flow_vel, flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd,
-                  cjv) -> float:
+def _residual_lin(uu: NDArray, vv: NDArray, aa: NDArray, known: Predictor, coef: Coefficients,
+                  mat: Matrices, loads: Loads, flow: Flow, work: NewtonWork,
+                  fo: ForceOut) -> float:
     """:func:`_residual` with its linear part M (a + op a0 v) + op K (u + a1 v) given
-    (``lin``, kept up to date by the fast Newton with :func:`_linear_increment`)."""
+    (``work.lin``, kept up to date by the fast Newton with :func:`_linear_increment`)."""
     n = uu.shape[0]
-    _state_and_forces(uu, vv, aa, u_star, v_star, presc, pv, pa, has_pv, c_a, gdt, tr,
-                      drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel,
-                      flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
+    _state_and_forces(uu, vv, aa, known, coef, mat.presc, loads, flow, fo)
+    r, lin, free, f, g_n = work.r, work.lin, mat.free, fo.f, known.g_n
+    op, alpha = coef.op, coef.alpha
     fmax = 0.0
     for i in range(n):
         fi = f[i]
@@ -352,8 +364,8 @@ TANGENT_CHANGE = 0.2
 
 
 @njit(cache=True, nogil=True)
-def _refactor(F, cT, cT_rev, bw, band, tr, tr_rev, blk_mask, jd, jv, op, cv, piv, lu_state,
-              lu_f, ca, lu_active, partial, cjd, cjv, lu_blk) -> int:
+def _refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceOut, op: float,
+              cv: float, partial: bool) -> int:
     """Factorise the iteration matrix of a step, reusing what the last factorisation allows.
 
     When the factors in F are valid (without row interchanges) and only some contact units
@@ -365,16 +377,21 @@ def _refactor(F, cT, cT_rev, bw, band, tr, tr_rev, blk_mask, jd, jv, op, cv, piv
     running mean length over the recent contact changes is shorter. With no unit changed
     (a slow iteration), the same behind the first closed unit whose contact tangent
     dF/dd + cv dF/dd_dot moved by more than :data:`TANGENT_CHANGE` of its node's smallest
-    constant diagonal since the factors took it (``lu_blk`` [units, m, m]: the node blocks
+    constant diagonal since the factors took it (``fac.blocks`` [units, m, m]: the node blocks
     jd + cv jv the factors hold, updated here for the refactorised nodes). Otherwise (no
     valid factors, nothing changed, the other order is due, or ``partial`` False) a full
     factorisation, as :func:`_factorise`.
 
-    ``lu_state`` [6]: (factors valid, factorisations, upper, order, partial factorisations,
-    dofs refactorised by them in all); ``lu_f`` [3]: (largest diagonal of the last full
+    ``fac.state`` [6]: (factors valid, factorisations, upper, order, partial factorisations,
+    dofs refactorised by them in all); ``fac.scales`` [3]: (largest diagonal of the last full
     factorisation, mean length as numbered, mean length reversed, as fractions of n).
     Returns ``upper`` (bw or 2 bw), or 0 if the matrix is singular.
     """
+    F, piv, lu_state, lu_f, lu_active, lu_blk = (fac.F, fac.piv, fac.state, fac.scales,
+                                                 fac.active, fac.blocks)
+    cT, cT_rev = itm.band, itm.band_rev
+    bw, band, tr, tr_rev, blk_mask = mat.bw, mat.band, mat.tr, mat.tr_rev, mat.blk_mask
+    jd, jv, ca, cjd, cjv = fo.jd, fo.jv, fo.c_active, fo.c_jd, fo.c_jv
     n = F.shape[0]
     m = tr.shape[1]
     order = lu_state[3]
@@ -506,35 +523,45 @@ def _contact_step_limit(u, du, tr, cgap, sm) -> float:
 
 
 @njit(cache=True, nogil=True)
-def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, free, presc,
-                  blk_mask, u_star, v_star, g_n, pv, pa, has_pv, c_a, gdt, op, alpha, a0, a1, cv,
-                  drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel,
-                  flow_acc, tol, max_it, robust, refactor_ratio, refactor_on_contact_change,
-                  limit_steps, partial, F, piv, lu_state, lu_f, lu_active, lu_blk, u, v, a, g, r,
-                  du, tmp1, tmp2, u_try, u0, base, lin, kdu, f, jd, jv, load, rel_d, rel_v, cf, cn,
-                  ca, cjd, cjv, out) -> int:
-    """Newton iteration of one HHT step on u (in: initial guess with prescribed values set;
-    out: the solution). v, a, g get the velocity, acceleration and history g = C v + K u - f.
+def coefficients(scheme: Scheme, h: float) -> Coefficients:
+    """The HHT constants of a step of ``h`` [s] (:class:`.bundles.Coefficients`)."""
+    beta, gamma = scheme.beta, scheme.gamma
+    return Coefficients(1.0 / (beta * h * h), gamma * h, 1.0 + scheme.alpha, scheme.alpha,
+                        scheme.a0, scheme.a1, gamma / (beta * h))
 
-    The factors (F, piv, ``lu_state``, ``lu_f``, ``lu_active``, ``lu_blk``) are those of
-    :func:`_refactor`, kept between steps of one length; ``partial`` allows refactorising
-    only a trailing block. ``keff``: the constant iteration matrix on K's CSR pattern
-    (:func:`_residual`); the fast path keeps the residual's linear part in ``lin`` and moves
-    it with each correction by :func:`_linear_increment` (``kdu``: work). ``out`` [2]:
-    (iterations, residual / load scale). Returns a status code (CONVERGED ...).
+
+@njit(cache=True, nogil=True)
+def newton_kernel(mat: Matrices, loads: Loads, flow: Flow, coef: Coefficients,
+                  opts: NewtonOptions, robust: bool, fac: Factors, itm: IterationMatrix,
+                  known: Predictor, x: Unknowns, work: NewtonWork, fo: ForceOut) -> int:
+    """Newton iteration of one HHT step on ``x.u`` (in: initial guess with prescribed values
+    set; out: the solution). ``x.v``, ``a``, ``g`` get the velocity, acceleration and history
+    g = C v + K u - f.
+
+    The factors ``fac`` are those of :func:`_refactor`, kept between steps of one length;
+    ``opts.partial`` allows refactorising only a trailing block. ``itm.keff``: the constant
+    iteration matrix on K's CSR pattern (:func:`_residual`); the fast path keeps the
+    residual's linear part in ``work.lin`` and moves it with each correction by
+    :func:`_linear_increment` (``work.kdu``). ``work.out`` [2]: (iterations, residual / load
+    scale). Returns a status code (CONVERGED ...).
     """
+    u, v, a, g = x.u, x.v, x.a, x.g
+    r, du, tmp2, u_try, lin, kdu, out = (work.r, work.du, work.tmp2, work.u_try, work.lin,
+                                         work.kdu, work.out)
+    base = work.base
+    lu_state, lu_active = fac.state, fac.active
+    ca = fo.c_active
+    op, alpha, cv = coef.op, coef.alpha, coef.cv
+    free, tr = mat.free, mat.tr
+    g_n = known.g_n
     n = u.shape[0]
-    fscale = _residual(u, v, a, g, r, tmp1, tmp2, u0, base, keff, True, u_star, v_star, g_n,
-                       presc, pv, pa, has_pv,
-                       c_a, gdt, op, alpha, a0, a1, kmp, kmi, kv_, mv_, free, tr, drag_coef,
-                       inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc, f,
-                       jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
+    fscale = _residual(u, v, a, g, True, known, coef, mat, loads, flow, itm.keff, work, fo)
     for i in range(n):
         lin[i] = base[i]
     res = _max_abs(r)
     prev = math.inf
     backtracks = 0
-    limit = max_it * 3 if robust else max_it
+    limit = opts.max_it * 3 if robust else opts.max_it
     for i in range(n):
         du[i] = 0.0
     dmax = 0.0
@@ -549,10 +576,10 @@ def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, fr
         out[1] = res / scale
         if not math.isfinite(res):
             return NON_FINITE
-        if it > 0 and (res <= tol * scale or dmax <= du_floor):
+        if it > 0 and (res <= opts.tol * scale or dmax <= du_floor):
             # history g = a0 M v + K (u + a1 v) - f, from the last residual (free rows, the
             # only ones the next step reads): (1 + alpha) g = r - M a + alpha g_n
-            csr_matvec(kmp, kmi, mv_, a, tmp2)
+            csr_matvec(mat.kmp, mat.kmi, mat.mv, a, tmp2)
             for i in range(n):
                 g[i] = (r[i] - tmp2[i] + alpha * g_n[i]) / op if free[i] else 0.0
             return CONVERGED
@@ -566,29 +593,24 @@ def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, fr
                 u[i] -= du[i]
                 kdu[i] *= 0.5
                 lin[i] -= kdu[i]
-            fscale = _residual_lin(u, v, a, r, lin, u_star, v_star, g_n, presc, pv, pa, has_pv,
-                                   c_a, gdt, op, alpha, free, tr, drag_coef, inertia_coef, ck,
-                                   cgap, cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc, f, jd, jv,
-                                   load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
+            fscale = _residual_lin(u, v, a, known, coef, mat, loads, flow, work, fo)
             res = _max_abs(r)
             dmax = _max_abs(du)
             continue
         need = robust or lu_state[0] == 0
         if not need:
-            if refactor_on_contact_change:
+            if opts.on_contact_change:
                 for p in range(ca.shape[0]):
                     if ca[p] != lu_active[p]:
                         need = True
                         break
             if it > 0 and not need:
-                need = res > refactor_ratio * prev
+                need = res > opts.refactor_ratio * prev
         if need:
             lu_state[1] += 1
             if robust:
                 lu_state[0] = 0  # full Newton: the whole tangent, every iteration
-            lu_state[2] = _refactor(F, cT, cT_rev, bw, band, tr, tr_rev, blk_mask, jd, jv, op,
-                                    cv, piv, lu_state, lu_f, ca, lu_active, partial, cjd,
-                                    cjv, lu_blk)
+            lu_state[2] = _refactor(mat, itm, fac, fo, op, cv, opts.partial)
             if lu_state[2] == 0:
                 lu_state[0] = 0
                 return SINGULAR
@@ -599,19 +621,15 @@ def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, fr
         cut = 1.0
         for i in range(n):
             du[i] = -r[i]
-        _solve_directed(F, bw, band, piv, du, lu_state[2], lu_state[3])
+        _solve_directed(fac.F, mat.bw, mat.band, fac.piv, du, lu_state[2], lu_state[3])
         if robust:
             norm0 = _norm2(r)
             lam = 1.0
             for _ in range(MAX_LINE_SEARCH):
                 for i in range(n):
                     u_try[i] = u[i] + lam * du[i]
-                fscale = _residual(u_try, v, a, g, r, tmp1, tmp2, u0, base, keff, False,
-                                   u_star, v_star, g_n, presc,
-                                   pv, pa, has_pv, c_a, gdt, op, alpha, a0, a1, kmp, kmi, kv_, mv_,
-                                   free, tr, drag_coef, inertia_coef, ck, cgap, cdamp, mu,
-                                   v_eps, ss, sm, flow_vel, flow_acc, f, jd, jv, load, rel_d,
-                                   rel_v, cf, cn, ca, cjd, cjv)
+                fscale = _residual(u_try, v, a, g, False, known, coef, mat, loads, flow,
+                                   itm.keff, work, fo)
                 if _norm2(r) <= (1.0 - 1e-4 * lam) * norm0:
                     break
                 lam *= 0.5
@@ -619,20 +637,17 @@ def newton_kernel(kmp, kmi, kv_, mv_, keff, cT, cT_rev, bw, band, tr, tr_rev, fr
                 du[i] *= lam
                 u[i] = u_try[i]
         else:
-            lam = _contact_step_limit(u, du, tr, cgap, sm) \
-                if limit_steps and it < STEP_LIMIT_ITERATIONS else 1.0
+            lam = _contact_step_limit(u, du, tr, loads.gap, loads.smoothing) \
+                if opts.limit_steps and it < STEP_LIMIT_ITERATIONS else 1.0
             for i in range(n):
                 du[i] *= lam
                 u[i] += du[i]
             cut = lam
             # the linear part moves by K_eff du, from the factors (before r is overwritten)
-            _linear_increment(kdu, r, lam, du, tr, lu_blk, op, free)
+            _linear_increment(kdu, r, lam, du, tr, fac.blocks, op, free)
             for i in range(n):
                 lin[i] += kdu[i]
-            fscale = _residual_lin(u, v, a, r, lin, u_star, v_star, g_n, presc, pv, pa, has_pv,
-                                   c_a, gdt, op, alpha, free, tr, drag_coef, inertia_coef, ck,
-                                   cgap, cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc, f, jd, jv,
-                                   load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
+            fscale = _residual_lin(u, v, a, known, coef, mat, loads, flow, work, fo)
         res = _max_abs(r)
         # the size of the whole correction: a cut one must not pass for round-off
         dmax = _max_abs(du) / cut
@@ -658,13 +673,12 @@ def predict(u0: NDArray, v0: NDArray, a0: NDArray, dt: float, beta: float, gamma
 
 
 @njit(cache=True, nogil=True)
-def _static_residual_kernel(kmp, kmi, kv_, free, tr, drag_coef, inertia_coef, ck, cgap, cdamp,
-                            mu, v_eps, ss, sm, u, zero_v, flow_vel, flow_acc, r, f, jd, jv,
-                            load, rel_d, rel_v, cf, cn, ca, cjd, cjv) -> float:
+def _static_residual_kernel(mat: Matrices, loads: Loads, u: NDArray, zero_v: NDArray,
+                            flow: Flow, r: NDArray, fo: ForceOut) -> float:
     """r = K u - f(u, 0) on the free dofs (0 on the prescribed); returns max|r|."""
-    forces_kernel(tr, drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, u, zero_v,
-                  flow_vel, flow_acc, f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
-    csr_matvec(kmp, kmi, kv_, u, r)
+    forces_kernel(loads, u, zero_v, flow, fo)
+    csr_matvec(mat.kmp, mat.kmi, mat.kv, u, r)
+    free, f = mat.free, fo.f
     m = 0.0
     for i in range(u.shape[0]):
         ri = (r[i] - f[i]) if free[i] else 0.0
@@ -675,22 +689,24 @@ def _static_residual_kernel(kmp, kmi, kv_, free, tr, drag_coef, inertia_coef, ck
 
 
 @njit(cache=True, nogil=True)
-def static_kernel(kmp, kmi, kv_, cT, bw, band, tr, free, blk_mask, mdiag, drag_coef,
-                  inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc, tol,
-                  max_it, ptc, sigma0, F, piv, u, zero_v, r, r_try, du, u_try, f, jd, jv, load,
-                  rel_d, rel_v, cf, cn, ca, cjd, cjv, out) -> int:
+def static_kernel(mat: Matrices, loads: Loads, cT: NDArray, flow: Flow, tol: float,
+                  max_it: int, ptc: bool, sigma0: float, F: NDArray, piv: NDArray, u: NDArray,
+                  work: StaticWork, fo: ForceOut) -> int:
     """Static equilibrium K u = f(u, 0) from u (in place), see :meth:`HHTIntegrator.static`.
 
     Plain Newton with a backtracking line search (``ptc`` False; STALLED after
     :data:`STATIC_MAX_CUTS` shortened steps in a row, or a step shortened below 1e-3), or
     pseudo-transient continuation on K_t + sigma diag(M) from ``sigma0`` [1/s^2] with switched
-    evolution relaxation. The force work arrays end at the solution. ``out`` [2]: iterations,
-    last max|r| [N]. Returns a status code.
+    evolution relaxation. ``cT``: the constrained column band of K; ``F``, ``piv``: factor
+    storage. The force work arrays end at the solution. ``work.out`` [2]: iterations, last
+    max|r| [N]. Returns a status code.
     """
+    zero_v, r, r_try, du, u_try, out = (work.zero_v, work.r, work.r_try, work.du, work.u_try,
+                                        work.out)
+    bw, band, tr, blk_mask, mdiag = mat.bw, mat.band, mat.tr, mat.blk_mask, mat.mdiag
+    jd, jv, f = fo.jd, fo.jv, fo.f
     n = u.shape[0]
-    res = _static_residual_kernel(kmp, kmi, kv_, free, tr, drag_coef, inertia_coef, ck, cgap,
-                                  cdamp, mu, v_eps, ss, sm, u, zero_v, flow_vel, flow_acc, r,
-                                  f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
+    res = _static_residual_kernel(mat, loads, u, zero_v, flow, r, fo)
     sigma = sigma0 if ptc else 0.0
     cuts = 0
     for it in range(1, max_it + 1):
@@ -707,10 +723,7 @@ def static_kernel(kmp, kmi, kv_, cT, bw, band, tr, free, blk_mask, mdiag, drag_c
         for _ in range(1 if ptc else 30):
             for i in range(n):
                 u_try[i] = u[i] + lam * du[i]
-            res_try = _static_residual_kernel(kmp, kmi, kv_, free, tr, drag_coef,
-                                              inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm,
-                                              u_try, zero_v, flow_vel, flow_acc, r_try, f, jd,
-                                              jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv)
+            res_try = _static_residual_kernel(mat, loads, u_try, zero_v, flow, r_try, fo)
             if ptc or _norm2(r_try) <= (1.0 - 1e-4 * lam) * norm0 or lam < 1e-3:
                 break
             lam *= 0.5
@@ -775,7 +788,7 @@ class HHTIntegrator:
         self._free = np.ascontiguousarray(structure.free)
         self._presc = np.ascontiguousarray(structure.prescribed, dtype=np.int64)
         self._mdiag = np.where(structure.free, self.M.diagonal(), 0.0)
-        self._cache: dict[float, tuple[NDArray, NDArray, NDArray]] = {}
+        self._cache: dict[float, IterationMatrix | NDArray] = {}
         self._work = ForceWork(model, ndof)
         self._tr_rev = np.ascontiguousarray(ndof - 1 - self._work.tr)
         n_nodes = tr.shape[0]
@@ -784,18 +797,22 @@ class HHTIntegrator:
         #: LU of the iteration matrix per step length [s]: (factors, pivots, state, scales,
         #: closed units at factorisation; see :func:`_refactor`), so substeps of two lengths in
         #: one step each keep theirs.
-        self._lu: dict[float, tuple[NDArray, ...]] = {}
+        self._lu: dict[float, Factors] = {}
         #: The substep lengths of one step length as stacked arrays (:meth:`substep_slots`);
         #: their slices are the per-length LU and constant band the Python path uses too.
         self._slots: SubstepSlots | None = None
-        self._slot_lu: dict[float, tuple[NDArray, ...]] = {}
-        self._slot_cb: dict[float, tuple[NDArray, NDArray, NDArray]] = {}
+        self._slot_lu: dict[float, Factors] = {}
+        self._slot_cb: dict[float, IterationMatrix] = {}
         self._retired_factorizations = 0
         self._retired_partial = [0, 0]
-        self._vec = {name: np.zeros(ndof) for name in ("r", "du", "tmp1", "tmp2", "u_try",
-                                                         "u_star", "v_star", "u0", "base",
-                                                         "lin", "kdu")}
-        self._out = np.zeros(2)
+        #: The kernels' bundles (:mod:`.bundles`): matrices and dof sets, load constants,
+        #: force outputs, the Newton iteration's work arrays.
+        self._mat = Matrices(*self._csr, bw, self._band, self._work.tr, self._tr_rev,
+                             self._free, self._presc, self._block_mask, self._mdiag)
+        self._loads: Loads = self._work.loads
+        self._fo: ForceOut = self._work.out
+        self._newton_work = NewtonWork(*(np.zeros(ndof) for _ in range(11)), np.zeros(2))
+        self._out = self._newton_work.out
         #: Refactor when an iteration reduces the residual by less than this factor.
         self.refactor_ratio = 0.1
         #: First pseudo-transient shift of the static fallback [1/s^2].
@@ -810,10 +827,22 @@ class HHTIntegrator:
         #: state (:func:`_refactor`); False: always the whole matrix (for tests and timing).
         self.partial_refactor = True
 
+    @property
+    def scheme(self) -> Scheme:
+        """The HHT constants (beta, gamma, alpha, a0, a1) as the kernels take them."""
+        return Scheme(self.beta, self.gamma, self.alpha, self.a0, self.a1)
+
+    @property
+    def options(self) -> NewtonOptions:
+        """The Newton settings as the kernels take them (from the attributes now)."""
+        return NewtonOptions(self.tolerance, self.max_iterations, self.refactor_ratio,
+                             self.refactor_on_contact_change, self.limit_contact_steps,
+                             self.partial_refactor)
+
     def _lu_states(self) -> list[NDArray]:
-        states = [lu[2] for lu in self._lu.values()]
+        states = [lu.state for lu in self._lu.values()]
         if self._slots is not None:
-            states += list(self._slots.lu_state)
+            states += list(self._slots.arrays.lu_state)
         return states
 
     @property
@@ -843,71 +872,61 @@ class HHTIntegrator:
         if sl is not None and sl.dt == dt and sl.levels >= levels:
             return sl
         if sl is not None:
-            for st in sl.lu_state:
+            for st in sl.arrays.lu_state:
                 self._retire(st)
         n, m, units, mb = self.s.ndof, 3 * self._bw + 1, self._n_nodes, self._m
-        bands = [self._constant_band(dt / (1 << k)) for k in range(levels)]
-        sl = SubstepSlots(
-            dt, levels, np.zeros((levels, n, m)), np.zeros((levels, n), dtype=np.int64),
+        mats = [self._constant_band(dt / (1 << k)) for k in range(levels)]
+        arrays = Slots(
+            np.zeros((levels, n, m)), np.zeros((levels, n), dtype=np.int64),
             np.zeros((levels, 6), dtype=np.int64), np.tile([0.0, 1.0, 1.0], (levels, 1)),
             np.zeros((levels, units), dtype=np.bool_), np.zeros((levels, units, mb, mb)),
-            np.ascontiguousarray(np.stack([b[0] for b in bands])),
-            np.ascontiguousarray(np.stack([b[1] for b in bands])),
-            np.ascontiguousarray(np.stack([b[2] for b in bands])))
+            np.ascontiguousarray(np.stack([c.keff for c in mats])),
+            np.ascontiguousarray(np.stack([c.band for c in mats])),
+            np.ascontiguousarray(np.stack([c.band_rev for c in mats])))
+        sl = SubstepSlots(dt, levels, arrays)
         self._slots = sl
         self._slot_lu = {}
         self._slot_cb = {}
         for k in range(levels):
             h = dt / (1 << k)
-            views = (sl.factors[k], sl.pivots[k], sl.lu_state[k], sl.lu_scales[k],
-                     sl.lu_active[k], sl.lu_blocks[k])
+            views = Factors(arrays.factors[k], arrays.pivots[k], arrays.lu_state[k],
+                            arrays.lu_scales[k], arrays.lu_active[k], arrays.lu_blocks[k])
             old = self._lu.pop(h, None)
             if old is not None:  # the Python path's factors of this length carry over
                 for dst, src in zip(views, old, strict=True):
                     dst[...] = src
             self._slot_lu[h] = views
-            self._slot_cb[h] = (sl.band[k], sl.band_rev[k], sl.keff[k])
+            self._slot_cb[h] = IterationMatrix(arrays.keff[k], arrays.band[k],
+                                               arrays.band_rev[k])
         return sl
 
     def substep_arguments(self, slots: SubstepSlots) -> tuple:
-        """The integrator's leading arguments of :func:`stepper.substep_loop` (constants,
-        LU slots, work arrays) for the substep lengths of ``slots``."""
-        w = self._work
-        k, gp, cd, mu, v_eps, ss, sm = w.params
-        vec = self._vec
-        return (*self._csr, self._bw, self._band, w.tr, self._tr_rev, self._free, self._presc,
-                self._block_mask, self.beta, self.gamma, self.alpha, self.a0, self.a1,
-                self.tolerance, self.max_iterations, self.refactor_ratio,
-                self.refactor_on_contact_change, self.limit_contact_steps,
-                self.partial_refactor, self.model.drag_coef, self.model.inertia_coef, k, gp,
-                cd, mu, v_eps, ss, sm, slots.factors, slots.pivots, slots.lu_state,
-                slots.lu_scales, slots.lu_active, slots.lu_blocks, slots.band,
-                slots.band_rev, slots.keff, vec["r"], vec["du"], vec["tmp1"], vec["tmp2"],
-                vec["u_try"], vec["u0"], vec["base"], vec["lin"], vec["kdu"], vec["u_star"],
-                vec["v_star"], w.f, w.jd,
-                w.jv, w.load, w.rel_d, w.rel_v, w.c_force, w.c_normal, w.c_active, w.c_jd,
-                w.c_jv, self._out)
+        """The integrator's leading arguments of :func:`stepper.substep_loop`: matrices, load
+        constants, HHT constants, Newton settings, the stacked LU slots of ``slots``, the
+        Newton work arrays and the force outputs."""
+        return (self._mat, self._loads, self.scheme, self.options, slots.arrays,
+                self._newton_work, self._fo)
 
     #: Step lengths whose LU is kept at once (the adaptive substeps use a few powers of two).
     LU_CACHE = 6
 
-    def _lu_for(self, dt: float) -> tuple[NDArray, ...]:
+    def _lu_for(self, dt: float) -> Factors:
         lu = self._slot_lu.get(dt)
         if lu is not None:
             return lu
         lu = self._lu.get(dt)
         if lu is None:
             if len(self._lu) >= self.LU_CACHE:
-                self._retire(self._lu.pop(next(iter(self._lu)))[2])
+                self._retire(self._lu.pop(next(iter(self._lu))).state)
             n = self.s.ndof
-            lu = (np.zeros((n, 3 * self._bw + 1)), np.zeros(n, dtype=np.int64),
-                  np.zeros(6, dtype=np.int64), np.array([0.0, 1.0, 1.0]),
-                  np.zeros(self._n_nodes, dtype=np.bool_),
-                  np.zeros((self._n_nodes, self._m, self._m)))
+            lu = Factors(np.zeros((n, 3 * self._bw + 1)), np.zeros(n, dtype=np.int64),
+                         np.zeros(6, dtype=np.int64), np.array([0.0, 1.0, 1.0]),
+                         np.zeros(self._n_nodes, dtype=np.bool_),
+                         np.zeros((self._n_nodes, self._m, self._m)))
             self._lu[dt] = lu
         return lu
 
-    def _constant_band(self, dt: float) -> tuple[NDArray, NDArray, NDArray]:
+    def _constant_band(self, dt: float) -> IterationMatrix:
         """Constant part of the iteration matrix: in column band storage, constrained, in the
         dof order as numbered and reversed; and unconstrained as CSR values on K's pattern."""
         cb = self._slot_cb.get(dt)
@@ -920,7 +939,7 @@ class HHTIntegrator:
             row = op * (1 + cv * self.a1) * self._kR + (cm + op * cv * self.a0) * self._mR
             band = _constrained_column_band(row, self._bw, self.s.prescribed)
             keff = op * (1 + cv * self.a1) * self._csr[2] + (cm + op * cv * self.a0) * self._csr[3]
-            cb = (band, np.ascontiguousarray(band[::-1, ::-1]), keff)
+            cb = IterationMatrix(keff, band, np.ascontiguousarray(band[::-1, ::-1]))
             if len(self._cache) > 8:
                 self._cache.clear()
             self._cache[dt] = cb
@@ -956,56 +975,43 @@ class HHTIntegrator:
             If Newton does not converge within ``max_iterations`` (three times as many when
             robust) or values become non-finite.
         """
-        beta, gamma, alpha = self.beta, self.gamma, self.alpha
         t1 = state.t + dt
         pv = pa = None
         if isinstance(prescribed, tuple):
             prescribed, pv, pa = prescribed
         n = state.u.shape[0]
-        u_star, v_star = self._vec["u_star"], self._vec["v_star"]
+        work = self._newton_work
         u = np.empty(n)
         # Newmark predictors, and the initial guess a_{n+1} = a_n with prescribed values set
         pu = np.asarray(prescribed, float)
         if pu.shape != self._presc.shape:
             pu = np.ascontiguousarray(np.broadcast_to(pu, self._presc.shape))
-        predict(state.u, state.v, state.a, dt, beta, gamma, self._presc, pu, u_star, v_star,
-                 u)
+        predict(state.u, state.v, state.a, dt, self.beta, self.gamma, self._presc, pu,
+                work.u_star, work.v_star, u)
         fv, fa = flow(t1)
-        F, piv, lu_state, lu_f, lu_active, lu_blk = self._lu_for(dt)
-        cT, cT_rev, keff = self._constant_band(dt)
-        v = np.empty(n)
-        a = np.empty(n)
-        g = np.empty(n)
         has_pv = pv is not None
         if not has_pv:
             pv = pa = np.zeros(self._presc.size)
-        w = self._work
-        k, gp, cd, mu, v_eps, ss, sm = w.params
-        vec = self._vec
+        x = Unknowns(u, np.empty(n), np.empty(n), np.empty(n))
+        known = Predictor(work.u_star, work.v_star, state.g, np.asarray(pv, float),
+                          np.asarray(pa, float), has_pv)
+        lu = self._lu_for(dt)
         status = newton_kernel(
-            *self._csr, keff, cT, cT_rev, self._bw, self._band, w.tr, self._tr_rev, self._free,
-            self._presc, self._block_mask,
-            u_star, v_star, state.g, np.asarray(pv, float), np.asarray(pa, float), has_pv,
-            1.0 / (beta * dt * dt), gamma * dt, 1.0 + alpha, alpha, self.a0, self.a1,
-            gamma / (beta * dt), self.model.drag_coef, self.model.inertia_coef, k, gp, cd, mu,
-            v_eps, ss, sm, np.ascontiguousarray(fv, float), np.ascontiguousarray(fa, float),
-            self.tolerance, self.max_iterations, robust, self.refactor_ratio,
-            self.refactor_on_contact_change, self.limit_contact_steps, self.partial_refactor, F,
-            piv, lu_state, lu_f, lu_active, lu_blk, u, v, a, g, vec["r"], vec["du"],
-            vec["tmp1"], vec["tmp2"], vec["u_try"], vec["u0"], vec["base"], vec["lin"],
-            vec["kdu"], w.f, w.jd, w.jv, w.load, w.rel_d, w.rel_v, w.c_force, w.c_normal,
-            w.c_active, w.c_jd, w.c_jv, self._out)
+            self._mat, self._loads, Flow(np.ascontiguousarray(fv, float),
+                                         np.ascontiguousarray(fa, float)),
+            coefficients(self.scheme, dt), self.options, robust, lu, self._constant_band(dt),
+            known, x, work, self._fo)
         its, rel = int(self._out[0]), float(self._out[1])
         if status == NON_FINITE:
-            lu_state[0] = 0
+            lu.state[0] = 0
             raise StepFailed(f"non-finite residual at t = {t1:.3f} s")
         if status == SINGULAR:
             raise StepFailed("singular iteration matrix (zero pivot in the banded LU)")
         if status != CONVERGED:
             raise StepFailed(f"Newton did not converge at t = {t1:.3f} s (residual "
                              f"{rel:.3e} of the load scale after {its} iterations)")
-        return State(t1, u, v, a, g), StepInfo(True, its, rel,
-                                             w.result(self.model, tangents=False))
+        return State(t1, *x), StepInfo(True, its, rel,
+                                       self._work.result(self.model, tangents=False))
 
     def static(self, u0: NDArray, prescribed: NDArray, flow_vel: NDArray,
                max_iterations: int = 60) -> tuple[NDArray, Forces, int]:
@@ -1023,23 +1029,18 @@ class HHTIntegrator:
 
     def _static_solve(self, u0: NDArray, prescribed: NDArray, flow_vel: NDArray,
                       max_iterations: int, ptc: bool) -> tuple[NDArray, Forces, int]:
-        s = self.s
         w = self._work
         u = np.array(u0, float)
         u[self._presc] = prescribed
-        n = s.ndof
+        n = self.s.ndof
         flow_vel = np.ascontiguousarray(flow_vel, float)
-        k, gp, cd, mu, v_eps, ss, sm = w.params
-        out = np.zeros(2)
+        work = StaticWork(np.zeros(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
+                          np.zeros(2))
+        out = work.out
         status = static_kernel(
-            self._csr[0], self._csr[1], self._csr[2], self._static_band(), self._bw,
-            self._band, w.tr, self._free, self._block_mask, self._mdiag, self.model.drag_coef,
-            self.model.inertia_coef, k, gp, cd, mu, v_eps, ss, sm, flow_vel,
-            np.zeros_like(flow_vel), self.tolerance, max_iterations, ptc,
-            self.ptc_sigma0 if ptc else 0.0, np.empty((n, 3 * self._bw + 1)),
-            np.zeros(n, dtype=np.int64), u, np.zeros(n), np.empty(n), np.empty(n),
-            np.empty(n), np.empty(n), w.f, w.jd, w.jv, w.load, w.rel_d, w.rel_v, w.c_force,
-            w.c_normal, w.c_active, w.c_jd, w.c_jv, out)
+            self._mat, self._loads, self._static_band(), Flow(flow_vel, np.zeros_like(flow_vel)),
+            self.tolerance, max_iterations, ptc, self.ptc_sigma0 if ptc else 0.0,
+            np.empty((n, 3 * self._bw + 1)), np.zeros(n, dtype=np.int64), u, work, self._fo)
         if status == CONVERGED:
             return u, w.result(self.model), int(out[0])
         if status == SINGULAR:

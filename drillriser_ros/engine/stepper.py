@@ -18,8 +18,36 @@ import math
 
 from numba import njit
 
+from .bundles import (
+    Excitation,
+    Factors,
+    Flow,
+    FollowerLimits,
+    ForceOut,
+    IterationMatrix,
+    Loads,
+    LoopState,
+    LoopWork,
+    Matrices,
+    NewtonOptions,
+    NewtonWork,
+    Predictor,
+    Scheme,
+    Sea,
+    Slots,
+    StepControl,
+    Target,
+    Unknowns,
+)
 from .environment import flow_kernel
-from .integrator import CONVERGED, NON_FINITE, max_abs_difference, newton_kernel, predict
+from .integrator import (
+    CONVERGED,
+    NON_FINITE,
+    coefficients,
+    max_abs_difference,
+    newton_kernel,
+    predict,
+)
 from .vessel import follow_kernel
 from .waves import ramp
 
@@ -78,44 +106,47 @@ def fill_prescribed(out, vessel_idx, top, wx, wv, wa, dx, dy, bit_idx, bx, bv, b
 
 
 @njit(cache=True, nogil=True)
-def substep_loop(
-        # the integrator (HHTIntegrator.substep_arguments)
-        kmp, kmi, kv_, mv_, bw, band, tr, tr_rev, free, presc, blk_mask, beta, gamma, alpha,
-        ra0, ra1, newton_tol, max_it, refactor_ratio, on_contact_change, limit_steps, partial,
-        drag_coef, inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, F3, piv3, st3, f3, act3,
-        blk3, cT3, cTr3, keff3, r, du, tmp1, tmp2, u_try, u0b, base, lin, kdu, u_star, v_star,
-        f, jd, jv, load, rel_d, rel_v, cf, cn, ca, cjd, cjv, out,
-        # the twin
-        contact, sb, pv, top, flow_vel, flow_acc, error_dofs, acc_f, acc_load, acc_cf, acc_cn,
-        acc_ca, impulse, prev_normal, current, attenuation, wave_dx, wave_dy, omega,
-        wave_height, ramp_time, vessel_amp, vessel_idx, bit_idx, bit_amp, bit_omega, bit_dx,
-        bit_dy, target, vmax, amax, awave, clock, dt, n0, finest, units, err_tol, calm_time,
-        calm_fraction, ires, fres) -> None:
-    """Substeps of one step of ``dt`` [s] from position 0 (in ``units`` per step) with n0
-    substeps, as the loop of :meth:`Twin.step` takes them, until the step is done or a fast
-    Newton fails.
+def substep_loop(mat: Matrices, loads: Loads, scheme: Scheme, opts: NewtonOptions,
+                 slots: Slots, work: NewtonWork, fo: ForceOut, sea: Sea, motion: Excitation,
+                 limits: FollowerLimits, control: StepControl, state: LoopState,
+                 lw: LoopWork) -> None:
+    """Substeps of one step of ``control.dt`` [s] from position 0 (in ``control.units`` per
+    step) with ``control.n0`` substeps, as the loop of :meth:`Twin.step` takes them, until the
+    step is done or a fast Newton fails.
 
-    State: ``sb`` [2, 4, ndof] holds (u, v, a, g) twice; ``ires[6]`` on entry says which is
-    the state at the step's start, on return which is the last accepted one. The twin's
-    clocks ``clock`` [8]: (t [s], wave phase [rad], ramp clock [s], applied offset x, y [m]
-    and its rate x, y [m/s], calm time [s]), in and out. ``target`` [9]: the offset target's
-    (sample time, position, velocity, acceleration, jerk) (:class:`vessel.TargetSample`).
-    Per accepted substep the contact impulse (trapezoidal, from ``prev_normal``) adds into
-    ``impulse`` and the forces are kept in ``acc_*``.
+    The first seven arguments are the integrator's (:meth:`HHTIntegrator.substep_arguments`),
+    the rest the twin's. State: ``state.sb`` [2, 4, ndof] holds (u, v, a, g) twice;
+    ``state.ires[6]`` on entry says which is the state at the step's start, on return which
+    is the last accepted one. The twin's clocks ``state.clock`` [8]: (t [s], wave phase
+    [rad], ramp clock [s], applied offset x, y [m] and its rate x, y [m/s], calm time [s]), in
+    and out. ``state.target`` [9]: the offset target (:class:`.bundles.Target`). Per accepted
+    substep the contact impulse (trapezoidal, from ``state.prev_normal``) adds into
+    ``state.impulse`` and the forces are kept in ``lw.acc_*``.
 
-    ``ires`` out: (position reached, n, accepted substeps, Newton iterations, status
+    ``state.ires`` out: (position reached, n, accepted substeps, Newton iterations, status
     (:data:`DONE` or :data:`NEWTON_FAILED`), iterations of the last accepted substep, the
-    state index); ``fres``: (largest error estimate [m], the last accepted substep's residual
-    / load scale).
+    state index); ``state.fres``: (largest error estimate [m], the last accepted substep's
+    residual / load scale).
     """
+    sb, clock, target, ires, fres = state.sb, state.clock, state.target, state.ires, state.fres
+    impulse, prev_normal = state.impulse, state.prev_normal
+    pv, top, flow_vel, flow_acc = lw.pv, lw.top, lw.flow_vel, lw.flow_acc
+    acc_f, acc_load, acc_cf, acc_cn, acc_ca = lw.acc_f, lw.acc_load, lw.acc_cf, lw.acc_cn, \
+        lw.acc_ca
+    f, load, cf, cn, ca = fo.f, fo.load, fo.c_force, fo.c_normal, fo.c_active
+    beta, gamma = scheme.beta, scheme.gamma
+    omega, ramp_time = sea.omega, sea.ramp_time
+    dt, units, finest = control.dt, control.units, control.finest
+    err_tol, calm_time, calm_fraction = control.err_tol, control.calm_time, control.calm_fraction
+    flow = Flow(flow_vel, flow_acc)
+    goal = Target(target[0], target[1], target[2], target[3], target[4], target[5],
+                  target[6], target[7], target[8])
     c = ires[6]
     t, phase, elapsed = clock[0], clock[1], clock[2]
     ox, oy, orx, ory, calm = clock[3], clock[4], clock[5], clock[6], clock[7]
-    t0, tx, ty, tvx, tvy = target[0], target[1], target[2], target[3], target[4]
-    tax, tay, tjx, tjy = target[5], target[6], target[7], target[8]
     cbeta = abs(beta - 1.0 / 6.0)
     pos = 0
-    n = n0
+    n = control.n0
     count = 0
     iterations = 0
     worst = 0.0
@@ -129,8 +160,7 @@ def substep_loop(
         while (1 << k) < n:
             k += 1
         # the vessel follower (vessel.follow)
-        px, py, vx, vy, ax, ay = follow_kernel(ox, oy, orx, ory, t0, tx, ty, tvx, tvy, tax,
-                                               tay, tjx, tjy, t, h, vmax, amax, awave)
+        px, py, vx, vy, ax, ay = follow_kernel(ox, oy, orx, ory, goal, t, h, limits)
         top[0, 0], top[0, 1] = px, py
         top[1, 0], top[1, 1] = vx, vy
         top[2, 0], top[2, 1] = ax, ay
@@ -138,33 +168,33 @@ def substep_loop(
         t1 = t + h
         el1 = elapsed + h
         # the prescribed motion at t1 (Twin._prescribed)
-        wx, wv, wa = ramped_sine(vessel_amp, omega, phase1, el1, ramp_time) \
-            if vessel_amp != 0.0 else (0.0, 0.0, 0.0)
-        bx, bv, ba = ramped_sine(bit_amp, bit_omega, bit_omega * t1, el1, ramp_time) \
-            if bit_idx.shape[0] > 0 else (0.0, 0.0, 0.0)
-        fill_prescribed(pv, vessel_idx, top, wx, wv, wa, wave_dx, wave_dy, bit_idx, bx, bv,
-                         ba, bit_dx, bit_dy)
+        wx, wv, wa = ramped_sine(motion.vessel_amp, omega, phase1, el1, ramp_time) \
+            if motion.vessel_amp != 0.0 else (0.0, 0.0, 0.0)
+        bit_omega = motion.bit_omega
+        bx, bv, ba = ramped_sine(motion.bit_amp, bit_omega, bit_omega * t1, el1, ramp_time) \
+            if motion.bit_idx.shape[0] > 0 else (0.0, 0.0, 0.0)
+        fill_prescribed(pv, motion.vessel_idx, top, wx, wv, wa, sea.wave_dx, sea.wave_dy,
+                        motion.bit_idx, bx, bv, ba, motion.bit_dx, motion.bit_dy)
         # the flow at t1 (Twin._flow_fn and SeaField.flow)
         scale = ramp(elapsed + t1 - t, ramp_time)
         ph = phase + omega * (t1 - t)
-        amp_u = omega * wave_height / 2 * scale
-        flow_kernel(current, attenuation, wave_dx, wave_dy, amp_u * math.cos(ph),
-                     -amp_u * omega * math.sin(ph), flow_vel, flow_acc)
+        amp_u = omega * sea.wave_height / 2 * scale
+        flow_kernel(sea.current, sea.attenuation, sea.wave_dx, sea.wave_dy,
+                    amp_u * math.cos(ph), -amp_u * omega * math.sin(ph), flow_vel, flow_acc)
         # the step (HHTIntegrator.step)
         src = sb[c]
         dst = sb[1 - c]
-        predict(src[0], src[1], src[2], h, beta, gamma, presc, pv[0], u_star, v_star, dst[0])
+        predict(src[0], src[1], src[2], h, beta, gamma, mat.presc, pv[0], work.u_star,
+                work.v_star, dst[0])
         code = newton_kernel(
-            kmp, kmi, kv_, mv_, keff3[k], cT3[k], cTr3[k], bw, band, tr, tr_rev, free, presc,
-            blk_mask, u_star, v_star, src[3], pv[1], pv[2], True, 1.0 / (beta * h * h),
-            gamma * h, 1.0 + alpha, alpha, ra0, ra1, gamma / (beta * h), drag_coef,
-            inertia_coef, ck, cgap, cdamp, mu, v_eps, ss, sm, flow_vel, flow_acc, newton_tol,
-            max_it, False, refactor_ratio, on_contact_change, limit_steps, partial, F3[k],
-            piv3[k], st3[k], f3[k], act3[k], blk3[k], dst[0], dst[1], dst[2], dst[3], r, du,
-            tmp1, tmp2, u_try, u0b, base, lin, kdu, f, jd, jv, load, rel_d, rel_v, cf, cn, ca,
-            cjd, cjv, out)
+            mat, loads, flow, coefficients(scheme, h), opts, False,
+            Factors(slots.factors[k], slots.pivots[k], slots.lu_state[k], slots.lu_scales[k],
+                    slots.lu_active[k], slots.lu_blocks[k]),
+            IterationMatrix(slots.keff[k], slots.band[k], slots.band_rev[k]),
+            Predictor(work.u_star, work.v_star, src[3], pv[1], pv[2], True),
+            Unknowns(dst[0], dst[1], dst[2], dst[3]), work, fo)
         if code == NON_FINITE:
-            st3[k, 0] = 0
+            slots.lu_state[k, 0] = 0
         finite = True
         if code == CONVERGED:
             total = 0.0
@@ -174,15 +204,15 @@ def substep_loop(
         if code != CONVERGED or not finite:
             status = NEWTON_FAILED
             break
-        its = int(out[0])
-        err = cbeta * h * h * max_abs_difference(dst[2], src[2], error_dofs)
+        its = int(work.out[0])
+        err = cbeta * h * h * max_abs_difference(dst[2], src[2], control.error_dofs)
         iterations += its
         if err_tol > 0 and err > err_tol and n < finest:
             n *= 2  # undone: taken again as two of half the length
             calm = 0.0
             continue
         # accepted
-        if contact:
+        if control.contact:
             half = 0.5 * h
             for p in range(impulse.shape[0]):
                 impulse[p] = impulse[p] + half * (prev_normal[p] + cn[p])
@@ -204,7 +234,7 @@ def substep_loop(
         if err > worst:
             worst = err
         last_its = its
-        last_rel = out[1]
+        last_rel = work.out[1]
         if err_tol > 0 and n > 1 and err < calm_fraction * err_tol:
             calm += dt / n
             if calm >= calm_time and pos % (2 * span) == 0:

@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from ..case.schema import Case
 from .assembly import DISP, DRILLSTRING, RISER, Structure, X, Y, assemble
+from .bundles import Excitation, FollowerLimits, LoopState, LoopWork, Sea, StepControl
 from .contact import ContactResult
 from .environment import SeaField, SeaInputs
 from .forces import ForceModel, Forces, evaluate, force_model
@@ -85,7 +86,7 @@ class Twin:
         #: which takes over at the first substep that needs robust Newton). False: always
         #: the Python loop (for tests that look at each substep).
         self.compiled_substeps = True
-        self._loop_work: dict | None = None
+        self._loop_work: LoopWork | None = None
         self._calm = 0.0
         self._substep_error = 0.0
         self.last_iterations = 0
@@ -539,47 +540,42 @@ class Twin:
         s = self.structure
         levels = finest.bit_length()
         slots = self.integrator.substep_slots(dt, levels)
-        wk = self._loop_work
-        if wk is None:
-            ndof, units_n = s.ndof, self.forces_model.translational.shape[0]
-            wk = self._loop_work = {
-                "sb": np.zeros((2, 4, ndof)), "pv": np.zeros((3, s.prescribed.size)),
-                "top": np.zeros((3, 2)), "flow_vel": np.zeros((units_n, 2)),
-                "flow_acc": np.zeros((units_n, 2)), "acc_f": np.zeros(ndof),
-                "acc_load": np.zeros((units_n, 2)), "acc_cf": np.zeros((units_n, 2)),
-                "acc_cn": np.zeros(units_n), "acc_ca": np.zeros(units_n, dtype=np.bool_),
-                "clock": np.zeros(8), "target": np.zeros(9), "ires": np.zeros(7, np.int64),
-                "fres": np.zeros(2)}
+        lw = self._loop_work
+        n_units = self.forces_model.translational.shape[0]
+        if lw is None:
+            ndof = s.ndof
+            lw = self._loop_work = LoopWork(
+                np.zeros((3, s.prescribed.size)), np.zeros((3, 2)), np.zeros((n_units, 2)),
+                np.zeros((n_units, 2)), np.zeros(ndof), np.zeros((n_units, 2)),
+                np.zeros((n_units, 2)), np.zeros(n_units), np.zeros(n_units, dtype=np.bool_))
+            self._loop_buffers = (np.zeros((2, 4, s.ndof)), np.zeros(8), np.zeros(9),
+                                  np.zeros(7, np.int64), np.zeros(2))
+        sb, clock, target, ires, fres = self._loop_buffers
         st = self.state
-        sb = wk["sb"]
         sb[0, 0], sb[0, 1], sb[0, 2], sb[0, 3] = st.u, st.v, st.a, st.g
         contact = self.last_forces is not None and self.last_forces.contact is not None
-        n_units = self.forces_model.translational.shape[0]
         impulse = np.zeros(n_units)
         prev_normal = self.last_forces.contact.normal.copy() if contact else np.zeros(n_units)
-        clock = wk["clock"]
         clock[:] = (st.t, self._phase, self._elapsed, self._offset[0], self._offset[1],
                     self._offset_rate[0], self._offset_rate[1], self._calm)
-        tg = self._target
-        wk["target"][:] = (tg.time, *tg.position, *tg.velocity, *tg.acceleration, *tg.jerk)
+        target[:] = self._target.kernel()
         vessel = c.vessel
-        vessel_idx = self._presc_index[0]
         bit_idx, bit_amp, bit_omega, bx, by = self._bit_motion()
         sea = self.sea
-        ires, fres = wk["ires"], wk["fres"]
         ires[6] = 0
         substep_loop(
-            *self.integrator.substep_arguments(slots), contact, sb, wk["pv"], wk["top"],
-            wk["flow_vel"], wk["flow_acc"], self._error_dofs, wk["acc_f"], wk["acc_load"],
-            wk["acc_cf"], wk["acc_cn"], wk["acc_ca"], impulse, prev_normal,
-            np.ascontiguousarray(sea.current, float),
-            np.ascontiguousarray(sea.attenuation, float), float(sea.wave_dir[0]),
-            float(sea.wave_dir[1]), float(sea.omega), float(sea.inputs.wave_height),
-            float(c.environment.wave.ramp_time), float(vessel.wave_motion_amplitude),
-            vessel_idx, bit_idx, bit_amp, bit_omega, bx, by, wk["target"],
-            float(vessel.max_speed), float(vessel.max_acceleration),
-            float(vessel.max_wave_acceleration), clock, float(dt), n, finest, units,
-            float(tol), CALM_TIME, CALM_FRACTION, ires, fres)
+            *self.integrator.substep_arguments(slots),
+            Sea(np.ascontiguousarray(sea.current, float),
+                np.ascontiguousarray(sea.attenuation, float), float(sea.wave_dir[0]),
+                float(sea.wave_dir[1]), float(sea.omega), float(sea.inputs.wave_height),
+                float(c.environment.wave.ramp_time)),
+            Excitation(float(vessel.wave_motion_amplitude), self._presc_index[0], bit_idx,
+                       bit_amp, bit_omega, bx, by),
+            FollowerLimits(float(vessel.max_speed), float(vessel.max_acceleration),
+                           float(vessel.max_wave_acceleration)),
+            StepControl(float(dt), n, finest, units, float(tol), CALM_TIME, CALM_FRACTION,
+                        self._error_dofs, contact),
+            LoopState(sb, clock, target, impulse, prev_normal, ires, fres), lw)
         pos, n, count, iterations, status, last_its, cur = ires.tolist()
         info = None
         if count:
@@ -592,10 +588,10 @@ class Twin:
             model = self.forces_model
             res = None
             if model.contact is not None:
-                res = ContactResult(wk["acc_cf"].copy(), wk["acc_cn"].copy(),
-                                    wk["acc_ca"].copy(), None, None)
-            forces = Forces(wk["acc_f"].copy(), None, None, res,
-                            wk["acc_load"] / model.tributary[:, None])
+                res = ContactResult(lw.acc_cf.copy(), lw.acc_cn.copy(), lw.acc_ca.copy(), None,
+                                    None)
+            forces = Forces(lw.acc_f.copy(), None, None, res,
+                            lw.acc_load / model.tributary[:, None])
             info = StepInfo(True, last_its, float(fres[1]), forces)
             self.last_forces = forces
             self.last_info = info

@@ -31,6 +31,8 @@ from dataclasses import dataclass
 
 from numba import njit
 
+from .bundles import FollowerLimits, Target
+
 #: Natural frequency of the follower's tracking loop [rad/s].
 FOLLOWER_BANDWIDTH = 8.0
 #: Longest internal integration step of the follower [s] (keeps the loop stable and exact).
@@ -70,6 +72,13 @@ class TargetSample:
                                                   self.acceleration, self.jerk)
         rx, ry, rvx, rvy, rax, ray = _extrapolate(t - self.time, px, py, vx, vy, ax, ay, jx, jy)
         return (rx, ry), (rvx, rvy), (rax, ray)
+
+    def kernel(self) -> Target:
+        """The sample as the compiled follower takes it (:class:`.bundles.Target`)."""
+        (px, py), (vx, vy), (ax, ay), (jx, jy) = (self.position, self.velocity,
+                                                  self.acceleration, self.jerk)
+        return Target(float(self.time), float(px), float(py), float(vx), float(vy), float(ax),
+                      float(ay), float(jx), float(jy))
 
 
 @njit(cache=True, nogil=True)
@@ -146,12 +155,15 @@ def new_sample(previous: TargetSample | None, position: Vec, t: float, max_speed
 
 
 @njit(cache=True, nogil=True)
-def _follow_kernel(px: float, py: float, vx: float, vy: float, t0: float, tx: float, ty: float,
-                   tvx: float, tvy: float, tax: float, tay: float, tjx: float, tjy: float,
-                   t: float, dt: float, vmax: float, amax: float,
-                   awave: float) -> tuple[float, float, float, float, float, float]:
-    """The internal steps of :func:`follow` on plain floats (target as Taylor coefficients
-    about its sample time t0)."""
+def _follow_kernel(px: float, py: float, vx: float, vy: float, target: Target, t: float,
+                   dt: float,
+                   limits: FollowerLimits) -> tuple[float, float, float, float, float, float]:
+    """The internal steps of :func:`follow` on plain floats (the target as Taylor
+    coefficients about its sample time)."""
+    t0, tx, ty, tvx, tvy = target.time, target.x, target.y, target.vx, target.vy
+    tax, tay, tjx, tjy = target.ax, target.ay, target.jx, target.jy
+    vmax, amax = limits.max_speed, limits.max_acceleration
+    awave = limits.max_wave_acceleration
     n = max(1, math.ceil(dt / INTERNAL_STEP - 1e-9))
     h = dt / n
     kv = min(2.0 * FOLLOWER_BANDWIDTH, 1.0 / h)
@@ -225,24 +237,22 @@ def follow(x: Vec, v: Vec, target: TargetSample, t: float, dt: float, max_speed:
         ``max_wave_acceleration``) plus the loop's correction (at most ``max_acceleration``);
         the speed is bounded by ``max_speed``.
     """
-    (tx, ty), (tvx, tvy), (tax, tay), (tjx, tjy) = (target.position, target.velocity,
-                                                    target.acceleration, target.jerk)
     px, py, vx, vy, ax, ay = follow_kernel(
-        float(x[0]), float(x[1]), float(v[0]), float(v[1]), target.time, tx, ty, tvx, tvy, tax,
-        tay, tjx, tjy, t, dt, max_speed, max_acceleration, max_wave_acceleration)
+        float(x[0]), float(x[1]), float(v[0]), float(v[1]), target.kernel(), t, dt,
+        FollowerLimits(max_speed, max_acceleration, max_wave_acceleration))
     return (px, py), (vx, vy), (ax, ay)
 
 
 @njit(cache=True, nogil=True)
-def follow_kernel(px: float, py: float, vx: float, vy: float, t0: float, tx: float,
-                  ty: float, tvx: float, tvy: float, tax: float, tay: float, tjx: float,
-                  tjy: float, t: float, dt: float, vmax: float, amax: float,
-                  awave: float) -> tuple[float, float, float, float, float, float]:
-    """:func:`follow` on plain floats (the target as Taylor coefficients about its sample time
-    t0): at rest on a still target it stays there exactly, else :func:`_follow_kernel`."""
-    if tvx == 0.0 and tvy == 0.0 and tax == 0.0 and tay == 0.0 and tjx == 0.0 and \
-            tjy == 0.0 and abs(px - tx) + abs(py - ty) <= REST_TOLERANCE and \
+def follow_kernel(px: float, py: float, vx: float, vy: float, target: Target, t: float,
+                  dt: float,
+                  limits: FollowerLimits) -> tuple[float, float, float, float, float, float]:
+    """:func:`follow` on plain floats (the target as Taylor coefficients about its sample
+    time, :class:`.bundles.Target`): at rest on a still target it stays there exactly, else
+    :func:`_follow_kernel`."""
+    g = target
+    if g.vx == 0.0 and g.vy == 0.0 and g.ax == 0.0 and g.ay == 0.0 and g.jx == 0.0 and \
+            g.jy == 0.0 and abs(px - g.x) + abs(py - g.y) <= REST_TOLERANCE and \
             abs(vx) + abs(vy) <= REST_TOLERANCE:
-        return tx, ty, 0.0, 0.0, 0.0, 0.0  # at rest on a still target
-    return _follow_kernel(px, py, vx, vy, t0, tx, ty, tvx, tvy, tax, tay, tjx, tjy, t, dt,
-                          vmax, amax, awave)
+        return g.x, g.y, 0.0, 0.0, 0.0, 0.0  # at rest on a still target
+    return _follow_kernel(px, py, vx, vy, target, t, dt, limits)

@@ -26,6 +26,7 @@ from drillriser_ros.engine.banded import (
     csr_matvec2,
     paired_csr,
 )
+from drillriser_ros.engine.bundles import Coefficients, Flow, Matrices, NewtonWork, Predictor
 from drillriser_ros.engine.contact import contact_kernel
 from drillriser_ros.engine.forces import ForceWork, force_model
 from drillriser_ros.engine.integrator import _residual
@@ -120,19 +121,20 @@ def test_hht_residual_kernel_equals_numpy():
     op, cv = 1 + alpha, gamma / (beta * dt)
     presc = s.prescribed.astype(np.int64)
     pv, pa = rng.normal(size=(2, presc.size))
-    vv, aa, kuf, r, t1, t2, u0, base = (np.empty(n) for _ in range(8))
+    vv, aa, kuf = (np.empty(n) for _ in range(3))
     work = ForceWork(model, n)
     kmp, kmi, kv_, mv_ = paired_csr(s.stiffness, s.mass)
     keff = op * (1 + cv * a1) * kv_ + (c_a + op * cv * a0) * mv_
-    k, g, cd, mu, v_eps, ss, sm = work.params
+    mat = Matrices(kmp, kmi, kv_, mv_, 0, (), work.tr, work.tr, s.free, presc,
+                   np.zeros((0, 4, 4)), np.zeros(n))
+    nw = NewtonWork(*(np.empty(n) for _ in range(11)), np.zeros(2))
+    r = nw.r
+    known = Predictor(u_star, v_star, g_n, pv, pa, True)
+    coef = Coefficients(c_a, gdt, op, alpha, a0, a1, cv)
     step = 1e-3 * rng.normal(size=n) * s.free  # a Newton correction: prescribed dofs stay
     for first, uu in ((True, u.copy()), (False, u + step)):
-        fmax = _residual(uu, vv, aa, kuf, r, t1, t2, u0, base, keff, first, u_star, v_star,
-                         g_n, presc, pv, pa, True, c_a, gdt, op, alpha, a0, a1, kmp, kmi, kv_,
-                         mv_, s.free, work.tr, model.drag_coef, model.inertia_coef, k, g, cd,
-                         mu, v_eps, ss, sm, fv, fa, work.f, work.jd, work.jv, work.load,
-                         work.rel_d, work.rel_v, work.c_force, work.c_normal, work.c_active,
-                         work.c_jd, work.c_jv)
+        fmax = _residual(uu, vv, aa, kuf, first, known, coef, mat, work.loads, Flow(fv, fa),
+                         keff, nw, work.out)
         a_ref = (uu - u_star) * c_a
         v_ref = v_star + gdt * a_ref
         v_ref[presc], a_ref[presc] = pv, pa
