@@ -137,14 +137,14 @@ def output_sinks(args: argparse.Namespace, node: Any) -> list[Any]:
     sinks: list[Any] = []
     if args.mcap:
         # the MCAP logger: ~0.03 s to import, so only when --mcap asks for it
-        from ..io.mcap.log import twin_logger
+        from ..io.mcap.log import Rotation, twin_logger
 
         if args.mcap_max_size < 0 or args.mcap_max_duration < 0:
             raise UserError("--mcap-max-size and --mcap-max-duration must be >= 0")
         sinks.append(twin_logger(args.mcap, dump_case(node.case), namespace=node.get_namespace(),
                                  profile=args.mcap_profile,
-                                 max_file_size=int(args.mcap_max_size * 1e6),
-                                 max_file_duration=float(args.mcap_max_duration)))
+                                 rotation=Rotation(int(args.mcap_max_size * 1e6),
+                                                   float(args.mcap_max_duration))))
         print(f"drillriser node: recording to {args.mcap} (profile {args.mcap_profile})",
               flush=True)
     if args.rerun:

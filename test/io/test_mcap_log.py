@@ -22,7 +22,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from drillriser_ros.interface import LATCHED_QOS
 from drillriser_ros.io.mcap import read as mcap_read
 from drillriser_ros.io.mcap import recovery as mcap_recovery
-from drillriser_ros.io.mcap.log import McapLogger
+from drillriser_ros.io.mcap.log import McapLogger, Rotation
 from drillriser_ros.io.mcap.qos import parse_qos_yaml, qos_dict, qos_yaml
 from drillriser_ros.ros.qos import rclpy_qos
 
@@ -245,7 +245,8 @@ def test_chunks_close_every_second_of_log_time(tmp_path):
 
 def test_rotation_by_duration_gives_several_valid_files(tmp_path):
     base = tmp_path / "rot.mcap"
-    log = McapLogger(base, max_file_duration=2.0, case_yaml="name: r\n", handle_signals=False)
+    log = McapLogger(base, rotation=Rotation(max_duration=2.0), case_yaml="name: r\n",
+                     handle_signals=False)
     for i in range(70):  # 6.9 s
         t = T0 + i * 100_000_000
         log.log("vessel/offset", _stamp(PointStamped(), t), t)
@@ -265,7 +266,7 @@ def test_rotation_by_duration_gives_several_valid_files(tmp_path):
 
 
 def test_rotation_by_size(tmp_path):
-    log = McapLogger(tmp_path / "big.mcap", max_file_size=20_000, chunk_size=4096,
+    log = McapLogger(tmp_path / "big.mcap", rotation=Rotation(max_size=20_000), chunk_size=4096,
                      compression="none", handle_signals=False)
     rng = np.random.default_rng(1)
     for i in range(40):

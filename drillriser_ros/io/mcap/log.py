@@ -35,7 +35,7 @@ Profiles
     deterministic replay regenerates the outputs from them byte for byte.
 
 Rotation
-    With ``max_file_size`` [bytes] or ``max_file_duration`` [s] the log continues in
+    With a ``rotation`` (a size [bytes] or a log time [s]) the log continues in
     ``<stem>_0000.mcap``, ``<stem>_0001.mcap``, ...; each file is complete in itself
     (schemas, channels, metadata, attachment repeated). Without rotation the file is ``path``.
 """
@@ -174,6 +174,16 @@ def software_metadata() -> dict[str, str]:
             "mcap_python": mcap_version, "python": sys.version.split()[0]}
 
 
+@dataclass(frozen=True)
+class Rotation:
+    """When a log file is closed and the next one begun (0: no limit)."""
+
+    #: Start a new file once this many bytes are written [bytes].
+    max_size: int = 0
+    #: Start a new file after this much log time [s].
+    max_duration: float = 0.0
+
+
 class McapLogger:
     """Writes ROS 2 messages to MCAP from a bounded queue on a writer thread.
 
@@ -187,10 +197,9 @@ class McapLogger:
         Largest uncompressed chunk [bytes].
     chunk_interval
         Longest chunk [s] of log time (and of wall-clock time while the feed is quiet).
-    max_file_size
-        Start a new file once this many bytes are written [bytes]; 0: never.
-    max_file_duration
-        Start a new file after this much log time [s]; 0: never.
+    rotation
+        When to start a new file (:class:`Rotation`: after a size [bytes] or a log time [s]);
+        None: never.
     queue_size
         Most messages waiting for the writer thread; more are dropped and counted.
     case_yaml
@@ -222,7 +231,7 @@ class McapLogger:
     def __init__(self, path: str | os.PathLike[str], *, compression: str = "zstd",
                  chunk_size: int = DEFAULT_CHUNK_SIZE,
                  chunk_interval: float = DEFAULT_CHUNK_INTERVAL,
-                 max_file_size: int = 0, max_file_duration: float = 0.0,
+                 rotation: Rotation | None = None,
                  queue_size: int = DEFAULT_QUEUE_SIZE, case_yaml: str | None = None,
                  metadata: Mapping[str, str] | None = None, threaded: bool = True,
                  handle_signals: bool = True, qos: Mapping[str, Any] | None = None,
@@ -233,8 +242,10 @@ class McapLogger:
             raise ValueError(f"compression must be one of {COMPRESSIONS}, got {compression!r}")
         if chunk_size <= 0 or not chunk_interval > 0:
             raise ValueError("chunk_size and chunk_interval must be positive")
+        rotation = rotation or Rotation()
+        max_file_size, max_file_duration = rotation.max_size, rotation.max_duration
         if max_file_size < 0 or max_file_duration < 0 or queue_size <= 0:
-            raise ValueError("max_file_size, max_file_duration >= 0 and queue_size > 0 required")
+            raise ValueError("rotation size and duration >= 0 and queue_size > 0 required")
         if profile not in RECORD_PROFILES:
             raise ValueError(f"profile must be one of {tuple(RECORD_PROFILES)}, got {profile!r}")
         self.path = Path(path)
