@@ -10,7 +10,8 @@ would): vessel offset at 1 Hz, wave / current / wind (and, with ``--with-current
 measured current profile) every 60 s. With ``--real-sea`` it is a real sea instead
 (:data:`REAL_SEA`): the vessel offset at 10 Hz, the slow drift plus a surge of 1.5 m at 9 s
 along east, the sea state every second with 3 m waves at 9 s travelling east and a current of
-1.2 m/s at 30 deg to the surge (the wind as in the default feed). It is then
+1.2 m/s at 30 deg to the surge (the wind as in the default feed, building over the hour,
+so every sea state differs a little from the one before, as measured ones do). It is then
 replayed as fast as possible (``--rate 0``) through the twin with the node's outputs at 10 Hz,
 and the speed-up (model seconds per wall-clock second, and per CPU second of this process, which
 is what an idle core would give on a shared machine) is printed, with markers and, with
