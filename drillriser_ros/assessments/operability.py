@@ -231,7 +231,7 @@ def governing(utilisation: dict[str, float]) -> tuple[str, float]:
 def prescribed_at_offset(structure: Structure, offset: NDArray) -> NDArray:
     """Values of ``structure.prescribed`` for a static vessel offset (east, north) [m].
 
-    What moves with the vessel (as :meth:`Twin._prescribed` has it): the riser at the upper
+    What moves with the vessel (as :meth:`TwinInputs.prescribed` has it): the riser at the upper
     flex joint and the housings above it, and the drillstring's top end; the wellhead, the
     stack, the bit and the end slopes stay at zero (no wave motion, no bit excitation in
     statics).

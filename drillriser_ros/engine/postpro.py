@@ -268,6 +268,24 @@ def snapshot(case: Case, structure: Structure, t: float, u: NDArray,
                     case.riser.lower_joint_stiffness, riser.position[i1].copy(), i0, i1)
 
 
+class Snapshots:
+    """Snapshots of one twin: :func:`snapshot` with the post-processing constants of the
+    structure in use kept between calls (made anew when the structure is rebuilt)."""
+
+    def __init__(self) -> None:
+        self._structure: Structure | None = None
+        self._cache: dict = {}
+
+    def take(self, case: Case, structure: Structure, t: float, u: NDArray,
+             forces: Forces | None, contact_force: NDArray | None = None) -> Snapshot:
+        """:func:`snapshot` of u at model time t [s] (``contact_force`` [N] per node: see
+        there)."""
+        if self._structure is not structure:
+            self._cache = {}
+            self._structure = structure
+        return snapshot(case, structure, t, u, forces, self._cache, contact_force)
+
+
 def envelope(values: NDArray) -> dict[str, NDArray]:
     """min / max / mean / std over the first axis (time) of a [steps, n] array."""
     return {"min": values.min(axis=0), "max": values.max(axis=0), "mean": values.mean(axis=0),

@@ -167,7 +167,7 @@ def substep_loop(mat: Matrices, loads: Loads, scheme: Scheme, opts: NewtonOption
         phase1 = phase + omega * h
         t1 = t + h
         el1 = elapsed + h
-        # the prescribed motion at t1 (Twin._prescribed)
+        # the prescribed motion at t1 (TwinInputs.prescribed)
         wx, wv, wa = ramped_sine(motion.vessel_amp, omega, phase1, el1, ramp_time) \
             if motion.vessel_amp != 0.0 else (0.0, 0.0, 0.0)
         bit_omega = motion.bit_omega
@@ -175,7 +175,7 @@ def substep_loop(mat: Matrices, loads: Loads, scheme: Scheme, opts: NewtonOption
             if motion.bit_idx.shape[0] > 0 else (0.0, 0.0, 0.0)
         fill_prescribed(pv, motion.vessel_idx, top, wx, wv, wa, sea.wave_dx, sea.wave_dy,
                         motion.bit_idx, bx, bv, ba, motion.bit_dx, motion.bit_dy)
-        # the flow at t1 (Twin._flow_fn and SeaField.flow)
+        # the flow at t1 (TwinInputs.flow_fn and SeaField.flow)
         scale = ramp(elapsed + t1 - t, ramp_time)
         ph = phase + omega * (t1 - t)
         amp_u = omega * sea.wave_height / 2 * scale

@@ -51,7 +51,8 @@ def _assert_equal(a: Twin, b: Twin, ra: list, rb: list) -> None:
     for key in ("u", "v", "a", "g"):
         assert np.array_equal(getattr(a.state, key), getattr(b.state, key)), key
     assert a.state.t == b.state.t
-    assert a._phase == b._phase and a._elapsed == b._elapsed and a._calm == b._calm
+    da, db = a._dynamics, b._dynamics
+    assert da._phase == db._phase and da._elapsed == db._elapsed and da._calm == db._calm
     assert np.array_equal(a.applied_offset, b.applied_offset)
     assert np.array_equal(a.applied_offset_velocity, b.applied_offset_velocity)
     assert len(ra) == len(rb)
