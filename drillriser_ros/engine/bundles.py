@@ -8,14 +8,17 @@ heterogeneous named tuples: a field is read as ``bundle.name`` inside a kernel a
 tuple is unpacked at compile time), and building one from Python costs a few microseconds per
 call. The integrator and the twin build the long-lived bundles once per structure; the ones
 that change per step (:class:`Predictor`, :class:`Unknowns`, :class:`Flow`) are built per call.
+numba's dispatcher types every argument of every call, which for the substep loop's nested
+bundles costs ~20 µs a step; :class:`CompiledCall` looks the compiled overload up once.
 
 No ROS, file or plotting imports (``drillriser_ros/engine`` is physics only).
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
+import numba
 from numpy.typing import NDArray
 
 
@@ -334,3 +337,30 @@ class LoopWork(NamedTuple):
     acc_cf: NDArray
     acc_cn: NDArray
     acc_ca: NDArray
+
+
+class CompiledCall:
+    """A compiled kernel called again and again with arguments of the same types.
+
+    The first call goes through numba's dispatcher (which compiles, or loads from the cache,
+    and types the arguments); later calls go straight to the overload it chose, which only
+    unboxes them (5 µs instead of 21 µs for :func:`.stepper.substep_loop`'s bundles, a
+    twentieth of a calm step). The caller keeps one per structure and makes a new one when
+    the structure (and so any array's shape, dtype or the band's length) is rebuilt; every
+    argument must keep its type from call to call, as the bundles built by the integrator
+    and the twin do (floats as ``float``, counts as ``int``, arrays of fixed dtype).
+    """
+
+    def __init__(self, kernel: Any) -> None:
+        self.kernel = kernel
+        self._entry: Any = None
+        self._arity = -1
+
+    def __call__(self, *args: Any) -> Any:
+        if self._entry is not None and len(args) == self._arity:
+            return self._entry(*args)
+        result = self.kernel(*args)
+        signature = tuple(numba.typeof(a) for a in args)
+        self._entry = self.kernel.overloads[signature].entry_point
+        self._arity = len(args)
+        return result

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from ..case.schema import Case
 from .assembly import Structure, assemble
-from .bundles import LoopState, LoopWork, StepControl
+from .bundles import CompiledCall, LoopState, LoopWork, StepControl
 from .contact import ContactResult
 from .forces import ForceModel, Forces, evaluate, force_model
 from .inputs import TwinInputs
@@ -107,6 +107,7 @@ class Dynamics:
         left as it is; see :meth:`rebuild`)."""
         c = self.case
         self._loop_work = None  # sized by the structure (Dynamics._compiled_substeps)
+        self._substep_loop = CompiledCall(substep_loop)  # the argument types of this structure
         self.structure: Structure = assemble(c, operating.riser_ratio,
                                              operating.drillstring_ratio,
                                              operating.weight_on_bit, operating.riser_tension,
@@ -357,11 +358,11 @@ class Dynamics:
                     self._offset_rate[0], self._offset_rate[1], self._calm)
         target[:] = self.inputs.target.kernel()
         ires[6] = 0
-        substep_loop(
+        self._substep_loop(
             *self.integrator.substep_arguments(slots), self.inputs.sea_bundle(),
             self.inputs.excitation(), self.inputs.limits(),
-            StepControl(float(dt), n, finest, units, float(tol), CALM_TIME, CALM_FRACTION,
-                        self._error_dofs, contact),
+            StepControl(float(dt), int(n), int(finest), int(units), float(tol), CALM_TIME,
+                        CALM_FRACTION, self._error_dofs, bool(contact)),
             LoopState(sb, clock, target, impulse, prev_normal, ires, fres), lw)
         pos, n, count, iterations, status, last_its, cur = ires.tolist()
         info = None

@@ -830,14 +830,15 @@ class HHTIntegrator:
     @property
     def scheme(self) -> Scheme:
         """The HHT constants (beta, gamma, alpha, a0, a1) as the kernels take them."""
-        return Scheme(self.beta, self.gamma, self.alpha, self.a0, self.a1)
+        return Scheme(float(self.beta), float(self.gamma), float(self.alpha), float(self.a0),
+                      float(self.a1))
 
     @property
     def options(self) -> NewtonOptions:
         """The Newton settings as the kernels take them (from the attributes now)."""
-        return NewtonOptions(self.tolerance, self.max_iterations, self.refactor_ratio,
-                             self.refactor_on_contact_change, self.limit_contact_steps,
-                             self.partial_refactor)
+        return NewtonOptions(float(self.tolerance), int(self.max_iterations),
+                             float(self.refactor_ratio), bool(self.refactor_on_contact_change),
+                             bool(self.limit_contact_steps), bool(self.partial_refactor))
 
     def _lu_states(self) -> list[NDArray]:
         states = [lu.state for lu in self._lu.values()]
