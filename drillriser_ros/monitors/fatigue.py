@@ -354,6 +354,12 @@ class FatigueMonitor:
         return level, f"life {life:.3g} years at the present rate ({where}){note}", kv
 
 
+#: Change of the current at any node [m/s] below which :meth:`VivMonitor.update` keeps the
+#: last screening (a tenth of a typical current meter's 0.05 m/s accuracy; the reduced
+#: velocities it moves are below 0.3 % at 1 m/s).
+VIV_RESCREEN_CHANGE = 0.005
+
+
 class VivMonitor:
     """VIV screening of the present current (modes computed once, off the caller's thread
     when ``background``)."""
@@ -395,14 +401,17 @@ class VivMonitor:
         return self.modes is not None
 
     def update(self, current: NDArray) -> VivScreening | None:
-        """Screen ``current`` [n, 2] [m/s] (again only when it changed)."""
+        """Screen ``current`` [n, 2] [m/s] again when it moved by more than
+        :data:`VIV_RESCREEN_CHANGE` at any node from the current last screened (a screening
+        costs ~12 ms; a sea-state feed at 1 Hz with a building wind changes the current every
+        second by far less than a current meter resolves)."""
         with self._lock:
             modes = self.modes
             if modes is None:
                 return None
             cur = np.asarray(current, float)
             if self._current is None or cur.shape != self._current.shape or \
-                    not np.array_equal(cur, self._current):
+                    not np.all(np.abs(cur - self._current) <= VIV_RESCREEN_CHANGE):
                 self.screening = screen(self.case, modes, cur)
                 self._current = cur.copy()
             return self.screening

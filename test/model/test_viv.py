@@ -229,3 +229,23 @@ def test_outside_the_screening_method_is_said_not_given_a_rate() -> None:
     assert values["screening_caveat"].startswith(OUTSIDE_METHOD)
     assert f"damage rate {OUTSIDE_METHOD}" in message
     assert np.all(np.isnan(mon.damage_rate()))
+
+
+def test_the_monitor_screens_again_only_for_a_current_change_it_can_tell() -> None:
+    """A change below VIV_RESCREEN_CHANGE at every node keeps the screening (same object);
+    one above it at any node screens again."""
+    from drillriser_ros.monitors.fatigue import VIV_RESCREEN_CHANGE, VivMonitor
+
+    case = make_case([[0.0, 0.8, 0.0], [DEPTH, 0.8, 0.0]])
+    mon = VivMonitor(case, background=False)
+    cur = np.asarray(Twin(case, start_static=True).sea.current, float)
+    first = mon.update(cur)
+    assert first is not None
+    assert mon.update(cur + 0.5 * VIV_RESCREEN_CHANGE) is first
+    moved = cur.copy()
+    moved[len(moved) // 2, 0] += 2 * VIV_RESCREEN_CHANGE
+    second = mon.update(moved)
+    assert second is not None and second is not first
+    # the reference is the current last screened, so slow creep is screened too
+    assert mon.update(moved + 0.6 * VIV_RESCREEN_CHANGE) is second
+    assert mon.update(moved + 1.2 * VIV_RESCREEN_CHANGE) is not second
