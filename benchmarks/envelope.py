@@ -284,6 +284,24 @@ class JointAngles:
             raise RuntimeError(f"flex-joint angles read as {got} rad, snapshot {want} rad")
 
 
+def warm_up(chosen: list[Cell]) -> None:
+    """Load, before any timing, every kernel a timed cell may call, for each mesh among the
+    chosen cells (numba compiles per half bandwidth): the compiled substep loop and the
+    Python loop's Newton kernel, which a step takes over after a failed fast Newton (left to
+    a timed run, its first call compiled inside it: one cell read 1x real time)."""
+    seen = set()
+    for cell in chosen:
+        case = load_case(cell.case, cell.overrides)
+        key = (cell.case, case.mesh.element_length)
+        if key in seen:
+            continue
+        seen.add(key)
+        twin = Twin(case)
+        twin.step()
+        twin.compiled_substeps = False
+        twin.step()
+
+
 def run(cell: Cell, label: str = "") -> dict:
     """One run of ``cell``: timing, counts and the largest loads (see the module docstring);
     progress on stderr under ``label``."""
@@ -410,7 +428,7 @@ def main() -> None:
         cold, warm = compile_time()
         print(f"first Twin + step in a fresh process: {cold:.1f} s with an empty numba cache "
               f"(compiles the kernels), {warm:.1f} s with the cache warm")
-    Twin(load_case(f"{CASES}/paper_200m.yaml", {})).step()  # kernels loaded before timing
+    warm_up(chosen)
     print(f"{args.runs} run{'s' if args.runs > 1 else ''} per cell, median real-time factor; "
           f"counts of the first run ('!': a run differed)")
     classic = [c for c in chosen if c.sea is None]
