@@ -1,0 +1,59 @@
+"""What a real sea costs the stepper, in counts: substeps, Newton iterations, factorisations.
+
+Paper 2000 m case on a coarse 50 m mesh (about a second of CPU), from a resync at an offset
+of (10, 2) m: the offset target drifts east at 0.05 m/s with a surge of 1.5 m amplitude at a
+9 s period along x (a new sample every step), waves 3 m / 9 s and a current of 1.2 m/s along
+x; 120 s of model time. The upper drillstring rattles against the riser through half of every
+surge cycle and the error control takes up to 16 substeps there (docs/model.md "Real seas:
+what the substeps resolve").
+
+Measured per 0.1 s step: substeps mean 10.40, max 16; Newton iterations (over the substeps,
+undone ones included) mean 23.8, max 53; LU factorisations (full and partial) mean 8.4. The
+bounds are 25 % above the means and the largest iteration count (the substeps' max is the
+error control's own limit, ``time.max_substeps``; more means failed substeps halved): a change
+that made the engine take twice the substeps or iterations fails here. Counts only, never
+times (benchmarks/envelope.py measures the speed).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from drillriser_ros.engine import Twin
+from drillriser_ros.io.case_file import load_case
+
+CASE = "config/cases/paper_2000m.yaml"
+STEPS = 1200
+#: Measured means (substeps, iterations, LU per step) and largest iteration count, and the
+#: margin of the bounds.
+SUBSTEPS_MEAN, ITERATIONS_MEAN, LU_MEAN, ITERATIONS_MAX = 10.40, 23.8, 8.4, 53
+MARGIN = 1.25
+
+
+def test_surge_from_resync_counts_bounded():
+    case = load_case(CASE, {"mesh.element_length": 50.0})
+    twin = Twin(case)
+    twin.set_inputs(vessel_offset=(10.0, 2.0), current_velocity=(1.2, 0.0),
+                    wave=(3.0, 9.0, 0.0))
+    twin.resync()
+    t0 = twin.time
+    factorizations = twin.integrator.factorizations
+    substeps, iterations = [], []
+    for _ in range(STEPS):
+        tau = twin.time - t0
+        twin.set_inputs(vessel_offset=(10.0 + 0.05 * tau +
+                                       1.5 * math.sin(2 * math.pi * tau / 9.0), 2.0))
+        info = twin.step()
+        assert info.converged
+        substeps.append(twin.last_substeps)
+        iterations.append(twin.last_iterations)
+    lu = (twin.integrator.factorizations - factorizations) / STEPS
+    print(f"\nsubsteps mean {np.mean(substeps):.2f} max {max(substeps)}; iterations mean "
+          f"{np.mean(iterations):.2f} max {max(iterations)}; LU per step {lu:.2f}")
+    assert np.mean(substeps) <= MARGIN * SUBSTEPS_MEAN
+    assert max(substeps) <= case.time.max_substeps
+    assert np.mean(iterations) <= MARGIN * ITERATIONS_MEAN
+    assert max(iterations) <= MARGIN * ITERATIONS_MAX
+    assert lu <= MARGIN * LU_MEAN
