@@ -35,8 +35,13 @@ from .stepper import NEWTON_FAILED, substep_loop
 #: How many times a failing substep is retried with its size halved, beyond the finest
 #: substep the error control may choose (``time.max_substeps``).
 MAX_STEP_HALVINGS = 4
-#: Steps that start directly with robust Newton after one that needed it.
-ROBUST_STICKY_STEPS = 50
+#: Steps that start directly with robust Newton after one that needed it. 0: only the
+#: substep whose fast Newton failed is taken again robustly; the next goes back to the
+#: compiled loop. Fifty (the former value) kept a surging sea in the Python loop with a full
+#: factorisation every iteration for most of its steps: 1.5 m / 9 s with 1.2 m/s along it,
+#: 602 of 900 steps, 12.7 LU per step, 15x real time against 27x with 0 (docs/model.md,
+#: Design notes).
+ROBUST_STICKY_STEPS = 0
 #: Model time [s] of consecutive substeps with a local error below :data:`CALM_FRACTION` of
 #: the tolerance before the substeps are made twice as long again. Two seconds (20 steps)
 #: as the step-level rule before; coarsening after four calm substeps was measured to be
