@@ -405,6 +405,31 @@ def summary(label: str, rtf: list[float], rtf_cpu: list[float]) -> str:
             f"median {statistics.median(rtf_cpu):.0f})")
 
 
+def table(group: str, cells: list[Cell], runs: int, done: list[int], width: int,
+          *extra: tuple[str, int, str, int]) -> None:
+    """Run ``cells`` (``runs`` times each) and print one row per cell: speeds and counts,
+    then the ``extra`` columns (heading, width, result key, decimals); then the group's
+    minimum and median. ``done``: [cells run so far, cells in all] (for the progress label)."""
+    width = max(width, *(len(c.name) for c in cells))
+    head = (f"{'cell':{width}s} {'RTF':>6s} {'RTFcpu':>7s} {'sub':>5s} {'max':>4s} "
+            f"{'its':>5s} {'LU':>5s} {'part':>5s} {'share':>5s} "
+            + " ".join(f"{name:>{w}s}" for name, w, _, _ in extra))
+    print(head)
+    print("-" * len(head))
+    rtf, rtf_cpu = [], []
+    for cell in cells:
+        done[0] += 1
+        r = run_cell(cell, runs, f"[{done[0]}/{done[1]}] {cell.name}")
+        rtf.append(r["rtf"])
+        rtf_cpu.append(r["rtf_cpu"])
+        mark = " " if r["same"] else "!"
+        cols = " ".join(f"{r[key]:{w}.{dec}f}" for _, w, key, dec in extra)
+        print(f"{cell.name:{width}s} {r['rtf']:6.0f} {r['rtf_cpu']:7.0f} {r['sub']:5.2f} "
+              f"{r['sub_max']:4d} {r['its']:5.2f} {r['lu']:5.2f} {r['partial']:5.2f} "
+              f"{r['partial_share']:5.2f} {cols}{mark}", flush=True)
+    print(summary(group, rtf, rtf_cpu))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true",
@@ -433,27 +458,10 @@ def main() -> None:
           f"counts of the first run ('!': a run differed)")
     classic = [c for c in chosen if c.sea is None]
     seas = [c for c in chosen if c.sea is not None]
-    total = len(chosen)
-    done = 0
+    done = [0, len(chosen)]
     if classic:
-        width = max(44, *(len(c.name) for c in classic))
-        head = (f"{'cell':{width}s} {'RTF':>6s} {'RTFcpu':>7s} {'sub':>5s} {'max':>4s} "
-                f"{'its':>5s} {'LU':>5s} {'part':>5s} {'share':>5s} {'peak kN':>8s} "
-                f"{'upper':>6s} {'lower':>6s}")
-        print(head)
-        print("-" * len(head))
-        rtf, rtf_cpu = [], []
-        for cell in classic:
-            done += 1
-            r = run_cell(cell, args.runs, f"[{done}/{total}] {cell.name}")
-            rtf.append(r["rtf"])
-            rtf_cpu.append(r["rtf_cpu"])
-            mark = " " if r["same"] else "!"
-            print(f"{cell.name:{width}s} {r['rtf']:6.0f} {r['rtf_cpu']:7.0f} {r['sub']:5.2f} "
-                  f"{r['sub_max']:4d} {r['its']:5.2f} {r['lu']:5.2f} {r['partial']:5.2f} "
-                  f"{r['partial_share']:5.2f} {r['peak_kN']:8.1f} "
-                  f"{r['upper_deg']:6.2f} {r['lower_deg']:6.2f}{mark}", flush=True)
-        print(summary("classic", rtf, rtf_cpu))
+        table("classic", classic, args.runs, done, 44, ("peak kN", 8, "peak_kN", 1),
+              ("upper", 6, "upper_deg", 2), ("lower", 6, "lower_deg", 2))
     if seas:
         if classic:
             print()
@@ -461,24 +469,8 @@ def main() -> None:
         print(f"real seas: {'/'.join(f'{d:g}' for d in sorted(dur))} s of model time from a "
               "resync; largest flex-joint angles [deg] and step-averaged contact force "
               "[kN per unit] over the run")
-        width = max(len(c.name) for c in seas)
-        head = (f"{'cell':{width}s} {'RTF':>6s} {'RTFcpu':>7s} {'sub':>5s} {'max':>4s} "
-                f"{'its':>5s} {'LU':>5s} {'part':>5s} {'share':>5s} {'upper':>6s} "
-                f"{'lower':>6s} {'contact':>8s}")
-        print(head)
-        print("-" * len(head))
-        rtf, rtf_cpu = [], []
-        for cell in seas:
-            done += 1
-            r = run_cell(cell, args.runs, f"[{done}/{total}] {cell.name}")
-            rtf.append(r["rtf"])
-            rtf_cpu.append(r["rtf_cpu"])
-            mark = " " if r["same"] else "!"
-            print(f"{cell.name:{width}s} {r['rtf']:6.0f} {r['rtf_cpu']:7.0f} {r['sub']:5.2f} "
-                  f"{r['sub_max']:4d} {r['its']:5.2f} {r['lu']:5.2f} {r['partial']:5.2f} "
-                  f"{r['partial_share']:5.2f} {r['upper_deg']:6.2f} {r['lower_deg']:6.2f} "
-                  f"{r['step_force_kN']:8.2f}{mark}", flush=True)
-        print(summary("real-sea", rtf, rtf_cpu))
+        table("real-sea", seas, args.runs, done, 0, ("upper", 6, "upper_deg", 2),
+              ("lower", 6, "lower_deg", 2), ("contact", 8, "step_force_kN", 2))
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
 
 
