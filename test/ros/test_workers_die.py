@@ -128,8 +128,9 @@ class NodeRun:
         self.proc.stderr.close()
 
 
-def _computing(worker, at_least: float, timeout: float = WAIT_S) -> None:
-    """Return when the worker has used ``at_least`` s of CPU and is still using more."""
+def _computing(worker, at_least: float, run: NodeRun, timeout: float = WAIT_S) -> None:
+    """Return when the worker has used ``at_least`` s of CPU and is still using more; on
+    failure say whether the worker and the node are still alive (and what the node wrote)."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         c0 = _cpu(worker)
@@ -137,7 +138,14 @@ def _computing(worker, at_least: float, timeout: float = WAIT_S) -> None:
         c1 = _cpu(worker)
         if c1 >= at_least and c1 - c0 > 0.05:
             return
-    pytest.fail(f"the worker never computed (CPU {_cpu(worker):.2f} s)")
+    try:
+        state = worker.status()
+    except psutil.Error as exc:
+        state = type(exc).__name__
+    code = run.proc.poll()
+    node = "running" if code is None else f"ended with {code}: {run.proc.stderr.read()[-3000:]}"
+    pytest.fail(f"the worker never computed (CPU {_cpu(worker):.2f} s, worker {state}, "
+                f"node {node})")
 
 
 def _idle(worker, timeout: float = WAIT_S) -> None:
@@ -174,7 +182,7 @@ def test_the_node_s_processes_end_with_it(moment, sig):
     try:
         worker = run.worker()
         if moment == "computing":
-            _computing(worker, IMPORT_CPU_S)
+            _computing(worker, IMPORT_CPU_S, run)
         elif moment == "idle":
             _idle(worker)
         waited, left = run.stop(sig)
