@@ -211,8 +211,7 @@ class ForceWork:
         self.out = ForceOut(self.f, self.jd, self.jv, self.load, self.rel_d, self.rel_v,
                             self.c_force, self.c_normal, self.c_active, self.c_jd, self.c_jv)
 
-    def run(self, model: ForceModel, u: NDArray, v: NDArray, flow_vel: NDArray,
-            flow_acc: NDArray) -> int:
+    def run(self, u: NDArray, v: NDArray, flow_vel: NDArray, flow_acc: NDArray) -> int:
         """Evaluate into the work arrays; returns the number of closed contact units."""
         return forces_kernel(self.loads, u, v, Flow(np.ascontiguousarray(flow_vel, float),
                                                     np.ascontiguousarray(flow_acc, float)),
@@ -237,6 +236,6 @@ def evaluate(model: ForceModel, u: NDArray, v: NDArray, flow_vel: NDArray, flow_
              ndof: int) -> Forces:
     """Forces at displacement u and velocity v for flow velocity/acceleration [n, 2] at nodes."""
     work = ForceWork(model, ndof)
-    work.run(model, np.ascontiguousarray(u, float), np.ascontiguousarray(v, float),
+    work.run(np.ascontiguousarray(u, float), np.ascontiguousarray(v, float),
              flow_vel, flow_acc)
     return work.result(model)

@@ -12,7 +12,6 @@ imports.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
@@ -22,15 +21,13 @@ from ..case.schema import Case
 from .assembly import DISP, DRILLSTRING, RISER, Structure, X, Y
 from .bundles import Excitation, FollowerLimits, Sea
 from .environment import SeaField, SeaInputs
+from .integrator import FlowFn
 from .stepper import fill_prescribed, ramped_sine
 from .vessel import TargetSample, follow, new_sample, still_target
 from .waves import ramp
 
 #: An empty [0, 2] index array (no drill-bit dofs).
 _NO_INDEX = np.zeros((0, 2), dtype=np.int64)
-
-#: The flow at the riser nodes at a model time [s]: (velocity, acceleration) [n, 2].
-FlowFn = Callable[[float], tuple[NDArray, NDArray]]
 
 
 class TwinInputs:

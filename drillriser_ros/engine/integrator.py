@@ -813,6 +813,8 @@ class HHTIntegrator:
         self._fo: ForceOut = self._work.out
         self._newton_work = NewtonWork(*(np.zeros(ndof) for _ in range(11)), np.zeros(2))
         self._out = self._newton_work.out
+        self._scheme = Scheme(float(self.beta), float(self.gamma), float(self.alpha),
+                              float(self.a0), float(self.a1))
         #: Refactor when an iteration reduces the residual by less than this factor.
         self.refactor_ratio = 0.1
         #: First pseudo-transient shift of the static fallback [1/s^2].
@@ -830,8 +832,7 @@ class HHTIntegrator:
     @property
     def scheme(self) -> Scheme:
         """The HHT constants (beta, gamma, alpha, a0, a1) as the kernels take them."""
-        return Scheme(float(self.beta), float(self.gamma), float(self.alpha), float(self.a0),
-                      float(self.a1))
+        return self._scheme
 
     @property
     def options(self) -> NewtonOptions:

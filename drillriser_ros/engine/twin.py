@@ -19,7 +19,6 @@ import math
 import time
 from dataclasses import replace
 
-import numpy as np
 from numpy.typing import NDArray
 
 from ..case.schema import Case
@@ -110,8 +109,8 @@ class Twin:
         wind_velocity
             Wind at 10 m (east, north) [m/s].
         """
-        self._inputs.set(self._dynamics.state.t if hasattr(self._dynamics, "state") else 0.0,
-                         vessel_offset=vessel_offset, current_velocity=current_velocity,
+        self._inputs.set(self._dynamics.state.t, vessel_offset=vessel_offset,
+                         current_velocity=current_velocity,
                          current_profile=current_profile, wave=wave,
                          wind_velocity=wind_velocity)
 
@@ -129,10 +128,6 @@ class Twin:
     def offset_target(self) -> NDArray:
         """The latest vessel-offset target (east, north) [m]."""
         return self._inputs.offset_target
-
-    @offset_target.setter
-    def offset_target(self, value: NDArray) -> None:
-        self._inputs.offset_target = np.asarray(value, float).copy()
 
     def set_operating(self, *, riser_top_tension_ratio: float | None = None,
                       drillstring_top_tension_ratio: float | None = None,

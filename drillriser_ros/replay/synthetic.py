@@ -83,7 +83,7 @@ def write_synthetic_recording(path: str | Path, duration: float, *, offset_rate:
                 vec("/sea_state/wind", t_ns, 5.0 + 3.0 * build, 1.0, 0.0)
                 n += 3
                 if profile:
-                    if current_direction is None:  # as before the direction options
+                    if current_direction is None:  # the default feed's profile, along east
                         rows = [(0.0, speed, 0.0), (0.3 * water_depth, 0.6 * speed, 0.05),
                                 (water_depth, 0.0, 0.0)]
                     else:

@@ -101,7 +101,7 @@ def _coupled_state():
 def test_forces_kernel_equals_numpy():
     _, s, model, u, v, fv, fa = _coupled_state()
     work = ForceWork(model, s.ndof)
-    work.run(model, u, v, fv, fa)
+    work.run(u, v, fv, fa)
     f, jd, jv, load = ref.forces(model, u, v, fv, fa, s.ndof)
     for got, want in ((work.f, f), (work.jd, jd), (work.jv, jv), (work.load, load)):
         _close(got, want)
