@@ -166,8 +166,13 @@ def _idle(worker, timeout: float = WAIT_S) -> None:
 #: CPU time a worker spends importing the engine before its first job [s] (measured
 #: ~0.9 s): past it, a worker still using CPU is computing a circle.
 IMPORT_CPU_S = 1.2
-#: A circle of this many headings keeps the coarse case's worker busy for tens of seconds.
-SLOW_CIRCLE = "operability.headings:=1800"
+#: A circle of this many headings keeps the coarse case's worker busy for about 8 s of CPU,
+#: with the riser's top tension raised above API RP 16Q's minimum (the case's own ratio
+#: gives 294 kN against 444 kN: the circle then ends at once with "no safe offset", and the
+#: worker went idle at about the CPU time of its imports, so the test caught it computing
+#: only by chance).
+TENSIONED = ("-p", "operating.riser_top_tension_ratio:=2.0")
+SLOW_CIRCLE = ("-p", "operability.headings:=1800", *TENSIONED)
 
 
 @pytest.mark.ros
@@ -178,7 +183,8 @@ SLOW_CIRCLE = "operability.headings:=1800"
     ("computing", signal.SIGTERM),
 ])
 def test_the_node_s_processes_end_with_it(moment, sig):
-    run = NodeRun("-p", SLOW_CIRCLE) if moment == "computing" else NodeRun()
+    # idle: after a first circle that really computes (past the imports' CPU time)
+    run = NodeRun(*{"computing": SLOW_CIRCLE, "idle": TENSIONED}.get(moment, ()))
     try:
         worker = run.worker()
         if moment == "computing":
