@@ -64,6 +64,7 @@ class Percentiles:
     def __init__(self, size: int = 2000) -> None:
         self._buf = np.zeros(size)
         self._n = 0
+        self._sorted: tuple[int, np.ndarray] = (0, self._buf[:0])
 
     def add(self, value: float) -> None:
         self._buf[self._n % self._buf.size] = value
@@ -73,7 +74,13 @@ class Percentiles:
         return self._buf[:min(self._n, self._buf.size)].copy()
 
     def percentile(self, q: float) -> float:
-        v = self.values()
+        """The q-th percentile of the samples (numpy's linear interpolation) [s]; the
+        samples are sorted once per new sample, however many percentiles are asked."""
+        n, v = self._sorted
+        if n != self._n:
+            n = self._n
+            v = np.sort(self._buf[:min(n, self._buf.size)])
+            self._sorted = (n, v)
         return float(np.percentile(v, q)) if v.size else math.nan
 
     @property

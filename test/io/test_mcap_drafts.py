@@ -123,6 +123,47 @@ def test_packed_structs_behave_as_a_sequence_of_messages():
         Draft(Marker, nonsense=1)
 
 
+@pytest.mark.parametrize("cls_name", ["Point", "Vector3", "ColorRGBA", "Quaternion"])
+def test_packed_elements_are_the_messages_their_constructor_makes(cls_name):
+    """Elements made by filling the slots equal, print and serialise like the constructor's,
+    take later field writes the same way, and keep the class's field checking."""
+    import geometry_msgs.msg as gm
+    import std_msgs.msg as sm
+    from rclpy.serialization import serialize_message
+
+    from drillriser_ros.io.mcap.drafts import _direct_maker
+
+    cls = getattr(gm, cls_name, None) or getattr(sm, cls_name)
+    assert _direct_maker(cls) is not None
+    names = list(cls.get_fields_and_field_types())
+    rows = np.random.default_rng(7).normal(size=(5, len(names))) * 1e3
+    made = list(PackedStructs(cls, rows))
+    built = [cls(**dict(zip(names, r, strict=True))) for r in rows.tolist()]
+    for a, b in zip(made, built, strict=True):
+        assert a == b and repr(a) == repr(b)
+        assert serialize_message(a) == serialize_message(b)
+        assert a._check_fields == b._check_fields
+    setattr(made[0], names[0], 2.5)
+    setattr(built[0], names[0], 2.5)
+    assert made[0] == built[0]
+
+
+def test_packed_elements_of_an_unknown_layout_use_the_constructor():
+    from drillriser_ros.io.mcap.drafts import _direct_maker
+
+    class Plain:  # all-float fields, but not laid out in rosidl's slots
+        def __init__(self, x: float = 0.0, y: float = 0.0) -> None:
+            self.x, self.y = x, y
+
+        @staticmethod
+        def get_fields_and_field_types() -> dict[str, str]:
+            return {"x": "double", "y": "double"}
+
+    assert _direct_maker(Plain) is None
+    (p,) = list(PackedStructs(Plain, np.array([[1.0, 2.0]])))
+    assert (p.x, p.y) == (1.0, 2.0)
+
+
 def test_a_packed_sequence_of_the_wrong_type_is_refused():
     from drillriser_ros.io.mcap.cdr import CdrError
 

@@ -55,6 +55,37 @@ def _float_fields(cls: type) -> tuple[tuple[str, ...], str]:
     return tuple(fields), FLOAT_TYPES[next(iter(kinds))]
 
 
+@functools.lru_cache(maxsize=256)
+def _direct_maker(cls: type) -> Any:
+    """A function making ``cls`` messages from rows of field values by filling their storage
+    slots (``cls.__new__``, then ``_check_fields`` and ``_<field>`` set, as the generated
+    ``__init__`` leaves them) instead of through that ``__init__``, whose keyword handling and
+    property setters cost about 1 us an element; None when the class is not laid out as
+    rosidl_generator_py lays out a message (the constructor is used then). The layout is
+    checked, and one element made both ways must compare equal and print the same."""
+    try:
+        names, _ = _float_fields(cls)
+        slots = tuple(f"_{n}" for n in names)
+        if not all(s.isidentifier() for s in slots) or \
+                set(getattr(cls, "__slots__", ())) != {*slots, "_check_fields"}:
+            return None
+        args = ", ".join(f"v{i}" for i in range(len(slots)))
+        body = "; ".join(f"m.{s} = v{i}" for i, s in enumerate(slots))
+        source = (f"def make(rows):\n    out = []\n    for {args}, in rows:\n"
+                  f"        m = new(cls); m._check_fields = check; {body}\n"
+                  f"        out.append(m)\n    return out\n")
+        scope = {"new": cls.__new__, "cls": cls,
+                 "check": default_message(cls)._check_fields}
+        exec(source, scope)  # noqa: S102 - identifiers checked above
+        make = scope["make"]
+        values = [float(i + 1) / 3.0 for i in range(len(names))]
+        made = make([values])[0]
+        built = cls(**dict(zip(names, values, strict=True)))
+        return make if made == built and repr(made) == repr(built) else None
+    except Exception:  # noqa: BLE001 - any surprise: use the constructor
+        return None
+
+
 class PackedStructs(Sequence):
     """A sequence of ``cls`` messages held as one float64 array ``[n, fields]``.
 
@@ -87,6 +118,9 @@ class PackedStructs(Sequence):
     def __iter__(self) -> Iterator[Any]:
         cls, names = self.msg_class, self.names
         rows = self.array.tolist()
+        make = _direct_maker(cls)
+        if make is not None:  # the rosidl layout checked: fill the slots (5x faster)
+            return iter(make(rows))
         if len(names) == 3:  # Point, Vector3: a literal dict is faster than dict(zip(...))
             a, b, c = names
             return iter([cls(**{a: x, b: y, c: z}) for x, y, z in rows])
