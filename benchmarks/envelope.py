@@ -38,16 +38,18 @@ Per cell: real-time factor (simulated / wall seconds, and simulated / CPU second
 process, which a loaded machine disturbs less; each the median over ``--runs`` runs of the
 cell), substeps per step (mean and largest), Newton iterations and LU factorisations per step
 (summed over substeps), how many of those were partial ("part") and the mean fraction of the
-matrix a partial one redid ("share"). Classic cells then give the instantaneous peak contact
-force and the flex-joint angles at the end; real-sea cells the largest flex-joint angles over
-the run (upper and lower, read from the riser's slope dofs after every step, the value
-``Twin.snapshot()`` gives, checked against it at the start and the end) and the largest
+whole structure's matrix a partial one redid ("share"), the fraction of the steps that were
+multi-rate ("mr": the whole structure at once, its top in substeps; the substeps are then the
+fine region's, the iterations and LU both steps'). Classic cells then give the instantaneous
+peak contact force and the flex-joint angles at the end; real-sea cells the largest flex-joint
+angles over the run (upper and lower, read from the riser's slope dofs after every step, the
+value ``Twin.snapshot()`` gives, checked against it at the start and the end) and the largest
 step-averaged contact force (``Twin.step_contact_force``, per contact unit, over units and
 steps). These readings are inside the timed loop and cost microseconds a step. The counts do
 not depend on the machine's load (they are printed once, and marked ``!`` if a run differed);
 compare those when the real-time factors are noisy. Then the minimum and the median real-time
-factor of the classic and of the real-sea cells, and the first-call compile time of the
-kernels with an empty numba cache (a fresh subprocess). Progress goes to stderr. Run:
+factor of the classic and of the real-sea cells, and the first-call compile time of the kernels
+with an empty numba cache (a fresh subprocess). Progress goes to stderr. Run:
 
     .venv/bin/python benchmarks/envelope.py                      # everything, 3 runs a cell
     .venv/bin/python benchmarks/envelope.py --only real-seas     # the 22 real-sea cells
@@ -321,8 +323,9 @@ def run(cell: Cell, label: str = "") -> dict:
     angles = JointAngles(twin) if sea is not None else None
     subs, its = [], []
     peak = up = lo = step_force = 0.0
-    f0 = twin.integrator.factorizations
-    p0, d0 = twin.integrator.partial_factorizations
+    f0 = twin.factorizations
+    p0, d0 = twin.partial_factorizations
+    multirate = 0
     bar = ProgressBar(dt, label=label)
     every = max(n // 200, 1)
     c0, w0 = time.process_time(), time.perf_counter()
@@ -333,6 +336,7 @@ def run(cell: Cell, label: str = "") -> dict:
             twin.step()
             subs.append(twin.last_substeps)
             its.append(twin.last_iterations)
+            multirate += twin.last_multirate
             forces = twin.last_forces
             if forces is not None and forces.contact is not None:
                 peak = max(peak, float(forces.contact.normal.max()))
@@ -349,7 +353,7 @@ def run(cell: Cell, label: str = "") -> dict:
         bar.close(summary=False)
         raise
     bar.close()
-    p1, d1 = twin.integrator.partial_factorizations
+    p1, d1 = twin.partial_factorizations
     if angles is not None:
         angles.check()
     else:
@@ -357,7 +361,8 @@ def run(cell: Cell, label: str = "") -> dict:
         up, lo = snap.upper_joint_angle, snap.lower_joint_angle
     return {"rtf": n * dt / wall, "rtf_cpu": n * dt / cpu, "sub": float(np.mean(subs)),
             "sub_max": int(max(subs)), "its": float(np.mean(its)),
-            "lu": (twin.integrator.factorizations - f0) / n, "partial": (p1 - p0) / n,
+            "lu": (twin.factorizations - f0) / n, "partial": (p1 - p0) / n,
+            "multirate": multirate / n,
             "partial_share": (d1 - d0) / max(p1 - p0, 1) / twin.structure.ndof,
             "peak_kN": peak / 1e3, "step_force_kN": step_force / 1e3,
             "upper_deg": math.degrees(up), "lower_deg": math.degrees(lo),
@@ -365,7 +370,7 @@ def run(cell: Cell, label: str = "") -> dict:
 
 
 #: The figures of a run that do not depend on the machine (compared between runs).
-COUNTS = ("sub", "sub_max", "its", "lu", "partial", "partial_share", "peak_kN",
+COUNTS = ("sub", "sub_max", "its", "lu", "partial", "partial_share", "multirate", "peak_kN",
           "step_force_kN", "upper_deg", "lower_deg", "offset_m")
 
 
@@ -412,7 +417,7 @@ def table(group: str, cells: list[Cell], runs: int, done: list[int], width: int,
     minimum and median. ``done``: [cells run so far, cells in all] (for the progress label)."""
     width = max(width, *(len(c.name) for c in cells))
     head = (f"{'cell':{width}s} {'RTF':>6s} {'RTFcpu':>7s} {'sub':>5s} {'max':>4s} "
-            f"{'its':>5s} {'LU':>5s} {'part':>5s} {'share':>5s} "
+            f"{'its':>5s} {'LU':>5s} {'part':>5s} {'share':>5s} {'mr':>4s} "
             + " ".join(f"{name:>{w}s}" for name, w, _, _ in extra))
     print(head)
     print("-" * len(head))
@@ -426,7 +431,7 @@ def table(group: str, cells: list[Cell], runs: int, done: list[int], width: int,
         cols = " ".join(f"{r[key]:{w}.{dec}f}" for _, w, key, dec in extra)
         print(f"{cell.name:{width}s} {r['rtf']:6.0f} {r['rtf_cpu']:7.0f} {r['sub']:5.2f} "
               f"{r['sub_max']:4d} {r['its']:5.2f} {r['lu']:5.2f} {r['partial']:5.2f} "
-              f"{r['partial_share']:5.2f} {cols}{mark}", flush=True)
+              f"{r['partial_share']:5.2f} {r['multirate']:4.2f} {cols}{mark}", flush=True)
     print(summary(group, rtf, rtf_cpu))
 
 

@@ -286,6 +286,26 @@ class Excitation(NamedTuple):
     bit_dy: float
 
 
+class Interface(NamedTuple):
+    """Prescribed dofs that follow another solution over one step (the fine region's bottom
+    node, from the coarse step; engine/multirate.py): displacement and velocity as the cubic
+    Hermite interpolant of their values and rates at the step's ends, acceleration linear
+    between its end values. Empty arrays: none (the whole structure's own steps)."""
+
+    #: Positions in ``prescribed`` of the interface dofs [k].
+    idx: NDArray
+    #: Displacement, velocity and acceleration at the step's start and end [k] each.
+    u0: NDArray
+    v0: NDArray
+    a0: NDArray
+    u1: NDArray
+    v1: NDArray
+    a1: NDArray
+    #: Time [s] of the step's start and its length [s].
+    t0: float
+    dt: float
+
+
 class StepControl(NamedTuple):
     """One twin step's substep control (docs/model.md, "Adaptive substeps")."""
 

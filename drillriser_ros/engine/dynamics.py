@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from ..case.schema import Case
 from .assembly import Structure, assemble
-from .bundles import CompiledCall, LoopState, LoopWork, StepControl
+from .bundles import CompiledCall, Interface, LoopState, LoopWork, StepControl
 from .contact import ContactResult
 from .forces import ForceModel, Forces, evaluate, force_model
 from .inputs import TwinInputs
@@ -30,6 +30,7 @@ from .integrator import (
     max_abs_difference,
     rayleigh_coefficients,
 )
+from .multirate import FINE_TOLERANCE, RETRY_AFTER, FineRegion, fine_region
 from .stepper import NEWTON_FAILED, substep_loop
 
 #: How many times a failing substep is retried with its size halved, beyond the finest
@@ -51,6 +52,11 @@ ROBUST_STICKY_STEPS = 0
 CALM_TIME = 2.0
 #: See :data:`CALM_TIME`.
 CALM_FRACTION = 0.125
+
+
+#: No interface dofs (:class:`.bundles.Interface`): the whole structure's substeps.
+NO_INTERFACE = Interface(np.zeros(0, dtype=np.int64), *(np.zeros(0) for _ in range(6)), 0.0,
+                         1.0)
 
 
 @dataclass(frozen=True)
@@ -104,6 +110,12 @@ class Dynamics:
         #: Local error estimate of the last step [m] and the substeps it took.
         self.last_error = 0.0
         self.last_substeps = 1
+        #: Take multi-rate steps where the substeps are needed only at the top
+        #: (engine/multirate.py; with the compiled substeps only). False: the whole
+        #: structure's substeps always.
+        self.multirate = True
+        #: Whether the last step was a multi-rate one.
+        self.last_multirate = False
         self.build(operating)
 
     # ------------------------------------------------------------------ set-up
@@ -129,6 +141,9 @@ class Dynamics:
                                   c.damping.frequency_high),
             alpha=c.time.hht_alpha, tolerance=c.time.tolerance,
             max_iterations=c.time.max_iterations)
+        self._fine: FineRegion | None = fine_region(
+            s, self.forces_model, self.integrator, self.inputs.support_index[0],
+            self.inputs.support_index[1], c.water_depth)
 
     def rebuild(self, case: Case, operating: OperatingPoint) -> None:
         """A new case or operating point with the state kept: the stiffness changes, so the
@@ -161,6 +176,7 @@ class Dynamics:
                                                    self.state.v, *flow(0.0), s.ndof)
         self.last_info: StepInfo | None = None
         self.step_contact_force = None
+        self._reset_fine()
 
     def resync(self) -> int:
         """Jump to the static equilibrium at the present inputs, keeping the model clock (see
@@ -193,9 +209,25 @@ class Dynamics:
         self._substeps = 1
         self._calm = 0.0
         self._robust_left = 0
+        self._reset_fine()
         return its
 
+    def _reset_fine(self) -> None:
+        if self._fine is not None:
+            # a start or a resync: the contact below the interface is not known quiet yet
+            self._fine.n, self._fine.calm = 1, 0.0
+            self._fine.retry_at = self.state.t + RETRY_AFTER
+            self._fine.slow_closed = None
+
     # ------------------------------------------------------------------ state
+    def integrators(self) -> list[HHTIntegrator]:
+        """Every integrator stepping this structure: the whole structure's, and with a fine
+        region (engine/multirate.py) the region's and the coarse step's."""
+        out = [self.integrator]
+        if self._fine is not None:
+            out += [self._fine.integrator, self._fine.coarse]
+        return out
+
     @property
     def applied_offset(self) -> NDArray:
         """Offset of the riser top the model applies now (east, north) [m] (a copy)."""
@@ -278,10 +310,20 @@ class Dynamics:
         dt = self.case.time.step if dt is None else float(dt)
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"time step must be a positive number of seconds, got {dt!r}")
-        start = self._mark()
         tol = self.case.time.error_tolerance
         finest = 1 << (max(1, self.case.time.max_substeps).bit_length() - 1)
         units = finest << MAX_STEP_HALVINGS  # positions within the step, in dt / units
+        fine = self._fine
+        self.last_multirate = False
+        if fine is not None and self.multirate and self.compiled_substeps and tol > 0 and \
+                finest > 1 and self._robust_left == 0 and self.state.t >= fine.retry_at and \
+                max(self._substeps, fine.n) > 1:
+            info = self._multirate_step(fine, dt, finest, units, tol)
+            if info is not None:
+                return info
+            fine.retry_at = self.state.t + RETRY_AFTER
+            fine.n, fine.calm = 1, 0.0
+        start = self._mark()
         n = min(self._substeps, finest)
         robust_first = self._robust_left > 0
         if robust_first:
@@ -331,7 +373,21 @@ class Dynamics:
         self.last_iterations = iterations
         self.last_error = worst
         self.step_contact_force = self._impulse / dt if np.ndim(self._impulse) else None
+        if fine is not None:
+            self._watch_slow_contact(fine)
         return info
+
+    def _watch_slow_contact(self, fine: FineRegion) -> None:
+        """No multi-rate step for :data:`.multirate.RETRY_AFTER` after a contact unit below
+        the interface opened or closed: there the intermittent contact needs the substeps
+        that the whole structure's error control gives it (the bit-driven 1000 m case)."""
+        c = self.last_forces.contact if self.last_forces is not None else None
+        if c is None:
+            return
+        closed = c.active[:fine.k0 + 1].copy()
+        if fine.slow_closed is not None and not np.array_equal(closed, fine.slow_closed):
+            fine.retry_at = self.state.t + RETRY_AFTER
+        fine.slow_closed = closed
 
     def _compiled_substeps(self, dt: float, n: int, finest: int, units: int,
                            tol: float) -> tuple[int, int, int, int, float, StepInfo | None,
@@ -368,7 +424,7 @@ class Dynamics:
             self.inputs.excitation(), self.inputs.limits(),
             StepControl(float(dt), int(n), int(finest), int(units), float(tol), CALM_TIME,
                         CALM_FRACTION, self._error_dofs, bool(contact)),
-            LoopState(sb, clock, target, impulse, prev_normal, ires, fres), lw)
+            LoopState(sb, clock, target, impulse, prev_normal, ires, fres), lw, NO_INTERFACE)
         pos, n, count, iterations, status, last_its, cur = ires.tolist()
         info = None
         if count:
@@ -392,3 +448,98 @@ class Dynamics:
                 self._impulse = impulse
         self._calm = float(clock[7])
         return pos, n, count, iterations, float(fres[0]), info, status == NEWTON_FAILED
+
+    def _multirate_step(self, fine: FineRegion, dt: float, finest: int, units: int,
+                        tol: float) -> StepInfo | None:
+        """One multi-rate step (engine/multirate.py): the coarse step of the whole structure,
+        checked below the interface, then the fine region's substeps in one compiled call,
+        joined. None (nothing changed) when the coarse step fails or its error below the
+        interface exceeds ``tol``, or a fast Newton of the region fails: the caller takes
+        the step with the whole structure's substeps."""
+        st = self.state
+        t0 = st.t
+        inputs = self.inputs
+        top = inputs.follow(self._offset, self._offset_rate, t0, dt)
+        phase1 = self._phase + inputs.sea.omega * dt
+        presc = inputs.prescribed(t0 + dt, top, phase1, self._elapsed + dt)
+        flow = inputs.flow_fn(t0, self._phase, self._elapsed)
+        coarse = None
+        iterations = 0
+        for robust in (False, True):
+            try:
+                coarse, cinfo = fine.coarse.step(st, dt, presc, flow, robust=robust)
+                iterations += cinfo.iterations
+                break
+            except (StepFailed, np.linalg.LinAlgError, FloatingPointError, ValueError):
+                coarse = None
+        if coarse is None or not math.isfinite(float(np.add.reduce(coarse.u))):
+            return None
+        beta = abs(self.integrator.beta - 1.0 / 6.0)
+        slow_error = beta * dt * dt * max_abs_difference(coarse.a, st.a, fine.slow_error_dofs)
+        if not slow_error <= tol:
+            return None
+        # no contact unit below the interface may open or close within a coarse step: the
+        # error estimate does not see an impact a whole step hides (docs/model.md)
+        k0 = fine.k0
+        was = self.last_forces.contact if self.last_forces is not None else None
+        now = cinfo.forces.contact
+        if was is not None and now is not None and \
+                not np.array_equal(was.active[:k0 + 1], now.active[:k0 + 1]):
+            return None
+        # the fine region's substeps, its bottom node following the coarse step
+        d0, dpn = fine.d0, fine.dofs_per_node
+        levels = finest.bit_length()
+        slots = fine.integrator.substep_slots(dt, levels)
+        sb, clock, target, ires, fres = fine.buffers
+        sb[0, 0], sb[0, 1], sb[0, 2], sb[0, 3] = st.u[d0:], st.v[d0:], st.a[d0:], st.g[d0:]
+        last = self.last_forces.contact if self.last_forces is not None else None
+        n_nodes = self.structure.nodes
+        prev_all = last.normal.copy() if last is not None else np.zeros(n_nodes)
+        prev_normal = prev_all[k0:].copy()
+        impulse_fine = np.zeros(n_nodes - k0)
+        clock[:] = (t0, self._phase, self._elapsed, self._offset[0], self._offset[1],
+                    self._offset_rate[0], self._offset_rate[1], fine.calm)
+        target[:] = inputs.target.kernel()
+        ires[6] = 0
+        fine.loop(
+            *fine.integrator.substep_arguments(slots), fine.sea(inputs.sea_bundle()),
+            fine.excitation(inputs.excitation()), inputs.limits(),
+            StepControl(float(dt), int(max(fine.n, 1)), int(finest), int(units),
+                        float(tol * FINE_TOLERANCE),
+                        CALM_TIME, CALM_FRACTION, fine.error_dofs, True),
+            LoopState(sb, clock, target, impulse_fine, prev_normal, ires, fres), fine.work,
+            fine.interface(st.u, st.v, st.a, coarse.u, coarse.v, coarse.a, t0, dt))
+        pos, n, count, fine_its, status, last_its, cur = ires.tolist()
+        if status == NEWTON_FAILED or pos < units:
+            return None
+        # join: the region above the interface node, the coarse state below and at it
+        u, v, a = coarse.u.copy(), coarse.v.copy(), coarse.a.copy()
+        top_dofs = slice(d0 + dpn, None)
+        u[top_dofs], v[top_dofs], a[top_dofs] = sb[cur, 0, dpn:], sb[cur, 1, dpn:], \
+            sb[cur, 2, dpn:]
+        t1 = t0 + dt
+        forces = evaluate(self.forces_model, u, v, *flow(t1), self.structure.ndof)
+        self.state = State(t1, u, v, a, self.integrator.history(u, v, forces.vector))
+        self._phase = phase1
+        self._elapsed += dt
+        self._offset = clock[3:5].copy()
+        self._offset_rate = clock[5:7].copy()
+        fine.n, fine.calm = int(n), float(clock[7])
+        # contact impulse: trapezoidal over the step below the region, its substeps' above
+        impulse = np.zeros(n_nodes)
+        if forces.contact is not None:
+            coarse_normal = cinfo.forces.contact.normal if cinfo.forces.contact is not None \
+                else np.zeros(n_nodes)
+            impulse[:k0 + 1] = 0.5 * dt * (prev_all[:k0 + 1] + coarse_normal[:k0 + 1])
+            impulse[k0 + 1:] = impulse_fine[1:]
+        info = StepInfo(True, int(last_its), float(fres[1]), forces)
+        self.last_forces = forces
+        self.last_info = info
+        self.step_contact_force = impulse / dt
+        self.last_substeps = int(count)
+        self.last_iterations = iterations + int(fine_its)
+        self.last_error = max(float(slow_error), float(fres[0]))
+        self.last_multirate = True
+        fine.slow_closed = forces.contact.active[:fine.k0 + 1].copy() \
+            if forces.contact is not None else None
+        return info

@@ -24,6 +24,7 @@ from .bundles import (
     Flow,
     FollowerLimits,
     ForceOut,
+    Interface,
     IterationMatrix,
     Loads,
     LoopState,
@@ -106,10 +107,35 @@ def fill_prescribed(out, vessel_idx, top, wx, wv, wa, dx, dy, bit_idx, bx, bv, b
 
 
 @njit(cache=True, nogil=True)
+def fill_interface(out, iface: Interface, t: float) -> None:
+    """Set the interface dofs of ``out`` [3, m] at time t [s] (see :class:`.bundles.Interface`):
+    the cubic Hermite interpolant of the end displacements and velocities, its derivative,
+    and the accelerations interpolated linearly."""
+    T = iface.dt
+    s = (t - iface.t0) / T
+    s2 = s * s
+    s3 = s2 * s
+    h00 = 2.0 * s3 - 3.0 * s2 + 1.0
+    h10 = s3 - 2.0 * s2 + s
+    h01 = -2.0 * s3 + 3.0 * s2
+    h11 = s3 - s2
+    d00 = (6.0 * s2 - 6.0 * s) / T
+    d10 = 3.0 * s2 - 4.0 * s + 1.0
+    d01 = (-6.0 * s2 + 6.0 * s) / T
+    d11 = 3.0 * s2 - 2.0 * s
+    for j in range(iface.idx.shape[0]):
+        q = iface.idx[j]
+        u0, v0, u1, v1 = iface.u0[j], iface.v0[j], iface.u1[j], iface.v1[j]
+        out[0, q] = h00 * u0 + h10 * T * v0 + h01 * u1 + h11 * T * v1
+        out[1, q] = d00 * u0 + d10 * v0 + d01 * u1 + d11 * v1
+        out[2, q] = (1.0 - s) * iface.a0[j] + s * iface.a1[j]
+
+
+@njit(cache=True, nogil=True)
 def substep_loop(mat: Matrices, loads: Loads, scheme: Scheme, opts: NewtonOptions,
                  slots: Slots, work: NewtonWork, fo: ForceOut, sea: Sea, motion: Excitation,
                  limits: FollowerLimits, control: StepControl, state: LoopState,
-                 lw: LoopWork) -> None:
+                 lw: LoopWork, iface: Interface) -> None:
     """Substeps of one step of ``control.dt`` [s] from position 0 (in ``control.units`` per
     step) with ``control.n0`` substeps, as the loop of :meth:`Twin.step` takes them, until the
     step is done or a fast Newton fails.
@@ -127,6 +153,9 @@ def substep_loop(mat: Matrices, loads: Loads, scheme: Scheme, opts: NewtonOption
     (:data:`DONE` or :data:`NEWTON_FAILED`), iterations of the last accepted substep, the
     state index); ``state.fres``: (largest error estimate [m], the last accepted substep's
     residual / load scale).
+
+    ``iface``: prescribed dofs that follow another solution (:class:`.bundles.Interface`;
+    empty for the whole structure), set after the support motion at every substep.
     """
     sb, clock, target, ires, fres = state.sb, state.clock, state.target, state.ires, state.fres
     impulse, prev_normal = state.impulse, state.prev_normal
@@ -175,6 +204,8 @@ def substep_loop(mat: Matrices, loads: Loads, scheme: Scheme, opts: NewtonOption
             if motion.bit_idx.shape[0] > 0 else (0.0, 0.0, 0.0)
         fill_prescribed(pv, motion.vessel_idx, top, wx, wv, wa, sea.wave_dx, sea.wave_dy,
                         motion.bit_idx, bx, bv, ba, motion.bit_dx, motion.bit_dy)
+        if iface.idx.shape[0] > 0:
+            fill_interface(pv, iface, t1)
         # the flow at t1 (TwinInputs.flow_fn and SeaField.flow)
         scale = ramp(elapsed + t1 - t, ramp_time)
         ph = phase + omega * (t1 - t)

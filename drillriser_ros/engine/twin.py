@@ -272,6 +272,34 @@ class Twin:
         self._dynamics.compiled_substeps = bool(value)
 
     @property
+    def multirate(self) -> bool:
+        """Take multi-rate steps (the whole structure at once, the top region in substeps;
+        engine/multirate.py, docs/model.md "Multi-rate steps") where only the top needs the
+        substeps; False: the whole structure's substeps always."""
+        return self._dynamics.multirate
+
+    @multirate.setter
+    def multirate(self, value: bool) -> None:
+        self._dynamics.multirate = bool(value)
+
+    @property
+    def factorizations(self) -> int:
+        """LU factorisations so far by every integrator of the twin (the whole structure's,
+        the fine region's and the coarse step's; for benchmarks)."""
+        return sum(i.factorizations for i in self._dynamics.integrators())
+
+    @property
+    def partial_factorizations(self) -> tuple[int, int]:
+        """(how many of :attr:`factorizations` were partial, the dofs they redid in all)."""
+        parts = [i.partial_factorizations for i in self._dynamics.integrators()]
+        return sum(p[0] for p in parts), sum(p[1] for p in parts)
+
+    @property
+    def last_multirate(self) -> bool:
+        """Whether the last step was a multi-rate one."""
+        return self._dynamics.last_multirate
+
+    @property
     def last_forces(self) -> Forces | None:
         """Forces at the last accepted substep (instantaneous)."""
         return self._dynamics.last_forces

@@ -8,7 +8,8 @@ vectors, the clocks and the applied offset, the step-averaged contact force, the
 the substep and iteration counts and the LU counters. Cases: the rattling 2000 m cell (0.5 m/s
 current, offset target stepped to 5 % of the depth), the same with so few Newton iterations
 allowed that fast Newton fails and the Python loop takes over inside steps, the 1000 m case
-with vessel wave motion and the drill bit, and the riser alone.
+with vessel wave motion and the drill bit, and the riser alone. (The multi-rate steps,
+test_multirate.py, are compiled only: these twins take the whole structure's substeps.)
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ def _run(case_file: str, overrides: dict, compiled: bool, duration: float,
          offset: float, max_iterations: int | None = None) -> tuple[Twin, list, int]:
     twin = Twin(load_case(case_file, overrides))
     twin.compiled_substeps = compiled
+    twin.multirate = False  # the whole structure's substeps: the loop both paths share
     if max_iterations is not None:
         twin.integrator.max_iterations = max_iterations
     robust = 0

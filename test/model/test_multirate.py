@@ -1,0 +1,130 @@
+"""Multi-rate steps (engine/multirate.py): the whole structure at once, the top in substeps.
+
+* The interface node's motion over a step is the cubic Hermite interpolant of its end
+  displacements and velocities (exact for a cubic), the acceleration linear.
+* The fine region is the top quarter of the water depth, both pipes, as rows and columns of
+  the whole structure; the riser alone has none.
+* In the surging sea where the drillstring rattles (paper 2000 m, 1.5 m / 9 s surge, 1.2 m/s
+  along it), the multi-rate steps give the whole structure's answer: flex-joint angles within
+  0.005 deg at every step, the largest step-averaged contact force and its mean within 1 %.
+* No multi-rate step within 2 s of a start, a resync, or a contact unit below the interface
+  opening or closing (the bit-driven 1000 m case, where that contact is intermittent).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from drillriser_ros.engine import Twin
+from drillriser_ros.engine.bundles import Interface
+from drillriser_ros.engine.multirate import FINE_FRACTION, RETRY_AFTER
+from drillriser_ros.engine.stepper import fill_interface
+from drillriser_ros.io.case_file import load_case
+
+CASE = "config/cases/paper_2000m.yaml"
+START, DRIFT, SURGE, PERIOD = (10.0, 2.0), 0.05, 1.5, 9.0
+CURRENT, WAVE = (1.2, 0.0), (3.0, 9.0, 0.0)
+
+
+def test_interface_motion_is_the_cubic_hermite_interpolant() -> None:
+    rng = np.random.default_rng(3)
+    c = rng.normal(size=(4, 5))  # u(t) = c0 + c1 t + c2 t^2 + c3 t^3 per dof
+    t0, dt = 2.0, 0.1
+
+    def u(t: float) -> np.ndarray:
+        return c[0] + c[1] * t + c[2] * t**2 + c[3] * t**3
+
+    def v(t: float) -> np.ndarray:
+        return c[1] + 2 * c[2] * t + 3 * c[3] * t**2
+
+    a0, a1 = rng.normal(size=5), rng.normal(size=5)
+    idx = np.array([4, 0, 2, 6, 1], dtype=np.int64)
+    iface = Interface(idx, u(t0), v(t0), a0, u(t0 + dt), v(t0 + dt), a1, t0, dt)
+    out = np.full((3, 8), 7.0)
+    for s in (0.0, 0.25, 0.5, 1.0):
+        t = t0 + s * dt
+        fill_interface(out, iface, t)
+        np.testing.assert_allclose(out[0, idx], u(t), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(out[1, idx], v(t), rtol=0, atol=1e-10)
+        np.testing.assert_allclose(out[2, idx], (1 - s) * a0 + s * a1, rtol=0, atol=1e-14)
+    assert np.all(out[:, [3, 5, 7]] == 7.0)  # the other prescribed dofs untouched
+
+
+def test_fine_region_is_the_top_quarter_as_rows_and_columns_of_the_whole() -> None:
+    twin = Twin(load_case(CASE))
+    dyn = twin._dynamics
+    fine, s = dyn._fine, twin.structure
+    assert fine is not None
+    z_top = s.z[s.riser_last % s.nodes]
+    assert s.z[fine.k0] >= z_top - FINE_FRACTION * twin.case.water_depth > s.z[fine.k0 - 1]
+    d0 = fine.d0
+    assert d0 == fine.k0 * s.dofs_per_node
+    assert (fine.structure.stiffness != s.stiffness[d0:, d0:]).nnz == 0
+    assert (fine.structure.mass != s.mass[d0:, d0:]).nnz == 0
+    presc = fine.structure.prescribed
+    above = s.prescribed[s.prescribed >= d0] - d0
+    assert set(presc) == set(range(s.dofs_per_node)) | set(above)
+    # the vessel moves the same dofs in the region as in the whole structure
+    vessel = dyn.inputs.support_index[0]
+    assert np.array_equal(presc[fine.vessel_idx] + d0, s.prescribed[vessel])
+    riser_alone = Twin(load_case(CASE, {"drillstring.enabled": False}))
+    assert riser_alone._dynamics._fine is None
+
+
+def _surging(multirate: bool, duration: float) -> tuple[np.ndarray, np.ndarray, list]:
+    twin = Twin(load_case(CASE))
+    twin.multirate = multirate
+    twin.set_inputs(vessel_offset=START, current_velocity=CURRENT, wave=WAVE)
+    twin.resync()
+    t0 = twin.time
+    angles, forces, used = [], [], []
+    for _ in range(int(round(duration / 0.1))):
+        tau = twin.time - t0
+        twin.set_inputs(vessel_offset=(START[0] + DRIFT * tau +
+                                       SURGE * math.sin(2 * math.pi * tau / PERIOD), START[1]))
+        twin.step()
+        snap = twin.snapshot()
+        angles.append((math.degrees(snap.upper_joint_angle),
+                       math.degrees(snap.lower_joint_angle)))
+        forces.append(twin.step_contact_force.copy())
+        used.append((twin.time - t0, twin.last_multirate))
+    return np.array(angles), np.array(forces), used
+
+
+@pytest.mark.verification
+def test_multirate_steps_give_the_whole_structures_answer_in_a_surging_sea() -> None:
+    whole_angles, whole_forces, whole_used = _surging(False, 30.0)
+    angles, forces, used = _surging(True, 30.0)
+    assert not any(u for _, u in whole_used)
+    assert not any(u for tau, u in used if tau <= RETRY_AFTER + 1e-9)  # none after a resync
+    assert sum(u for _, u in used) >= 0.8 * len(used)
+    assert np.abs(angles - whole_angles).max() <= 0.005
+    assert forces.max() == pytest.approx(whole_forces.max(), rel=0.01)
+    assert forces.mean() == pytest.approx(whole_forces.mean(), rel=0.01)
+
+
+def test_no_multirate_step_while_contact_below_the_interface_is_intermittent() -> None:
+    """The bit-driven 1000 m case (paper ends, 10 m mesh; test_adaptive_substeps.py)."""
+    case = load_case("config/cases/paper_1000m.yaml",
+                     {"drillstring.end_condition": "paper", "mesh.joint_element_fraction": 1.0,
+                      "time.step": 0.1})
+    twin = Twin(case)
+    k0 = twin._dynamics._fine.k0
+    changed_at = [0.0]  # the start counts as a change
+    last = None
+    steps = multirate = 0
+    for _ in range(300):
+        twin.step()
+        steps += 1
+        closed = twin.last_forces.contact.active[:k0 + 1].copy()
+        if twin.last_multirate:
+            multirate += 1
+            assert twin.time - changed_at[-1] > RETRY_AFTER
+        if last is not None and not np.array_equal(closed, last):
+            changed_at.append(twin.time)
+        last = closed
+    assert len(changed_at) > 10  # the bit does open and close units there
+    assert multirate < 0.2 * steps
