@@ -30,7 +30,7 @@ from .integrator import (
     max_abs_difference,
     rayleigh_coefficients,
 )
-from .multirate import FINE_TOLERANCE, RETRY_AFTER, FineRegion, fine_region
+from .multirate import FINE_TOLERANCE, RETRY_AFTER, RETRY_FIRST, FineRegion, fine_region
 from .stepper import NEWTON_FAILED, substep_loop
 
 #: How many times a failing substep is retried with its size halved, beyond the finest
@@ -320,8 +320,12 @@ class Dynamics:
                 max(self._substeps, fine.n) > 1:
             info = self._multirate_step(fine, dt, finest, units, tol)
             if info is not None:
+                fine.backoff = RETRY_FIRST
                 return info
-            fine.retry_at = self.state.t + RETRY_AFTER
+            # refused: the whole structure's substeps, and a try again after a wait that
+            # doubles while the tries keep failing
+            fine.retry_at = self.state.t + fine.backoff
+            fine.backoff = min(2.0 * fine.backoff, RETRY_AFTER)
             fine.n, fine.calm = 1, 0.0
         start = self._mark()
         n = min(self._substeps, finest)
@@ -387,6 +391,7 @@ class Dynamics:
         closed = c.active[:fine.k0 + 1].copy()
         if fine.slow_closed is not None and not np.array_equal(closed, fine.slow_closed):
             fine.retry_at = self.state.t + RETRY_AFTER
+            fine.refused["contact changed below the interface (whole step)"] += 1
         fine.slow_closed = closed
 
     def _compiled_substeps(self, dt: float, n: int, finest: int, units: int,
@@ -473,11 +478,11 @@ class Dynamics:
             except (StepFailed, np.linalg.LinAlgError, FloatingPointError, ValueError):
                 coarse = None
         if coarse is None or not math.isfinite(float(np.add.reduce(coarse.u))):
-            return None
+            return fine.refuse("coarse Newton")
         beta = abs(self.integrator.beta - 1.0 / 6.0)
         slow_error = beta * dt * dt * max_abs_difference(coarse.a, st.a, fine.slow_error_dofs)
         if not slow_error <= tol:
-            return None
+            return fine.refuse("error below the interface")
         # no contact unit below the interface may open or close within a coarse step: the
         # error estimate does not see an impact a whole step hides (docs/model.md)
         k0 = fine.k0
@@ -485,7 +490,7 @@ class Dynamics:
         now = cinfo.forces.contact
         if was is not None and now is not None and \
                 not np.array_equal(was.active[:k0 + 1], now.active[:k0 + 1]):
-            return None
+            return fine.refuse("contact change below the interface")
         # the fine region's substeps, its bottom node following the coarse step
         d0, dpn = fine.d0, fine.dofs_per_node
         levels = finest.bit_length()
@@ -511,15 +516,18 @@ class Dynamics:
             fine.interface(st.u, st.v, st.a, coarse.u, coarse.v, coarse.a, t0, dt))
         pos, n, count, fine_its, status, last_its, cur = ires.tolist()
         if status == NEWTON_FAILED or pos < units:
-            return None
+            return fine.refuse("fine Newton")
         # join: the region above the interface node, the coarse state below and at it
         u, v, a = coarse.u.copy(), coarse.v.copy(), coarse.a.copy()
-        top_dofs = slice(d0 + dpn, None)
-        u[top_dofs], v[top_dofs], a[top_dofs] = sb[cur, 0, dpn:], sb[cur, 1, dpn:], \
-            sb[cur, 2, dpn:]
-        t1 = t0 + dt
-        forces = evaluate(self.forces_model, u, v, *flow(t1), self.structure.ndof)
-        self.state = State(t1, u, v, a, self.integrator.history(u, v, forces.vector))
+        above = slice(d0 + dpn, None)
+        u[above], v[above], a[above] = sb[cur, 0, dpn:], sb[cur, 1, dpn:], sb[cur, 2, dpn:]
+        forces = fine.joined_forces(cinfo.forces)
+        # the history vector: each side's own on its free rows; the interface node's rows
+        # couple both sides and are formed again from its definition
+        g = coarse.g.copy()
+        g[above] = sb[cur, 3, dpn:]
+        fine.interface_history(g, u, v, forces.vector)
+        self.state = State(t0 + dt, u, v, a, g)
         self._phase = phase1
         self._elapsed += dt
         self._offset = clock[3:5].copy()
@@ -528,9 +536,7 @@ class Dynamics:
         # contact impulse: trapezoidal over the step below the region, its substeps' above
         impulse = np.zeros(n_nodes)
         if forces.contact is not None:
-            coarse_normal = cinfo.forces.contact.normal if cinfo.forces.contact is not None \
-                else np.zeros(n_nodes)
-            impulse[:k0 + 1] = 0.5 * dt * (prev_all[:k0 + 1] + coarse_normal[:k0 + 1])
+            impulse[:k0 + 1] = 0.5 * dt * (prev_all[:k0 + 1] + forces.contact.normal[:k0 + 1])
             impulse[k0 + 1:] = impulse_fine[1:]
         info = StepInfo(True, int(last_its), float(fres[1]), forces)
         self.last_forces = forces

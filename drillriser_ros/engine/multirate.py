@@ -25,6 +25,7 @@ loads, its integrator and the coarse integrator. No ROS, file or plotting import
 from __future__ import annotations
 
 import dataclasses
+from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,16 +33,22 @@ from numpy.typing import NDArray
 
 from .assembly import Structure
 from .bundles import CompiledCall, Excitation, Interface, LoopWork, Sea
-from .forces import ForceModel
+from .contact import ContactResult
+from .forces import ForceModel, Forces
 from .integrator import HHTIntegrator
 from .stepper import substep_loop
 
 #: Depth of the fine region's bottom below the surface, as a fraction of the water depth
 #: (the top 500 m of the paper's 2000 m case, where its drillstring rattles in a surge).
 FINE_FRACTION = 0.25
-#: Model time [s] the twin takes whole-structure steps for after a coarse step was refused
-#: (the error below the interface too large, or a Newton failure).
+#: Model time [s] the twin takes whole-structure steps for after a contact unit below the
+#: interface opened or closed, or after a start or a resync; also the longest wait after
+#: refused multi-rate steps.
 RETRY_AFTER = 2.0
+#: Wait [s] after a refused multi-rate step (the error below the interface too large, a
+#: contact change there, a Newton failure), doubled at each refusal that follows up to
+#: :data:`RETRY_AFTER`, and back to this after an accepted one.
+RETRY_FIRST = 0.2
 #: The fine region's error tolerance as a fraction of ``time.error_tolerance``.
 FINE_TOLERANCE = 1.0
 #: Fewest node levels below the interface for a multi-rate step to pay.
@@ -79,10 +86,14 @@ class FineRegion:
     calm: float = 0.0
     #: Model time [s] before which no multi-rate step is tried.
     retry_at: float = -np.inf
+    #: The wait after the next refusal [s] (see :data:`RETRY_FIRST`).
+    backoff: float = RETRY_FIRST
     #: Which contact units at and below the interface were closed after the last step.
     slow_closed: NDArray | None = None
 
     def __post_init__(self) -> None:
+        #: Multi-rate steps refused, by reason (for benchmarks and tests).
+        self.refused: Counter[str] = Counter()
         self.loop = CompiledCall(substep_loop)
         nodes, ndof = self.structure.nodes, self.structure.ndof
         npres = self.structure.prescribed.size
@@ -92,6 +103,39 @@ class FineRegion:
                              np.zeros(nodes, dtype=np.bool_))
         self.buffers = (np.zeros((2, 4, ndof)), np.zeros(8), np.zeros(9),
                         np.zeros(7, np.int64), np.zeros(2))
+        rows = slice(self.d0, self.d0 + self.dofs_per_node)
+        self._k_rows = self.coarse.K[rows].tocsr()
+        self._m_rows = self.coarse.M[rows].tocsr()
+
+    def refuse(self, reason: str) -> None:
+        """Count a refused multi-rate step (see :attr:`refused`); returns None."""
+        self.refused[reason] += 1
+
+    def joined_forces(self, coarse: Forces) -> Forces:
+        """The forces of the joined state: the coarse step's at and below the interface node
+        (a node's drag and contact depend on its own dofs only), the region's last substep's
+        above it."""
+        k0, d0, dpn, lw = self.k0, self.d0, self.dofs_per_node, self.work
+        f = coarse.vector.copy()
+        f[d0 + dpn:] = lw.acc_f[dpn:]
+        load = coarse.riser_load.copy()
+        load[k0 + 1:] = lw.acc_load[1:] / self.forces_model.tributary[1:, None]
+        contact = None
+        c = coarse.contact
+        if c is not None:
+            force, normal, active = c.force.copy(), c.normal.copy(), c.active.copy()
+            force[k0 + 1:] = lw.acc_cf[1:]
+            normal[k0 + 1:] = lw.acc_cn[1:]
+            active[k0 + 1:] = lw.acc_ca[1:]
+            contact = ContactResult(force, normal, active, None, None)
+        return Forces(f, None, None, contact, load)
+
+    def interface_history(self, g: NDArray, u: NDArray, v: NDArray, f: NDArray) -> None:
+        """Set the interface node's rows of the history vector ``g`` from its definition,
+        a0 M v + K (u + a1 v) - f (:meth:`.integrator.HHTIntegrator.history`)."""
+        ii = slice(self.d0, self.d0 + self.dofs_per_node)
+        a0, a1 = self.integrator.a0, self.integrator.a1
+        g[ii] = a0 * (self._m_rows @ v) + self._k_rows @ (u + a1 * v) - f[ii]
 
     def interface(self, u0: NDArray, v0: NDArray, a0: NDArray, u1: NDArray, v1: NDArray,
                   a1: NDArray, t0: float, dt: float) -> Interface:
