@@ -57,7 +57,8 @@ with an empty numba cache (a fresh subprocess). Progress goes to stderr. Run:
     .venv/bin/python benchmarks/envelope.py --only surge --duration 15 --runs 1 --no-compile
 
 ``--quick``: 60 s instead of 120 s per moving classic cell; ``--duration S``: every chosen cell
-S seconds of model time (smoke runs); ``--runs N``: runs per cell (default 3).
+S seconds of model time (smoke runs); ``--runs N``: runs per cell (default 3); ``--whole``: no
+multi-rate steps (``Twin.multirate = False``), to compare.
 """
 
 from __future__ import annotations
@@ -304,11 +305,16 @@ def warm_up(chosen: list[Cell]) -> None:
         twin.step()
 
 
+#: Whether the twins take multi-rate steps (``--whole``: never).
+MULTIRATE = [True]
+
+
 def run(cell: Cell, label: str = "") -> dict:
     """One run of ``cell``: timing, counts and the largest loads (see the module docstring);
     progress on stderr under ``label``."""
     case = load_case(cell.case, cell.overrides)
     twin = Twin(case)
+    twin.multirate = MULTIRATE[0]
     dt = case.time.step
     n = int(round(cell.duration / dt))
     target = cell.target
@@ -448,7 +454,10 @@ def main() -> None:
                          "short values for smoke runs)")
     ap.add_argument("--runs", type=int, default=3, metavar="N",
                     help="runs per cell; the median real-time factor is printed (default 3)")
+    ap.add_argument("--whole", action="store_true",
+                    help="the whole structure's substeps only, no multi-rate steps (to compare)")
     args = ap.parse_args()
+    MULTIRATE[0] = not args.whole
     if args.runs < 1:
         ap.error("--runs must be at least 1")
     if args.duration is not None and not args.duration > 0:

@@ -314,10 +314,14 @@ class Dynamics:
         finest = 1 << (max(1, self.case.time.max_substeps).bit_length() - 1)
         units = finest << MAX_STEP_HALVINGS  # positions within the step, in dt / units
         fine = self._fine
+        # substeps wanted: by the region (its count after a multi-rate step), or by the whole
+        # structure after a step of its own; a multi-rate step whose region took one substep
+        # is followed by a whole step, which is cheaper where one substep does
+        wanted = fine is not None and (fine.n > 1 if self.last_multirate else
+                                       max(self._substeps, fine.n) > 1)
         self.last_multirate = False
-        if fine is not None and self.multirate and self.compiled_substeps and tol > 0 and \
-                finest > 1 and self._robust_left == 0 and self.state.t >= fine.retry_at and \
-                max(self._substeps, fine.n) > 1:
+        if wanted and self.multirate and self.compiled_substeps and tol > 0 and \
+                finest > 1 and self._robust_left == 0 and self.state.t >= fine.retry_at:
             info = self._multirate_step(fine, dt, finest, units, tol)
             if info is not None:
                 fine.backoff = RETRY_FIRST
