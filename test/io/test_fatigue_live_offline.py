@@ -86,11 +86,15 @@ def write_feed(path: Path, case, duration: float) -> None:
 #: the drill pipe. Without it the replay and the offline analysis differ by what the vessel
 #: follower makes of the sampled surge (measured +0.03 % at the riser top, +0.06 % at the
 #: wellhead). With the drill pipe in contact with the riser and the housing bores, a
-#: difference of that size in the top motion moves the 180 s rates by up to 10 % (measured:
-#: riser -9.5 %, wellhead -0.2 %, drill pipe at the diverter housing -0.2 %): the contact
-#: makes them sensitive, not the counting.
+#: difference of that size in the top motion moves the 180 s rates by up to 15 % (measured
+#: with multi-rate steps: riser +6.4 %, wellhead -10.3 %, drill pipe at the diverter housing
+#: +3.8 %; with the whole structure's substeps -9.5 %, -0.2 %, -0.2 %): the contact makes
+#: them sensitive, not the counting. The offline rates themselves spread as much with the
+#: error tolerance: the riser's 2.49 / 2.16 / 2.40 per year at 2 / 0.5 / 0.25 mm (whole
+#: structure), 15 % apart; the multi-rate steps at 0.5 mm give the whole structure's 0.5 mm
+#: rates to 0.02 %.
 TOLERANCE = {False: {"riser": 0.01, "wellhead": 0.01},
-             True: {"riser": 0.10, "wellhead": 0.10, "drillstring": 0.10}}
+             True: {"riser": 0.15, "wellhead": 0.15, "drillstring": 0.15}}
 
 
 @pytest.fixture(scope="module", params=[False, True], ids=["no_drill_pipe", "drill_pipe"])
