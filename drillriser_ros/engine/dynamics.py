@@ -218,6 +218,7 @@ class Dynamics:
             self._fine.n, self._fine.calm = 1, 0.0
             self._fine.retry_at = self.state.t + RETRY_AFTER
             self._fine.slow_closed = None
+            self._fine.slow_changed = self.state.t
 
     # ------------------------------------------------------------------ state
     def integrators(self) -> list[HHTIntegrator]:
@@ -393,9 +394,12 @@ class Dynamics:
         if c is None:
             return
         closed = c.active[:fine.k0 + 1].copy()
+        t = self.state.t
         if fine.slow_closed is not None and not np.array_equal(closed, fine.slow_closed):
-            fine.retry_at = self.state.t + RETRY_AFTER
             fine.refused["contact changed below the interface (whole step)"] += 1
+            if t - fine.slow_changed < RETRY_AFTER:  # not an isolated change: intermittent
+                fine.retry_at = t + RETRY_AFTER
+            fine.slow_changed = t
         fine.slow_closed = closed
 
     def _compiled_substeps(self, dt: float, n: int, finest: int, units: int,

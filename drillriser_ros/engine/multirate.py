@@ -88,6 +88,9 @@ class FineRegion:
     retry_at: float = -np.inf
     #: The wait after the next refusal [s] (see :data:`RETRY_FIRST`).
     backoff: float = RETRY_FIRST
+    #: Model time [s] of the last contact change at or below the interface (a start or a
+    #: resync counts as one).
+    slow_changed: float = -np.inf
     #: Which contact units at and below the interface were closed after the last step.
     slow_closed: NDArray | None = None
 

@@ -107,24 +107,28 @@ def test_multirate_steps_give_the_whole_structures_answer_in_a_surging_sea() -> 
 
 
 def test_no_multirate_step_while_contact_below_the_interface_is_intermittent() -> None:
-    """The bit-driven 1000 m case (paper ends, 10 m mesh; test_adaptive_substeps.py)."""
+    """The bit-driven 1000 m case (paper ends, 10 m mesh; test_adaptive_substeps.py): two
+    contact changes below the interface less than 2 s apart hold the steps whole for 2 s
+    after the second (an isolated change does not)."""
     case = load_case("config/cases/paper_1000m.yaml",
                      {"drillstring.end_condition": "paper", "mesh.joint_element_fraction": 1.0,
                       "time.step": 0.1})
     twin = Twin(case)
     k0 = twin._dynamics._fine.k0
-    changed_at = [0.0]  # the start counts as a change
+    changes = [0.0]  # the start counts as a change
+    taken = []
     last = None
-    steps = multirate = 0
     for _ in range(300):
         twin.step()
-        steps += 1
         closed = twin.last_forces.contact.active[:k0 + 1].copy()
         if twin.last_multirate:
-            multirate += 1
-            assert twin.time - changed_at[-1] > RETRY_AFTER
+            taken.append(twin.time - 0.1)
         if last is not None and not np.array_equal(closed, last):
-            changed_at.append(twin.time)
+            changes.append(twin.time)
         last = closed
-    assert len(changed_at) > 10  # the bit does open and close units there
-    assert multirate < 0.2 * steps
+    assert len(changes) > 10  # the bit does open and close units there
+    blocked = [(c2, c2 + RETRY_AFTER) for c1, c2 in zip(changes, changes[1:], strict=False)
+               if c2 - c1 < RETRY_AFTER]
+    for start in taken:
+        assert not any(b0 <= start + 1e-9 < b1 - 1e-9 for b0, b1 in blocked), start
+    assert len(taken) < 0.2 * 300
