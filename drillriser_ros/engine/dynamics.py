@@ -30,7 +30,7 @@ from .integrator import (
     max_abs_difference,
     rayleigh_coefficients,
 )
-from .multirate import FINE_TOLERANCE, RETRY_AFTER, RETRY_FIRST, FineRegion, fine_region
+from .multirate import RETRY_AFTER, RETRY_FIRST, FineRegion, fine_region
 from .stepper import NEWTON_FAILED, substep_loop
 
 #: How many times a failing substep is retried with its size halved, beyond the finest
@@ -388,8 +388,9 @@ class Dynamics:
 
     def _watch_slow_contact(self, fine: FineRegion) -> None:
         """No multi-rate step for :data:`.multirate.RETRY_AFTER` after a contact unit below
-        the interface opened or closed: there the intermittent contact needs the substeps
-        that the whole structure's error control gives it (the bit-driven 1000 m case)."""
+        the interface opened or closed within that time of the change before: there the
+        intermittent contact needs the substeps that the whole structure's error control
+        gives it (the bit-driven 1000 m case). An isolated change does not stop them."""
         c = self.last_forces.contact if self.last_forces is not None else None
         if c is None:
             return
@@ -517,8 +518,7 @@ class Dynamics:
         fine.loop(
             *fine.integrator.substep_arguments(slots), fine.sea(inputs.sea_bundle()),
             fine.excitation(inputs.excitation()), inputs.limits(),
-            StepControl(float(dt), int(max(fine.n, 1)), int(finest), int(units),
-                        float(tol * FINE_TOLERANCE),
+            StepControl(float(dt), int(max(fine.n, 1)), int(finest), int(units), float(tol),
                         CALM_TIME, CALM_FRACTION, fine.error_dofs, True),
             LoopState(sb, clock, target, impulse_fine, prev_normal, ires, fres), fine.work,
             fine.interface(st.u, st.v, st.a, coarse.u, coarse.v, coarse.a, t0, dt))

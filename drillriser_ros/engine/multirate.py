@@ -9,14 +9,17 @@ multi-rate step therefore
    units above the interface node left out: whatever the region does in it is taken again
    below, and without its impacts the coarse Newton converges as in a calm sea;
 2. accepts it only if the local error estimate below the interface (the interface node
-   included) is within the tolerance;
+   included) is within the tolerance and no contact unit there opened or closed;
 3. takes the region above the interface (both pipes, every node level from
    :data:`FINE_FRACTION` of the water depth below the surface up) in adaptive substeps, in
    one compiled call (:func:`.stepper.substep_loop`), its bottom node following the coarse
    step (:class:`.bundles.Interface`: cubic Hermite in time) and its top the vessel, exactly
    as the whole structure's substeps would move it;
-4. joins the two: the region's state above the interface, the coarse state below, the
-   history vector and the forces evaluated again for the joined state.
+4. joins the two: the region's state, forces and history rows above the interface, the
+   coarse step's at and below it, the interface node's history rows formed again.
+
+A refused step is taken with the whole structure's substeps (:class:`.dynamics.Dynamics`
+decides when to try; docs/model.md says when it does not).
 
 :class:`FineRegion` holds the region's structure (rows and columns of the whole one), its
 loads, its integrator and the coarse integrator. No ROS, file or plotting imports.
@@ -41,16 +44,14 @@ from .stepper import substep_loop
 #: Depth of the fine region's bottom below the surface, as a fraction of the water depth
 #: (the top 500 m of the paper's 2000 m case, where its drillstring rattles in a surge).
 FINE_FRACTION = 0.25
-#: Model time [s] the twin takes whole-structure steps for after a contact unit below the
-#: interface opened or closed, or after a start or a resync; also the longest wait after
-#: refused multi-rate steps.
+#: Model time [s] the twin takes whole-structure steps for after a start or a resync, and
+#: after two contact changes below the interface less than this apart; also the longest
+#: wait after refused multi-rate steps.
 RETRY_AFTER = 2.0
 #: Wait [s] after a refused multi-rate step (the error below the interface too large, a
 #: contact change there, a Newton failure), doubled at each refusal that follows up to
 #: :data:`RETRY_AFTER`, and back to this after an accepted one.
 RETRY_FIRST = 0.2
-#: The fine region's error tolerance as a fraction of ``time.error_tolerance``.
-FINE_TOLERANCE = 1.0
 #: Fewest node levels below the interface for a multi-rate step to pay.
 MIN_SLOW_LEVELS = 8
 
