@@ -77,6 +77,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drillriser_ros.engine import Twin
+from drillriser_ros.engine.twin import warm_up_kernels
 from drillriser_ros.io.case_file import load_case
 from drillriser_ros.io.progress import ProgressBar
 
@@ -289,9 +290,10 @@ class JointAngles:
 
 def warm_up(chosen: list[Cell]) -> None:
     """Load, before any timing, every kernel a timed cell may call, for each mesh among the
-    chosen cells (numba compiles per half bandwidth): the compiled substep loop and the
-    Python loop's Newton kernel, which a step takes over after a failed fast Newton (left to
-    a timed run, its first call compiled inside it: one cell read 1x real time)."""
+    chosen cells (numba compiles per half bandwidth): :func:`warm_up_kernels`, the compiled
+    substep loop and the Python loop's Newton kernel, which a step takes over after a failed
+    fast Newton and the multi-rate steps' coarse step calls (left to a timed run, its first
+    call compiled inside it: one cell read 1x real time)."""
     seen = set()
     for cell in chosen:
         case = load_case(cell.case, cell.overrides)
@@ -299,10 +301,7 @@ def warm_up(chosen: list[Cell]) -> None:
         if key in seen:
             continue
         seen.add(key)
-        twin = Twin(case)
-        twin.step()
-        twin.compiled_substeps = False
-        twin.step()
+        warm_up_kernels(case)
 
 
 #: Whether the twins take multi-rate steps (``--whole``: never).

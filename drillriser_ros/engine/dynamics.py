@@ -31,7 +31,7 @@ from .integrator import (
     rayleigh_coefficients,
 )
 from .multirate import RETRY_AFTER, RETRY_FIRST, FineRegion, fine_region
-from .stepper import NEWTON_FAILED, substep_loop
+from .stepper import NEWTON_FAILED, loop_arrays, substep_loop
 
 #: How many times a failing substep is retried with its size halved, beyond the finest
 #: substep the error control may choose (``time.max_substeps``).
@@ -416,13 +416,8 @@ class Dynamics:
         lw = self._loop_work
         n_units = self.forces_model.translational.shape[0]
         if lw is None:
-            ndof = s.ndof
-            lw = self._loop_work = LoopWork(
-                np.zeros((3, s.prescribed.size)), np.zeros((3, 2)), np.zeros((n_units, 2)),
-                np.zeros((n_units, 2)), np.zeros(ndof), np.zeros((n_units, 2)),
-                np.zeros((n_units, 2)), np.zeros(n_units), np.zeros(n_units, dtype=np.bool_))
-            self._loop_buffers = (np.zeros((2, 4, s.ndof)), np.zeros(8), np.zeros(9),
-                                  np.zeros(7, np.int64), np.zeros(2))
+            lw, self._loop_buffers = loop_arrays(s.ndof, s.prescribed.size, n_units)
+            self._loop_work = lw
         sb, clock, target, ires, fres = self._loop_buffers
         st = self.state
         sb[0, 0], sb[0, 1], sb[0, 2], sb[0, 3] = st.u, st.v, st.a, st.g
@@ -495,10 +490,10 @@ class Dynamics:
         # no contact unit below the interface may open or close within a coarse step: the
         # error estimate does not see an impact a whole step hides (docs/model.md)
         k0 = fine.k0
-        was = self.last_forces.contact if self.last_forces is not None else None
+        last = self.last_forces.contact if self.last_forces is not None else None
         now = cinfo.forces.contact
-        if was is not None and now is not None and \
-                not np.array_equal(was.active[:k0 + 1], now.active[:k0 + 1]):
+        if last is not None and now is not None and \
+                not np.array_equal(last.active[:k0 + 1], now.active[:k0 + 1]):
             return fine.refuse("contact change below the interface")
         # the fine region's substeps, its bottom node following the coarse step
         d0, dpn = fine.d0, fine.dofs_per_node
@@ -506,7 +501,6 @@ class Dynamics:
         slots = fine.integrator.substep_slots(dt, levels)
         sb, clock, target, ires, fres = fine.buffers
         sb[0, 0], sb[0, 1], sb[0, 2], sb[0, 3] = st.u[d0:], st.v[d0:], st.a[d0:], st.g[d0:]
-        last = self.last_forces.contact if self.last_forces is not None else None
         n_nodes = self.structure.nodes
         prev_all = last.normal.copy() if last is not None else np.zeros(n_nodes)
         prev_normal = prev_all[k0:].copy()
@@ -554,6 +548,5 @@ class Dynamics:
         self.last_iterations = iterations + int(fine_its)
         self.last_error = max(float(slow_error), float(fres[0]))
         self.last_multirate = True
-        fine.slow_closed = forces.contact.active[:fine.k0 + 1].copy() \
-            if forces.contact is not None else None
+        self._watch_slow_contact(fine)  # unchanged below the interface: the check above
         return info

@@ -35,11 +35,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .assembly import Structure
-from .bundles import CompiledCall, Excitation, Interface, LoopWork, Sea
+from .bundles import CompiledCall, Excitation, Interface, Sea
 from .contact import ContactResult
 from .forces import ForceModel, Forces
 from .integrator import HHTIntegrator
-from .stepper import substep_loop
+from .stepper import loop_arrays, substep_loop
 
 #: Depth of the fine region's bottom below the surface, as a fraction of the water depth
 #: (the top 500 m of the paper's 2000 m case, where its drillstring rattles in a surge).
@@ -99,14 +99,8 @@ class FineRegion:
         #: Multi-rate steps refused, by reason (for benchmarks and tests).
         self.refused: Counter[str] = Counter()
         self.loop = CompiledCall(substep_loop)
-        nodes, ndof = self.structure.nodes, self.structure.ndof
-        npres = self.structure.prescribed.size
-        self.work = LoopWork(np.zeros((3, npres)), np.zeros((3, 2)), np.zeros((nodes, 2)),
-                             np.zeros((nodes, 2)), np.zeros(ndof), np.zeros((nodes, 2)),
-                             np.zeros((nodes, 2)), np.zeros(nodes),
-                             np.zeros(nodes, dtype=np.bool_))
-        self.buffers = (np.zeros((2, 4, ndof)), np.zeros(8), np.zeros(9),
-                        np.zeros(7, np.int64), np.zeros(2))
+        s = self.structure
+        self.work, self.buffers = loop_arrays(s.ndof, s.prescribed.size, s.nodes)
         rows = slice(self.d0, self.d0 + self.dofs_per_node)
         self._k_rows = self.coarse.K[rows].tocsr()
         self._m_rows = self.coarse.M[rows].tocsr()
@@ -171,8 +165,8 @@ def fine_region(structure: Structure, model: ForceModel, integrator: HHTIntegrat
     s = structure
     if s.pipes != 2 or model.contact is None:
         return None
-    z_top = float(s.z[s.riser_last % s.nodes])
-    k0 = int(np.searchsorted(s.z, z_top - FINE_FRACTION * water_depth))
+    span_last = s.riser_last % s.nodes
+    k0 = int(np.searchsorted(s.z, float(s.z[span_last]) - FINE_FRACTION * water_depth))
     if k0 < MIN_SLOW_LEVELS or s.nodes - k0 < 4:
         return None
     dpn = s.dofs_per_node
@@ -184,7 +178,6 @@ def fine_region(structure: Structure, model: ForceModel, integrator: HHTIntegrat
     presc = np.unique(np.concatenate([above, np.arange(dpn)]))
     free = np.ones(s.ndof - d0, dtype=bool)
     free[presc] = False
-    span_last = s.riser_last % s.nodes
     sub = dataclasses.replace(
         s, z=s.z[k0:].copy(), tributary=s.tributary[k0:].copy(),
         stiffness=s.stiffness[d0:, d0:].tocsr(), mass=s.mass[d0:, d0:].tocsr(),

@@ -16,7 +16,9 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
 from .bundles import (
     Excitation,
@@ -104,6 +106,20 @@ def fill_prescribed(out, vessel_idx, top, wx, wv, wa, dx, dy, bit_idx, bx, bv, b
         for k in range(bit_idx.shape[0]):
             out[q, bit_idx[k, 0]] = b[q] * ex
             out[q, bit_idx[k, 1]] = b[q] * ey
+
+
+def loop_arrays(structure_ndof: int, n_prescribed: int, n_units: int
+                ) -> tuple[LoopWork, tuple[NDArray, NDArray, NDArray, NDArray, NDArray]]:
+    """The work arrays of :func:`substep_loop` (:class:`.bundles.LoopWork`) and its state
+    buffers (``sb`` [2, 4, ndof], ``clock`` [8], ``target`` [9], ``ires`` [7], ``fres`` [2];
+    see :class:`.bundles.LoopState`) for a structure of ``structure_ndof`` dofs,
+    ``n_prescribed`` prescribed dofs and ``n_units`` node levels."""
+    work = LoopWork(np.zeros((3, n_prescribed)), np.zeros((3, 2)), np.zeros((n_units, 2)),
+                    np.zeros((n_units, 2)), np.zeros(structure_ndof), np.zeros((n_units, 2)),
+                    np.zeros((n_units, 2)), np.zeros(n_units), np.zeros(n_units, dtype=np.bool_))
+    buffers = (np.zeros((2, 4, structure_ndof)), np.zeros(8), np.zeros(9),
+               np.zeros(7, np.int64), np.zeros(2))
+    return work, buffers
 
 
 @njit(cache=True, nogil=True)

@@ -370,14 +370,19 @@ class Twin:
 
 def warm_up_kernels(case: Case) -> float:
     """Compile, or load from numba's on-disk cache, the stepping kernels for ``case``: one
-    step of a throwaway twin (straight start, so nothing else is solved). Returns the time it
-    took [s]. A live node calls it before its engine starts, so its first step costs what
-    every step costs (with an empty cache the kernels compile for about 20 s, and loading
-    them from the cache takes about a second, both holding the GIL)."""
+    step of a throwaway twin (straight start, so nothing else is solved) in the compiled
+    substep loop, and one in the Python loop, whose Newton kernel robust retries and the
+    multi-rate steps' coarse step call. Returns the time it took [s]. A live node calls it
+    before its engine starts, so its first step, and its first multi-rate step, cost what
+    every step costs (with an empty cache the kernels compile for about 40 s on the 2-core
+    VM, and loading them from the cache takes about half a second, both holding the GIL; left
+    to the engine, the Python loop's kernel stalled the first multi-rate step for 5 s)."""
     t0 = time.perf_counter()
     twin = Twin(case, start_static=False)
-    try:
-        twin.step()
-    except StepFailed:
-        pass  # the kernels are compiled all the same
+    for compiled in (True, False):
+        twin.compiled_substeps = compiled
+        try:
+            twin.step()
+        except StepFailed:
+            pass  # the kernels are compiled all the same
     return time.perf_counter() - t0
