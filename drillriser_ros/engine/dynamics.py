@@ -30,7 +30,7 @@ from .integrator import (
     max_abs_difference,
     rayleigh_coefficients,
 )
-from .multirate import RETRY_AFTER, RETRY_FIRST, FineRegion, fine_region
+from .multirate import RETRY_AFTER, RETRY_FIRST, Mode, MultiRate, multirate_regions
 from .stepper import NEWTON_FAILED, loop_arrays, substep_loop
 
 #: How many times a failing substep is retried with its size halved, beyond the finest
@@ -141,7 +141,7 @@ class Dynamics:
                                   c.damping.frequency_high),
             alpha=c.time.hht_alpha, tolerance=c.time.tolerance,
             max_iterations=c.time.max_iterations)
-        self._fine: FineRegion | None = fine_region(
+        self._fine: MultiRate | None = multirate_regions(
             s, self.forces_model, self.integrator, self.inputs.support_index[0],
             self.inputs.support_index[1], c.water_depth)
 
@@ -214,19 +214,17 @@ class Dynamics:
 
     def _reset_fine(self) -> None:
         if self._fine is not None:
-            # a start or a resync: the contact below the interface is not known quiet yet
-            self._fine.n, self._fine.calm = 1, 0.0
-            self._fine.retry_at = self.state.t + RETRY_AFTER
-            self._fine.slow_closed = None
-            self._fine.slow_changed = self.state.t
+            self._fine.reset(self.state.t)
 
     # ------------------------------------------------------------------ state
     def integrators(self) -> list[HHTIntegrator]:
         """Every integrator stepping this structure: the whole structure's, and with a fine
-        region (engine/multirate.py) the region's and the coarse step's."""
+        regions (engine/multirate.py) theirs and the coarse step's."""
         out = [self.integrator]
         if self._fine is not None:
-            out += [self._fine.integrator, self._fine.coarse]
+            fine = self._fine
+            out += [r.integrator for r in fine.regions]
+            out += [m.coarse for m in (fine.top_only, fine.both) if m is not None]
         return out
 
     @property
@@ -315,15 +313,15 @@ class Dynamics:
         finest = 1 << (max(1, self.case.time.max_substeps).bit_length() - 1)
         units = finest << MAX_STEP_HALVINGS  # positions within the step, in dt / units
         fine = self._fine
-        # substeps wanted: by the region (its count after a multi-rate step), or by the whole
-        # structure after a step of its own; a multi-rate step whose region took one substep
-        # is followed by a whole step, which is cheaper where one substep does
+        # substeps wanted: by a region (its count after a multi-rate step), or by the whole
+        # structure after a step of its own; a multi-rate step whose regions took one
+        # substep each is followed by a whole step, which is cheaper where one substep does
         wanted = fine is not None and (fine.n > 1 if self.last_multirate else
                                        max(self._substeps, fine.n) > 1)
         self.last_multirate = False
         if wanted and self.multirate and self.compiled_substeps and tol > 0 and \
                 finest > 1 and self._robust_left == 0 and self.state.t >= fine.retry_at:
-            info = self._multirate_step(fine, dt, finest, units, tol)
+            info = self._multirate_step(fine, fine.mode(self.state.t), dt, finest, units, tol)
             if info is not None:
                 fine.backoff = RETRY_FIRST
                 return info
@@ -331,7 +329,8 @@ class Dynamics:
             # doubles while the tries keep failing
             fine.retry_at = self.state.t + fine.backoff
             fine.backoff = min(2.0 * fine.backoff, RETRY_AFTER)
-            fine.n, fine.calm = 1, 0.0
+            for region in fine.regions:
+                region.n, region.calm = 1, 0.0
         start = self._mark()
         n = min(self._substeps, finest)
         robust_first = self._robust_left > 0
@@ -386,22 +385,14 @@ class Dynamics:
             self._watch_slow_contact(fine)
         return info
 
-    def _watch_slow_contact(self, fine: FineRegion) -> None:
-        """No multi-rate step for :data:`.multirate.RETRY_AFTER` after a contact unit below
-        the interface opened or closed within that time of the change before: there the
-        intermittent contact needs the substeps that the whole structure's error control
-        gives it (the bit-driven 1000 m case). An isolated change does not stop them."""
+    def _watch_slow_contact(self, fine: MultiRate) -> None:
+        """After a step: the contact changes that decide the next multi-rate steps
+        (:meth:`.multirate.MultiRate.watch`)."""
         c = self.last_forces.contact if self.last_forces is not None else None
-        if c is None:
-            return
-        closed = c.active[:fine.k0 + 1].copy()
-        t = self.state.t
-        if fine.slow_closed is not None and not np.array_equal(closed, fine.slow_closed):
-            fine.refused["contact changed below the interface (whole step)"] += 1
-            if t - fine.slow_changed < RETRY_AFTER:  # not an isolated change: intermittent
-                fine.retry_at = t + RETRY_AFTER
-            fine.slow_changed = t
-        fine.slow_closed = closed
+        if c is not None:
+            fine.watch(c.active, self.state.t,
+                       self.last_multirate and fine.both is not None and
+                       fine.last is fine.both.regions)
 
     def _compiled_substeps(self, dt: float, n: int, finest: int, units: int,
                            tol: float) -> tuple[int, int, int, int, float, StepInfo | None,
@@ -458,13 +449,15 @@ class Dynamics:
         self._calm = float(clock[7])
         return pos, n, count, iterations, float(fres[0]), info, status == NEWTON_FAILED
 
-    def _multirate_step(self, fine: FineRegion, dt: float, finest: int, units: int,
-                        tol: float) -> StepInfo | None:
-        """One multi-rate step (engine/multirate.py): the coarse step of the whole structure,
-        checked below the interface, then the fine region's substeps in one compiled call,
-        joined. None (nothing changed) when the coarse step fails or its error below the
-        interface exceeds ``tol``, or a fast Newton of the region fails: the caller takes
-        the step with the whole structure's substeps."""
+    def _multirate_step(self, fine: MultiRate, mode: Mode, dt: float, finest: int,
+                        units: int, tol: float) -> StepInfo | None:
+        """One multi-rate step (engine/multirate.py) with the regions of ``mode``: the coarse
+        step of the whole structure, checked outside the regions, then each region's
+        substeps in one compiled call, joined. None (nothing changed) when the coarse step
+        fails, its error where it is checked exceeds ``tol`` or a contact unit there opens or
+        closes, or a fast Newton of a region fails: the caller takes the step with the whole
+        structure's substeps. Where the top region alone is refused for what happens below
+        the bottom region's interface only, the step is taken again with both regions."""
         st = self.state
         t0 = st.t
         inputs = self.inputs
@@ -476,7 +469,7 @@ class Dynamics:
         iterations = 0
         for robust in (False, True):
             try:
-                coarse, cinfo = fine.coarse.step(st, dt, presc, flow, robust=robust)
+                coarse, cinfo = mode.coarse.step(st, dt, presc, flow, robust=robust)
                 iterations += cinfo.iterations
                 break
             except (StepFailed, np.linalg.LinAlgError, FloatingPointError, ValueError):
@@ -484,69 +477,89 @@ class Dynamics:
         if coarse is None or not math.isfinite(float(np.add.reduce(coarse.u))):
             return fine.refuse("coarse Newton")
         beta = abs(self.integrator.beta - 1.0 / 6.0)
-        slow_error = beta * dt * dt * max_abs_difference(coarse.a, st.a, fine.slow_error_dofs)
-        if not slow_error <= tol:
-            return fine.refuse("error below the interface")
-        # no contact unit below the interface may open or close within a coarse step: the
+        slow_error = beta * dt * dt * max_abs_difference(coarse.a, st.a, mode.error_dofs)
+        # no contact unit where the coarse step is checked may open or close within it: the
         # error estimate does not see an impact a whole step hides (docs/model.md)
-        k0 = fine.k0
+        checked = mode.checked
         last = self.last_forces.contact if self.last_forces is not None else None
         now = cinfo.forces.contact
-        if last is not None and now is not None and \
-                not np.array_equal(last.active[:k0 + 1], now.active[:k0 + 1]):
-            return fine.refuse("contact change below the interface")
-        # the fine region's substeps, its bottom node following the coarse step
-        d0, dpn = fine.d0, fine.dofs_per_node
+        changed = last is not None and now is not None and \
+            not np.array_equal(last.active[checked], now.active[checked])
+        if changed or not slow_error <= tol:
+            both = fine.both
+            if mode is fine.top_only and both is not None:
+                # refused for the bottom alone? then both regions take this step
+                ok = slow_error <= tol or beta * dt * dt * max_abs_difference(
+                    coarse.a, st.a, both.error_dofs) <= tol
+                mid = fine.slow
+                if ok and not (changed and not np.array_equal(last.active[mid],
+                                                              now.active[mid])):
+                    fine.bottom_until = t0 + RETRY_AFTER
+                    return self._multirate_step(fine, both, dt, finest, units, tol)
+            return fine.refuse("contact change in the middle" if changed else
+                               "error in the middle")
+        # each fine region's substeps, its interface node following the coarse step
         levels = finest.bit_length()
-        slots = fine.integrator.substep_slots(dt, levels)
-        sb, clock, target, ires, fres = fine.buffers
-        sb[0, 0], sb[0, 1], sb[0, 2], sb[0, 3] = st.u[d0:], st.v[d0:], st.a[d0:], st.g[d0:]
         n_nodes = self.structure.nodes
         prev_all = last.normal.copy() if last is not None else np.zeros(n_nodes)
-        prev_normal = prev_all[k0:].copy()
-        impulse_fine = np.zeros(n_nodes - k0)
-        clock[:] = (t0, self._phase, self._elapsed, self._offset[0], self._offset[1],
-                    self._offset_rate[0], self._offset_rate[1], fine.calm)
-        target[:] = inputs.target.kernel()
-        ires[6] = 0
-        fine.loop(
-            *fine.integrator.substep_arguments(slots), fine.sea(inputs.sea_bundle()),
-            fine.excitation(inputs.excitation()), inputs.limits(),
-            StepControl(float(dt), int(max(fine.n, 1)), int(finest), int(units), float(tol),
-                        CALM_TIME, CALM_FRACTION, fine.error_dofs, True),
-            LoopState(sb, clock, target, impulse_fine, prev_normal, ires, fres), fine.work,
-            fine.interface(st.u, st.v, st.a, coarse.u, coarse.v, coarse.a, t0, dt))
-        pos, n, count, fine_its, status, last_its, cur = ires.tolist()
-        if status == NEWTON_FAILED or pos < units:
-            return fine.refuse("fine Newton")
-        # join: the region above the interface node, the coarse state below and at it
-        u, v, a = coarse.u.copy(), coarse.v.copy(), coarse.a.copy()
-        above = slice(d0 + dpn, None)
-        u[above], v[above], a[above] = sb[cur, 0, dpn:], sb[cur, 1, dpn:], sb[cur, 2, dpn:]
-        forces = fine.joined_forces(cinfo.forces)
-        # the history vector: each side's own on its free rows; the interface node's rows
-        # couple both sides and are formed again from its definition
-        g = coarse.g.copy()
-        g[above] = sb[cur, 3, dpn:]
-        fine.interface_history(g, u, v, forces.vector)
+        impulse = np.zeros(n_nodes)
+        sea, motion, limits = inputs.sea_bundle(), inputs.excitation(), inputs.limits()
+        goal = inputs.target.kernel()
+        done = []
+        for region in mode.regions:
+            dofs, lv = region.dofs, slice(region.lo, region.hi + 1)
+            slots = region.integrator.substep_slots(dt, levels)
+            sb, clock, target, ires, fres = region.buffers
+            sb[0, 0], sb[0, 1], sb[0, 2], sb[0, 3] = st.u[dofs], st.v[dofs], st.a[dofs], \
+                st.g[dofs]
+            impulse_region = np.zeros(region.hi + 1 - region.lo)
+            clock[:] = (t0, self._phase, self._elapsed, self._offset[0], self._offset[1],
+                        self._offset_rate[0], self._offset_rate[1], region.calm)
+            target[:] = goal
+            ires[6] = 0
+            region.loop(
+                *region.integrator.substep_arguments(slots), region.sea(sea),
+                region.excitation(motion), limits,
+                StepControl(float(dt), int(max(region.n, 1)), int(finest), int(units),
+                            float(tol), CALM_TIME, CALM_FRACTION, region.error_dofs, True),
+                LoopState(sb, clock, target, impulse_region, prev_all[lv].copy(), ires, fres),
+                region.work, region.interface(st.u, st.v, st.a, coarse.u, coarse.v, coarse.a,
+                                              t0, dt))
+            pos, n, count, region_its, status, last_its, cur = ires.tolist()
+            if status == NEWTON_FAILED or pos < units:
+                return fine.refuse("fine Newton")
+            done.append((region, int(n), int(count), int(region_its), int(last_its), int(cur)))
+            impulse[region.own] = impulse_region[region.own_local]
+        # join: each region beyond its interface node, the coarse state in the middle
+        u, v, a, g = coarse.u.copy(), coarse.v.copy(), coarse.a.copy(), coarse.g.copy()
+        for region, _, _, _, _, cur in done:
+            sb, own, local = region.buffers[0], region.own_dofs, region.own_local_dofs
+            u[own], v[own], a[own] = sb[cur, 0, local], sb[cur, 1, local], sb[cur, 2, local]
+            g[own] = sb[cur, 3, local]
+        forces = fine.joined_forces(mode, cinfo.forces)
+        # the history vector: each side's own on its free rows; the interface nodes' rows
+        # couple both sides and are formed again from their definition
+        for region in mode.regions:
+            region.interface_history(g, u, v, forces.vector)
         self.state = State(t0 + dt, u, v, a, g)
         self._phase = phase1
         self._elapsed += dt
-        self._offset = clock[3:5].copy()
-        self._offset_rate = clock[5:7].copy()
-        fine.n, fine.calm = int(n), float(clock[7])
-        # contact impulse: trapezoidal over the step below the region, its substeps' above
-        impulse = np.zeros(n_nodes)
+        top_clock, top_fres = fine.top.buffers[1], fine.top.buffers[4]
+        self._offset = top_clock[3:5].copy()  # the vessel follower is the top region's
+        self._offset_rate = top_clock[5:7].copy()
+        for region, n, _, _, _, _ in done:
+            region.n, region.calm = n, float(region.buffers[1][7])
+        # contact impulse: trapezoidal over the step in the middle, the regions' substeps'
         if forces.contact is not None:
-            impulse[:k0 + 1] = 0.5 * dt * (prev_all[:k0 + 1] + forces.contact.normal[:k0 + 1])
-            impulse[k0 + 1:] = impulse_fine[1:]
-        info = StepInfo(True, int(last_its), float(fres[1]), forces)
+            impulse[checked] = 0.5 * dt * (prev_all[checked] + forces.contact.normal[checked])
+        info = StepInfo(True, done[0][4], float(top_fres[1]), forces)
         self.last_forces = forces
         self.last_info = info
         self.step_contact_force = impulse / dt
-        self.last_substeps = int(count)
-        self.last_iterations = iterations + int(fine_its)
-        self.last_error = max(float(slow_error), float(fres[0]))
+        self.last_substeps = max(d[2] for d in done)
+        self.last_iterations = iterations + sum(d[3] for d in done)
+        self.last_error = max([float(slow_error)] + [float(d[0].buffers[4][0]) for d in done])
         self.last_multirate = True
-        self._watch_slow_contact(fine)  # unchanged below the interface: the check above
+        fine.last = mode.regions
+        self._watch_slow_contact(fine)  # unchanged in the middle: the check above
         return info

@@ -1,28 +1,36 @@
-"""Multi-rate steps: the slow structure takes the whole step, the top region its substeps.
+"""Multi-rate steps: the slow middle takes the whole step, the ends of the string their substeps.
 
 Where a surging vessel makes the drillstring rattle against the riser, the local error
-estimate asks for 8-16 substeps in the top few hundred metres of the drillstring only; the
-riser and the rest of the string would take 1-1.3 (docs/model.md, "Multi-rate steps"). A
-multi-rate step therefore
+estimate asks for 8-16 substeps in the top few hundred metres of the drillstring; a strong
+or oblique current adds contact that opens and closes in the lowest few hundred metres and
+in the stack's bores. The riser and the middle of the string would take 1-1.3 substeps
+(docs/model.md, "Multi-rate steps"). A multi-rate step therefore
 
 1. takes the step for the whole structure at once (the *coarse* step), with the contact
-   units above the interface node left out: whatever the region does in it is taken again
+   units inside the fine regions left out: whatever a region does in it is taken again
    below, and without its impacts the coarse Newton converges as in a calm sea;
-2. accepts it only if the local error estimate below the interface (the interface node
+2. accepts it only if the local error estimate of the slow middle (both interface nodes
    included) is within the tolerance and no contact unit there opened or closed;
-3. takes the region above the interface (both pipes, every node level from
-   :data:`FINE_FRACTION` of the water depth below the surface up) in adaptive substeps, in
-   one compiled call (:func:`.stepper.substep_loop`), its bottom node following the coarse
-   step (:class:`.bundles.Interface`: cubic Hermite in time) and its top the vessel, exactly
-   as the whole structure's substeps would move it;
-4. joins the two: the region's state, forces and history rows above the interface, the
-   coarse step's at and below it, the interface node's history rows formed again.
+3. takes each fine region in adaptive substeps of its own, in one compiled call each
+   (:func:`.stepper.substep_loop`), its interface node following the coarse step
+   (:class:`.bundles.Interface`: cubic Hermite in time) and its far end its supports (the
+   vessel at the top; the wellhead, the casing and the bit at the bottom), exactly as the
+   whole structure's substeps would move them. The *top* region holds every node level from
+   :data:`FINE_FRACTION` of the water depth below the riser's top up, the *bottom* region
+   every level from the drillstring's end up to :data:`FINE_FRACTION` of the water depth
+   above the riser's foot (both pipes). The bottom region is taken only while contact below
+   the riser's foot (in the stack's and the well's bores) opens and closes: for
+   :data:`RETRY_AFTER` after a change there. Otherwise that end is part of the coarse step,
+   which costs less than a region's Newton where its contact is light;
+4. joins them: each region's state, forces and history rows beyond its interface, the coarse
+   step's in the middle, the interface nodes' history rows formed again.
 
 A refused step is taken with the whole structure's substeps (:class:`.dynamics.Dynamics`
 decides when to try; docs/model.md says when it does not).
 
-:class:`FineRegion` holds the region's structure (rows and columns of the whole one), its
-loads, its integrator and the coarse integrator. No ROS, file or plotting imports.
+:class:`FineRegion` holds one region's structure (rows and columns of the whole one), its
+loads and its integrator; :class:`MultiRate` the regions, the coarse integrator and when to
+try. No ROS, file or plotting imports.
 """
 
 from __future__ import annotations
@@ -32,6 +40,7 @@ from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from .assembly import Structure
@@ -41,174 +50,336 @@ from .forces import ForceModel, Forces
 from .integrator import HHTIntegrator
 from .stepper import loop_arrays, substep_loop
 
-#: Depth of the fine region's bottom below the surface, as a fraction of the water depth
-#: (the top 500 m of the paper's 2000 m case, where its drillstring rattles in a surge).
+#: Extent of each fine region from its end of the riser, as a fraction of the water depth: the
+#: top and the bottom 500 m of the paper's 2000 m case (where its drillstring rattles in a
+#: surge; and the stack's and the well's bores, where a strong current presses it in and its
+#: contact opens and closes). The bottom region's interface that far from the bores keeps the
+#: coarse step, which leaves the bores' contact out, from moving it (docs/model.md).
 FINE_FRACTION = 0.25
 #: Model time [s] the twin takes whole-structure steps for after a start or a resync, and
-#: after two contact changes below the interface less than this apart; also the longest
-#: wait after refused multi-rate steps.
+#: after two contact changes in the slow middle less than this apart; also the longest wait
+#: after refused multi-rate steps.
 RETRY_AFTER = 2.0
-#: Wait [s] after a refused multi-rate step (the error below the interface too large, a
-#: contact change there, a Newton failure), doubled at each refusal that follows up to
+#: Wait [s] after a refused multi-rate step (the error in the middle too large, a contact
+#: change there, a Newton failure), doubled at each refusal that follows up to
 #: :data:`RETRY_AFTER`, and back to this after an accepted one.
 RETRY_FIRST = 0.2
-#: Fewest node levels below the interface for a multi-rate step to pay.
+#: Fewest node levels in the slow middle for a multi-rate step to pay.
 MIN_SLOW_LEVELS = 8
+#: Fewest node levels in a fine region (fewer: that end stays in the coarse step).
+MIN_REGION_LEVELS = 4
+#: Largest share of the node levels both fine regions together may hold; beyond it the
+#: bottom region is left out. Its substeps then cost about what the whole structure's do, on
+#: top of the coarse step: the paper 2000 m case holds 0.68 of its levels in the two regions;
+#: on a 50 m mesh it would hold 0.83, and there an offset step took 23.5 Newton iterations a
+#: step with both regions against 18.0 for the whole structure (the paper 1000 m case: 0.81).
+MAX_FINE_SHARE = 0.75
 
 
 @dataclass
 class FineRegion:
-    """The region above the interface node ``k0`` as a structure of its own.
+    """The node levels ``lo`` .. ``hi`` (inclusive) as a structure of their own, the interface
+    node at level ``edge`` (``lo`` for the top region, ``hi`` for the bottom one).
 
-    The region's dofs are the whole structure's from ``d0`` = ``k0`` x dofs per node on; its
-    prescribed dofs are the interface node's (all of them) and the whole structure's
-    prescribed dofs above it (the vessel's).
+    The region's dofs are the whole structure's ``lo`` x dofs per node to ``(hi + 1)`` x dofs
+    per node; its prescribed dofs are the interface node's (all of them) and the whole
+    structure's prescribed dofs in the region (the vessel's at the top; the wellhead's, the
+    casing's and the bit's at the bottom).
     """
 
-    #: Interface node level and its first dof in the whole structure.
-    k0: int
-    d0: int
+    lo: int
+    hi: int
+    edge: int
     dofs_per_node: int
     structure: Structure
     forces_model: ForceModel
     integrator: HHTIntegrator
-    #: The whole structure's integrator for the coarse step (no contact above ``k0``).
-    coarse: HHTIntegrator
     #: Positions in the region's prescribed dofs of the interface node's dofs [dofs per node].
     interface_idx: NDArray
-    #: Positions of the vessel's (x, y) dofs in the region's prescribed dofs [k, 2].
+    #: Positions of the vessel's (x, y) dofs and of the bit's in the region's prescribed dofs
+    #: [k, 2] (empty where the region has none).
     vessel_idx: NDArray
-    #: Free translational dofs of the region (local) and of the whole structure below the
-    #: interface, the interface node included (global): where each error is measured.
+    bit_idx: NDArray
+    #: Free translational dofs of the region (local): where its error is measured.
     error_dofs: NDArray
-    slow_error_dofs: NDArray
+    #: Rows of the interface node in the whole structure's stiffness and mass [CSR].
+    k_rows: sp.csr_matrix
+    m_rows: sp.csr_matrix
     #: The region's substeps per step, carried over, and its calm time [s].
     n: int = 1
     calm: float = 0.0
-    #: Model time [s] before which no multi-rate step is tried.
-    retry_at: float = -np.inf
-    #: The wait after the next refusal [s] (see :data:`RETRY_FIRST`).
-    backoff: float = RETRY_FIRST
-    #: Model time [s] of the last contact change at or below the interface (a start or a
-    #: resync counts as one).
-    slow_changed: float = -np.inf
-    #: Which contact units at and below the interface were closed after the last step.
-    slow_closed: NDArray | None = None
 
     def __post_init__(self) -> None:
-        #: Multi-rate steps refused, by reason (for benchmarks and tests).
-        self.refused: Counter[str] = Counter()
         self.loop = CompiledCall(substep_loop)
-        s = self.structure
+        s, dpn, lo = self.structure, self.dofs_per_node, self.lo
         self.work, self.buffers = loop_arrays(s.ndof, s.prescribed.size, s.nodes)
-        rows = slice(self.d0, self.d0 + self.dofs_per_node)
-        self._k_rows = self.coarse.K[rows].tocsr()
-        self._m_rows = self.coarse.M[rows].tocsr()
+        #: The node levels of the whole structure the region's substeps set (all but the
+        #: interface node), in the whole structure's levels and in the region's, and as dofs.
+        self.own = slice(lo + 1, self.hi + 1) if self.edge == lo else slice(lo, self.hi)
+        self.own_local = slice(self.own.start - lo, self.own.stop - lo)
+        self.own_dofs = slice(self.own.start * dpn, self.own.stop * dpn)
+        self.own_local_dofs = slice(self.own_local.start * dpn, self.own_local.stop * dpn)
+        #: The region's dofs and its interface node's, in the whole structure.
+        self.dofs = slice(lo * dpn, (self.hi + 1) * dpn)
+        self.interface_dofs = slice(self.edge * dpn, (self.edge + 1) * dpn)
 
-    def refuse(self, reason: str) -> None:
-        """Count a refused multi-rate step (see :attr:`refused`); returns None."""
-        self.refused[reason] += 1
-
-    def joined_forces(self, coarse: Forces) -> Forces:
-        """The forces of the joined state: the coarse step's at and below the interface node
-        (a node's drag and contact depend on its own dofs only), the region's last substep's
-        above it."""
-        k0, d0, dpn, lw = self.k0, self.d0, self.dofs_per_node, self.work
-        f = coarse.vector.copy()
-        f[d0 + dpn:] = lw.acc_f[dpn:]
-        load = coarse.riser_load.copy()
-        load[k0 + 1:] = lw.acc_load[1:] / self.forces_model.tributary[1:, None]
-        contact = None
-        c = coarse.contact
-        if c is not None:
-            force, normal, active = c.force.copy(), c.normal.copy(), c.active.copy()
-            force[k0 + 1:] = lw.acc_cf[1:]
-            normal[k0 + 1:] = lw.acc_cn[1:]
-            active[k0 + 1:] = lw.acc_ca[1:]
-            contact = ContactResult(force, normal, active, None, None)
-        return Forces(f, None, None, contact, load)
+    def join_forces(self, f: NDArray, load: NDArray, contact: ContactResult | None) -> None:
+        """Set the region's own rows of the joined forces (copies of the coarse step's) from its
+        last substep: a node's drag and contact depend on its own dofs only."""
+        lw = self.work
+        f[self.own_dofs] = lw.acc_f[self.own_local_dofs]
+        own, local = self.own, self.own_local
+        load[own] = lw.acc_load[local] / self.forces_model.tributary[local, None]
+        if contact is not None:
+            contact.force[own] = lw.acc_cf[local]
+            contact.normal[own] = lw.acc_cn[local]
+            contact.active[own] = lw.acc_ca[local]
 
     def interface_history(self, g: NDArray, u: NDArray, v: NDArray, f: NDArray) -> None:
         """Set the interface node's rows of the history vector ``g`` from its definition,
         a0 M v + K (u + a1 v) - f (:meth:`.integrator.HHTIntegrator.history`)."""
-        ii = slice(self.d0, self.d0 + self.dofs_per_node)
+        ii = self.interface_dofs
         a0, a1 = self.integrator.a0, self.integrator.a1
-        g[ii] = a0 * (self._m_rows @ v) + self._k_rows @ (u + a1 * v) - f[ii]
+        g[ii] = a0 * (self.m_rows @ v) + self.k_rows @ (u + a1 * v) - f[ii]
 
     def interface(self, u0: NDArray, v0: NDArray, a0: NDArray, u1: NDArray, v1: NDArray,
                   a1: NDArray, t0: float, dt: float) -> Interface:
         """The interface node's motion over the step [t0, t0 + dt] from the whole structure's
         states at its ends (global vectors)."""
-        ii = slice(self.d0, self.d0 + self.dofs_per_node)
+        ii = self.interface_dofs
         return Interface(self.interface_idx, u0[ii].copy(), v0[ii].copy(), a0[ii].copy(),
                          u1[ii].copy(), v1[ii].copy(), a1[ii].copy(), float(t0), float(dt))
 
     def sea(self, whole: Sea) -> Sea:
         """The whole structure's sea bundle on the region's node levels."""
-        k0 = self.k0
-        return whole._replace(current=np.ascontiguousarray(whole.current[k0:]),
-                              attenuation=np.ascontiguousarray(whole.attenuation[k0:]))
+        lv = slice(self.lo, self.hi + 1)
+        return whole._replace(current=np.ascontiguousarray(whole.current[lv]),
+                              attenuation=np.ascontiguousarray(whole.attenuation[lv]))
 
     def excitation(self, whole: Excitation) -> Excitation:
-        """The whole structure's support motion on the region: the vessel's (the bit is
-        below the interface)."""
-        return whole._replace(vessel_idx=self.vessel_idx,
-                              bit_idx=np.zeros((0, 2), dtype=np.int64))
+        """The whole structure's support motion on the region: the vessel's at the top, the
+        bit's at the bottom."""
+        return whole._replace(vessel_idx=self.vessel_idx, bit_idx=self.bit_idx)
 
 
-def fine_region(structure: Structure, model: ForceModel, integrator: HHTIntegrator,
-                vessel_idx: NDArray, bit_idx: NDArray | None, water_depth: float
-                ) -> FineRegion | None:
-    """The fine region of ``structure`` (see the module docstring), or None where a
-    multi-rate step does not apply: the riser alone, no contact units, the bit above the
-    interface, or too few node levels on either side."""
+@dataclass
+class Mode:
+    """One way of taking a multi-rate step: the fine regions it takes (the top one first),
+    its coarse integrator (no contact in those regions) and the node levels its coarse step
+    is checked on (the rest, the interface nodes included), with their free translational
+    dofs (global)."""
+
+    regions: list[FineRegion]
+    coarse: HHTIntegrator
+    checked: slice
+    error_dofs: NDArray
+
+
+@dataclass
+class MultiRate:
+    """The fine regions of a structure, the ways of stepping with them (:class:`Mode`) and the
+    state of the rules that say when a multi-rate step is tried and with which regions
+    (:class:`.dynamics.Dynamics`)."""
+
+    #: The top region only, the bottom in the coarse step.
+    top_only: Mode
+    #: The top and the bottom region (None: the structure has no bottom region).
+    both: Mode | None
+    #: Node levels of the slow middle: where two contact changes less than
+    #: :data:`RETRY_AFTER` apart hold the steps whole (the top region's interface and every
+    #: level below it, down to the riser's foot where there is a bottom region; after a step
+    #: with both regions, down to the bottom region's interface).
+    slow: slice
+    #: Node levels below the riser's foot (empty without a bottom region): a contact change
+    #: there has the next steps take the bottom region.
+    bottom: slice
+    #: Model time [s] before which no multi-rate step is tried.
+    retry_at: float = -np.inf
+    #: The wait after the next refusal [s] (see :data:`RETRY_FIRST`).
+    backoff: float = RETRY_FIRST
+    #: Model time [s] of the last contact change in the slow middle (a start or a resync
+    #: counts as one).
+    slow_changed: float = -np.inf
+    #: Model time [s] until which the steps take the bottom region.
+    bottom_until: float = -np.inf
+    #: Which contact units were closed after the last step, from the top region's interface
+    #: down.
+    closed: NDArray | None = None
+
+    def __post_init__(self) -> None:
+        #: Multi-rate steps refused, by reason (for benchmarks and tests).
+        self.refused: Counter[str] = Counter()
+        #: The regions of the last multi-rate step.
+        self.last: list[FineRegion] = []
+
+    @property
+    def top(self) -> FineRegion:
+        """The top region (the one the vessel moves)."""
+        return self.top_only.regions[0]
+
+    @property
+    def regions(self) -> list[FineRegion]:
+        """Every fine region (the top one first)."""
+        return (self.both or self.top_only).regions
+
+    @property
+    def n(self) -> int:
+        """The most substeps per step a region of the last multi-rate step carries over."""
+        return max((r.n for r in self.last or self.top_only.regions), default=1)
+
+    def mode(self, t: float) -> Mode:
+        """The regions a multi-rate step at model time ``t`` [s] takes."""
+        return self.both if self.both is not None and t < self.bottom_until else self.top_only
+
+    def refuse(self, reason: str) -> None:
+        """Count a refused multi-rate step (see :attr:`refused`); returns None."""
+        self.refused[reason] += 1
+
+    def reset(self, t: float) -> None:
+        """A start or a resync at model time ``t`` [s]: the contact is not known quiet yet, so
+        no multi-rate step before ``t`` + :data:`RETRY_AFTER`."""
+        for r in self.regions:
+            r.n, r.calm = 1, 0.0
+        self.last = []
+        self.retry_at = t + RETRY_AFTER
+        self.closed = None
+        self.slow_changed = t
+        self.bottom_until = -np.inf
+
+    def watch(self, active: NDArray, t: float, both: bool = False) -> None:
+        """After a step ending at model time ``t`` [s] with the contact units ``active``
+        closed (``both``: a multi-rate step with both regions): a unit of the slow middle
+        that opened or closed within :data:`RETRY_AFTER` of the change there before holds
+        the steps whole for that long (there the intermittent contact needs the substeps the
+        whole structure's error control gives it; an isolated change does not stop them); a
+        unit below the riser's foot that did has the steps take the bottom region for that
+        long."""
+        closed = active[:self.slow.stop].copy()
+        last, self.closed = self.closed, closed
+        if last is None:
+            return
+        b = self.bottom
+        if b.stop > b.start and not np.array_equal(closed[b], last[b]):
+            self.bottom_until = t + RETRY_AFTER
+        s = self.both.checked if both and self.both is not None else self.slow
+        if not np.array_equal(closed[s], last[s]):
+            self.refused["contact changed in the middle"] += 1
+            if t - self.slow_changed < RETRY_AFTER:  # not an isolated change: intermittent
+                self.retry_at = t + RETRY_AFTER
+            self.slow_changed = t
+
+    @staticmethod
+    def joined_forces(mode: Mode, coarse: Forces) -> Forces:
+        """The forces of the joined state: the coarse step's where it is checked, each
+        region's last substep's beyond its interface."""
+        f, load = coarse.vector.copy(), coarse.riser_load.copy()
+        contact = None
+        c = coarse.contact
+        if c is not None:
+            contact = ContactResult(c.force.copy(), c.normal.copy(), c.active.copy(), None,
+                                    None)
+        for r in mode.regions:
+            r.join_forces(f, load, contact)
+        return Forces(f, None, None, contact, load)
+
+
+def _region(s: Structure, model: ForceModel, integrator: HHTIntegrator, lo: int, hi: int,
+            edge: int, vessel_idx: NDArray, bit_idx: NDArray) -> FineRegion:
+    """The region of levels ``lo`` .. ``hi`` of ``s`` with its interface at ``edge``;
+    ``vessel_idx`` and ``bit_idx`` are positions in the whole prescribed vector [k, 2] of
+    supports inside it."""
+    dpn = s.dofs_per_node
+    d_lo, d_hi = lo * dpn, (hi + 1) * dpn
+    gp = np.asarray(s.prescribed, dtype=np.int64)
+    inside = gp[(gp >= d_lo) & (gp < d_hi)] - d_lo
+    d_edge = (edge - lo) * dpn
+    presc = np.unique(np.concatenate([inside, np.arange(d_edge, d_edge + dpn)]))
+    ndof = d_hi - d_lo
+    free = np.ones(ndof, dtype=bool)
+    free[presc] = False
+    lv = slice(lo, hi + 1)
+    span_last = s.riser_last % s.nodes
+    sub = dataclasses.replace(
+        s, z=s.z[lv].copy(), tributary=s.tributary[lv].copy(),
+        stiffness=s.stiffness[d_lo:d_hi, d_lo:d_hi].tocsr(),
+        mass=s.mass[d_lo:d_hi, d_lo:d_hi].tocsr(),
+        prescribed=presc, free=free, riser_first=max(s.riser_first % s.nodes - lo, 0),
+        riser_last=min(span_last, hi) - lo,
+        contact_gap=None if s.contact_gap is None else s.contact_gap[lv].copy(),
+        buoyed=None if s.buoyed is None else s.buoyed[lv].copy())
+    c = model.contact
+    k, g, damping = c.arrays()
+    units = dataclasses.replace(c, stiffness=k[lv].copy(), gap=g[lv].copy(),
+                                damping=damping[lv].copy())
+    sub_model = ForceModel(model.drag_coef[lv].copy(), model.inertia_coef[lv].copy(), units,
+                           sub.translational(), model.tributary[lv].copy())
+    settings = dict(alpha=integrator.alpha, tolerance=integrator.tolerance,
+                    max_iterations=integrator.max_iterations)
+    fine = HHTIntegrator(sub, sub_model, (integrator.a0, integrator.a1), **settings)
+
+    def local(idx: NDArray) -> NDArray:
+        idx = np.asarray(idx, dtype=np.int64).reshape(-1, 2)
+        return np.ascontiguousarray(np.searchsorted(presc, gp[idx] - d_lo).astype(np.int64))
+
+    tr = sub.translational().ravel()
+    rows = slice(edge * dpn, (edge + 1) * dpn)
+    return FineRegion(lo, hi, edge, dpn, sub, sub_model, fine,
+                      np.searchsorted(presc, np.arange(d_edge, d_edge + dpn)).astype(np.int64),
+                      local(vessel_idx), local(bit_idx), np.ascontiguousarray(tr[free[tr]]),
+                      s.stiffness[rows].tocsr(), s.mass[rows].tocsr())
+
+
+def multirate_regions(structure: Structure, model: ForceModel, integrator: HHTIntegrator,
+                      vessel_idx: NDArray, bit_idx: NDArray | None, water_depth: float,
+                      bottom: bool = True) -> MultiRate | None:
+    """The fine regions of ``structure`` (see the module docstring), or None where a
+    multi-rate step does not apply: the riser alone, no contact units, the bit above the top
+    region's interface, or too few node levels in the top region or the middle. The bottom
+    region is left out (that end stays in the coarse step) with ``bottom`` False, where the
+    bit is not in it, where it would leave too few levels in the middle, or where both
+    regions would hold more than :data:`MAX_FINE_SHARE` of the levels."""
     s = structure
     if s.pipes != 2 or model.contact is None:
         return None
-    span_last = s.riser_last % s.nodes
-    k0 = int(np.searchsorted(s.z, float(s.z[span_last]) - FINE_FRACTION * water_depth))
-    if k0 < MIN_SLOW_LEVELS or s.nodes - k0 < 4:
-        return None
-    dpn = s.dofs_per_node
-    d0 = k0 * dpn
     gp = np.asarray(s.prescribed, dtype=np.int64)
-    if bit_idx is not None and bit_idx.size and np.any(gp[np.asarray(bit_idx)] >= d0):
+    dpn = s.dofs_per_node
+    bits = np.zeros((0, 2), dtype=np.int64) if bit_idx is None or not np.size(bit_idx) else \
+        np.asarray(bit_idx, dtype=np.int64).reshape(-1, 2)
+    vessel = np.asarray(vessel_idx, dtype=np.int64).reshape(-1, 2)
+    span_first, span_last = s.riser_first % s.nodes, s.riser_last % s.nodes
+    k0 = int(np.searchsorted(s.z, float(s.z[span_last]) - FINE_FRACTION * water_depth))
+    if k0 < MIN_SLOW_LEVELS or s.nodes - k0 < MIN_REGION_LEVELS:
         return None
-    above = gp[gp >= d0] - d0
-    presc = np.unique(np.concatenate([above, np.arange(dpn)]))
-    free = np.ones(s.ndof - d0, dtype=bool)
-    free[presc] = False
-    sub = dataclasses.replace(
-        s, z=s.z[k0:].copy(), tributary=s.tributary[k0:].copy(),
-        stiffness=s.stiffness[d0:, d0:].tocsr(), mass=s.mass[d0:, d0:].tocsr(),
-        prescribed=presc, free=free, riser_first=0, riser_last=span_last - k0,
-        contact_gap=None if s.contact_gap is None else s.contact_gap[k0:].copy(),
-        buoyed=None if s.buoyed is None else s.buoyed[k0:].copy())
+    if np.any(gp[bits] >= k0 * dpn) or np.any(gp[vessel] < k0 * dpn):
+        return None
+    k1 = None
+    if bottom:
+        k1 = int(np.searchsorted(s.z, float(s.z[span_first]) + FINE_FRACTION * water_depth))
+        share = (k1 + 1 + s.nodes - k0) / s.nodes
+        if span_first < 1 or k1 < MIN_REGION_LEVELS or k0 - k1 < MIN_SLOW_LEVELS or \
+                share > MAX_FINE_SHARE or np.any(gp[bits] >= k1 * dpn):
+            k1 = None
     c = model.contact
     k, g, damping = c.arrays()
-    units = dataclasses.replace(c, stiffness=k[k0:].copy(), gap=g[k0:].copy(),
-                                damping=damping[k0:].copy())
-    sub_model = ForceModel(model.drag_coef[k0:].copy(), model.inertia_coef[k0:].copy(), units,
-                           sub.translational(), model.tributary[k0:].copy())
     settings = dict(alpha=integrator.alpha, tolerance=integrator.tolerance,
                     max_iterations=integrator.max_iterations)
-    rayleigh = (integrator.a0, integrator.a1)
-    fine = HHTIntegrator(sub, sub_model, rayleigh, **settings)
-    g_open = g.copy()
-    g_open[k0 + 1:] = np.inf  # no contact above the interface in the coarse step
-    coarse_model = dataclasses.replace(
-        model, contact=dataclasses.replace(c, stiffness=k, gap=g_open, damping=damping))
-    coarse = HHTIntegrator(s, coarse_model, rayleigh, **settings)
-    # the vessel's dofs: positions in the whole prescribed vector -> in the region's
-    vessel = np.asarray(vessel_idx, dtype=np.int64).reshape(-1, 2)
-    local = gp[vessel] - d0
-    if np.any(local < 0):
-        return None
-    vessel_local = np.searchsorted(presc, local).astype(np.int64)
-    tr = sub.translational().ravel()
     tr_all = s.translational().ravel()
-    slow = tr_all[s.free[tr_all] & (tr_all < d0 + dpn)]
-    return FineRegion(k0, d0, dpn, sub, sub_model, fine, coarse,
-                      np.searchsorted(presc, np.arange(dpn)).astype(np.int64),
-                      np.ascontiguousarray(vessel_local), np.ascontiguousarray(tr[free[tr]]),
-                      np.ascontiguousarray(slow))
+
+    def mode(regions: list[FineRegion], lo: int) -> Mode:
+        g_open = g.copy()  # no contact in the regions in the coarse step
+        for r in regions:
+            g_open[r.own] = np.inf
+        coarse_model = dataclasses.replace(
+            model, contact=dataclasses.replace(c, stiffness=k, gap=g_open, damping=damping))
+        coarse = HHTIntegrator(s, coarse_model, (integrator.a0, integrator.a1), **settings)
+        dofs = tr_all[s.free[tr_all] & (tr_all >= lo * dpn) & (tr_all < (k0 + 1) * dpn)]
+        return Mode(regions, coarse, slice(lo, k0 + 1), np.ascontiguousarray(dofs))
+
+    none = np.zeros((0, 2), dtype=np.int64)
+    top = _region(s, model, integrator, k0, s.nodes - 1, k0, vessel, none)
+    top_only = mode([top], 0)
+    if k1 is None:
+        return MultiRate(top_only, None, slice(0, k0 + 1), slice(0, 0))
+    bottom = _region(s, model, integrator, 0, k1, k1, none, bits)
+    return MultiRate(top_only, mode([top, bottom], k1), slice(span_first, k0 + 1),
+                     slice(0, span_first))

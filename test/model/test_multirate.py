@@ -2,12 +2,14 @@
 
 * The interface node's motion over a step is the cubic Hermite interpolant of its end
   displacements and velocities (exact for a cubic), the acceleration linear.
-* The fine region is the top quarter of the water depth, both pipes, as rows and columns of
-  the whole structure; the riser alone has none.
+* The fine regions are the top and the bottom quarter of the water depth, both pipes, as rows
+  and columns of the whole structure; the riser alone has none.
 * In the surging sea where the drillstring rattles (paper 2000 m, 1.5 m / 9 s surge, 1.2 m/s
   along it), the multi-rate steps give the whole structure's answer: flex-joint angles within
   0.005 deg at every step, the largest step-averaged contact force and its mean within 1 %.
-* No multi-rate step within 2 s of a start, a resync, or a contact unit below the interface
+* With 2 m/s, whose contact in the stack's bores opens and closes, the steps take both
+  regions and give the whole structure's answer as closely.
+* No multi-rate step within 2 s of a start, a resync, or a contact unit of the slow middle
   opening or closing (the bit-driven 1000 m case, where that contact is intermittent).
 """
 
@@ -53,31 +55,52 @@ def test_interface_motion_is_the_cubic_hermite_interpolant() -> None:
     assert np.all(out[:, [3, 5, 7]] == 7.0)  # the other prescribed dofs untouched
 
 
-def test_fine_region_is_the_top_quarter_as_rows_and_columns_of_the_whole() -> None:
+def test_fine_regions_are_the_two_ends_as_rows_and_columns_of_the_whole() -> None:
     twin = Twin(load_case(CASE))
     dyn = twin._dynamics
-    fine, s = dyn._fine, twin.structure
-    assert fine is not None
-    z_top = s.z[s.riser_last % s.nodes]
-    assert s.z[fine.k0] >= z_top - FINE_FRACTION * twin.case.water_depth > s.z[fine.k0 - 1]
-    d0 = fine.d0
-    assert d0 == fine.k0 * s.dofs_per_node
-    assert (fine.structure.stiffness != s.stiffness[d0:, d0:]).nnz == 0
-    assert (fine.structure.mass != s.mass[d0:, d0:]).nnz == 0
-    presc = fine.structure.prescribed
-    above = s.prescribed[s.prescribed >= d0] - d0
-    assert set(presc) == set(range(s.dofs_per_node)) | set(above)
-    # the vessel moves the same dofs in the region as in the whole structure
-    vessel = dyn.inputs.support_index[0]
-    assert np.array_equal(presc[fine.vessel_idx] + d0, s.prescribed[vessel])
+    mr, s = dyn._fine, twin.structure
+    assert mr is not None and mr.both is not None
+    top, bottom = mr.top, mr.both.regions[1]
+    assert mr.both.regions[0] is top and mr.top_only.regions == [top]
+    depth = twin.case.water_depth
+    z_top, z_foot = s.z[s.riser_last % s.nodes], s.z[s.riser_first % s.nodes]
+    assert (top.lo, top.hi, top.edge) == (top.lo, s.nodes - 1, top.lo)
+    assert s.z[top.lo] >= z_top - FINE_FRACTION * depth > s.z[top.lo - 1]
+    assert (bottom.lo, bottom.edge) == (0, bottom.hi)
+    assert s.z[bottom.hi] >= z_foot + FINE_FRACTION * depth > s.z[bottom.hi - 1]
+    foot = s.riser_first % s.nodes
+    assert mr.slow == slice(foot, top.lo + 1) and mr.bottom == slice(0, foot)
+    assert mr.both.checked == slice(bottom.hi, top.lo + 1)
+    dpn = s.dofs_per_node
+    for r in (top, bottom):
+        d = r.dofs
+        assert d == slice(r.lo * dpn, (r.hi + 1) * dpn)
+        assert (r.structure.stiffness != s.stiffness[d, d]).nnz == 0
+        assert (r.structure.mass != s.mass[d, d]).nnz == 0
+        inside = s.prescribed[(s.prescribed >= d.start) & (s.prescribed < d.stop)] - d.start
+        edge = (r.edge - r.lo) * dpn
+        assert set(r.structure.prescribed) == set(range(edge, edge + dpn)) | set(inside)
+    # the vessel moves the same dofs in the top region as in the whole structure, the bit
+    # the same in the bottom one
+    vessel, bit = dyn.inputs.support_index
+    assert np.array_equal(top.structure.prescribed[top.vessel_idx] + top.dofs.start,
+                          s.prescribed[vessel])
+    assert bit is not None and bit.size
+    assert np.array_equal(bottom.structure.prescribed[bottom.bit_idx],
+                          s.prescribed[np.asarray(bit).reshape(-1, 2)])
+    assert top.bit_idx.size == 0 and bottom.vessel_idx.size == 0
     riser_alone = Twin(load_case(CASE, {"drillstring.enabled": False}))
     assert riser_alone._dynamics._fine is None
 
 
-def _surging(multirate: bool, duration: float) -> tuple[np.ndarray, np.ndarray, list]:
+def _surging(multirate: bool, duration: float, current: tuple[float, float] = CURRENT
+             ) -> tuple[np.ndarray, np.ndarray, list]:
+    """(flex-joint angles [deg], step-averaged contact forces [N], per step (time since the
+    resync [s], multi-rate, regions taken))."""
     twin = Twin(load_case(CASE))
     twin.multirate = multirate
-    twin.set_inputs(vessel_offset=START, current_velocity=CURRENT, wave=WAVE)
+    mr = twin._dynamics._fine
+    twin.set_inputs(vessel_offset=START, current_velocity=current, wave=WAVE)
     twin.resync()
     t0 = twin.time
     angles, forces, used = [], [], []
@@ -90,7 +113,8 @@ def _surging(multirate: bool, duration: float) -> tuple[np.ndarray, np.ndarray, 
         angles.append((math.degrees(snap.upper_joint_angle),
                        math.degrees(snap.lower_joint_angle)))
         forces.append(twin.step_contact_force.copy())
-        used.append((twin.time - t0, twin.last_multirate))
+        used.append((twin.time - t0, twin.last_multirate,
+                     len(mr.last) if twin.last_multirate else 0))
     return np.array(angles), np.array(forces), used
 
 
@@ -98,9 +122,23 @@ def _surging(multirate: bool, duration: float) -> tuple[np.ndarray, np.ndarray, 
 def test_multirate_steps_give_the_whole_structures_answer_in_a_surging_sea() -> None:
     whole_angles, whole_forces, whole_used = _surging(False, 30.0)
     angles, forces, used = _surging(True, 30.0)
-    assert not any(u for _, u in whole_used)
-    assert not any(u for tau, u in used if tau <= RETRY_AFTER + 1e-9)  # none after a resync
-    assert sum(u for _, u in used) >= 0.8 * len(used)
+    assert not any(u for _, u, _ in whole_used)
+    assert not any(u for tau, u, _ in used if tau <= RETRY_AFTER + 1e-9)  # none after a resync
+    assert sum(u for _, u, _ in used) >= 0.8 * len(used)
+    assert np.abs(angles - whole_angles).max() <= 0.005
+    assert forces.max() == pytest.approx(whole_forces.max(), rel=0.01)
+    assert forces.mean() == pytest.approx(whole_forces.mean(), rel=0.01)
+
+
+@pytest.mark.verification
+def test_the_bottom_region_takes_the_rattle_in_the_stack_bores() -> None:
+    """2 m/s along the surge presses the drillstring into the stack's and the well's bores,
+    where its contact opens and closes from about 19 s after the resync on (below the riser's
+    foot): the steps then take both regions (measured: 114 of the 300 steps, 273 multi-rate
+    in all) and give the whole structure's answer."""
+    whole_angles, whole_forces, _ = _surging(False, 30.0, (2.0, 0.0))
+    angles, forces, used = _surging(True, 30.0, (2.0, 0.0))
+    assert sum(1 for _, u, k in used if u and k == 2) >= 0.3 * len(used)
     assert np.abs(angles - whole_angles).max() <= 0.005
     assert forces.max() == pytest.approx(whole_forces.max(), rel=0.01)
     assert forces.mean() == pytest.approx(whole_forces.mean(), rel=0.01)
@@ -114,7 +152,9 @@ def test_no_multirate_step_while_contact_below_the_interface_is_intermittent() -
                      {"drillstring.end_condition": "paper", "mesh.joint_element_fraction": 1.0,
                       "time.step": 0.1})
     twin = Twin(case)
-    k0 = twin._dynamics._fine.k0
+    mr = twin._dynamics._fine
+    assert mr.both is None  # the paper's ends: no drillstring below the riser's foot
+    k0 = mr.top.lo
     changes = [0.0]  # the start counts as a change
     taken = []
     last = None

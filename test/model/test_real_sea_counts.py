@@ -35,6 +35,7 @@ MARGIN = 1.25
 def test_surge_from_resync_counts_bounded():
     case = load_case(CASE, {"mesh.element_length": 50.0})
     twin = Twin(case)
+    twin.multirate = False  # the whole structure's counts (multi-rate: test_multirate.py)
     twin.set_inputs(vessel_offset=(10.0, 2.0), current_velocity=(1.2, 0.0),
                     wave=(3.0, 9.0, 0.0))
     twin.resync()
