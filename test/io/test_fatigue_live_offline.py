@@ -89,12 +89,19 @@ def write_feed(path: Path, case, duration: float) -> None:
 #: difference of that size in the top motion moves the 180 s rates by up to 15 % (measured
 #: with multi-rate steps: riser +6.4 %, wellhead -10.3 %, drill pipe at the diverter housing
 #: +3.8 %; with the whole structure's substeps -9.5 %, -0.2 %, -0.2 %): the contact makes
-#: them sensitive, not the counting. The offline rates themselves spread as much with the
+#: them sensitive, not the counting. Rounding alone moves them that much: the interface
+#: node's history rows summed in another order (dense blocks instead of the sparse rows)
+#: gave a live riser rate of 2.15 per year instead of 2.37 against 2.53 offline, and on
+#: another machine with the same pinned packages the drill pipe's worst rate
+#: read 0.0177 live against 0.0219 offline (-19 %). Over the equally valid runs measured
+#: (whole structure and multi-rate, 2 and 0.5 mm, both summation orders, live and offline)
+#: the drill pipe's worst rate spread from 0.0170 to 0.0219 per year and the riser's from
+#: 2.15 to 2.64: hence 25 %. The offline rates themselves spread as much with the
 #: error tolerance: the riser's 2.49 / 2.16 / 2.40 per year at 2 / 0.5 / 0.25 mm (whole
 #: structure), 15 % apart; the multi-rate steps at 0.5 mm give the whole structure's 0.5 mm
 #: rates to 0.02 %.
 TOLERANCE = {False: {"riser": 0.01, "wellhead": 0.01},
-             True: {"riser": 0.15, "wellhead": 0.15, "drillstring": 0.15}}
+             True: {"riser": 0.25, "wellhead": 0.25, "drillstring": 0.25}}
 
 
 @pytest.fixture(scope="module", params=[False, True], ids=["no_drill_pipe", "drill_pipe"])
