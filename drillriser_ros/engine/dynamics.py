@@ -477,25 +477,32 @@ class Dynamics:
         if coarse is None or not math.isfinite(float(np.add.reduce(coarse.u))):
             return fine.refuse("coarse Newton")
         beta = abs(self.integrator.beta - 1.0 / 6.0)
-        slow_error = beta * dt * dt * max_abs_difference(coarse.a, st.a, mode.error_dofs)
+        last = self.last_forces.contact if self.last_forces is not None else None
+        now = cinfo.forces.contact
+
+        def error(dofs: NDArray) -> float:
+            """The coarse step's local error estimate over ``dofs`` [m]."""
+            return beta * dt * dt * max_abs_difference(coarse.a, st.a, dofs)
+
+        def changed_on(levels: slice) -> bool:
+            """Whether a contact unit of ``levels`` opened or closed in the coarse step."""
+            return last is not None and now is not None and \
+                not np.array_equal(last.active[levels], now.active[levels])
+
+        slow_error = error(mode.error_dofs)
         # no contact unit where the coarse step is checked may open or close within it: the
         # error estimate does not see an impact a whole step hides (docs/model.md)
         checked = mode.checked
-        last = self.last_forces.contact if self.last_forces is not None else None
-        now = cinfo.forces.contact
-        changed = last is not None and now is not None and \
-            not np.array_equal(last.active[checked], now.active[checked])
+        changed = changed_on(checked)
         if changed or not slow_error <= tol:
             both = fine.both
-            if mode is fine.top_only and both is not None:
-                # refused for the bottom alone? then both regions take this step
-                ok = slow_error <= tol or beta * dt * dt * max_abs_difference(
-                    coarse.a, st.a, both.error_dofs) <= tol
-                mid = fine.slow
-                if ok and not (changed and not np.array_equal(last.active[mid],
-                                                              now.active[mid])):
-                    fine.bottom_until = t0 + RETRY_AFTER
-                    return self._multirate_step(fine, both, dt, finest, units, tol)
+            # refused for what happens below the riser's foot alone? then both regions take
+            # this step
+            if mode is fine.top_only and both is not None and \
+                    (slow_error <= tol or error(both.error_dofs) <= tol) and \
+                    not (changed and changed_on(fine.slow)):
+                fine.bottom_until = t0 + RETRY_AFTER
+                return self._multirate_step(fine, both, dt, finest, units, tol)
             return fine.refuse("contact change in the middle" if changed else
                                "error in the middle")
         # each fine region's substeps, its interface node following the coarse step

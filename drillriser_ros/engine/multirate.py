@@ -330,14 +330,14 @@ def _region(s: Structure, model: ForceModel, integrator: HHTIntegrator, lo: int,
 
 
 def multirate_regions(structure: Structure, model: ForceModel, integrator: HHTIntegrator,
-                      vessel_idx: NDArray, bit_idx: NDArray | None, water_depth: float,
-                      bottom: bool = True) -> MultiRate | None:
+                      vessel_idx: NDArray, bit_idx: NDArray | None, water_depth: float
+                      ) -> MultiRate | None:
     """The fine regions of ``structure`` (see the module docstring), or None where a
     multi-rate step does not apply: the riser alone, no contact units, the bit above the top
     region's interface, or too few node levels in the top region or the middle. The bottom
-    region is left out (that end stays in the coarse step) with ``bottom`` False, where the
-    bit is not in it, where it would leave too few levels in the middle, or where both
-    regions would hold more than :data:`MAX_FINE_SHARE` of the levels."""
+    region is left out (that end stays in the coarse step) where the bit is not in it, where
+    it would leave too few levels in the middle, or where both regions would hold more than
+    :data:`MAX_FINE_SHARE` of the levels."""
     s = structure
     if s.pipes != 2 or model.contact is None:
         return None
@@ -352,13 +352,10 @@ def multirate_regions(structure: Structure, model: ForceModel, integrator: HHTIn
         return None
     if np.any(gp[bits] >= k0 * dpn) or np.any(gp[vessel] < k0 * dpn):
         return None
-    k1 = None
-    if bottom:
-        k1 = int(np.searchsorted(s.z, float(s.z[span_first]) + FINE_FRACTION * water_depth))
-        share = (k1 + 1 + s.nodes - k0) / s.nodes
-        if span_first < 1 or k1 < MIN_REGION_LEVELS or k0 - k1 < MIN_SLOW_LEVELS or \
-                share > MAX_FINE_SHARE or np.any(gp[bits] >= k1 * dpn):
-            k1 = None
+    k1 = int(np.searchsorted(s.z, float(s.z[span_first]) + FINE_FRACTION * water_depth))
+    share = (k1 + 1 + s.nodes - k0) / s.nodes
+    no_bottom = span_first < 1 or k1 < MIN_REGION_LEVELS or k0 - k1 < MIN_SLOW_LEVELS or \
+        share > MAX_FINE_SHARE or bool(np.any(gp[bits] >= k1 * dpn))
     c = model.contact
     k, g, damping = c.arrays()
     settings = dict(alpha=integrator.alpha, tolerance=integrator.tolerance,
@@ -378,7 +375,7 @@ def multirate_regions(structure: Structure, model: ForceModel, integrator: HHTIn
     none = np.zeros((0, 2), dtype=np.int64)
     top = _region(s, model, integrator, k0, s.nodes - 1, k0, vessel, none)
     top_only = mode([top], 0)
-    if k1 is None:
+    if no_bottom:
         return MultiRate(top_only, None, slice(0, k0 + 1), slice(0, 0))
     bottom = _region(s, model, integrator, 0, k1, k1, none, bits)
     return MultiRate(top_only, mode([top, bottom], k1), slice(span_first, k0 + 1),
