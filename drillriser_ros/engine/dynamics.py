@@ -224,7 +224,7 @@ class Dynamics:
         if self._fine is not None:
             fine = self._fine
             out += [r.integrator for r in fine.regions]
-            out += [m.coarse for m in (fine.top_only, fine.both) if m is not None]
+            out += [m.coarse for m in fine.modes]
         return out
 
     @property
@@ -390,9 +390,7 @@ class Dynamics:
         (:meth:`.multirate.MultiRate.watch`)."""
         c = self.last_forces.contact if self.last_forces is not None else None
         if c is not None:
-            fine.watch(c.active, self.state.t,
-                       self.last_multirate and fine.both is not None and
-                       fine.last is fine.both.regions)
+            fine.watch(c.active, self.state.t, fine.last_mode if self.last_multirate else None)
 
     def _compiled_substeps(self, dt: float, n: int, finest: int, units: int,
                            tol: float) -> tuple[int, int, int, int, float, StepInfo | None,
@@ -495,7 +493,7 @@ class Dynamics:
         checked = mode.checked
         changed = changed_on(checked)
         if changed or not slow_error <= tol:
-            both = fine.both
+            both, deep = fine.both, fine.deep
             # refused for what happens below the riser's foot alone? then both regions take
             # this step
             if mode is fine.top_only and both is not None and \
@@ -503,6 +501,12 @@ class Dynamics:
                     not (changed and changed_on(fine.slow)):
                 fine.bottom_until = t0 + RETRY_AFTER
                 return self._multirate_step(fine, both, dt, finest, units, tol)
+            # for what happens just below the top region's interface alone? then the deep
+            # top region takes it
+            if mode is fine.top_only and deep is not None and \
+                    error(deep.error_dofs) <= tol and not changed_on(deep.checked):
+                fine.deep_until = t0 + RETRY_AFTER
+                return self._multirate_step(fine, deep, dt, finest, units, tol)
             return fine.refuse("contact change in the middle" if changed else
                                "error in the middle")
         # each fine region's substeps, its interface node following the coarse step
@@ -512,6 +516,11 @@ class Dynamics:
         impulse = np.zeros(n_nodes)
         sea, motion, limits = inputs.sea_bundle(), inputs.excitation(), inputs.limits()
         goal = inputs.target.kernel()
+        lead = fine.last[0] if fine.last else None
+        if lead is not None and lead is not mode.regions[0]:
+            # the top region changed (top and deep): the new one starts at the old one's
+            # substeps
+            mode.regions[0].n, mode.regions[0].calm = lead.n, 0.0
         done = []
         for region in mode.regions:
             dofs, lv = region.dofs, slice(region.lo, region.hi + 1)
@@ -551,7 +560,7 @@ class Dynamics:
         self.state = State(t0 + dt, u, v, a, g)
         self._phase = phase1
         self._elapsed += dt
-        top_clock, top_fres = fine.top.buffers[1], fine.top.buffers[4]
+        top_clock, top_fres = mode.regions[0].buffers[1], mode.regions[0].buffers[4]
         self._offset = top_clock[3:5].copy()  # the vessel follower is the top region's
         self._offset_rate = top_clock[5:7].copy()
         for region, n, _, _, _, _ in done:
@@ -567,6 +576,6 @@ class Dynamics:
         self.last_iterations = iterations + sum(d[3] for d in done)
         self.last_error = max([float(slow_error)] + [float(d[0].buffers[4][0]) for d in done])
         self.last_multirate = True
-        fine.last = mode.regions
+        fine.last_mode = mode
         self._watch_slow_contact(fine)  # unchanged in the middle: the check above
         return info

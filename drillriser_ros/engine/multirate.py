@@ -21,7 +21,11 @@ in the stack's bores. The riser and the middle of the string would take 1-1.3 su
    above the riser's foot (both pipes). The bottom region is taken only while contact below
    the riser's foot (in the stack's and the well's bores) opens and closes: for
    :data:`RETRY_AFTER` after a change there. Otherwise that end is part of the coarse step,
-   which costs less than a region's Newton where its contact is light;
+   which costs less than a region's Newton where its contact is light. Where a steep surge
+   makes the rattle reach below the top region's interface, the *deep* top region (every
+   level from :data:`DEEP_FRACTION` of the water depth below the riser's top up) takes the
+   top region's place, for :data:`RETRY_AFTER` after a contact change between the two
+   interfaces;
 4. joins them: each region's state, forces and history rows beyond its interface, the coarse
    step's in the middle, the interface nodes' history rows formed again.
 
@@ -56,6 +60,10 @@ from .stepper import loop_arrays, substep_loop
 #: contact opens and closes). The bottom region's interface that far from the bores keeps the
 #: coarse step, which leaves the bores' contact out, from moving it (docs/model.md).
 FINE_FRACTION = 0.25
+#: Extent of the deep top region, as a fraction of the water depth below the riser's top: in
+#: a 3 m surge at 8 or 9 s the contact also opens and closes 500-750 m below the paper 2000 m
+#: case's top (docs/model.md, "Multi-rate steps").
+DEEP_FRACTION = 0.35
 #: Model time [s] the twin takes whole-structure steps for after a start or a resync, and
 #: after two contact changes in the slow middle less than this apart; also the longest wait
 #: after refused multi-rate steps.
@@ -188,11 +196,17 @@ class MultiRate:
     #: Node levels of the slow middle: where two contact changes less than
     #: :data:`RETRY_AFTER` apart hold the steps whole (the top region's interface and every
     #: level below it, down to the riser's foot where there is a bottom region; after a step
-    #: with both regions, down to the bottom region's interface).
+    #: with both regions, down to the bottom region's interface; where there is a deep top
+    #: region, up to its interface).
     slow: slice
     #: Node levels below the riser's foot (empty without a bottom region): a contact change
     #: there has the next steps take the bottom region.
     bottom: slice
+    #: The deep top region alone (None: the structure has none).
+    deep: Mode | None = None
+    #: Node levels above the deep top region's interface up to the top region's (empty
+    #: without a deep top region): a contact change there has the next steps take it.
+    band: slice = dataclasses.field(default_factory=lambda: slice(0, 0))
     #: Model time [s] before which no multi-rate step is tried.
     retry_at: float = -np.inf
     #: The wait after the next refusal [s] (see :data:`RETRY_FIRST`).
@@ -202,6 +216,9 @@ class MultiRate:
     slow_changed: float = -np.inf
     #: Model time [s] until which the steps take the bottom region.
     bottom_until: float = -np.inf
+    #: Model time [s] until which the steps take the deep top region (where the bottom
+    #: region is not wanted).
+    deep_until: float = -np.inf
     #: Which contact units were closed after the last step, from the top region's interface
     #: down.
     closed: NDArray | None = None
@@ -209,8 +226,13 @@ class MultiRate:
     def __post_init__(self) -> None:
         #: Multi-rate steps refused, by reason (for benchmarks and tests).
         self.refused: Counter[str] = Counter()
-        #: The regions of the last multi-rate step.
-        self.last: list[FineRegion] = []
+        #: The way the last multi-rate step was taken (None: none since the last reset).
+        self.last_mode: Mode | None = None
+
+    @property
+    def last(self) -> list[FineRegion]:
+        """The regions of the last multi-rate step (empty: none since the last reset)."""
+        return self.last_mode.regions if self.last_mode is not None else []
 
     @property
     def top(self) -> FineRegion:
@@ -218,9 +240,17 @@ class MultiRate:
         return self.top_only.regions[0]
 
     @property
+    def modes(self) -> list[Mode]:
+        """Every way of taking a multi-rate step."""
+        return [m for m in (self.top_only, self.both, self.deep) if m is not None]
+
+    @property
     def regions(self) -> list[FineRegion]:
         """Every fine region (the top one first)."""
-        return (self.both or self.top_only).regions
+        out: list[FineRegion] = []
+        for m in self.modes:
+            out += [r for r in m.regions if all(r is not o for o in out)]
+        return out
 
     @property
     def n(self) -> int:
@@ -228,8 +258,13 @@ class MultiRate:
         return max((r.n for r in self.last or self.top_only.regions), default=1)
 
     def mode(self, t: float) -> Mode:
-        """The regions a multi-rate step at model time ``t`` [s] takes."""
-        return self.both if self.both is not None and t < self.bottom_until else self.top_only
+        """The regions a multi-rate step at model time ``t`` [s] takes: the bottom region's
+        wanted first (the bores), then the deep top region."""
+        if self.both is not None and t < self.bottom_until:
+            return self.both
+        if self.deep is not None and t < self.deep_until:
+            return self.deep
+        return self.top_only
 
     def refuse(self, reason: str) -> None:
         """Count a refused multi-rate step (see :attr:`refused`); returns None."""
@@ -240,28 +275,33 @@ class MultiRate:
         no multi-rate step before ``t`` + :data:`RETRY_AFTER`."""
         for r in self.regions:
             r.n, r.calm = 1, 0.0
-        self.last = []
+        self.last_mode = None
         self.retry_at = t + RETRY_AFTER
         self.closed = None
         self.slow_changed = t
-        self.bottom_until = -np.inf
+        self.bottom_until = self.deep_until = -np.inf
 
-    def watch(self, active: NDArray, t: float, both: bool = False) -> None:
+    def watch(self, active: NDArray, t: float, mode: Mode | None = None) -> None:
         """After a step ending at model time ``t`` [s] with the contact units ``active``
-        closed (``both``: a multi-rate step with both regions): a unit of the slow middle
-        that opened or closed within :data:`RETRY_AFTER` of the change there before holds
-        the steps whole for that long (there the intermittent contact needs the substeps the
-        whole structure's error control gives it; an isolated change does not stop them); a
-        unit below the riser's foot that did has the steps take the bottom region for that
-        long."""
+        closed (``mode``: the way a multi-rate step was taken; None: a whole step): a unit of
+        the slow middle that opened or closed within :data:`RETRY_AFTER` of the change there
+        before holds the steps whole for that long (there the intermittent contact needs the
+        substeps the whole structure's error control gives it; an isolated change does not
+        stop them); a unit below the riser's foot that did has the steps take the bottom
+        region for that long, one between the deep and the top region's interfaces the deep
+        top region."""
         closed = active[:self.slow.stop].copy()
         last, self.closed = self.closed, closed
         if last is None:
             return
-        b = self.bottom
+        b, d = self.bottom, self.band
         if b.stop > b.start and not np.array_equal(closed[b], last[b]):
             self.bottom_until = t + RETRY_AFTER
-        s = self.both.checked if both and self.both is not None else self.slow
+        s = self.both.checked if mode is not None and mode is self.both else self.slow
+        if d.stop > d.start:
+            if not np.array_equal(closed[d], last[d]):
+                self.deep_until = t + RETRY_AFTER
+            s = slice(s.start, min(s.stop, d.start))
         if not np.array_equal(closed[s], last[s]):
             self.refused["contact changed in the middle"] += 1
             if t - self.slow_changed < RETRY_AFTER:  # not an isolated change: intermittent
@@ -337,7 +377,8 @@ def multirate_regions(structure: Structure, model: ForceModel, integrator: HHTIn
     region's interface, or too few node levels in the top region or the middle. The bottom
     region is left out (that end stays in the coarse step) where the bit is not in it, where
     it would leave too few levels in the middle, or where both regions would hold more than
-    :data:`MAX_FINE_SHARE` of the levels."""
+    :data:`MAX_FINE_SHARE` of the levels; the deep top region where it would hold more, or
+    leave too few levels in the middle, or hold the bit."""
     s = structure
     if s.pipes != 2 or model.contact is None:
         return None
@@ -362,21 +403,29 @@ def multirate_regions(structure: Structure, model: ForceModel, integrator: HHTIn
                     max_iterations=integrator.max_iterations)
     tr_all = s.translational().ravel()
 
-    def mode(regions: list[FineRegion], lo: int) -> Mode:
+    def mode(regions: list[FineRegion], lo: int, hi: int = k0) -> Mode:
         g_open = g.copy()  # no contact in the regions in the coarse step
         for r in regions:
             g_open[r.own] = np.inf
         coarse_model = dataclasses.replace(
             model, contact=dataclasses.replace(c, stiffness=k, gap=g_open, damping=damping))
         coarse = HHTIntegrator(s, coarse_model, (integrator.a0, integrator.a1), **settings)
-        dofs = tr_all[s.free[tr_all] & (tr_all >= lo * dpn) & (tr_all < (k0 + 1) * dpn)]
-        return Mode(regions, coarse, slice(lo, k0 + 1), np.ascontiguousarray(dofs))
+        dofs = tr_all[s.free[tr_all] & (tr_all >= lo * dpn) & (tr_all < (hi + 1) * dpn)]
+        return Mode(regions, coarse, slice(lo, hi + 1), np.ascontiguousarray(dofs))
 
     none = np.zeros((0, 2), dtype=np.int64)
     top = _region(s, model, integrator, k0, s.nodes - 1, k0, vessel, none)
     top_only = mode([top], 0)
+    # the deep top region: where it leaves the middle enough levels and holds no bit
+    kd = int(np.searchsorted(s.z, float(s.z[span_last]) - DEEP_FRACTION * water_depth))
+    deep, band = None, slice(0, 0)
+    if MIN_SLOW_LEVELS <= kd < k0 and (s.nodes - kd) / s.nodes <= MAX_FINE_SHARE and \
+            not np.any(gp[bits] >= kd * dpn) and \
+            (no_bottom or kd - k1 >= MIN_SLOW_LEVELS):
+        deep = mode([_region(s, model, integrator, kd, s.nodes - 1, kd, vessel, none)], 0, kd)
+        band = slice(kd + 1, k0 + 1)
     if no_bottom:
-        return MultiRate(top_only, None, slice(0, k0 + 1), slice(0, 0))
+        return MultiRate(top_only, None, slice(0, k0 + 1), slice(0, 0), deep, band)
     bottom = _region(s, model, integrator, 0, k1, k1, none, bits)
     return MultiRate(top_only, mode([top, bottom], k1), slice(span_first, k0 + 1),
-                     slice(0, span_first))
+                     slice(0, span_first), deep, band)

@@ -9,6 +9,8 @@
   0.005 deg at every step, the largest step-averaged contact force and its mean within 1 %.
 * With 2 m/s, whose contact in the stack's bores opens and closes, the steps take both
   regions and give the whole structure's answer as closely.
+* In a 3 m surge at 8 s, whose rattle reaches below the top region's interface, the steps
+  take the deep top region and give the whole structure's answer as closely.
 * No multi-rate step within 2 s of a start, a resync, or a contact unit of the slow middle
   opening or closing (the bit-driven 1000 m case, where that contact is intermittent).
 """
@@ -22,7 +24,7 @@ import pytest
 
 from drillriser_ros.engine import Twin
 from drillriser_ros.engine.bundles import Interface
-from drillriser_ros.engine.multirate import FINE_FRACTION, RETRY_AFTER
+from drillriser_ros.engine.multirate import DEEP_FRACTION, FINE_FRACTION, RETRY_AFTER
 from drillriser_ros.engine.stepper import fill_interface
 from drillriser_ros.io.case_file import load_case
 
@@ -71,8 +73,16 @@ def test_fine_regions_are_the_two_ends_as_rows_and_columns_of_the_whole() -> Non
     foot = s.riser_first % s.nodes
     assert mr.slow == slice(foot, top.lo + 1) and mr.bottom == slice(0, foot)
     assert mr.both.checked == slice(bottom.hi, top.lo + 1)
+    assert mr.deep is not None
+    (deep,) = mr.deep.regions
+    assert (deep.hi, deep.edge) == (s.nodes - 1, deep.lo)
+    assert s.z[deep.lo] >= z_top - DEEP_FRACTION * depth > s.z[deep.lo - 1]
+    assert mr.band == slice(deep.lo + 1, top.lo + 1)
+    assert mr.deep.checked == slice(0, deep.lo + 1)
+    assert deep.lo - bottom.hi >= 8  # the middle between the deep and the bottom region
+    assert [id(r) for r in mr.regions] == [id(top), id(bottom), id(deep)]
     dpn = s.dofs_per_node
-    for r in (top, bottom):
+    for r in (top, bottom, deep):
         d = r.dofs
         assert d == slice(r.lo * dpn, (r.hi + 1) * dpn)
         assert (r.structure.stiffness != s.stiffness[d, d]).nnz == 0
@@ -93,28 +103,34 @@ def test_fine_regions_are_the_two_ends_as_rows_and_columns_of_the_whole() -> Non
     assert riser_alone._dynamics._fine is None
 
 
-def _surging(multirate: bool, duration: float, current: tuple[float, float] = CURRENT
+def _surging(multirate: bool, duration: float, current: tuple[float, float] = CURRENT,
+             surge: tuple[float, float] = (SURGE, PERIOD)
              ) -> tuple[np.ndarray, np.ndarray, list]:
     """(flex-joint angles [deg], step-averaged contact forces [N], per step (time since the
-    resync [s], multi-rate, regions taken))."""
+    resync [s], multi-rate, the regions taken: top, both or deep)); ``surge`` (amplitude [m],
+    period [s]) with 3 m waves at its period."""
     twin = Twin(load_case(CASE))
     twin.multirate = multirate
     mr = twin._dynamics._fine
-    twin.set_inputs(vessel_offset=START, current_velocity=current, wave=WAVE)
+    amplitude, period = surge
+    twin.set_inputs(vessel_offset=START, current_velocity=current,
+                    wave=(WAVE[0], period, WAVE[2]))
     twin.resync()
     t0 = twin.time
     angles, forces, used = [], [], []
     for _ in range(int(round(duration / 0.1))):
         tau = twin.time - t0
         twin.set_inputs(vessel_offset=(START[0] + DRIFT * tau +
-                                       SURGE * math.sin(2 * math.pi * tau / PERIOD), START[1]))
+                                       amplitude * math.sin(2 * math.pi * tau / period),
+                                       START[1]))
         twin.step()
         snap = twin.snapshot()
         angles.append((math.degrees(snap.upper_joint_angle),
                        math.degrees(snap.lower_joint_angle)))
         forces.append(twin.step_contact_force.copy())
-        used.append((twin.time - t0, twin.last_multirate,
-                     len(mr.last) if twin.last_multirate else 0))
+        kind = "" if not twin.last_multirate else {
+            id(mr.top_only): "top", id(mr.both): "both", id(mr.deep): "deep"}[id(mr.last_mode)]
+        used.append((twin.time - t0, twin.last_multirate, kind))
     return np.array(angles), np.array(forces), used
 
 
@@ -138,7 +154,23 @@ def test_the_bottom_region_takes_the_rattle_in_the_stack_bores() -> None:
     in all) and give the whole structure's answer."""
     whole_angles, whole_forces, _ = _surging(False, 30.0, (2.0, 0.0))
     angles, forces, used = _surging(True, 30.0, (2.0, 0.0))
-    assert sum(1 for _, u, k in used if u and k == 2) >= 0.3 * len(used)
+    assert sum(1 for _, _, k in used if k == "both") >= 0.3 * len(used)
+    assert np.abs(angles - whole_angles).max() <= 0.005
+    assert forces.max() == pytest.approx(whole_forces.max(), rel=0.01)
+    assert forces.mean() == pytest.approx(whole_forces.mean(), rel=0.01)
+
+
+@pytest.mark.verification
+def test_the_deep_top_region_takes_the_rattle_below_the_top_interface() -> None:
+    """A 3 m surge at 8 s (1.2 m/s along it) makes the contact open and close 500-750 m
+    below the riser's top as well, below the top region's interface, from about 26 s after
+    the resync on: the steps then take the deep top region (measured: 201 of the 600 steps,
+    579 multi-rate in all; the angles within 0.0016 deg of the whole structure's, the
+    contact peak within 0.001 % and the mean within 0.015 %)."""
+    whole_angles, whole_forces, _ = _surging(False, 60.0, surge=(3.0, 8.0))
+    angles, forces, used = _surging(True, 60.0, surge=(3.0, 8.0))
+    assert sum(1 for _, _, k in used if k == "deep") >= 0.25 * len(used)
+    assert sum(1 for _, u, _ in used if u) >= 0.8 * len(used)
     assert np.abs(angles - whole_angles).max() <= 0.005
     assert forces.max() == pytest.approx(whole_forces.max(), rel=0.01)
     assert forces.mean() == pytest.approx(whole_forces.mean(), rel=0.01)
