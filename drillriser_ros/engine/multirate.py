@@ -196,8 +196,8 @@ class MultiRate:
     #: Node levels of the slow middle: where two contact changes less than
     #: :data:`RETRY_AFTER` apart hold the steps whole (the top region's interface and every
     #: level below it, down to the riser's foot where there is a bottom region; after a step
-    #: with both regions, down to the bottom region's interface; where there is a deep top
-    #: region, up to its interface).
+    #: with both regions, down to the bottom region's interface); :meth:`watch` leaves
+    #: :attr:`band` out of it.
     slow: slice
     #: Node levels below the riser's foot (empty without a bottom region): a contact change
     #: there has the next steps take the bottom region.
