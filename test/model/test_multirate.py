@@ -12,7 +12,9 @@
 * In a 3 m surge at 8 s, whose rattle reaches below the top region's interface, the steps
   take the deep top region and give the whole structure's answer as closely.
 * No multi-rate step within 2 s of a start, a resync, or a contact unit of the slow middle
-  opening or closing (the bit-driven 1000 m case, where that contact is intermittent).
+  opening or closing (the bit-driven 1000 m case, where that contact is intermittent); a
+  change below the riser's foot or just below the top region's interface chooses the
+  bottom or the deep top region instead.
 """
 
 from __future__ import annotations
@@ -174,6 +176,39 @@ def test_the_deep_top_region_takes_the_rattle_below_the_top_interface() -> None:
     assert np.abs(angles - whole_angles).max() <= 0.005
     assert forces.max() == pytest.approx(whole_forces.max(), rel=0.01)
     assert forces.mean() == pytest.approx(whole_forces.mean(), rel=0.01)
+
+
+def test_contact_changes_choose_the_regions_by_where_they_are() -> None:
+    """A contact change below the riser's foot has the next 2 s take the bottom region, one
+    between the deep and the top region's interfaces the deep top region; neither counts as
+    a change of the slow middle. Two changes in the slow middle less than 2 s apart hold the
+    steps whole for 2 s."""
+    mr = Twin(load_case(CASE))._dynamics._fine
+    assert mr.deep is not None and mr.both is not None
+    mr.reset(0.0)
+    units = mr.slow.stop
+    closed = np.zeros(units, dtype=bool)
+    mr.watch(closed, 10.0)  # the first look: nothing to compare with
+    assert mr.mode(10.0) is mr.top_only
+
+    def change(levels: slice, t: float) -> None:
+        closed[levels.start] = not closed[levels.start]
+        mr.watch(closed, t)
+
+    change(mr.band, 10.1)
+    assert mr.deep_until == pytest.approx(10.1 + RETRY_AFTER)
+    assert mr.mode(11.0) is mr.deep and mr.mode(12.2) is mr.top_only
+    change(mr.bottom, 10.2)
+    assert mr.bottom_until == pytest.approx(10.2 + RETRY_AFTER)
+    assert mr.mode(11.0) is mr.both  # the bores first
+    assert mr.refused["contact changed in the middle"] == 0
+    assert mr.retry_at == pytest.approx(RETRY_AFTER)  # from the reset
+    middle = slice(mr.band.start - 1, mr.band.start)  # the deep region's interface level
+    change(middle, 20.0)  # isolated: no hold
+    assert mr.retry_at == pytest.approx(RETRY_AFTER)
+    change(middle, 21.0)  # 1 s after the last: intermittent
+    assert mr.retry_at == pytest.approx(21.0 + RETRY_AFTER)
+    assert mr.refused["contact changed in the middle"] == 2
 
 
 def test_no_multirate_step_while_contact_below_the_interface_is_intermittent() -> None:
