@@ -159,9 +159,12 @@ class WitsServer:
             self.clients += 1
             with conn:
                 self.stop.wait(self.delay)
-                for f in self.frames:
-                    conn.sendall(f.encode())
-                    time.sleep(0.05)
+                try:
+                    for f in self.frames:
+                        conn.sendall(f.encode())
+                        time.sleep(0.05)
+                except (BrokenPipeError, ConnectionResetError):
+                    continue  # the bridge hung up (it reconnects, or the test is over)
                 self.stop.wait(self.keep_open)
         self.sock.close()
 
