@@ -148,8 +148,10 @@ def _computing(worker, at_least: float, run: NodeRun, timeout: float = WAIT_S) -
                 f"node {node})")
 
 
-def _idle(worker, timeout: float = WAIT_S) -> None:
-    """Return when the worker has finished its first job (no CPU used for 1 s)."""
+def _idle(worker, run: NodeRun, timeout: float = WAIT_S) -> None:
+    """Return when the worker has finished its first job (no CPU used for 1 s); on failure
+    say what became of the worker (a zombie: it ended, and whether another took its place)
+    and of the node."""
     deadline = time.monotonic() + timeout
     c0 = _cpu(worker)
     quiet_since = time.monotonic()
@@ -160,7 +162,21 @@ def _idle(worker, timeout: float = WAIT_S) -> None:
             c0, quiet_since = c1, time.monotonic()
         elif c1 > 1.0 and time.monotonic() - quiet_since > 1.0:
             return
-    pytest.fail("the worker never went idle")
+    try:
+        state = f"{worker.status()}, CPU {_cpu(worker):.2f} s"
+    except psutil.Error as exc:
+        state = type(exc).__name__
+    others = []
+    for p in run.descendants():
+        try:
+            if p.pid != worker.pid and "spawn_main" in " ".join(p.cmdline()):
+                others.append(f"{p.pid} ({p.status()}, CPU {_cpu(p):.2f} s)")
+        except psutil.Error:
+            pass
+    code = run.proc.poll()
+    node = "running" if code is None else f"ended with {code}: {run.proc.stderr.read()[-3000:]}"
+    pytest.fail(f"the worker never went idle (worker {state}; other workers: "
+                f"{', '.join(others) or 'none'}; node {node})")
 
 
 #: CPU time a worker spends importing the engine before its first job [s] (measured
@@ -190,7 +206,7 @@ def test_the_node_s_processes_end_with_it(moment, sig):
         if moment == "computing":
             _computing(worker, IMPORT_CPU_S, run)
         elif moment == "idle":
-            _idle(worker)
+            _idle(worker, run)
         waited, left = run.stop(sig)
         assert not left, f"left {waited:.1f} s after {sig.name}: {_describe(left)}"
         assert waited <= DEADLINE_S, f"processes took {waited:.2f} s to end"
