@@ -33,6 +33,11 @@ DEADLINE_S = 2.0
 POLL_S = 3.0
 #: Wall-clock bound on the node reaching a moment (start-up, a computation) [s].
 WAIT_S = 40.0
+#: Wall-clock bound on the worker finishing its first circle [s]. The worker runs on the
+#: idle scheduling policy and gets a core only while nothing else wants one: with two busy
+#: loops on the 2-core VM it used 0.2 s of CPU in 40 s, and in two clean-clone CI runs it
+#: sat at its imports' 0.94 s for the 40 s of :data:`WAIT_S`.
+IDLE_WAIT_S = 120.0
 
 
 def _gone(procs: list, timeout: float) -> tuple[float, list]:
@@ -148,7 +153,7 @@ def _computing(worker, at_least: float, run: NodeRun, timeout: float = WAIT_S) -
                 f"node {node})")
 
 
-def _idle(worker, run: NodeRun, timeout: float = WAIT_S) -> None:
+def _idle(worker, run: NodeRun, timeout: float = IDLE_WAIT_S) -> None:
     """Return when the worker has finished its first job (no CPU used for 1 s); on failure
     say what became of the worker (a zombie: it ended, and whether another took its place)
     and of the node."""
@@ -174,8 +179,9 @@ def _idle(worker, run: NodeRun, timeout: float = WAIT_S) -> None:
         except psutil.Error:
             pass
     code = run.proc.poll()
-    node = "running" if code is None else f"ended with {code}: {run.proc.stderr.read()[-3000:]}"
-    pytest.fail(f"the worker never went idle (worker {state}; other workers: "
+    node = f"running, CPU {_cpu(run.node):.1f} s" if code is None else \
+        f"ended with {code}: {run.proc.stderr.read()[-3000:]}"
+    pytest.fail(f"the worker never went idle in {timeout:g} s (worker {state}; other workers: "
                 f"{', '.join(others) or 'none'}; node {node})")
 
 
