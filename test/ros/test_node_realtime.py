@@ -97,7 +97,10 @@ def test_slow_engine_still_publishes_at_the_rate_and_warns_with_the_lag(harness_
                                    Parameter("diagnostics_period", value=0.1)])
     h.advance(1.0, increment=0.1)
     h.wait_engine()
-    assert h.level("solver") == OK
+    # the last status may have been published while the engine was still catching up (a
+    # busy machine; it once read WARN here): one more with it caught up
+    assert h.advance(0.5, increment=0.1, until=lambda: h.level("solver") == OK)
+    h.wait_engine()
     h.node.twin.delay = 5.0  # each 0.2 s step now takes 5 s of wall time: 0.04x real time
     n0 = len(h.joints)
     h.advance(1.5, increment=0.1)  # /clock at the publish period: one publish per tick

@@ -35,8 +35,8 @@ POLL_S = 3.0
 WAIT_S = 40.0
 #: Wall-clock bound on the worker finishing its first circle [s]. The worker runs on the
 #: idle scheduling policy and gets a core only while nothing else wants one: with two busy
-#: loops on the 2-core VM it used 0.2 s of CPU in 40 s, and in two clean-clone CI runs it
-#: sat at its imports' 0.94 s for the 40 s of :data:`WAIT_S`.
+#: loops on the 2-core VM it used 0.2 s of CPU in 40 s (:data:`WAIT_S`); with a 25 s burst
+#: of them the test passes within this bound.
 IDLE_WAIT_S = 120.0
 
 
