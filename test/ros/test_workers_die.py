@@ -195,6 +195,12 @@ IMPORT_CPU_S = 1.2
 #: only by chance).
 TENSIONED = ("-p", "operating.riser_top_tension_ratio:=2.0")
 SLOW_CIRCLE = ("-p", "operability.headings:=1800", *TENSIONED)
+#: The idle moment's first circle: long enough that the worker's CPU time clearly passes its
+#: imports' before it goes quiet (measured alone: 2.24 s in all when idle, against 1.08 s
+#: with the default headings). With the default headings, four clean-clone CI runs saw the
+#: worker's whole CPU time at 0.93-0.94 s, below the 1 s mark it had to pass, while the node
+#: already had its circle (`drillriser status`: yellow 17.4 m, red 82.7 m).
+IDLE_CIRCLE = ("-p", "operability.headings:=360", *TENSIONED)
 
 
 @pytest.mark.ros
@@ -206,7 +212,7 @@ SLOW_CIRCLE = ("-p", "operability.headings:=1800", *TENSIONED)
 ])
 def test_the_node_s_processes_end_with_it(moment, sig):
     # idle: after a first circle that really computes (past the imports' CPU time)
-    run = NodeRun(*{"computing": SLOW_CIRCLE, "idle": TENSIONED}.get(moment, ()))
+    run = NodeRun(*{"computing": SLOW_CIRCLE, "idle": IDLE_CIRCLE}.get(moment, ()))
     try:
         worker = run.worker()
         if moment == "computing":
