@@ -392,6 +392,19 @@ class Dynamics:
         if c is not None:
             fine.watch(c.active, self.state.t, fine.last_mode if self.last_multirate else None)
 
+    def _start_loop(self, buffers: tuple, dofs: slice, calm: float, goal: NDArray) -> None:
+        """Set a compiled substep loop's buffers (:func:`stepper.loop_arrays`) to the state
+        now on ``dofs`` (the whole structure's, or a fine region's), the follower's clock,
+        ``calm`` [s] and the offset target ``goal``."""
+        sb, clock, target, ires, _ = buffers
+        st = self.state
+        sb[0, 0], sb[0, 1], sb[0, 2], sb[0, 3] = st.u[dofs], st.v[dofs], st.a[dofs], \
+            st.g[dofs]
+        clock[:] = (st.t, self._phase, self._elapsed, self._offset[0], self._offset[1],
+                    self._offset_rate[0], self._offset_rate[1], calm)
+        target[:] = goal
+        ires[6] = 0
+
     def _compiled_substeps(self, dt: float, n: int, finest: int, units: int,
                            tol: float) -> tuple[int, int, int, int, float, StepInfo | None,
                                                 bool]:
@@ -408,15 +421,10 @@ class Dynamics:
             lw, self._loop_buffers = loop_arrays(s.ndof, s.prescribed.size, n_units)
             self._loop_work = lw
         sb, clock, target, ires, fres = self._loop_buffers
-        st = self.state
-        sb[0, 0], sb[0, 1], sb[0, 2], sb[0, 3] = st.u, st.v, st.a, st.g
+        self._start_loop(self._loop_buffers, slice(None), self._calm, self.inputs.target.kernel())
         contact = self.last_forces is not None and self.last_forces.contact is not None
         impulse = np.zeros(n_units)
         prev_normal = self.last_forces.contact.normal.copy() if contact else np.zeros(n_units)
-        clock[:] = (st.t, self._phase, self._elapsed, self._offset[0], self._offset[1],
-                    self._offset_rate[0], self._offset_rate[1], self._calm)
-        target[:] = self.inputs.target.kernel()
-        ires[6] = 0
         self._substep_loop(
             *self.integrator.substep_arguments(slots), self.inputs.sea_bundle(),
             self.inputs.excitation(), self.inputs.limits(),
@@ -521,18 +529,14 @@ class Dynamics:
             # the top region changed (top and deep): the new one starts at the old one's
             # substeps
             mode.regions[0].n, mode.regions[0].calm = lead.n, 0.0
-        done = []
+        done = []  # (region, its last substep's row in its buffers)
+        substeps = region_its = 0
         for region in mode.regions:
-            dofs, lv = region.dofs, slice(region.lo, region.hi + 1)
+            lv = slice(region.lo, region.hi + 1)
             slots = region.integrator.substep_slots(dt, levels)
             sb, clock, target, ires, fres = region.buffers
-            sb[0, 0], sb[0, 1], sb[0, 2], sb[0, 3] = st.u[dofs], st.v[dofs], st.a[dofs], \
-                st.g[dofs]
+            self._start_loop(region.buffers, region.dofs, region.calm, goal)
             impulse_region = np.zeros(region.hi + 1 - region.lo)
-            clock[:] = (t0, self._phase, self._elapsed, self._offset[0], self._offset[1],
-                        self._offset_rate[0], self._offset_rate[1], region.calm)
-            target[:] = goal
-            ires[6] = 0
             region.loop(
                 *region.integrator.substep_arguments(slots), region.sea(sea),
                 region.excitation(motion), limits,
@@ -541,14 +545,16 @@ class Dynamics:
                 LoopState(sb, clock, target, impulse_region, prev_all[lv].copy(), ires, fres),
                 region.work, region.interface(st.u, st.v, st.a, coarse.u, coarse.v, coarse.a,
                                               t0, dt))
-            pos, n, count, region_its, status, last_its, cur = ires.tolist()
+            pos, n, count, its, status, _, cur = ires.tolist()
             if status == NEWTON_FAILED or pos < units:
-                return fine.refuse("fine Newton")
-            done.append((region, int(n), int(count), int(region_its), int(last_its), int(cur)))
+                return fine.refuse("fine Newton")  # the caller resets every region's n
+            region.n, region.calm = int(n), float(clock[7])
+            substeps, region_its = max(substeps, int(count)), region_its + int(its)
+            done.append((region, int(cur)))
             impulse[region.own] = impulse_region[region.own_local]
         # join: each region beyond its interface node, the coarse state in the middle
         u, v, a, g = coarse.u.copy(), coarse.v.copy(), coarse.a.copy(), coarse.g.copy()
-        for region, _, _, _, _, cur in done:
+        for region, cur in done:
             sb, own, local = region.buffers[0], region.own_dofs, region.own_local_dofs
             u[own], v[own], a[own] = sb[cur, 0, local], sb[cur, 1, local], sb[cur, 2, local]
             g[own] = sb[cur, 3, local]
@@ -560,21 +566,19 @@ class Dynamics:
         self.state = State(t0 + dt, u, v, a, g)
         self._phase = phase1
         self._elapsed += dt
-        top_clock, top_fres = mode.regions[0].buffers[1], mode.regions[0].buffers[4]
+        _, top_clock, _, top_ires, top_fres = mode.regions[0].buffers
         self._offset = top_clock[3:5].copy()  # the vessel follower is the top region's
         self._offset_rate = top_clock[5:7].copy()
-        for region, n, _, _, _, _ in done:
-            region.n, region.calm = n, float(region.buffers[1][7])
         # contact impulse: trapezoidal over the step in the middle, the regions' substeps'
         if forces.contact is not None:
             impulse[checked] = 0.5 * dt * (prev_all[checked] + forces.contact.normal[checked])
-        info = StepInfo(True, done[0][4], float(top_fres[1]), forces)
+        info = StepInfo(True, int(top_ires[5]), float(top_fres[1]), forces)
         self.last_forces = forces
         self.last_info = info
         self.step_contact_force = impulse / dt
-        self.last_substeps = max(d[2] for d in done)
-        self.last_iterations = iterations + sum(d[3] for d in done)
-        self.last_error = max([float(slow_error)] + [float(d[0].buffers[4][0]) for d in done])
+        self.last_substeps = substeps
+        self.last_iterations = iterations + region_its
+        self.last_error = max([float(slow_error)] + [float(r.buffers[4][0]) for r in mode.regions])
         self.last_multirate = True
         fine.last_mode = mode
         self._watch_slow_contact(fine)  # unchanged in the middle: the check above

@@ -323,6 +323,15 @@ class MultiRate:
         return Forces(f, None, None, contact, load)
 
 
+def _integrator_like(integrator: HHTIntegrator, structure: Structure,
+                     model: ForceModel) -> HHTIntegrator:
+    """An integrator of ``structure`` under ``model`` with ``integrator``'s damping and
+    Newton settings."""
+    return HHTIntegrator(structure, model, (integrator.a0, integrator.a1),
+                         alpha=integrator.alpha, tolerance=integrator.tolerance,
+                         max_iterations=integrator.max_iterations)
+
+
 def _region(s: Structure, model: ForceModel, integrator: HHTIntegrator, lo: int, hi: int,
             edge: int, vessel_idx: NDArray, bit_idx: NDArray) -> FineRegion:
     """The region of levels ``lo`` .. ``hi`` of ``s`` with its interface at ``edge``;
@@ -353,9 +362,7 @@ def _region(s: Structure, model: ForceModel, integrator: HHTIntegrator, lo: int,
                                 damping=damping[lv].copy())
     sub_model = ForceModel(model.drag_coef[lv].copy(), model.inertia_coef[lv].copy(), units,
                            sub.translational(), model.tributary[lv].copy())
-    settings = dict(alpha=integrator.alpha, tolerance=integrator.tolerance,
-                    max_iterations=integrator.max_iterations)
-    fine = HHTIntegrator(sub, sub_model, (integrator.a0, integrator.a1), **settings)
+    fine = _integrator_like(integrator, sub, sub_model)
 
     def local(idx: NDArray) -> NDArray:
         idx = np.asarray(idx, dtype=np.int64).reshape(-1, 2)
@@ -388,7 +395,11 @@ def multirate_regions(structure: Structure, model: ForceModel, integrator: HHTIn
         np.asarray(bit_idx, dtype=np.int64).reshape(-1, 2)
     vessel = np.asarray(vessel_idx, dtype=np.int64).reshape(-1, 2)
     span_first, span_last = s.riser_first % s.nodes, s.riser_last % s.nodes
-    k0 = int(np.searchsorted(s.z, float(s.z[span_last]) - FINE_FRACTION * water_depth))
+    def below_top(fraction: float) -> int:
+        """The first node level at or above ``fraction`` of the depth below the riser's top."""
+        return int(np.searchsorted(s.z, float(s.z[span_last]) - fraction * water_depth))
+
+    k0 = below_top(FINE_FRACTION)
     if k0 < MIN_SLOW_LEVELS or s.nodes - k0 < MIN_REGION_LEVELS:
         return None
     if np.any(gp[bits] >= k0 * dpn) or np.any(gp[vessel] < k0 * dpn):
@@ -399,8 +410,6 @@ def multirate_regions(structure: Structure, model: ForceModel, integrator: HHTIn
         share > MAX_FINE_SHARE or bool(np.any(gp[bits] >= k1 * dpn))
     c = model.contact
     k, g, damping = c.arrays()
-    settings = dict(alpha=integrator.alpha, tolerance=integrator.tolerance,
-                    max_iterations=integrator.max_iterations)
     tr_all = s.translational().ravel()
 
     def mode(regions: list[FineRegion], lo: int, hi: int = k0) -> Mode:
@@ -409,7 +418,7 @@ def multirate_regions(structure: Structure, model: ForceModel, integrator: HHTIn
             g_open[r.own] = np.inf
         coarse_model = dataclasses.replace(
             model, contact=dataclasses.replace(c, stiffness=k, gap=g_open, damping=damping))
-        coarse = HHTIntegrator(s, coarse_model, (integrator.a0, integrator.a1), **settings)
+        coarse = _integrator_like(integrator, s, coarse_model)
         dofs = tr_all[s.free[tr_all] & (tr_all >= lo * dpn) & (tr_all < (hi + 1) * dpn)]
         return Mode(regions, coarse, slice(lo, hi + 1), np.ascontiguousarray(dofs))
 
@@ -417,7 +426,7 @@ def multirate_regions(structure: Structure, model: ForceModel, integrator: HHTIn
     top = _region(s, model, integrator, k0, s.nodes - 1, k0, vessel, none)
     top_only = mode([top], 0)
     # the deep top region: where it leaves the middle enough levels and holds no bit
-    kd = int(np.searchsorted(s.z, float(s.z[span_last]) - DEEP_FRACTION * water_depth))
+    kd = below_top(DEEP_FRACTION)
     deep, band = None, slice(0, 0)
     if MIN_SLOW_LEVELS <= kd < k0 and (s.nodes - kd) / s.nodes <= MAX_FINE_SHARE and \
             not np.any(gp[bits] >= kd * dpn) and \

@@ -133,40 +133,9 @@ class NodeRun:
         self.proc.stderr.close()
 
 
-def _computing(worker, at_least: float, run: NodeRun, timeout: float = WAIT_S) -> None:
-    """Return when the worker has used ``at_least`` s of CPU and is still using more; on
-    failure say whether the worker and the node are still alive (and what the node wrote)."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        c0 = _cpu(worker)
-        time.sleep(0.2)
-        c1 = _cpu(worker)
-        if c1 >= at_least and c1 - c0 > 0.05:
-            return
-    try:
-        state = worker.status()
-    except psutil.Error as exc:
-        state = type(exc).__name__
-    code = run.proc.poll()
-    node = "running" if code is None else f"ended with {code}: {run.proc.stderr.read()[-3000:]}"
-    pytest.fail(f"the worker never computed (CPU {_cpu(worker):.2f} s, worker {state}, "
-                f"node {node})")
-
-
-def _idle(worker, run: NodeRun, timeout: float = IDLE_WAIT_S) -> None:
-    """Return when the worker has finished its first job (no CPU used for 1 s); on failure
-    say what became of the worker (a zombie: it ended, and whether another took its place)
-    and of the node."""
-    deadline = time.monotonic() + timeout
-    c0 = _cpu(worker)
-    quiet_since = time.monotonic()
-    while time.monotonic() < deadline:
-        time.sleep(0.1)
-        c1 = _cpu(worker)
-        if c1 - c0 > 0.005:
-            c0, quiet_since = c1, time.monotonic()
-        elif c1 > 1.0 and time.monotonic() - quiet_since > 1.0:
-            return
+def _whereabouts(worker, run: NodeRun) -> str:
+    """What became of the worker (its state and CPU time; a zombie has ended), of any other
+    worker the node started, and of the node (and what it wrote, if it ended)."""
     try:
         state = f"{worker.status()}, CPU {_cpu(worker):.2f} s"
     except psutil.Error as exc:
@@ -181,8 +150,37 @@ def _idle(worker, run: NodeRun, timeout: float = IDLE_WAIT_S) -> None:
     code = run.proc.poll()
     node = f"running, CPU {_cpu(run.node):.1f} s" if code is None else \
         f"ended with {code}: {run.proc.stderr.read()[-3000:]}"
-    pytest.fail(f"the worker never went idle in {timeout:g} s (worker {state}; other workers: "
-                f"{', '.join(others) or 'none'}; node {node})")
+    return f"worker {state}; other workers: {', '.join(others) or 'none'}; node {node}"
+
+
+def _computing(worker, at_least: float, run: NodeRun, timeout: float = WAIT_S) -> None:
+    """Return when the worker has used ``at_least`` s of CPU and is still using more; on
+    failure say what became of it and of the node (:func:`_whereabouts`)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        c0 = _cpu(worker)
+        time.sleep(0.2)
+        c1 = _cpu(worker)
+        if c1 >= at_least and c1 - c0 > 0.05:
+            return
+    pytest.fail(f"the worker never computed ({_whereabouts(worker, run)})")
+
+
+def _idle(worker, run: NodeRun, timeout: float = IDLE_WAIT_S) -> None:
+    """Return when the worker has finished its first job (no CPU used for 1 s); on failure
+    say what became of it and of the node (:func:`_whereabouts`)."""
+    deadline = time.monotonic() + timeout
+    c0 = _cpu(worker)
+    quiet_since = time.monotonic()
+    while time.monotonic() < deadline:
+        time.sleep(0.1)
+        c1 = _cpu(worker)
+        if c1 - c0 > 0.005:
+            c0, quiet_since = c1, time.monotonic()
+        elif c1 > 1.0 and time.monotonic() - quiet_since > 1.0:
+            return
+    pytest.fail(f"the worker never went idle in {timeout:g} s "
+                f"({_whereabouts(worker, run)})")
 
 
 #: CPU time a worker spends importing the engine before its first job [s] (measured
