@@ -490,10 +490,11 @@ class Dynamics:
             """The coarse step's local error estimate over ``dofs`` [m]."""
             return beta * dt * dt * max_abs_difference(coarse.a, st.a, dofs)
 
+        flips = last.active != now.active if last is not None and now is not None else None
+
         def changed_on(levels: slice) -> bool:
             """Whether a contact unit of ``levels`` opened or closed in the coarse step."""
-            return last is not None and now is not None and \
-                not np.array_equal(last.active[levels], now.active[levels])
+            return flips is not None and bool(flips[levels].any())
 
         slow_error = error(mode.error_dofs)
         # no contact unit where the coarse step is checked may open or close within it: the

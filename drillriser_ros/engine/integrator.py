@@ -40,6 +40,7 @@ from .banded import (
 )
 from .bundles import (
     Coefficients,
+    CompiledCall,
     Factors,
     Flow,
     ForceOut,
@@ -828,6 +829,10 @@ class HHTIntegrator:
         #: Refactorise only the trailing block behind the first contact unit that changed
         #: state (:func:`_refactor`); False: always the whole matrix (for tests and timing).
         self.partial_refactor = True
+        #: :func:`newton_kernel` past numba's dispatcher (:class:`.bundles.CompiledCall`):
+        #: :meth:`step` builds every argument with the same types each time.
+        self._newton = CompiledCall(newton_kernel)
+        self._coefficients: dict[float, Coefficients] = {}
 
     @property
     def scheme(self) -> Scheme:
@@ -995,14 +1000,20 @@ class HHTIntegrator:
         if not has_pv:
             pv = pa = np.zeros(self._presc.size)
         x = Unknowns(u, np.empty(n), np.empty(n), np.empty(n))
-        known = Predictor(work.u_star, work.v_star, state.g, np.asarray(pv, float),
-                          np.asarray(pa, float), has_pv)
+        # (contiguous float arrays and exact Python scalars: the types self._newton was
+        # first called with)
+        known = Predictor(work.u_star, work.v_star, np.ascontiguousarray(state.g, float),
+                          np.ascontiguousarray(pv, float), np.ascontiguousarray(pa, float),
+                          bool(has_pv))
         lu = self._lu_for(dt)
-        status = newton_kernel(
+        coef = self._coefficients.get(dt)
+        if coef is None:
+            coef = self._coefficients[dt] = coefficients(self.scheme, dt)
+        status = self._newton(
             self._mat, self._loads, Flow(np.ascontiguousarray(fv, float),
                                          np.ascontiguousarray(fa, float)),
-            coefficients(self.scheme, dt), self.options, robust, lu, self._constant_band(dt),
-            known, x, work, self._fo)
+            coef, self.options, bool(robust), lu, self._constant_band(dt), known, x, work,
+            self._fo)
         its, rel = int(self._out[0]), float(self._out[1])
         if status == NON_FINITE:
             lu.state[0] = 0

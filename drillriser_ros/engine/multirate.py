@@ -45,6 +45,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+from numba import njit
 from numpy.typing import NDArray
 
 from .assembly import Structure
@@ -146,9 +147,10 @@ class FineRegion:
     def interface_history(self, g: NDArray, u: NDArray, v: NDArray, f: NDArray) -> None:
         """Set the interface node's rows of the history vector ``g`` from its definition,
         a0 M v + K (u + a1 v) - f (:meth:`.integrator.HHTIntegrator.history`)."""
-        ii = self.interface_dofs
-        a0, a1 = self.integrator.a0, self.integrator.a1
-        g[ii] = a0 * (self.m_rows @ v) + self.k_rows @ (u + a1 * v) - f[ii]
+        k, m = self.k_rows, self.m_rows
+        _history_rows(g, self.interface_dofs.start, m.indptr, m.indices, m.data, k.indptr,
+                      k.indices, k.data, u, v, f, float(self.integrator.a0),
+                      float(self.integrator.a1))
 
     def interface(self, u0: NDArray, v0: NDArray, a0: NDArray, u1: NDArray, v1: NDArray,
                   a1: NDArray, t0: float, dt: float) -> Interface:
@@ -294,15 +296,16 @@ class MultiRate:
         last, self.closed = self.closed, closed
         if last is None:
             return
+        changed = closed != last
         b, d = self.bottom, self.band
-        if b.stop > b.start and not np.array_equal(closed[b], last[b]):
+        if b.stop > b.start and changed[b].any():
             self.bottom_until = t + RETRY_AFTER
         s = self.both.checked if mode is not None and mode is self.both else self.slow
         if d.stop > d.start:
-            if not np.array_equal(closed[d], last[d]):
+            if changed[d].any():
                 self.deep_until = t + RETRY_AFTER
             s = slice(s.start, min(s.stop, d.start))
-        if not np.array_equal(closed[s], last[s]):
+        if changed[s].any():
             self.refused["contact changed in the middle"] += 1
             if t - self.slow_changed < RETRY_AFTER:  # not an isolated change: intermittent
                 self.retry_at = t + RETRY_AFTER
@@ -311,16 +314,29 @@ class MultiRate:
     @staticmethod
     def joined_forces(mode: Mode, coarse: Forces) -> Forces:
         """The forces of the joined state: the coarse step's where it is checked, each
-        region's last substep's beyond its interface."""
-        f, load = coarse.vector.copy(), coarse.riser_load.copy()
-        contact = None
-        c = coarse.contact
-        if c is not None:
-            contact = ContactResult(c.force.copy(), c.normal.copy(), c.active.copy(), None,
-                                    None)
+        region's last substep's beyond its interface. ``coarse`` is a step's own result
+        (:meth:`.forces.ForceWork.result`: copies of the work arrays, without tangents) and
+        is joined in place."""
         for r in mode.regions:
-            r.join_forces(f, load, contact)
-        return Forces(f, None, None, contact, load)
+            r.join_forces(coarse.vector, coarse.riser_load, coarse.contact)
+        return coarse
+
+
+@njit(cache=True, nogil=True)
+def _history_rows(g: NDArray, first: int, m_ptr: NDArray, m_idx: NDArray, m_val: NDArray,
+                  k_ptr: NDArray, k_idx: NDArray, k_val: NDArray, u: NDArray, v: NDArray,
+                  f: NDArray, a0: float, a1: float) -> None:
+    """g[first + r] = a0 (M v)_r + (K (u + a1 v))_r - f[first + r] for the rows r of the
+    CSR row blocks of M and K given (products summed in their stored order, as scipy's)."""
+    for r in range(m_ptr.shape[0] - 1):
+        mv = 0.0
+        for q in range(m_ptr[r], m_ptr[r + 1]):
+            mv += m_val[q] * v[m_idx[q]]
+        kv = 0.0
+        for q in range(k_ptr[r], k_ptr[r + 1]):
+            j = k_idx[q]
+            kv += k_val[q] * (u[j] + a1 * v[j])
+        g[first + r] = a0 * mv + kv - f[first + r]
 
 
 def _integrator_like(integrator: HHTIntegrator, structure: Structure,
