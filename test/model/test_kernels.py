@@ -382,3 +382,38 @@ def test_step_history_equals_its_definition():
         want = integ.history(st.u, st.v, twin.last_forces.vector)
         scale = np.abs(integ.K @ st.u).max()
         np.testing.assert_allclose(st.g[free], want[free], rtol=0, atol=1e-10 * scale)
+
+
+def test_a_step_takes_any_layout_of_its_inputs():
+    """``HHTIntegrator.step`` calls its Newton kernel past numba's dispatcher, with the types of
+    its first call, so it hands the kernel its arrays in one layout whatever the caller
+    passes: after a first step from contiguous arrays, a step from a state held in strided
+    views, with the prescribed values given as lists, equals the same step from contiguous
+    arrays to the bit (two twins with the same history)."""
+    from drillriser_ros.engine import Twin
+    from drillriser_ros.engine.integrator import State
+    from drillriser_ros.io.case_file import load_case
+
+    def second_step(strided: bool):
+        twin = Twin(load_case("config/cases/paper_2000m.yaml", {"mesh.element_length": 50.0}))
+        dyn = twin._dynamics
+        st, dt = dyn.state, 0.1
+        inputs = dyn.inputs
+        top = inputs.follow(dyn._offset + 0.5, dyn._offset_rate, st.t, dt)
+        presc = inputs.prescribed(st.t + dt, top, dyn._phase, dyn._elapsed + dt)
+        flow = inputs.flow_fn(st.t, dyn._phase, dyn._elapsed)
+        twin.integrator.step(st, dt, presc, flow)  # the first call: contiguous arrays
+        if strided:
+            def view(x):
+                out = np.empty(2 * x.size)[::2]
+                out[:] = x
+                return out
+            st = State(st.t, view(st.u), view(st.v), view(st.a), view(st.g))
+            presc = tuple(list(np.asarray(p, float)) for p in presc) \
+                if isinstance(presc, tuple) else list(np.asarray(presc, float))
+        return twin.integrator.step(st, dt, presc, flow)
+
+    (a, ia), (b, ib) = second_step(False), second_step(True)
+    for key in ("u", "v", "a", "g"):
+        assert np.array_equal(getattr(a, key), getattr(b, key)), key
+    assert ia.iterations == ib.iterations

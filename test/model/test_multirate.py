@@ -137,6 +137,24 @@ def _surging(multirate: bool, duration: float, current: tuple[float, float] = CU
 
 
 @pytest.mark.verification
+def test_interface_history_rows_are_their_definition_to_the_bit() -> None:
+    """The interface node's rows of the joined history vector, a0 M v + K (u + a1 v) - f, from
+    the compiled kernel equal the scipy products of the same rows exactly (the joined state
+    is bit for bit what it was with them)."""
+    mr = Twin(load_case(CASE))._dynamics._fine
+    rng = np.random.default_rng(11)
+    for region in mr.regions:
+        n = region.k_rows.shape[1]
+        u, v, f = (rng.normal(scale=s, size=n) for s in (1.0, 0.3, 1e5))
+        g = rng.normal(size=n)
+        g_ref = g.copy()
+        ii = region.interface_dofs
+        a0, a1 = region.integrator.a0, region.integrator.a1
+        g_ref[ii] = a0 * (region.m_rows @ v) + region.k_rows @ (u + a1 * v) - f[ii]
+        region.interface_history(g, u, v, f)
+        assert np.array_equal(g, g_ref)
+
+
 def test_multirate_steps_give_the_whole_structures_answer_in_a_surging_sea() -> None:
     whole_angles, whole_forces, whole_used = _surging(False, 30.0)
     angles, forces, used = _surging(True, 30.0)
