@@ -832,6 +832,7 @@ class HHTIntegrator:
         #: :func:`newton_kernel` past numba's dispatcher (:class:`.bundles.CompiledCall`):
         #: :meth:`step` builds every argument with the same types each time.
         self._newton = CompiledCall(newton_kernel)
+        #: The HHT constants per step length [s] (:func:`coefficients`).
         self._coefficients: dict[float, Coefficients] = {}
 
     @property
@@ -1008,6 +1009,8 @@ class HHTIntegrator:
         lu = self._lu_for(dt)
         coef = self._coefficients.get(dt)
         if coef is None:
+            if len(self._coefficients) >= self.LU_CACHE * 8:  # step lengths seen: bounded
+                self._coefficients.clear()
             coef = self._coefficients[dt] = coefficients(self.scheme, dt)
         status = self._newton(
             self._mat, self._loads, Flow(np.ascontiguousarray(fv, float),
