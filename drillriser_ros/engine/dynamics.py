@@ -521,7 +521,8 @@ class Dynamics:
         # each fine region's substeps, its interface node following the coarse step
         levels = finest.bit_length()
         n_nodes = self.structure.nodes
-        prev_all = last.normal.copy() if last is not None else np.zeros(n_nodes)
+        # (read only: the regions' loops get copies of their levels)
+        prev_all = last.normal if last is not None else np.zeros(n_nodes)
         impulse = np.zeros(n_nodes)
         sea, motion, limits = inputs.sea_bundle(), inputs.excitation(), inputs.limits()
         goal = inputs.target.kernel()
@@ -553,8 +554,9 @@ class Dynamics:
             substeps, region_its = max(substeps, int(count)), region_its + int(its)
             done.append((region, int(cur)))
             impulse[region.own] = impulse_region[region.own_local]
-        # join: each region beyond its interface node, the coarse state in the middle
-        u, v, a, g = coarse.u.copy(), coarse.v.copy(), coarse.a.copy(), coarse.g.copy()
+        # join, in place (the coarse state's arrays are its step's own): each region beyond
+        # its interface node, the coarse state in the middle
+        u, v, a, g = coarse.u, coarse.v, coarse.a, coarse.g
         for region, cur in done:
             sb, own, local = region.buffers[0], region.own_dofs, region.own_local_dofs
             u[own], v[own], a[own] = sb[cur, 0, local], sb[cur, 1, local], sb[cur, 2, local]

@@ -832,8 +832,6 @@ class HHTIntegrator:
         #: :func:`newton_kernel` past numba's dispatcher (:class:`.bundles.CompiledCall`):
         #: :meth:`step` builds every argument with the same types each time.
         self._newton = CompiledCall(newton_kernel)
-        #: The HHT constants per step length [s] (:func:`coefficients`).
-        self._coefficients: dict[float, Coefficients] = {}
 
     @property
     def scheme(self) -> Scheme:
@@ -1007,16 +1005,11 @@ class HHTIntegrator:
                           np.ascontiguousarray(pv, float), np.ascontiguousarray(pa, float),
                           bool(has_pv))
         lu = self._lu_for(dt)
-        coef = self._coefficients.get(dt)
-        if coef is None:
-            if len(self._coefficients) >= self.LU_CACHE * 8:  # step lengths seen: bounded
-                self._coefficients.clear()
-            coef = self._coefficients[dt] = coefficients(self.scheme, dt)
         status = self._newton(
             self._mat, self._loads, Flow(np.ascontiguousarray(fv, float),
                                          np.ascontiguousarray(fa, float)),
-            coef, self.options, bool(robust), lu, self._constant_band(dt), known, x, work,
-            self._fo)
+            coefficients(self.scheme, dt), self.options, bool(robust), lu,
+            self._constant_band(dt), known, x, work, self._fo)
         its, rel = int(self._out[0]), float(self._out[1])
         if status == NON_FINITE:
             lu.state[0] = 0
