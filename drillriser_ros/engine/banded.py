@@ -160,16 +160,17 @@ def band_max_diagonal(F: NDArray, bw: int) -> float:
 
 
 @njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy", inline="always")
-def _eliminate_from(F: NDArray, band: tuple, start: int, tiny: float) -> int:
-    """Columns ``start``.. of the LU without row interchanges (the body of
-    :func:`band_lu_nopivot`); 0, or j + 1 at a pivot not above ``tiny``."""
+def _eliminate_from(F: NDArray, band: tuple, start: int, stop: int, n: int,
+                    tiny: float) -> int:
+    """Columns ``start`` to ``stop`` - 1 of the LU without row interchanges of the leading
+    ``n`` rows and columns of F (the body of :func:`band_lu_nopivot`); 0, or j + 1 at a pivot
+    not above ``tiny``."""
     bw = len(band)
-    n = F.shape[0]
     width = F.shape[1]
     flat = F.ravel()
     kv = 2 * bw
     mult = np.empty(bw + 1)
-    for j in range(start, n):
+    for j in range(start, stop):
         d = j * width + kv  # the diagonal A[j, j]
         pivot = flat[d]
         if not abs(pivot) > tiny:
@@ -217,9 +218,10 @@ def band_lu_nopivot(F: NDArray, band: tuple, piv: NDArray) -> int:
     multipliers copied to a small buffer: the rank-one update of the trailing block runs
     without index wrap-around checks or aliasing reloads.
     """
-    for j in range(F.shape[0]):
+    n = F.shape[0]
+    for j in range(n):
         piv[j] = j
-    return _eliminate_from(F, band, 0, PIVOT_RATIO * band_max_diagonal(F, len(band)))
+    return _eliminate_from(F, band, 0, n, n, PIVOT_RATIO * band_max_diagonal(F, len(band)))
 
 
 @njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy")
@@ -236,8 +238,18 @@ def band_lu_nopivot_from(F: NDArray, band: tuple, start: int, ref: float) -> int
     the last full factorisation (the pivot test's scale, :func:`band_max_diagonal`). Returns
     0, or j + 1 at a small pivot (F is then spoiled, as with :func:`band_lu_nopivot`).
     """
-    bw = len(band)
     n = F.shape[0]
+    return band_lu_nopivot_range(F, band, start, n, n, ref)
+
+
+@njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy")
+def band_lu_nopivot_range(F: NDArray, band: tuple, start: int, stop: int, n: int,
+                          ref: float) -> int:
+    """:func:`band_lu_nopivot_from` on the leading ``n`` rows and columns of F, eliminating
+    columns ``start`` to ``stop`` - 1 only: the rows and columns from ``stop`` on are left
+    with the Schur complement of the eliminated ones (one end of :func:`twisted_schur`'s
+    factorisation). With ``stop`` = ``n`` = ``F.shape[0]``, :func:`band_lu_nopivot_from`."""
+    bw = len(band)
     width = F.shape[1]
     flat = F.ravel()
     kv = 2 * bw
@@ -254,7 +266,7 @@ def band_lu_nopivot_from(F: NDArray, band: tuple, start: int, ref: float) -> int
                     if k + p >= n:
                         break
                     flat[o + p] -= flat[d + p] * ukc
-    return _eliminate_from(F, band, start, PIVOT_RATIO * ref)
+    return _eliminate_from(F, band, start, stop, n, PIVOT_RATIO * ref)
 
 
 @njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy")
@@ -326,3 +338,119 @@ def band_lu_solve(F: NDArray, bw: int, piv: NDArray, b: NDArray, upper: int = -1
             lo = max(0, j - up)
             for i in range(lo, j):
                 b[i] -= flat[d + i - j] * bj
+
+
+# Twisted factorisation: the matrix eliminated from both ends towards a middle block.
+#
+# The dofs split into T = [0, m), M = [m, e) and B = [e, n) with e - m = bw, so T and B do
+# not couple. F holds the matrix as numbered with T's columns eliminated (its rows from e on
+# are unused); G holds it in the reversed dof order, M x M set to zero, with B's columns
+# eliminated (its rows from n - m on unused). Each leaves its share of the Schur complement
+# of M; their sum S is factorised densely. A change in T is refactorised from its column to
+# m, one in B from its column to e: each stretch between the change and the middle.
+
+
+@njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy")
+def twisted_schur(F: NDArray, G: NDArray, S: NDArray, band: tuple, e: int,
+                  ref: float) -> int:
+    """S [bw, bw] = the Schur complement of the middle block [e - bw, e) left in F (as
+    numbered) and G (reversed) by :func:`band_lu_nopivot_range`, factorised in place without
+    row interchanges (unit L below the diagonal, U above, the reciprocal pivots on it).
+    Returns 0, or i + 1 at a pivot not above ``PIVOT_RATIO`` ``ref``."""
+    bw = len(band)
+    n = F.shape[0]
+    kv = 2 * bw
+    w = bw
+    m = e - bw
+    for j in range(w):
+        cj = m + j
+        rj = n - 1 - cj
+        for i in range(w):
+            d = i - j
+            if -bw <= d <= bw:
+                S[i, j] = F[cj, kv + d] + G[rj, kv - d]
+            else:
+                S[i, j] = 0.0
+    tiny = PIVOT_RATIO * ref
+    for k in range(w):
+        pivot = S[k, k]
+        if not abs(pivot) > tiny:
+            return k + 1
+        inv = 1.0 / pivot
+        for i in range(k + 1, w):
+            S[i, k] *= inv
+        for j in range(k + 1, w):
+            ukj = S[k, j]
+            if ukj != 0.0:
+                for i in range(k + 1, w):
+                    S[i, j] -= S[i, k] * ukj
+        S[k, k] = inv
+    return 0
+
+
+@njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy", inline="always")
+def _end_forward(fl: NDArray, width: int, bw: int, b: NDArray, e: int) -> None:
+    """One end's L y = b of :func:`twisted_solve`: rows 1 .. e - 1, columns below e - bw (b
+    may be a reversed view: its indices run forwards either way)."""
+    kv = 2 * bw
+    for i in range(1, min(bw, e - bw)):
+        s = 0.0
+        for p in range(i, 0, -1):
+            s += fl[(i - p) * width + kv + p] * b[i - p]
+        b[i] -= s
+    for i in range(bw, e - bw):  # the band whole: loops of fixed length
+        s = 0.0
+        for p in range(bw, 0, -1):
+            s += fl[(i - p) * width + kv + p] * b[i - p]
+        b[i] -= s
+    for i in range(max(e - bw, 1), e):  # the middle block's rows
+        s = 0.0
+        for p in range(min(bw, i), i - e + bw, -1):
+            s += fl[(i - p) * width + kv + p] * b[i - p]
+        b[i] -= s
+
+
+@njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy", inline="always")
+def _end_backward(fl: NDArray, width: int, bw: int, b: NDArray, e: int) -> None:
+    """One end's U x = y of :func:`twisted_solve`: rows e - bw - 1 .. 0 (written as in
+    :func:`band_solve_nopivot`; a loop from a start given as m - 1 runs 30 % slower)."""
+    kv = 2 * bw
+    for i in range(e - 1 - bw, -1, -1):
+        s = 0.0
+        for q in range(bw, 0, -1):
+            s += fl[(i + q) * width + kv - q] * b[i + q]
+        b[i] = (b[i] - s) * fl[i * width]
+
+
+@njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy")
+def twisted_solve(F: NDArray, G: NDArray, S: NDArray, band: tuple, e: int,
+                  b: NDArray) -> None:
+    """Solve A x = b in place with the twisted factors (F, G, S) of the middle block
+    [e - bw, e) (see :func:`twisted_schur`): both ends' forward substitutions, the middle
+    block, then both ends' back substitutions, row-oriented as in
+    :func:`band_solve_nopivot`."""
+    bw = len(band)
+    m = e - bw
+    n = F.shape[0]
+    width = F.shape[1]
+    ff = F.ravel()
+    fg = G.ravel()
+    nr = n - m  # G's rows in use (its columns below n - e eliminated)
+    rb = b[::-1]  # B in the reversed order, as G holds it
+    _end_forward(ff, width, bw, b, e)
+    _end_forward(fg, width, bw, rb, nr)
+    # the middle block
+    w = bw
+    for i in range(1, w):
+        s = 0.0
+        for k in range(i):
+            s += S[i, k] * b[m + k]
+        b[m + i] -= s
+    for i in range(w - 1, -1, -1):
+        s = 0.0
+        for k in range(i + 1, w):
+            s += S[i, k] * b[m + k]
+        b[m + i] = (b[m + i] - s) * S[i, i]
+    # both ends' U, from the middle outwards
+    _end_backward(ff, width, bw, b, e)
+    _end_backward(fg, width, bw, rb, nr)

@@ -44,6 +44,10 @@ class Matrices(NamedTuple):
     blk_mask: NDArray
     #: diag(M) on the free dofs, 0 on the prescribed [kg] (the static fallback's shift).
     mdiag: NDArray
+    #: The twisted dof order's middle block [twist, twist_end) (both 0: no twisted order;
+    #: :func:`.integrator.twist_block`).
+    twist: int
+    twist_end: int
 
 
 class Loads(NamedTuple):
@@ -143,12 +147,16 @@ class Factors(NamedTuple):
     #: (factors valid, factorisations, upper, order, partial factorisations, dofs redone).
     state: NDArray
     #: (largest diagonal of the last full factorisation, mean refactorised length as
-    #: numbered, reversed, as fractions of ndof).
+    #: numbered, reversed, twisted, as fractions of ndof).
     scales: NDArray
     #: Closed contact units at factorisation [n] (bool) and the node blocks it holds
     #: [n, m, m].
     active: NDArray
     blocks: NDArray
+    #: The twisted order's other end, in the reversed dof order [ndof, 3 bw + 1], and its
+    #: middle block's factorised Schur complement [w, w] (:func:`.banded.twisted_schur`).
+    G: NDArray
+    S: NDArray
 
 
 class IterationMatrix(NamedTuple):
@@ -174,6 +182,8 @@ class Slots(NamedTuple):
     keff: NDArray
     band: NDArray
     band_rev: NDArray
+    factors_rev: NDArray
+    schur: NDArray
 
 
 class Predictor(NamedTuple):

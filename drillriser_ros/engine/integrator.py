@@ -29,6 +29,7 @@ from .banded import (
     band_lu,
     band_lu_nopivot,
     band_lu_nopivot_from,
+    band_lu_nopivot_range,
     band_lu_solve,
     band_max_diagonal,
     band_shape,
@@ -37,6 +38,8 @@ from .banded import (
     csr_matvec2,
     paired_csr,
     row_band,
+    twisted_schur,
+    twisted_solve,
 )
 from .bundles import (
     Coefficients,
@@ -265,13 +268,13 @@ def _assemble_factor(F, cT, bw, tr, blk_mask, jd, jv, op, cv, sigma, mdiag, reco
     if sigma != 0.0:
         for j in range(n):
             F[j, 2 * bw] += sigma * mdiag[j]
-    _add_node_blocks(F, bw, tr, blk_mask, jd, jv, op, cv, 0, record)
+    _add_node_blocks(F, bw, tr, blk_mask, jd, jv, op, cv, 0, n, record)
 
 
 @njit(cache=True, nogil=True)
-def _add_node_blocks(F, bw, tr, blk_mask, jd, jv, op, cv, start, record) -> None:
+def _add_node_blocks(F, bw, tr, blk_mask, jd, jv, op, cv, start, end, record) -> None:
     """F += -op B_p, B_p = (jd + cv jv) (free x free), for the nodes whose translational dofs
-    all lie at or after dof ``start``; with a ``record`` [units, m, m] (empty: none) the
+    all lie in [``start``, ``end``); with a ``record`` [units, m, m] (empty: none) the
     blocks B_p go there too, so what the factors hold is known exactly (the fast Newton's
     :func:`_linear_increment` reads them)."""
     kv = 2 * bw
@@ -279,9 +282,11 @@ def _add_node_blocks(F, bw, tr, blk_mask, jd, jv, op, cv, start, record) -> None
     keep = record.shape[0] > 0
     for p in range(tr.shape[0]):
         lo = tr[p, 0]
+        hi = lo
         for a in range(1, m):
             lo = min(lo, tr[p, a])
-        if lo < start:
+            hi = max(hi, tr[p, a])
+        if lo < start or hi >= end:
             continue
         for a in range(m):
             i = tr[p, a]
@@ -328,12 +333,17 @@ def _reverse(b) -> None:
 
 
 @njit(cache=True, nogil=True)
-def _solve_directed(F, bw, band, piv, b, upper, direction) -> None:
-    """:func:`_solve` for factors of the matrix in the dof order ``direction`` (0: as
-    numbered, 1: reversed; see :func:`_refactor`)."""
+def _solve_factors(mat: Matrices, fac: Factors, b: NDArray) -> None:
+    """b <- A^-1 b with the factors :func:`_refactor` left in ``fac``, in the dof order
+    ``fac.state[3]`` (0: as numbered, 1: reversed, 2: twisted about the middle block
+    [``mat.twist``, ``mat.twist_end``))."""
+    direction = fac.state[3]
+    if direction == 2:
+        twisted_solve(fac.F, fac.G, fac.S, mat.band, mat.twist_end, b)
+        return
     if direction == 1:
         _reverse(b)
-    _solve(F, bw, band, piv, b, upper)
+    _solve(fac.F, mat.bw, mat.band, fac.piv, b, fac.state[2])
     if direction == 1:
         _reverse(b)
 
@@ -343,17 +353,26 @@ def _assemble_trailing(F, cT, bw, tr, blk_mask, jd, jv, op, cv, start, record) -
     """:func:`_assemble_factor` restricted to rows and columns from ``start`` on (the per-node
     blocks of the nodes whose translational dofs all lie there); the rest of F is kept."""
     n = F.shape[0]
+    _assemble_range(F, cT, bw, tr, blk_mask, jd, jv, op, cv, start, n, n, record)
+
+
+@njit(cache=True, nogil=True)
+def _assemble_range(F, cT, bw, tr, blk_mask, jd, jv, op, cv, start, end, node_end,
+                    record) -> None:
+    """:func:`_assemble_trailing` for the rows and columns in [``start``, ``end``) only, and
+    the node blocks of the nodes whose translational dofs all lie in [``start``,
+    ``node_end``)."""
     width = cT.shape[1]
-    for j in range(start, n):
-        for q in range(max(0, start - j + bw), width):  # rows j - bw + q >= start
-            F[j, bw + q] = cT[j, q]
-    _add_node_blocks(F, bw, tr, blk_mask, jd, jv, op, cv, start, record)
+    for j in range(start, end):
+        for q in range(max(0, start - j + bw), min(width, end - j + bw)):
+            F[j, bw + q] = cT[j, q]  # rows j - bw + q in [start, end)
+    _add_node_blocks(F, bw, tr, blk_mask, jd, jv, op, cv, start, node_end, record)
 
 
 #: Weight of the latest contact change in the running mean of the refactorisation length of
-#: either dof order (:func:`_refactor`).
+#: each dof order (:func:`_refactor`).
 ORDER_WEIGHT = 0.1
-#: The other dof order is taken (with a full factorisation) when its running mean length is
+#: Another dof order is taken (with a full factorisation) when its running mean length is
 #: shorter by more than this fraction of the matrix.
 ORDER_MARGIN = 0.2
 #: With no contact unit opened or closed since the factorisation, a slow iteration
@@ -373,19 +392,22 @@ def _refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceOut, o
     changed state since, the leading block of the matrix up to the first changed node is
     the same up to the drag tangents (modified Newton tolerates those being older), so only
     the trailing block is assembled and factorised again (:func:`band_lu_nopivot_from`).
-    The factors are kept in one of two dof orders, as numbered (bottom to top) or reversed, so
-    a rattle near either end refactorises a short trailing block: the order is the one whose
-    running mean length over the recent contact changes is shorter. With no unit changed
+    The factors are kept in one of three dof orders, as numbered (bottom to top), reversed,
+    or twisted (eliminated from both ends towards a middle block, :func:`_refactor_twisted`),
+    so a rattle near either end, or changes spread along the string, refactorise a short
+    stretch: the order is the one whose running mean length over the recent contact changes
+    is shortest, taken (with a full factorisation) when it is shorter than the current one's
+    by :data:`ORDER_MARGIN` of the matrix. With no unit changed
     (a slow iteration), the same behind the first closed unit whose contact tangent
     dF/dd + cv dF/dd_dot moved by more than :data:`TANGENT_CHANGE` of its node's smallest
     constant diagonal since the factors took it (``fac.blocks`` [units, m, m]: the node blocks
     jd + cv jv the factors hold, updated here for the refactorised nodes). Otherwise (no
-    valid factors, nothing changed, the other order is due, or ``partial`` False) a full
+    valid factors, nothing changed, another order is due, or ``partial`` False) a full
     factorisation, as :func:`_factorise`.
 
     ``fac.state`` [6]: (factors valid, factorisations, upper, order, partial factorisations,
-    dofs refactorised by them in all); ``fac.scales`` [3]: (largest diagonal of the last full
-    factorisation, mean length as numbered, mean length reversed, as fractions of n).
+    dofs refactorised by them in all); ``fac.scales`` [4]: (largest diagonal of the last full
+    factorisation, mean length as numbered, reversed and twisted, as fractions of n).
     Returns ``upper`` (bw or 2 bw), or 0 if the matrix is singular.
     """
     F, piv, lu_state, lu_f, lu_active, lu_blk = (fac.F, fac.piv, fac.state, fac.scales,
@@ -423,6 +445,9 @@ def _refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceOut, o
                 if first < 0:
                     first = p
                 last = p
+    twist, twist_end = mat.twist, mat.twist_end
+    s_num = n
+    s_rev = n
     if first >= 0:
         s_num = tr[first, 0]
         s_rev = tr_rev[last, m - 1]
@@ -432,15 +457,26 @@ def _refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceOut, o
         w = ORDER_WEIGHT
         lu_f[1] = (1.0 - w) * lu_f[1] + w * (n - s_num) / n
         lu_f[2] = (1.0 - w) * lu_f[2] + w * (n - s_rev) / n
-        if partial and lu_state[0] == 1 and lu_state[2] == bw:
-            start = s_num if order == 0 else s_rev
-    if order == 0 and lu_f[2] < lu_f[1] - ORDER_MARGIN:
-        order = 1
-        start = 0
-    elif order == 1 and lu_f[1] < lu_f[2] - ORDER_MARGIN:
-        order = 0
-        start = 0
+        if twist > 0:
+            length = _twisted_length(s_num, s_rev, n, twist, twist_end)
+            lu_f[3] = (1.0 - w) * lu_f[3] + w * length / n
+    reuse = first >= 0 and partial and lu_state[0] == 1 and lu_state[2] == bw
+    best = order
+    for o in range(3 if twist > 0 else 2):
+        if lu_f[1 + o] < lu_f[1 + best]:
+            best = o
+    if best != order and lu_f[1 + best] < lu_f[1 + order] - ORDER_MARGIN:
+        order = best
+        reuse = False
     lu_state[3] = order
+    if order == 2:
+        upper = _refactor_twisted(mat, itm, fac, fo, op, cv, s_num, s_rev, reuse)
+        if upper > 0:
+            return upper
+        order = 0  # a small pivot: the factorisations below, as numbered
+        lu_state[3] = 0
+    elif reuse:
+        start = s_num if order == 0 else s_rev
     cTo = cT_rev if order == 1 else cT
     tro = tr_rev if order == 1 else tr
     if start > 0:
@@ -458,6 +494,88 @@ def _refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceOut, o
     # a small pivot: factorise again with row interchanges
     _assemble_factor(F, cTo, bw, tro, blk_mask, jd, jv, op, cv, 0.0, lu_f, lu_blk)
     return 2 * bw if band_lu(F, bw, piv) == 0 else 0
+
+
+def twist_block(tr: NDArray, bw: int, ndof: int) -> tuple[int, int]:
+    """The middle block [e - bw, e) of the twisted order: e the first dof from the middle on
+    that no node's translational dofs ``tr`` [units, k] straddle (a node's contact block then
+    lies in the first end's storage, which holds the middle block too, or in the second's,
+    never across). (0, 0), no twisted order, if the structure has no such dof."""
+    if tr.shape[0] == 0 or ndof < 4 * bw:
+        return 0, 0
+    lo = tr.min(axis=1)
+    hi = tr.max(axis=1)
+    for e in range(ndof // 2, ndof - bw):
+        if not np.any((lo < e) & (hi >= e)):
+            return e - bw, e
+    return 0, 0
+
+
+@njit(cache=True, nogil=True)
+def _twisted_length(s_num, s_rev, n, twist, twist_end) -> int:
+    """Dofs a twisted refactorisation redoes (:func:`_refactor_twisted`) for changes from dof
+    ``s_num`` as numbered to dof ``s_rev`` reversed: each end's stretch to the middle."""
+    length = 0
+    if s_num < twist_end:
+        length += twist - min(s_num, twist)
+    if s_rev < n - twist_end:
+        length += n - twist_end - s_rev
+    return length
+
+
+@njit(cache=True, nogil=True)
+def _refactor_twisted(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceOut,
+                      op: float, cv: float, s_num: int, s_rev: int, reuse: bool) -> int:
+    """:func:`_refactor` in the twisted order: the matrix as numbered in ``fac.F`` eliminated
+    up to ``mat.twist``, in the reversed order in ``fac.G`` up to ``mat.twist_end``, the
+    middle block's Schur complement in ``fac.S`` (:func:`.banded.twisted_schur`). With
+    ``reuse`` only the ends with a change are redone: F from dof ``s_num`` if it lies before
+    the middle block's end, G from (reversed) dof ``s_rev`` if it lies before its start.
+    Returns bw, or 0 at a small pivot (the factors are then spoiled)."""
+    F, G, S, lu_state, lu_f, lu_blk = fac.F, fac.G, fac.S, fac.state, fac.scales, fac.blocks
+    bw, band, tr, tr_rev, blk_mask = mat.bw, mat.band, mat.tr, mat.tr_rev, mat.blk_mask
+    jd, jv = fo.jd, fo.jv
+    n = F.shape[0]
+    t, e = mat.twist, mat.twist_end
+    nb, nr = n - e, n - t
+    top = min(s_num, t) if reuse else 0
+    bottom = s_rev if reuse else 0
+    redo_top = not reuse or s_num < e
+    redo_bottom = not reuse or s_rev < nb
+    if not reuse:
+        lu_state[3] = 2
+        _assemble_range(F, itm.band, bw, tr, blk_mask, jd, jv, op, cv, 0, e, e, lu_blk)
+        _assemble_range(G, itm.band_rev, bw, tr_rev, blk_mask, jd, jv, op, cv, 0, nr, nb,
+                        lu_blk)
+        ref = 0.0
+        for j in range(e):
+            ref = max(ref, abs(F[j, 2 * bw]))
+        for j in range(nb):
+            ref = max(ref, abs(G[j, 2 * bw]))
+        lu_f[0] = ref
+    else:
+        lu_state[4] += 1
+        if redo_top:
+            lu_state[5] += t - top
+            _assemble_range(F, itm.band, bw, tr, blk_mask, jd, jv, op, cv, top, e, e, lu_blk)
+        if redo_bottom:
+            lu_state[5] += nb - bottom
+            _assemble_range(G, itm.band_rev, bw, tr_rev, blk_mask, jd, jv, op, cv, bottom,
+                            nr, nb, lu_blk)
+    if redo_bottom:
+        # the middle block's entries are F's: G starts its share of the complement at zero
+        kv = 2 * bw
+        for j in range(max(nb, bottom), nr):
+            for i in range(max(nb, j - bw), min(nr, j + bw + 1)):
+                G[j, kv + i - j] = 0.0
+    ref = lu_f[0]
+    if redo_top and band_lu_nopivot_range(F, band, top, t, e, ref) != 0:
+        return 0
+    if redo_bottom and band_lu_nopivot_range(G, band, bottom, nb, nr, ref) != 0:
+        return 0
+    if twisted_schur(F, G, S, band, e, ref) != 0:
+        return 0
+    return bw
 
 
 @njit(cache=True, nogil=True)
@@ -622,7 +740,7 @@ def newton_kernel(mat: Matrices, loads: Loads, flow: Flow, coef: Coefficients,
         cut = 1.0
         for i in range(n):
             du[i] = -r[i]
-        _solve_directed(fac.F, mat.bw, mat.band, fac.piv, du, lu_state[2], lu_state[3])
+        _solve_factors(mat, fac, du)
         if robust:
             norm0 = _norm2(r)
             lam = 1.0
@@ -808,8 +926,11 @@ class HHTIntegrator:
         self._retired_partial = [0, 0]
         #: The kernels' bundles (:mod:`.bundles`): matrices and dof sets, load constants,
         #: force outputs, the Newton iteration's work arrays.
+        #: The twisted order's middle block [first dof, end) (:func:`_refactor_twisted`).
+        self._twist = twist_block(self._work.tr, bw, ndof)
         self._mat = Matrices(*self._csr, bw, self._band, self._work.tr, self._tr_rev,
-                             self._free, self._presc, self._block_mask, self._mdiag)
+                             self._free, self._presc, self._block_mask, self._mdiag,
+                             *self._twist)
         self._loads: Loads = self._work.loads
         self._fo: ForceOut = self._work.out
         self._newton_work = NewtonWork(*(np.zeros(ndof) for _ in range(11)), np.zeros(2))
@@ -832,6 +953,22 @@ class HHTIntegrator:
         #: :func:`newton_kernel` past numba's dispatcher (:class:`.bundles.CompiledCall`):
         #: :meth:`step` builds every argument with the same types each time.
         self._newton = CompiledCall(newton_kernel)
+
+    @property
+    def twisted_order(self) -> bool:
+        """Whether :func:`_refactor` may keep the factors in the twisted order (False: as
+        numbered or reversed only; for tests and timing)."""
+        return self._mat.twist > 0
+
+    @twisted_order.setter
+    def twisted_order(self, on: bool) -> None:
+        twist = self._twist if on else (0, 0)
+        self._mat = self._mat._replace(twist=twist[0], twist_end=twist[1])
+        for lu in self._all_factors():
+            lu.state[0] = 0  # factors in the twisted order are not kept across the switch
+
+    def _all_factors(self) -> list[Factors]:
+        return list(self._lu.values()) + list(self._slot_lu.values())
 
     @property
     def scheme(self) -> Scheme:
@@ -881,14 +1018,16 @@ class HHTIntegrator:
             for st in sl.arrays.lu_state:
                 self._retire(st)
         n, m, units, mb = self.s.ndof, 3 * self._bw + 1, self._n_nodes, self._m
+        tw = self._twist[1] - self._twist[0]
         mats = [self._constant_band(dt / (1 << k)) for k in range(levels)]
         arrays = Slots(
             np.zeros((levels, n, m)), np.zeros((levels, n), dtype=np.int64),
-            np.zeros((levels, 6), dtype=np.int64), np.tile([0.0, 1.0, 1.0], (levels, 1)),
+            np.zeros((levels, 6), dtype=np.int64), np.tile([0.0, 1.0, 1.0, 1.0], (levels, 1)),
             np.zeros((levels, units), dtype=np.bool_), np.zeros((levels, units, mb, mb)),
             np.ascontiguousarray(np.stack([c.keff for c in mats])),
             np.ascontiguousarray(np.stack([c.band for c in mats])),
-            np.ascontiguousarray(np.stack([c.band_rev for c in mats])))
+            np.ascontiguousarray(np.stack([c.band_rev for c in mats])),
+            np.zeros((levels, n, m)), np.zeros((levels, tw, tw)))
         sl = SubstepSlots(dt, levels, arrays)
         self._slots = sl
         self._slot_lu = {}
@@ -896,7 +1035,8 @@ class HHTIntegrator:
         for k in range(levels):
             h = dt / (1 << k)
             views = Factors(arrays.factors[k], arrays.pivots[k], arrays.lu_state[k],
-                            arrays.lu_scales[k], arrays.lu_active[k], arrays.lu_blocks[k])
+                            arrays.lu_scales[k], arrays.lu_active[k], arrays.lu_blocks[k],
+                            arrays.factors_rev[k], arrays.schur[k])
             old = self._lu.pop(h, None)
             if old is not None:  # the Python path's factors of this length carry over
                 for dst, src in zip(views, old, strict=True):
@@ -925,10 +1065,12 @@ class HHTIntegrator:
             if len(self._lu) >= self.LU_CACHE:
                 self._retire(self._lu.pop(next(iter(self._lu))).state)
             n = self.s.ndof
+            tw = self._twist[1] - self._twist[0]
             lu = Factors(np.zeros((n, 3 * self._bw + 1)), np.zeros(n, dtype=np.int64),
-                         np.zeros(6, dtype=np.int64), np.array([0.0, 1.0, 1.0]),
+                         np.zeros(6, dtype=np.int64), np.array([0.0, 1.0, 1.0, 1.0]),
                          np.zeros(self._n_nodes, dtype=np.bool_),
-                         np.zeros((self._n_nodes, self._m, self._m)))
+                         np.zeros((self._n_nodes, self._m, self._m)),
+                         np.zeros((n, 3 * self._bw + 1)), np.zeros((tw, tw)))
             self._lu[dt] = lu
         return lu
 

@@ -236,7 +236,8 @@ def substep_loop(mat: Matrices, loads: Loads, scheme: Scheme, opts: NewtonOption
         code = newton_kernel(
             mat, loads, flow, coefficients(scheme, h), opts, False,
             Factors(slots.factors[k], slots.pivots[k], slots.lu_state[k], slots.lu_scales[k],
-                    slots.lu_active[k], slots.lu_blocks[k]),
+                    slots.lu_active[k], slots.lu_blocks[k], slots.factors_rev[k],
+                    slots.schur[k]),
             IterationMatrix(slots.keff[k], slots.band[k], slots.band_rev[k]),
             Predictor(work.u_star, work.v_star, src[3], pv[1], pv[2], True),
             Unknowns(dst[0], dst[1], dst[2], dst[3]), work, fo)

@@ -18,6 +18,7 @@ from drillriser_ros.engine.banded import (
     band_lu,
     band_lu_nopivot,
     band_lu_nopivot_from,
+    band_lu_nopivot_range,
     band_lu_solve,
     band_max_diagonal,
     band_shape,
@@ -25,6 +26,8 @@ from drillriser_ros.engine.banded import (
     csr_matvec,
     csr_matvec2,
     paired_csr,
+    twisted_schur,
+    twisted_solve,
 )
 from drillriser_ros.engine.bundles import Coefficients, Flow, Matrices, NewtonWork, Predictor
 from drillriser_ros.engine.contact import contact_kernel
@@ -126,7 +129,7 @@ def test_hht_residual_kernel_equals_numpy():
     kmp, kmi, kv_, mv_ = paired_csr(s.stiffness, s.mass)
     keff = op * (1 + cv * a1) * kv_ + (c_a + op * cv * a0) * mv_
     mat = Matrices(kmp, kmi, kv_, mv_, 0, (), work.tr, work.tr, s.free, presc,
-                   np.zeros((0, 4, 4)), np.zeros(n))
+                   np.zeros((0, 4, 4)), np.zeros(n), 0, 0)
     nw = NewtonWork(*(np.empty(n) for _ in range(11)), np.zeros(2))
     r = nw.r
     known = Predictor(u_star, v_star, g_n, pv, pa, True)
@@ -235,6 +238,90 @@ def test_banded_lu_refactorised_from_a_column_equals_a_full_factorisation(bw, st
     want = np.linalg.solve(b_mat, x)
     band_solve_nopivot(g, band_shape(bw), x)
     np.testing.assert_allclose(x, want, rtol=0, atol=1e-12 * np.abs(want).max())
+
+
+def _storage(a: np.ndarray, bw: int) -> np.ndarray:
+    n = a.shape[0]
+    f = np.zeros((n, 3 * bw + 1))
+    for j in range(n):
+        for i in range(max(0, j - bw), min(n, j + bw + 1)):
+            f[j, 2 * bw + i - j] = a[i, j]
+    return f
+
+
+def _twisted(a: np.ndarray, bw: int, e: int, ref: float):
+    """The twisted factors of a (the middle block [e - bw, e)) from scratch: F as numbered,
+    G reversed with the middle block zeroed, both ends eliminated, S their Schur sum."""
+    n = a.shape[0]
+    m = e - bw
+    f = _storage(a, bw)
+    rev = a[::-1, ::-1].copy()
+    rev[n - e:n - m, n - e:n - m] = 0.0
+    g = _storage(rev, bw)
+    band = band_shape(bw)
+    assert band_lu_nopivot_range(f, band, 0, m, e, ref) == 0
+    assert band_lu_nopivot_range(g, band, 0, n - e, n - m, ref) == 0
+    s = np.zeros((bw, bw))
+    assert twisted_schur(f, g, s, band, e, ref) == 0
+    return f, g, s
+
+
+@pytest.mark.parametrize("bw", [1, 5, 9])
+@pytest.mark.parametrize("e", [10, 30, 50])
+def test_twisted_factorisation_solves_like_numpy(bw, e):
+    """Eliminating a banded matrix from both ends towards a middle block [e - bw, e) (as
+    wide as the half bandwidth) and factorising the middle block's Schur complement densely
+    solves A x = b like numpy, to 1e-12 of the solution's largest entry."""
+    rng = np.random.default_rng(5)
+    n = 60
+    a, _ = _banded(n, bw, rng, 30.0)
+    f, g, s = _twisted(a, bw, e, np.abs(np.diag(a)).max())
+    b = rng.normal(size=n)
+    want = np.linalg.solve(a, b)
+    twisted_solve(f, g, s, band_shape(bw), e, b)
+    np.testing.assert_allclose(b, want, rtol=0, atol=1e-12 * np.abs(want).max())
+
+
+@pytest.mark.parametrize("changes", [(3,), (52,), (3, 52), (31,)],
+                         ids=["first-end", "second-end", "both-ends", "middle"])
+def test_twisted_refactorisation_of_one_end_equals_a_fresh_one(changes):
+    """A change of the matrix at some dofs is refactorised in the twisted order by redoing
+    only the end that holds it (from the change to the middle block, through
+    band_lu_nopivot_range on the old factors) and the middle block: the factors equal a
+    fresh twisted factorisation of the new matrix to round-off, and the solve numpy's."""
+    rng = np.random.default_rng(9)
+    n, bw, e = 60, 5, 34
+    m = e - bw
+    a, _ = _banded(n, bw, rng, 30.0)
+    ref = np.abs(np.diag(a)).max()
+    f, g, s = _twisted(a, bw, e, ref)
+    new = a.copy()
+    for k in changes:  # a node-like block changes at dofs k, k + 1
+        new[k:k + 2, k:k + 2] += rng.normal(size=(2, 2))
+    fresh = _twisted(new, bw, e, ref)
+    band = band_shape(bw)
+    f2, g2 = _storage(new, bw), _storage(new[::-1, ::-1].copy(), bw)
+    first, last = min(changes), max(changes) + 1
+    top, bottom = min(first, m), n - 1 - last
+    if first < e:  # the change reaches the first end's storage or the middle block
+        for j in range(top, e):
+            for i in range(max(top, j - bw), min(e, j + bw + 1)):
+                f[j, 2 * bw + i - j] = f2[j, 2 * bw + i - j]
+        assert band_lu_nopivot_range(f, band, top, m, e, ref) == 0
+    if bottom < n - e:  # the change lies in the second end
+        for j in range(bottom, n - m):
+            for i in range(max(bottom, j - bw), min(n - m, j + bw + 1)):
+                inside = i >= n - e and j >= n - e  # the middle block: F's share
+                g[j, 2 * bw + i - j] = 0.0 if inside else g2[j, 2 * bw + i - j]
+        assert band_lu_nopivot_range(g, band, bottom, n - e, n - m, ref) == 0
+    assert twisted_schur(f, g, s, band, e, ref) == 0
+    np.testing.assert_allclose(f[:e, bw:], fresh[0][:e, bw:], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(g[:n - m, bw:], fresh[1][:n - m, bw:], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(s, fresh[2], rtol=1e-12, atol=1e-12)
+    b = rng.normal(size=n)
+    want = np.linalg.solve(new, b)
+    twisted_solve(f, g, s, band, e, b)
+    np.testing.assert_allclose(b, want, rtol=0, atol=1e-12 * np.abs(want).max())
 
 
 def test_csr_pair_product_equals_scipy():

@@ -1,17 +1,19 @@
-"""Refactorising only behind the first contact unit that changed gives the same motion.
+"""Refactorising only the stretch a contact change reaches gives the same motion.
 
 The Newton iteration of a step keeps its LU between steps and, when contact units open or
-close, refactorises only the trailing block of the iteration matrix behind the first changed
-unit, in the dof order (bottom-up or top-down) where that block is shorter
-(``integrator._refactor``); a slow iteration with no unit changed does the same behind the
-first closed unit whose tangent moved by more than ``TANGENT_CHANGE`` of its node's constant
-diagonal, so in a rattling cell nearly every refactorisation is partial. Modified Newton then
-runs on factors whose leading block holds older drag and contact tangents; the converged
-steps must not notice. Paper 2000 m case in a rattling cell (0.5 m/s current, offset target
-stepped to 5 % of the depth), 12 s of model time, with and without it: flex-joint angles
-within 1e-4 deg, displacements within 1e-6 of their largest value, the step-averaged contact
-force within 0.5 % of its peak, and the Newton iterations within 10 % (the count of work,
-not a time); and every substep of both runs ends with its residual within the Newton tolerance.
+close, refactorises only the stretch of the iteration matrix the change reaches, in the dof
+order (bottom-up, top-down, or twisted: from both ends towards a middle block) where that
+stretch is shortest (``integrator._refactor``); a slow iteration with no unit changed does
+the same from the first closed unit whose tangent moved by more than ``TANGENT_CHANGE`` of
+its node's constant diagonal, so in a rattling cell nearly every refactorisation is partial.
+Modified Newton then runs on factors whose untouched blocks hold older drag and contact
+tangents; the converged steps must not notice. Paper 2000 m case in a rattling cell (0.5 m/s
+current, offset target stepped to 5 % of the depth), 12 s of model time, with and without
+it: flex-joint angles within 1e-4 deg, displacements within 1e-6 of their largest value, the
+step-averaged contact force within 0.5 % of its peak, and the Newton iterations within 10 %
+(the count of work, not a time); and every substep of both runs ends with its residual
+within the Newton tolerance. The same cell with the twisted order and without it meets the
+same bounds.
 """
 
 from __future__ import annotations
@@ -26,11 +28,12 @@ from drillriser_ros.io.case_file import load_case
 DURATION = 12.0
 
 
-def _run(partial: bool) -> dict:
+def _run(partial: bool, twisted: bool = True) -> dict:
     case = load_case("config/cases/paper_2000m.yaml", {"environment.current.surface_speed": 0.5,
                                                        "environment.current.wind_factor": 0.0})
     twin = Twin(case)
     twin.integrator.partial_refactor = partial
+    twin.integrator.twisted_order = twisted
     twin.set_inputs(vessel_offset=(0.05 * case.water_depth, 0.0))
     accepted: list[float] = []  # residual / load scale of every converged substep
     step = twin.integrator.step
@@ -55,17 +58,13 @@ def _run(partial: bool) -> dict:
     lus = [lu[2] for lu in twin.integrator._lu.values()]
     return {"upper": np.array(upper), "lower": np.array(lower), "contact": np.array(contact),
             "u": np.array(u), "its": its, "partial": sum(int(s[4]) for s in lus),
+            "redone": sum(int(s[5]) for s in lus) / twin.integrator.s.ndof,
+            "orders": {int(s[3]) for s in lus},
             "factorisations": twin.integrator.factorizations, "accepted": np.array(accepted),
             "tol": case.time.tolerance}
 
 
-def test_partial_refactorisation_gives_the_same_motion():
-    part, full = _run(True), _run(False)
-    print(f"partial: {part['partial']} of {part['factorisations']} LU, {part['its']} its; "
-          f"full: {full['factorisations']} LU, {full['its']} its")
-    # the cell does exercise it: nearly every refactorisation is partial
-    assert part["partial"] > 0.9 * part["factorisations"]
-    assert full["partial"] == 0
+def _same_motion(part: dict, full: dict) -> None:
     for key in ("upper", "lower"):
         assert np.abs(part[key] - full[key]).max() <= 1e-4
     assert np.abs(part["u"] - full["u"]).max() <= 1e-6 * np.abs(full["u"]).max()
@@ -77,3 +76,26 @@ def test_partial_refactorisation_gives_the_same_motion():
     # correction cut by the contact step limit, or stale factors, must not end the iteration)
     for run in (part, full):
         assert run["accepted"].max() <= run["tol"] * (1 + 1e-9)
+
+
+def test_the_twisted_order_gives_the_same_motion_with_shorter_refactorisations():
+    """The rattle's changes are spread along the string: the twisted order is taken, and it
+    redoes less of the matrix per partial refactorisation than the two one-way orders
+    (measured 0.43 against 0.48 of it), for the same motion."""
+    twisted, one_way = _run(True), _run(True, twisted=False)
+    share = {k: r["redone"] / r["partial"] for k, r in (("twisted", twisted),
+                                                         ("one way", one_way))}
+    print(f"dofs redone per partial LU, fraction of the matrix: {share}")
+    assert 2 in twisted["orders"] and 2 not in one_way["orders"]
+    assert share["twisted"] < 0.95 * share["one way"]
+    _same_motion(twisted, one_way)
+
+
+def test_partial_refactorisation_gives_the_same_motion():
+    part, full = _run(True), _run(False)
+    print(f"partial: {part['partial']} of {part['factorisations']} LU, {part['its']} its; "
+          f"full: {full['factorisations']} LU, {full['its']} its")
+    # the cell does exercise it: nearly every refactorisation is partial
+    assert part["partial"] > 0.9 * part["factorisations"]
+    assert full["partial"] == 0
+    _same_motion(part, full)
