@@ -269,6 +269,19 @@ def band_lu_nopivot_range(F: NDArray, band: tuple, start: int, stop: int, n: int
     return _eliminate_from(F, band, start, stop, n, PIVOT_RATIO * ref)
 
 
+@njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy", inline="always")
+def _end_backward(fl: NDArray, width: int, bw: int, b: NDArray, e: int) -> None:
+    """U x = y for rows e - bw - 1 .. 0, whose band is whole (:func:`band_solve_nopivot`,
+    and one end of :func:`twisted_solve`; the loop's start written as e - 1 - bw: given as
+    m - 1 the loop ran 30 % slower)."""
+    kv = 2 * bw
+    for i in range(e - 1 - bw, -1, -1):
+        s = 0.0
+        for q in range(bw, 0, -1):
+            s += fl[(i + q) * width + kv - q] * b[i + q]
+        b[i] = (b[i] - s) * fl[i * width]
+
+
 @njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy")
 def band_solve_nopivot(F, band: tuple, b: NDArray) -> None:
     """Solve A x = b in place with the factors of :func:`band_lu_nopivot` (half bandwidth
@@ -301,11 +314,7 @@ def band_solve_nopivot(F, band: tuple, b: NDArray) -> None:
         for q in range(1, n - i):
             s -= flat[(i + q) * width + kv - q] * b[i + q]
         b[i] = s * flat[i * width]
-    for i in range(n - 1 - bw, -1, -1):
-        s = 0.0
-        for q in range(bw, 0, -1):
-            s += flat[(i + q) * width + kv - q] * b[i + q]
-        b[i] = (b[i] - s) * flat[i * width]
+    _end_backward(flat, width, bw, b, n)
 
 
 @njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy")
@@ -408,18 +417,6 @@ def _end_forward(fl: NDArray, width: int, bw: int, b: NDArray, e: int) -> None:
         for p in range(min(bw, i), i - e + bw, -1):
             s += fl[(i - p) * width + kv + p] * b[i - p]
         b[i] -= s
-
-
-@njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy", inline="always")
-def _end_backward(fl: NDArray, width: int, bw: int, b: NDArray, e: int) -> None:
-    """One end's U x = y of :func:`twisted_solve`: rows e - bw - 1 .. 0 (written as in
-    :func:`band_solve_nopivot`; a loop from a start given as m - 1 runs 30 % slower)."""
-    kv = 2 * bw
-    for i in range(e - 1 - bw, -1, -1):
-        s = 0.0
-        for q in range(bw, 0, -1):
-            s += fl[(i + q) * width + kv - q] * b[i + q]
-        b[i] = (b[i] - s) * fl[i * width]
 
 
 @njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy")
