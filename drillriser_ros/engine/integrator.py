@@ -374,12 +374,12 @@ def _assemble_range(F, cT, bw, tr, blk_mask, jd, jv, op, cv, start, end, node_en
 ORDER_WEIGHT = 0.1
 #: Another dof order is taken (with a full factorisation) when its running mean length is
 #: shorter by more than this fraction of the matrix.
-ORDER_MARGIN = 0.2
-#: With no contact unit opened or closed since the factorisation, a slow iteration
-#: refactorises behind the first closed unit whose tangent dF/dd + cv dF/dd_dot moved by more
-#: than this fraction of its node's smallest constant diagonal (the rounded spring's tangent
-#: grows with the penetration); a full factorisation only if none did. docs/model.md,
-#: "Partial refactorisation".
+ORDER_MARGIN = 0.1
+#: A refactorisation also redoes the closed units whose tangent dF/dd + cv dF/dd_dot moved by
+#: more than this fraction of their node's smallest constant diagonal since the factors took
+#: it (the rounded spring's tangent grows with the penetration); a slow iteration with no unit
+#: opened or closed and none so moved refactorises fully. docs/model.md, "Partial
+#: refactorisation".
 TANGENT_CHANGE = 0.2
 
 
@@ -397,13 +397,13 @@ def _refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceOut, o
     so a rattle near either end, or changes spread along the string, refactorise a short
     stretch: the order is the one whose running mean length over the recent contact changes
     is shortest, taken (with a full factorisation) when it is shorter than the current one's
-    by :data:`ORDER_MARGIN` of the matrix. With no unit changed
-    (a slow iteration), the same behind the first closed unit whose contact tangent
-    dF/dd + cv dF/dd_dot moved by more than :data:`TANGENT_CHANGE` of its node's smallest
-    constant diagonal since the factors took it (``fac.blocks`` [units, m, m]: the node blocks
-    jd + cv jv the factors hold, updated here for the refactorised nodes). Otherwise (no
-    valid factors, nothing changed, another order is due, or ``partial`` False) a full
-    factorisation, as :func:`_factorise`.
+    by :data:`ORDER_MARGIN` of the matrix. The stretch redone also takes along every closed
+    unit whose contact tangent dF/dd + cv dF/dd_dot moved by more than
+    :data:`TANGENT_CHANGE` of its node's smallest constant diagonal since the factors took it
+    (``fac.blocks`` [units, m, m]: the node blocks jd + cv jv the factors hold, updated here
+    for the refactorised nodes), so a slow iteration with no unit opened or closed redoes the
+    moved units' stretch. Otherwise (no valid factors, nothing changed or moved, another
+    order is due, or ``partial`` False) a full factorisation, as :func:`_factorise`.
 
     ``fac.state`` [6]: (factors valid, factorisations, upper, order, partial factorisations,
     dofs refactorised by them in all); ``fac.scales`` [4]: (largest diagonal of the last full
@@ -426,7 +426,7 @@ def _refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceOut, o
             if first < 0:
                 first = p
             last = p
-    if first < 0 and TANGENT_CHANGE > 0.0 and m == 4:
+    if TANGENT_CHANGE > 0.0 and m == 4:
         for p in range(ca.shape[0]):
             if not ca[p]:
                 continue
@@ -442,9 +442,10 @@ def _refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceOut, o
                             cjd[p, a, b] + cv * cjv[p, a, b] + lu_blk[p, 2 + a, 2 + b]) > cut:
                         moved = True
             if moved:
-                if first < 0:
+                if first < 0 or p < first:
                     first = p
-                last = p
+                if p > last:
+                    last = p
     twist, twist_end = mat.twist, mat.twist_end
     s_num = n
     s_rev = n

@@ -4,8 +4,8 @@ The Newton iteration of a step keeps its LU between steps and, when contact unit
 close, refactorises only the stretch of the iteration matrix the change reaches, in the dof
 order (bottom-up, top-down, or twisted: from both ends towards a middle block) where that
 stretch is shortest (``integrator._refactor``); a slow iteration with no unit changed does
-the same from the first closed unit whose tangent moved by more than ``TANGENT_CHANGE`` of
-its node's constant diagonal, so in a rattling cell nearly every refactorisation is partial.
+the same over the closed units whose tangents moved by more than ``TANGENT_CHANGE`` of
+their node's constant diagonal, so in a rattling cell nearly every refactorisation is partial.
 Modified Newton then runs on factors whose untouched blocks hold older drag and contact
 tangents; the converged steps must not notice. Paper 2000 m case in a rattling cell (0.5 m/s
 current, offset target stepped to 5 % of the depth), 12 s of model time, with and without
@@ -81,7 +81,7 @@ def _same_motion(part: dict, full: dict) -> None:
 def test_the_twisted_order_gives_the_same_motion_with_shorter_refactorisations():
     """The rattle's changes are spread along the string: the twisted order is taken, and it
     redoes less of the matrix per partial refactorisation than the two one-way orders
-    (measured 0.43 against 0.48 of it), for the same motion."""
+    (measured 0.46 against 0.51 of it), for the same motion."""
     twisted, one_way = _run(True), _run(True, twisted=False)
     share = {k: r["redone"] / r["partial"] for k, r in (("twisted", twisted),
                                                          ("one way", one_way))}
