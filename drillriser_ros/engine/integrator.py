@@ -447,6 +447,9 @@ def _refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceOut, o
                 if p > last:
                     last = p
     twist, twist_end = mat.twist, mat.twist_end
+    if order == 2 and twist == 0:  # no twisted order (any more): start as numbered
+        order = 0
+        lu_state[0] = 0
     s_num = n
     s_rev = n
     if first >= 0:
@@ -967,6 +970,7 @@ class HHTIntegrator:
         self._mat = self._mat._replace(twist=twist[0], twist_end=twist[1])
         for lu in self._all_factors():
             lu.state[0] = 0  # factors in the twisted order are not kept across the switch
+            lu.state[3] = 0
 
     def _all_factors(self) -> list[Factors]:
         return list(self._lu.values()) + list(self._slot_lu.values())

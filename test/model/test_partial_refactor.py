@@ -99,3 +99,23 @@ def test_partial_refactorisation_gives_the_same_motion():
     assert part["partial"] > 0.9 * part["factorisations"]
     assert full["partial"] == 0
     _same_motion(part, full)
+
+
+def test_the_twisted_order_can_be_switched_off_between_steps():
+    """Switching the twisted order off while the factors are held in it: the next
+    refactorisation starts again as numbered (or reversed), and the steps go on."""
+    case = load_case("config/cases/paper_2000m.yaml", {"environment.current.surface_speed": 0.5,
+                                                       "environment.current.wind_factor": 0.0})
+    twin = Twin(case)
+    twin.set_inputs(vessel_offset=(0.05 * case.water_depth, 0.0))
+    twin.compiled_substeps = False
+    for _ in range(120):
+        twin.step()
+    orders = {int(lu.state[3]) for lu in twin.integrator._lu.values()}
+    assert 2 in orders
+    twin.integrator.twisted_order = False
+    assert not twin.integrator.twisted_order
+    for _ in range(30):
+        twin.step()
+    assert all(int(lu.state[3]) != 2 for lu in twin.integrator._lu.values())
+    assert np.isfinite(twin.state.u).all()
