@@ -369,29 +369,24 @@ def twisted_schur(F: NDArray, G: NDArray, S: NDArray, band: tuple, e: int,
     bw = len(band)
     n = F.shape[0]
     kv = 2 * bw
-    w = bw
     m = e - bw
-    for j in range(w):
+    for j in range(bw):  # the block is bw wide: every entry lies within the band
         cj = m + j
         rj = n - 1 - cj
-        for i in range(w):
-            d = i - j
-            if -bw <= d <= bw:
-                S[i, j] = F[cj, kv + d] + G[rj, kv - d]
-            else:
-                S[i, j] = 0.0
+        for i in range(bw):
+            S[i, j] = F[cj, kv + i - j] + G[rj, kv + j - i]
     tiny = PIVOT_RATIO * ref
-    for k in range(w):
+    for k in range(bw):
         pivot = S[k, k]
         if not abs(pivot) > tiny:
             return k + 1
         inv = 1.0 / pivot
-        for i in range(k + 1, w):
+        for i in range(k + 1, bw):
             S[i, k] *= inv
-        for j in range(k + 1, w):
+        for j in range(k + 1, bw):
             ukj = S[k, j]
             if ukj != 0.0:
-                for i in range(k + 1, w):
+                for i in range(k + 1, bw):
                     S[i, j] -= S[i, k] * ukj
         S[k, k] = inv
     return 0
@@ -437,15 +432,14 @@ def twisted_solve(F: NDArray, G: NDArray, S: NDArray, band: tuple, e: int,
     _end_forward(ff, width, bw, b, e)
     _end_forward(fg, width, bw, rb, nr)
     # the middle block
-    w = bw
-    for i in range(1, w):
+    for i in range(1, bw):
         s = 0.0
         for k in range(i):
             s += S[i, k] * b[m + k]
         b[m + i] -= s
-    for i in range(w - 1, -1, -1):
+    for i in range(bw - 1, -1, -1):
         s = 0.0
-        for k in range(i + 1, w):
+        for k in range(i + 1, bw):
             s += S[i, k] * b[m + k]
         b[m + i] = (b[m + i] - s) * S[i, i]
     # both ends' U, from the middle outwards

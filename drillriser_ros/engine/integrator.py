@@ -349,19 +349,11 @@ def _solve_factors(mat: Matrices, fac: Factors, b: NDArray) -> None:
 
 
 @njit(cache=True, nogil=True)
-def _assemble_trailing(F, cT, bw, tr, blk_mask, jd, jv, op, cv, start, record) -> None:
-    """:func:`_assemble_factor` restricted to rows and columns from ``start`` on (the per-node
-    blocks of the nodes whose translational dofs all lie there); the rest of F is kept."""
-    n = F.shape[0]
-    _assemble_range(F, cT, bw, tr, blk_mask, jd, jv, op, cv, start, n, n, record)
-
-
-@njit(cache=True, nogil=True)
 def _assemble_range(F, cT, bw, tr, blk_mask, jd, jv, op, cv, start, end, node_end,
                     record) -> None:
-    """:func:`_assemble_trailing` for the rows and columns in [``start``, ``end``) only, and
-    the node blocks of the nodes whose translational dofs all lie in [``start``,
-    ``node_end``)."""
+    """:func:`_assemble_factor` restricted to the rows and columns in [``start``, ``end``)
+    and the node blocks of the nodes whose translational dofs all lie in [``start``,
+    ``node_end``); the rest of F is kept."""
     width = cT.shape[1]
     for j in range(start, end):
         for q in range(max(0, start - j + bw), min(width, end - j + bw)):
@@ -447,9 +439,6 @@ def _refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceOut, o
                 if p > last:
                     last = p
     twist, twist_end = mat.twist, mat.twist_end
-    if order == 2 and twist == 0:  # no twisted order (any more): start as numbered
-        order = 0
-        lu_state[0] = 0
     s_num = n
     s_rev = n
     if first >= 0:
@@ -486,7 +475,7 @@ def _refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceOut, o
     if start > 0:
         lu_state[4] += 1
         lu_state[5] += n - start
-        _assemble_trailing(F, cTo, bw, tro, blk_mask, jd, jv, op, cv, start, lu_blk)
+        _assemble_range(F, cTo, bw, tro, blk_mask, jd, jv, op, cv, start, n, n, lu_blk)
         if band_lu_nopivot_from(F, band, start, lu_f[0]) == 0:
             return bw
     else:
@@ -559,11 +548,10 @@ def _refactor_twisted(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: For
         lu_f[0] = ref
     else:
         lu_state[4] += 1
+        lu_state[5] += _twisted_length(s_num, s_rev, n, t, e)
         if redo_top:
-            lu_state[5] += t - top
             _assemble_range(F, itm.band, bw, tr, blk_mask, jd, jv, op, cv, top, e, e, lu_blk)
         if redo_bottom:
-            lu_state[5] += nb - bottom
             _assemble_range(G, itm.band_rev, bw, tr_rev, blk_mask, jd, jv, op, cv, bottom,
                             nr, nb, lu_blk)
     if redo_bottom:
@@ -968,12 +956,11 @@ class HHTIntegrator:
     def twisted_order(self, on: bool) -> None:
         twist = self._twist if on else (0, 0)
         self._mat = self._mat._replace(twist=twist[0], twist_end=twist[1])
-        for lu in self._all_factors():
-            lu.state[0] = 0  # factors in the twisted order are not kept across the switch
+        # factors in the twisted order are not kept across the switch: the next step
+        # factorises afresh, as numbered
+        for lu in (*self._lu.values(), *self._slot_lu.values()):
+            lu.state[0] = 0
             lu.state[3] = 0
-
-    def _all_factors(self) -> list[Factors]:
-        return list(self._lu.values()) + list(self._slot_lu.values())
 
     @property
     def scheme(self) -> Scheme:

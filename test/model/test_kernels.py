@@ -157,11 +157,17 @@ def _banded(n: int, bw: int, rng, diag: float) -> tuple[np.ndarray, np.ndarray]:
         lo, hi = max(0, i - bw), min(n, i + bw + 1)
         a[i, lo:hi] = rng.normal(size=hi - lo)
     a += diag * np.eye(n)
+    return a, _storage(a, bw)
+
+
+def _storage(a: np.ndarray, bw: int) -> np.ndarray:
+    """Factor storage F[j, 2 bw + i - j] = A[i, j] of a banded matrix (dense)."""
+    n = a.shape[0]
     f = np.zeros((n, 3 * bw + 1))
     for j in range(n):
         for i in range(max(0, j - bw), min(n, j + bw + 1)):
             f[j, 2 * bw + i - j] = a[i, j]
-    return a, f
+    return f
 
 
 @pytest.mark.parametrize("diag", [0.0, 30.0], ids=["needs-pivoting", "diagonally-heavy"])
@@ -222,10 +228,7 @@ def test_banded_lu_refactorised_from_a_column_equals_a_full_factorisation(bw, st
     tail = b_mat[start:, start:]
     mask = np.abs(np.subtract.outer(np.arange(n - start), np.arange(n - start))) <= bw
     tail += rng.normal(size=tail.shape) * mask
-    _, fb = _banded(n, bw, np.random.default_rng(0), 0.0)
-    for j in range(n):  # factor storage of the new matrix
-        for i in range(max(0, j - bw), min(n, j + bw + 1)):
-            fb[j, 2 * bw + i - j] = b_mat[i, j]
+    fb = _storage(b_mat, bw)  # factor storage of the new matrix
     g = f.copy()
     for j in range(start, n):  # the new entries in rows and columns from start on
         for i in range(max(start, j - bw), min(n, j + bw + 1)):
@@ -238,15 +241,6 @@ def test_banded_lu_refactorised_from_a_column_equals_a_full_factorisation(bw, st
     want = np.linalg.solve(b_mat, x)
     band_solve_nopivot(g, band_shape(bw), x)
     np.testing.assert_allclose(x, want, rtol=0, atol=1e-12 * np.abs(want).max())
-
-
-def _storage(a: np.ndarray, bw: int) -> np.ndarray:
-    n = a.shape[0]
-    f = np.zeros((n, 3 * bw + 1))
-    for j in range(n):
-        for i in range(max(0, j - bw), min(n, j + bw + 1)):
-            f[j, 2 * bw + i - j] = a[i, j]
-    return f
 
 
 def _twisted(a: np.ndarray, bw: int, e: int, ref: float):
