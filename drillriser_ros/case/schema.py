@@ -330,6 +330,12 @@ class Time:
     max_iterations: int = _f(30, "-", 1, 1000, "maximum Newton iterations")
     #: Local error estimate per (sub)step that triggers finer substeps [m]; 0: fixed step.
     error_tolerance: float = _f(2e-3, "m", 0.0, 10.0, "adaptive substep error tolerance")
+    #: The Newton iteration also ends when a correction is at most this fraction of
+    #: ``error_tolerance`` and at most half the correction before it, so that what is left of
+    #: the iteration's error is smaller still [-] (0, or a fixed step: the residual test
+    #: alone); docs/model.md "Newton tolerance".
+    newton_error_fraction: float = _f(0.01, "-", 0.0, 1.0, "Newton error, fraction of the "
+                                      "error tolerance")
     #: Most substeps one step may be split into by the error control [-] (rounded down to a
     #: power of two; a failing substep may be halved up to four times more).
     max_substeps: int = _f(16, "-", 1, 1024, "maximum substeps per step")

@@ -130,6 +130,9 @@ class NewtonOptions(NamedTuple):
 
     #: Convergence: max|r| <= tol (max|f| + 1) [-].
     tol: float
+    #: Or: a correction of at most du_tol [m] that is at most half the one before
+    #: (contracting, so the remaining error is below du_tol); 0 turns this off.
+    du_tol: float
     max_it: int
     #: Refactorise when an iteration reduces the residual by less than this factor.
     refactor_ratio: float

@@ -140,7 +140,8 @@ class Dynamics:
             rayleigh_coefficients(c.damping.ratio, c.damping.frequency_low,
                                   c.damping.frequency_high),
             alpha=c.time.hht_alpha, tolerance=c.time.tolerance,
-            max_iterations=c.time.max_iterations)
+            max_iterations=c.time.max_iterations,
+            displacement_tolerance=c.time.newton_error_fraction * c.time.error_tolerance)
         self._fine: MultiRate | None = multirate_regions(
             s, self.forces_model, self.integrator, self.inputs.support_index[0],
             self.inputs.support_index[1], c.water_depth)

@@ -681,13 +681,18 @@ def newton_kernel(mat: Matrices, loads: Loads, flow: Flow, coef: Coefficients,
     # tol x load scale, and iterating further would only refactor on noise
     du_floor = max(1e-13, DU_ROUNDOFF * (_max_abs(u) + 1.0))
     cut = 1.0
+    dprev = 0.0  # the correction before the last one (0: none that counts)
     for it in range(limit + 1):
         scale = fscale + 1.0
         out[0] = it
         out[1] = res / scale
         if not math.isfinite(res):
             return NON_FINITE
-        if it > 0 and (res <= opts.tol * scale or dmax <= du_floor):
+        # converged: the residual is within the tolerance, the correction at round-off, or
+        # (fast path) the correction below du_tol and at most half the one before it, so
+        # what is left of the error is smaller still (docs/model.md "Newton tolerance")
+        if it > 0 and (res <= opts.tol * scale or dmax <= du_floor
+                       or (not robust and dmax <= opts.du_tol and dmax <= 0.5 * dprev)):
             # history g = a0 M v + K (u + a1 v) - f, from the last residual (free rows, the
             # only ones the next step reads): (1 + alpha) g = r - M a + alpha g_n
             csr_matvec(mat.kmp, mat.kmi, mat.mv, a, tmp2)
@@ -707,6 +712,7 @@ def newton_kernel(mat: Matrices, loads: Loads, flow: Flow, coef: Coefficients,
             fscale = _residual_lin(u, v, a, known, coef, mat, loads, flow, work, fo)
             res = _max_abs(r)
             dmax = _max_abs(du)
+            dprev = 0.0  # a halved correction says nothing of convergence
             continue
         need = robust or lu_state[0] == 0
         if not need:
@@ -761,6 +767,7 @@ def newton_kernel(mat: Matrices, loads: Loads, flow: Flow, coef: Coefficients,
             fscale = _residual_lin(u, v, a, known, coef, mat, loads, flow, work, fo)
         res = _max_abs(r)
         # the size of the whole correction: a cut one must not pass for round-off
+        dprev = dmax
         dmax = _max_abs(du) / cut
     return NOT_CONVERGED
 
@@ -873,7 +880,8 @@ class HHTIntegrator:
     """HHT-alpha / Newmark stepping of one structure with one force model."""
 
     def __init__(self, structure: Structure, model: ForceModel, rayleigh: tuple[float, float],
-                 alpha: float = 0.0, tolerance: float = 1e-8, max_iterations: int = 30) -> None:
+                 alpha: float = 0.0, tolerance: float = 1e-8, max_iterations: int = 30,
+                 displacement_tolerance: float = 0.0) -> None:
         if not -1.0 / 3.0 - 1e-12 <= alpha <= 0.0:
             raise ValueError(f"HHT alpha must lie in [-1/3, 0], got {alpha}")
         self.s = structure
@@ -883,6 +891,9 @@ class HHTIntegrator:
         self.beta = (1 - alpha) ** 2 / 4
         self.gamma = 0.5 - alpha
         self.tolerance = tolerance
+        #: The correction size that ends the fast Newton iteration when it contracts [m]
+        #: (0: the residual test alone).
+        self.displacement_tolerance = displacement_tolerance
         self.max_iterations = max_iterations
         self.K = structure.stiffness
         self.M = structure.mass
@@ -970,7 +981,8 @@ class HHTIntegrator:
     @property
     def options(self) -> NewtonOptions:
         """The Newton settings as the kernels take them (from the attributes now)."""
-        return NewtonOptions(float(self.tolerance), int(self.max_iterations),
+        return NewtonOptions(float(self.tolerance), float(self.displacement_tolerance),
+                             int(self.max_iterations),
                              float(self.refactor_ratio), bool(self.refactor_on_contact_change),
                              bool(self.limit_contact_steps), bool(self.partial_refactor))
 

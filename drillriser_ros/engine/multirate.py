@@ -345,7 +345,8 @@ def _integrator_like(integrator: HHTIntegrator, structure: Structure,
     Newton settings."""
     return HHTIntegrator(structure, model, (integrator.a0, integrator.a1),
                          alpha=integrator.alpha, tolerance=integrator.tolerance,
-                         max_iterations=integrator.max_iterations)
+                         max_iterations=integrator.max_iterations,
+                         displacement_tolerance=integrator.displacement_tolerance)
 
 
 def _region(s: Structure, model: ForceModel, integrator: HHTIntegrator, lo: int, hi: int,

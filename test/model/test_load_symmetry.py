@@ -16,14 +16,15 @@ from drillriser_ros.engine.assembly import DISP, DRILLSTRING, RISER, X, Y
 from drillriser_ros.engine.forces import evaluate
 
 #: Symmetry tolerance, relative to the largest value of each quantity. The Newton tolerance
-#: is tightened to 1e-10 so that differences in the iteration paths of the two solves stay
-#: far below it (measured: positions ~1e-13, contact forces ~5e-11, since N = K x
-#: penetration amplifies the position round-off by K / N_max).
+#: is tightened to 1e-10 (and the displacement test turned off) so that differences in the
+#: iteration paths of the two solves stay far below it (measured: positions ~1e-13, contact
+#: forces ~5e-11, since N = K x penetration amplifies the position round-off by K / N_max).
 SYM_RTOL = 1e-8
 STEPS = 20  # dynamic steps after the static start (2 s with waves and bit excitation)
 
 BASE = {
     "water_depth": 500.0, "mesh.elements": 25, "time.tolerance": 1e-10,
+    "time.newton_error_fraction": 0.0,
     "vessel.offset_x": 8.0, "vessel.offset_y": 3.0,
     "environment.current.direction": 20.0, "environment.wind.direction": 35.0,
     "environment.wave.direction": -30.0, "environment.wave.ramp_time": 5.0,

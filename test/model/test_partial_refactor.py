@@ -12,8 +12,9 @@ current, offset target stepped to 5 % of the depth), 12 s of model time, with an
 it: flex-joint angles within 1e-4 deg, displacements within 1e-6 of their largest value, the
 step-averaged contact force within 0.5 % of its peak, and the Newton iterations within 10 %
 (the count of work, not a time); and every substep of both runs ends with its residual
-within the Newton tolerance. The same cell with the twisted order and without it meets the
-same bounds.
+within the Newton tolerance (these runs on the residual test alone). The same cell with the
+twisted order and without it meets the same bounds, and so does the default displacement test
+against the residual test alone, with fewer iterations.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from drillriser_ros.engine import Twin
 from drillriser_ros.io.case_file import load_case
@@ -28,9 +30,12 @@ from drillriser_ros.io.case_file import load_case
 DURATION = 12.0
 
 
-def _run(partial: bool, twisted: bool = True) -> dict:
-    case = load_case("config/cases/paper_2000m.yaml", {"environment.current.surface_speed": 0.5,
-                                                       "environment.current.wind_factor": 0.0})
+def _run(partial: bool, twisted: bool = True, newton_error_fraction: float = 0.0) -> dict:
+    # the residual test alone by default, so that every substep's residual can be held to
+    # the tolerance (the displacement test has its own test below)
+    case = load_case("config/cases/paper_2000m.yaml", {
+        "environment.current.surface_speed": 0.5, "environment.current.wind_factor": 0.0,
+        "time.newton_error_fraction": newton_error_fraction})
     twin = Twin(case)
     twin.integrator.partial_refactor = partial
     twin.integrator.twisted_order = twisted
@@ -64,17 +69,21 @@ def _run(partial: bool, twisted: bool = True) -> dict:
             "tol": case.time.tolerance}
 
 
-def _same_motion(part: dict, full: dict) -> None:
+def _same_motion(part: dict, full: dict, same_newton: bool = True, u_rtol: float = 1e-6) -> None:
+    """The motion bounds (displacements within ``u_rtol`` of their largest value); with
+    ``same_newton`` (both runs on one Newton test) also the iterations within 10 % and every
+    substep's residual within the tolerance."""
     for key in ("upper", "lower"):
         assert np.abs(part[key] - full[key]).max() <= 1e-4
-    assert np.abs(part["u"] - full["u"]).max() <= 1e-6 * np.abs(full["u"]).max()
+    assert np.abs(part["u"] - full["u"]).max() <= u_rtol * np.abs(full["u"]).max()
     peak = full["contact"].max()
     assert peak > 0.0
     assert np.abs(part["contact"] - full["contact"]).max() <= 5e-3 * peak
-    assert abs(part["its"] - full["its"]) <= 0.1 * full["its"]
+    if same_newton:
+        assert abs(part["its"] - full["its"]) <= 0.1 * full["its"]
     # no substep passes on the round-off stop with its residual above the tolerance (a
     # correction cut by the contact step limit, or stale factors, must not end the iteration)
-    for run in (part, full):
+    for run in (part, full) if same_newton else ():
         assert run["accepted"].max() <= run["tol"] * (1 + 1e-9)
 
 
@@ -119,3 +128,36 @@ def test_the_twisted_order_can_be_switched_off_between_steps():
         twin.step()
     assert all(int(lu.state[3]) != 2 for lu in twin.integrator._lu.values())
     assert np.isfinite(twin.state.u).all()
+
+
+def test_the_displacement_test_ends_the_iteration_sooner_for_the_same_motion():
+    """The default ``time.newton_error_fraction`` (0.01: the iteration also ends when a
+    correction, at most half the one before, is below 1 % of the 2 mm error tolerance)
+    against the residual test alone, in the same rattling cell: the same bounds on the motion
+    as above but the displacements within 1e-5 of their largest value (measured 2.3e-6, the
+    flex-joint angles 4e-5 deg, the contact 0.44 % of its peak), and fewer Newton iterations
+    (measured 584 against 733; the accepted residuals are then up to 6e-3 of the load scale
+    instead of 1e-4)."""
+    fraction = load_case("config/cases/paper_2000m.yaml").time.newton_error_fraction
+    assert fraction == 0.01
+    both, residual = _run(True, newton_error_fraction=fraction), _run(True)
+    print(f"iterations: {both['its']} with the displacement test, {residual['its']} without; "
+          f"largest accepted residual / load scale {both['accepted'].max():.2e}")
+    _same_motion(both, residual, same_newton=False, u_rtol=1e-5)
+    assert both["its"] <= 0.9 * residual["its"]
+    assert residual["accepted"].max() <= residual["tol"] * (1 + 1e-9)
+
+
+def test_the_displacement_test_follows_the_error_tolerance_into_every_integrator():
+    """1 % of the 2 mm error tolerance in the whole structure's integrator and in every
+    multi-rate integrator (coarse step and fine regions); off in a fixed-step run."""
+    twin = Twin(load_case("config/cases/paper_2000m.yaml"))
+    fine = twin._dynamics._fine
+    assert fine is not None
+    modes = [m for m in (fine.top_only, fine.both) if m is not None]
+    integrators = [twin.integrator] + [m.coarse for m in modes] + [
+        r.integrator for m in modes for r in m.regions]
+    assert all(g.displacement_tolerance == pytest.approx(2e-5) for g in integrators)
+    assert all(g.options.du_tol == pytest.approx(2e-5) for g in integrators)
+    fixed = Twin(load_case("config/cases/paper_2000m.yaml", {"time.error_tolerance": 0.0}))
+    assert fixed.integrator.options.du_tol == 0.0

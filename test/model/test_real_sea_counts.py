@@ -7,8 +7,9 @@ x; 120 s of model time. The upper drillstring rattles against the riser through 
 surge cycle and the error control takes up to 16 substeps there (docs/model.md "Real seas:
 what the substeps resolve").
 
-Measured per 0.1 s step: substeps mean 10.40, max 16; Newton iterations (over the substeps,
-undone ones included) mean 23.8, max 53; LU factorisations (full and partial) mean 8.4. The
+Measured per 0.1 s step: substeps mean 10.53, max 16; Newton iterations (over the substeps,
+undone ones included) mean 21.35, max 44; LU factorisations (full and partial) mean 6.85
+(with the residual test alone, ``time.newton_error_fraction`` 0: 10.39, 23.35 and 7.92). The
 bounds are 25 % above the means and the largest iteration count (the substeps' max is the
 error control's own limit, ``time.max_substeps``; more means failed substeps halved): a change
 that made the engine take twice the substeps or iterations fails here. Counts only, never
@@ -28,7 +29,7 @@ CASE = "config/cases/paper_2000m.yaml"
 STEPS = 1200
 #: Measured means (substeps, iterations, LU per step) and largest iteration count, and the
 #: margin of the bounds.
-SUBSTEPS_MEAN, ITERATIONS_MEAN, LU_MEAN, ITERATIONS_MAX = 10.40, 23.8, 8.4, 53
+SUBSTEPS_MEAN, ITERATIONS_MEAN, LU_MEAN, ITERATIONS_MAX = 10.53, 21.35, 6.85, 44
 MARGIN = 1.25
 
 

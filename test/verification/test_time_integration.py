@@ -24,11 +24,12 @@ RAMP = 27.0
 
 def _wave_case(alpha: float, step: float) -> Case:
     # riser alone: no contact; current + 3 m / 9 s wave; Rayleigh damping kept (linear).
-    # Newton tolerance 1e-10 so that the iteration error stays far below the time error.
+    # Newton tolerance 1e-10 (the residual test alone) so that the iteration error stays far
+    # below the time error.
     return with_overrides(Case(), {
         "water_depth": SPAN, "drillstring.enabled": False, "mesh.elements": 25,
         "time.hht_alpha": alpha, "time.step": step, "environment.wave.ramp_time": RAMP,
-        "time.tolerance": 1e-10})
+        "time.tolerance": 1e-10, "time.newton_error_fraction": 0.0})
 
 
 def _final_displacement(alpha: float, step: float) -> np.ndarray:
