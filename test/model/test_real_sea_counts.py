@@ -62,11 +62,12 @@ def test_surge_from_resync_counts_bounded():
 
 
 #: The same sea on the case's 10 m mesh for 60 s: measured LU factorisations per step (full
-#: and partial) 8.76, of which full 0.48. A fast Newton fails there now and then; the substep
-#: is taken again with robust Newton, which refactorises the whole matrix every iteration.
-#: When the next 50 steps also started with robust Newton (as the stepper once did), it took
-#: 12.7 LU per step, 9.3 of them full.
-FINE_LU_MEAN, FINE_FULL_MEAN = 8.76, 0.48
+#: and partial) by every integrator of the twin (the whole structure's and the multi-rate
+#: steps') 6.75, of which full 0.07 (8.62 and 0.40 with the residual test alone). A fast
+#: Newton fails there now and then; the substep is taken again with robust Newton, which
+#: refactorises the whole matrix every iteration. When the next 50 steps also started with
+#: robust Newton (as the stepper once did), it took 12.7 LU per step, 9.3 of them full.
+FINE_LU_MEAN, FINE_FULL_MEAN = 6.75, 0.07
 
 
 def test_a_failed_fast_newton_is_taken_robustly_for_that_substep_only():
@@ -76,16 +77,15 @@ def test_a_failed_fast_newton_is_taken_robustly_for_that_substep_only():
                     wave=(3.0, 9.0, 0.0))
     twin.resync()
     t0 = twin.time
-    g = twin.integrator
-    f0, p0 = g.factorizations, g.partial_factorizations[0]
+    f0, p0 = twin.factorizations, twin.partial_factorizations[0]
     steps = 600
     for _ in range(steps):
         tau = twin.time - t0
         twin.set_inputs(vessel_offset=(10.0 + 0.05 * tau +
                                        1.5 * math.sin(2 * math.pi * tau / 9.0), 2.0))
         assert twin.step().converged
-    lu = (g.factorizations - f0) / steps
-    full = lu - (g.partial_factorizations[0] - p0) / steps
+    lu = (twin.factorizations - f0) / steps
+    full = lu - (twin.partial_factorizations[0] - p0) / steps
     print(f"\nLU per step {lu:.2f}, full {full:.2f}")
     assert lu <= MARGIN * FINE_LU_MEAN
-    assert full <= 1.0  # 2 x the measured 0.48; 9.3 with 50 robust steps after a failure
+    assert full <= 1.0  # 9.3 with 50 robust steps after a failure
