@@ -12,6 +12,7 @@ whose main thread computes in Python.
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -55,6 +56,21 @@ def _gone(procs: list, timeout: float) -> tuple[float, list]:
         if not left or waited > timeout:
             return waited, left
         time.sleep(0.05)
+
+
+#: A child the node was spawning when it was killed: the stdlib's spawn handshake reads from
+#: the dead parent and the child exits (as it must) with this traceback, before any code of
+#: the package runs in it.
+SPAWN_CUT = re.compile(r"Traceback \(most recent call last\):\n(?:[ \t].*\n)*"
+                       r"EOFError: Ran out of input\n?")
+
+
+def _tracebacks(stderr: str, sig: signal.Signals) -> str:
+    """``stderr`` without, after a SIGKILL, the tracebacks of a spawn cut short (any other
+    traceback is kept)."""
+    if sig != signal.SIGKILL:
+        return stderr
+    return SPAWN_CUT.sub(lambda m: "" if "spawn_main" in m.group(0) else m.group(0), stderr)
 
 
 def _describe(procs: list) -> str:
@@ -221,7 +237,7 @@ def test_the_node_s_processes_end_with_it(moment, sig):
         assert not left, f"left {waited:.1f} s after {sig.name}: {_describe(left)}"
         assert waited <= DEADLINE_S, f"processes took {waited:.2f} s to end"
         stderr = run.proc.stderr.read()
-        assert "Traceback" not in stderr, stderr
+        assert "Traceback" not in _tracebacks(stderr, sig), stderr
         if sig == signal.SIGTERM:  # a clean exit: the worker's queues are released
             assert run.proc.returncode == 0, stderr
             assert "leaked semaphore" not in stderr, stderr
