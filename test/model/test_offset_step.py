@@ -3,9 +3,9 @@
 Paper 2000 m case on a coarse 50 m mesh (a few seconds of CPU): the offset target jumps from 0
 to 5 % of the depth (100 m) and the follower drives there (0.1 m/s^2, up to 2.5 m/s, ~70 s).
 Over 90 s of model time every step converges, and Newton needs few iterations per substep
-(counted on each step's last substep): the mean over the run is at most 6 (measured 2.6), the
-most at most 20 (measured 8; the engine gives up at 30); the substeps the local error
-estimate asks for stay at or below 8 (measured mean 6.9, the rattle of the coarse string).
+(counted on each step's last substep): the mean over the run is at most 6 (measured 2.3), the
+most at most 20 (measured 10; the engine gives up at 30); the substeps the local error
+estimate asks for stay at or below 8 (measured mean 6.6, the rattle of the coarse string).
 These are counts, not times (benchmarks/envelope.py measures the speed).
 """
 
