@@ -197,12 +197,14 @@ def test_newton_iterations_stay_few_with_contact():
     of its length, current, 3 m wave and bit excitation converges in a bounded number of
     Newton iterations per step. The engine runs a modified Newton (the LU is reused while
     the residual falls 10x per iteration), so convergence is not quadratic by design and only
-    loose bounds are asserted: mean <= 10 and max <= 20 per step (measured: mean 5.5, max 10;
+    loose bounds are asserted: mean <= 10 and max <= 20 per step (measured: mean 2.5, max 9;
     the engine gives up at 30). A tangent with a wrong sign or a missing friction term stalls
-    the iteration and hits the limit.
+    the iteration and hits the limit. On the residual test alone (``time.newton_error_fraction``
+    0): a stalled iteration whose corrections still halve must not pass on their size.
     """
     case = with_overrides(Case(), {"water_depth": 500.0, "mesh.elements": 25,
-                                   "environment.wave.ramp_time": 5.0})
+                                   "environment.wave.ramp_time": 5.0,
+                                   "time.newton_error_fraction": 0.0})
     twin = Twin(case)
     assert np.count_nonzero(twin.snapshot().contact_force) >= 5
     its = [twin.step().iterations for _ in range(60)]
