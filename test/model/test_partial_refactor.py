@@ -154,7 +154,7 @@ def test_the_displacement_test_follows_the_error_tolerance_into_every_integrator
     twin = Twin(load_case("config/cases/paper_2000m.yaml"))
     fine = twin._dynamics._fine
     assert fine is not None
-    modes = [m for m in (fine.top_only, fine.both) if m is not None]
+    modes = [m for m in (fine.top_only, fine.both, fine.deep) if m is not None]
     integrators = [twin.integrator] + [m.coarse for m in modes] + [
         r.integrator for m in modes for r in m.regions]
     assert all(g.displacement_tolerance == pytest.approx(2e-5) for g in integrators)
