@@ -152,11 +152,8 @@ def test_the_displacement_test_follows_the_error_tolerance_into_every_integrator
     """1 % of the 2 mm error tolerance in the whole structure's integrator and in every
     multi-rate integrator (coarse step and fine regions); off in a fixed-step run."""
     twin = Twin(load_case("config/cases/paper_2000m.yaml"))
-    fine = twin._dynamics._fine
-    assert fine is not None
-    modes = [m for m in (fine.top_only, fine.both, fine.deep) if m is not None]
-    integrators = [twin.integrator] + [m.coarse for m in modes] + [
-        r.integrator for m in modes for r in m.regions]
+    integrators = twin._dynamics.integrators()
+    assert len(integrators) > 1  # the case has multi-rate regions
     assert all(g.displacement_tolerance == pytest.approx(2e-5) for g in integrators)
     assert all(g.options.du_tol == pytest.approx(2e-5) for g in integrators)
     fixed = Twin(load_case("config/cases/paper_2000m.yaml", {"time.error_tolerance": 0.0}))
