@@ -82,6 +82,24 @@ class JointWindow:
             return math.nan
         return math.atan(math.hypot(self.sum_x / self.span, self.sum_y / self.span))
 
+    def frozen(self) -> WindowMean:
+        """The window's mean as it stands now (later samples leave it unchanged)."""
+        return WindowMean(self.mean_angle(), self.span)
+
+
+@dataclass(frozen=True)
+class WindowMean:
+    """A :class:`JointWindow`'s mean at one instant: what an evaluation reads of it."""
+
+    #: Inclination of the time-mean slope vector [rad] (NaN when empty).
+    angle: float
+    #: Time held by the window [s].
+    span: float
+
+    def mean_angle(self) -> float:
+        """Inclination of the time-mean slope vector [rad] (NaN when empty)."""
+        return self.angle
+
 
 class CheckInputs:
     """What every check of one evaluation reads: the snapshot, the limits and the state.
@@ -102,7 +120,8 @@ class CheckInputs:
         Submerged weight per length [N/m] and EI [N m^2] of the drillstring (buckling);
         None (or 0) skips the buckling check.
     windows
-        Mean-angle window per joint (``"upper"``, ``"lower"``); None: no mean yet.
+        Mean-angle window per joint (``"upper"``, ``"lower"``): a :class:`JointWindow` or
+        its :meth:`~JointWindow.frozen` mean; None: no mean yet.
     wear
         Cumulative friction energy per node at this evaluation [J/m] (not changed later);
         None: zero.
@@ -120,7 +139,8 @@ class CheckInputs:
     def __init__(self, snap: Snapshot, limits: Limits, case: Case, tributary: NDArray,
                  riser_top_tension: float, drillstring_weight: float | None = None,
                  drillstring_bending_stiffness: float | None = None, *,
-                 windows: dict[str, JointWindow] | None = None, wear: NDArray | None = None,
+                 windows: dict[str, JointWindow] | dict[str, WindowMean] | None = None,
+                 wear: NDArray | None = None,
                  minimum_top_tension: tuple[float, float] | None = None,
                  heave: float = 0.0) -> None:
         self.snap = snap
@@ -175,8 +195,10 @@ def _stack_reference(case: Case, snap: Snapshot) -> StackReference:
     with the same case and mesh."""
     last = _STACK_REFERENCE[0] if _STACK_REFERENCE else None
     if last is None or last[0] is not case or last[1] is not snap.z:
-        _STACK_REFERENCE[:] = [(case, snap.z, stack_reference(case, snap.z, snap.riser_span))]
-    return _STACK_REFERENCE[0][2]
+        # (the engine thread and the node's executor may both evaluate: keep a local)
+        last = (case, snap.z, stack_reference(case, snap.z, snap.riser_span))
+        _STACK_REFERENCE[:] = [last]
+    return last[2]
 
 
 def graded(name: str, previous: int, limits: Limits, value: float, limit: float,

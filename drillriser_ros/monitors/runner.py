@@ -49,7 +49,7 @@ from ..engine.postpro import Snapshot
 from ..engine.slip import twin_slip_speeds
 from ..engine.twin import Twin
 from .inputs import InputSet
-from .safety import SafetyMonitor
+from .safety import PendingAlarms, SafetyMonitor
 
 #: Engine-thread poll period [s of wall time] while nothing is due (also the reaction time
 #: to a /clock that advanced when no wake-up came).
@@ -115,11 +115,18 @@ class Completed:
     snapshot: Snapshot
     #: Node-clock instant of the state [ns] (origin + model time): the message stamp.
     stamp_ns: int
-    #: Alarm results evaluated on this state.
-    results: tuple[CheckResult, ...]
+    #: The alarm checks of this state, run when first read (:attr:`results`).
+    alarms: PendingAlarms
     info: StepInfo | None
     riser_top_tension: float
     drillstring_top_tension: float
+
+    @property
+    def results(self) -> tuple[CheckResult, ...]:
+        """Alarm results of this state: the checks run on the first read, by the
+        publication that needs them (on its thread), so a state nobody publishes, e.g. one
+        of the steps of a catch-up, costs no evaluation."""
+        return self.alarms.results()
 
 
 @dataclass(frozen=True)
@@ -400,7 +407,8 @@ class EngineRunner:
                 self.log.error(f"step observer failed: {type(exc).__name__}: {exc}")
         self.counters.steps += 1
         self.latest = self._complete(snap, info)
-        # step latency: the whole per-step work (step, snapshot, alarms, hand-over)
+        # step latency: the whole per-step work (step, snapshot, windows and observers,
+        # hand-over); the alarm checks run when a publication reads them
         wall = time.perf_counter() - t0
         self.step_latency.add(wall)
         self.counters.compute += wall
@@ -408,11 +416,12 @@ class EngineRunner:
         self._rtf_hist.append((now, self.counters.stepped))
 
     def _absurd(self, snap: Snapshot) -> str | None:
-        u = self.twin.state.u
-        if not np.all(np.isfinite(u)):
+        # a sum is finite only if every term is (a NaN or an infinity carries through; a
+        # finite sum that overflows is absurd too): one pass per array, no temporaries
+        if not math.isfinite(float(np.sum(self.twin.state.u))):
             return "non-finite displacement"
         for name in ("riser_load", "contact_force", "upper_joint", "lower_joint"):
-            if not np.all(np.isfinite(getattr(snap, name))):
+            if not math.isfinite(float(np.sum(getattr(snap, name)))):
                 return f"non-finite {name}"
         angle = max(snap.upper_joint_angle, snap.lower_joint_angle)
         if not angle <= self.settings.max_angle:
@@ -482,10 +491,9 @@ class EngineRunner:
         if s.drillstring is not None and s.drillstring_tension is not None:
             w = s.drillstring_tension.weight
             ei = s.drillstring.bending_stiffness
-        results = tuple(self.monitor.evaluate(snap, twin.riser_top_tension, w, ei,
-                                              heave=self.heave))
+        alarms = self.monitor.pending(snap, twin.riser_top_tension, w, ei, heave=self.heave)
         self._seq += 1
-        return Completed(self._seq, snap, self.stamp_ns(), results, info,
+        return Completed(self._seq, snap, self.stamp_ns(), alarms, info,
                          twin.riser_top_tension, twin.drillstring_top_tension)
 
     # ------------------------------------------------------------------ requests

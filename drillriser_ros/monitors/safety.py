@@ -5,6 +5,8 @@ and each check's previous level for the hysteresis). The node and the replay sha
 
 from __future__ import annotations
 
+import itertools
+import threading
 from typing import Any
 
 import numpy as np
@@ -28,9 +30,11 @@ class SafetyMonitor:
     """Evaluates every alarm check of the twin from successive snapshots.
 
     Call :meth:`observe` after each model step (it accumulates the mean-angle windows and the
-    wear energy) and :meth:`evaluate` whenever levels are wanted; the hysteresis state lives
-    here so levels only change as :func:`level_from_utilisation` allows. The checks are
-    :data:`TABLE`, run in its order.
+    wear energy) and :meth:`evaluate` whenever levels are wanted, or :meth:`pending` for
+    checks run when their results are first read; the hysteresis state lives here so levels
+    only change as :func:`level_from_utilisation` allows. The checks are :data:`TABLE`, run
+    in its order. Evaluations may come from two threads (the engine's and a node executor's):
+    the hysteresis is updated under a lock.
     """
 
     #: The checks, in the order of the results (:data:`CHECK_TABLE`).
@@ -46,6 +50,10 @@ class SafetyMonitor:
         #: Cumulative friction energy per node [J/m].
         self.wear = np.zeros(self.tributary.size)
         self._windows = {joint: JointWindow(limits.mean_window) for joint in JOINTS}
+        self._lock = threading.Lock()
+        self._order = itertools.count(1)
+        #: Order number of the latest :meth:`pending` evaluation that has run.
+        self._ran = 0
         self.set_limits(limits)
 
     def set_limits(self, limits: Limits) -> None:
@@ -75,10 +83,12 @@ class SafetyMonitor:
                      drillstring_weight: float | None = None,
                      drillstring_bending_stiffness: float | None = None,
                      heave: float = 0.0) -> CheckInputs:
-        """What the checks read for ``snap`` now (the wear copied: a later step leaves it)."""
+        """What the checks read for ``snap`` now (the windows' means and the wear as they
+        stand: a later step leaves them)."""
         return CheckInputs(snap, self.limits, self.case, self.tributary, riser_top_tension,
                            drillstring_weight, drillstring_bending_stiffness,
-                           windows=self._windows, wear=self.wear.copy(),
+                           windows={j: w.frozen() for j, w in self._windows.items()},
+                           wear=self.wear.copy(),
                            minimum_top_tension=(self.t_slip_ring_min, self.top_tension_min),
                            heave=heave)
 
@@ -97,15 +107,75 @@ class SafetyMonitor:
         heave
             Heave of the riser top [m] (positive up) for the stroke check; 0 when not measured.
         """
-        inputs = self.check_inputs(snap, riser_top_tension, drillstring_weight,
-                                   drillstring_bending_stiffness, heave)
+        return self.run(self.check_inputs(snap, riser_top_tension, drillstring_weight,
+                                          drillstring_bending_stiffness, heave))
+
+    def run(self, inputs: CheckInputs, hysteresis: bool = True) -> list[CheckResult]:
+        """Every check on ``inputs`` (:meth:`check_inputs`); ``hysteresis`` False leaves the
+        levels as they are (an evaluation of a state older than one already evaluated)."""
+        with self._lock:
+            return self._run(inputs, hysteresis)
+
+    def _run(self, inputs: CheckInputs, hysteresis: bool) -> list[CheckResult]:
         levels = self.levels
         out = []
         for check in self.TABLE:
             result = check.run(inputs, levels[check.name])
-            levels[check.name] = result.level
+            if hysteresis:
+                levels[check.name] = result.level
             out.append(result)
         return out
+
+    def pending(self, snap: Snapshot, riser_top_tension: float,
+                drillstring_weight: float | None = None,
+                drillstring_bending_stiffness: float | None = None,
+                heave: float = 0.0) -> PendingAlarms:
+        """The checks of ``snap`` with what they read taken now (:meth:`check_inputs`, a few
+        microseconds) and run when their results are first read (:class:`PendingAlarms`):
+        a state nobody publishes costs no evaluation. Arguments as :meth:`evaluate`."""
+        return PendingAlarms(self, self.check_inputs(
+            snap, riser_top_tension, drillstring_weight, drillstring_bending_stiffness, heave),
+            next(self._order))
+
+    def _run_pending(self, alarms: PendingAlarms) -> tuple[CheckResult, ...]:
+        with self._lock:
+            newer = alarms.order > self._ran
+            if newer:
+                self._ran = alarms.order
+            return tuple(self._run(alarms.inputs, newer))
+
+
+class PendingAlarms:
+    """One state's alarm checks, run the first time :meth:`results` is called, on the thread
+    that calls it (the publication that needs them), then kept.
+
+    States are evaluated in the order they were made: a state older than one whose checks
+    have run already gets its results without moving the hysteresis levels back.
+    """
+
+    __slots__ = ("_monitor", "inputs", "order", "_results", "_lock")
+
+    def __init__(self, monitor: SafetyMonitor, inputs: CheckInputs, order: int) -> None:
+        self._monitor = monitor
+        #: What the checks read (taken when the state was made).
+        self.inputs = inputs
+        #: Order of the state among the monitor's pending evaluations (1, 2, ...).
+        self.order = order
+        self._results: tuple[CheckResult, ...] | None = None
+        self._lock = threading.Lock()
+
+    @property
+    def done(self) -> bool:
+        """Whether the checks have run."""
+        return self._results is not None
+
+    def results(self) -> tuple[CheckResult, ...]:
+        """The checks' results (run now if they have not yet)."""
+        if self._results is None:
+            with self._lock:
+                if self._results is None:
+                    self._results = self._monitor._run_pending(self)
+        return self._results
 
 
 class StepAlarms:

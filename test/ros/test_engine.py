@@ -9,6 +9,7 @@ import pytest
 
 from drillriser_ros.assessments.limits import Limits
 from drillriser_ros.engine.integrator import StepFailed
+from drillriser_ros.engine.slip import twin_slip_speeds
 from drillriser_ros.engine.twin import Twin
 from drillriser_ros.io.case_file import load_case
 from drillriser_ros.monitors.inputs import InputBounds, InputSet
@@ -137,3 +138,48 @@ def test_clock_jumping_back_reanchors(case):
     clock[0] += 0.4
     _run_until_idle(r)
     assert r.counters.steps == 7 and r.counters.resyncs["lag"] == 0
+
+
+def test_alarm_checks_run_for_the_states_read_and_match_an_evaluation_at_every_step(case):
+    """The runner hands each state over with its checks pending: a state nobody reads costs
+    no evaluation, and the states that are read get exactly the results of a monitor that
+    evaluated them as they were made (windows, wear and hysteresis as at that step)."""
+    r, clock = _runner(case)
+    twin = r.twin
+    s = twin.structure
+    ref = SafetyMonitor(case, Limits(), s.tributary)
+    ds = (s.drillstring_tension.weight, s.drillstring.bending_stiffness)
+    expected = {}
+
+    def observe(snap, dt):  # runs on the step, after the runner's monitor observed it
+        ref.observe(snap, dt, twin_slip_speeds(twin))
+        if r.counters.steps % 2 == 0:  # every other state is read below
+            expected[r.counters.steps + 1] = ref.evaluate(snap, twin.riser_top_tension, *ds)
+
+    _run_until_idle(r)
+    r.inputs.offer("vessel_offset", (32.0, 4.0), clock[0])  # a 6.5 % offset: alarms raised
+    _run_until_idle(r)
+    ref.evaluate(r.latest.snapshot, twin.riser_top_tension, *ds)  # the resync state, read
+    r.latest.results  # noqa: B018 - read as the node reads it
+    r.observers.append(observe)
+    states = []
+    for _ in range(30):
+        clock[0] += DT
+        _run_until_idle(r)
+        states.append((r.counters.steps, r.latest))
+    assert [c.alarms.done for _, c in states] == [False] * 30
+    for steps, done in states:
+        if steps in expected:
+            got = done.results
+            want = expected[steps]
+            assert [(g.name, g.level, g.value, g.utilisation) for g in got] == \
+                [(w.name, w.level, w.value, w.utilisation) for w in want]
+            assert [(g.message, g.extra) for g in got] == [(w.message, w.extra) for w in want]
+    assert sum(c.alarms.done for _, c in states) == 15
+    assert max(g.level for g in states[-2][1].results) > 0  # the checks were not all OK
+    # a state older than one already read: its results, the hysteresis left as it is
+    levels = dict(r.monitor.levels)
+    older = states[1][1]
+    assert not older.alarms.done
+    assert len(older.results) == len(SafetyMonitor.CHECKS)
+    assert r.monitor.levels == levels
