@@ -146,6 +146,23 @@ class Dynamics:
             s, self.forces_model, self.integrator, self.inputs.support_index[0],
             self.inputs.support_index[1], c.water_depth)
 
+    def prepare_steps(self, dt: float | None = None) -> None:
+        """Make the compiled loop's factor slots for steps of ``dt`` [s] (default
+        ``case.time.step``) now, for the whole structure and the fine regions, instead of in
+        the first step (10-30 ms of allocation and constant band matrices): for a live
+        engine, whose first step should cost what every step costs. A static or modal use
+        never needs them."""
+        dt = self.case.time.step if dt is None else float(dt)
+        levels = self._finest().bit_length()
+        for integrator in [self.integrator] + ([r.integrator for r in self._fine.regions]
+                                               if self._fine is not None else []):
+            integrator.substep_slots(dt, levels)
+
+    def _finest(self) -> int:
+        """The finest substep count of a step: ``time.max_substeps`` rounded down to a power
+        of two."""
+        return 1 << (max(1, self.case.time.max_substeps).bit_length() - 1)
+
     def rebuild(self, case: Case, operating: OperatingPoint) -> None:
         """A new case or operating point with the state kept: the stiffness changes, so the
         history vector is recomputed for the present state."""
@@ -311,7 +328,7 @@ class Dynamics:
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"time step must be a positive number of seconds, got {dt!r}")
         tol = self.case.time.error_tolerance
-        finest = 1 << (max(1, self.case.time.max_substeps).bit_length() - 1)
+        finest = self._finest()
         units = finest << MAX_STEP_HALVINGS  # positions within the step, in dt / units
         fine = self._fine
         # substeps wanted: by a region (its count after a multi-rate step), or by the whole

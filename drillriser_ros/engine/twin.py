@@ -38,6 +38,7 @@ from .inputs import TwinInputs
 from .integrator import HHTIntegrator, State, StepFailed, StepInfo
 from .plausibility import check_physics
 from .postpro import Snapshot, Snapshots
+from .slip import twin_slip_speeds
 
 __all__ = ["CALM_FRACTION", "CALM_TIME", "MAX_STEP_HALVINGS", "ROBUST_STICKY_STEPS", "Twin",
            "TwinState", "warm_up_kernels"]
@@ -236,6 +237,13 @@ class Twin:
         """
         return self._dynamics.step(dt)
 
+    def prepare_steps(self, dt: float | None = None) -> None:
+        """Make now what the first step of ``dt`` [s] (default ``case.time.step``) would
+        otherwise make (the compiled loop's factor slots): a live engine calls it before it
+        starts and after a rebuild, so its first step costs what every step costs. The
+        results do not change."""
+        self._dynamics.prepare_steps(dt)
+
     @property
     def structure(self) -> Structure:
         """The discretised structure of the operating point in force."""
@@ -372,7 +380,8 @@ def warm_up_kernels(case: Case) -> float:
     """Compile, or load from numba's on-disk cache, the stepping kernels for ``case``: one
     step of a throwaway twin (straight start, so nothing else is solved) in the compiled
     substep loop, and one in the Python loop, whose Newton kernel robust retries and the
-    multi-rate steps' coarse step call. Returns the time it took [s]. A live node calls it
+    multi-rate steps' coarse step call, and the slip-speed kernel the live wear check calls
+    after every step. Returns the time it took [s]. A live node calls it
     before its engine starts, so its first step, and its first multi-rate step, cost what
     every step costs (with an empty cache the kernels compile for about 40 s on the 2-core
     VM, and loading them from the cache takes about half a second, both holding the GIL; left
@@ -385,4 +394,5 @@ def warm_up_kernels(case: Case) -> float:
             twin.step()
         except StepFailed:
             pass  # the kernels are compiled all the same
+    twin_slip_speeds(twin)  # the live monitor's wear-energy kernel, on every step
     return time.perf_counter() - t0

@@ -221,9 +221,18 @@ class EngineRunner:
         """Start the engine thread (daemon: a step that never returns cannot block exit)."""
         if self._thread is None:
             self.started = True
+            self._prepare_steps()
             self._thread = threading.Thread(target=self._run, name="drillriser-engine",
                                             daemon=True)
             self._thread.start()
+
+    def _prepare_steps(self) -> None:
+        """Have the twin make what its first step of the runner's step would make, so that
+        step costs what every step costs (:meth:`.Twin.prepare_steps`)."""
+        try:
+            self.twin.prepare_steps(self.settings.dt)
+        except Exception as exc:  # noqa: BLE001 - the first step makes them all the same
+            self.log.warning(f"preparing the steps failed: {type(exc).__name__}: {exc}")
 
     def stop(self, timeout: float = 5.0) -> None:
         """Stop the engine thread (waits up to ``timeout`` s for the step in progress)."""
@@ -508,6 +517,7 @@ class EngineRunner:
                                                             f"{exc}")
                 self.log.error(f"operating change failed: {exc}")
                 return
+            self._prepare_steps()  # the structure was rebuilt
             self.latest = self._complete()
             self.log.info(
                 f"operating: riser top tension {self.twin.riser_top_tension / 1e3:.0f} kN, "
@@ -528,5 +538,8 @@ class EngineRunner:
     def set_settings(self, settings: RunnerSettings) -> None:
         """Adopt a new real-time policy (time step, lag bounds, ...)."""
         def apply() -> None:
+            changed = settings.dt != self.settings.dt
             self.settings = settings
+            if changed:
+                self._prepare_steps()
         self.call(apply)

@@ -104,3 +104,41 @@ def test_other_cases_equal_to_the_python_loop(case: str, overrides: dict,
     a, ra, _ = _run(case, overrides, True, 6.0, offset)
     b, rb, _ = _run(case, overrides, False, 6.0, offset)
     _assert_equal(a, b, ra, rb)
+
+
+def test_slots_prepared_before_the_first_step_change_nothing() -> None:
+    """``Twin.prepare_steps`` makes the factor slots of the whole structure and the fine
+    regions before the first step (a live engine's first step then costs what every step
+    costs): the steps keep those slots, and the numbers are those of a twin that made them
+    in its first step, multi-rate steps included (1.5 m surge at 9 s, 1.2 m/s along it)."""
+    def run(prepare: bool) -> tuple[Twin, list, int]:
+        twin = Twin(load_case("config/cases/paper_2000m.yaml"))
+        integrators = twin._dynamics.integrators()
+        if prepare:
+            twin.prepare_steps()
+        slots = [i._slots for i in integrators]
+        whole_and_regions = 1 + len(twin._dynamics._fine.regions)
+        assert [s is not None for s in slots[:whole_and_regions]] == [prepare] * \
+            whole_and_regions
+        twin.set_inputs(vessel_offset=(10.0, 2.0), current_velocity=(1.2, 0.0),
+                        wave=(3.0, 9.0, 0.0))
+        twin.resync()
+        t0 = twin.time
+        record, multirate = [], 0
+        for _ in range(150):
+            tau = twin.time - t0
+            twin.set_inputs(vessel_offset=(10.0 + 0.05 * tau + 1.5 * np.sin(2 * np.pi * tau
+                                                                            / 9.0), 2.0))
+            twin.step()
+            multirate += twin._dynamics.last_multirate
+            record.append((twin.last_substeps, twin.last_iterations, twin.last_error,
+                           twin.step_contact_force.copy()))
+        if prepare:  # kept, not made again
+            assert all(i._slots is s for i, s in zip(integrators, slots, strict=True)
+                       if s is not None)
+        return twin, record, multirate
+
+    a, ra, multirate = run(True)
+    b, rb, _ = run(False)
+    assert multirate > 0  # the regions stepped too
+    _assert_equal(a, b, ra, rb)
