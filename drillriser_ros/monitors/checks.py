@@ -535,17 +535,18 @@ class Stroke(Check):
     name = "stroke"
 
     def __init__(self) -> None:
-        self._ref: StrokeReference | None = None
-        self._ref_of: tuple[Case, NDArray] | None = None
+        #: (case, node heights, reference) of the last call.
+        self._ref: tuple[Case, NDArray, StrokeReference] | None = None
 
     def reference(self, case: Case, snap: Snapshot) -> StrokeReference:
         """The space-out reference of ``case`` at ``snap``'s node heights (kept for the next
-        call with the same case and mesh)."""
-        key = self._ref_of
-        if self._ref is None or key is None or key[0] is not case or key[1] is not snap.z:
-            self._ref = stroke_reference(case, snap.z, snap.riser_span)
-            self._ref_of = (case, snap.z)
-        return self._ref
+        call with the same case and mesh; one assignment, so monitors on two threads never
+        see one case's key with another's reference)."""
+        last = self._ref
+        if last is None or last[0] is not case or last[1] is not snap.z:
+            last = (case, snap.z, stroke_reference(case, snap.z, snap.riser_span))
+            self._ref = last
+        return last[2]
 
     def run(self, inputs: CheckInputs, previous: int = OK) -> CheckResult:
         lim = inputs.limits
