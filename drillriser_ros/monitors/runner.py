@@ -74,14 +74,24 @@ class Percentiles:
         return self._buf[:min(self._n, self._buf.size)].copy()
 
     def percentile(self, q: float) -> float:
-        """The q-th percentile of the samples (numpy's linear interpolation) [s]; the
-        samples are sorted once per new sample, however many percentiles are asked."""
+        """The q-th percentile of the samples (numpy's linear interpolation, 0 <= q <= 100)
+        [s]; the samples are sorted once per new sample, however many percentiles are
+        asked, and read off the sorted samples (``np.percentile`` would partition them
+        again: 70 µs a call, five calls on every publication's statuses)."""
         n, v = self._sorted
         if n != self._n:
             n = self._n
             v = np.sort(self._buf[:min(n, self._buf.size)])
             self._sorted = (n, v)
-        return float(np.percentile(v, q)) if v.size else math.nan
+        if not v.size:
+            return math.nan
+        if not 0.0 <= q <= 100.0:
+            raise ValueError(f"percentile must be within [0, 100], got {q!r}")
+        pos = (v.size - 1) * (q / 100.0)
+        lo = math.floor(pos)
+        hi = min(lo + 1, v.size - 1)
+        a, b = float(v[lo]), float(v[hi])
+        return a + (b - a) * (pos - lo)
 
     @property
     def count(self) -> int:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from drillriser_ros.assessments.limits import Limits
@@ -13,7 +14,7 @@ from drillriser_ros.engine.slip import twin_slip_speeds
 from drillriser_ros.engine.twin import Twin
 from drillriser_ros.io.case_file import load_case
 from drillriser_ros.monitors.inputs import InputBounds, InputSet
-from drillriser_ros.monitors.runner import EngineRunner, RunnerSettings
+from drillriser_ros.monitors.runner import EngineRunner, Percentiles, RunnerSettings
 from drillriser_ros.monitors.safety import SafetyMonitor
 
 COARSE_CASE = Path(__file__).resolve().parent / "cases" / "coarse_500m.yaml"
@@ -183,3 +184,20 @@ def test_alarm_checks_run_for_the_states_read_and_match_an_evaluation_at_every_s
     assert not older.alarms.done
     assert len(older.results) == len(SafetyMonitor.CHECKS)
     assert r.monitor.levels == levels
+
+
+def test_latency_percentiles_are_numpys_linear_interpolation():
+    """``Percentiles`` reads its percentiles off the sorted ring buffer: numpy's linear
+    interpolation of the samples held (the newest ``size`` once the ring has wrapped)."""
+    rng = np.random.default_rng(7)
+    for count in (1, 2, 5, 2000, 2600):
+        p = Percentiles(size=2000)
+        samples = rng.exponential(2e-3, count)
+        for x in samples:
+            p.add(float(x))
+        held = samples[-2000:]
+        for q in (0.0, 1.0, 37.5, 50.0, 99.0, 99.9, 100.0):
+            assert p.percentile(q) == pytest.approx(float(np.percentile(held, q)), rel=1e-12)
+    assert math.isnan(Percentiles().percentile(50.0))
+    with pytest.raises(ValueError, match="within"):
+        p.percentile(101.0)
