@@ -13,8 +13,10 @@ Printed per window (calm, after the step):
 * the largest gap between consecutive received messages, in ms and in publish periods;
 * the model lag = receipt - header stamp (the stamp is the model time of the state).
 
-Then the engine's figures (steps, real-time factor, step latency, resyncs) and the machine
-load. Loopback only, ROS_DOMAIN_ID from the environment.
+Then the engine's figures (steps, real-time factor, step latency, resyncs), the engine
+thread's wall and thread-CPU time per step, of ``Twin.step`` and of the rest of its pass
+(snapshot, windows, observers, hand-over), and the machine load. Loopback only,
+ROS_DOMAIN_ID from the environment.
 
     python benchmarks/node_latency.py [--duration 60] [--calm 20] [--step 150] [--case FILE]
                                       [--no-watch-circle] [--measured]
@@ -127,22 +129,55 @@ class _OffsetOverride:
 
 
 # ---------------------------------------------------------------------- the node process
-def _burning_twin(burn_s: float):
-    """A twin factory whose steps spend ``burn_s`` extra wall seconds holding the GIL."""
+#: (wall [s], thread CPU [s]) of each ``Twin.step`` and of each whole step of the engine
+#: runner (``EngineRunner._step_once``: the step, its snapshot and what follows it).
+STEP_TIMES: list[tuple[float, float]] = []
+PASS_TIMES: list[tuple[float, float]] = []
+
+
+def _timed_twin(burn_s: float):
+    """A twin factory whose steps are timed (wall and thread CPU, into :data:`STEP_TIMES`)
+    and, with ``burn_s`` > 0, spend that many extra wall seconds holding the GIL first."""
     from drillriser_ros.engine.twin import Twin
 
-    if burn_s <= 0:
-        return None
-
-    class BurningTwin(Twin):
+    class TimedTwin(Twin):
         def step(self, dt=None):
-            end = time.perf_counter() + burn_s
-            x = 0
-            while time.perf_counter() < end:
-                x += 1
-            return super().step(dt)
+            w, c = time.perf_counter(), time.thread_time()
+            if burn_s > 0:  # counted with the step: it stands for a slower engine
+                end = time.perf_counter() + burn_s
+                x = 0
+                while time.perf_counter() < end:
+                    x += 1
+            info = super().step(dt)
+            STEP_TIMES.append((time.perf_counter() - w, time.thread_time() - c))
+            return info
 
-    return BurningTwin
+    return TimedTwin
+
+
+def _time_passes(runner) -> None:
+    """Time each whole step of ``runner`` (wall and thread CPU, into :data:`PASS_TIMES`)."""
+    step_once = runner._step_once
+
+    def timed(now: float) -> None:
+        w, c = time.perf_counter(), time.thread_time()
+        step_once(now)
+        PASS_TIMES.append((time.perf_counter() - w, time.thread_time() - c))
+
+    runner._step_once = timed
+
+
+def _per_step(skip: int = 50) -> str:
+    """Mean wall and thread CPU per step of the step itself and of the rest of the engine's
+    pass, leaving out the first ``skip`` steps (start-up)."""
+    n = min(len(STEP_TIMES), len(PASS_TIMES))
+    if n <= skip:
+        return "too few steps"
+    step = np.asarray(STEP_TIMES[skip:n]) * 1e3
+    whole = np.asarray(PASS_TIMES[skip:n]) * 1e3
+    rest = whole - step
+    return (f"Twin.step {step[:, 1].mean():.3f} ms CPU / {step[:, 0].mean():.3f} ms wall, the "
+            f"rest {rest[:, 1].mean():.3f} / {rest[:, 0].mean():.3f} ms (steps {skip + 1}-{n})")
 
 
 def _match(published: list[tuple[int, int]], received: list[tuple[int, int]]
@@ -208,10 +243,11 @@ def main(argv: list[str] | None = None) -> int:
     load0 = os.getloadavg()
     context = Context()
     rclpy.init(context=context, domain_id=int(os.environ.get("ROS_DOMAIN_ID", "42")))
-    node = TwinNode(context=context, twin_factory=_burning_twin(args.engine_burn),
+    node = TwinNode(context=context, twin_factory=_timed_twin(args.engine_burn),
                     parameter_overrides=[Parameter("case_file", value=args.case),
                                          Parameter("operability.enabled",
                                                    value=not args.no_watch_circle)])
+    _time_passes(node.engine)
     rate = float(node.get_parameter("publish_rate").value)
     published: list[tuple[int, int]] = []
     pub = node._pub_joint
@@ -285,6 +321,7 @@ def main(argv: list[str] | None = None) -> int:
           f"factor {s['real_time_factor']:.3f}, compute speed {s['compute_speed']:.1f} x, step "
           f"p50 {s['step_latency_p50_ms']:.1f} / p99 {s['step_latency_p99_ms']:.1f} ms, "
           f"publish tick p99 {s['publish_latency_p99_ms']:.2f} ms")
+    print(f"  engine thread per step: {_per_step()}")
     wc = getattr(node, "watch_circle", None)
     circles = wc.manager.circles if wc is not None else 0
     print(f"  watch circles computed in the background during the run: {circles}")
