@@ -72,6 +72,8 @@ $(STAMP): setup.py setup.cfg
 		$(VENV)/share/ament_index/resource_index/packages/drillriser_ros
 	ln -sfn $(CURDIR)/package.xml $(VENV)/share/drillriser_ros/package.xml
 	ln -sfn $(CURDIR)/config $(VENV)/share/drillriser_ros/config
+	@# compile the engine's kernels into the cache once, not in a first run's first steps
+	$(BIN)/python -c 'from drillriser_ros import KERNEL_CACHE; from drillriser_ros.kernel_cache import fill; print(f"engine kernels in {KERNEL_CACHE}: ready in {fill():.1f} s")'
 	touch $@
 
 lint: venv

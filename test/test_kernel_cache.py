@@ -62,3 +62,22 @@ def test_the_package_uses_it() -> None:
     import numba
 
     assert numba.config.CACHE_DIR == os.environ["NUMBA_CACHE_DIR"]
+
+
+def test_fill_loads_what_a_run_calls() -> None:
+    """``fill`` (run by ``make venv``) compiles or loads the paper case's static, stepping
+    and snapshot kernels; afterwards a twin of that case steps without compiling anything."""
+    import numba
+
+    assert kc.fill() > 0.0
+    from drillriser_ros.engine.stepper import substep_loop
+
+    before = len(substep_loop.signatures)
+    from drillriser_ros.engine import Twin
+    from drillriser_ros.io.case_file import load_case
+
+    twin = Twin(load_case(None))
+    twin.set_inputs(vessel_offset=(20.0, 0.0))
+    twin.step()
+    assert len(substep_loop.signatures) == before
+    assert numba.config.CACHE_DIR == os.environ["NUMBA_CACHE_DIR"]
