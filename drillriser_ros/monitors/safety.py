@@ -138,11 +138,14 @@ class SafetyMonitor:
             next(self._order))
 
     def _run_pending(self, alarms: PendingAlarms) -> tuple[CheckResult, ...]:
+        """Run ``alarms`` once (under the lock: a second reader gets the first's results)."""
         with self._lock:
-            newer = alarms.order > self._ran
-            if newer:
-                self._ran = alarms.order
-            return tuple(self._run(alarms.inputs, newer))
+            if alarms._results is None:
+                newer = alarms.order > self._ran
+                if newer:
+                    self._ran = alarms.order
+                alarms._results = tuple(self._run(alarms.inputs, newer))
+            return alarms._results
 
 
 class PendingAlarms:
@@ -153,7 +156,7 @@ class PendingAlarms:
     have run already gets its results without moving the hysteresis levels back.
     """
 
-    __slots__ = ("_monitor", "inputs", "order", "_results", "_lock")
+    __slots__ = ("_monitor", "inputs", "order", "_results")
 
     def __init__(self, monitor: SafetyMonitor, inputs: CheckInputs, order: int) -> None:
         self._monitor = monitor
@@ -162,7 +165,6 @@ class PendingAlarms:
         #: Order of the state among the monitor's pending evaluations (1, 2, ...).
         self.order = order
         self._results: tuple[CheckResult, ...] | None = None
-        self._lock = threading.Lock()
 
     @property
     def done(self) -> bool:
@@ -171,11 +173,8 @@ class PendingAlarms:
 
     def results(self) -> tuple[CheckResult, ...]:
         """The checks' results (run now if they have not yet)."""
-        if self._results is None:
-            with self._lock:
-                if self._results is None:
-                    self._results = self._monitor._run_pending(self)
-        return self._results
+        results = self._results
+        return results if results is not None else self._monitor._run_pending(self)
 
 
 class StepAlarms:
