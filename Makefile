@@ -73,7 +73,7 @@ $(STAMP): setup.py setup.cfg
 	ln -sfn $(CURDIR)/package.xml $(VENV)/share/drillriser_ros/package.xml
 	ln -sfn $(CURDIR)/config $(VENV)/share/drillriser_ros/config
 	@# compile the engine's kernels into the cache once, not in a first run's first steps
-	$(BIN)/python -c 'from drillriser_ros import KERNEL_CACHE; from drillriser_ros.kernel_cache import fill; print(f"engine kernels in {KERNEL_CACHE}: ready in {fill():.1f} s")'
+	$(BIN)/python -c 'from drillriser_ros import KERNEL_CACHE; from drillriser_ros.engine.twin import fill_kernel_cache as fill; from drillriser_ros.io.case_file import load_case; print(f"engine kernels in {KERNEL_CACHE}: ready in {fill(load_case(None)):.1f} s")'
 	touch $@
 
 lint: venv

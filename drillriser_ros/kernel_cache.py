@@ -66,23 +66,3 @@ def configure() -> str | None:
         sys.modules["numba"].config.CACHE_DIR = str(target)
     return str(target)
 
-
-def fill(case_file: str | None = None) -> float:
-    """Compile (or load) into the cache the kernels a run of ``case_file`` (default: the
-    paper's 2000 m case) calls: its static solve, the stepping kernels
-    (:func:`~drillriser_ros.engine.twin.warm_up_kernels`) and a snapshot's. Returns the time
-    it took [s]. ``make venv`` runs it once, so the first script or CLI run after the install
-    does not spend its first steps compiling (about 30 s on the 2-core VM); the cache then
-    holds until the engine's sources change."""
-    import time
-
-    from .engine.twin import Twin, warm_up_kernels
-    from .io.case_file import load_case
-
-    t0 = time.perf_counter()
-    case = load_case(case_file)
-    twin = Twin(case)  # the static solve
-    warm_up_kernels(case)
-    twin.snapshot()
-    return time.perf_counter() - t0
-

@@ -65,16 +65,19 @@ def test_the_package_uses_it() -> None:
 
 
 def test_fill_loads_what_a_run_calls() -> None:
-    """``fill`` (run by ``make venv``) compiles or loads the paper case's static, stepping
-    and snapshot kernels; afterwards a twin of that case steps without compiling anything."""
+    """``fill_kernel_cache`` (run by ``make venv``) compiles or loads the paper case's
+    static, stepping and snapshot kernels; afterwards a twin of that case steps without
+    compiling anything."""
     import numba
 
-    assert kc.fill() > 0.0
     from drillriser_ros.engine.stepper import substep_loop
+    from drillriser_ros.engine.twin import fill_kernel_cache
+    from drillriser_ros.io.case_file import load_case
+
+    assert fill_kernel_cache(load_case(None)) > 0.0
 
     before = len(substep_loop.signatures)
     from drillriser_ros.engine import Twin
-    from drillriser_ros.io.case_file import load_case
 
     twin = Twin(load_case(None))
     twin.set_inputs(vessel_offset=(20.0, 0.0))

@@ -41,7 +41,7 @@ from .postpro import Snapshot, Snapshots
 from .slip import twin_slip_speeds
 
 __all__ = ["CALM_FRACTION", "CALM_TIME", "MAX_STEP_HALVINGS", "ROBUST_STICKY_STEPS", "Twin",
-           "TwinState", "warm_up_kernels"]
+           "TwinState", "fill_kernel_cache", "warm_up_kernels"]
 
 
 class Twin:
@@ -395,4 +395,17 @@ def warm_up_kernels(case: Case) -> float:
         except StepFailed:
             pass  # the kernels are compiled all the same
     twin_slip_speeds(twin)  # the live monitor's wear-energy kernel, on every step
+    return time.perf_counter() - t0
+
+
+def fill_kernel_cache(case: Case) -> float:
+    """Compile (or load) the kernels a run of ``case`` calls: its static solve, the stepping
+    kernels (:func:`warm_up_kernels`) and a snapshot's. Returns the time it took [s].
+    ``make venv`` runs it for the paper case, so the first script or CLI run after the
+    install does not spend its first steps compiling (about 30 s on the 2-core VM); the
+    cache (``drillriser_ros.kernel_cache``) then holds until the engine's sources change."""
+    t0 = time.perf_counter()
+    twin = Twin(case)  # the static solve
+    warm_up_kernels(case)
+    twin.snapshot()
     return time.perf_counter() - t0
