@@ -255,20 +255,20 @@ def test_the_private_name_check_sees_relative_imports(tmp_path):
 
 
 # ---------------------------------------------------------------------------- no rclpy
-def _rclpy_free(modules: list[str]) -> subprocess.CompletedProcess:
+def _rclpy_free(modules: list[str], forbidden: str = "rclpy") -> subprocess.CompletedProcess:
     """Import ``modules`` in a fresh interpreter; exit 1 (the importing stack on stderr)
-    when one of them pulls in rclpy."""
+    when one of them pulls in ``forbidden`` (default rclpy)."""
     code = (
         "import sys, traceback\n"
         "class Watch:\n"
         "    def find_spec(self, name, path=None, target=None):\n"
-        "        if name == 'rclpy':\n"
+        f"        if name == {forbidden!r}:\n"
         "            traceback.print_stack(file=sys.stderr)\n"
         "        return None\n"
         "sys.meta_path.insert(0, Watch())\n"
         f"for m in {modules!r}:\n"
         "    __import__(m)\n"
-        "sys.exit(1 if 'rclpy' in sys.modules else 0)\n")
+        f"sys.exit(1 if {forbidden!r} in sys.modules else 0)\n")
     return subprocess.run([sys.executable, "-c", code], check=False, capture_output=True,
                           text=True)
 
@@ -288,4 +288,14 @@ def test_replay_monitors_and_messages_import_without_rclpy():
     modules = ["drillriser_ros.replay", "drillriser_ros.replay.run"] + [
         m for m in names if m.startswith(("drillriser_ros.monitors", "drillriser_ros.messages"))]
     run = _rclpy_free(modules)
+    assert run.returncode == 0, run.stderr
+
+
+def test_the_node_and_the_replay_start_without_scipy_optimize():
+    """scipy.optimize (0.1-0.25 s to import) is loaded by the current fit when it first runs,
+    not by the modules the node, the replay and the Rerun hooks import at start."""
+    modules = ["drillriser_ros.ros.node", "drillriser_ros.replay.run",
+               "drillriser_ros.replay.outputs", "drillriser_ros.replay.hooks",
+               "drillriser_ros.io.rerun", "drillriser_ros.assessments.current_estimate"]
+    run = _rclpy_free(modules, "scipy.optimize")
     assert run.returncode == 0, run.stderr

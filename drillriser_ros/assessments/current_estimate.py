@@ -28,7 +28,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import least_squares
 
 from ..case.schema import Case
 from ..engine.integrator import StepFailed
@@ -216,6 +215,10 @@ def estimate_current(model: StaticAngles, measured: Sequence[float],
             r = np.concatenate([r, (pri - x) * (angle_std / prior_std)])
         return r
 
+    # scipy.optimize is imported here, not with the module: it takes 0.1-0.25 s, and the
+    # node, the replay and the Rerun hooks import this module for its names
+    from scipy.optimize import least_squares
+
     bound = MAX_SPEED
     fit = least_squares(residual, x0, jac="3-point", diff_step=DIFF_STEP,
                         bounds=([-bound, -bound], [bound, bound]), x_scale=1.0,
@@ -271,6 +274,8 @@ def estimate_current(model: StaticAngles, measured: Sequence[float],
 def _suspect(model: StaticAngles, meas: NDArray, off: NDArray, x0: NDArray,
              angle_std: float) -> tuple[str, float]:
     """(name, fit RMS [rad]) of the angle whose removal leaves the smallest fit RMS."""
+    from scipy.optimize import least_squares  # see estimate_current
+
     best = ("", math.inf)
     for i, name in enumerate(ANGLE_NAMES):
         if not np.isfinite(meas[i]):
