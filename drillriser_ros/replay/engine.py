@@ -125,8 +125,12 @@ def local_engine(twin: Any, dt: float, total: int, clock: Callable[[], float],
                  times: dict[str, float]) -> Iterator[EngineStep]:
     """Step ``twin`` in this process; the caller has applied the inputs of step k - 1 before
     asking for step k. ``times['engine']`` and ``times['snapshot']`` get the CPU time of the
-    steps and of the snapshots [s]."""
+    steps and of the snapshots [s]. The twin's step slots are made before the first step
+    (:meth:`~drillriser_ros.engine.twin.Twin.prepare_steps`), in the initial state's time."""
     times.setdefault("snapshot", 0.0)
+    t0 = clock()
+    twin.prepare_steps(dt)
+    times["engine"] += clock() - t0
     yield EngineStep(0, twin.time, twin.snapshot(), None, None, None, "")
     its: int | None = None
     res: float | None = None
@@ -153,13 +157,16 @@ def _step(twin: Any, dt: float) -> tuple[Any, str]:
         return None, str(exc).splitlines()[0] if str(exc) else type(exc).__name__
 
 
-def _worker(job: EngineJob, conn: Any, parent_pid: int) -> None:
-    """The engine process: the replay's stepping, sent back in batches; finally the CPU
-    time [s] (or the error text, prefixed with "error: "). It ends with the replay that
-    started it, however that one ends (:func:`~drillriser_ros.monitors.lifeline.bind_to_parent`)."""
+def _worker(job_conn: Any, conn: Any, parent_pid: int) -> None:
+    """The engine process: the :class:`EngineJob` read from ``job_conn``, the replay's
+    stepping sent back on ``conn`` in batches; finally the CPU time [s] (or the error text,
+    prefixed with "error: "). It ends with the replay that started it, however that one
+    ends (:func:`~drillriser_ros.monitors.lifeline.bind_to_parent`)."""
     bind_to_parent(parent_pid)
     try:
         cpu0 = time.process_time()
+        job: EngineJob = job_conn.recv()
+        job_conn.close()
         dt = job.case.time.step
         twin = Twin(job.case)
         inputs = InputSet(*job.input_args)
@@ -203,16 +210,35 @@ def process_engine(job: EngineJob, times: dict[str, float],
     return _ProcessSteps(job, times, queued_batches or QUEUED_BATCHES)
 
 
+def _send_job(conn: Any, job: EngineJob) -> None:
+    """Send ``job`` to the engine process and close ``conn``; a process that died first is
+    reported by the steps' reader (the pipe's end of file)."""
+    try:
+        conn.send(job)
+    except (BrokenPipeError, ConnectionResetError, EOFError, OSError):
+        pass
+    finally:
+        conn.close()
+
+
 class _ProcessSteps:
     """The iterator :func:`process_engine` returns."""
 
     def __init__(self, job: EngineJob, times: dict[str, float], queued_batches: int) -> None:
         ctx = mp.get_context("spawn")
         self._recv, send = ctx.Pipe(duplex=False)
-        self._proc = ctx.Process(target=_worker, args=(job, send, os.getpid()),
+        job_recv, job_send = ctx.Pipe(duplex=False)
+        self._proc = ctx.Process(target=_worker, args=(job_recv, send, os.getpid()),
                                  name="drillriser-replay-engine", daemon=True)
         self._proc.start()
         send.close()
+        job_recv.close()
+        # the job goes over a pipe of its own from a thread: a spawned process reads its
+        # arguments only after importing the main module (0.4-0.5 s), and a job larger than
+        # the pipe's buffer (a recording's events) would hold this process that long
+        self._sender = threading.Thread(target=_send_job, args=(job_send, job),
+                                        name="drillriser-replay-engine-job", daemon=True)
+        self._sender.start()
         self._times = times
         self._batches: queue.Queue = queue.Queue(maxsize=max(int(queued_batches), 1))
         self._stop = threading.Event()
@@ -266,6 +292,7 @@ class _ProcessSteps:
         self._proc.join(timeout=5.0)
         if self._proc.is_alive():
             self._proc.terminate()
+        self._sender.join(timeout=5.0)  # ends with the process's end of the job's pipe
 
 
 def _drain(recv: Any, batches: queue.Queue, stop: threading.Event) -> None:

@@ -480,6 +480,7 @@ def test_closing_the_engine_early_stops_its_process(tmp_path):
     running ahead."""
     import math
     import multiprocessing as mp
+    import threading
 
     from drillriser_ros.monitors import params as prm
     from drillriser_ros.replay.engine import EngineJob, process_engine
@@ -507,6 +508,8 @@ def test_closing_the_engine_early_stops_its_process(tmp_path):
     # started (at once, so it overlaps the replay's own set-up) and closed before any step
     process_engine(job, times).close()
     assert not [p for p in mp.active_children() if p.name == "drillriser-replay-engine"]
+    # nor the thread that hands the process its job
+    assert not [t for t in threading.enumerate() if t.name == "drillriser-replay-engine-job"]
 
 
 def test_a_replay_whose_output_cannot_be_opened_leaves_no_engine_process(tmp_path):
