@@ -139,6 +139,8 @@ class NewtonOptions(NamedTuple):
     on_contact_change: bool
     limit_steps: bool
     partial: bool
+    #: The fast path solves with split factors (:mod:`.split`; the pipe pair only).
+    split: bool
 
 
 class Factors(NamedTuple):

@@ -59,6 +59,7 @@ from .bundles import (
     Unknowns,
 )
 from .forces import ForceModel, Forces, ForceWork, evaluate, forces_kernel
+from .split import SPLIT, fits, split_refactor, split_solve
 
 
 @dataclass(frozen=True)
@@ -333,11 +334,15 @@ def _reverse(b) -> None:
 
 
 @njit(cache=True, nogil=True)
-def _solve_factors(mat: Matrices, fac: Factors, b: NDArray) -> None:
+def _solve_factors(mat: Matrices, fac: Factors, op: float, b: NDArray) -> None:
     """b <- A^-1 b with the factors :func:`_refactor` left in ``fac``, in the dof order
     ``fac.state[3]`` (0: as numbered, 1: reversed, 2: twisted about the middle block
-    [``mat.twist``, ``mat.twist_end``))."""
+    [``mat.twist``, ``mat.twist_end``)), or b <- P^-1 b with split factors (3,
+    :func:`.split.split_solve`; ``op`` = 1 + alpha)."""
     direction = fac.state[3]
+    if direction == SPLIT:
+        split_solve(mat, fac, op, b)
+        return
     if direction == 2:
         twisted_solve(fac.F, fac.G, fac.S, mat.band, mat.twist_end, b)
         return
@@ -727,7 +732,18 @@ def newton_kernel(mat: Matrices, loads: Loads, flow: Flow, coef: Coefficients,
             lu_state[1] += 1
             if robust:
                 lu_state[0] = 0  # full Newton: the whole tangent, every iteration
-            lu_state[2] = _refactor(mat, itm, fac, fo, op, cv, opts.partial)
+            upper = 0
+            if opts.split and not robust:
+                # the drillstring alone from the first unit that changed or moved, both
+                # pipes when none did (docs/model.md, "Split factors")
+                upper = split_refactor(mat, itm, fac, fo, op, cv, not opts.partial,
+                                       TANGENT_CHANGE)
+            if upper == 0:
+                if lu_state[3] == SPLIT:  # the pair's factors from scratch
+                    lu_state[3] = 0
+                    lu_state[0] = 0
+                upper = _refactor(mat, itm, fac, fo, op, cv, opts.partial)
+            lu_state[2] = upper
             if lu_state[2] == 0:
                 lu_state[0] = 0
                 return SINGULAR
@@ -738,7 +754,7 @@ def newton_kernel(mat: Matrices, loads: Loads, flow: Flow, coef: Coefficients,
         cut = 1.0
         for i in range(n):
             du[i] = -r[i]
-        _solve_factors(mat, fac, du)
+        _solve_factors(mat, fac, op, du)
         if robust:
             norm0 = _norm2(r)
             lam = 1.0
@@ -953,6 +969,10 @@ class HHTIntegrator:
         #: Refactorise only the trailing block behind the first contact unit that changed
         #: state (:func:`_refactor`); False: always the whole matrix (for tests and timing).
         self.partial_refactor = True
+        #: The fast path solves the pipe pair's iteration matrix pipe by pipe, the riser's
+        #: factors without the contact (:mod:`.split`); False: the pair's factors.
+        self.split_factors = contact
+        self._split_fits = fits(ndof, 3 * bw + 1, structure.dofs_per_node)
         #: :func:`newton_kernel` past numba's dispatcher (:class:`.bundles.CompiledCall`):
         #: :meth:`step` builds every argument with the same types each time.
         self._newton = CompiledCall(newton_kernel)
@@ -984,7 +1004,8 @@ class HHTIntegrator:
         return NewtonOptions(float(self.tolerance), float(self.displacement_tolerance),
                              int(self.max_iterations),
                              float(self.refactor_ratio), bool(self.refactor_on_contact_change),
-                             bool(self.limit_contact_steps), bool(self.partial_refactor))
+                             bool(self.limit_contact_steps), bool(self.partial_refactor),
+                             bool(self.split_factors and self._split_fits))
 
     def _lu_states(self) -> list[NDArray]:
         states = [lu.state for lu in self._lu.values()]

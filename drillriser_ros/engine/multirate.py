@@ -342,11 +342,15 @@ def _history_rows(g: NDArray, first: int, m_ptr: NDArray, m_idx: NDArray, m_val:
 def _integrator_like(integrator: HHTIntegrator, structure: Structure,
                      model: ForceModel) -> HHTIntegrator:
     """An integrator of ``structure`` under ``model`` with ``integrator``'s damping and
-    Newton settings."""
-    return HHTIntegrator(structure, model, (integrator.a0, integrator.a1),
-                         alpha=integrator.alpha, tolerance=integrator.tolerance,
-                         max_iterations=integrator.max_iterations,
-                         displacement_tolerance=integrator.displacement_tolerance)
+    Newton settings, on the pair's factors: split factors (:mod:`.split`) took more Newton
+    iterations than they saved in the regions' substeps and the coarse step (docs/model.md,
+    "Split factors")."""
+    out = HHTIntegrator(structure, model, (integrator.a0, integrator.a1),
+                        alpha=integrator.alpha, tolerance=integrator.tolerance,
+                        max_iterations=integrator.max_iterations,
+                        displacement_tolerance=integrator.displacement_tolerance)
+    out.split_factors = False
+    return out
 
 
 def _region(s: Structure, model: ForceModel, integrator: HHTIntegrator, lo: int, hi: int,

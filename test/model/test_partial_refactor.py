@@ -15,6 +15,24 @@ step-averaged contact force within 0.5 % of its peak, and the Newton iterations 
 within the Newton tolerance (these runs on the residual test alone). The same cell with the
 twisted order and without it meets the same bounds, and so does the default displacement test
 against the residual test alone, with fewer iterations.
+
+The tests above run on the pair's factors. With split factors (the default for the whole
+structure), the fast Newton iteration solves with P, the iteration matrix with the riser's
+block taken without the contact and no coupling of the riser to the drillstring
+(``engine/split.py``). Checked below:
+
+* the solve is P^-1 exactly: against a dense solve of P assembled in numpy from the constant
+  iteration matrix and the node blocks the factors hold (``Factors.blocks``), to 1e-9 of
+  the solution's largest entry, in a rattling state with units closed;
+* the motion is the pair's: the rattling cell above (residual test alone) with split
+  factors against the pair's factors, within the same bounds (flex-joint
+  angles 1e-4 deg, displacements 1e-6 of their largest value, contact 0.5 % of its peak,
+  every accepted substep's residual within the tolerance); the Newton iterations within
+  15 % (measured 733 against 733 for the pair's, 1.00);
+* a contact change refactorises the drillstring alone: most factorisations in that cell
+  are the drillstring's (counted as partial), and the riser's factors are the ones made at
+  the last full factorisation;
+* the multi-rate regions and coarse step keep the pair's factors.
 """
 
 from __future__ import annotations
@@ -25,12 +43,15 @@ import numpy as np
 import pytest
 
 from drillriser_ros.engine import Twin
+from drillriser_ros.engine.integrator import _solve_factors
+from drillriser_ros.engine.split import SPLIT
 from drillriser_ros.io.case_file import load_case
 
 DURATION = 12.0
 
 
-def _run(partial: bool, twisted: bool = True, newton_error_fraction: float = 0.0) -> dict:
+def _run(partial: bool, twisted: bool = True, newton_error_fraction: float = 0.0,
+         split: bool = False) -> dict:
     # the residual test alone by default, so that every substep's residual can be held to
     # the tolerance (the displacement test has its own test below)
     case = load_case("config/cases/paper_2000m.yaml", {
@@ -39,6 +60,9 @@ def _run(partial: bool, twisted: bool = True, newton_error_fraction: float = 0.0
     twin = Twin(case)
     twin.integrator.partial_refactor = partial
     twin.integrator.twisted_order = twisted
+    # the pair's factors (the orders and their partial refactorisations) unless asked for
+    # the split ones (test_split_factors.py)
+    twin.integrator.split_factors = split
     twin.set_inputs(vessel_offset=(0.05 * case.water_depth, 0.0))
     accepted: list[float] = []  # residual / load scale of every converged substep
     step = twin.integrator.step
@@ -116,6 +140,7 @@ def test_the_twisted_order_can_be_switched_off_between_steps():
     case = load_case("config/cases/paper_2000m.yaml", {"environment.current.surface_speed": 0.5,
                                                        "environment.current.wind_factor": 0.0})
     twin = Twin(case)
+    twin.integrator.split_factors = False  # the pair's factors, in their orders
     twin.set_inputs(vessel_offset=(0.05 * case.water_depth, 0.0))
     twin.compiled_substeps = False
     for _ in range(120):
@@ -158,3 +183,81 @@ def test_the_displacement_test_follows_the_error_tolerance_into_every_integrator
     assert all(g.options.du_tol == pytest.approx(2e-5) for g in integrators)
     fixed = Twin(load_case("config/cases/paper_2000m.yaml", {"time.error_tolerance": 0.0}))
     assert fixed.integrator.options.du_tol == 0.0
+
+
+# ---------------------------------------------------------------------- split factors
+def _rattling_twin(steps: int = 60) -> Twin:
+    case = load_case("config/cases/paper_2000m.yaml", {
+        "environment.current.surface_speed": 0.5, "environment.current.wind_factor": 0.0})
+    twin = Twin(case)
+    twin.set_inputs(vessel_offset=(0.05 * case.water_depth, 0.0))
+    twin.compiled_substeps = False  # the per-length factors in integrator._lu
+    for _ in range(steps):
+        twin.step()
+    return twin
+
+
+def _dense_p(twin: Twin, dt: float) -> np.ndarray:
+    """P of the step length ``dt`` [s], from the integrator's constant band and the blocks
+    its factors hold."""
+    g = twin.integrator
+    fac = g._lu[dt]
+    cb = g._constant_band(dt).band  # column band: cb[j, bw + i - j] = A[i, j]
+    n, bw = cb.shape[0], g._bw
+    a = np.zeros((n, n))
+    for j in range(n):
+        for i in range(max(0, j - bw), min(n, j + bw + 1)):
+            a[i, j] = cb[j, bw + i - j]
+    op = 1.0 + g.alpha
+    tr = g._work.tr
+    blocks = fac.blocks
+    for p in range(tr.shape[0]):
+        for aa in range(4):
+            for bb in range(4):
+                a[tr[p, aa], tr[p, bb]] -= op * blocks[p, aa, bb]
+    # what P leaves out: the riser's coupling to the drillstring
+    assert np.all(blocks[:, 0:2, 2:4] == 0.0)
+    return a
+
+
+def test_the_split_solve_is_the_inverse_of_p():
+    twin = _rattling_twin()
+    assert twin.last_forces is not None and twin.last_forces.contact.active.sum() > 10
+    g = twin.integrator
+    split = [dt for dt, lu in g._lu.items() if int(lu.state[3]) == SPLIT]
+    assert split, "no split factors were made in the rattling cell"
+    rng = np.random.default_rng(3)
+    for dt in split:
+        fac = g._lu[dt]
+        a = _dense_p(twin, dt)
+        b = rng.standard_normal(a.shape[0]) * g._free  # prescribed rows: zero
+        x = b.copy()
+        _solve_factors(g._mat, fac, 1.0 + g.alpha, x)
+        ref = np.linalg.solve(a, b)
+        assert np.abs(x - ref).max() <= 1e-9 * np.abs(ref).max()
+
+
+def test_split_factors_give_the_pairs_motion():
+    split, pair = _run(True, split=True), _run(True, split=False)
+    print(f"split: {split['factorisations']} LU ({split['partial']} of the drillstring "
+          f"alone), {split['its']} its; pair: {pair['factorisations']} LU, {pair['its']} its")
+    _same_motion(split, pair, same_newton=False)
+    for run in (split, pair):
+        assert run["accepted"].max() <= run["tol"] * (1 + 1e-9)
+    assert abs(split["its"] - pair["its"]) <= 0.15 * pair["its"]
+    assert SPLIT in split["orders"] and SPLIT not in pair["orders"]
+    # a contact change refactorises the drillstring alone
+    assert split["partial"] > 0.5 * split["factorisations"]
+
+
+def test_the_multirate_integrators_keep_the_pairs_factors():
+    twin = Twin(load_case("config/cases/paper_2000m.yaml"))
+    integrators = twin._dynamics.integrators()
+    assert len(integrators) > 1
+    assert twin.integrator.options.split
+    assert not any(g.options.split for g in integrators if g is not twin.integrator)
+
+
+def test_the_riser_alone_has_no_split_factors():
+    twin = Twin(load_case("config/cases/paper_2000m.yaml", {"drillstring.enabled": False}))
+    assert not twin.integrator.options.split

@@ -7,9 +7,12 @@ x; 120 s of model time. The upper drillstring rattles against the riser through 
 surge cycle and the error control takes up to 16 substeps there (docs/model.md "Real seas:
 what the substeps resolve").
 
-Measured per 0.1 s step: substeps mean 10.53, max 16; Newton iterations (over the substeps,
-undone ones included) mean 21.35, max 44; LU factorisations (full and partial) mean 6.85
-(with the residual test alone, ``time.newton_error_fraction`` 0: 10.39, 23.35 and 7.92). The
+Measured per 0.1 s step: substeps mean 9.68, max 16; Newton iterations (over the substeps,
+undone ones included) mean 21.70, max 49; LU factorisations (both pipes' or the drillstring's
+alone, full and partial) mean 10.49, 7.66 of them partial (with the residual test alone,
+``time.newton_error_fraction`` 0: 10.26, 28.29 and 12.44). On the pair's factors
+(``split_factors`` False) the same run took 10.53, 21.35 (max 44) and 6.85 LU of the pair,
+at the same speed (165-168x against 162-165x per CPU second, two runs each). The
 bounds are 25 % above the means and the largest iteration count (the substeps' max is the
 error control's own limit, ``time.max_substeps``; more means failed substeps halved): a change
 that made the engine take twice the substeps or iterations fails here. Counts only, never
@@ -29,7 +32,7 @@ CASE = "config/cases/paper_2000m.yaml"
 STEPS = 1200
 #: Measured means (substeps, iterations, LU per step) and largest iteration count, and the
 #: margin of the bounds.
-SUBSTEPS_MEAN, ITERATIONS_MEAN, LU_MEAN, ITERATIONS_MAX = 10.53, 21.35, 6.85, 44
+SUBSTEPS_MEAN, ITERATIONS_MEAN, LU_MEAN, ITERATIONS_MAX = 9.68, 21.70, 10.49, 49
 MARGIN = 1.25
 
 
@@ -63,11 +66,12 @@ def test_surge_from_resync_counts_bounded():
 
 #: The same sea on the case's 10 m mesh for 60 s: measured LU factorisations per step (full
 #: and partial) by every integrator of the twin (the whole structure's and the multi-rate
-#: steps') 6.75, of which full 0.07 (8.62 and 0.40 with the residual test alone). A fast
+#: steps') 6.80, of which full 0.07 (6.75 and 0.07 on the pair's factors; 8.62 and 0.40 with
+#: the residual test alone, the pair's factors). A fast
 #: Newton fails there now and then; the substep is taken again with robust Newton, which
 #: refactorises the whole matrix every iteration. When the next 50 steps also started with
 #: robust Newton (as the stepper once did), it took 12.7 LU per step, 9.3 of them full.
-FINE_LU_MEAN, FINE_FULL_MEAN = 6.75, 0.07
+FINE_LU_MEAN, FINE_FULL_MEAN = 6.80, 0.07
 
 
 def test_a_failed_fast_newton_is_taken_robustly_for_that_substep_only():
