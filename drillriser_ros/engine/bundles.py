@@ -146,10 +146,13 @@ class NewtonOptions(NamedTuple):
 class Factors(NamedTuple):
     """One LU slot of :func:`.integrator._refactor`, kept between steps of one length."""
 
-    #: Band factors [ndof, 3 bw + 1] and row interchanges [ndof].
+    #: Band factors [ndof, 3 bw + 1] and row interchanges [ndof] (split factors: both pipes'
+    #: factors and the solve's work vectors in F's storage, :func:`.split._views`).
     F: NDArray
     piv: NDArray
-    #: (factors valid, factorisations, upper, order, partial factorisations, dofs redone).
+    #: (factors valid, factorisations, upper, order, partial factorisations, dofs redone);
+    #: order 3 is split factors (:mod:`.split`), whose partial factorisations are the
+    #: drillstring's alone and count its dofs redone.
     state: NDArray
     #: (largest diagonal of the last full factorisation, mean refactorised length as
     #: numbered, reversed, twisted, as fractions of ndof).
