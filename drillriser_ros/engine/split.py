@@ -18,7 +18,8 @@ cells' iteration matrices it contracts by 0.02-0.05 per iteration at the 6.25 an
 substeps (docs/model.md, "Split factors"), well inside the refactorisation ratio.
 
 The factors live in the pair's factor storage ``Factors.F`` (the riser's, the drillstring's,
-then two work vectors of the solve), with ``Factors.state[3]`` = :data:`SPLIT`; the robust
+then two work vectors of the solve) and each pipe's constant band in the twisted order's
+``Factors.G``, with ``Factors.state[3]`` = :data:`SPLIT`; the robust
 path and any factorisation with row interchanges use the pair's factors as before. The node
 blocks P holds go to ``Factors.blocks`` as the pair's do, so the fast Newton's linear
 increment (:func:`.integrator._linear_increment`) stays exact. No ROS, file or plotting
@@ -52,9 +53,9 @@ PIPE_WIDTH = 3 * PIPE_BW + 1
 
 def fits(n: int, width: int, dofs_per_node: int) -> bool:
     """Whether split factors apply to a structure of ``n`` dofs with ``dofs_per_node`` and
-    fit in its factor storage of row width ``width``: two pipes, and both pipes' factors and
-    the solve's two vectors within the pair's storage."""
-    return dofs_per_node == 8 and n % 8 == 0 and n * (PIPE_WIDTH + 1) <= n * width
+    fit in its factor storages of row width ``width``: two pipes, both pipes' factors and
+    the solve's two vectors within ``Factors.F``, their constant bands within ``G``."""
+    return dofs_per_node == 8 and n % 8 == 0 and max(PIPE_WIDTH + 1, 2 * PIPE_BW + 1) <= width
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -76,23 +77,51 @@ def _views(F: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray]:
 
 
 @njit(cache=True, nogil=True)
-def _assemble_pipe(fp: NDArray, cT: NDArray, bw: int, pipe: int, start: int) -> None:
-    """Rows and columns from ``start`` (in the pipe's numbering) of pipe ``pipe``'s block of
-    the constant iteration matrix, from the pair's column band ``cT`` (half bandwidth
-    ``bw``); the rest of ``fp`` is kept (:func:`.banded.band_lu_nopivot_from`)."""
-    kv = 2 * PIPE_BW
+def _pipe_bands(G: NDArray) -> tuple[NDArray, NDArray]:
+    """The riser's and the drillstring's constant bands in pipe column-band storage
+    [half, 2 PIPE_BW + 1], kept in the twisted order's storage ``G`` (unused by split
+    factors)."""
+    half = G.shape[0] // 2
+    w = 2 * PIPE_BW + 1
+    flat = G.ravel()
+    return (flat[:half * w].reshape((half, w)),
+            flat[half * w:2 * half * w].reshape((half, w)))
+
+
+@njit(cache=True, nogil=True)
+def _split_bands(cT: NDArray, bw: int, cr: NDArray, cd: NDArray) -> None:
+    """Each pipe's block of the constant iteration matrix, from the pair's column band
+    ``cT`` (half bandwidth ``bw``: cT[j, bw + i - j] = A[i, j]) into the pipes' column
+    bands ``cr`` and ``cd`` (cp[j, PIPE_BW + i - j])."""
+    half = cr.shape[0]
+    for pipe in range(2):
+        cp = cr if pipe == 0 else cd
+        off = 4 * pipe
+        for jp in range(half):
+            j = (jp // 4) * 8 + off + jp % 4
+            for qp in range(2 * PIPE_BW + 1):
+                ip = jp - PIPE_BW + qp
+                v = 0.0
+                if 0 <= ip < half:
+                    q = bw + (ip // 4) * 8 + off + ip % 4 - j
+                    if 0 <= q <= 2 * bw:
+                        v = cT[j, q]
+                cp[jp, qp] = v
+
+
+@njit(cache=True, nogil=True)
+def _assemble_pipe(fp: NDArray, cp: NDArray, start: int) -> None:
+    """Rows and columns from ``start`` of a pipe's constant band ``cp`` into its factor
+    storage ``fp``; the rest of ``fp`` is kept (:func:`.banded.band_lu_nopivot_from`)."""
     half = fp.shape[0]
-    off = 4 * pipe
+    width = cp.shape[1]
     if start == 0:
         for j in range(half):
             for q in range(PIPE_BW):
                 fp[j, q] = 0.0
-    for jp in range(start, half):
-        j = (jp // 4) * 8 + off + jp % 4
-        for ip in range(max(start, jp - PIPE_BW), min(half, jp + PIPE_BW + 1)):
-            i = (ip // 4) * 8 + off + ip % 4
-            q = bw + i - j
-            fp[jp, kv + ip - jp] = cT[j, q] if 0 <= q <= 2 * bw else 0.0
+    for j in range(start, half):
+        for q in range(max(0, start - j + PIPE_BW), min(width, half - j + PIPE_BW)):
+            fp[j, PIPE_BW + q] = cp[j, q]  # rows j - PIPE_BW + q in [start, half)
 
 
 @njit(cache=True, nogil=True)
@@ -155,6 +184,9 @@ def split_refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceO
     ca, cjd, cjv = fo.c_active, fo.c_jd, fo.c_jv
     fr, fd, _, _ = _views(F)
     half = fr.shape[0]
+    cr, cd = _pipe_bands(fac.G)
+    if lu_state[3] != SPLIT:  # the pipes' constant bands, kept while the factors stay split
+        _split_bands(cT, bw, cr, cd)
     full = full or lu_state[0] == 0 or lu_state[3] != SPLIT
     start = half
     if not full:
@@ -176,8 +208,8 @@ def split_refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceO
         full = start >= half
     lu_state[3] = SPLIT
     if full:
-        _assemble_pipe(fr, cT, bw, 0, 0)
-        _assemble_pipe(fd, cT, bw, 1, 0)
+        _assemble_pipe(fr, cr, 0)
+        _assemble_pipe(fd, cd, 0)
         _add_blocks(fr, fd, mat, fo, op, cv, True, 0, lu_blk)
         lu_f[0] = band_max_diagonal(fd, PIPE_BW)
         if band_lu_nopivot(fr, PIPE_BAND, piv[:half]) != 0:
@@ -187,7 +219,7 @@ def split_refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceO
         return bw
     lu_state[4] += 1
     lu_state[5] += half - start
-    _assemble_pipe(fd, cT, bw, 1, start)
+    _assemble_pipe(fd, cd, start)
     _add_blocks(fr, fd, mat, fo, op, cv, False, start, lu_blk)
     if band_lu_nopivot_from(fd, PIPE_BAND, start, lu_f[0]) != 0:
         return 0
