@@ -255,7 +255,7 @@ def test_the_private_name_check_sees_relative_imports(tmp_path):
 
 
 # ---------------------------------------------------------------------------- no rclpy
-def _rclpy_free(modules: list[str], forbidden: str = "rclpy") -> subprocess.CompletedProcess:
+def _imports_without(modules: list[str], forbidden: str = "rclpy") -> subprocess.CompletedProcess:
     """Import ``modules`` in a fresh interpreter; exit 1 (the importing stack on stderr)
     when one of them pulls in ``forbidden`` (default rclpy)."""
     code = (
@@ -277,7 +277,7 @@ def _rclpy_free(modules: list[str], forbidden: str = "rclpy") -> subprocess.Comp
                                     "drillriser_ros.io.mcap.cdr", "drillriser_ros.io.mcap.qos"])
 def test_interface_and_recorder_import_without_rclpy(module):
     """The topic/QoS table and the recorder are plain data and code: no rclpy at import."""
-    run = _rclpy_free([module])
+    run = _imports_without([module])
     assert run.returncode == 0, run.stderr
 
 
@@ -287,7 +287,7 @@ def test_replay_monitors_and_messages_import_without_rclpy():
     names = sorted(_modules(ROOT))
     modules = ["drillriser_ros.replay", "drillriser_ros.replay.run"] + [
         m for m in names if m.startswith(("drillriser_ros.monitors", "drillriser_ros.messages"))]
-    run = _rclpy_free(modules)
+    run = _imports_without(modules)
     assert run.returncode == 0, run.stderr
 
 
@@ -297,5 +297,5 @@ def test_the_node_and_the_replay_start_without_scipy_optimize():
     modules = ["drillriser_ros.ros.node", "drillriser_ros.replay.run",
                "drillriser_ros.replay.outputs", "drillriser_ros.replay.hooks",
                "drillriser_ros.io.rerun", "drillriser_ros.assessments.current_estimate"]
-    run = _rclpy_free(modules, "scipy.optimize")
+    run = _imports_without(modules, "scipy.optimize")
     assert run.returncode == 0, run.stderr

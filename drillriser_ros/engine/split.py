@@ -15,15 +15,15 @@ riser's factors then change only with the drag tangents and the substep length, 
 the contact: a unit that opens or closes refactorises the drillstring alone, from the
 first node that changed. The error P leaves is the iteration's to remove: on the real-sea
 cells' iteration matrices it contracts by 0.02-0.05 per iteration at the 6.25 and 12.5 ms
-substeps (docs/model.md, "Split factors"), well inside the refactorisation ratio.
+substeps and 0.08 at 0.1 s (docs/model.md, "Split factors"), inside the refactorisation
+ratio.
 
 The factors live in the pair's factor storage ``Factors.F`` (the riser's, the drillstring's,
 then two work vectors of the solve) and each pipe's constant band in the twisted order's
-``Factors.G``, with ``Factors.state[3]`` = :data:`SPLIT`; the robust
-path and any factorisation with row interchanges use the pair's factors as before. The node
-blocks P holds go to ``Factors.blocks`` as the pair's do, so the fast Newton's linear
-increment (:func:`.integrator._linear_increment`) stays exact. No ROS, file or plotting
-imports.
+``Factors.G``, with ``Factors.state[3]`` = :data:`SPLIT`. The robust path and any
+factorisation with row interchanges use the pair's factors as before. The node blocks P
+holds go to ``Factors.blocks`` as the pair's do, so the fast Newton's linear increment
+(:func:`.integrator._linear_increment`) stays exact. No ROS, file or plotting imports.
 """
 
 from __future__ import annotations
