@@ -16,22 +16,21 @@ within the Newton tolerance (these runs on the residual test alone). The same ce
 twisted order and without it meets the same bounds, and so does the default displacement test
 against the residual test alone, with fewer iterations.
 
-The tests above run on the pair's factors. With split factors (the default for the whole
-structure), the fast Newton iteration solves with P, the iteration matrix with the riser's
-block taken without the contact and no coupling of the riser to the drillstring
-(``engine/split.py``). Checked below:
+The tests of the partial refactorisation run on the pair's factors. With split factors (the
+default for the whole structure), the fast Newton iteration solves with P, the iteration
+matrix with the riser's block taken without the contact and no coupling of the riser to the
+drillstring (``engine/split.py``). Checked below:
 
 * the solve is P^-1 exactly: against a dense solve of P assembled in numpy from the constant
   iteration matrix and the node blocks the factors hold (``Factors.blocks``), to 1e-9 of
   the solution's largest entry, in a rattling state with units closed;
-* the motion is the pair's: the rattling cell above (residual test alone) with split
-  factors against the pair's factors, within the same bounds (flex-joint
-  angles 1e-4 deg, displacements 1e-6 of their largest value, contact 0.5 % of its peak,
-  every accepted substep's residual within the tolerance); the Newton iterations within
-  15 % (measured 733 against 733 for the pair's, 1.00);
+* the motion is the pair's: the rattling cell (residual test alone) with split factors
+  against the pair's factors, within the same bounds (flex-joint angles 1e-4 deg,
+  displacements 1e-6 of their largest value, contact 0.5 % of its peak, every accepted
+  substep's residual within the tolerance); the Newton iterations within 15 % (measured
+  804 against 733 for the pair's);
 * a contact change refactorises the drillstring alone: most factorisations in that cell
-  are the drillstring's (counted as partial), and the riser's factors are the ones made at
-  the last full factorisation;
+  are the drillstring's, counted as partial (measured 558 of 585; the test asks for half);
 * the multi-rate regions and coarse step keep the pair's factors.
 """
 
