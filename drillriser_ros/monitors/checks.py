@@ -20,6 +20,7 @@ from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from operator import attrgetter
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -186,19 +187,35 @@ class CheckInputs:
         return self._stack
 
 
-#: The last stack reference made, with its case and mesh: (case, z, reference).
-_STACK_REFERENCE: list[tuple[Case, NDArray, StackReference]] = []
+class LastReference:
+    """A reference made from a case on a snapshot's mesh (``make(case, z, riser_span)``),
+    kept for the next call with the same case and mesh. The key and the value are held in
+    one assignment, so callers on two threads (the engine's and a node executor's) never
+    see one case's key with another's value."""
+
+    __slots__ = ("_make", "_last")
+
+    def __init__(self, make: Callable[..., Any]) -> None:
+        self._make = make
+        self._last: tuple[Case, NDArray, Any] | None = None
+
+    def get(self, case: Case, snap: Snapshot) -> Any:
+        """The reference of ``case`` on ``snap``'s node heights."""
+        last = self._last
+        if last is None or last[0] is not case or last[1] is not snap.z:
+            last = (case, snap.z, self._make(case, snap.z, snap.riser_span))
+            self._last = last
+        return last[2]
+
+
+#: The last stack reference made (shared by every evaluation).
+_STACK_REFERENCE = LastReference(stack_reference)
 
 
 def _stack_reference(case: Case, snap: Snapshot) -> StackReference:
     """:func:`stack_reference` of ``case`` on ``snap``'s mesh, kept for the next evaluation
     with the same case and mesh."""
-    last = _STACK_REFERENCE[0] if _STACK_REFERENCE else None
-    if last is None or last[0] is not case or last[1] is not snap.z:
-        # (the engine thread and the node's executor may both evaluate: keep a local)
-        last = (case, snap.z, stack_reference(case, snap.z, snap.riser_span))
-        _STACK_REFERENCE[:] = [last]
-    return last[2]
+    return _STACK_REFERENCE.get(case, snap)
 
 
 def graded(name: str, previous: int, limits: Limits, value: float, limit: float,
@@ -535,18 +552,12 @@ class Stroke(Check):
     name = "stroke"
 
     def __init__(self) -> None:
-        #: (case, node heights, reference) of the last call.
-        self._ref: tuple[Case, NDArray, StrokeReference] | None = None
+        self._ref = LastReference(stroke_reference)
 
     def reference(self, case: Case, snap: Snapshot) -> StrokeReference:
         """The space-out reference of ``case`` at ``snap``'s node heights (kept for the next
-        call with the same case and mesh; one assignment, so monitors on two threads never
-        see one case's key with another's reference)."""
-        last = self._ref
-        if last is None or last[0] is not case or last[1] is not snap.z:
-            last = (case, snap.z, stroke_reference(case, snap.z, snap.riser_span))
-            self._ref = last
-        return last[2]
+        call with the same case and mesh, :class:`LastReference`)."""
+        return self._ref.get(case, snap)
 
     def run(self, inputs: CheckInputs, previous: int = OK) -> CheckResult:
         lim = inputs.limits

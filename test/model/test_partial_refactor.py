@@ -133,17 +133,25 @@ def test_partial_refactorisation_gives_the_same_motion():
     _same_motion(part, full)
 
 
+def _rattling_twin(steps: int = 60, split: bool = True) -> Twin:
+    """The rattling cell (0.5 m/s current, offset target at 5 % of the depth) after
+    ``steps`` steps of the Python substep loop (its per-length factors in
+    ``integrator._lu``), on split factors or the pair's."""
+    case = load_case("config/cases/paper_2000m.yaml", {
+        "environment.current.surface_speed": 0.5, "environment.current.wind_factor": 0.0})
+    twin = Twin(case)
+    twin.integrator.split_factors = split
+    twin.set_inputs(vessel_offset=(0.05 * case.water_depth, 0.0))
+    twin.compiled_substeps = False
+    for _ in range(steps):
+        twin.step()
+    return twin
+
+
 def test_the_twisted_order_can_be_switched_off_between_steps():
     """Switching the twisted order off while the factors are held in it: the next
     refactorisation starts again as numbered (or reversed), and the steps go on."""
-    case = load_case("config/cases/paper_2000m.yaml", {"environment.current.surface_speed": 0.5,
-                                                       "environment.current.wind_factor": 0.0})
-    twin = Twin(case)
-    twin.integrator.split_factors = False  # the pair's factors, in their orders
-    twin.set_inputs(vessel_offset=(0.05 * case.water_depth, 0.0))
-    twin.compiled_substeps = False
-    for _ in range(120):
-        twin.step()
+    twin = _rattling_twin(120, split=False)  # the pair's factors, in their orders
     orders = {int(lu.state[3]) for lu in twin.integrator._lu.values()}
     assert 2 in orders
     twin.integrator.twisted_order = False
@@ -185,17 +193,6 @@ def test_the_displacement_test_follows_the_error_tolerance_into_every_integrator
 
 
 # ---------------------------------------------------------------------- split factors
-def _rattling_twin(steps: int = 60) -> Twin:
-    case = load_case("config/cases/paper_2000m.yaml", {
-        "environment.current.surface_speed": 0.5, "environment.current.wind_factor": 0.0})
-    twin = Twin(case)
-    twin.set_inputs(vessel_offset=(0.05 * case.water_depth, 0.0))
-    twin.compiled_substeps = False  # the per-length factors in integrator._lu
-    for _ in range(steps):
-        twin.step()
-    return twin
-
-
 def _dense_p(twin: Twin, dt: float) -> np.ndarray:
     """P of the step length ``dt`` [s], from the integrator's constant band and the blocks
     its factors hold."""
