@@ -25,10 +25,11 @@ from numpy.typing import NDArray
 class Matrices(NamedTuple):
     """The structure's constant matrices and dof sets (:class:`.integrator.HHTIntegrator`)."""
 
-    #: CSR row pointers and column indices of the shared pattern of K and M.
-    kmp: NDArray
-    kmi: NDArray
-    #: Stiffness and mass values on that pattern [N/m, kg].
+    #: The shared pattern of K and M as padded rows (:func:`.banded.paired_rows`): its
+    #: width as a tuple's length and the column indices [ndof, width].
+    width: tuple
+    cols: NDArray
+    #: Stiffness and mass values on that pattern [ndof, width] [N/m, kg].
     kv: NDArray
     mv: NDArray
     #: Half bandwidth [dofs] and the same as a tuple's length (:func:`.banded.band_shape`).
@@ -170,7 +171,7 @@ class Factors(NamedTuple):
 class IterationMatrix(NamedTuple):
     """The constant part of one step length's iteration matrix."""
 
-    #: On K's CSR pattern, unconstrained (:func:`.integrator._residual`).
+    #: On K's padded pattern [ndof, width], unconstrained (:func:`.integrator._residual`).
     keff: NDArray
     #: Column band, constrained, as numbered and reversed [ndof, 2 bw + 1].
     band: NDArray

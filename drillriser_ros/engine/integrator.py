@@ -34,10 +34,10 @@ from .banded import (
     band_max_diagonal,
     band_shape,
     band_solve_nopivot,
-    csr_matvec,
-    csr_matvec2,
-    paired_csr,
+    paired_rows,
     row_band,
+    rows_matvec,
+    rows_matvec2,
     twisted_schur,
     twisted_solve,
 )
@@ -96,8 +96,8 @@ class StepInfo:
 class SubstepSlots:
     """Per substep length dt / 2^k (k < levels) of one step length dt [s]: the LU slot of
     :func:`_refactor` (factors, pivots, state, scales, closed units and node blocks at
-    factorisation) and the constant iteration matrix (CSR values, column band as numbered and
-    reversed), stacked along the first axis (:class:`.bundles.Slots`)."""
+    factorisation) and the constant iteration matrix (values on K's padded rows, column band
+    as numbered and reversed), stacked along the first axis (:class:`.bundles.Slots`)."""
 
     dt: float
     levels: int
@@ -193,14 +193,14 @@ def _residual(uu: NDArray, vv: NDArray, aa: NDArray, kuf: NDArray, first: bool,
     given) and r = M (a + op a0 v) + op (K (u + a1 v) - f) - alpha g_n (zero on prescribed
     dofs); ``kuf`` is work.
 
-    The linear part is affine in u with the constant iteration matrix ``keff`` (CSR values on
-    K's pattern, (c_a + op a0 gdt c_a) M + op (1 + a1 gdt c_a) K): the ``first`` call of a
+    The linear part is affine in u with the constant iteration matrix ``keff`` (values on K's
+    padded rows, (c_a + op a0 gdt c_a) M + op (1 + a1 gdt c_a) K): the ``first`` call of a
     step evaluates it at u0 = uu with two products and keeps it in ``work.base``; later calls
     add keff (uu - u0), one product.
     """
     r, tmp1, tmp2, u0, base = work.r, work.tmp1, work.tmp2, work.u0, work.base
     op, alpha, a0, a1 = coef.op, coef.alpha, coef.a0, coef.a1
-    kmp, kmi, free = mat.kmp, mat.kmi, mat.free
+    width, cols, free = mat.width, mat.cols, mat.free
     g_n, f = known.g_n, fo.f
     n = uu.shape[0]
     _state_and_forces(uu, vv, aa, known, coef, mat.presc, loads, flow, fo)
@@ -211,7 +211,7 @@ def _residual(uu: NDArray, vv: NDArray, aa: NDArray, kuf: NDArray, first: bool,
             tmp1[i] = uu[i] + a1 * vv[i]
             tmp2[i] = aa[i] + opa0 * vv[i]
         # kuf <- K (u + a1 v), r <- M (a + op a0 v)
-        csr_matvec2(kmp, kmi, mat.kv, mat.mv, tmp1, tmp2, kuf, r)
+        rows_matvec2(width, cols, mat.kv, mat.mv, tmp1, tmp2, kuf, r)
         for i in range(n):
             bi = r[i] + op * kuf[i]
             base[i] = bi
@@ -224,11 +224,12 @@ def _residual(uu: NDArray, vv: NDArray, aa: NDArray, kuf: NDArray, first: bool,
     for i in range(n):
         tmp1[i] = uu[i] - u0[i]
     # r <- keff (u - u0) + base - op f - alpha g_n, in one pass (the sums in the order of
-    # csr_matvec)
+    # rows_matvec)
+    w = len(width)
     for i in range(n):
         acc = 0.0
-        for k in range(kmp[i], kmp[i + 1]):
-            acc += keff[k] * tmp1[kmi[k]]
+        for c in range(w):
+            acc += keff[i, c] * tmp1[cols[i, c]]
         fi = f[i]
         r[i] = ((acc + base[i]) - op * fi - alpha * g_n[i]) if free[i] else 0.0
         if abs(fi) > fmax:
@@ -579,7 +580,7 @@ def _refactor_twisted(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: For
 def _linear_increment(kdu, r, lam, du, tr, lu_blk, op, free) -> None:
     """kdu = K_eff du on the free rows, for du = lam s with s = -A^-1 r from the factors of
     A = K_eff - op J (J the node blocks they hold, ``lu_blk``): A s = -r, so
-    K_eff du = -lam r + op J du, node blocks instead of the CSR product."""
+    K_eff du = -lam r + op J du, node blocks instead of a product by K_eff."""
     n = kdu.shape[0]
     for i in range(n):
         kdu[i] = -lam * r[i] if free[i] else 0.0
@@ -656,7 +657,7 @@ def newton_kernel(mat: Matrices, loads: Loads, flow: Flow, coef: Coefficients,
 
     The factors ``fac`` are those of :func:`_refactor`, kept between steps of one length;
     ``opts.partial`` allows refactorising only a trailing block. ``itm.keff``: the constant
-    iteration matrix on K's CSR pattern (:func:`_residual`); the fast path keeps the
+    iteration matrix on K's padded pattern (:func:`_residual`); the fast path keeps the
     residual's linear part in ``work.lin`` and moves it with each correction by
     :func:`_linear_increment` (``work.kdu``). ``work.out`` [2]: (iterations, residual / load
     scale). Returns a status code (CONVERGED ...).
@@ -700,7 +701,7 @@ def newton_kernel(mat: Matrices, loads: Loads, flow: Flow, coef: Coefficients,
                        or (not robust and dmax <= opts.du_tol and dmax <= 0.5 * dprev)):
             # history g = a0 M v + K (u + a1 v) - f, from the last residual (free rows, the
             # only ones the next step reads): (1 + alpha) g = r - M a + alpha g_n
-            csr_matvec(mat.kmp, mat.kmi, mat.mv, a, tmp2)
+            rows_matvec(mat.width, mat.cols, mat.mv, a, tmp2)
             for i in range(n):
                 g[i] = (r[i] - tmp2[i] + alpha * g_n[i]) / op if free[i] else 0.0
             return CONVERGED
@@ -811,7 +812,7 @@ def _static_residual_kernel(mat: Matrices, loads: Loads, u: NDArray, zero_v: NDA
                             flow: Flow, r: NDArray, fo: ForceOut) -> float:
     """r = K u - f(u, 0) on the free dofs (0 on the prescribed); returns max|r|."""
     forces_kernel(loads, u, zero_v, flow, fo)
-    csr_matvec(mat.kmp, mat.kmi, mat.kv, u, r)
+    rows_matvec(mat.width, mat.cols, mat.kv, u, r)
     free, f = mat.free, fo.f
     m = 0.0
     for i in range(u.shape[0]):
@@ -918,7 +919,7 @@ class HHTIntegrator:
         self._band = band_shape(bw)
         self._kR = row_band(self.K, bw)
         self._mR = row_band(self.M, bw)
-        self._csr = paired_csr(self.K, self.M)
+        self._rows = paired_rows(self.K, self.M)
         ndof = structure.ndof
         tr = structure.translational()
         fr = structure.free[tr]
@@ -947,7 +948,7 @@ class HHTIntegrator:
         #: force outputs, the Newton iteration's work arrays.
         #: The twisted order's middle block [first dof, end) (:func:`_refactor_twisted`).
         self._twist = twist_block(self._work.tr, bw, ndof)
-        self._mat = Matrices(*self._csr, bw, self._band, self._work.tr, self._tr_rev,
+        self._mat = Matrices(*self._rows, bw, self._band, self._work.tr, self._tr_rev,
                              self._free, self._presc, self._block_mask, self._mdiag,
                              *self._twist)
         self._loads: Loads = self._work.loads
@@ -1101,7 +1102,7 @@ class HHTIntegrator:
 
     def _constant_band(self, dt: float) -> IterationMatrix:
         """Constant part of the iteration matrix: in column band storage, constrained, in the
-        dof order as numbered and reversed; and unconstrained as CSR values on K's pattern."""
+        dof order as numbered and reversed; and unconstrained on K's padded rows."""
         cb = self._slot_cb.get(dt)
         if cb is None:
             cb = self._cache.get(dt)
@@ -1111,7 +1112,8 @@ class HHTIntegrator:
             op = 1.0 + self.alpha
             row = op * (1 + cv * self.a1) * self._kR + (cm + op * cv * self.a0) * self._mR
             band = _constrained_column_band(row, self._bw, self.s.prescribed)
-            keff = op * (1 + cv * self.a1) * self._csr[2] + (cm + op * cv * self.a0) * self._csr[3]
+            kr, mr = self._rows[2], self._rows[3]
+            keff = op * (1 + cv * self.a1) * kr + (cm + op * cv * self.a0) * mr
             cb = IterationMatrix(keff, band, np.ascontiguousarray(band[::-1, ::-1]))
             if len(self._cache) > 8:
                 self._cache.clear()

@@ -23,9 +23,9 @@ from drillriser_ros.engine.banded import (
     band_max_diagonal,
     band_shape,
     band_solve_nopivot,
-    csr_matvec,
-    csr_matvec2,
-    paired_csr,
+    paired_rows,
+    rows_matvec,
+    rows_matvec2,
     twisted_schur,
     twisted_solve,
 )
@@ -126,9 +126,9 @@ def test_hht_residual_kernel_equals_numpy():
     pv, pa = rng.normal(size=(2, presc.size))
     vv, aa, kuf = (np.empty(n) for _ in range(3))
     work = ForceWork(model, n)
-    kmp, kmi, kv_, mv_ = paired_csr(s.stiffness, s.mass)
+    width, cols, kv_, mv_ = paired_rows(s.stiffness, s.mass)
     keff = op * (1 + cv * a1) * kv_ + (c_a + op * cv * a0) * mv_
-    mat = Matrices(kmp, kmi, kv_, mv_, 0, (), work.tr, work.tr, s.free, presc,
+    mat = Matrices(width, cols, kv_, mv_, 0, (), work.tr, work.tr, s.free, presc,
                    np.zeros((0, 4, 4)), np.zeros(n), 0, 0)
     nw = NewtonWork(*(np.empty(n) for _ in range(11)), np.zeros(2))
     r = nw.r
@@ -318,20 +318,30 @@ def test_twisted_refactorisation_of_one_end_equals_a_fresh_one(changes):
     np.testing.assert_allclose(b, want, rtol=0, atol=1e-12 * np.abs(want).max())
 
 
-def test_csr_pair_product_equals_scipy():
+def test_padded_row_products_equal_scipy_and_the_csr_sums():
+    """The padded rows give K x and M y as scipy does, and bit for bit the sums of a CSR
+    product in its stored order (the padding adds zeros at the end of each row)."""
     case = with_overrides(Case(), {"water_depth": 300.0, "mesh.elements": 30})
     s = assemble(case)
     rng = np.random.default_rng(8)
     x, y = rng.normal(size=(2, s.ndof))
-    ptr, idx, kv, mv = paired_csr(s.stiffness, s.mass)
+    width, cols, kv, mv = paired_rows(s.stiffness, s.mass)
     ox, oy = np.empty(s.ndof), np.empty(s.ndof)
-    csr_matvec2(ptr, idx, kv, mv, x, y, ox, oy)
+    rows_matvec2(width, cols, kv, mv, x, y, ox, oy)
     _close(ox, s.stiffness @ x)
     _close(oy, s.mass @ y)
     one = np.empty(s.ndof)
-    csr_matvec(ptr, idx, kv, x, one)
+    rows_matvec(width, cols, kv, x, one)
     _close(one, s.stiffness @ x)
-    assert sp.csr_matrix(s.stiffness).nnz <= idx.size
+    pattern = (abs(s.stiffness) + abs(s.mass)).tocsr()
+    pattern.sort_indices()
+    assert len(width) == np.diff(pattern.indptr).max()
+    k = sp.csr_matrix(s.stiffness)
+    for i in range(s.ndof):
+        acc = 0.0
+        for j in pattern.indices[pattern.indptr[i]:pattern.indptr[i + 1]]:
+            acc += k[i, j] * x[j]
+        assert one[i] == acc
 
 
 @pytest.mark.parametrize("span", [None, slice(3, 25)], ids=["whole", "span"])
