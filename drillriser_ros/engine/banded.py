@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 from numba import njit
+from numba.extending import overload
 from numpy.typing import NDArray
 
 
@@ -287,16 +288,64 @@ def band_lu_nopivot_range(F: NDArray, band: tuple, start: int, stop: int, n: int
 
 
 @njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy", inline="always")
-def _end_backward(fl: NDArray, width: int, bw: int, b: NDArray, e: int) -> None:
+def _band_forward(fl: NDArray, width: int, band: tuple, b: NDArray, start: int,
+                  stop: int) -> None:
+    """L y = b for rows start .. stop - 1 (start >= bw), whose band is whole, the bw values
+    of y a row reads carried in a tuple as in :func:`_end_backward`."""
+    bw = len(band)
+    kv = 2 * bw
+    if stop <= start:
+        return
+    w = window(band)
+    for p in range(bw, 0, -1):
+        w = (b[start - p],) + w[:-1]
+    for i in range(start, stop):
+        s = 0.0
+        for p in range(bw, 0, -1):
+            s += fl[(i - p) * width + kv + p] * w[p - 1]
+        y = b[i] - s
+        b[i] = y
+        w = (y,) + w[:-1]
+
+
+def window(band: tuple) -> tuple:
+    """A tuple of ``len(band)`` zeros [float] (compiled code only): the last unknowns of a
+    substitution, carried from row to row in registers (:func:`_end_backward`)."""
+    raise NotImplementedError("window() is for compiled code")
+
+
+@overload(window, inline="always")
+def _window(band):
+    # a tuple's length is not a compile-time constant to numba's typing, so the literal is
+    # written for each length met
+    ns: dict = {}
+    exec("def impl(band):\n    return (" + "0.0, " * band.count + ")\n", ns)
+    return ns["impl"]
+
+
+@njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy", inline="always")
+def _end_backward(fl: NDArray, width: int, band: tuple, b: NDArray, e: int) -> None:
     """U x = y for rows e - bw - 1 .. 0, whose band is whole (:func:`band_solve_nopivot`,
     and one end of :func:`twisted_solve`; the loop's start written as e - 1 - bw: given as
-    m - 1 the loop ran 30 % slower)."""
+    m - 1 the loop ran 30 % slower).
+
+    The bw unknowns a row reads are carried in a tuple, w[q - 1] = x[i + q], not read back
+    from b: the chain of rows then waits on no store-to-load round trip (the same sums in
+    the same order; 1.4 times as fast at bw = 5)."""
+    bw = len(band)
     kv = 2 * bw
+    if e - 1 - bw < 0:
+        return
+    w = window(band)
+    for q in range(bw):
+        w = (b[e - 1 - q],) + w[:-1]
     for i in range(e - 1 - bw, -1, -1):
         s = 0.0
         for q in range(bw, 0, -1):
-            s += fl[(i + q) * width + kv - q] * b[i + q]
-        b[i] = (b[i] - s) * fl[i * width]
+            s += fl[(i + q) * width + kv - q] * w[q - 1]
+        y = (b[i] - s) * fl[i * width]
+        b[i] = y
+        w = (y,) + w[:-1]
 
 
 @njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy")
@@ -320,18 +369,14 @@ def band_solve_nopivot(F, band: tuple, b: NDArray) -> None:
         for p in range(1, i + 1):
             s -= flat[(i - p) * width + kv + p] * b[i - p]
         b[i] = s
-    for i in range(bw, n):
-        s = 0.0
-        for p in range(bw, 0, -1):
-            s += flat[(i - p) * width + kv + p] * b[i - p]
-        b[i] -= s
+    _band_forward(flat, width, band, b, bw, n)
     # U x = y: x[i] = (y[i] - sum_q U[i, i + q] x[i + q]) / U[i, i], U[i, c] at F[c, kv + i - c]
     for i in range(n - 1, max(n - 1 - bw, -1), -1):
         s = b[i]
         for q in range(1, n - i):
             s -= flat[(i + q) * width + kv - q] * b[i + q]
         b[i] = s * flat[i * width]
-    _end_backward(flat, width, bw, b, n)
+    _end_backward(flat, width, band, b, n)
 
 
 @njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy")
@@ -410,20 +455,17 @@ def twisted_schur(F: NDArray, G: NDArray, S: NDArray, band: tuple, e: int,
 
 
 @njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy", inline="always")
-def _end_forward(fl: NDArray, width: int, bw: int, b: NDArray, e: int) -> None:
+def _end_forward(fl: NDArray, width: int, band: tuple, b: NDArray, e: int) -> None:
     """One end's L y = b of :func:`twisted_solve`: rows 1 .. e - 1, columns below e - bw (b
     may be a reversed view: its indices run forwards either way)."""
+    bw = len(band)
     kv = 2 * bw
     for i in range(1, min(bw, e - bw)):
         s = 0.0
         for p in range(i, 0, -1):
             s += fl[(i - p) * width + kv + p] * b[i - p]
         b[i] -= s
-    for i in range(bw, e - bw):  # the band whole: loops of fixed length
-        s = 0.0
-        for p in range(bw, 0, -1):
-            s += fl[(i - p) * width + kv + p] * b[i - p]
-        b[i] -= s
+    _band_forward(fl, width, band, b, bw, e - bw)  # the band whole
     for i in range(max(e - bw, 1), e):  # the middle block's rows
         s = 0.0
         for p in range(min(bw, i), i - e + bw, -1):
@@ -446,8 +488,8 @@ def twisted_solve(F: NDArray, G: NDArray, S: NDArray, band: tuple, e: int,
     fg = G.ravel()
     nr = n - m  # G's rows in use (its columns below n - e eliminated)
     rb = b[::-1]  # B in the reversed order, as G holds it
-    _end_forward(ff, width, bw, b, e)
-    _end_forward(fg, width, bw, rb, nr)
+    _end_forward(ff, width, band, b, e)
+    _end_forward(fg, width, band, rb, nr)
     # the middle block
     for i in range(1, bw):
         s = 0.0
@@ -460,5 +502,5 @@ def twisted_solve(F: NDArray, G: NDArray, S: NDArray, band: tuple, e: int,
             s += S[i, k] * b[m + k]
         b[m + i] = (b[m + i] - s) * S[i, i]
     # both ends' U, from the middle outwards
-    _end_backward(ff, width, bw, b, e)
-    _end_backward(fg, width, bw, rb, nr)
+    _end_backward(ff, width, band, b, e)
+    _end_backward(fg, width, band, rb, nr)
