@@ -118,6 +118,10 @@ def forces_kernel(loads: Loads, u: NDArray, v: NDArray, flow: Flow, out: ForceOu
     lumped hydrodynamic force [N]); with a drillstring (m = 4) the contact units act between
     the pipes (``out.rel_d``/``rel_v``: work arrays [n, 2]; ``out.c_*``: the contact outputs
     of :func:`contact.contact_kernel`). Returns the number of closed units.
+
+    Only this kernel writes ``out``, and a unit's contact entries of ``jd`` and ``jv`` are
+    nonzero only while it is closed, so they are cleared for the units closed at the call
+    before (``out.c_active`` on entry), not for every unit: a quarter of the kernel's time.
     """
     tr = loads.tr
     drag_coef, inertia_coef = loads.drag_coef, loads.inertia_coef
@@ -131,10 +135,11 @@ def forces_kernel(loads: Loads, u: NDArray, v: NDArray, flow: Flow, out: ForceOu
     for i in range(f.shape[0]):
         f[i] = 0.0
     for p in range(n):
-        for a in range(m):
-            for b in range(m):
-                jd[p, a, b] = 0.0
-                jv[p, a, b] = 0.0
+        if c_active[p]:
+            for a in range(m):
+                for b in range(m):
+                    jd[p, a, b] = 0.0
+                    jv[p, a, b] = 0.0
     for p in range(n):
         rx = tr[p, 0]
         ry = tr[p, 1]

@@ -110,6 +110,29 @@ def test_forces_kernel_equals_numpy():
         _close(got, want)
 
 
+def test_forces_kernel_clears_the_units_that_opened():
+    """The kernel clears the contact tangents of the units closed at its call before, not of
+    every unit: after a call with the units pressed into the wall, a call with some open gives
+    exactly a fresh kernel's outputs (and the units opened have zero contact tangents)."""
+    _, s, model, u, v, fv, fa = _coupled_state()
+    tr = s.translational()
+    pressed = u.copy()
+    pressed[tr[:, 2]] = u[tr[:, 0]] - 2.0  # every drillstring node far into the wall
+    pressed[~s.free] = 0.0
+    reused = ForceWork(model, s.ndof)
+    reused.run(pressed, v, fv, fa)
+    before = reused.c_active.copy()
+    closed = reused.run(u, v, fv, fa)
+    fresh = ForceWork(model, s.ndof)
+    assert fresh.run(u, v, fv, fa) == closed and closed > 0
+    assert (before & ~reused.c_active).sum() >= 3  # units that opened between the calls
+    for name in ("f", "jd", "jv", "load", "c_force", "c_normal", "c_active"):
+        np.testing.assert_array_equal(getattr(reused, name), getattr(fresh, name), err_msg=name)
+    opened = ~reused.c_active
+    assert not reused.jd[opened].any()
+    assert not reused.jv[opened][:, 2:, :].any() and not reused.jv[opened][:, :, 2:].any()
+
+
 def test_hht_residual_kernel_equals_numpy():
     """Residual evaluations of the Newton kernel against the HHT formula with numpy: the first
     of a step (two products, the linear part kept) and a later one at another displacement
