@@ -16,6 +16,7 @@ import collections
 import multiprocessing as mp
 import os
 import queue
+import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -193,10 +194,11 @@ def _worker(job_conn: Any, conn: Any, parent_pid: int) -> None:
 
 def process_engine(job: EngineJob, times: dict[str, float],
                    queued_batches: int | None = None) -> Iterator[EngineStep]:
-    """Start the stepping of ``job`` in a second process (spawned, so no state is shared) at
-    once, and return an iterator of its steps in order (``close()`` stops the process, also
-    before the first step was taken); ``times['engine']`` gets that process's CPU time [s]
-    at the end. Starting it before the caller's own set-up lets the two overlap.
+    """Start the stepping of ``job`` in a second process (forked or spawned,
+    :func:`start_method`; no state is shared) at once, and return an iterator of its steps
+    in order (``close()`` stops the process, also before the first step was taken);
+    ``times['engine']`` gets that process's CPU time [s] at the end. Starting it before the
+    caller's own set-up lets the two overlap.
 
     A thread of this process reads the pipe as fast as the engine sends, into a queue of at
     most ``queued_batches`` batches (default :data:`QUEUED_BATCHES`), so the engine can run
@@ -221,11 +223,21 @@ def _send_job(conn: Any, job: EngineJob) -> None:
         conn.close()
 
 
+def start_method() -> str:
+    """How the engine process starts: forked where that is safe (Linux, and this process runs
+    no other thread yet, so no lock can be copied held), else spawned. A forked process
+    starts with this one's imports (about 0.9 s of a spawned one's 1.3 s start: the main
+    module and the package imported again); it shares nothing with it (copy on write)."""
+    if sys.platform.startswith("linux") and threading.active_count() == 1:
+        return "fork"
+    return "spawn"
+
+
 class _ProcessSteps:
     """The iterator :func:`process_engine` returns."""
 
     def __init__(self, job: EngineJob, times: dict[str, float], queued_batches: int) -> None:
-        ctx = mp.get_context("spawn")
+        ctx = mp.get_context(start_method())
         self._recv, send = ctx.Pipe(duplex=False)
         job_recv, job_send = ctx.Pipe(duplex=False)
         self._proc = ctx.Process(target=_worker, args=(job_recv, send, os.getpid()),

@@ -118,7 +118,7 @@ def replay(rec: Recording, case: Case, out: str | Path, settings: ReplaySettings
 
     ``progress(done_steps, total_steps)`` is called after every step.
     """
-    # lazy: the engine process (spawned) imports this package, and the parts only this
+    # lazy: a spawned engine process imports this package, and the parts only this
     # process needs would add about 0.2 s (12 %) to its start, which the replay waits for
     from ..assessments.limits import ERROR, OK
     from ..io.case_file import dump_case

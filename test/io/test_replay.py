@@ -325,10 +325,15 @@ def test_publish_plays_onto_live_topics(feed, private_context):
     assert set(got) <= {X0, X1}
 
 
-def test_engine_process_gives_the_same_bytes_as_stepping_in_process(tmp_path):
-    """The replay's engine in a second process (the default for long replays on two cores)
-    writes exactly what stepping in the replay's own process writes: every payload, in order,
-    on a feed with an offset jump and a failed-input-free sea state."""
+@pytest.mark.parametrize("method", ["fork", "spawn"])
+def test_engine_process_gives_the_same_bytes_as_stepping_in_process(tmp_path, monkeypatch,
+                                                                    method):
+    """The replay's engine in a second process (the default for long replays on two cores),
+    forked or spawned, writes exactly what stepping in the replay's own process writes: every
+    payload, in order, on a feed with an offset jump and a failed-input-free sea state."""
+    from drillriser_ros.replay import engine
+
+    monkeypatch.setattr(engine, "start_method", lambda: method)
     feed = tmp_path / "feed.mcap"
     write_step_feed(feed, duration=6.0)
     rec = load_recording(feed)
@@ -474,16 +479,20 @@ def test_pipe_reader_reports_a_pipe_closed_early_and_stops_when_told():
     assert not t.is_alive() and full.qsize() == 1
 
 
-def test_closing_the_engine_early_stops_its_process(tmp_path):
+@pytest.mark.parametrize("method", ["fork", "spawn"])
+def test_closing_the_engine_early_stops_its_process(tmp_path, monkeypatch, method):
     """A replay stopped after its first step (an error in the writer, Ctrl-C), or before it
     (the output cannot be opened), leaves no engine process behind, though the engine was
-    running ahead."""
+    running ahead; forked or spawned."""
     import math
     import multiprocessing as mp
     import threading
 
     from drillriser_ros.monitors import params as prm
+    from drillriser_ros.replay import engine
     from drillriser_ros.replay.engine import EngineJob, process_engine
+
+    monkeypatch.setattr(engine, "start_method", lambda: method)
 
     feed = tmp_path / "feed.mcap"
     write_step_feed(feed, duration=30.0)
@@ -523,3 +532,23 @@ def test_a_replay_whose_output_cannot_be_opened_leaves_no_engine_process(tmp_pat
         replay(load_recording(feed), coarse_case(), blocker / "out.mcap",
                ReplaySettings(engine_process=True))
     assert not [p for p in mp.active_children() if p.name == "drillriser-replay-engine"]
+
+
+def test_the_engine_process_is_forked_only_while_no_other_thread_runs():
+    """A fork copies the locks other threads hold: with a second thread running the engine
+    process is spawned."""
+    import sys
+    import threading
+
+    from drillriser_ros.replay.engine import start_method
+
+    if threading.active_count() == 1 and sys.platform.startswith("linux"):
+        assert start_method() == "fork"
+    release = threading.Event()
+    other = threading.Thread(target=release.wait, daemon=True)
+    other.start()
+    try:
+        assert start_method() == "spawn"
+    finally:
+        release.set()
+        other.join()
