@@ -265,7 +265,8 @@ def main(argv: list[str] | None = None) -> int:
           + (f" at {args.step_speed:g} m/s" if args.step_speed > 0 else " (one sample)")
           + (f", engine burn {args.engine_burn:g} s per step" if args.engine_burn > 0 else "")
           + f"; load average {load0[0]:.2f} on {os.cpu_count()} cores", flush=True)
-    out = Path(tempfile.mkdtemp(prefix="drillriser_latency_")) / "probe.json"
+    tmp = tempfile.TemporaryDirectory(prefix="drillriser_latency_")
+    out = Path(tmp.name) / "probe.json"
     child = subprocess.Popen([sys.executable, __file__, "--probe", "--out", str(out),
                               "--duration", str(args.duration), "--calm", str(args.calm),
                               "--step", str(args.step), "--step-speed", str(args.step_speed),
@@ -289,6 +290,7 @@ def main(argv: list[str] | None = None) -> int:
         rclpy.shutdown(context=context)
     load1 = os.getloadavg()
     data = json.loads(out.read_text())
+    tmp.cleanup()
     received = [tuple(r) for r in data["received"]]
     period = 1.0 / rate
     step_ns = int(data["step"] * 1e9)
