@@ -552,3 +552,66 @@ def test_the_engine_process_is_forked_only_while_no_other_thread_runs():
     finally:
         release.set()
         other.join()
+
+
+_ENGINE_CHILD = """
+import math, sys, time
+from drillriser_ros.io.case_file import load_case
+from drillriser_ros.monitors import params as prm
+from drillriser_ros.replay import engine, load_recording
+
+method, feed = sys.argv[1], sys.argv[2]
+engine.start_method = lambda: method
+rec = load_recording(feed)
+case = load_case(None, {"water_depth": 500.0, "mesh.element_length": 25.0})
+dt = case.time.step
+params = prm.defaults()
+args = (prm.bounds_from(params, case.water_depth, case.gravity), prm.timeouts_from(params),
+        float(params["inputs.reject_hold"]))
+job = engine.EngineJob(case, [(e.name, e.value, e.t) for e in rec.events],
+                       [max(int(math.ceil(e.t / dt - 1e-9)), 0) for e in rec.events],
+                       int(round(rec.duration / dt)), True, args)
+steps = engine.process_engine(job, {"engine": 0.0}, queued_batches=100_000)
+next(steps)
+print(steps._proc.pid, flush=True)
+time.sleep(120)
+"""
+
+
+@pytest.mark.parametrize("method", ["fork", "spawn"])
+def test_the_engine_process_ends_when_the_replay_is_killed(tmp_path, method):
+    """SIGKILL of a replay whose engine process, forked or spawned, is computing (its steps
+    drained into an unbounded queue, so it never waits on the pipe): the engine process is
+    gone within 2 s (it is bound to its parent's life, :mod:`.monitors.lifeline`)."""
+    import signal
+    import subprocess
+    import sys
+
+    psutil = pytest.importorskip("psutil")
+    feed = tmp_path / "feed.mcap"
+    write_step_feed(feed, duration=3600.0)
+    proc = subprocess.Popen([sys.executable, "-c", _ENGINE_CHILD, method, str(feed)],
+                            stdout=subprocess.PIPE, text=True)
+    try:
+        line = proc.stdout.readline()
+        assert line.strip().isdigit(), f"no engine process reported ({line!r})"
+        child = psutil.Process(int(line))
+        assert child.ppid() == proc.pid
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=10)
+        deadline = time.monotonic() + 3.0
+        while time.monotonic() < deadline:
+            try:
+                if child.status() == psutil.STATUS_ZOMBIE:
+                    break
+            except psutil.NoSuchProcess:
+                break
+            time.sleep(0.05)
+        waited = 3.0 - (deadline - time.monotonic())
+        assert not child.is_running() or child.status() == psutil.STATUS_ZOMBIE, \
+            f"the engine process outlived the replay by {waited:.1f} s"
+        assert waited <= 2.0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.stdout.close()
