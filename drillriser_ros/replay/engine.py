@@ -226,7 +226,7 @@ def _send_job(conn: Any, job: EngineJob) -> None:
 def start_method() -> str:
     """How the engine process starts: forked where that is safe (Linux, and this process runs
     no other thread yet, so no lock can be copied held), else spawned. A forked process
-    starts with this one's imports (about 0.9 s of a spawned one's 1.3 s start: the main
+    starts with this one's imports (about 0.8 s of a spawned one's 1.3 s start: the main
     module and the package imported again); it shares nothing with it (copy on write)."""
     if sys.platform.startswith("linux") and threading.active_count() == 1:
         return "fork"
