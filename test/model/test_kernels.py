@@ -235,6 +235,24 @@ def test_banded_lu_without_pivoting_and_its_fallback(bw):
 
 
 @pytest.mark.parametrize("bw", [1, 5, 9])
+def test_banded_solves_of_matrices_no_wider_than_a_few_bands(bw):
+    """The LU without interchanges and its solve (the unknowns a row reads carried in
+    registers, ``banded.window``) at every size from one row to a few bandwidths, where the
+    whole-band loops are short or empty, against numpy.linalg.solve to 1e-12 relative."""
+    rng = np.random.default_rng(12)
+    for n in range(1, 3 * bw + 4):
+        a, f = _banded(n, bw, rng, 30.0)
+        b = rng.normal(size=n)
+        piv = np.zeros(n, dtype=np.int64)
+        assert band_lu_nopivot(f, band_shape(bw), piv) == 0
+        want = np.linalg.solve(a, b)
+        x = b.copy()
+        band_solve_nopivot(f, band_shape(bw), x)
+        np.testing.assert_allclose(x, want, rtol=0, atol=1e-12 * np.abs(want).max(),
+                                   err_msg=f"n = {n}")
+
+
+@pytest.mark.parametrize("bw", [1, 5, 9])
 @pytest.mark.parametrize("start", [1, 25, 59])
 def test_banded_lu_refactorised_from_a_column_equals_a_full_factorisation(bw, start):
     """Refactorising only the trailing block after the matrix changed there (rows and columns
