@@ -587,11 +587,13 @@ def test_the_engine_process_ends_when_the_replay_is_killed(tmp_path, method):
     import subprocess
     import sys
 
-    psutil = pytest.importorskip("psutil")
+    import psutil  # installed with distributed (the sweep extra)
+
     feed = tmp_path / "feed.mcap"
     write_step_feed(feed, duration=3600.0)
     proc = subprocess.Popen([sys.executable, "-c", _ENGINE_CHILD, method, str(feed)],
                             stdout=subprocess.PIPE, text=True)
+    child = None
     try:
         line = proc.stdout.readline()
         assert line.strip().isdigit(), f"no engine process reported ({line!r})"
@@ -615,3 +617,8 @@ def test_the_engine_process_ends_when_the_replay_is_killed(tmp_path, method):
         if proc.poll() is None:
             proc.kill()
         proc.stdout.close()
+        if child is not None:  # an engine process left behind by a failure: this test's own
+            try:
+                child.kill()
+            except psutil.NoSuchProcess:
+                pass
