@@ -59,7 +59,7 @@ from .bundles import (
     Unknowns,
 )
 from .forces import ForceModel, Forces, ForceWork, evaluate, forces_kernel
-from .split import SPLIT, fits, split_refactor, split_solve
+from .split import SPLIT, fits, split_refactor, split_solve, tangent_moved
 
 
 @dataclass(frozen=True)
@@ -412,7 +412,7 @@ def _refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceOut, o
                                                  fac.active, fac.blocks)
     cT, cT_rev = itm.band, itm.band_rev
     bw, band, tr, tr_rev, blk_mask = mat.bw, mat.band, mat.tr, mat.tr_rev, mat.blk_mask
-    jd, jv, ca, cjd, cjv = fo.jd, fo.jv, fo.c_active, fo.c_jd, fo.c_jv
+    jd, jv, ca = fo.jd, fo.jv, fo.c_active
     n = F.shape[0]
     m = tr.shape[1]
     order = lu_state[3]
@@ -428,18 +428,7 @@ def _refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceOut, o
         for p in range(ca.shape[0]):
             if not ca[p]:
                 continue
-            dmin = math.inf
-            for a in range(m):
-                dmin = min(dmin, abs(cT[tr[p, a], bw]))
-            cut = TANGENT_CHANGE * dmin
-            moved = False
-            for a in range(2):
-                for b in range(2):
-                    # the drillstring's block of the node is -(dF/dd + cv dF/dd_dot)
-                    if blk_mask[p, 2 + a, 2 + b] != 0.0 and abs(
-                            cjd[p, a, b] + cv * cjv[p, a, b] + lu_blk[p, 2 + a, 2 + b]) > cut:
-                        moved = True
-            if moved:
+            if tangent_moved(p, mat, cT, fo, cv, lu_blk, TANGENT_CHANGE):
                 if first < 0 or p < first:
                     first = p
                 if p > last:

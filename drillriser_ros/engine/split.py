@@ -64,6 +64,37 @@ def _pipe_dof(d: int) -> int:
     return (d // 8) * 4 + d % 4
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _pair_dof(ip: int, pipe: int) -> int:
+    """Dof of the pair of index ``ip`` in the numbering of ``pipe`` (0 the riser, 1 the
+    drillstring): the inverse of :func:`_pipe_dof`."""
+    return (ip // 4) * 8 + 4 * pipe + ip % 4
+
+
+@njit(cache=True, nogil=True, inline="always")
+def tangent_moved(p: int, mat: Matrices, cT: NDArray, fo: ForceOut, cv: float,
+                  held: NDArray, tangent_change: float) -> bool:
+    """Whether closed unit ``p``'s contact tangent on the drillstring, dF/dd + cv dF/dd_dot,
+    moved by more than ``tangent_change`` of its node's smallest constant diagonal (``cT``:
+    the constant column band) from what the factors hold (``held`` [units, m, m], where the
+    drillstring's block of the node is -(dF/dd + cv dF/dd_dot)): the rule by which both the
+    pair's factorisation (:func:`.integrator._refactor`) and :func:`split_refactor` take a
+    unit along that neither opened nor closed."""
+    tr, bw = mat.tr, mat.bw
+    cjd, cjv = fo.c_jd, fo.c_jv
+    dmin = math.inf
+    for a in range(tr.shape[1]):
+        dmin = min(dmin, abs(cT[tr[p, a], bw]))
+    cut = tangent_change * dmin
+    moved = False
+    for a in range(2):
+        for b in range(2):
+            if mat.blk_mask[p, 2 + a, 2 + b] != 0.0 and abs(
+                    cjd[p, a, b] + cv * cjv[p, a, b] + held[p, 2 + a, 2 + b]) > cut:
+                moved = True
+    return moved
+
+
 @njit(cache=True, nogil=True)
 def _views(F: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray]:
     """The riser's and the drillstring's factor storage and the solve's two vectors, in the
@@ -96,14 +127,13 @@ def _split_bands(cT: NDArray, bw: int, cr: NDArray, cd: NDArray) -> None:
     half = cr.shape[0]
     for pipe in range(2):
         cp = cr if pipe == 0 else cd
-        off = 4 * pipe
         for jp in range(half):
-            j = (jp // 4) * 8 + off + jp % 4
+            j = _pair_dof(jp, pipe)
             for qp in range(2 * PIPE_BW + 1):
                 ip = jp - PIPE_BW + qp
                 v = 0.0
                 if 0 <= ip < half:
-                    q = bw + (ip // 4) * 8 + off + ip % 4 - j
+                    q = bw + _pair_dof(ip, pipe) - j
                     if 0 <= q <= 2 * bw:
                         v = cT[j, q]
                 cp[jp, qp] = v
@@ -181,7 +211,7 @@ def split_refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceO
     F, piv, lu_state, lu_f, lu_active, lu_blk = (fac.F, fac.piv, fac.state, fac.scales,
                                                  fac.active, fac.blocks)
     cT, bw, tr = itm.band, mat.bw, mat.tr
-    ca, cjd, cjv = fo.c_active, fo.c_jd, fo.c_jv
+    ca = fo.c_active
     fr, fd, _, _ = _views(F)
     half = fr.shape[0]
     cr, cd = _pipe_bands(fac.G)
@@ -193,15 +223,7 @@ def split_refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceO
         for p in range(ca.shape[0]):
             changed = ca[p] != lu_active[p]
             if not changed and ca[p] and tangent_change > 0.0:
-                dmin = math.inf
-                for a in range(4):
-                    dmin = min(dmin, abs(cT[tr[p, a], bw]))
-                cut = tangent_change * dmin
-                for a in range(2):
-                    for b in range(2):
-                        if mat.blk_mask[p, 2 + a, 2 + b] != 0.0 and abs(
-                                cjd[p, a, b] + cv * cjv[p, a, b] + lu_blk[p, 2 + a, 2 + b]) > cut:
-                            changed = True
+                changed = tangent_moved(p, mat, cT, fo, cv, lu_blk, tangent_change)
             if changed:
                 start = (_pipe_dof(tr[p, 2]) // 4) * 4
                 break
@@ -233,9 +255,8 @@ def split_solve(mat: Matrices, fac: Factors, op: float, b: NDArray) -> None:
     fr, fd, xr, xd = _views(fac.F)
     half = xr.shape[0]
     for ip in range(half):
-        d = (ip // 4) * 8 + ip % 4
-        xr[ip] = b[d]
-        xd[ip] = b[d + 4]
+        xr[ip] = b[_pair_dof(ip, 0)]
+        xd[ip] = b[_pair_dof(ip, 1)]
     band_solve_nopivot(fr, PIPE_BAND, xr)
     tr, blk = mat.tr, fac.blocks
     for p in range(tr.shape[0]):
@@ -246,6 +267,5 @@ def split_solve(mat: Matrices, fac: Factors, op: float, b: NDArray) -> None:
             xd[_pipe_dof(tr[p, 2 + a])] += op * (blk[p, 2 + a, 0] * r0 + blk[p, 2 + a, 1] * r1)
     band_solve_nopivot(fd, PIPE_BAND, xd)
     for ip in range(half):
-        d = (ip // 4) * 8 + ip % 4
-        b[d] = xr[ip]
-        b[d + 4] = xd[ip]
+        b[_pair_dof(ip, 0)] = xr[ip]
+        b[_pair_dof(ip, 1)] = xd[ip]

@@ -37,7 +37,7 @@ from ..assessments.limits import (
     level_from_utilisation,
     lubinski_buckling_load,
 )
-from ..assessments.stack import StackMoments, StackReference, stack_moments, stack_reference
+from ..assessments.stack import StackMoments, stack_moments, stack_reference
 from ..assessments.stroke import STROKE_LIMITS, StrokeReference, stroke_reference, stroke_state
 from ..case.schema import Case
 from ..engine.ends import FLEX_JOINT_BORE_HALF_LENGTH, joint_zone
@@ -183,7 +183,7 @@ class CheckInputs:
         """The stack's moments of this evaluation (made once, for both moment checks)."""
         if self._stack is None:
             self._stack = stack_moments(self.case, self.snap,
-                                        _stack_reference(self.case, self.snap))
+                                        _STACK_REFERENCE.get(self.case, self.snap))
         return self._stack
 
 
@@ -208,14 +208,9 @@ class LastReference:
         return last[2]
 
 
-#: The last stack reference made (shared by every evaluation).
+#: The last stack reference made, kept for the next evaluation with the same case and mesh
+#: (shared by every evaluation).
 _STACK_REFERENCE = LastReference(stack_reference)
-
-
-def _stack_reference(case: Case, snap: Snapshot) -> StackReference:
-    """:func:`stack_reference` of ``case`` on ``snap``'s mesh, kept for the next evaluation
-    with the same case and mesh."""
-    return _STACK_REFERENCE.get(case, snap)
 
 
 def graded(name: str, previous: int, limits: Limits, value: float, limit: float,

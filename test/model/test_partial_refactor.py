@@ -60,7 +60,7 @@ def _run(partial: bool, twisted: bool = True, newton_error_fraction: float = 0.0
     twin.integrator.partial_refactor = partial
     twin.integrator.twisted_order = twisted
     # the pair's factors (the orders and their partial refactorisations) unless asked for
-    # the split ones (test_split_factors.py)
+    # the split ones (the split-factor tests below)
     twin.integrator.split_factors = split
     twin.set_inputs(vessel_offset=(0.05 * case.water_depth, 0.0))
     accepted: list[float] = []  # residual / load scale of every converged substep
