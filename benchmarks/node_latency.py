@@ -19,12 +19,17 @@ thread's wall and thread-CPU time per step, of ``Twin.step`` and of the rest of 
 ROS_DOMAIN_ID from the environment.
 
     python benchmarks/node_latency.py [--duration 60] [--calm 20] [--step 150] [--case FILE]
-                                      [--no-watch-circle] [--measured]
+                                      [--no-watch-circle] [--measured] [--cpu-latency US]
 
 ``--measured`` adds the rig's flex-joint inclinometers: the feed publishes
 ``riser/measured/joint_states`` at 1 Hz (the static angles of a hidden current, 0.9 m/s
 towards 45 deg), so the node's current estimator fits in its background worker during the
 run (the number of fits and the last estimate are printed).
+
+``--cpu-latency US`` runs the node with ``solver.cpu_latency_us`` = US: the engine's step
+after its sleep between steps is what a deep idle state slows (docs/ros_interface.md,
+"CPU idle states"); run it once with and once without to see what the machine's idle
+policy costs the live engine.
 
 Figures only: nothing here asserts on time.
 """
@@ -224,6 +229,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default="", help=argparse.SUPPRESS)
     parser.add_argument("--no-watch-circle", action="store_true",
                         help="run with operability.enabled false (no background circles)")
+    parser.add_argument("--cpu-latency", type=int, default=-1, metavar="US",
+                        help="the node's solver.cpu_latency_us: hold a CPU wake-up latency "
+                             "request of US microseconds while it runs (-1, the default: "
+                             "leave the machine's idle states alone; needs write access to "
+                             "/dev/cpu_dma_latency)")
     parser.add_argument("--measured", action="store_true",
                         help="the feed publishes measured flex-joint angles: the current "
                              "estimator fits in the background")
@@ -246,7 +256,9 @@ def main(argv: list[str] | None = None) -> int:
     node = TwinNode(context=context, twin_factory=_timed_twin(args.engine_burn),
                     parameter_overrides=[Parameter("case_file", value=args.case),
                                          Parameter("operability.enabled",
-                                                   value=not args.no_watch_circle)])
+                                                   value=not args.no_watch_circle),
+                                         Parameter("solver.cpu_latency_us",
+                                                   value=args.cpu_latency)])
     _time_passes(node.engine)
     rate = float(node.get_parameter("publish_rate").value)
     published: list[tuple[int, int]] = []
@@ -264,7 +276,8 @@ def main(argv: list[str] | None = None) -> int:
           f"step {args.step:g} m at {args.calm:g} s"
           + (f" at {args.step_speed:g} m/s" if args.step_speed > 0 else " (one sample)")
           + (f", engine burn {args.engine_burn:g} s per step" if args.engine_burn > 0 else "")
-          + f"; load average {load0[0]:.2f} on {os.cpu_count()} cores", flush=True)
+          + f"; load average {load0[0]:.2f} on {os.cpu_count()} cores; CPU latency "
+          f"request {node.cpu_latency.describe()}", flush=True)
     tmp = tempfile.TemporaryDirectory(prefix="drillriser_latency_")
     out = Path(tmp.name) / "probe.json"
     child = subprocess.Popen([sys.executable, __file__, "--probe", "--out", str(out),

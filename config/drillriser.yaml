@@ -20,6 +20,7 @@ drillriser:
       resync_lag: 10.0            # s: skip ahead (resync at the latest inputs) above this lag
       failures_to_resync: 5       # failed steps in a row that resynchronise the twin
       max_flex_joint_angle_deg: 45.0   # beyond: an absurd state, resynchronised
+      cpu_latency_us: -1               # us; -1 leaves the idle states alone (docs/ros_interface.md)
     inputs:
       vessel_offset: {timeout: 2.0}      # s
       wave: {timeout: 30.0}

@@ -79,6 +79,11 @@ SPECS: tuple[ParamSpec, ...] = (
               "the twin", 1, 10000),
     ParamSpec("solver.max_flex_joint_angle_deg", 45.0, "deg", "a flex-joint angle beyond "
               "this is an absurd state: the twin is resynchronised", 1.0, 90.0),
+    ParamSpec("solver.cpu_latency_us", -1, "us", "-1: leave the machine's idle states as "
+              "they are; else hold a CPU wake-up latency request of this many microseconds "
+              "(/dev/cpu_dma_latency, for the whole machine) while the node runs, so the "
+              "engine's step after its sleep is not slowed by a deep idle state (needs write "
+              "access to the device)", -1, 1_000_000, read_only=True),
     *(ParamSpec(f"inputs.{n}.timeout", DEFAULT_TIMEOUTS[n], "s",
                 f"age after which {ALL_TOPICS[n]} is stale", 0.05, 86400.0)
       for n in ALL_TOPICS),

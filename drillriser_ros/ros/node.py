@@ -50,6 +50,7 @@ from ..messages import conversions as conv
 from ..monitors import health
 from ..monitors import params as prm
 from ..monitors.alarm_log import AlarmLog
+from ..monitors.cpu_latency import CpuLatencyRequest
 from ..monitors.diagnostics import Status, Updater, check_status, fmt
 from ..monitors.inputs import MEASURED_TOPICS, OPERATING_INPUTS, RIG_TOPICS, TOPICS, InputSet
 from ..monitors.operating import OperatingFollower, operating_status
@@ -194,6 +195,9 @@ class TwinNode(Node):
         self.dt = float(values["time_step"]) or self.case.time.step
         self.engine = EngineRunner(twin, monitor, inputs, self.now,
                                    prm.runner_settings_from(values, self.dt), self.get_logger())
+        #: The CPU wake-up latency request (``solver.cpu_latency_us``; made at the engine's
+        #: start, ended at :meth:`destroy_node`).
+        self.cpu_latency = CpuLatencyRequest(int(values["solver.cpu_latency_us"]))
         if start_failure:
             self.engine.counters.failures += 1
             self.engine.counters.last_failure = (self.now(), start_failure)
@@ -277,6 +281,14 @@ class TwinNode(Node):
         # Frozen, the start-up objects are never walked again (0.2 ms per full collection).
         gc.collect()
         gc.freeze()
+        if self.cpu_latency.asked:
+            problem = self.cpu_latency.open()
+            if problem is None:
+                self.get_logger().info(f"holding a CPU wake-up latency request of "
+                                       f"{self.cpu_latency.microseconds} us")
+            else:
+                self.get_logger().warning(f"solver.cpu_latency_us: {problem}; the machine's "
+                                          "idle states are left as they are")
         self.engine.start()
 
     def add_sink(self, sink: Sink) -> None:
@@ -458,7 +470,8 @@ class TwinNode(Node):
         hold = float(self.get_parameter("solver.error_hold").value)
         extra = [("publish_latency_p50_ms", fmt(1e3 * self.publish_latency.percentile(50))),
                  ("publish_latency_p99_ms", fmt(1e3 * self.publish_latency.percentile(99))),
-                 ("sink_errors", str(self._sink_errors))]
+                 ("sink_errors", str(self._sink_errors)),
+                 ("cpu_latency_request", self.cpu_latency.describe())]
         return [health.solver_status(self.engine, self.updater, self.now(), hold, extra)]
 
     def _recording_statuses(self) -> list[Status]:
@@ -576,6 +589,8 @@ class TwinNode(Node):
     def destroy_node(self) -> None:
         """Stop the engine thread, close the sinks, then destroy the node."""
         self.engine.stop()
+        if getattr(self, "cpu_latency", None) is not None:
+            self.cpu_latency.close()
         if getattr(self, "fatigue", None) is not None:  # save the fatigue state
             self.fatigue.close()
         if getattr(self, "watch_circle", None) is not None:  # stop the worker process
