@@ -9,13 +9,17 @@ steps from the same start, and prints the thread CPU time of ``Twin.step`` per s
 * ``back to back``: one step after the other (what ``step_rate.py`` and the envelope see);
 * ``paced, sleeping``: each step started on the real-time schedule, the thread asleep in
   between (what the node's engine thread does);
-* ``paced, busy``: the same schedule spent in a pure-Python busy loop instead of asleep.
+* ``paced, busy``: the same schedule spent in a pure-Python busy loop instead of asleep;
+* ``paced, latency``: asleep, with a CPU wake-up latency request held for the run
+  (``--cpu-latency US``, what the node's ``solver.cpu_latency_us`` makes; only with that
+  option, and it needs write access to /dev/cpu_dma_latency).
 
 The runs alternate, ``--rounds`` times, and each checks that its final state is the first
 run's to the bit (the same steps, or the comparison would mean nothing). The ratio of paced
 to back-to-back CPU is what pacing alone costs the engine on this machine, and so a ceiling
 on the live node's compute speed (``node_latency.py``) that no per-step work of the node
-sets. Run: ``.venv/bin/python benchmarks/paced_steps.py --seconds 30 --rounds 2``.
+sets. Run: ``.venv/bin/python benchmarks/paced_steps.py --seconds 30 --rounds 2
+[--cpu-latency 0]``.
 """
 
 from __future__ import annotations
@@ -28,9 +32,10 @@ import numpy as np
 
 from drillriser_ros.engine.twin import Twin, warm_up_kernels
 from drillriser_ros.io.case_file import load_case
+from drillriser_ros.monitors.cpu_latency import CpuLatencyRequest
 from drillriser_ros.ros.feed import FeedScenario
 
-MODES = ("back to back", "paced, sleeping", "paced, busy")
+MODES = ("back to back", "paced, sleeping", "paced, busy", "paced, latency")
 
 
 def _run(case, scenario: FeedScenario, steps: int, mode: str) -> tuple[float, np.ndarray]:
@@ -55,7 +60,7 @@ def _run(case, scenario: FeedScenario, steps: int, mode: str) -> tuple[float, np
         cpu += time.thread_time() - c0
         if mode != MODES[0]:
             due = start + (k + 1) * dt
-            if mode == MODES[1]:
+            if mode in (MODES[1], MODES[3]):
                 time.sleep(max(0.0, due - time.perf_counter()))
             else:
                 while time.perf_counter() < due:
@@ -67,17 +72,31 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=30.0, help="model time per run [s]")
     ap.add_argument("--rounds", type=int, default=2, help="alternated rounds of the modes")
+    ap.add_argument("--cpu-latency", type=int, default=-1, metavar="US",
+                    help="also run paced asleep while holding a CPU wake-up latency request "
+                         "of US microseconds (-1, the default: not)")
     args = ap.parse_args()
+    modes = MODES if args.cpu_latency >= 0 else MODES[:3]
+    request = CpuLatencyRequest(args.cpu_latency)
+    if request.asked:  # refused: say so before any run, not after them
+        problem = request.open()
+        request.close()
+        if problem is not None:
+            raise SystemExit(f"paced_steps: --cpu-latency {args.cpu_latency}: {problem}")
     case = load_case(None)
     scenario = FeedScenario()
     steps = int(round(args.seconds / case.time.step))
     print(f"paced_steps: case '{case.name}', demo feed, {steps} steps of {case.time.step:g} s "
           f"from a resync; kernels ready in {warm_up_kernels(case):.2f} s", flush=True)
-    cpu: dict[str, list[float]] = {m: [] for m in MODES}
+    cpu: dict[str, list[float]] = {m: [] for m in modes}
     first = None
     for r in range(args.rounds):
-        for mode in MODES:
-            per_step, u = _run(case, scenario, steps, mode)
+        for mode in modes:
+            if mode == MODES[3]:
+                with request:
+                    per_step, u = _run(case, scenario, steps, mode)
+            else:
+                per_step, u = _run(case, scenario, steps, mode)
             if first is None:
                 first = u
             same = bool(np.array_equal(u, first))
@@ -87,7 +106,7 @@ def main() -> None:
                   + ("" if same else "  [final state differs from the first run]"),
                   flush=True)
     base = statistics.median(cpu[MODES[0]])
-    for mode in MODES:
+    for mode in modes:
         m = statistics.median(cpu[mode])
         print(f"{mode:15s}: median {1e3 * m:.3f} ms a step, {case.time.step / m:.0f}x, "
               f"{m / base:.2f} of back to back")
