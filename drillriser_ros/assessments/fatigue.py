@@ -215,16 +215,27 @@ class HotSpots:
     def components(self, snap: Snapshot) -> NDArray:
         """The per-step inputs of the stresses, flat: riser axial stress, M_x, M_y [n each];
         lower flex joint M_x, M_y; drillstring axial, M_x, M_y at its hot-spot nodes."""
-        r = snap.riser
+        return self.components_of(self.inputs(snap))
+
+    def inputs(self, snap: Snapshot) -> tuple:
+        """What :meth:`components` reads of ``snap``: the arrays themselves, no arithmetic (a
+        snapshot's arrays are its own and never change), so a live monitor can keep them
+        per step and compute the components later, off the engine's step."""
+        d = snap.drillstring if self.ds_nodes.size else None
+        return (snap.riser.wall_tension, snap.riser.moment, snap.lower_joint,
+                None if d is None else d.wall_tension, None if d is None else d.moment)
+
+    def components_of(self, inputs: tuple) -> NDArray:
+        """:meth:`components` from what :meth:`inputs` took of a snapshot."""
+        wall_tension, moment, lower_joint, ds_tension, ds_moment = inputs
         rn = self.riser_levels
-        ax = r.wall_tension[rn] / self.riser.area
-        lj = self.lower_joint_stiffness * np.arctan(np.asarray(snap.lower_joint, float))
-        parts = [ax, r.moment[rn, 0], r.moment[rn, 1], lj]
+        ax = wall_tension[rn] / self.riser.area
+        lj = self.lower_joint_stiffness * np.arctan(np.asarray(lower_joint, float))
+        parts = [ax, moment[rn, 0], moment[rn, 1], lj]
         if self.ds_nodes.size:
-            d = snap.drillstring
-            assert d is not None and self.drillstring is not None
-            parts += [d.wall_tension[self.ds_nodes] / self.drillstring.area,
-                      d.moment[self.ds_nodes, 0], d.moment[self.ds_nodes, 1]]
+            assert ds_tension is not None and self.drillstring is not None
+            parts += [ds_tension[self.ds_nodes] / self.drillstring.area,
+                      ds_moment[self.ds_nodes, 0], ds_moment[self.ds_nodes, 1]]
         return np.concatenate(parts)
 
     def stresses(self, comp: NDArray) -> NDArray:

@@ -82,11 +82,13 @@ class FatigueMonitor:
         self.window = float(case.fatigue.rate_window)
         #: The latest blocks (duration [s], damage added [H]): as many as cover the window.
         self._recent: deque[tuple[float, NDArray]] = deque()
-        self._buf: list[NDArray] = []
+        #: The block being filled: what each step's stresses are computed from
+        #: (:meth:`.HotSpots.inputs`) and its length [s].
+        self._buf: list[tuple[tuple, float]] = []
         self._buf_time = 0.0
         self._lock = threading.RLock()  # counter, recent blocks (re-entered by the readers)
         self._buf_lock = threading.Lock()  # the block being filled
-        self._queue: queue.Queue[tuple[NDArray, float] | None] = queue.Queue()
+        self._queue: queue.Queue[tuple | None] = queue.Queue()
         self._worker: threading.Thread | None = None
         self._closed = False
         self.blocks = 0
@@ -173,13 +175,14 @@ class FatigueMonitor:
     # ------------------------------------------------------------------ counting
     def observe(self, snap: Snapshot, dt: float) -> bool:
         """Take one model step's snapshot lasting ``dt`` [s]; True when a block was full
-        (counted now, or handed to the worker thread)."""
-        comp = self.spots.components(snap)
-        if not np.all(np.isfinite(comp)):  # never let a bad state poison the history
-            self.skipped += 1
-            return False
+        (counted now, or handed to the worker thread).
+
+        Only the snapshot's arrays are kept here (a microsecond on the engine's step); their
+        stress components are computed with the block's counting, on the worker thread when
+        there is one. A step whose components are not finite is left out then (counted in
+        :attr:`skipped`, its time taken off the block's duration)."""
         with self._buf_lock:
-            self._buf.append(comp)
+            self._buf.append((self.spots.inputs(snap), float(dt)))
             self._buf_time += float(dt)
             if self._buf_time < self.block_length - 1e-9:
                 return False
@@ -202,13 +205,30 @@ class FatigueMonitor:
             self._count(block, duration, close=True)
             self.save()
 
-    def _take(self) -> tuple[NDArray, float]:
-        block, duration = np.asarray(self._buf), self._buf_time
+    def _take(self) -> tuple[list[tuple[tuple, float]], float]:
+        block, duration = self._buf, self._buf_time
         self._buf = []
         self._buf_time = 0.0
         return block, duration
 
-    def _count(self, comps: NDArray, duration: float, close: bool = False) -> None:
+    def _components(self, block: list[tuple[tuple, float]], duration: float
+                    ) -> tuple[NDArray, float]:
+        """The stress components of a block's steps [steps, nc] and its duration [s], the
+        steps with a non-finite component left out (a bad state never poisons the
+        history)."""
+        rows = []
+        for inputs, dt in block:
+            comp = self.spots.components_of(inputs)
+            if np.all(np.isfinite(comp)):
+                rows.append(comp)
+            else:
+                self.skipped += 1
+                duration -= dt
+        return np.asarray(rows), duration
+
+    def _count(self, block: list[tuple[tuple, float]], duration: float,
+               close: bool = False) -> None:
+        comps, duration = self._components(block, duration)
         if comps.shape[0] == 0:
             if close:
                 with self._lock:

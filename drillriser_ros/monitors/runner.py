@@ -436,11 +436,13 @@ class EngineRunner:
 
     def _absurd(self, snap: Snapshot) -> str | None:
         # a sum is finite only if every term is (a NaN or an infinity carries through; a
-        # finite sum that overflows is absurd too): one pass per array, no temporaries
-        if not math.isfinite(float(np.sum(self.twin.state.u))):
+        # finite sum that overflows is absurd too): one pass per array, no temporaries, and
+        # the ufunc's reduce itself (np.sum's wrapper costs as much again)
+        add = np.add.reduce
+        if not math.isfinite(add(self.twin.state.u, None)):
             return "non-finite displacement"
         for name in ("riser_load", "contact_force", "upper_joint", "lower_joint"):
-            if not math.isfinite(float(np.sum(getattr(snap, name)))):
+            if not math.isfinite(add(getattr(snap, name), None)):
                 return f"non-finite {name}"
         angle = max(snap.upper_joint_angle, snap.lower_joint_angle)
         if not angle <= self.settings.max_angle:

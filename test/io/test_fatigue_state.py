@@ -193,8 +193,15 @@ def test_non_finite_snapshots_are_left_out_and_counted(run) -> None:
     mon = FatigueMonitor(case, structure)
     bad = dataclasses.replace(snaps[0], riser=dataclasses.replace(
         snaps[0].riser, moment=np.full_like(snaps[0].riser.moment, np.nan)))
-    assert mon.observe(bad, case.time.step) is False
+    dt = case.time.step
+    assert mon.observe(bad, dt) is False
+    for snap in snaps[1:4]:
+        mon.observe(snap, dt)
+    # the components are computed when the block is counted: the bad step is left out then,
+    # and its time is not counted
+    mon.flush()
     assert mon.skipped == 1 and mon._buf == []
+    assert mon.counter.duration == pytest.approx(3 * dt)
     assert dict(mon.status()[2])["skipped_steps"] == "1"
 
 
@@ -204,10 +211,14 @@ def test_a_resync_ends_the_stress_sequence(run) -> None:
     half cycles), to 1e-12; without it, the jump between them would be counted too."""
     case, structure, snaps = run
     first, second = snaps[:20], snaps[20:40]
-    # the second run shifted by a large, constant stress jump: scale its snapshots' state
+    # the second run shifted by a large stress jump: its snapshots' forces and angles tripled
     spots = hot_spots(case, structure)
-    comps_a = np.array([spots.components(s) for s in first])
-    comps_b = np.array([spots.components(s) for s in second]) * 3.0
+    dt = case.time.step
+    inputs_a = [spots.inputs(s) for s in first]
+    inputs_b = [tuple(None if x is None else 3.0 * x for x in spots.inputs(s))
+                for s in second]
+    comps_a = np.array([spots.components_of(i) for i in inputs_a])
+    comps_b = np.array([spots.components_of(i) for i in inputs_b])
 
     def alone(comps) -> np.ndarray:
         c = DamageCounter(spots)
@@ -217,11 +228,11 @@ def test_a_resync_ends_the_stress_sequence(run) -> None:
 
     expect = alone(comps_a) + alone(comps_b)
     mon = FatigueMonitor(case, structure)
-    mon._buf = list(comps_a)
-    mon._buf_time = len(comps_a) * case.time.step
+    mon._buf = [(i, dt) for i in inputs_a]
+    mon._buf_time = len(comps_a) * dt
     mon.discontinuity()
-    mon._buf = list(comps_b)
-    mon._buf_time = len(comps_b) * case.time.step
+    mon._buf = [(i, dt) for i in inputs_b]
+    mon._buf_time = len(comps_b) * dt
     mon.discontinuity()
     np.testing.assert_allclose(mon.counter.damage, expect, rtol=1e-12, atol=1e-300)
     joined = DamageCounter(spots)
