@@ -177,7 +177,7 @@ class FatigueMonitor:
         """Take one model step's snapshot lasting ``dt`` [s]; True when a block was full
         (counted now, or handed to the worker thread).
 
-        Only the snapshot's arrays are kept here (a microsecond on the engine's step); their
+        Only the snapshot's arrays are kept here (a few microseconds of the engine's step); their
         stress components are computed with the block's counting, on the worker thread when
         there is one. A step whose components are not finite is left out then (counted in
         :attr:`skipped`, its time taken off the block's duration)."""
