@@ -239,3 +239,35 @@ def test_a_resync_ends_the_stress_sequence(run) -> None:
     joined.add_block(spots.stresses(np.concatenate([comps_a, comps_b])), 4.0)
     joined.close_sequence()
     assert joined.damage.max() > 1.01 * expect.max()  # the jump would have been counted
+
+
+def test_the_live_monitor_computes_no_stresses_on_the_step(run, monkeypatch) -> None:
+    """The engine's step only hands the snapshot's arrays over: the stress components are
+    computed with the block, on the worker thread, and give the damage a direct count does."""
+    import threading
+
+    case, structure, snaps = run
+    dt = case.time.step
+    per_block = int(round(case.fatigue.block_length / dt))
+    spots = hot_spots(case, structure)
+    direct = DamageCounter(spots)
+    direct.add_block(spots.stresses(np.array([spots.components(s) for s in snaps[:per_block]])),
+                     per_block * dt)
+    mon = FatigueMonitor(case, structure, threaded=True)
+    calls: list[str] = []
+    real = type(mon.spots).components_of
+
+    def counted(self, inputs):
+        calls.append(threading.current_thread().name)
+        return real(self, inputs)
+
+    monkeypatch.setattr(type(mon.spots), "components_of", counted)
+    for snap in snaps[:per_block - 1]:
+        assert mon.observe(snap, dt) is False
+    assert calls == []  # a partial block: nothing computed yet
+    assert mon.observe(snaps[per_block - 1], dt) is True
+    mon.flush()
+    assert len(calls) == per_block
+    assert set(calls) == {"drillriser-fatigue"}
+    np.testing.assert_allclose(mon.counter.damage, direct.damage, rtol=1e-12, atol=1e-300)
+    mon.close()
