@@ -86,13 +86,12 @@ def tangent_moved(p: int, mat: Matrices, cT: NDArray, fo: ForceOut, cv: float,
     for a in range(tr.shape[1]):
         dmin = min(dmin, abs(cT[tr[p, a], bw]))
     cut = tangent_change * dmin
-    moved = False
     for a in range(2):
         for b in range(2):
             if mat.blk_mask[p, 2 + a, 2 + b] != 0.0 and abs(
                     cjd[p, a, b] + cv * cjv[p, a, b] + held[p, 2 + a, 2 + b]) > cut:
-                moved = True
-    return moved
+                return True
+    return False
 
 
 @njit(cache=True, nogil=True)
