@@ -133,23 +133,30 @@ DU_ROUNDOFF = 1e-12
 
 @njit(cache=True, nogil=True)
 def _max_abs(x: NDArray) -> float:
+    """max |x[i]| (0 for none), NaN if any entry is NaN: a residual or correction gone
+    non-finite must fail the tests it meets, not pass them as 0."""
     m = 0.0
     for i in range(x.shape[0]):
         a = abs(x[i])
         if a > m:
             m = a
+        elif a != a:
+            return a
     return m
 
 
 @njit(cache=True, nogil=True)
 def max_abs_difference(x: NDArray, y: NDArray, index: NDArray) -> float:
-    """max |x[i] - y[i]| over the indices ``index`` (0 for none)."""
+    """max |x[i] - y[i]| over the indices ``index`` (0 for none), NaN if any is NaN (as
+    :func:`_max_abs`)."""
     m = 0.0
     for k in range(index.shape[0]):
         i = index[k]
         a = abs(x[i] - y[i])
         if a > m:
             m = a
+        elif a != a:
+            return a
     return m
 
 

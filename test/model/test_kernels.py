@@ -32,7 +32,7 @@ from drillriser_ros.engine.banded import (
 from drillriser_ros.engine.bundles import Coefficients, Flow, Matrices, NewtonWork, Predictor
 from drillriser_ros.engine.contact import contact_kernel
 from drillriser_ros.engine.forces import ForceWork, force_model
-from drillriser_ros.engine.integrator import _residual
+from drillriser_ros.engine.integrator import _max_abs, _residual, max_abs_difference
 from drillriser_ros.engine.morison import drag_kernel
 
 RTOL = 1e-12
@@ -549,3 +549,39 @@ def test_a_step_takes_any_layout_of_its_inputs():
     for key in ("u", "v", "a", "g"):
         assert np.array_equal(getattr(a, key), getattr(b, key)), key
     assert ia.iterations == ib.iterations
+
+
+def test_max_abs_is_nan_when_an_entry_is():
+    """A residual, correction or acceleration change gone non-finite must fail the Newton
+    iteration's and the error control's tests: the largest magnitude of an array with a NaN
+    is NaN, not the largest of its other entries (which once let a diverged fast Newton
+    iteration pass as converged with a NaN residual)."""
+    x = np.array([1.0, np.nan, -3.0])
+    assert np.isnan(_max_abs(x))
+    assert _max_abs(np.array([1.0, -3.0, 2.0])) == 3.0 and _max_abs(np.zeros(0)) == 0.0
+    zero = np.zeros(3)
+    assert np.isnan(max_abs_difference(x, zero, np.array([0, 1, 2], dtype=np.int64)))
+    assert max_abs_difference(x, zero, np.array([0, 2], dtype=np.int64)) == 3.0
+
+
+def test_a_newton_step_from_a_non_finite_guess_fails():
+    """The fast Newton iteration from a state with a NaN displacement fails (the step then
+    raises, and a substep is retried or refused), never a converged step."""
+    from dataclasses import replace
+
+    from drillriser_ros.engine import Twin
+    from drillriser_ros.engine.integrator import StepFailed
+    from drillriser_ros.io.case_file import load_case
+
+    twin = Twin(load_case("config/cases/paper_2000m.yaml", {"mesh.elements": 40}))
+    dyn = twin._dynamics
+    st = dyn.state
+    u = st.u.copy()
+    u[np.flatnonzero(twin.integrator._free)[len(u) // 3]] = np.nan
+    dt = 0.1
+    top = dyn.inputs.follow(dyn._offset, dyn._offset_rate, st.t, dt)
+    presc = dyn.inputs.prescribed(st.t + dt, top, dyn._phase + dyn.inputs.sea.omega * dt,
+                                  dyn._elapsed + dt)
+    with pytest.raises(StepFailed, match="non-finite"):
+        twin.integrator.step(replace(st, u=u), dt, presc,
+                             dyn.inputs.flow_fn(st.t, dyn._phase, dyn._elapsed))
