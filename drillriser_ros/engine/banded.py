@@ -434,6 +434,27 @@ def band_lu_solve(F: NDArray, bw: int, piv: NDArray, b: NDArray, upper: int = -1
 # m, one in B from its column to e: each stretch between the change and the middle.
 
 
+#: Weight of the latest contact change in the running mean of the refactorisation length of
+#: each dof order (:func:`.integrator._refactor`, :func:`.split.split_refactor`).
+ORDER_WEIGHT = 0.1
+#: Another dof order is taken (with a full factorisation) when its running mean length is
+#: shorter by more than this fraction of the matrix.
+ORDER_MARGIN = 0.1
+
+
+@njit(cache=True, nogil=True)
+def twisted_length(s_num: int, s_rev: int, n: int, twist: int, twist_end: int) -> int:
+    """Dofs a twisted refactorisation of ``n`` dofs about the middle block [``twist``,
+    ``twist_end``) redoes for changes from dof ``s_num`` as numbered to dof ``s_rev``
+    reversed: each end's stretch to the middle."""
+    length = 0
+    if s_num < twist_end:
+        length += twist - min(s_num, twist)
+    if s_rev < n - twist_end:
+        length += n - twist_end - s_rev
+    return length
+
+
 @njit(cache=True, nogil=True, fastmath=FAST, error_model="numpy")
 def twisted_schur(F: NDArray, G: NDArray, S: NDArray, band: tuple, e: int,
                   ref: float) -> int:

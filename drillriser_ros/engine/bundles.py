@@ -151,12 +151,14 @@ class Factors(NamedTuple):
     #: factors and the solve's work vectors in F's storage, :func:`.split._views`).
     F: NDArray
     piv: NDArray
-    #: (factors valid, factorisations, upper, order, partial factorisations, dofs redone);
-    #: order 3 is split factors (:mod:`.split`), whose partial factorisations are the
-    #: drillstring's alone and count its dofs redone.
+    #: (factors valid, factorisations, upper, order, partial factorisations, dofs redone,
+    #: the drillstring's order); order 3 is split factors (:mod:`.split`), whose partial
+    #: factorisations are the drillstring's alone and count its dofs redone, and whose
+    #: drillstring is held as numbered (0) or twisted (2).
     state: NDArray
     #: (largest diagonal of the last full factorisation, mean refactorised length as
-    #: numbered, reversed, twisted, as fractions of ndof).
+    #: numbered, reversed, twisted, as fractions of ndof; of the drillstring's dofs with
+    #: split factors).
     scales: NDArray
     #: Closed contact units at factorisation [n] (bool) and the node blocks it holds
     #: [n, m, m].

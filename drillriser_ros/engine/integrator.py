@@ -26,6 +26,8 @@ from numpy.typing import NDArray
 
 from .assembly import Structure
 from .banded import (
+    ORDER_MARGIN,
+    ORDER_WEIGHT,
     band_lu,
     band_lu_nopivot,
     band_lu_nopivot_from,
@@ -38,6 +40,7 @@ from .banded import (
     row_band,
     rows_matvec,
     rows_matvec2,
+    twisted_length,
     twisted_schur,
     twisted_solve,
 )
@@ -374,12 +377,6 @@ def _assemble_range(F, cT, bw, tr, blk_mask, jd, jv, op, cv, start, end, node_en
     _add_node_blocks(F, bw, tr, blk_mask, jd, jv, op, cv, start, node_end, record)
 
 
-#: Weight of the latest contact change in the running mean of the refactorisation length of
-#: each dof order (:func:`_refactor`).
-ORDER_WEIGHT = 0.1
-#: Another dof order is taken (with a full factorisation) when its running mean length is
-#: shorter by more than this fraction of the matrix.
-ORDER_MARGIN = 0.1
 #: A refactorisation also redoes the closed units whose tangent dF/dd + cv dF/dd_dot moved by
 #: more than this fraction of their node's smallest constant diagonal since the factors took
 #: it (the rounded spring's tangent grows with the penetration); a slow iteration with no unit
@@ -402,8 +399,8 @@ def _refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceOut, o
     so a rattle near either end, or changes spread along the string, refactorise a short
     stretch: the order is the one whose running mean length over the recent contact changes
     is shortest, taken (with a full factorisation) when it is shorter than the current one's
-    by :data:`ORDER_MARGIN` of the matrix. The stretch redone also takes along every closed
-    unit whose contact tangent dF/dd + cv dF/dd_dot moved by more than
+    by :data:`.banded.ORDER_MARGIN` of the matrix. The stretch redone also takes along every
+    closed unit whose contact tangent dF/dd + cv dF/dd_dot moved by more than
     :data:`TANGENT_CHANGE` of its node's smallest constant diagonal since the factors took it
     (``fac.blocks`` [units, m, m]: the node blocks jd + cv jv the factors hold, updated here
     for the refactorised nodes), so a slow iteration with no unit opened or closed redoes the
@@ -453,7 +450,7 @@ def _refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceOut, o
         lu_f[1] = (1.0 - w) * lu_f[1] + w * (n - s_num) / n
         lu_f[2] = (1.0 - w) * lu_f[2] + w * (n - s_rev) / n
         if twist > 0:
-            length = _twisted_length(s_num, s_rev, n, twist, twist_end)
+            length = twisted_length(s_num, s_rev, n, twist, twist_end)
             lu_f[3] = (1.0 - w) * lu_f[3] + w * length / n
     reuse = first >= 0 and partial and lu_state[0] == 1 and lu_state[2] == bw
     best = order
@@ -507,18 +504,6 @@ def twist_block(tr: NDArray, bw: int, ndof: int) -> tuple[int, int]:
 
 
 @njit(cache=True, nogil=True)
-def _twisted_length(s_num, s_rev, n, twist, twist_end) -> int:
-    """Dofs a twisted refactorisation redoes (:func:`_refactor_twisted`) for changes from dof
-    ``s_num`` as numbered to dof ``s_rev`` reversed: each end's stretch to the middle."""
-    length = 0
-    if s_num < twist_end:
-        length += twist - min(s_num, twist)
-    if s_rev < n - twist_end:
-        length += n - twist_end - s_rev
-    return length
-
-
-@njit(cache=True, nogil=True)
 def _refactor_twisted(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceOut,
                       op: float, cv: float, s_num: int, s_rev: int, reuse: bool) -> int:
     """:func:`_refactor` in the twisted order: the matrix as numbered in ``fac.F`` eliminated
@@ -550,7 +535,7 @@ def _refactor_twisted(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: For
         lu_f[0] = ref
     else:
         lu_state[4] += 1
-        lu_state[5] += _twisted_length(s_num, s_rev, n, t, e)
+        lu_state[5] += twisted_length(s_num, s_rev, n, t, e)
         if redo_top:
             _assemble_range(F, itm.band, bw, tr, blk_mask, jd, jv, op, cv, top, e, e, lu_blk)
         if redo_bottom:
@@ -1044,7 +1029,7 @@ class HHTIntegrator:
         mats = [self._constant_band(dt / (1 << k)) for k in range(levels)]
         arrays = Slots(
             np.zeros((levels, n, m)), np.zeros((levels, n), dtype=np.int64),
-            np.zeros((levels, 6), dtype=np.int64), np.tile([0.0, 1.0, 1.0, 1.0], (levels, 1)),
+            np.zeros((levels, 7), dtype=np.int64), np.tile([0.0, 1.0, 1.0, 1.0], (levels, 1)),
             np.zeros((levels, units), dtype=np.bool_), np.zeros((levels, units, mb, mb)),
             np.ascontiguousarray(np.stack([c.keff for c in mats])),
             np.ascontiguousarray(np.stack([c.band for c in mats])),
@@ -1089,7 +1074,7 @@ class HHTIntegrator:
             n = self.s.ndof
             tw = self._twist[1] - self._twist[0]
             lu = Factors(np.zeros((n, 3 * self._bw + 1)), np.zeros(n, dtype=np.int64),
-                         np.zeros(6, dtype=np.int64), np.array([0.0, 1.0, 1.0, 1.0]),
+                         np.zeros(7, dtype=np.int64), np.array([0.0, 1.0, 1.0, 1.0]),
                          np.zeros(self._n_nodes, dtype=np.bool_),
                          np.zeros((self._n_nodes, self._m, self._m)),
                          np.zeros((n, 3 * self._bw + 1)), np.zeros((tw, tw)))

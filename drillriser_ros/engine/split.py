@@ -13,14 +13,18 @@ coupling of the riser to the drillstring. P is solved by block forward substitut
 one banded LU per pipe (half the dofs and half bandwidth 5 against 9 for the pair). The
 riser's factors then change only with the drag tangents and the substep length, never with
 the contact: a unit that opens or closes refactorises the drillstring alone, from the
-first node that changed. The error P leaves is the iteration's to remove: on the real-sea
-cells' iteration matrices it contracts by 0.02-0.05 per iteration at the 6.25 and 12.5 ms
-substeps and 0.08 at 0.1 s (docs/model.md, "Split factors"), inside the refactorisation
-ratio.
+first node that changed, or, where the changes are spread along the string, in the twisted
+order (eliminated from both ends towards a middle block, as the pair's factors can be) each
+end's stretch from the change to the middle. The error P leaves is the iteration's to
+remove: on the real-sea cells' iteration matrices it contracts by 0.02-0.05 per iteration at
+the 6.25 and 12.5 ms substeps and 0.08 at 0.1 s (docs/model.md, "Split factors"), inside the
+refactorisation ratio.
 
 The factors live in the pair's factor storage ``Factors.F`` (the riser's, the drillstring's,
 then two work vectors of the solve) and each pipe's constant band in the twisted order's
-``Factors.G``, with ``Factors.state[3]`` = :data:`SPLIT`. The robust path and any
+``Factors.G``, followed there by the drillstring's reversed end when its factors are
+twisted (its middle block's complement in ``Factors.S``), with ``Factors.state[3]`` =
+:data:`SPLIT` and the drillstring's order in ``Factors.state[6]``. The robust path and any
 factorisation with row interchanges use the pair's factors as before. The node blocks P
 holds go to ``Factors.blocks`` as the pair's do, so the fast Newton's linear increment
 (:func:`.integrator._linear_increment`) stays exact. No ROS, file or plotting imports.
@@ -34,11 +38,17 @@ from numba import njit
 from numpy.typing import NDArray
 
 from .banded import (
+    ORDER_MARGIN,
+    ORDER_WEIGHT,
     band_lu_nopivot,
     band_lu_nopivot_from,
+    band_lu_nopivot_range,
     band_max_diagonal,
     band_shape,
     band_solve_nopivot,
+    twisted_length,
+    twisted_schur,
+    twisted_solve,
 )
 from .bundles import Factors, ForceOut, IterationMatrix, Matrices
 
@@ -49,6 +59,9 @@ PIPE_BW = 5
 PIPE_BAND = band_shape(PIPE_BW)
 #: Row width of one pipe's factor storage.
 PIPE_WIDTH = 3 * PIPE_BW + 1
+#: ``Factors.state[6]`` of split factors: the drillstring's factors as numbered (0) or
+#: twisted about its middle (2, the pair's codes of :func:`.integrator._refactor`).
+TWISTED = 2
 
 
 def fits(n: int, width: int, dofs_per_node: int) -> bool:
@@ -119,6 +132,34 @@ def _pipe_bands(G: NDArray) -> tuple[NDArray, NDArray]:
 
 
 @njit(cache=True, nogil=True)
+def _twisted_views(G: NDArray, S: NDArray) -> tuple[NDArray, NDArray]:
+    """The drillstring's twisted order's other end (reversed dofs) [half, PIPE_WIDTH], after
+    the pipes' constant bands in ``G``, and its middle block's Schur complement
+    [PIPE_BW, PIPE_BW] in ``S`` (:func:`pipe_twist` says whether they fit)."""
+    half = G.shape[0] // 2
+    start = 2 * half * (2 * PIPE_BW + 1)
+    flat = G.ravel()
+    return (flat[start:start + half * PIPE_WIDTH].reshape((half, PIPE_WIDTH)),
+            S.ravel()[:PIPE_BW * PIPE_BW].reshape((PIPE_BW, PIPE_BW)))
+
+
+@njit(cache=True, nogil=True)
+def pipe_twist(mat: Matrices, fac: Factors) -> tuple[int, int]:
+    """The drillstring's middle block [t, e) = [e - PIPE_BW, e) of its twisted order: e the
+    first node boundary (four dofs) from the middle of the pipe on. (0, 0), the drillstring
+    as numbered only, where the pair's twisted order is off (``mat.twist`` 0) or the
+    storages cannot hold the other end and the middle block."""
+    half = fac.G.shape[0] // 2
+    if mat.twist <= 0 or fac.S.size < PIPE_BW * PIPE_BW or \
+            fac.G.size < half * (2 * (2 * PIPE_BW + 1) + PIPE_WIDTH):
+        return 0, 0
+    e = 4 * ((half // 2 + 3) // 4)
+    if e - PIPE_BW < 2 * PIPE_BW or half - e < 2 * PIPE_BW:
+        return 0, 0
+    return e - PIPE_BW, e
+
+
+@njit(cache=True, nogil=True)
 def _split_bands(cT: NDArray, bw: int, cr: NDArray, cd: NDArray) -> None:
     """Each pipe's block of the constant iteration matrix, from the pair's column band
     ``cT`` (half bandwidth ``bw``: cT[j, bw + i - j] = A[i, j]) into the pipes' column
@@ -139,29 +180,48 @@ def _split_bands(cT: NDArray, bw: int, cr: NDArray, cd: NDArray) -> None:
 
 
 @njit(cache=True, nogil=True)
-def _assemble_pipe(fp: NDArray, cp: NDArray, start: int) -> None:
-    """Rows and columns from ``start`` of a pipe's constant band ``cp`` into its factor
-    storage ``fp``; the rest of ``fp`` is kept (:func:`.banded.band_lu_nopivot_from`)."""
-    half = fp.shape[0]
+def _assemble_pipe(fp: NDArray, cp: NDArray, start: int, end: int) -> None:
+    """Rows and columns [``start``, ``end``) of a pipe's constant band ``cp`` into its factor
+    storage ``fp``; the rest of ``fp`` is kept (:func:`.banded.band_lu_nopivot_range`)."""
     width = cp.shape[1]
     if start == 0:
-        for j in range(half):
+        for j in range(end):
             for q in range(PIPE_BW):
                 fp[j, q] = 0.0
-    for j in range(start, half):
-        for q in range(max(0, start - j + PIPE_BW), min(width, half - j + PIPE_BW)):
-            fp[j, PIPE_BW + q] = cp[j, q]  # rows j - PIPE_BW + q in [start, half)
+    for j in range(start, end):
+        for q in range(max(0, start - j + PIPE_BW), min(width, end - j + PIPE_BW)):
+            fp[j, PIPE_BW + q] = cp[j, q]  # rows j - PIPE_BW + q in [start, end)
 
 
 @njit(cache=True, nogil=True)
-def _add_blocks(fr: NDArray, fd: NDArray, mat: Matrices, fo: ForceOut, op: float, cv: float,
-                riser: bool, start: int, record: NDArray) -> None:
+def _assemble_pipe_reversed(gp: NDArray, cp: NDArray, start: int, end: int) -> None:
+    """:func:`_assemble_pipe` in the reversed dof order (dof i of the pipe at half - 1 - i):
+    rows and columns [``start``, ``end``) of the reversed matrix into ``gp``."""
+    half = cp.shape[0]
+    width = cp.shape[1]
+    if start == 0:
+        for j in range(end):
+            for q in range(PIPE_BW):
+                gp[j, q] = 0.0
+    for j in range(start, end):
+        c = half - 1 - j
+        for q in range(max(0, start - j + PIPE_BW), min(width, end - j + PIPE_BW)):
+            gp[j, PIPE_BW + q] = cp[c, 2 * PIPE_BW - q]
+
+
+@njit(cache=True, nogil=True)
+def _add_blocks(fr: NDArray, fd: NDArray, gd: NDArray, mat: Matrices, fo: ForceOut,
+                op: float, cv: float, riser: bool, start: int, e: int, bottom: int,
+                record: NDArray) -> None:
     """Add -op B to the pipes' factor storage for the node blocks B = jd + cv jv that P
     holds: the riser's without the contact (when ``riser``), the drillstring's of the nodes
-    whose drillstring dofs lie from ``start`` on. ``record`` [units, 4, 4] gets what the
-    factors hold, and the coupling blocks A_dr of every node (used by the solve, in no
-    factor); the riser's coupling to the drillstring is zero in P."""
+    whose drillstring dofs lie in [``start``, ``e``) into ``fd`` and, twisted (``e`` below
+    the pipe's dofs), of the nodes beyond ``e`` whose reversed dofs lie from ``bottom`` on
+    into ``gd``. ``record`` [units, 4, 4] gets what the factors hold, and the coupling blocks
+    A_dr of every node (used by the solve, in no factor); the riser's coupling to the
+    drillstring is zero in P."""
     kv = 2 * PIPE_BW
+    half = fd.shape[0]
     tr, blk_mask = mat.tr, mat.blk_mask
     jd, jv, ca, cjv = fo.jd, fo.jv, fo.c_active, fo.c_jv
     for p in range(tr.shape[0]):
@@ -179,7 +239,9 @@ def _add_blocks(fr: NDArray, fd: NDArray, mat: Matrices, fo: ForceOut, op: float
                         i = _pipe_dof(tr[p, a])
                         j = _pipe_dof(tr[p, b])
                         fr[j, kv + i - j] += -op * blk
-        ours = _pipe_dof(tr[p, 2]) >= start
+        node = _pipe_dof(tr[p, 2])
+        far = node >= e  # in the reversed end's storage
+        ours = (half - (node // 4 + 1) * 4 >= bottom) if far else node >= start
         for a in range(2):
             for b in range(2):
                 record[p, 2 + a, b] = (jd[p, 2 + a, b] + cv * jv[p, 2 + a, b]) * \
@@ -191,7 +253,53 @@ def _add_blocks(fr: NDArray, fd: NDArray, mat: Matrices, fo: ForceOut, op: float
                     if msk != 0.0:
                         i = _pipe_dof(tr[p, 2 + a])
                         j = _pipe_dof(tr[p, 2 + b])
-                        fd[j, kv + i - j] += -op * blk
+                        if far:
+                            gd[half - 1 - j, kv + j - i] += -op * blk
+                        else:
+                            fd[j, kv + i - j] += -op * blk
+
+
+@njit(cache=True, nogil=True)
+def _refactor_drillstring_twisted(fd: NDArray, gd: NDArray, sd: NDArray, cd: NDArray,
+                                  mat: Matrices, fo: ForceOut, op: float, cv: float,
+                                  t: int, e: int, top: int, bottom: int, record: NDArray,
+                                  ref: float) -> int:
+    """The drillstring's factors in the twisted order about [``t``, ``e``), as
+    :func:`.integrator._refactor_twisted` makes the pair's: ``fd`` as numbered eliminated up
+    to ``t`` from dof ``top``, ``gd`` reversed up to half - ``e`` from reversed dof
+    ``bottom`` (an end at or beyond its middle is kept), the middle block's complement in
+    ``sd``. ``ref`` < 0: a full factorisation, whose pivot scale is returned; else the scale
+    of the last full one. Returns the scale, or -1 at a small pivot."""
+    half = fd.shape[0]
+    nb, nr = half - e, half - t
+    redo_top = top < e
+    redo_bottom = bottom < nb
+    top = min(top, t)
+    if redo_top:
+        _assemble_pipe(fd, cd, top, e)
+    if redo_bottom:
+        _assemble_pipe_reversed(gd, cd, bottom, nr)
+    _add_blocks(fd, fd, gd, mat, fo, op, cv, False, top if redo_top else e, e,
+                bottom if redo_bottom else nb, record)
+    if redo_bottom:
+        # the middle block's entries are fd's: gd starts its share of the complement at 0
+        kv = 2 * PIPE_BW
+        for j in range(max(nb, bottom), nr):
+            for i in range(max(nb, j - PIPE_BW), min(nr, j + PIPE_BW + 1)):
+                gd[j, kv + i - j] = 0.0
+    if ref < 0.0:
+        ref = 0.0
+        for j in range(e):
+            ref = max(ref, abs(fd[j, 2 * PIPE_BW]))
+        for j in range(nb):
+            ref = max(ref, abs(gd[j, 2 * PIPE_BW]))
+    if redo_top and band_lu_nopivot_range(fd, PIPE_BAND, top, t, e, ref) != 0:
+        return -1.0
+    if redo_bottom and band_lu_nopivot_range(gd, PIPE_BAND, bottom, nb, nr, ref) != 0:
+        return -1.0
+    if twisted_schur(fd, gd, sd, PIPE_BAND, e, ref) != 0:
+        return -1.0
+    return ref
 
 
 @njit(cache=True, nogil=True)
@@ -202,11 +310,16 @@ def split_refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceO
     Both pipes from scratch when ``full``, when the factors are not valid or not split, or
     when no contact unit opened, closed or moved its tangent by more than
     ``tangent_change`` of its node's smallest constant diagonal since the factors took it
-    (a slow iteration: the drag tangents); otherwise the drillstring alone, from the first
-    node that did (:func:`.banded.band_lu_nopivot_from`). Counts a drillstring-only
-    factorisation as a partial one (``fac.state[4]``, its dofs in ``fac.state[5]``).
-    Returns the pair's half bandwidth, or 0 at a small pivot (the factors are then spoiled:
-    the caller factorises the pair with row interchanges)."""
+    (a slow iteration: the drag tangents); otherwise the drillstring alone, the stretch
+    from the first such node on as numbered, or in the twisted order (``fac.state[6]``,
+    :func:`pipe_twist`) each end's stretch from the first or last such node to the middle.
+    The order is the one whose running mean length over the recent changes
+    (``fac.scales[1]`` as numbered, ``[3]`` twisted, fractions of the pipe's dofs) is
+    shorter by :data:`.banded.ORDER_MARGIN`, taken with a full factorisation, as the pair's
+    orders are (:func:`.integrator._refactor`). Counts a drillstring-only factorisation as
+    a partial one (``fac.state[4]``, its dofs in ``fac.state[5]``). Returns the pair's half
+    bandwidth, or 0 at a small pivot (the factors are then spoiled: the caller factorises
+    the pair with row interchanges)."""
     F, piv, lu_state, lu_f, lu_active, lu_blk = (fac.F, fac.piv, fac.state, fac.scales,
                                                  fac.active, fac.blocks)
     cT, bw, tr = itm.band, mat.bw, mat.tr
@@ -214,35 +327,73 @@ def split_refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceO
     fr, fd, _, _ = _views(F)
     half = fr.shape[0]
     cr, cd = _pipe_bands(fac.G)
+    t, e = pipe_twist(mat, fac)
     if lu_state[3] != SPLIT:  # the pipes' constant bands, kept while the factors stay split
         _split_bands(cT, bw, cr, cd)
+        lu_state[6] = 0
+        lu_f[1] = 1.0
+        lu_f[3] = 1.0
     full = full or lu_state[0] == 0 or lu_state[3] != SPLIT
-    start = half
+    first = -1
+    last = -1
     if not full:
         for p in range(ca.shape[0]):
             changed = ca[p] != lu_active[p]
             if not changed and ca[p] and tangent_change > 0.0:
                 changed = tangent_moved(p, mat, cT, fo, cv, lu_blk, tangent_change)
             if changed:
-                start = (_pipe_dof(tr[p, 2]) // 4) * 4
-                break
-        full = start >= half
+                if first < 0:
+                    first = p
+                last = p
+        full = first < 0
+    order = lu_state[6] if e > 0 else 0
+    s_num = half
+    s_rev = half
+    if first >= 0:
+        s_num = (_pipe_dof(tr[first, 2]) // 4) * 4
+        s_rev = half - (_pipe_dof(tr[last, 2]) // 4 + 1) * 4
+        if e > 0:
+            w = ORDER_WEIGHT
+            lu_f[1] = (1.0 - w) * lu_f[1] + w * (half - s_num) / half
+            lu_f[3] = (1.0 - w) * lu_f[3] + w * twisted_length(s_num, s_rev, half, t, e) / half
+            best = TWISTED if lu_f[3] < lu_f[1] else 0
+            if best != order and lu_f[1 + best] < lu_f[1 + order] - ORDER_MARGIN:
+                order = best
+                full = True
     lu_state[3] = SPLIT
+    lu_state[6] = order
+    gd, sd = _twisted_views(fac.G, fac.S) if order == TWISTED else (fd, fd)
     if full:
-        _assemble_pipe(fr, cr, 0)
-        _assemble_pipe(fd, cd, 0)
-        _add_blocks(fr, fd, mat, fo, op, cv, True, 0, lu_blk)
-        lu_f[0] = band_max_diagonal(fd, PIPE_BW)
+        _assemble_pipe(fr, cr, 0, half)
+        if order == TWISTED:  # the riser's blocks here, the drillstring's with its ends
+            _add_blocks(fr, fd, gd, mat, fo, op, cv, True, e, e, half, lu_blk)
+        else:
+            _assemble_pipe(fd, cd, 0, half)
+            _add_blocks(fr, fd, fd, mat, fo, op, cv, True, 0, half, 0, lu_blk)
+            lu_f[0] = band_max_diagonal(fd, PIPE_BW)
         if band_lu_nopivot(fr, PIPE_BAND, piv[:half]) != 0:
             return 0
+        if order == TWISTED:
+            ref = _refactor_drillstring_twisted(fd, gd, sd, cd, mat, fo, op, cv, t, e, 0, 0,
+                                                lu_blk, -1.0)
+            if ref < 0.0:
+                return 0
+            lu_f[0] = ref
+            return bw
         if band_lu_nopivot(fd, PIPE_BAND, piv[half:2 * half]) != 0:
             return 0
         return bw
     lu_state[4] += 1
-    lu_state[5] += half - start
-    _assemble_pipe(fd, cd, start)
-    _add_blocks(fr, fd, mat, fo, op, cv, False, start, lu_blk)
-    if band_lu_nopivot_from(fd, PIPE_BAND, start, lu_f[0]) != 0:
+    if order == TWISTED:
+        lu_state[5] += twisted_length(s_num, s_rev, half, t, e)
+        if _refactor_drillstring_twisted(fd, gd, sd, cd, mat, fo, op, cv, t, e, s_num,
+                                         s_rev, lu_blk, lu_f[0]) < 0.0:
+            return 0
+        return bw
+    lu_state[5] += half - s_num
+    _assemble_pipe(fd, cd, s_num, half)
+    _add_blocks(fr, fd, fd, mat, fo, op, cv, False, s_num, half, 0, lu_blk)
+    if band_lu_nopivot_from(fd, PIPE_BAND, s_num, lu_f[0]) != 0:
         return 0
     return bw
 
@@ -264,7 +415,11 @@ def split_solve(mat: Matrices, fac: Factors, op: float, b: NDArray) -> None:
         for a in range(2):
             # P_dr = -op B_dr: the drillstring's right-hand side less P_dr x_r
             xd[_pipe_dof(tr[p, 2 + a])] += op * (blk[p, 2 + a, 0] * r0 + blk[p, 2 + a, 1] * r1)
-    band_solve_nopivot(fd, PIPE_BAND, xd)
+    if fac.state[6] == TWISTED:
+        gd, sd = _twisted_views(fac.G, fac.S)
+        twisted_solve(fd, gd, sd, PIPE_BAND, pipe_twist(mat, fac)[1], xd)
+    else:
+        band_solve_nopivot(fd, PIPE_BAND, xd)
     for ip in range(half):
         b[_pair_dof(ip, 0)] = xr[ip]
         b[_pair_dof(ip, 1)] = xd[ip]

@@ -31,6 +31,9 @@ drillstring (``engine/split.py``). Checked below:
   804 against 733 for the pair's);
 * a contact change refactorises the drillstring alone: most factorisations in that cell
   are the drillstring's, counted as partial (measured 558 of 585; the test asks for half);
+* the drillstring's factors may be held twisted about its middle (eliminated from both ends
+  towards a middle block), as the pair's are: in that cell its partial refactorisations
+  then redo less of it for the same motion, and the solve is P^-1 in both its orders;
 * the multi-rate regions and coarse step keep the pair's factors.
 """
 
@@ -43,7 +46,7 @@ import pytest
 
 from drillriser_ros.engine import Twin
 from drillriser_ros.engine.integrator import _solve_factors
-from drillriser_ros.engine.split import SPLIT
+from drillriser_ros.engine.split import SPLIT, TWISTED
 from drillriser_ros.io.case_file import load_case
 
 DURATION = 12.0
@@ -87,7 +90,7 @@ def _run(partial: bool, twisted: bool = True, newton_error_fraction: float = 0.0
     return {"upper": np.array(upper), "lower": np.array(lower), "contact": np.array(contact),
             "u": np.array(u), "its": its, "partial": sum(int(s[4]) for s in lus),
             "redone": sum(int(s[5]) for s in lus) / twin.integrator.s.ndof,
-            "orders": {int(s[3]) for s in lus},
+            "orders": {int(s[3]) for s in lus}, "pipe_orders": {int(s[6]) for s in lus},
             "factorisations": twin.integrator.factorizations, "accepted": np.array(accepted),
             "tol": case.time.tolerance}
 
@@ -216,12 +219,16 @@ def _dense_p(twin: Twin, dt: float) -> np.ndarray:
     return a
 
 
-def test_the_split_solve_is_the_inverse_of_p():
-    twin = _rattling_twin()
+@pytest.mark.parametrize("steps, pipe_order", [(60, 0), (120, TWISTED)])
+def test_the_split_solve_is_the_inverse_of_p(steps: int, pipe_order: int):
+    """With the drillstring's factors as numbered (after 60 steps of the rattling cell) and
+    twisted about its middle (after 120, once the spread changes made it the shorter)."""
+    twin = _rattling_twin(steps)
     assert twin.last_forces is not None and twin.last_forces.contact.active.sum() > 10
     g = twin.integrator
-    split = [dt for dt, lu in g._lu.items() if int(lu.state[3]) == SPLIT]
-    assert split, "no split factors were made in the rattling cell"
+    split = [dt for dt, lu in g._lu.items()
+             if int(lu.state[3]) == SPLIT and int(lu.state[6]) == pipe_order]
+    assert split, "no split factors in that order were made in the rattling cell"
     rng = np.random.default_rng(3)
     for dt in split:
         fac = g._lu[dt]
@@ -244,6 +251,23 @@ def test_split_factors_give_the_pairs_motion():
     assert SPLIT in split["orders"] and SPLIT not in pair["orders"]
     # a contact change refactorises the drillstring alone
     assert split["partial"] > 0.5 * split["factorisations"]
+
+
+def test_the_drillstrings_twisted_order_gives_the_same_motion_with_shorter_refactorisations():
+    """Split factors whose drillstring may be held twisted (the default) against the
+    drillstring as numbered only: the twisted order is taken, its partial refactorisations
+    redo less of the drillstring (measured 0.46 against 0.50 of its dofs), and the motion
+    is the same within the bounds above (measured: flex-joint angles 4e-7 deg,
+    displacements 1.3e-8 of their largest, the contact 7e-6 of its peak; 805 against 804
+    Newton iterations)."""
+    twisted, numbered = _run(True, split=True), _run(True, twisted=False, split=True)
+    share = {k: r["redone"] / r["partial"] for k, r in (("twisted", twisted),
+                                                         ("numbered", numbered))}
+    print(f"dofs redone per partial LU, fraction of the pair's dofs: {share}")
+    assert TWISTED in twisted["pipe_orders"] and TWISTED not in numbered["pipe_orders"]
+    assert twisted["partial"] > 0.5 * twisted["factorisations"]
+    assert share["twisted"] < 0.95 * share["numbered"]
+    _same_motion(twisted, numbered)
 
 
 def test_the_multirate_integrators_keep_the_pairs_factors():
