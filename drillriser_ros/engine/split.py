@@ -180,33 +180,22 @@ def _split_bands(cT: NDArray, bw: int, cr: NDArray, cd: NDArray) -> None:
 
 
 @njit(cache=True, nogil=True)
-def _assemble_pipe(fp: NDArray, cp: NDArray, start: int, end: int) -> None:
+def _assemble_pipe(fp: NDArray, cp: NDArray, start: int, end: int, reverse: bool) -> None:
     """Rows and columns [``start``, ``end``) of a pipe's constant band ``cp`` into its factor
-    storage ``fp``; the rest of ``fp`` is kept (:func:`.banded.band_lu_nopivot_range`)."""
+    storage ``fp``, in the pipe's dof order or, with ``reverse``, the reversed one (dof i at
+    half - 1 - i); the rest of ``fp`` is kept (:func:`.banded.band_lu_nopivot_range`)."""
+    half = cp.shape[0]
     width = cp.shape[1]
     if start == 0:
         for j in range(end):
             for q in range(PIPE_BW):
                 fp[j, q] = 0.0
     for j in range(start, end):
+        c = half - 1 - j if reverse else j
         for q in range(max(0, start - j + PIPE_BW), min(width, end - j + PIPE_BW)):
-            fp[j, PIPE_BW + q] = cp[j, q]  # rows j - PIPE_BW + q in [start, end)
-
-
-@njit(cache=True, nogil=True)
-def _assemble_pipe_reversed(gp: NDArray, cp: NDArray, start: int, end: int) -> None:
-    """:func:`_assemble_pipe` in the reversed dof order (dof i of the pipe at half - 1 - i):
-    rows and columns [``start``, ``end``) of the reversed matrix into ``gp``."""
-    half = cp.shape[0]
-    width = cp.shape[1]
-    if start == 0:
-        for j in range(end):
-            for q in range(PIPE_BW):
-                gp[j, q] = 0.0
-    for j in range(start, end):
-        c = half - 1 - j
-        for q in range(max(0, start - j + PIPE_BW), min(width, end - j + PIPE_BW)):
-            gp[j, PIPE_BW + q] = cp[c, 2 * PIPE_BW - q]
+            # rows j - PIPE_BW + q in [start, end); reversed, the entry of the dofs
+            # half - 1 - (j - PIPE_BW + q) and c
+            fp[j, PIPE_BW + q] = cp[c, 2 * PIPE_BW - q] if reverse else cp[c, q]
 
 
 @njit(cache=True, nogil=True)
@@ -276,9 +265,9 @@ def _refactor_drillstring_twisted(fd: NDArray, gd: NDArray, sd: NDArray, cd: NDA
     redo_bottom = bottom < nb
     top = min(top, t)
     if redo_top:
-        _assemble_pipe(fd, cd, top, e)
+        _assemble_pipe(fd, cd, top, e, False)
     if redo_bottom:
-        _assemble_pipe_reversed(gd, cd, bottom, nr)
+        _assemble_pipe(gd, cd, bottom, nr, True)
     _add_blocks(fd, fd, gd, mat, fo, op, cv, False, top if redo_top else e, e,
                 bottom if redo_bottom else nb, record)
     if redo_bottom:
@@ -364,11 +353,11 @@ def split_refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceO
     lu_state[6] = order
     gd, sd = _twisted_views(fac.G, fac.S) if order == TWISTED else (fd, fd)
     if full:
-        _assemble_pipe(fr, cr, 0, half)
+        _assemble_pipe(fr, cr, 0, half, False)
         if order == TWISTED:  # the riser's blocks here, the drillstring's with its ends
             _add_blocks(fr, fd, gd, mat, fo, op, cv, True, e, e, half, lu_blk)
         else:
-            _assemble_pipe(fd, cd, 0, half)
+            _assemble_pipe(fd, cd, 0, half, False)
             _add_blocks(fr, fd, fd, mat, fo, op, cv, True, 0, half, 0, lu_blk)
             lu_f[0] = band_max_diagonal(fd, PIPE_BW)
         if band_lu_nopivot(fr, PIPE_BAND, piv[:half]) != 0:
@@ -391,7 +380,7 @@ def split_refactor(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: ForceO
             return 0
         return bw
     lu_state[5] += half - s_num
-    _assemble_pipe(fd, cd, s_num, half)
+    _assemble_pipe(fd, cd, s_num, half, False)
     _add_blocks(fr, fd, fd, mat, fo, op, cv, False, s_num, half, 0, lu_blk)
     if band_lu_nopivot_from(fd, PIPE_BAND, s_num, lu_f[0]) != 0:
         return 0
