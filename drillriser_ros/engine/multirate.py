@@ -340,16 +340,17 @@ def _history_rows(g: NDArray, first: int, m_ptr: NDArray, m_idx: NDArray, m_val:
 
 
 def _integrator_like(integrator: HHTIntegrator, structure: Structure,
-                     model: ForceModel) -> HHTIntegrator:
+                     model: ForceModel, split: bool) -> HHTIntegrator:
     """An integrator of ``structure`` under ``model`` with ``integrator``'s damping and
-    Newton settings, on the pair's factors: split factors (:mod:`.split`) took more Newton
-    iterations than they saved in the regions' substeps and the coarse step (docs/model.md,
-    "Split factors")."""
+    Newton settings, on split factors (:mod:`.split`) if ``split``, else on the pair's: the
+    fine regions' substeps take split factors, the coarse step the pair's, whose light
+    contact in the middle took more Newton iterations on split factors than their cheaper
+    factorisations saved (docs/model.md, "Split factors")."""
     out = HHTIntegrator(structure, model, (integrator.a0, integrator.a1),
                         alpha=integrator.alpha, tolerance=integrator.tolerance,
                         max_iterations=integrator.max_iterations,
                         displacement_tolerance=integrator.displacement_tolerance)
-    out.split_factors = False
+    out.split_factors = split and integrator.split_factors
     return out
 
 
@@ -383,7 +384,7 @@ def _region(s: Structure, model: ForceModel, integrator: HHTIntegrator, lo: int,
                                 damping=damping[lv].copy())
     sub_model = ForceModel(model.drag_coef[lv].copy(), model.inertia_coef[lv].copy(), units,
                            sub.translational(), model.tributary[lv].copy())
-    fine = _integrator_like(integrator, sub, sub_model)
+    fine = _integrator_like(integrator, sub, sub_model, True)
 
     def local(idx: NDArray) -> NDArray:
         idx = np.asarray(idx, dtype=np.int64).reshape(-1, 2)
@@ -439,7 +440,7 @@ def multirate_regions(structure: Structure, model: ForceModel, integrator: HHTIn
             g_open[r.own] = np.inf
         coarse_model = dataclasses.replace(
             model, contact=dataclasses.replace(c, stiffness=k, gap=g_open, damping=damping))
-        coarse = _integrator_like(integrator, s, coarse_model)
+        coarse = _integrator_like(integrator, s, coarse_model, False)
         dofs = tr_all[s.free[tr_all] & (tr_all >= lo * dpn) & (tr_all < (hi + 1) * dpn)]
         return Mode(regions, coarse, slice(lo, hi + 1), np.ascontiguousarray(dofs))
 

@@ -34,7 +34,7 @@ drillstring (``engine/split.py``). Checked below:
 * the drillstring's factors may be held twisted about its middle (eliminated from both ends
   towards a middle block), as the pair's are: in that cell its partial refactorisations
   then redo less of it for the same motion, and the solve is P^-1 in both its orders;
-* the multi-rate regions and coarse step keep the pair's factors.
+* the multi-rate steps' fine regions take split factors too, their coarse step the pair's.
 """
 
 from __future__ import annotations
@@ -270,12 +270,13 @@ def test_the_drillstrings_twisted_order_gives_the_same_motion_with_shorter_refac
     _same_motion(twisted, numbered)
 
 
-def test_the_multirate_integrators_keep_the_pairs_factors():
+def test_the_fine_regions_take_split_factors_and_the_coarse_step_the_pairs():
     twin = Twin(load_case("config/cases/paper_2000m.yaml"))
-    integrators = twin._dynamics.integrators()
-    assert len(integrators) > 1
+    fine = twin._dynamics._fine
+    assert fine is not None and fine.regions and fine.modes  # the case has multi-rate steps
     assert twin.integrator.options.split
-    assert not any(g.options.split for g in integrators if g is not twin.integrator)
+    assert all(r.integrator.options.split for r in fine.regions)
+    assert not any(m.coarse.options.split for m in fine.modes)
 
 
 def test_the_riser_alone_has_no_split_factors():

@@ -66,12 +66,15 @@ def test_surge_from_resync_counts_bounded():
 
 #: The same sea on the case's 10 m mesh for 60 s: measured LU factorisations per step (full
 #: and partial) by every integrator of the twin (the whole structure's and the multi-rate
-#: steps') 6.80, of which full 0.07 (6.75 and 0.07 on the pair's factors; 8.62 and 0.40 with
-#: the residual test alone, the pair's factors). A fast
-#: Newton fails there now and then; the substep is taken again with robust Newton, which
-#: refactorises the whole matrix every iteration. When the next 50 steps also started with
-#: robust Newton (as the stepper once did), it took 12.7 LU per step, 9.3 of them full.
-FINE_LU_MEAN, FINE_FULL_MEAN = 6.80, 0.07
+#: steps') 8.45, of which full 0.87, with the fine regions on split factors (a slow iteration
+#: with no contact change refactorises both pipes of a region; their pipes are a third of
+#: the structure's); 6.80 and 0.07 with the regions on the pair's factors (6.75 and 0.07 on
+#: the pair's factors throughout; 8.62 and 0.40 with the residual test alone, the pair's
+#: factors). A fast Newton fails there now and then; the substep is taken again with robust
+#: Newton, which refactorises the whole matrix every iteration. When the next 50 steps also
+#: started with robust Newton (as the stepper once did), it took 12.7 LU per step, 9.3 of
+#: them full.
+FINE_LU_MEAN, FINE_FULL_MEAN = 8.45, 0.87
 
 
 def test_a_failed_fast_newton_is_taken_robustly_for_that_substep_only():
@@ -92,4 +95,4 @@ def test_a_failed_fast_newton_is_taken_robustly_for_that_substep_only():
     full = lu - (twin.partial_factorizations[0] - p0) / steps
     print(f"\nLU per step {lu:.2f}, full {full:.2f}")
     assert lu <= MARGIN * FINE_LU_MEAN
-    assert full <= 1.0  # 9.3 with 50 robust steps after a failure
+    assert full <= MARGIN * FINE_FULL_MEAN  # 9.3 with 50 robust steps after a failure
