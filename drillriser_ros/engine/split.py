@@ -252,7 +252,7 @@ def _add_blocks(fr: NDArray, fd: NDArray, gd: NDArray, mat: Matrices, fo: ForceO
 def _refactor_drillstring_twisted(fd: NDArray, gd: NDArray, sd: NDArray, cd: NDArray,
                                   mat: Matrices, fo: ForceOut, op: float, cv: float,
                                   t: int, e: int, top: int, bottom: int, record: NDArray,
-                                  ref: float) -> int:
+                                  ref: float) -> float:
     """The drillstring's factors in the twisted order about [``t``, ``e``), as
     :func:`.integrator._refactor_twisted` makes the pair's: ``fd`` as numbered eliminated up
     to ``t`` from dof ``top``, ``gd`` reversed up to half - ``e`` from reversed dof

@@ -7,8 +7,8 @@ x; 120 s of model time. The upper drillstring rattles against the riser through 
 surge cycle and the error control takes up to 16 substeps there (docs/model.md "Real seas:
 what the substeps resolve").
 
-Measured per 0.1 s step: substeps mean 9.68, max 16; Newton iterations (over the substeps,
-undone ones included) mean 21.70, max 49; LU factorisations (both pipes' or the drillstring's
+Measured per 0.1 s step: substeps mean 9.82, max 16; Newton iterations (over the substeps,
+undone ones included) mean 21.86, max 47; LU factorisations (both pipes' or the drillstring's
 alone, full and partial) mean 10.49, 7.66 of them partial (with the residual test alone,
 ``time.newton_error_fraction`` 0: 10.26, 28.29 and 12.44). On the pair's factors
 (``split_factors`` False) the same run took 10.53, 21.35 (max 44) and 6.85 LU of the pair,
@@ -32,7 +32,7 @@ CASE = "config/cases/paper_2000m.yaml"
 STEPS = 1200
 #: Measured means (substeps, iterations, LU per step) and largest iteration count, and the
 #: margin of the bounds.
-SUBSTEPS_MEAN, ITERATIONS_MEAN, LU_MEAN, ITERATIONS_MAX = 9.68, 21.70, 10.49, 49
+SUBSTEPS_MEAN, ITERATIONS_MEAN, LU_MEAN, ITERATIONS_MAX = 9.82, 21.86, 10.49, 47
 MARGIN = 1.25
 
 
