@@ -5,20 +5,21 @@ On a shared or virtual machine the speed of one process against the next moves b
 a few per cent from minute to minute, so two runs in turn cannot resolve a change of that
 size. This builds two twins of the same code in one process that differ in one switch of the
 whole structure's integrator or of the twin, takes both through the same real-sea cell of
-``envelope.py`` from a resync (paper 2000 m case), and steps them in alternate chunks of
-``--chunk`` seconds of model time (the order of the pair swapped every chunk), summing each
-twin's thread CPU time. The two then meet the same phases of the machine, and the ratio of
-their times is the switch's effect. The counts of each (substeps and Newton iterations a
-step, CPU time a substep, dofs redone per partial factorisation) say whether the two
-integrate the same steps or merely nearby ones: a rattle meets a different round-off, and
-over a minute its substeps can differ by several per cent, so the CPU time a substep is the
-steadier comparison there, and a longer run (``--seconds 300``) the fairer one.
+``envelope.py`` from a resync (the paper 2000 m case unless ``--case``), and steps them in
+alternate chunks of ``--chunk`` seconds of model time (the order of the pair swapped every
+chunk), summing each twin's thread CPU time. The two then meet the same phases of the
+machine, and the ratio of their times is the switch's effect. The counts of each (substeps
+and Newton iterations a step, CPU time a substep, dofs redone per partial factorisation) say
+whether the two integrate the same steps or merely nearby ones: a rattle meets a different
+round-off, and over a minute its substeps can differ by several per cent, so the CPU time a
+substep is the steadier comparison there, and a longer run (``--seconds 300``) the fairer one.
 
 Switches (``--switch``): ``twisted_order`` (the pair's and the drillstring's twisted dof
 orders), ``split_factors`` (the pipe-by-pipe factors of the whole structure),
 ``partial_refactor`` (refactorising only the stretch a contact change reaches) and
 ``multirate`` (multi-rate steps). Run: ``.venv/bin/python benchmarks/interleaved.py
-[--switch twisted_order] [--current 0.5] [--angle 0] [--seconds 300] [--chunk 2]``.
+[--switch twisted_order] [--case config/cases/paper_2000m.yaml] [--current 0.5] [--angle 0]
+[--seconds 300] [--chunk 2]``.
 """
 
 from __future__ import annotations
@@ -49,6 +50,9 @@ def _twin(case, sea, switch: str, on: bool) -> Twin:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--switch", choices=sorted(SWITCHES), default="twisted_order")
+    ap.add_argument("--case", default="config/cases/paper_2000m.yaml",
+                    help="case file (the offsets scale with its water depth, as the "
+                         "envelope's)")
     ap.add_argument("--current", type=float, default=0.5, help="surface current [m/s]")
     ap.add_argument("--angle", type=float, default=0.0,
                     help="current's angle to the surge [deg]")
@@ -61,7 +65,7 @@ def main() -> None:
     args = ap.parse_args()
     if args.seconds <= 0 or args.chunk <= 0:
         ap.error("--seconds and --chunk must be positive")
-    case = load_case("config/cases/paper_2000m.yaml")
+    case = load_case(args.case)
     dt = case.time.step
     warm_up_kernels(case)
     sea = real_sea(case.water_depth, args.surge, args.period, args.current, args.angle)
@@ -88,8 +92,8 @@ def main() -> None:
         done += k
         turn += 1
     model = steps * dt
-    print(f"paper 2000 m, surge {args.surge:g} m / {args.period:g} s, current "
-          f"{args.current:g} m/s at {args.angle:g} deg, {model:g} s from a resync in "
+    print(f"{args.case} ({case.water_depth:g} m), surge {args.surge:g} m / {args.period:g} s, "
+          f"current {args.current:g} m/s at {args.angle:g} deg, {model:g} s from a resync in "
           f"turns of {per * dt:g} s")
     for run in runs:
         count, dofs = run["twin"].integrator.partial_factorizations
