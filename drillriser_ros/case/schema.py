@@ -334,7 +334,7 @@ class Time:
     #: ``error_tolerance`` and at most half the correction before it, so that what is left of
     #: the iteration's error is smaller still [-] (0, or a fixed step: the residual test
     #: alone); docs/model.md "Newton tolerance".
-    newton_error_fraction: float = _f(0.01, "-", 0.0, 1.0, "Newton error, fraction of the "
+    newton_error_fraction: float = _f(0.02, "-", 0.0, 1.0, "Newton error, fraction of the "
                                       "error tolerance")
     #: Most substeps one step may be split into by the error control [-] (rounded down to a
     #: power of two; a failing substep may be halved up to four times more).

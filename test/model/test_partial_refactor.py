@@ -13,8 +13,9 @@ it: flex-joint angles within 1e-4 deg, displacements within 1e-6 of their larges
 step-averaged contact force within 0.5 % of its peak, and the Newton iterations within 10 %
 (the count of work, not a time); and every substep of both runs ends with its residual
 within the Newton tolerance (these runs on the residual test alone). The same cell with the
-twisted order and without it meets the same bounds, and so does the default displacement test
-against the residual test alone, with fewer iterations.
+twisted order and without it meets the same bounds; the default displacement test against
+the residual test alone takes fewer iterations for the same motion, its contact within the
+honest-step bound of 5 % of the peak.
 
 The tests of the partial refactorisation run on the pair's factors. With split factors (the
 default for the whole structure), the fast Newton iteration solves with P, the iteration
@@ -95,8 +96,10 @@ def _run(partial: bool, twisted: bool = True, newton_error_fraction: float = 0.0
             "tol": case.time.tolerance}
 
 
-def _same_motion(part: dict, full: dict, same_newton: bool = True, u_rtol: float = 1e-6) -> None:
-    """The motion bounds (displacements within ``u_rtol`` of their largest value); with
+def _same_motion(part: dict, full: dict, same_newton: bool = True, u_rtol: float = 1e-6,
+                 contact_rtol: float = 5e-3) -> None:
+    """The motion bounds (displacements within ``u_rtol`` of their largest value, the
+    step-averaged contact force within ``contact_rtol`` of its peak); with
     ``same_newton`` (both runs on one Newton test) also the iterations within 10 % and every
     substep's residual within the tolerance."""
     for key in ("upper", "lower"):
@@ -104,7 +107,7 @@ def _same_motion(part: dict, full: dict, same_newton: bool = True, u_rtol: float
     assert np.abs(part["u"] - full["u"]).max() <= u_rtol * np.abs(full["u"]).max()
     peak = full["contact"].max()
     assert peak > 0.0
-    assert np.abs(part["contact"] - full["contact"]).max() <= 5e-3 * peak
+    assert np.abs(part["contact"] - full["contact"]).max() <= contact_rtol * peak
     if same_newton:
         assert abs(part["its"] - full["its"]) <= 0.1 * full["its"]
     # no substep passes on the round-off stop with its residual above the tolerance (a
@@ -166,31 +169,34 @@ def test_the_twisted_order_can_be_switched_off_between_steps():
 
 
 def test_the_displacement_test_ends_the_iteration_sooner_for_the_same_motion():
-    """The default ``time.newton_error_fraction`` (0.01: the iteration also ends when a
-    correction, at most half the one before, is below 1 % of the 2 mm error tolerance)
-    against the residual test alone, in the same rattling cell: the same bounds on the motion
-    as above but the displacements within 1e-5 of their largest value (measured 2.3e-6, the
-    flex-joint angles 4e-5 deg, the contact 0.44 % of its peak), and fewer Newton iterations
-    (measured 584 against 733; the accepted residuals are then up to 6e-3 of the load scale
-    instead of 1e-4)."""
+    """The default ``time.newton_error_fraction`` (0.02: the iteration also ends when a
+    correction, at most half the one before, is below 2 % of the 2 mm error tolerance)
+    against the residual test alone, in the same rattling cell: the flex-joint angles as
+    above, the displacements within 1e-5 of their largest value (measured 4.5e-6, the angles
+    4e-5 deg), the step-averaged contact force within 5 % of its peak, the honest-step bound
+    (measured 3.06 %: the iteration's stop moves the rattle's contact in proportion, 0.28,
+    0.44, 1.00, 3.06, 5.85 and 19.9 % at fractions of 0.005, 0.01, 0.015, 0.02, 0.03 and
+    0.05; the mean contact +0.07 % at 0.02), and fewer Newton iterations (measured 512
+    against 733; the accepted residuals are then up to 3e-2 of the load scale instead of
+    1e-4)."""
     fraction = load_case("config/cases/paper_2000m.yaml").time.newton_error_fraction
-    assert fraction == 0.01
+    assert fraction == 0.02
     both, residual = _run(True, newton_error_fraction=fraction), _run(True)
     print(f"iterations: {both['its']} with the displacement test, {residual['its']} without; "
           f"largest accepted residual / load scale {both['accepted'].max():.2e}")
-    _same_motion(both, residual, same_newton=False, u_rtol=1e-5)
+    _same_motion(both, residual, same_newton=False, u_rtol=1e-5, contact_rtol=0.05)
     assert both["its"] <= 0.9 * residual["its"]
     assert residual["accepted"].max() <= residual["tol"] * (1 + 1e-9)
 
 
 def test_the_displacement_test_follows_the_error_tolerance_into_every_integrator():
-    """1 % of the 2 mm error tolerance in the whole structure's integrator and in every
+    """2 % of the 2 mm error tolerance in the whole structure's integrator and in every
     multi-rate integrator (coarse step and fine regions); off in a fixed-step run."""
     twin = Twin(load_case("config/cases/paper_2000m.yaml"))
     integrators = twin._dynamics.integrators()
     assert len(integrators) > 1  # the case has multi-rate regions
-    assert all(g.displacement_tolerance == pytest.approx(2e-5) for g in integrators)
-    assert all(g.options.du_tol == pytest.approx(2e-5) for g in integrators)
+    assert all(g.displacement_tolerance == pytest.approx(4e-5) for g in integrators)
+    assert all(g.options.du_tol == pytest.approx(4e-5) for g in integrators)
     fixed = Twin(load_case("config/cases/paper_2000m.yaml", {"time.error_tolerance": 0.0}))
     assert fixed.integrator.options.du_tol == 0.0
 

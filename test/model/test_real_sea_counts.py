@@ -7,12 +7,13 @@ x; 120 s of model time. The upper drillstring rattles against the riser through 
 surge cycle and the error control takes up to 16 substeps there (docs/model.md "Real seas:
 what the substeps resolve").
 
-Measured per 0.1 s step: substeps mean 9.82, max 16; Newton iterations (over the substeps,
-undone ones included) mean 21.86, max 47; LU factorisations (both pipes' or the drillstring's
-alone, full and partial) mean 10.49, 7.66 of them partial (with the residual test alone,
-``time.newton_error_fraction`` 0: 10.26, 28.29 and 12.44). On the pair's factors
-(``split_factors`` False) the same run took 10.53, 21.35 (max 44) and 6.85 LU of the pair,
-at the same speed (165-168x against 162-165x per CPU second, two runs each). The
+Measured per 0.1 s step: substeps mean 10.43, max 16; Newton iterations (over the substeps,
+undone ones included) mean 22.04, max 41; LU factorisations (both pipes' or the drillstring's
+alone, full and partial) mean 10.27 (with ``time.newton_error_fraction`` 0.01 instead of the
+default 0.02: 9.85, 21.89, max 49, and 10.41; with the residual test alone, 0: 10.26, 28.29
+and 12.44). On the pair's factors (``split_factors`` False) the same run took 10.53, 21.35
+(max 44) and 6.85 LU of the pair at a fraction of 0.01, at the same speed (165-168x against
+162-165x per CPU second, two runs each). The
 bounds are 25 % above the means and the largest iteration count (the substeps' max is the
 error control's own limit, ``time.max_substeps``; more means failed substeps halved): a change
 that made the engine take twice the substeps or iterations fails here. Counts only, never
@@ -32,7 +33,7 @@ CASE = "config/cases/paper_2000m.yaml"
 STEPS = 1200
 #: Measured means (substeps, iterations, LU per step) and largest iteration count, and the
 #: margin of the bounds.
-SUBSTEPS_MEAN, ITERATIONS_MEAN, LU_MEAN, ITERATIONS_MAX = 9.82, 21.86, 10.49, 47
+SUBSTEPS_MEAN, ITERATIONS_MEAN, LU_MEAN, ITERATIONS_MAX = 10.43, 22.04, 10.27, 41
 MARGIN = 1.25
 
 
@@ -66,15 +67,15 @@ def test_surge_from_resync_counts_bounded():
 
 #: The same sea on the case's 10 m mesh for 60 s: measured LU factorisations per step (full
 #: and partial) by every integrator of the twin (the whole structure's and the multi-rate
-#: steps') 8.45, of which full 0.87, with the fine regions on split factors (a slow iteration
+#: steps') 8.13, of which full 0.61, with the fine regions on split factors (a slow iteration
 #: with no contact change refactorises both pipes of a region; their pipes are a third of
-#: the structure's); 6.80 and 0.07 with the regions on the pair's factors (6.75 and 0.07 on
-#: the pair's factors throughout; 8.62 and 0.40 with the residual test alone, the pair's
-#: factors). A fast Newton fails there now and then; the substep is taken again with robust
-#: Newton, which refactorises the whole matrix every iteration. When the next 50 steps also
-#: started with robust Newton (as the stepper once did), it took 12.7 LU per step, 9.3 of
-#: them full.
-FINE_LU_MEAN, FINE_FULL_MEAN = 8.45, 0.87
+#: the structure's; 8.53 and 0.84 with ``time.newton_error_fraction`` 0.01); at 0.01, 6.80
+#: and 0.07 with the regions on the pair's factors (6.75 and 0.07 on the pair's factors
+#: throughout; 8.62 and 0.40 with the residual test alone, the pair's factors). A fast
+#: Newton fails there now and then; the substep is taken again with robust Newton, which
+#: refactorises the whole matrix every iteration. When the next 50 steps also started with
+#: robust Newton (as the stepper once did), it took 12.7 LU per step, 9.3 of them full.
+FINE_LU_MEAN, FINE_FULL_MEAN = 8.13, 0.61
 
 
 def test_a_failed_fast_newton_is_taken_robustly_for_that_substep_only():
