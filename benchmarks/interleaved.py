@@ -16,10 +16,12 @@ substep is the steadier comparison there, and a longer run (``--seconds 300``) t
 
 Switches (``--switch``): ``twisted_order`` (the pair's and the drillstring's twisted dof
 orders), ``split_factors`` (the pipe-by-pipe factors of the whole structure),
-``partial_refactor`` (refactorising only the stretch a contact change reaches) and
-``multirate`` (multi-rate steps). Run: ``.venv/bin/python benchmarks/interleaved.py
-[--switch twisted_order] [--case config/cases/paper_2000m.yaml] [--current 0.5] [--angle 0]
-[--seconds 300] [--chunk 2]``.
+``partial_refactor`` (refactorising only the stretch a contact change reaches),
+``multirate`` (multi-rate steps) and ``contraction_stop`` (the Newton iteration's stop after
+one correction on the contraction of the step before, in every integrator). Run:
+``.venv/bin/python benchmarks/interleaved.py [--switch twisted_order]
+[--case config/cases/paper_2000m.yaml] [--current 0.5] [--angle 0] [--seconds 300]
+[--chunk 2]``.
 """
 
 from __future__ import annotations
@@ -33,14 +35,20 @@ from drillriser_ros.engine.twin import Twin, warm_up_kernels
 from drillriser_ros.io.case_file import load_case
 
 #: Where each switch lives: on the whole structure's integrator or on the twin itself.
+#: ``integrators``: on every integrator of the twin (the whole structure's and the multi-rate
+#: steps' coarse step and fine regions).
 SWITCHES = {"twisted_order": "integrator", "split_factors": "integrator",
-            "partial_refactor": "integrator", "multirate": "twin"}
+            "partial_refactor": "integrator", "multirate": "twin",
+            "contraction_stop": "integrators"}
 
 
 def _twin(case, sea, switch: str, on: bool) -> Twin:
     twin = Twin(case)
-    owner = twin.integrator if SWITCHES[switch] == "integrator" else twin
-    setattr(owner, switch, on)
+    where = SWITCHES[switch]
+    owners = {"integrator": [twin.integrator], "twin": [twin],
+              "integrators": twin._dynamics.integrators()}[where]
+    for owner in owners:
+        setattr(owner, switch, on)
     twin.set_inputs(vessel_offset=sea.start, current_velocity=sea.current, wave=sea.wave)
     twin.resync()
     twin.prepare_steps()

@@ -142,6 +142,10 @@ class NewtonOptions(NamedTuple):
     partial: bool
     #: The fast path solves with split factors (:mod:`.split`; the pipe pair only).
     split: bool
+    #: Or (fast path, with ``du_tol``): a first correction of at most du_tol ends the
+    #: iteration when the substep before (of the same step) contracted by at most half
+    #: (``NewtonWork.out[2]``), no contact unit changed and the correction was not cut.
+    carry: bool
 
 
 class Factors(NamedTuple):
@@ -221,8 +225,9 @@ class Unknowns(NamedTuple):
 
 
 class NewtonWork(NamedTuple):
-    """Work arrays of :func:`.integrator.newton_kernel` [ndof], and ``out`` [2]:
-    (iterations, residual / load scale)."""
+    """Work arrays of :func:`.integrator.newton_kernel` [ndof], and ``out`` [3]:
+    (iterations, residual / load scale, the contraction of the last step that took two
+    corrections or more: its last correction over the one before; 1 when unknown)."""
 
     r: NDArray
     du: NDArray

@@ -327,6 +327,12 @@ class Dynamics:
         dt = self.case.time.step if dt is None else float(dt)
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"time step must be a positive number of seconds, got {dt!r}")
+        # the contraction of a substep before carries within a step only
+        # (NewtonOptions.carry): a step's result depends on its start, not on the substeps
+        # of the steps before, so a replay that takes a sample a step apart from the live
+        # engine comes back to the same numbers
+        for integrator in self.integrators():
+            integrator.forget_contraction()
         tol = self.case.time.error_tolerance
         finest = self._finest()
         units = finest << MAX_STEP_HALVINGS  # positions within the step, in dt / units

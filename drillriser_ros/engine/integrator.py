@@ -674,12 +674,25 @@ def newton_kernel(mat: Matrices, loads: Loads, flow: Flow, coef: Coefficients,
         out[0] = it
         out[1] = res / scale
         if not math.isfinite(res):
+            out[2] = 1.0
             return NON_FINITE
         # converged: the residual is within the tolerance, the correction at round-off, or
         # (fast path) the correction below du_tol and at most half the one before it, so
         # what is left of the error is smaller still (docs/model.md "Newton tolerance")
-        if it > 0 and (res <= opts.tol * scale or dmax <= du_floor
-                       or (not robust and dmax <= opts.du_tol and dmax <= 0.5 * dprev)):
+        stop = it > 0 and (res <= opts.tol * scale or dmax <= du_floor
+                           or (not robust and dmax <= opts.du_tol and dmax <= 0.5 * dprev))
+        if (not stop and it == 1 and opts.carry and not robust and cut == 1.0
+                and dmax <= opts.du_tol and out[2] <= 0.5):
+            # one correction, contracting as the step before did: stop unless a contact
+            # unit changed (the factors' linearisation then says nothing of this one)
+            stop = True
+            for p in range(ca.shape[0]):
+                if ca[p] != lu_active[p]:
+                    stop = False
+                    break
+        if stop:
+            if dprev > 0.0:
+                out[2] = dmax / dprev
             # history g = a0 M v + K (u + a1 v) - f, from the last residual (free rows, the
             # only ones the next step reads): (1 + alpha) g = r - M a + alpha g_n
             rows_matvec(mat.width, mat.cols, mat.mv, a, tmp2)
@@ -728,6 +741,7 @@ def newton_kernel(mat: Matrices, loads: Loads, flow: Flow, coef: Coefficients,
             lu_state[2] = upper
             if lu_state[2] == 0:
                 lu_state[0] = 0
+                out[2] = 1.0
                 return SINGULAR
             lu_state[0] = 1
             for p in range(ca.shape[0]):
@@ -767,6 +781,7 @@ def newton_kernel(mat: Matrices, loads: Loads, flow: Flow, coef: Coefficients,
         # the size of the whole correction: a cut one must not pass for round-off
         dprev = dmax
         dmax = _max_abs(du) / cut
+    out[2] = 1.0
     return NOT_CONVERGED
 
 
@@ -934,7 +949,8 @@ class HHTIntegrator:
                              *self._twist)
         self._loads: Loads = self._work.loads
         self._fo: ForceOut = self._work.out
-        self._newton_work = NewtonWork(*(np.zeros(ndof) for _ in range(11)), np.zeros(2))
+        self._newton_work = NewtonWork(*(np.zeros(ndof) for _ in range(11)),
+                                       np.array([0.0, 0.0, 1.0]))
         self._out = self._newton_work.out
         self._scheme = Scheme(float(self.beta), float(self.gamma), float(self.alpha),
                               float(self.a0), float(self.a1))
@@ -955,9 +971,18 @@ class HHTIntegrator:
         #: factors without the contact (:mod:`.split`); False: the pair's factors.
         self.split_factors = contact
         self._split_fits = fits(ndof, 3 * bw + 1, structure.dofs_per_node)
+        #: The displacement test may end the iteration after its first correction on the
+        #: contraction of the step before (:class:`.bundles.NewtonOptions` ``carry``); False:
+        #: two corrections always (for tests and timing).
+        self.contraction_stop = True
         #: :func:`newton_kernel` past numba's dispatcher (:class:`.bundles.CompiledCall`):
         #: :meth:`step` builds every argument with the same types each time.
         self._newton = CompiledCall(newton_kernel)
+
+    def forget_contraction(self) -> None:
+        """Make the contraction of the substep before unknown (``NewtonWork.out[2]`` = 1), so
+        that the next substep takes two corrections at least (:attr:`contraction_stop`)."""
+        self._out[2] = 1.0
 
     @property
     def twisted_order(self) -> bool:
@@ -987,7 +1012,8 @@ class HHTIntegrator:
                              int(self.max_iterations),
                              float(self.refactor_ratio), bool(self.refactor_on_contact_change),
                              bool(self.limit_contact_steps), bool(self.partial_refactor),
-                             bool(self.split_factors and self._split_fits))
+                             bool(self.split_factors and self._split_fits),
+                             bool(self.contraction_stop))
 
     def _lu_states(self) -> list[NDArray]:
         states = [lu.state for lu in self._lu.values()]

@@ -351,6 +351,7 @@ def _integrator_like(integrator: HHTIntegrator, structure: Structure,
                         max_iterations=integrator.max_iterations,
                         displacement_tolerance=integrator.displacement_tolerance)
     out.split_factors = split and integrator.split_factors
+    out.contraction_stop = integrator.contraction_stop
     return out
 
 

@@ -153,7 +153,7 @@ def test_hht_residual_kernel_equals_numpy():
     keff = op * (1 + cv * a1) * kv_ + (c_a + op * cv * a0) * mv_
     mat = Matrices(width, cols, kv_, mv_, 0, (), work.tr, work.tr, s.free, presc,
                    np.zeros((0, 4, 4)), np.zeros(n), 0, 0)
-    nw = NewtonWork(*(np.empty(n) for _ in range(11)), np.zeros(2))
+    nw = NewtonWork(*(np.empty(n) for _ in range(11)), np.zeros(3))
     r = nw.r
     known = Predictor(u_star, v_star, g_n, pv, pa, True)
     coef = Coefficients(c_a, gdt, op, alpha, a0, a1, cv)
