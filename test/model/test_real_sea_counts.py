@@ -38,20 +38,32 @@ SUBSTEPS_MEAN, ITERATIONS_MEAN, LU_MEAN, ITERATIONS_MAX = 10.34, 17.34, 8.17, 39
 MARGIN = 1.25
 
 
+def _start(twin: Twin) -> float:
+    """The cell's sea, current and first offset, and a resync there; returns the model time
+    of the resync [s]."""
+    twin.set_inputs(vessel_offset=(10.0, 2.0), current_velocity=(1.2, 0.0),
+                    wave=(3.0, 9.0, 0.0))
+    twin.resync()
+    return twin.time
+
+
+def _surge_offset(twin: Twin, t0: float) -> None:
+    """The offset target now: drifting east at 0.05 m/s from 10 m, surging 1.5 m at 9 s, from
+    the resync at ``t0`` [s]."""
+    tau = twin.time - t0
+    twin.set_inputs(vessel_offset=(10.0 + 0.05 * tau + 1.5 * math.sin(2 * math.pi * tau / 9.0),
+                                   2.0))
+
+
 def test_surge_from_resync_counts_bounded():
     case = load_case(CASE, {"mesh.element_length": 50.0})
     twin = Twin(case)
     twin.multirate = False  # the whole structure's counts (multi-rate: test_multirate.py)
-    twin.set_inputs(vessel_offset=(10.0, 2.0), current_velocity=(1.2, 0.0),
-                    wave=(3.0, 9.0, 0.0))
-    twin.resync()
-    t0 = twin.time
+    t0 = _start(twin)
     factorizations = twin.integrator.factorizations
     substeps, iterations = [], []
     for _ in range(STEPS):
-        tau = twin.time - t0
-        twin.set_inputs(vessel_offset=(10.0 + 0.05 * tau +
-                                       1.5 * math.sin(2 * math.pi * tau / 9.0), 2.0))
+        _surge_offset(twin, t0)
         info = twin.step()
         assert info.converged
         substeps.append(twin.last_substeps)
@@ -83,16 +95,11 @@ FINE_LU_MEAN, FINE_FULL_MEAN = 8.08, 0.55
 def test_a_failed_fast_newton_is_taken_robustly_for_that_substep_only():
     case = load_case(CASE)
     twin = Twin(case)
-    twin.set_inputs(vessel_offset=(10.0, 2.0), current_velocity=(1.2, 0.0),
-                    wave=(3.0, 9.0, 0.0))
-    twin.resync()
-    t0 = twin.time
+    t0 = _start(twin)
     f0, p0 = twin.factorizations, twin.partial_factorizations[0]
     steps = 600
     for _ in range(steps):
-        tau = twin.time - t0
-        twin.set_inputs(vessel_offset=(10.0 + 0.05 * tau +
-                                       1.5 * math.sin(2 * math.pi * tau / 9.0), 2.0))
+        _surge_offset(twin, t0)
         assert twin.step().converged
     lu = (twin.factorizations - f0) / steps
     full = lu - (twin.partial_factorizations[0] - p0) / steps
@@ -112,16 +119,11 @@ def _coarse_surge(contraction_stop: bool, newton_error_fraction: float | None = 
     twin.multirate = False
     for integrator in twin._dynamics.integrators():
         integrator.contraction_stop = contraction_stop
-    twin.set_inputs(vessel_offset=(10.0, 2.0), current_velocity=(1.2, 0.0),
-                    wave=(3.0, 9.0, 0.0))
-    twin.resync()
-    t0 = twin.time
+    t0 = _start(twin)
     upper, lower, contact = [], [], []
     its = 0
     for _ in range(steps):
-        tau = twin.time - t0
-        twin.set_inputs(vessel_offset=(10.0 + 0.05 * tau +
-                                       1.5 * math.sin(2 * math.pi * tau / 9.0), 2.0))
+        _surge_offset(twin, t0)
         assert twin.step().converged
         its += twin.last_iterations
         snap = twin.snapshot()
