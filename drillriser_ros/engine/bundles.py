@@ -226,8 +226,9 @@ class Unknowns(NamedTuple):
 
 class NewtonWork(NamedTuple):
     """Work arrays of :func:`.integrator.newton_kernel` [ndof], and ``out`` [3]:
-    (iterations, residual / load scale, the contraction of the last step that took two
-    corrections or more: its last correction over the one before; 1 when unknown)."""
+    (iterations, residual / load scale, the contraction of the last substep of this step
+    that took two corrections or more: its last correction over the one before; 1 when
+    unknown)."""
 
     r: NDArray
     du: NDArray

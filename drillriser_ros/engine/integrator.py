@@ -683,7 +683,7 @@ def newton_kernel(mat: Matrices, loads: Loads, flow: Flow, coef: Coefficients,
                            or (not robust and dmax <= opts.du_tol and dmax <= 0.5 * dprev))
         if (not stop and it == 1 and opts.carry and not robust and cut == 1.0
                 and dmax <= opts.du_tol and out[2] <= 0.5):
-            # one correction, contracting as the step before did: stop unless a contact
+            # one correction, contracting as the substep before did: stop unless a contact
             # unit changed (the factors' linearisation then says nothing of this one)
             stop = True
             for p in range(ca.shape[0]):
@@ -972,8 +972,8 @@ class HHTIntegrator:
         self.split_factors = contact
         self._split_fits = fits(ndof, 3 * bw + 1, structure.dofs_per_node)
         #: The displacement test may end the iteration after its first correction on the
-        #: contraction of the step before (:class:`.bundles.NewtonOptions` ``carry``); False:
-        #: two corrections always (for tests and timing).
+        #: contraction of the substep before, within a step (:class:`.bundles.NewtonOptions`
+        #: ``carry``); False: two corrections always (for tests and timing).
         self.contraction_stop = True
         #: :func:`newton_kernel` past numba's dispatcher (:class:`.bundles.CompiledCall`):
         #: :meth:`step` builds every argument with the same types each time.
