@@ -145,6 +145,8 @@ class Dynamics:
         self._fine: MultiRate | None = multirate_regions(
             s, self.forces_model, self.integrator, self.inputs.support_index[0],
             self.inputs.support_index[1], c.water_depth)
+        #: each integrator's reset of the carried Newton contraction, once per step
+        self._forget_contractions = [g.forget_contraction for g in self.integrators()]
 
     def prepare_steps(self, dt: float | None = None) -> None:
         """Make the compiled loop's factor slots for steps of ``dt`` [s] (default
@@ -331,8 +333,8 @@ class Dynamics:
         # (NewtonOptions.carry): a step's result depends on its start, not on the substeps
         # of the steps before, so a replay that takes a sample a step apart from the live
         # engine comes back to the same numbers
-        for integrator in self.integrators():
-            integrator.forget_contraction()
+        for forget in self._forget_contractions:
+            forget()
         tol = self.case.time.error_tolerance
         finest = self._finest()
         units = finest << MAX_STEP_HALVINGS  # positions within the step, in dt / units

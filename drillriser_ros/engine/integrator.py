@@ -527,11 +527,7 @@ def _refactor_twisted(mat: Matrices, itm: IterationMatrix, fac: Factors, fo: For
         _assemble_range(F, itm.band, bw, tr, blk_mask, jd, jv, op, cv, 0, e, e, lu_blk)
         _assemble_range(G, itm.band_rev, bw, tr_rev, blk_mask, jd, jv, op, cv, 0, nr, nb,
                         lu_blk)
-        ref = 0.0
-        for j in range(e):
-            ref = max(ref, abs(F[j, 2 * bw]))
-        for j in range(nb):
-            ref = max(ref, abs(G[j, 2 * bw]))
+        ref = max(band_max_diagonal(F[:e], bw), band_max_diagonal(G[:nb], bw))
         lu_f[0] = ref
     else:
         lu_state[4] += 1

@@ -277,11 +277,7 @@ def _refactor_drillstring_twisted(fd: NDArray, gd: NDArray, sd: NDArray, cd: NDA
             for i in range(max(nb, j - PIPE_BW), min(nr, j + PIPE_BW + 1)):
                 gd[j, kv + i - j] = 0.0
     if ref < 0.0:
-        ref = 0.0
-        for j in range(e):
-            ref = max(ref, abs(fd[j, 2 * PIPE_BW]))
-        for j in range(nb):
-            ref = max(ref, abs(gd[j, 2 * PIPE_BW]))
+        ref = max(band_max_diagonal(fd[:e], PIPE_BW), band_max_diagonal(gd[:nb], PIPE_BW))
     if redo_top and band_lu_nopivot_range(fd, PIPE_BAND, top, t, e, ref) != 0:
         return -1.0
     if redo_bottom and band_lu_nopivot_range(gd, PIPE_BAND, bottom, nb, nr, ref) != 0:

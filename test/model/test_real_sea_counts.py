@@ -55,24 +55,45 @@ def _surge_offset(twin: Twin, t0: float) -> None:
                                    2.0))
 
 
-def test_surge_from_resync_counts_bounded():
-    case = load_case(CASE, {"mesh.element_length": 50.0})
+def _coarse_surge(contraction_stop: bool = True, newton_error_fraction: float | None = None,
+                  steps: int = 600) -> dict:
+    """The cell above on the coarse 50 m mesh, the whole structure's steps, for ``steps``
+    steps, every integrator's one-correction stop on or off: substeps and Newton iterations
+    of each step, LU factorisations per step, flex-joint angles [deg] and step-averaged
+    contact forces [N] per step, and the case's ``time.max_substeps``."""
+    over: dict = {"mesh.element_length": 50.0}
+    if newton_error_fraction is not None:
+        over["time.newton_error_fraction"] = newton_error_fraction
+    case = load_case(CASE, over)
     twin = Twin(case)
     twin.multirate = False  # the whole structure's counts (multi-rate: test_multirate.py)
+    for integrator in twin._dynamics.integrators():
+        integrator.contraction_stop = contraction_stop
     t0 = _start(twin)
     factorizations = twin.integrator.factorizations
-    substeps, iterations = [], []
-    for _ in range(STEPS):
+    substeps, iterations, upper, lower, contact = [], [], [], [], []
+    for _ in range(steps):
         _surge_offset(twin, t0)
-        info = twin.step()
-        assert info.converged
+        assert twin.step().converged
         substeps.append(twin.last_substeps)
         iterations.append(twin.last_iterations)
-    lu = (twin.integrator.factorizations - factorizations) / STEPS
+        snap = twin.snapshot()
+        upper.append(math.degrees(snap.upper_joint_angle))
+        lower.append(math.degrees(snap.lower_joint_angle))
+        contact.append(twin.step_contact_force.copy())
+    return {"substeps": substeps, "iterations": iterations, "its": sum(iterations),
+            "lu": (twin.integrator.factorizations - factorizations) / steps,
+            "upper": np.array(upper), "lower": np.array(lower), "contact": np.array(contact),
+            "max_substeps": case.time.max_substeps}
+
+
+def test_surge_from_resync_counts_bounded():
+    run = _coarse_surge(steps=STEPS)
+    substeps, iterations, lu = run["substeps"], run["iterations"], run["lu"]
     print(f"\nsubsteps mean {np.mean(substeps):.2f} max {max(substeps)}; iterations mean "
           f"{np.mean(iterations):.2f} max {max(iterations)}; LU per step {lu:.2f}")
     assert np.mean(substeps) <= MARGIN * SUBSTEPS_MEAN
-    assert max(substeps) <= case.time.max_substeps
+    assert max(substeps) <= run["max_substeps"]
     assert np.mean(iterations) <= MARGIN * ITERATIONS_MEAN
     assert max(iterations) <= MARGIN * ITERATIONS_MAX
     assert lu <= MARGIN * LU_MEAN
@@ -108,32 +129,6 @@ def test_a_failed_fast_newton_is_taken_robustly_for_that_substep_only():
     assert full <= MARGIN * FINE_FULL_MEAN  # 9.3 with 50 robust steps after a failure
 
 
-def _coarse_surge(contraction_stop: bool, newton_error_fraction: float | None = None,
-                  steps: int = 600) -> dict:
-    """The coarse cell above for ``steps`` steps, every integrator's one-correction stop on or
-    off: counts, flex-joint angles [deg] and step-averaged contact forces [N] per step."""
-    over: dict = {"mesh.element_length": 50.0}
-    if newton_error_fraction is not None:
-        over["time.newton_error_fraction"] = newton_error_fraction
-    twin = Twin(load_case(CASE, over))
-    twin.multirate = False
-    for integrator in twin._dynamics.integrators():
-        integrator.contraction_stop = contraction_stop
-    t0 = _start(twin)
-    upper, lower, contact = [], [], []
-    its = 0
-    for _ in range(steps):
-        _surge_offset(twin, t0)
-        assert twin.step().converged
-        its += twin.last_iterations
-        snap = twin.snapshot()
-        upper.append(math.degrees(snap.upper_joint_angle))
-        lower.append(math.degrees(snap.lower_joint_angle))
-        contact.append(twin.step_contact_force.copy())
-    return {"its": its, "upper": np.array(upper), "lower": np.array(lower),
-            "contact": np.array(contact)}
-
-
 def test_one_correction_on_the_steps_contraction_takes_fewer_iterations_for_the_same_answer():
     """The displacement test may end the iteration after its first correction when it is
     within the test's length and the substep before, in the same step, contracted by half or
@@ -145,7 +140,7 @@ def test_one_correction_on_the_steps_contraction_takes_fewer_iterations_for_the_
     within 1e-3 (1.6e-4; 5e-7). The rattle on this coarse mesh is chaotic: the joint-angle
     histories of both differ from the residual test's by 0.015 and 0.0125 deg, and with a
     fraction of 0.01 by 0.015 deg, so the histories are not compared step by step."""
-    one, two = _coarse_surge(True), _coarse_surge(False)
+    one, two = _coarse_surge(), _coarse_surge(False)
     ref = _coarse_surge(False, newton_error_fraction=0.0)
     print(f"\niterations {one['its']} with the one-correction stop, {two['its']} without, "
           f"{ref['its']} on the residual test alone")
