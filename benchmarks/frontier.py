@@ -155,6 +155,11 @@ def advance(s: Setting, sea: RealSea, steps: int, span: np.ndarray, per_cycle: i
         s.steps += 1
 
 
+def change(got: float, want: float) -> float:
+    """``got`` against ``want`` [%]; NaN where ``want`` is zero."""
+    return 100.0 * (got / want - 1.0) if want != 0.0 else math.nan
+
+
 def verdict(s: Setting, ref: Setting) -> tuple[bool, str]:
     """(holds the bounds, the first figure that does not)."""
     for name, got, want in (("upper max", s.upper_deg, ref.upper_deg),
@@ -164,7 +169,10 @@ def verdict(s: Setting, ref: Setting) -> tuple[bool, str]:
     for name, got, want in (("peak", s.peak_n, ref.peak_n), ("cycle max", s.cycle_max,
                                                                ref.cycle_max),
                             ("mean", s.mean_n, ref.mean_n)):
-        if abs(got / want - 1.0) > CONTACT_BOUND:
+        if want == 0.0:
+            if got != 0.0:
+                return False, f"{name} {got / 1e3:.2f} kN where the reference has none"
+        elif abs(got / want - 1.0) > CONTACT_BOUND:
             return False, f"{name} {100 * (got / want - 1):+.1f} %"
     return True, ""
 
@@ -179,6 +187,9 @@ def run_cell(case_path: str, sea: RealSea, settings: list[Setting], reference: S
     dt = twin.case.time.step
     z = twin.structure.z
     span = (z >= SPAN_MARGIN_M) & (z <= twin.case.water_depth - SPAN_MARGIN_M)
+    if twin.structure.pipes < 2 or not span.any():
+        raise SystemExit(f"frontier: {twin.case.name} has no contact units along its span "
+                         "(a drillstring is needed): the rattle is what this measures")
     per_cycle = max(1, int(round(sea.surge_period / dt)))
     total = int(round(seconds / dt))
     per_chunk = max(1, int(round(chunk / dt)))
@@ -211,9 +222,9 @@ def run_cell(case_path: str, sea: RealSea, settings: list[Setting], reference: S
             holding.append(s)
         print(f"  {s.label:<24} {s.speed:8.1f} {s.substeps / s.steps:9.2f} "
               f"{s.iterations / s.steps:6.2f} {s.upper_deg - r.upper_deg:+9.4f}d "
-              f"{s.lower_deg - r.lower_deg:+9.4f}d {100 * (s.peak_n / r.peak_n - 1):+7.2f} % "
-              f"{100 * (s.cycle_max / r.cycle_max - 1):+8.2f} % "
-              f"{100 * (s.mean_n / r.mean_n - 1):+7.3f} %  {'holds' if ok else 'fails: ' + why}")
+              f"{s.lower_deg - r.lower_deg:+9.4f}d {change(s.peak_n, r.peak_n):+7.2f} % "
+              f"{change(s.cycle_max, r.cycle_max):+8.2f} % "
+              f"{change(s.mean_n, r.mean_n):+7.3f} %  {'holds' if ok else 'fails: ' + why}")
     fastest = max(settings, key=lambda s: s.speed)
     if holding:
         best = max(holding, key=lambda s: s.speed)
@@ -244,11 +255,16 @@ def main() -> None:
     if args.seconds <= 0 or args.chunk <= 0:
         raise SystemExit("frontier: --seconds and --chunk must be positive")
     cells = [parse_cell(c) for c in (args.cell or ["0.5:0", "1.2:30"])]
+    texts = [x for x in args.settings.split(",") if x]
+    if not texts:
+        raise SystemExit("frontier: --settings names no setting")
+    for x in [*texts, args.reference]:
+        parse_setting(x)  # every setting checked before any run
     case = load_case(args.case)
     warm_up_kernels(case)
     for u, angle in cells:
         sea = real_sea(case.water_depth, args.surge, args.period, u, angle)
-        settings = [parse_setting(x) for x in args.settings.split(",") if x]
+        settings = [parse_setting(x) for x in texts]
         reference = parse_setting(args.reference)
         title = (f"{case.name}: surge {args.surge:g} m / {args.period:g} s, current {u:g} m/s "
                  f"at {angle:g} deg")
