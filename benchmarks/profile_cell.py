@@ -150,8 +150,9 @@ def main() -> None:
                     help="smallest share of the samples printed per function [%%]")
     args = ap.parse_args()
     perf = shutil.which("perf")
-    if perf is None:
-        raise SystemExit("profile_cell: perf (linux-tools) is not installed")
+    if perf is None:  # not an error of the engine: say so and leave `make bench` going
+        print("profile_cell: skipped, perf (linux-tools) is not installed", file=sys.stderr)
+        return
     if args.seconds <= 0 or args.frequency <= 0 or args.settle < 0:
         raise SystemExit("profile_cell: --seconds and --frequency must be positive, "
                          "--settle not negative")

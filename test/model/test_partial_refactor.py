@@ -47,7 +47,7 @@ import pytest
 
 from drillriser_ros.engine import Twin
 from drillriser_ros.engine.integrator import _solve_factors
-from drillriser_ros.engine.split import SPLIT, TWISTED
+from drillriser_ros.engine.split import PIPE_BW, PIPE_WIDTH, SPLIT, TWISTED, _assemble_pipe
 from drillriser_ros.io.case_file import load_case
 
 DURATION = 12.0
@@ -202,6 +202,43 @@ def test_the_displacement_test_follows_the_error_tolerance_into_every_integrator
 
 
 # ---------------------------------------------------------------------- split factors
+def _assembled_by_definition(fp: np.ndarray, cp: np.ndarray, start: int, end: int,
+                             reverse: bool) -> np.ndarray:
+    """``_assemble_pipe`` entry by entry: row j, band column q holds the entry of the rows
+    j - PIPE_BW + q in [start, end) (reversed: of the dofs half - 1 - those), the first
+    PIPE_BW columns cleared from the pipe's start, everything else kept."""
+    out = fp.copy()
+    half, width = cp.shape
+    if start == 0:
+        out[:end, :PIPE_BW] = 0.0
+    for j in range(start, end):
+        c = half - 1 - j if reverse else j
+        for q in range(width):
+            if start <= j - PIPE_BW + q < end:
+                out[j, PIPE_BW + q] = cp[c, 2 * PIPE_BW - q] if reverse else cp[c, q]
+    return out
+
+
+def test_a_pipes_band_is_assembled_entry_for_entry():
+    """The assembly of a pipe's constant band into its factor storage (the rows of a whole
+    band row copied in a loop of fixed length, the first and last PIPE_BW rows clipped)
+    writes exactly the entries of its definition, for stretches that start and end at
+    either end of the pipe, within PIPE_BW of them and in between, shorter than a band and
+    empty, in both orders."""
+    half = 96
+    rng = np.random.default_rng(7)
+    cp = rng.standard_normal((half, 2 * PIPE_BW + 1))
+    stretches = {(s, e) for s in (0, 1, PIPE_BW - 1, PIPE_BW, 2 * PIPE_BW + 1, 40, half - 3)
+                 for e in (s, s + 1, s + PIPE_BW, s + 2 * PIPE_BW + 1, half - 1, half)
+                 if s <= e <= half}
+    for start, end in sorted(stretches):
+        for reverse in (False, True):
+            fp = rng.standard_normal((half, PIPE_WIDTH))
+            want = _assembled_by_definition(fp, cp, start, end, reverse)
+            _assemble_pipe(fp, cp, start, end, reverse)
+            assert np.array_equal(fp, want), (start, end, reverse)
+
+
 def _dense_p(twin: Twin, dt: float) -> np.ndarray:
     """P of the step length ``dt`` [s], from the integrator's constant band and the blocks
     its factors hold."""
