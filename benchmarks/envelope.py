@@ -206,6 +206,21 @@ def real_sea(depth: float, surge_m: float, period_s: float, current_m_s: float,
     return RealSea((x0, y0), drift, surge_m, period_s, current_m_s, angle_deg)
 
 
+def add_real_sea_arguments(ap: argparse.ArgumentParser, current: bool = True) -> None:
+    """The options of one real-sea cell for the benchmarks that take one: ``--case`` (the
+    offsets scale with its water depth), ``--surge`` [m], ``--period`` [s] and, with
+    ``current``, ``--current`` [m/s] and ``--angle`` [deg to the surge]."""
+    ap.add_argument("--case", default=f"{CASES}/paper_2000m.yaml",
+                    help="case file (the offsets scale with its water depth, as the "
+                         "envelope's; default: the paper 2000 m case)")
+    if current:
+        ap.add_argument("--current", type=float, default=0.5, help="surface current [m/s]")
+        ap.add_argument("--angle", type=float, default=0.0,
+                        help="current's angle to the surge [deg]")
+    ap.add_argument("--surge", type=float, default=1.5, help="surge amplitude [m]")
+    ap.add_argument("--period", type=float, default=9.0, help="surge and wave period [s]")
+
+
 def real_sea_cells() -> list[Cell]:
     """The real-sea cells of every group, each once (a cell in two groups carries both)."""
     by_key: dict[tuple, Cell] = {}

@@ -41,7 +41,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from envelope import CASES, JointAngles, RealSea, real_sea
+from envelope import JointAngles, RealSea, add_real_sea_arguments, real_sea
 
 from drillriser_ros.engine.twin import Twin, warm_up_kernels
 from drillriser_ros.io.case_file import load_case
@@ -238,13 +238,10 @@ def run_cell(case_path: str, sea: RealSea, settings: list[Setting], reference: S
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--case", default=f"{CASES}/paper_2000m.yaml",
-                    help="case file (default: the paper 2000 m case)")
+    add_real_sea_arguments(ap, current=False)
     ap.add_argument("--cell", action="append", metavar="CURRENT_M_S:ANGLE_DEG",
                     help="current speed [m/s] and its angle to the surge [deg]; repeat for "
                          "more cells (default: 0.5:0 and 1.2:30)")
-    ap.add_argument("--surge", type=float, default=1.5, help="surge amplitude [m]")
-    ap.add_argument("--period", type=float, default=9.0, help="surge and wave period [s]")
     ap.add_argument("--seconds", type=float, default=300.0, help="model time a cell [s]")
     ap.add_argument("--chunk", type=float, default=2.0,
                     help="model time a twin steps before the next one's turn [s]")

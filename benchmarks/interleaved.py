@@ -29,7 +29,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from envelope import real_sea
+from envelope import add_real_sea_arguments, real_sea
 
 from drillriser_ros.engine.twin import Twin, warm_up_kernels
 from drillriser_ros.io.case_file import load_case
@@ -58,14 +58,7 @@ def _twin(case, sea, switch: str, on: bool) -> Twin:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--switch", choices=sorted(SWITCHES), default="twisted_order")
-    ap.add_argument("--case", default="config/cases/paper_2000m.yaml",
-                    help="case file (the offsets scale with its water depth, as the "
-                         "envelope's)")
-    ap.add_argument("--current", type=float, default=0.5, help="surface current [m/s]")
-    ap.add_argument("--angle", type=float, default=0.0,
-                    help="current's angle to the surge [deg]")
-    ap.add_argument("--surge", type=float, default=1.5, help="surge amplitude [m]")
-    ap.add_argument("--period", type=float, default=9.0, help="surge and wave period [s]")
+    add_real_sea_arguments(ap)
     ap.add_argument("--seconds", type=float, default=60.0,
                     help="model time each twin steps [s] (the envelope's cells: 300)")
     ap.add_argument("--chunk", type=float, default=2.0,

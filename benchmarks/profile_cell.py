@@ -44,7 +44,7 @@ PARTS = (
     ("reference counts of array views", re.compile(r"^numba runtime\.")),
     ("factorisations and their bands", re.compile(
         r"^(banded\.band_lu|split\.(split_refactor|_assemble_pipe|_add_blocks|_refactor)|"
-        r"integrator\._refactor|banded\.band_max)")),
+        r"integrator\.(_refactor|_assemble)|banded\.band_max)")),
     ("solves", re.compile(r"^(banded\.(twisted_solve|band_solve)|split\.split_solve|"
                           r"split\._twisted_views)")),
     ("residual and linear increment", re.compile(
@@ -136,12 +136,27 @@ def part_of(symbol: str) -> str:
 
 
 def main() -> None:
+    # numba binds each kernel's cache directory when the package is imported, and the
+    # cell's options come from envelope.py, which imports it: the fresh directory first
+    cache = tempfile.mkdtemp(prefix="drillriser_profile_numba_")
+    os.environ["NUMBA_CACHE_DIR"] = cache
+    try:
+        sample(cache)
+    finally:
+        shutil.rmtree(cache, ignore_errors=True)
+
+
+def sample(cache: str) -> None:
+    """Parse the options, run the cell under perf and print the shares (``cache``: the
+    fresh numba cache directory in use)."""
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    from envelope import add_real_sea_arguments, real_sea
+
+    from drillriser_ros.engine.twin import Twin, warm_up_kernels
+    from drillriser_ros.io.case_file import load_case
+
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--case", default="config/cases/paper_2000m.yaml", help="case file")
-    ap.add_argument("--current", type=float, default=0.5, help="current speed [m/s]")
-    ap.add_argument("--angle", type=float, default=0.0, help="current's angle to the surge [deg]")
-    ap.add_argument("--surge", type=float, default=1.5, help="surge amplitude [m]")
-    ap.add_argument("--period", type=float, default=9.0, help="surge and wave period [s]")
+    add_real_sea_arguments(ap)
     ap.add_argument("--settle", type=float, default=30.0,
                     help="model time stepped after the resync before sampling [s]")
     ap.add_argument("--seconds", type=float, default=20.0, help="wall-clock sampling time [s]")
@@ -156,14 +171,8 @@ def main() -> None:
     if args.seconds <= 0 or args.frequency <= 0 or args.settle < 0:
         raise SystemExit("profile_cell: --seconds and --frequency must be positive, "
                          "--settle not negative")
-    cache = tempfile.mkdtemp(prefix="drillriser_profile_numba_")
-    os.environ["NUMBA_CACHE_DIR"] = cache  # before the package is imported: a fresh compile
-
-    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-    from envelope import real_sea
-
-    from drillriser_ros.engine.twin import Twin, warm_up_kernels
-    from drillriser_ros.io.case_file import load_case
+    if os.environ.get("NUMBA_CACHE_DIR") != cache:
+        raise SystemExit("profile_cell: numba's cache directory was not the fresh one")
 
     try:
         case = load_case(args.case)
@@ -205,7 +214,6 @@ def main() -> None:
                                      "--sort", "sym"], capture_output=True, text=True,
                                     check=False).stdout
     finally:
-        shutil.rmtree(cache, ignore_errors=True)
         map_file = f"/tmp/perf-{os.getpid()}.map"
         if os.path.exists(map_file):
             os.unlink(map_file)
