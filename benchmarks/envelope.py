@@ -118,6 +118,14 @@ class RealSea:
         surge = self.surge_amplitude * math.sin(2 * math.pi * t / self.surge_period)
         return (self.start[0] + self.drift_speed * t + surge, self.start[1])
 
+    def resync(self, twin: Twin) -> float:
+        """Set the cell's sea, current and first offset on ``twin`` and resync there (static
+        equilibrium); returns the model time of the resync [s], from which :meth:`target`
+        counts."""
+        twin.set_inputs(vessel_offset=self.start, current_velocity=self.current, wave=self.wave)
+        twin.resync()
+        return twin.time
+
     @property
     def current(self) -> tuple[float, float]:
         """Surface current (east, north) [m/s]."""
@@ -334,9 +342,7 @@ def run(cell: Cell, label: str = "") -> dict:
     target = cell.target
     sea = cell.sea
     if sea is not None:
-        twin.set_inputs(vessel_offset=sea.start, current_velocity=sea.current, wave=sea.wave)
-        twin.resync()
-        t0 = twin.time
+        t0 = sea.resync(twin)
 
         def target(t: float) -> tuple[float, float]:
             return sea.target(t - t0)

@@ -125,10 +125,8 @@ def start(s: Setting, case_path: str, sea: RealSea) -> None:
     """Build ``s``'s twin at the cell's resync."""
     case = load_case(case_path, s.overrides)
     twin = Twin(case)
-    twin.set_inputs(vessel_offset=sea.start, current_velocity=sea.current, wave=sea.wave)
-    twin.resync()
+    s.twin, s.t0 = twin, sea.resync(twin)
     twin.prepare_steps()
-    s.twin, s.t0 = twin, twin.time
     s.angles = JointAngles(twin)
 
 

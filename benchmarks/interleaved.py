@@ -49,8 +49,7 @@ def _twin(case, sea, switch: str, on: bool) -> Twin:
               "integrators": twin._dynamics.integrators()}[where]
     for owner in owners:
         setattr(owner, switch, on)
-    twin.set_inputs(vessel_offset=sea.start, current_velocity=sea.current, wave=sea.wave)
-    twin.resync()
+    sea.resync(twin)
     twin.prepare_steps()
     return twin
 

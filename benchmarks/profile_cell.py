@@ -149,7 +149,6 @@ def main() -> None:
 def sample(cache: str) -> None:
     """Parse the options, run the cell under perf and print the shares (``cache``: the
     fresh numba cache directory in use)."""
-    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
     from envelope import add_real_sea_arguments, real_sea
 
     from drillriser_ros.engine.twin import Twin, warm_up_kernels
@@ -182,9 +181,7 @@ def sample(cache: str) -> None:
         warm_up_kernels(case)
         sea = real_sea(case.water_depth, args.surge, args.period, args.current, args.angle)
         twin = Twin(case)
-        twin.set_inputs(vessel_offset=sea.start, current_velocity=sea.current, wave=sea.wave)
-        twin.resync()
-        start = twin.time
+        start = sea.resync(twin)
 
         def step() -> None:
             twin.set_inputs(vessel_offset=sea.target(twin.time - start))
